@@ -1,0 +1,2 @@
+"""The 3D model: triangle meshes, discrete geometry (and, from TRI-STOKES, the solver)."""
+from vesiclekit.tri.mesh import TriMesh, icosphere, ellipsoid, spheroid, surface_of_revolution, peanut
