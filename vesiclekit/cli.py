@@ -1,0 +1,234 @@
+"""The command line: parse, call the library, print text or JSON.
+
+Every subcommand is a thin wrapper.  Bad input (a ValueError from the library,
+an unknown preset, a malformed TOML file) becomes one line on stderr and exit
+status 2, never a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from ._version import __version__
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2 (argparse would add a usage block)
+        sys.stderr.write(f"vesiclekit: error: {message}\n")
+        raise SystemExit(2)
+
+
+def _json_default(obj):
+    try:
+        import numpy as np
+        if isinstance(obj, np.generic):
+            return obj.item()
+        if isinstance(obj, np.ndarray):
+            return obj.tolist()
+    except ImportError:  # pragma: no cover
+        pass
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
+
+
+def _clean(value):
+    # JSON has no NaN/inf: write null instead of an invalid document
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    return value
+
+
+def _print(obj, as_json: bool, text_lines=None):
+    if as_json:
+        print(json.dumps(_clean(obj), default=_json_default))
+    else:
+        for line in (text_lines if text_lines is not None else
+                     [f"{k:24s} {v}" for k, v in obj.items()]):
+            print(line)
+
+
+# --- subcommands ---------------------------------------------------------------
+
+def cmd_units(args):
+    from .units import PhysicalParameters
+    p = PhysicalParameters.from_user(radius_um=args.radius_um, debye_nm=args.debye_nm,
+                                     salt_mM=args.salt_mM, kappa_kT=args.kappa_kT,
+                                     delta_rho=args.delta_rho,
+                                     sigma_glass_mC=args.sigma_glass_mC,
+                                     viscosity=args.viscosity,
+                                     viscosity_ratio=args.viscosity_ratio)
+    groups = p.groups()
+    if args.json:
+        _print(groups, True)
+        return 0
+    lines = [
+        f"R0 = {groups['radius_um']:g} um, kappa_b = {p.kappa_kT:g} kT, "
+        f"Debye length = {groups['debye_nm']:.4g} nm, lambda = {p.viscosity_ratio:g}",
+        f"  g0       = {groups['g0']:.6g}     (gravity / bending, drho g R0^4 / kappa_b)",
+        f"  kappa_ie = {groups['kappa_ie']:.6g}     (R0 / Debye length)",
+        f"  psi_ie   = {groups['psi_ie']:.6g}     (electrostatic pressure at contact / f0)",
+        f"  K_ext    = {groups['K_ext']:.6g}     (K_A R0^2 / kappa_b)",
+        f"  t0       = {groups['t0_s']:.6g} s   (mu (1+lambda) / (drho g R0))",
+        f"  R0/t0    = {groups['velocity_scale_um_s']:.6g} um/s",
+        f"  glass potential {groups['glass_potential_mV']:.4g} mV, renormalised vesicle "
+        f"potential 4kT/e = {groups['vesicle_potential_mV']:.4g} mV",
+    ]
+    _print(groups, False, lines)
+    return 0
+
+
+def cmd_debye(args):
+    from .errors import check_number
+    from .physics.electrostatics import debye_length
+    c = check_number("salt_mM", args.salt_mM, gt=0, unit="mM")
+    lam = debye_length(c * 1e-3, temperature=args.temperature) * 1e9
+    _print({"debye_nm": lam}, args.json, [f"Debye length {lam:.6g} nm at {c:g} mM (1:1 salt)"])
+    return 0
+
+
+def cmd_tension(args):
+    from .physics.tension import evans_rawicz_tension
+    sigma = evans_rawicz_tension(args.strain, area=args.area, kappa_kT=args.kappa_kT,
+                                 c=args.c, K_ext=args.K_ext)
+    _print({"Sigma": sigma}, args.json,
+           [f"Sigma = {sigma:.10g}  (reduced tension sigma R0^2/kappa_b at strain {args.strain:g})"])
+    return 0
+
+
+def cmd_scenes(args):
+    from .scene import Scene, preset_names
+    rows = {}
+    for name in preset_names():
+        scene = Scene.preset(name)
+        rows[name] = {"description": scene.description, "summary": scene.summary(),
+                      "terms": list(scene.terms().names)}
+    if args.json:
+        _print(rows, True)
+    else:
+        width = max(len(n) for n in rows)
+        for name, row in rows.items():
+            print(f"{name:{width}s}  {row['description']}")
+    return 0
+
+
+def cmd_validate(args):
+    from .validate import validate
+    result = validate(args.case, solver=args.solver, height=args.height,
+                      viscosity_ratio=args.viscosity_ratio, resolution=args.resolution,
+                      repeat=args.repeat)
+    _print(result, args.json, [
+        f"{result['case']} ({result['solver']}, h = {result['height']}, "
+        f"lambda = {result['viscosity_ratio']}, resolution {result['resolution']}): "
+        f"value {result['value']:.10g}, exact {result['reference']:.10g}, "
+        f"rel. error {result['rel_error']:.3g}, {result['runtime_s']:.3g} s"])
+    return 0
+
+
+def cmd_run(args):
+    from .scene import Scene
+    scene = Scene.load(args.scene)
+    try:
+        from .dynamics.simulate import run_scene
+    except ImportError as exc:
+        raise ValueError(f"the time-stepping layer is not available: {exc}") from None
+    if args.t_end is not None:
+        scene = scene.replace(numerics={"t_end": args.t_end})
+    summary = run_scene(scene, solver=args.solver, out=args.out, resolution=args.resolution,
+                        resume=args.resume, force=args.force,
+                        progress=not (args.quiet or args.json))
+    _print(summary, args.json)
+    return 0 if summary.get("status") != "failed" else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="python -m vesiclekit",
+                description="Sedimentation of charged lipid vesicles toward a charged wall.")
+    p.add_argument("--version", action="version", version=f"vesiclekit {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    u = sub.add_parser("units", help="physical parameters -> dimensionless groups")
+    u.add_argument("--radius-um", type=float, default=None, help="R0 in um (default 10)")
+    g = u.add_mutually_exclusive_group()
+    g.add_argument("--debye-nm", type=float, default=None, help="Debye length in nm (default 214)")
+    g.add_argument("--salt-mM", type=float, default=None, help="1:1 salt concentration in mM")
+    u.add_argument("--kappa-kT", type=float, default=None, help="bending rigidity in kT (40)")
+    u.add_argument("--delta-rho", type=float, default=None, help="density excess kg/m^3 (35)")
+    u.add_argument("--sigma-glass-mC", type=float, default=None,
+                   help="glass surface charge magnitude in mC/m^2 (0.2)")
+    u.add_argument("--viscosity", type=float, default=None, help="outer viscosity Pa s (1e-3)")
+    u.add_argument("--viscosity-ratio", type=float, default=None, help="lambda (1)")
+    u.add_argument("--json", action="store_true", help="print one JSON object")
+    u.set_defaults(func=cmd_units)
+
+    d = sub.add_parser("debye", help="Debye length of a 1:1 electrolyte")
+    d.add_argument("--salt-mM", type=float, required=True, help="concentration in mM")
+    d.add_argument("--temperature", type=float, default=298.15, help="K (298.15)")
+    d.add_argument("--json", action="store_true")
+    d.set_defaults(func=cmd_debye)
+
+    t = sub.add_parser("tension", help="Evans-Rawicz tension from an area strain")
+    t.add_argument("--strain", type=float, required=True, help="area strain (A - A0)/A0")
+    t.add_argument("--area", type=float, default=4 * math.pi, help="dimensionless area (4 pi)")
+    t.add_argument("--kappa-kT", type=float, default=40.0, help="bending rigidity in kT (40)")
+    t.add_argument("--c", type=float, default=0.1, help="topology coefficient c (0.1)")
+    t.add_argument("--K-ext", type=float, default=1.2e8, help="K_A R0^2/kappa_b (1.2e8)")
+    t.add_argument("--json", action="store_true")
+    t.set_defaults(func=cmd_tension)
+
+    s = sub.add_parser("scenes", help="list the preset scenes")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_scenes)
+
+    r = sub.add_parser("run", help="run a scene to equilibrium (or its end time)")
+    r.add_argument("scene", help="preset name (see `scenes`) or path to a .toml file")
+    r.add_argument("--solver", choices=("axi", "3d"), default="axi")
+    r.add_argument("--out", default=None, help="folder for summary.json, trajectory.npz")
+    r.add_argument("--resolution", type=int, default=None,
+                   help="axi: meridian nodes; 3d: icosphere level")
+    r.add_argument("--t-end", type=float, default=None, help="end time in t0")
+    r.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    r.add_argument("--force", action="store_true", help="overwrite results in DIR")
+    r.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    r.add_argument("--json", action="store_true", help="print the summary as JSON")
+    r.set_defaults(func=cmd_run)
+
+    v = sub.add_parser("validate", help="compare a solver with an exact solution")
+    v.add_argument("case", choices=("hr", "brenner", "drop"))
+    v.add_argument("--solver", choices=("axi", "3d"), default="axi")
+    v.add_argument("--height", type=float, default=None,
+                   help="centre height over radius (brenner, drop)")
+    v.add_argument("--viscosity-ratio", type=float, default=1.0)
+    v.add_argument("--resolution", type=int, default=None)
+    v.add_argument("--repeat", type=int, default=1, help="report the fastest of N runs")
+    v.add_argument("--json", action="store_true")
+    v.set_defaults(func=cmd_validate)
+    return p
+
+
+def main(argv=None) -> int:
+    """Entry point of ``python -m vesiclekit``; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        parser.print_help()
+        return 0
+    try:
+        return args.func(args)
+    except (ValueError, FileNotFoundError, RuntimeError) as exc:
+        # RuntimeError covers a contact or an integrator that gives up:
+        # the message is the story, a traceback would only hide it
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        sys.stderr.write(f"vesiclekit: error: {msg}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("vesiclekit: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

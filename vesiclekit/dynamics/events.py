@@ -1,0 +1,125 @@
+"""Events that end a run: contact with the wall, equilibrium, end time, failure.
+
+A run ends with exactly one *status*:
+
+``"equilibrium"``
+    the centroid velocity ``|dz_c/dt|`` **and** the largest node speed
+    ``max_i |dx_i/dt|`` both stayed below ``numerics.equilibrium_velocity``
+    (in R0/t0) for a sustained time ``numerics.equilibrium_time`` (in t0),
+    see :class:`EquilibriumDetector`;
+``"end_time"``
+    the time reached ``numerics.t_end`` first;
+``"contact"``
+    the membrane touches or crosses the wall (gap ``<= 0``) and no smaller
+    step avoids it: the model's ``check`` raised :class:`ContactError`;
+``"failed"``
+    something else went wrong (NaN in the state, a step size that shrank to
+    nothing, ``max_steps`` reached); the summary carries the reason in
+    ``message`` and the last *good* state is what is reported -- never garbage.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+STATUSES = ("equilibrium", "end_time", "contact", "failed")
+
+
+class ContactError(RuntimeError):
+    """The membrane touches or crosses the wall ``z = 0``.
+
+    Parameters
+    ----------
+    t : float
+        Time (t0) at which the contact was detected (``nan`` if unknown).
+    gap : float
+        The smallest height of the membrane above the wall (R0); ``<= 0``
+        means touching or crossing.
+    detail : str
+        Optional extra words (which node, what the solver was doing).
+
+    The message reads ``membrane touches the wall at t = 12.3 (gap 0 R0): ...``.
+    """
+
+    def __init__(self, t: float = math.nan, gap: float = 0.0, detail: str = ""):
+        self.t = float(t)
+        self.gap = float(gap)
+        self.detail = str(detail)
+        super().__init__(self._message())
+
+    def _message(self) -> str:
+        verb = "crosses" if self.gap < 0 else "touches"
+        when = f"at t = {self.t:.6g}" if math.isfinite(self.t) else "at an unknown time"
+        msg = f"membrane {verb} the wall {when} (gap {self.gap:.3g} R0)"
+        if self.detail:
+            msg += f": {self.detail}"
+        return msg
+
+    def at_time(self, t: float) -> "ContactError":
+        """Return a copy that carries the time ``t`` (the model's ``check``
+        does not know the time; the run loop fills it in)."""
+        return ContactError(t, self.gap, self.detail)
+
+
+class StepFailure(RuntimeError):
+    """A trial step produced a non-finite state or a model error.
+
+    Raised inside the integrators; the run loop rejects the step and shrinks
+    ``dt``.  It only becomes a ``"failed"`` status when ``dt`` reaches its
+    floor.
+    """
+
+
+def check_state_finite(y: np.ndarray, what: str = "state") -> None:
+    """Raise :class:`StepFailure` if ``y`` holds NaN or inf."""
+    if not np.all(np.isfinite(y)):
+        bad = int(np.count_nonzero(~np.isfinite(y)))
+        raise StepFailure(f"{what} holds {bad} non-finite value(s)")
+
+
+class EquilibriumDetector:
+    r"""Decide when a settling vesicle has come to rest.
+
+    The vesicle is at equilibrium at time :math:`t` when
+
+    .. math::  |U_c(s)| < u_\mathrm{eq} \quad\text{and}\quad
+               \max_i |\dot{\mathbf x}_i(s)| < u_\mathrm{eq}
+               \qquad \text{for all accepted } s \in [t - T_\mathrm{eq}, t],
+
+    with :math:`U_c` the vertical velocity of the centroid,
+    :math:`u_\mathrm{eq}` = ``equilibrium_velocity`` and
+    :math:`T_\mathrm{eq}` = ``equilibrium_time``.  Both criteria are needed:
+    a vesicle can hover (``U_c = 0``) while it still changes shape.
+
+    Parameters
+    ----------
+    equilibrium_velocity : float
+        Threshold on both speeds, in R0/t0 (> 0).
+    equilibrium_time : float
+        How long both must stay below it, in t0 (>= 0).
+    """
+
+    def __init__(self, equilibrium_velocity: float, equilibrium_time: float):
+        from vesiclekit.errors import check_number
+        self.velocity = check_number("equilibrium_velocity", equilibrium_velocity, gt=0)
+        self.duration = check_number("equilibrium_time", equilibrium_time, ge=0)
+        self.since = None  # first time of the current quiet stretch
+
+    def update(self, t: float, centroid_velocity: float, max_node_speed: float) -> bool:
+        """Record one accepted state; return True once equilibrium is reached."""
+        quiet = (abs(centroid_velocity) < self.velocity and max_node_speed < self.velocity)
+        if not quiet:
+            self.since = None
+            return False
+        if self.since is None:
+            self.since = float(t)
+        return (t - self.since) >= self.duration
+
+    def state(self) -> float:
+        """What a checkpoint stores (``nan`` when not in a quiet stretch)."""
+        return math.nan if self.since is None else self.since
+
+    def restore(self, since: float) -> None:
+        """Undo :meth:`state` after a resume."""
+        self.since = None if not math.isfinite(since) else float(since)

@@ -1,0 +1,212 @@
+"""What a run saves, and loading it back.
+
+A :class:`Trajectory` holds
+
+* time series, one entry per accepted step (including the initial state):
+  ``t`` (t0), ``centroid_height`` (R0), ``velocity`` (vertical centroid
+  velocity, R0/t0; negative while settling), ``gap`` (smallest height of the
+  membrane above the wall, R0), ``area_strain`` ``(A - A0)/A0``, ``tension``
+  (the uniform Sigma, kappa_b/R0^2), ``reduced_volume``, ``volume_error``
+  ``(V - V0)/V0``, ``max_speed`` (largest node speed, R0/t0) and ``dt``
+  (the step that led to the state; 0 for the first);
+* shapes at saved times: ``shapes`` (n_saved, N, d) with ``shape_times``
+  (axi: the meridian (x, sigma); 3D: the vertices).  If the node count changes
+  during a run the array is padded with NaN and ``shape_sizes`` says how many
+  rows of each are real;
+* the model's ``extra_saved()`` arrays, saved once (e.g. the mesh ``faces``);
+* ``meta``: a dict (scene, solver, resolution, integrator).
+
+``Trajectory.save(path)`` writes one ``.npz`` (atomically, temp file + rename);
+``Trajectory.load(path)`` reads it back.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+
+import numpy as np
+
+#: The time series every trajectory has (in this order).
+SERIES = ("t", "centroid_height", "velocity", "gap", "area_strain", "tension",
+          "reduced_volume", "volume_error", "max_speed", "dt")
+
+#: Keys of ``model.diagnostics`` that the series are filled from.
+DIAGNOSTICS = ("centroid_height", "velocity", "gap", "area_strain", "tension",
+               "reduced_volume", "volume_error")
+
+_RESERVED = set(SERIES) | {"shapes", "shape_times", "shape_sizes", "meta", "extra_keys"}
+
+
+def atomic_savez(path, **arrays) -> None:
+    """``np.savez`` to a temporary file in the same folder, then rename it over
+    ``path`` (a crash never leaves a half-written file)."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".npz")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path, text: str) -> None:
+    """Write a text file atomically (temp file + rename)."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".txt")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+class Trajectory:
+    """Time series, saved shapes and extra arrays of one run.
+
+    Series are read as attributes or items: ``traj.t``, ``traj["gap"]``.
+    """
+
+    def __init__(self, meta: dict | None = None):
+        self.meta = dict(meta or {})
+        self._series = {k: [] for k in SERIES}
+        self._shapes = []
+        self._shape_times = []
+        self.extra = {}
+
+    # -- recording -------------------------------------------------------
+    def record(self, t: float, diagnostics: dict, *, max_speed: float = np.nan,
+               dt: float = 0.0) -> None:
+        """Append one accepted state (``diagnostics`` from the model)."""
+        s = self._series
+        s["t"].append(float(t))
+        for k in DIAGNOSTICS:
+            v = diagnostics.get(k, np.nan)
+            s[k].append(np.nan if v is None else float(v))
+        s["max_speed"].append(float(max_speed))
+        s["dt"].append(float(dt))
+
+    def add_shape(self, t: float, shape) -> None:
+        """Save a shape (axi meridian (N, 2) or 3D vertices (N, 3)) at time ``t``."""
+        self._shapes.append(np.array(shape, dtype=float))
+        self._shape_times.append(float(t))
+
+    def set_extra(self, arrays: dict | None) -> None:
+        """The model's ``extra_saved()`` arrays (saved once)."""
+        for k, v in (arrays or {}).items():
+            self.extra[str(k)] = np.asarray(v)
+
+    # -- access ----------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self._series["t"])
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        if key in self._series:
+            return np.asarray(self._series[key], dtype=float)
+        if key == "shapes":
+            return self.shapes
+        if key == "shape_times":
+            return self.shape_times
+        if key in self.extra:
+            return self.extra[key]
+        raise KeyError(key)
+
+    def __getattr__(self, key: str):
+        if key.startswith("_"):
+            raise AttributeError(key)
+        try:
+            return self[key]
+        except KeyError:
+            raise AttributeError(key) from None
+
+    def keys(self):
+        return list(SERIES) + ["shapes", "shape_times"] + list(self.extra)
+
+    @property
+    def shape_times(self) -> np.ndarray:
+        return np.asarray(self._shape_times, dtype=float)
+
+    @property
+    def shape_sizes(self) -> np.ndarray:
+        return np.array([len(s) for s in self._shapes], dtype=int)
+
+    @property
+    def shapes(self) -> np.ndarray:
+        """(n_saved, N, d); NaN-padded if the node count varied."""
+        if not self._shapes:
+            return np.zeros((0, 0, 0))
+        n = max(len(s) for s in self._shapes)
+        d = self._shapes[0].shape[1] if self._shapes[0].ndim == 2 else 1
+        out = np.full((len(self._shapes), n, d), np.nan)
+        for i, s in enumerate(self._shapes):
+            out[i, :len(s)] = s.reshape(len(s), d)
+        return out
+
+    def last(self, key: str) -> float:
+        """Last value of a series (nan if empty)."""
+        v = self._series[key]
+        return v[-1] if v else float("nan")
+
+    # -- files -----------------------------------------------------------
+    def to_arrays(self) -> dict:
+        """Everything as a dict of arrays (what :meth:`save` writes)."""
+        out = {k: self[k] for k in SERIES}
+        out["shapes"] = self.shapes
+        out["shape_times"] = self.shape_times
+        out["shape_sizes"] = self.shape_sizes
+        out["meta"] = np.array(json.dumps(self.meta, default=str))
+        keys = []
+        for k, v in self.extra.items():
+            name = k if k not in _RESERVED else f"extra_{k}"
+            out[name] = v
+            keys.append(name)
+        out["extra_keys"] = np.array(json.dumps(keys))
+        return out
+
+    def save(self, path) -> None:
+        """Write a ``.npz`` atomically."""
+        atomic_savez(path, **self.to_arrays())
+
+    @classmethod
+    def from_arrays(cls, data) -> "Trajectory":
+        """Inverse of :meth:`to_arrays` (``data``: a mapping such as an ``NpzFile``)."""
+        meta = json.loads(str(data["meta"])) if "meta" in data else {}
+        traj = cls(meta)
+        for k in SERIES:
+            if k in data:
+                traj._series[k] = [float(v) for v in np.asarray(data[k]).ravel()]
+        n = len(traj._series["t"])
+        for k in SERIES:  # older files may lack a series: pad with nan
+            if len(traj._series[k]) != n:
+                traj._series[k] = [float("nan")] * n
+        shapes = np.asarray(data["shapes"]) if "shapes" in data else np.zeros((0, 0, 0))
+        times = np.asarray(data["shape_times"]) if "shape_times" in data else np.zeros(0)
+        sizes = (np.asarray(data["shape_sizes"]) if "shape_sizes" in data
+                 else np.full(len(times), shapes.shape[1] if shapes.ndim == 3 else 0))
+        for s, t, m in zip(shapes, times, sizes):
+            traj.add_shape(t, s[:int(m)])
+        keys = json.loads(str(data["extra_keys"])) if "extra_keys" in data else []
+        for k in keys:
+            traj.extra[k[6:] if k.startswith("extra_") and k[6:] in _RESERVED else k] = \
+                np.asarray(data[k])
+        return traj
+
+    @classmethod
+    def load(cls, path) -> "Trajectory":
+        """Read a trajectory written by :meth:`save` (or the run's checkpoint)."""
+        with np.load(os.fspath(path), allow_pickle=False) as data:
+            return cls.from_arrays({k: data[k] for k in data.files})
+
+    def __repr__(self) -> str:
+        return (f"Trajectory({len(self)} states, t = {self.last('t'):.4g}, "
+                f"{len(self._shapes)} shapes, meta={self.meta})")

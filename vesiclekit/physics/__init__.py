@@ -1,0 +1,22 @@
+"""The membrane physics, written once for both geometries.
+
+Every function here takes the geometric quantities that the axisymmetric
+meridian and the triangulated surface both provide (``H``, ``K``, ``lap_H``,
+``normals``, ``height``, ``normal_z``, ``area``) and never asks which geometry
+it has.  Sign convention (REFERENCE.md section 3): outward normal, ``H > 0`` on
+a sphere, ``f`` is the force per area the membrane exerts on the fluid.
+"""
+from .tension import (EvansRawicz, ConstantTension, area_strain, tension_from_strain,
+                      evans_rawicz_strain, evans_rawicz_tension)
+from .electrostatics import (debye_length, glass_potential, renormalised_vesicle_potential,
+                             derjaguin_pressure)
+from .tractions import (Traction, bending_traction, tension_traction, gravity_traction,
+                        electrostatic_pressure, membrane_traction)
+
+__all__ = [
+    "EvansRawicz", "ConstantTension", "area_strain", "tension_from_strain",
+    "evans_rawicz_strain", "evans_rawicz_tension",
+    "debye_length", "glass_potential", "renormalised_vesicle_potential", "derjaguin_pressure",
+    "Traction", "bending_traction", "tension_traction", "gravity_traction",
+    "electrostatic_pressure", "membrane_traction",
+]

@@ -1,0 +1,514 @@
+r"""Stokeslet, Blake-image and stresslet kernels on triangulated surfaces (numba).
+
+Everything is in the "unit-g0" normalisation shared by all vesiclekit solvers
+(``notes/common.md``): for a traction ``f`` (force per area the membrane exerts
+on the fluid) the single layer is
+
+.. math::
+
+    u(x_i) = \frac{1}{4\pi} \sum_j f_j \cdot G(x_i, y_j)\, w_j ,\qquad
+    G = \frac{I}{r} + \frac{\mathbf r \mathbf r}{r^3}\;(+\ \text{Blake images}),
+
+the trapezoidal vertex rule with the 1/3-area weights ``w_j`` of
+:func:`vesiclekit.tri.geometry.surface_geometry`.  The kernels are applied
+matrix-free (never stored), parallel over the targets with ``prange``.
+
+Singularities
+-------------
+* Normal tractions ``q n`` (everything the membrane produces): Zinchenko's
+  subtraction.  Because :math:`\int_S n(y)\cdot G(x, y)\, dS(y) = 0` on a closed
+  surface (free space and Blake alike: the kernel is solenoidal in ``y``), the
+  integrand can be replaced by :math:`(q(y) - c)\, n(y)\cdot G`, which is bounded
+  at ``y = x`` for ``c = q(x)``.  For the free part ``c = q(x_i)``; for the image
+  part ``c`` is ``q`` at the node nearest the image point :math:`x_i^*` (where
+  the image integrand peaks), as in the authors' code.
+* Non-normal tractions (a ``vector`` part, e.g. vertical electrostatics, or the
+  unknown traction of a rigid particle): the node's own term is dropped and the
+  triangles around it are integrated with a Duffy (polar) map on the flat
+  triangle with linearly interpolated traction, which removes the ``1/r``
+  singularity exactly (:func:`stokeslet_self_correction`).
+* Near-singular image integrals: when the gap to the wall is smaller than the
+  node spacing, :math:`1/|x - y^*|` varies on the scale of the gap and the
+  vertex rule misses it.  :func:`blake_image_near_correction` replaces the vertex
+  rule on the triangles near the image point by a subdivided 3-point rule on
+  ``m x m`` sub-triangles, ``m ~ 4 L / d`` (``L`` the triangle size, ``d`` the
+  distance to the image point), and adds the difference.
+
+Blake's tensor (wall z = 0, source y at height h = y_3, image y* = (y1, y2, -y3),
+X = x - y*, s = diag(1, 1, -1)) in the unit normalisation is
+
+.. math::
+
+    G^B_{ij} g_j = S(r) g - S(X) g - 2 h x_3\, PD(X) (s g)
+        - \frac{2h}{|X|^3}\big(X (s g)_3 - e_3\, X\cdot (s g)\big),
+
+with :math:`S(X) = I/|X| + XX/|X|^3` and :math:`PD(X) = I/|X|^3 - 3XX/|X|^5`
+(Blake 1971; Pozrikidis 1992 sec. 2.5, rearranged using
+:math:`2h^2 - 2h X_3 = -2 h x_3`).  The tests check that it vanishes on the
+wall, is solenoidal and obeys :math:`G_{ij}(x, y) = G_{ji}(y, x)`.
+
+No function here is compiled until it is called: a scene without a wall never
+compiles the image kernels.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vesiclekit.config import jit, prange
+
+INV_4PI = 1.0 / (4.0 * math.pi)
+
+# 8-point Gauss-Legendre rule on [0, 1] for the angular variable of the Duffy map
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+DUFFY_T = 0.5 * (_GL_X + 1.0)
+DUFFY_W = 0.5 * _GL_W
+
+
+# ----------------------------------------------------------------------------- free space
+@jit(cache=True, parallel=True)
+def stokeslet_normal(points, normals, weights, q):
+    r"""Free-space single layer of a normal traction with Zinchenko's subtraction.
+
+    .. math::
+
+        u_i = \frac{1}{4\pi}\sum_{j \ne i} (q_j - q_i)
+              \Big[\frac{n_j}{r} + \frac{\mathbf r (\mathbf r\cdot n_j)}{r^3}\Big] w_j,
+        \qquad \mathbf r = x_i - y_j .
+
+    The term ``j = i`` vanishes (its bounded integrand is multiplied by
+    ``q_i - q_i``).  Returns an (N, 3) array.
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        xi0 = points[i, 0]
+        xi1 = points[i, 1]
+        xi2 = points[i, 2]
+        qi = q[i]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(n):
+            if j == i:
+                continue
+            r0 = xi0 - points[j, 0]
+            r1 = xi1 - points[j, 1]
+            r2 = xi2 - points[j, 2]
+            r2s = r0 * r0 + r1 * r1 + r2 * r2
+            ir = 1.0 / math.sqrt(r2s)
+            c = (q[j] - qi) * weights[j] * ir
+            rn = (r0 * normals[j, 0] + r1 * normals[j, 1] + r2 * normals[j, 2]) * ir * ir
+            s0 += c * (normals[j, 0] + r0 * rn)
+            s1 += c * (normals[j, 1] + r1 * rn)
+            s2 += c * (normals[j, 2] + r2 * rn)
+        out[i, 0] = s0 * INV_4PI
+        out[i, 1] = s1 * INV_4PI
+        out[i, 2] = s2 * INV_4PI
+    return out
+
+
+@jit(cache=True, parallel=True)
+def stokeslet_vector(points, weights, f):
+    r"""Free-space single layer of a vector traction, own node left out.
+
+    .. math::
+
+        u_i = \frac{1}{4\pi}\sum_{j \ne i}
+              \Big[\frac{f_j}{r} + \frac{\mathbf r (\mathbf r\cdot f_j)}{r^3}\Big] w_j .
+
+    Add :func:`stokeslet_self_correction` for the triangles around node ``i``.
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(n):
+            if j == i:
+                continue
+            r0 = points[i, 0] - points[j, 0]
+            r1 = points[i, 1] - points[j, 1]
+            r2 = points[i, 2] - points[j, 2]
+            ir = 1.0 / math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+            c = weights[j] * ir
+            rf = (r0 * f[j, 0] + r1 * f[j, 1] + r2 * f[j, 2]) * ir * ir
+            s0 += c * (f[j, 0] + r0 * rf)
+            s1 += c * (f[j, 1] + r1 * rf)
+            s2 += c * (f[j, 2] + r2 * rf)
+        out[i, 0] = s0 * INV_4PI
+        out[i, 1] = s1 * INV_4PI
+        out[i, 2] = s2 * INV_4PI
+    return out
+
+
+@jit(cache=True, parallel=True)
+def stokeslet_self_correction(points, faces, vf_ptr, vf_idx, f, duffy_t, duffy_w):
+    r"""Singular correction of the free single layer over the triangles at each node.
+
+    For every triangle ``T = (i, j, k)`` touching node ``i`` the vertex-rule terms
+    ``(A_T/3) f_j . G(x_i, x_j)`` (``j != i``) are replaced by the integral over the
+    flat triangle with the linearly interpolated traction.  The Duffy map
+    ``y = x_i + s (d_j + t (d_k - d_j))`` (``d = x - x_i``) has Jacobian
+    ``2 A_T s`` and ``r = s |d(t)|``, so the integrand
+
+    .. math::
+
+        2A_T \Big[\frac{f(s,t)}{|d|} + \frac{d\,(d\cdot f(s,t))}{|d|^3}\Big]
+
+    is smooth; it is linear in ``s`` (integrated exactly) and Gauss-Legendre in ``t``.
+    Returns the (N, 3) correction, already divided by ``4 pi``.
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    nt = duffy_t.shape[0]
+    for i in prange(n):
+        acc = np.zeros(3)
+        for p in range(vf_ptr[i], vf_ptr[i + 1]):
+            t_ = vf_idx[p]
+            a = faces[t_, 0]
+            b = faces[t_, 1]
+            c = faces[t_, 2]
+            # rotate so that the corners are (i, j, k) in orientation order
+            if a == i:
+                j = b
+                k = c
+            elif b == i:
+                j = c
+                k = a
+            else:
+                j = a
+                k = b
+            dj = points[j] - points[i]
+            dk = points[k] - points[i]
+            cr0 = dj[1] * dk[2] - dj[2] * dk[1]
+            cr1 = dj[2] * dk[0] - dj[0] * dk[2]
+            cr2 = dj[0] * dk[1] - dj[1] * dk[0]
+            area = 0.5 * math.sqrt(cr0 * cr0 + cr1 * cr1 + cr2 * cr2)
+            # exact integral: int_0^1 int_0^1 2A [G(d)(f)] ds dt with f linear in s:
+            # int_0^1 f ds = 0.5 f_i + 0.5 * ((1-t) f_j + t f_k)
+            for m in range(nt):
+                t = duffy_t[m]
+                d0 = dj[0] + t * (dk[0] - dj[0])
+                d1 = dj[1] + t * (dk[1] - dj[1])
+                d2 = dj[2] + t * (dk[2] - dj[2])
+                idd = 1.0 / math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                g0 = 0.5 * f[i, 0] + 0.5 * ((1.0 - t) * f[j, 0] + t * f[k, 0])
+                g1 = 0.5 * f[i, 1] + 0.5 * ((1.0 - t) * f[j, 1] + t * f[k, 1])
+                g2 = 0.5 * f[i, 2] + 0.5 * ((1.0 - t) * f[j, 2] + t * f[k, 2])
+                dg = (d0 * g0 + d1 * g1 + d2 * g2) * idd * idd
+                c_ = 2.0 * area * duffy_w[m] * idd
+                acc[0] += c_ * (g0 + d0 * dg)
+                acc[1] += c_ * (g1 + d1 * dg)
+                acc[2] += c_ * (g2 + d2 * dg)
+            # minus the vertex rule of this triangle (node i itself carries nothing)
+            for v in (j, k):
+                r0 = points[i, 0] - points[v, 0]
+                r1 = points[i, 1] - points[v, 1]
+                r2 = points[i, 2] - points[v, 2]
+                ir = 1.0 / math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+                rf = (r0 * f[v, 0] + r1 * f[v, 1] + r2 * f[v, 2]) * ir * ir
+                w = area / 3.0 * ir
+                acc[0] -= w * (f[v, 0] + r0 * rf)
+                acc[1] -= w * (f[v, 1] + r1 * rf)
+                acc[2] -= w * (f[v, 2] + r2 * rf)
+        out[i, 0] = acc[0] * INV_4PI
+        out[i, 1] = acc[1] * INV_4PI
+        out[i, 2] = acc[2] * INV_4PI
+    return out
+
+
+@jit(cache=True, parallel=True)
+def stresslet_double_layer(points, normals, weights, u):
+    r"""Free-space double layer with the constant-density subtraction.
+
+    .. math::
+
+        D[u]_i = \frac{6}{4\pi}\sum_{j\ne i}
+            \frac{\mathbf r\cdot(u_j - u_i)\;(\mathbf r\cdot n_j)}{r^5}\,\mathbf r\, w_j
+            \;-\; u_i ,\qquad \mathbf r = x_i - y_j ,
+
+    i.e. :math:`\frac{1}{4\pi}\mathrm{PV}\!\int u(y)\cdot T(y - x)\cdot n(y)\, dS`
+    with :math:`T(\hat x) = -6\hat x\hat x\hat x/|\hat x|^5` (Pozrikidis 1992,
+    Eq. 5.3.x), using :math:`\frac{1}{4\pi}\mathrm{PV}\!\int T\cdot n\, dS = -I`
+    on the surface (checked in the tests).  The drop equation is
+    :math:`u = \mathrm{SL}[f] + \frac{1-\lambda}{1+\lambda} D[u]`.
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(n):
+            if j == i:
+                continue
+            r0 = points[i, 0] - points[j, 0]
+            r1 = points[i, 1] - points[j, 1]
+            r2 = points[i, 2] - points[j, 2]
+            r2s = r0 * r0 + r1 * r1 + r2 * r2
+            ir2 = 1.0 / r2s
+            ir5 = ir2 * ir2 / math.sqrt(r2s)
+            ru = (r0 * (u[j, 0] - u[i, 0]) + r1 * (u[j, 1] - u[i, 1])
+                  + r2 * (u[j, 2] - u[i, 2]))
+            rn = r0 * normals[j, 0] + r1 * normals[j, 1] + r2 * normals[j, 2]
+            c = 6.0 * ru * rn * ir5 * weights[j]
+            s0 += c * r0
+            s1 += c * r1
+            s2 += c * r2
+        out[i, 0] = s0 * INV_4PI - u[i, 0]
+        out[i, 1] = s1 * INV_4PI - u[i, 1]
+        out[i, 2] = s2 * INV_4PI - u[i, 2]
+    return out
+
+
+# ----------------------------------------------------------------------------- Blake images
+@jit(cache=True)
+def _blake_image_apply(x0, x1, x2, y0, y1, y2, g0, g1, g2, out):
+    r"""Add the image part of Blake's tensor, :math:`(G^B - S(r))\cdot g`, to ``out``.
+
+    Source ``y`` (height ``h = y2``), target ``x``, ``X = x - y*``.
+    """
+    h = y2
+    X0 = x0 - y0
+    X1 = x1 - y1
+    X2 = x2 + y2
+    R2 = X0 * X0 + X1 * X1 + X2 * X2
+    iR = 1.0 / math.sqrt(R2)
+    iR2 = iR * iR
+    iR3 = iR * iR2
+    # -S(X) g
+    Xg = X0 * g0 + X1 * g1 + X2 * g2
+    a = Xg * iR3
+    u0 = -(g0 * iR + X0 * a)
+    u1 = -(g1 * iR + X1 * a)
+    u2 = -(g2 * iR + X2 * a)
+    # s g = (g0, g1, -g2)
+    sg2 = -g2
+    Xsg = X0 * g0 + X1 * g1 + X2 * sg2
+    # -2 h x3 PD(X) (s g),   PD = I/R^3 - 3 X X / R^5
+    c = -2.0 * h * x2
+    b = 3.0 * Xsg * iR2
+    u0 += c * iR3 * (g0 - X0 * b)
+    u1 += c * iR3 * (g1 - X1 * b)
+    u2 += c * iR3 * (sg2 - X2 * b)
+    # -2 h (X (sg)_3 - e3 X.(sg)) / R^3
+    d = -2.0 * h * iR3
+    u0 += d * X0 * sg2
+    u1 += d * X1 * sg2
+    u2 += d * (X2 * sg2 - Xsg)
+    out[0] += u0
+    out[1] += u1
+    out[2] += u2
+
+
+@jit(cache=True)
+def blake_tensor(x, y):
+    """Full Blake tensor ``G^B(x, y)`` (3 x 3, unit normalisation) for tests and teaching.
+
+    ``u_i = G[i, j] g_j`` is the velocity at ``x`` of a point force ``g`` at ``y``.
+    """
+    G = np.zeros((3, 3))
+    r0 = x[0] - y[0]
+    r1 = x[1] - y[1]
+    r2 = x[2] - y[2]
+    r = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    rv = (r0, r1, r2)
+    tmp = np.zeros(3)
+    for j in range(3):
+        g = np.zeros(3)
+        g[j] = 1.0
+        tmp[:] = 0.0
+        _blake_image_apply(x[0], x[1], x[2], y[0], y[1], y[2], g[0], g[1], g[2], tmp)
+        for i in range(3):
+            G[i, j] = tmp[i] + (1.0 if i == j else 0.0) / r + rv[i] * rv[j] / r ** 3
+    return G
+
+
+@jit(cache=True, parallel=True)
+def nearest_to_image(points):
+    """Index of the node nearest to each node's mirror image ``(x, y, -z)``."""
+    n = points.shape[0]
+    out = np.zeros(n, dtype=np.int64)
+    for i in prange(n):
+        best = 1e300
+        kbest = 0
+        for j in range(n):
+            d0 = points[j, 0] - points[i, 0]
+            d1 = points[j, 1] - points[i, 1]
+            d2 = points[j, 2] + points[i, 2]
+            dd = d0 * d0 + d1 * d1 + d2 * d2
+            if dd < best:
+                best = dd
+                kbest = j
+        out[i] = kbest
+    return out
+
+
+@jit(cache=True, parallel=True)
+def blake_image_normal(points, normals, weights, q, q_ref):
+    r"""Image part of the Blake single layer of a normal traction, subtracted.
+
+    .. math::
+
+        u_i = \frac{1}{4\pi}\sum_j (q_j - c_i)\, (G^B - S)(x_i, y_j)\cdot n_j\, w_j ,
+
+    with ``c_i = q_ref[i]`` (``q`` at the node nearest the image point of ``x_i``);
+    exact in the continuum because the image part alone also integrates ``n`` to zero.
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        acc = np.zeros(3)
+        ci = q_ref[i]
+        for j in range(n):
+            c = (q[j] - ci) * weights[j]
+            if c == 0.0:
+                continue
+            _blake_image_apply(points[i, 0], points[i, 1], points[i, 2],
+                               points[j, 0], points[j, 1], points[j, 2],
+                               c * normals[j, 0], c * normals[j, 1], c * normals[j, 2], acc)
+        out[i, 0] = acc[0] * INV_4PI
+        out[i, 1] = acc[1] * INV_4PI
+        out[i, 2] = acc[2] * INV_4PI
+    return out
+
+
+@jit(cache=True, parallel=True)
+def blake_image_vector(points, weights, f):
+    r"""Image part of the Blake single layer of a vector traction (no subtraction).
+
+    .. math:: u_i = \frac{1}{4\pi}\sum_j (G^B - S)(x_i, y_j)\cdot f_j\, w_j .
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        acc = np.zeros(3)
+        for j in range(n):
+            w = weights[j]
+            _blake_image_apply(points[i, 0], points[i, 1], points[i, 2],
+                               points[j, 0], points[j, 1], points[j, 2],
+                               w * f[j, 0], w * f[j, 1], w * f[j, 2], acc)
+        out[i, 0] = acc[0] * INV_4PI
+        out[i, 1] = acc[1] * INV_4PI
+        out[i, 2] = acc[2] * INV_4PI
+    return out
+
+
+@jit(cache=True, parallel=True)
+def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fvec,
+                                reach, alpha, m_max):
+    r"""Upsampled image quadrature on the triangles near each node's image point.
+
+    For target ``i`` and triangle ``T`` with ``|x_i^* - c_T| < reach L_T``
+    (``c_T`` the centroid, ``L_T`` the longest side), the density
+
+    .. math:: g(y) = (q(y) - c_i)\, n(y) + f_{vec}(y)
+
+    (linear on the flat triangle) is integrated against the image kernel with a
+    3-point rule on ``m^2`` sub-triangles, ``m = ceil(alpha L_T / d)``,
+    ``d = x_{i,3} + \min_T y_3`` (a lower bound of the distance to the image
+    point), ``m <= m_max``; the triangle's vertex-rule share
+    ``(A_T/3) sum_v g_v . G(x_i, y_v)`` is subtracted.  Returns the (N, 3)
+    correction, already divided by ``4 pi``; zero rows for targets far from the wall.
+    """
+    n = points.shape[0]
+    nf = faces.shape[0]
+    out = np.zeros((n, 3))
+    lmax = 0.0
+    hmin = 1e300
+    for t in range(nf):
+        if face_size[t] > lmax:
+            lmax = face_size[t]
+    for k in range(n):
+        if points[k, 2] < hmin:
+            hmin = points[k, 2]
+    for i in prange(n):
+        xi0 = points[i, 0]
+        xi1 = points[i, 1]
+        xi2 = points[i, 2]
+        if xi2 + hmin > reach * lmax:
+            continue
+        acc = np.zeros(3)
+        ci = q_ref[i]
+        for t in range(nf):
+            a = faces[t, 0]
+            b = faces[t, 1]
+            c = faces[t, 2]
+            L = face_size[t]
+            cx = (points[a, 0] + points[b, 0] + points[c, 0]) / 3.0 - xi0
+            cy = (points[a, 1] + points[b, 1] + points[c, 1]) / 3.0 - xi1
+            cz = (points[a, 2] + points[b, 2] + points[c, 2]) / 3.0 + xi2
+            if cx * cx + cy * cy + cz * cz > (reach * L) ** 2:
+                continue
+            dmin = xi2 + min(points[a, 2], min(points[b, 2], points[c, 2]))
+            m = int(math.ceil(alpha * L / max(dmin, 1e-12)))
+            if m < 2:
+                m = 2
+            if m > m_max:
+                m = m_max
+            e1 = points[b] - points[a]
+            e2 = points[c] - points[a]
+            cr0 = e1[1] * e2[2] - e1[2] * e2[1]
+            cr1 = e1[2] * e2[0] - e1[0] * e2[2]
+            cr2 = e1[0] * e2[1] - e1[1] * e2[0]
+            area = 0.5 * math.sqrt(cr0 * cr0 + cr1 * cr1 + cr2 * cr2)
+            ga = (q[a] - ci) * normals[a] + fvec[a]
+            gb = (q[b] - ci) * normals[b] + fvec[b]
+            gc = (q[c] - ci) * normals[c] + fvec[c]
+            # vertex rule share, subtracted
+            wv = -area / 3.0
+            _blake_image_apply(xi0, xi1, xi2, points[a, 0], points[a, 1], points[a, 2],
+                               wv * ga[0], wv * ga[1], wv * ga[2], acc)
+            _blake_image_apply(xi0, xi1, xi2, points[b, 0], points[b, 1], points[b, 2],
+                               wv * gb[0], wv * gb[1], wv * gb[2], acc)
+            _blake_image_apply(xi0, xi1, xi2, points[c, 0], points[c, 1], points[c, 2],
+                               wv * gc[0], wv * gc[1], wv * gc[2], acc)
+            # m x m sub-triangles in barycentric (u, v) of (b, c); 3-point rule in each
+            ws = area / (m * m) / 3.0
+            hstep = 1.0 / m
+            for iu in range(m):
+                for iv in range(m - iu):
+                    for up in range(2):
+                        if up == 1 and iv == m - iu - 1:
+                            continue
+                        for qp in range(3):
+                            # sub-triangle corners in (u, v) units of 1/m
+                            if up == 0:
+                                # (iu, iv), (iu+1, iv), (iu, iv+1)
+                                if qp == 0:
+                                    bu = iu + 2.0 / 3.0
+                                    bv = iv + 1.0 / 6.0
+                                elif qp == 1:
+                                    bu = iu + 1.0 / 6.0
+                                    bv = iv + 2.0 / 3.0
+                                else:
+                                    bu = iu + 1.0 / 6.0
+                                    bv = iv + 1.0 / 6.0
+                            else:
+                                # (iu+1, iv+1), (iu, iv+1), (iu+1, iv)
+                                if qp == 0:
+                                    bu = iu + 1.0 - 2.0 / 3.0
+                                    bv = iv + 1.0 - 1.0 / 6.0
+                                elif qp == 1:
+                                    bu = iu + 1.0 - 1.0 / 6.0
+                                    bv = iv + 1.0 - 2.0 / 3.0
+                                else:
+                                    bu = iu + 1.0 - 1.0 / 6.0
+                                    bv = iv + 1.0 - 1.0 / 6.0
+                            u_ = bu * hstep
+                            v_ = bv * hstep
+                            w_ = 1.0 - u_ - v_
+                            y0 = w_ * points[a, 0] + u_ * points[b, 0] + v_ * points[c, 0]
+                            y1 = w_ * points[a, 1] + u_ * points[b, 1] + v_ * points[c, 1]
+                            y2 = w_ * points[a, 2] + u_ * points[b, 2] + v_ * points[c, 2]
+                            g0 = ws * (w_ * ga[0] + u_ * gb[0] + v_ * gc[0])
+                            g1 = ws * (w_ * ga[1] + u_ * gb[1] + v_ * gc[1])
+                            g2 = ws * (w_ * ga[2] + u_ * gb[2] + v_ * gc[2])
+                            _blake_image_apply(xi0, xi1, xi2, y0, y1, y2, g0, g1, g2, acc)
+        out[i, 0] = acc[0] * INV_4PI
+        out[i, 1] = acc[1] * INV_4PI
+        out[i, 2] = acc[2] * INV_4PI
+    return out
