@@ -77,3 +77,54 @@ def derjaguin_pressure(gap, psi_ie: float, kappa_ie: float):
     x = 0.5 * kappa_ie * np.abs(np.asarray(gap, dtype=float))
     e = np.exp(-x)
     return 2.0 * psi_ie * e / (1.0 + e * e)
+
+
+def sphere_electrostatic_force(gap: float, psi_ie: float, kappa_ie: float,
+                               mode: str = "normal") -> float:
+    r"""Net vertical electrostatic force on an undeformed unit sphere at this gap.
+
+    With the sphere's centre at height :math:`1 + g` and :math:`u = \cos\theta`,
+
+    .. math::
+
+        F = 2\pi\psi_{ie}\int_{-1}^{1}\frac{w(u)}{\cosh(\kappa_{ie}(1 + g + u)/2)}\,du,
+
+    with :math:`w = u^2` for the normal projection (``mode="normal"``) and
+    :math:`w = 1` for the vertical pressure (``mode="vertical"``).  A teaching
+    estimate and a check for the solvers: a stiff vesicle rests where
+    :math:`F = \tfrac{4}{3}\pi g_0`.
+    """
+    from scipy.integrate import quad
+    check_number("gap", gap, gt=0)
+    w = (lambda u: u * u) if mode == "normal" else (lambda u: 1.0)
+    # the integrand lives within a few Debye lengths of the bottom (u = -1)
+    width = min(2.0, 40.0 / kappa_ie)
+    f = lambda u: w(u) * float(derjaguin_pressure(1.0 + gap + u, 1.0, kappa_ie))
+    main, _ = quad(f, -1.0, -1.0 + width, epsabs=0, epsrel=1e-12, limit=200)
+    rest = 0.0
+    if width < 2.0:
+        rest, _ = quad(f, -1.0 + width, 1.0, epsabs=0, epsrel=1e-10, limit=200)
+    return 2.0 * math.pi * psi_ie * (main + rest)
+
+
+def rigid_sphere_equilibrium_gap(g0: float, psi_ie: float, kappa_ie: float,
+                                 mode: str = "normal") -> float:
+    r"""Gap at which the electrostatic push on an undeformed sphere balances its weight.
+
+    Solves :func:`sphere_electrostatic_force` :math:`(g) = \tfrac43\pi g_0`.  For a
+    strongly screened pressure this is close to
+    :math:`g \approx (2/\kappa_{ie})\ln(6\psi_{ie}/(g_0\kappa_{ie}))`.
+    """
+    from scipy.optimize import brentq
+    check_number("g0", g0, gt=0)
+    weight = 4.0 * math.pi * g0 / 3.0
+    lo, hi = 1e-12, 1.0
+    while sphere_electrostatic_force(hi, psi_ie, kappa_ie, mode) > weight:
+        hi *= 2.0
+        if hi > 1e6:
+            raise ValueError("the electrostatic force never balances the weight")
+    if sphere_electrostatic_force(lo, psi_ie, kappa_ie, mode) < weight:
+        raise ValueError(f"g0 = {g0:.6g} is too heavy: the electrostatics cannot hold the "
+                         "sphere off the wall")
+    return brentq(lambda g: sphere_electrostatic_force(g, psi_ie, kappa_ie, mode) - weight,
+                  lo, hi, xtol=1e-14, rtol=1e-12)
