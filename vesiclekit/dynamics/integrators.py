@@ -53,7 +53,7 @@ from vesiclekit.errors import check_choice, check_number
 from vesiclekit.dynamics.events import ContactError, StepFailure, check_state_finite
 
 #: Names accepted by :func:`make_integrator` (plus ``"auto"``).
-INTEGRATORS = ("rk2", "rk21", "rk32", "rk54", "ros2")
+INTEGRATORS = ("rk2", "rk21", "rk32", "rk54", "ros2", "ros34")
 
 #: Up to this many unknowns ``"auto"`` chooses the stiff ``ros2``.
 AUTO_STIFF_MAX_UNKNOWNS = 1500
@@ -364,10 +364,11 @@ class Rosenbrock2(Integrator):
             J[:, j] = (self._f(rhs, t, yj) - f0) / delta
         return J
 
-    def attempt(self, rhs, t, y, dt, f0=None) -> Trial:
-        f0 = self._f(rhs, t, y) if f0 is None else f0
+    def _prepare(self, rhs, t, y, dt, f0):
+        """Refresh the Jacobian if asked to, and factor W = I - gamma dt J for this dt."""
         if self._refresh or self.J is None or self.J.shape[0] != y.size:
             self.J = self._jacobian(rhs, t, y, f0)
+            check_state_finite(self.J, "Jacobian")
             self.J_age = 0
             self.lu = None
             self._refresh = False
@@ -376,6 +377,10 @@ class Rosenbrock2(Integrator):
             self.lu = scipy.linalg.lu_factor(W, check_finite=False)
             self.lu_dt = dt
             self.nlu += 1
+
+    def attempt(self, rhs, t, y, dt, f0=None) -> Trial:
+        f0 = self._f(rhs, t, y) if f0 is None else f0
+        self._prepare(rhs, t, y, dt, f0)
         k1 = scipy.linalg.lu_solve(self.lu, f0, check_finite=False)
         check_state_finite(k1, "stage")
         y_mid = y + dt * k1
@@ -387,8 +392,78 @@ class Rosenbrock2(Integrator):
         return Trial(y1, err, None)
 
 
+class Rosenbrock34(Rosenbrock2):
+    r"""ROS34PW2, the four-stage Rosenbrock-W method of Rang & Angermann (BIT 45, 2005):
+    order 3 with an embedded order-2 solution, L-stable and stiffly accurate,
+    designed for stiff parabolic problems with an approximate Jacobian.
+
+    In Hairer & Wanner's form, with :math:`W = I - \gamma\Delta t\,J`:
+
+    .. math:: W\,\mathbf k_i = \Delta t\,\mathbf F\Big(t + c_i\Delta t,\;
+              \mathbf y_n + \sum_{j<i}\alpha_{ij}\mathbf k_j\Big)
+              + \Delta t\,J\sum_{j<i}\gamma_{ij}\mathbf k_j,\qquad
+              \mathbf y_{n+1} = \mathbf y_n + \sum_i b_i\mathbf k_i,
+
+    error :math:`\sum_i (b_i - \hat b_i)\mathbf k_i`.  Its error estimate is
+    of order 2 (ROS2's is of order 1), so at a tolerance ``tol`` it takes steps
+    ``~ tol^(1/3)`` instead of ``~ tol^(1/2)``: many fewer steps for 4 rhs
+    each.  The rhs is taken as autonomous (``dF/dt`` is neglected, true for
+    every vesiclekit model) unless ``autonomous=False``, when ``dF/dt`` is
+    estimated by a forward difference (one more rhs per step).
+    """
+
+    name, order, error_order = "ros34", 3, 2
+    gamma = 4.3586652150845900e-1
+    alpha = np.array([[0, 0, 0, 0],
+                      [8.7173304301691801e-1, 0, 0, 0],
+                      [8.4457060015369423e-1, -1.1299064236484185e-1, 0, 0],
+                      [0, 0, 1, 0]])
+    gammas = np.array([[0, 0, 0, 0],
+                       [-8.7173304301691801e-1, 0, 0, 0],
+                       [-9.0338057013044082e-1, 5.4180672388095326e-2, 0, 0],
+                       [2.4212380706095346e-1, -1.2232505839045147, 5.4526025533510214e-1, 0]])
+    b = np.array([2.4212380706095346e-1, -1.2232505839045147, 1.5452602553351020,
+                  4.3586652150845900e-1])
+    b_hat = np.array([3.7810903145819369e-1, -9.6042292212423178e-2, 0.5,
+                      2.1793326075422950e-1])
+
+    def __init__(self, jac=None, jac_max_age: int = 40, autonomous: bool = True, **kw):
+        super().__init__(jac=jac, jac_max_age=jac_max_age, **kw)
+        self.autonomous = autonomous
+        self.c = self.alpha.sum(axis=1)
+        self.gamma_sum = self.gammas.sum(axis=1) + self.gamma
+
+    def attempt(self, rhs, t, y, dt, f0=None) -> Trial:
+        f0 = self._f(rhs, t, y) if f0 is None else f0
+        self._prepare(rhs, t, y, dt, f0)
+        ft = None
+        if not self.autonomous:
+            eps = math.sqrt(np.finfo(float).eps) * max(1.0, abs(t))
+            ft = (self._f(rhs, t + eps, y) - f0) / eps
+        s = len(self.b)
+        k = np.zeros((s, y.size))
+        for i in range(s):
+            if i == 0:
+                fi = f0
+            else:
+                yi = y + self.alpha[i, :i] @ k[:i]
+                check_state_finite(yi, "stage")
+                fi = self._f(rhs, t + self.c[i] * dt, yi)
+            r = dt * fi
+            if i > 0:
+                r = r + dt * (self.J @ (self.gammas[i, :i] @ k[:i]))
+            if ft is not None:
+                r = r + self.gamma_sum[i] * dt * dt * ft
+            k[i] = scipy.linalg.lu_solve(self.lu, r, check_finite=False)
+            check_state_finite(k[i], "stage")
+        y1 = y + self.b @ k
+        check_state_finite(y1)
+        err = error_norm((self.b - self.b_hat) @ k, y, y1, self.rtol, self.atol)
+        return Trial(y1, err, None)
+
+
 _CLASSES = {"rk2": RK2, "rk21": HeunEuler, "rk32": BogackiShampine,
-            "rk54": DormandPrince, "ros2": Rosenbrock2}
+            "rk54": DormandPrince, "ros2": Rosenbrock2, "ros34": Rosenbrock34}
 
 
 def make_integrator(name: str, *, rtol: float = 1e-6, atol: float = 1e-8,

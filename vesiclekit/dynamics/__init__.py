@@ -1,0 +1,21 @@
+"""One time-stepping layer for both solvers (axisymmetric and 3D).
+
+- :mod:`~vesiclekit.dynamics.integrators`: RK2 (the paper's), adaptive
+  embedded Runge-Kutta pairs, the stiff Rosenbrock-W ``ros2``, and the
+  :class:`Stepper` that drives them robustly;
+- :mod:`~vesiclekit.dynamics.events`: contact, equilibrium, failure;
+- :mod:`~vesiclekit.dynamics.simulate`: the run loop (:func:`run_scene`,
+  :func:`simulate`), checkpoints and resume;
+- :mod:`~vesiclekit.dynamics.trajectory`: what a run saves;
+- :mod:`~vesiclekit.dynamics.models`: solver name -> model.
+"""
+from vesiclekit.dynamics.events import ContactError, EquilibriumDetector, StepFailure
+from vesiclekit.dynamics.integrators import (INTEGRATORS, Stepper, choose_integrator,
+                                             integrate, make_integrator)
+from vesiclekit.dynamics.models import make_model
+from vesiclekit.dynamics.simulate import run_scene, simulate
+from vesiclekit.dynamics.trajectory import Trajectory
+
+__all__ = ["ContactError", "EquilibriumDetector", "StepFailure", "INTEGRATORS", "Stepper",
+           "choose_integrator", "integrate", "make_integrator", "make_model", "run_scene",
+           "simulate", "Trajectory"]
