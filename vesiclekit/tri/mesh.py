@@ -24,7 +24,7 @@ import scipy.sparse as sp
 from vesiclekit.errors import ParameterError, check_finite_array, check_int, check_number
 
 __all__ = ["TriMesh", "icosphere", "ellipsoid", "spheroid", "surface_of_revolution",
-           "peanut", "sphere_angles"]
+           "peanut", "peanut_meridian", "spheroid_axes", "sphere_angles"]
 
 
 def _csr_from_pairs(rows: np.ndarray, cols: np.ndarray, n: int):
