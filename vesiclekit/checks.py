@@ -1,0 +1,101 @@
+"""Checks for the exercises: each compares a student's answer with the library.
+
+A check prints one line (correct, or a hint) and returns True or False, so it
+can sit at the end of a notebook cell.  The reference values come from the
+library itself, never from a stored answer.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .units import PhysicalParameters
+from .physics.electrostatics import debye_length
+from .physics.tension import evans_rawicz_tension
+
+
+def _report(ok: bool, good: str, hint: str) -> bool:
+    print(("correct: " + good) if ok else ("not yet: " + hint))
+    return bool(ok)
+
+
+def _close(a, b, rel):
+    try:
+        return abs(float(a) - float(b)) <= rel * abs(float(b))
+    except (TypeError, ValueError):
+        return False
+
+
+def check_g0(radius_um: float, value: float) -> bool:
+    """Exercise 1.1: g0 for a vesicle of this radius with the paper's defaults."""
+    ref = PhysicalParameters.from_user(radius_um=radius_um).g0
+    ratio = float(value) / ref if ref else float("nan")
+    hint = "g0 = drho g R0^4 / kappa_b with kappa_b = 40 kT and R0 in metres"
+    if _close(ratio, 1e-24, 0.05) or _close(ratio, 1e24, 0.05):
+        hint += " (your value is off by 1e24: R0 in um?)"
+    return _report(_close(value, ref, 1e-3), f"g0 = {ref:.4g}", hint)
+
+
+def check_debye_function(func) -> bool:
+    """Exercise 1.2: a function salt_mM -> Debye length in nm (1:1 salt, 25 C)."""
+    c = np.array([0.002e-3 * 1e3, 0.1, 3.0, 100.0])  # mM
+    try:
+        got = np.array([float(func(x)) for x in c])
+    except Exception as exc:  # a student's function may fail in any way
+        return _report(False, "", f"your function raised {type(exc).__name__}: {exc}")
+    ref = np.array([debye_length(x * 1e-3) * 1e9 for x in c])
+    ok = np.allclose(got, ref, rtol=5e-3)
+    return _report(ok, "the Debye length falls as 1/sqrt(C): 5.55 nm at 3 mM",
+                   "kappa^2 = 2 e^2 N_A C / (eps0 eps_r kT) with C in mol/m^3 (1 mM = 1 mol/m^3)")
+
+
+def check_unit_bond_radius(value_um: float) -> bool:
+    """Exercise 1.3: the radius (um) at which g0 = 1: gravity and bending balance."""
+    p = PhysicalParameters()
+    ref = (p.kappa_b / (p.delta_rho * p.gravity)) ** 0.25 * 1e6
+    return _report(_close(value_um, ref, 2e-3), f"R0 = {ref:.4g} um: smaller vesicles stay round",
+                   "solve drho g R0^4 = kappa_b for R0")
+
+
+def check_tension_inverse(func) -> bool:
+    """Exercise 1.4: a function strain -> Sigma inverting Evans-Rawicz (c = 0.1, A = 4 pi)."""
+    strains = np.array([-1e-3, 1e-5, 1e-3, 5e-3, 1e-2, 2e-2])
+    try:
+        got = np.array([float(func(a)) for a in strains])
+    except Exception as exc:
+        return _report(False, "", f"your function raised {type(exc).__name__}: {exc}")
+    ref = evans_rawicz_tension(strains)
+    ok = np.allclose(got, ref, rtol=1e-6, atol=1e-12)
+    return _report(ok, "your inverse matches to 1e-6 over negative, entropic and stretching strains",
+                   "alpha(Sigma) is increasing: bisect in ln(1 + c Sigma A), not in Sigma")
+
+
+def check_rigid_gap(func) -> bool:
+    """Exercise 1.5: a function (g0, psi_ie, kappa_ie) -> equilibrium gap of an undeformed
+    sphere for a strongly screened pressure."""
+    from .physics.electrostatics import rigid_sphere_equilibrium_gap
+    cases = [(20.85, 23209.5, 46.73), (20.85, 9.03e5, 1818.0), (300.0, 1e5, 100.0)]
+    errs = []
+    for g0, psi, kap in cases:
+        try:
+            got = float(func(g0, psi, kap))
+        except Exception as exc:
+            return _report(False, "", f"your function raised {type(exc).__name__}: {exc}")
+        ref = rigid_sphere_equilibrium_gap(g0, psi, kap, mode="vertical")
+        errs.append(abs(got - ref) / ref)
+    ok = max(errs) < 0.02
+    return _report(ok, f"within {max(errs):.1%} of the exact force balance",
+                   "the push on a sphere is ~ 2 pi psi (2/kappa) * 2 exp(-kappa g / 2); "
+                   "balance it with the weight 4 pi g0 / 3")
+
+
+def check_settling_speed(height: float, value: float) -> bool:
+    """Exercise 2.1: the settling speed of a spherical lambda = 1 drop at this height (Bart)."""
+    from .exact import bart_settling_velocity
+    ref = bart_settling_velocity(height, 1.0)
+    return _report(_close(value, ref, 5e-3), f"U* = {ref:.5f} (8/15 far away)",
+                   "read it off a run of the stiff-drop scene, or use vesiclekit.exact")
+
+
+__all__ = [n for n in dir() if n.startswith("check_")]

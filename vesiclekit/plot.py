@@ -1,0 +1,97 @@
+"""Figures the lessons and the reports draw; each takes an optional matplotlib ``ax``.
+
+Everything here only draws: the numbers come from the library.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .physics.tension import evans_rawicz_strain
+from .physics.electrostatics import derjaguin_pressure
+from .units import PhysicalParameters
+
+
+def _ax(ax):
+    if ax is None:
+        import matplotlib.pyplot as plt
+        _, ax = plt.subplots(figsize=(5, 3.5))
+    return ax
+
+
+def plot_tension_law(ax=None, kappa_kT=40.0, c=0.1, K_ext=1.2e8, area=4 * math.pi):
+    """Area strain against reduced tension (Evans-Rawicz, paper Eq. 6), log tension axis.
+
+    The straight part is the entropic regime (strain ~ ln Sigma / (8 pi kbar));
+    the upturn at Sigma ~ K_ext/(8 pi kbar) is direct stretching.
+    """
+    ax = _ax(ax)
+    sigma = np.logspace(-2, 9, 400)
+    ax.semilogx(sigma, evans_rawicz_strain(sigma, area, kappa_kT, c, K_ext), label="Evans-Rawicz")
+    ax.semilogx(sigma, np.log1p(c * sigma * area) / (8 * math.pi * kappa_kT), "--",
+                label="undulations only")
+    ax.set_xlabel(r"reduced tension $\Sigma = \sigma R_0^2/\kappa_b$")
+    ax.set_ylabel(r"area strain $\alpha$")
+    ax.set_ylim(0, 0.05)
+    ax.legend(frameon=False)
+    return ax
+
+
+def plot_derjaguin(ax=None, params: PhysicalParameters | None = None, gap_max=0.5):
+    """Electrostatic pressure psi_ie / cosh(kappa_ie h / 2) against the gap, with the
+    hydrostatic pressure scale g0 for comparison."""
+    ax = _ax(ax)
+    p = params or PhysicalParameters()
+    h = np.linspace(0, gap_max, 400)
+    ax.semilogy(h, derjaguin_pressure(h, p.psi_ie, p.kappa_ie),
+                label=f"Derjaguin, Debye {p.debye_length * 1e9:.3g} nm")
+    ax.axhline(p.g0, color="k", lw=0.8, ls=":", label=r"$g_0$ (weight scale)")
+    ax.set_xlabel(r"gap $h/R_0$")
+    ax.set_ylabel(r"pressure / $(\kappa_b/R_0^3)$")
+    ax.set_ylim(max(1e-3, p.g0 * 1e-3), None)
+    ax.legend(frameon=False)
+    return ax
+
+
+def plot_groups_vs_radius(ax=None, debye_nm=214.0, radius_um=(1, 50)):
+    """How g0, kappa_ie, psi_ie and K_ext scale with the vesicle radius."""
+    ax = _ax(ax)
+    r = np.logspace(math.log10(radius_um[0]), math.log10(radius_um[1]), 60)
+    ps = [PhysicalParameters.from_user(radius_um=x, debye_nm=debye_nm) for x in r]
+    for name in ("g0", "kappa_ie", "psi_ie", "K_ext"):
+        ax.loglog(r, [getattr(p, name) for p in ps], label=name)
+    ax.set_xlabel(r"$R_0$ (um)")
+    ax.legend(frameon=False)
+    return ax
+
+
+def plot_shape(ax, shape, label=None, **kw):
+    """Draw an axisymmetric meridian (N, 2) columns (x, sigma) as a full cross-section
+    with the wall at height 0, height upward."""
+    ax = _ax(ax)
+    shape = np.asarray(shape)
+    x, s = shape[:, 0], shape[:, 1]
+    line, = ax.plot(s, x, label=label, **kw)
+    ax.plot(-s, x, color=line.get_color(), **{k: v for k, v in kw.items() if k != "label"})
+    ax.axhline(0, color="k", lw=1.5)
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$r/R_0$")
+    ax.set_ylabel(r"$z/R_0$")
+    return ax
+
+
+def plot_settling(ax, trajectory, reference=None, label=None):
+    """Settling velocity against centroid height from a run's trajectory, optionally
+    with a reference curve ``reference(h)`` (for instance Bart's drop)."""
+    ax = _ax(ax)
+    h = np.asarray(trajectory.centroid_height)
+    u = -np.asarray(trajectory.velocity)
+    ax.plot(h, u, label=label or "simulation")
+    if reference is not None:
+        hh = np.linspace(max(h.min(), 1.02), h.max(), 200)
+        ax.plot(hh, [reference(x) for x in hh], "k--", lw=1, label="reference")
+    ax.set_xlabel(r"centroid height $h/R_0$")
+    ax.set_ylabel(r"settling speed $U\,t_0/R_0$")
+    ax.legend(frameon=False)
+    return ax
