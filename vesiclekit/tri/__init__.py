@@ -1,2 +1,4 @@
 """The 3D model: triangle meshes, discrete geometry (and, from TRI-STOKES, the solver)."""
-from vesiclekit.tri.mesh import TriMesh, icosphere, ellipsoid, spheroid, surface_of_revolution, peanut
+from vesiclekit.tri.mesh import (TriMesh, icosphere, ellipsoid, spheroid, surface_of_revolution,
+                                 peanut)
+from vesiclekit.tri.geometry import SurfaceGeometry, surface_geometry, bending_traction
