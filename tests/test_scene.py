@@ -108,3 +108,15 @@ def test_unknown_preset_and_malformed_toml(tmp_path):
     bad.write_text("[vesicle\nradius_um = ")
     with pytest.raises(ValueError, match="not valid TOML"):
         Scene.from_toml(bad)
+
+
+def test_to_dict_round_trips_every_preset():
+    import json
+    for name in preset_names():
+        s = Scene.preset(name)
+        d = json.loads(json.dumps(s.to_dict()))  # JSON-able, as runs store it
+        back = Scene.from_dict(d)
+        assert back.terms() == s.terms()
+        assert back.start_height == s.start_height and back.numerics == s.numerics
+        assert (back.reduced_volume, back.tilt_deg, back.shape) == (s.reduced_volume,
+                                                                    s.tilt_deg, s.shape)

@@ -209,6 +209,32 @@ class Scene:
             changes["numerics"] = replace(self.numerics, **changes["numerics"])
         return replace(self, **changes)
 
+    def to_dict(self) -> dict:
+        """The scene in the dimensionless TOML layout: ``Scene.from_dict(s.to_dict())``
+        gives the same problem (the SI inputs, if any, are kept under ``physical`` for
+        the record; they are not read back)."""
+        ves = {"g0": self.g0, "kappa_kT": self.kappa_kT,
+               "reduced_volume": self.reduced_volume, "shape": self.shape,
+               "tilt_deg": self.tilt_deg}
+        if isinstance(self.tension, EvansRawicz):
+            ten = {"model": "evans-rawicz", "c": self.tension.c, "K_ext": self.tension.K_ext}
+        else:
+            ten = {"model": "constant", "Sigma": self.tension.Sigma}
+        out = {"name": self.name, "description": self.description, "vesicle": ves,
+               "fluid": {"viscosity_ratio": self.viscosity_ratio},
+               "wall": {"present": self.wall}, "tension": ten,
+               "start": {"height": self.start_height},
+               "numerics": {f.name: getattr(self.numerics, f.name)
+                            for f in fields(Numerics)
+                            if getattr(self.numerics, f.name) is not None}}
+        if self.electrostatics is not None:
+            out["electrostatics"] = {"kappa_ie": self.electrostatics.kappa_ie,
+                                     "psi_ie": self.electrostatics.psi_ie,
+                                     "mode": self.electrostatics.mode}
+        if self.physical is not None:
+            out["physical"] = self.physical.as_dict()
+        return out
+
     def summary(self) -> str:
         """One line: what is in the scene."""
         bits = [f"g0={self.g0:.4g}", f"h={self.start_height:g}"]
@@ -235,6 +261,7 @@ class Scene:
     def from_dict(cls, data: dict, name: str | None = None) -> "Scene":
         """Build a scene from the TOML layout described in the module docstring."""
         data = dict(data)
+        data.pop("physical", None)  # written by to_dict for the record only
         known = {"name", "description", "vesicle", "fluid", "wall", "electrostatics",
                  "tension", "start", "numerics"}
         unknown = set(data) - known
