@@ -67,7 +67,7 @@ def test_w_methods_keep_their_order_with_a_wrong_jacobian(name, order, ns):
     difference Jacobian may be reused over many steps."""
     cls = Rosenbrock2 if name == "ros2" else Rosenbrock34
     kw = {} if name == "ros2" else {"autonomous": False}
-    integ = cls(jac=lambda t, y: -2.0 * np.eye(2), **kw)
+    integ = cls(jac=lambda t, y: -2.0 * np.eye(2), broyden=False, **kw)
     errs = [np.linalg.norm(fixed_steps(integ, forced, 0.0, [1.0, 0.0], 3.0, n)
                            - forced_exact(3.0)) for n in ns]
     slope = np.polyfit(np.log(3.0 / np.array(ns)), np.log(errs), 1)[0]
@@ -202,7 +202,7 @@ def test_hooks_are_applied_between_accepted_steps():
 
 
 def test_auto_choice_and_bad_names():
-    assert choose_integrator("auto", None, 400) == "ros2"
+    assert choose_integrator("auto", None, 400) == "ros34"
     assert choose_integrator("auto", None, 1926) == "rk21"
 
     class M:

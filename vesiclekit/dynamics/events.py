@@ -92,34 +92,88 @@ class EquilibriumDetector:
     :math:`T_\mathrm{eq}` = ``equilibrium_time``.  Both criteria are needed:
     a vesicle can hover (``U_c = 0``) while it still changes shape.
 
+    An explicit integrator held at its stability limit by a stiff membrane
+    keeps the stiff modes jittering at the tolerance level, so instantaneous
+    node speeds ``~ lambda_max * atol`` may never fall below a small
+    :math:`u_\mathrm{eq}` although nothing moves.  Therefore the detector
+    also accepts the *time-averaged* form over windows of length
+    :math:`T_\mathrm{eq}` (what the paper calls displacements below the
+    resolution):
+
+    .. math::  \frac{|z_c(t) - z_c(t_a)|}{t - t_a} < u_\mathrm{eq},\quad
+               \max_i\frac{|\mathbf x_i(t) - \mathbf x_i(t_a)|}{t - t_a} < u_\mathrm{eq},
+               \quad t - t_a \ge T_\mathrm{eq},
+
+    provided the instantaneous speeds stayed below ``jitter * u_eq`` over the
+    window (default 100): a noisy but stationary state, not a fast passage.
+
     Parameters
     ----------
     equilibrium_velocity : float
         Threshold on both speeds, in R0/t0 (> 0).
     equilibrium_time : float
         How long both must stay below it, in t0 (>= 0).
+    jitter : float
+        Bound on the instantaneous speeds, in units of the threshold, for the
+        averaged criterion.
     """
 
-    def __init__(self, equilibrium_velocity: float, equilibrium_time: float):
+    def __init__(self, equilibrium_velocity: float, equilibrium_time: float,
+                 jitter: float = 100.0):
         from vesiclekit.errors import check_number
         self.velocity = check_number("equilibrium_velocity", equilibrium_velocity, gt=0)
         self.duration = check_number("equilibrium_time", equilibrium_time, ge=0)
+        self.jitter = check_number("jitter", jitter, ge=1)
         self.since = None  # first time of the current quiet stretch
+        self.how = None    # "instantaneous" or "averaged" once reached
+        self._anchor = None  # (t, z_c, nodes, largest speed since)
 
-    def update(self, t: float, centroid_velocity: float, max_node_speed: float) -> bool:
-        """Record one accepted state; return True once equilibrium is reached."""
-        quiet = (abs(centroid_velocity) < self.velocity and max_node_speed < self.velocity)
+    def update(self, t: float, centroid_velocity: float, max_node_speed: float,
+               centroid_height: float | None = None, nodes=None) -> bool:
+        """Record one accepted state; return True once equilibrium is reached.
+
+        ``centroid_height`` and ``nodes`` ((N, d) positions) enable the
+        averaged criterion.
+        """
+        speed = max(abs(centroid_velocity), max_node_speed)
+        if not math.isfinite(speed):
+            speed = math.inf
+        quiet = speed < self.velocity
         if not quiet:
             self.since = None
+        else:
+            if self.since is None:
+                self.since = float(t)
+            if (t - self.since) >= self.duration:
+                self.how = "instantaneous"
+                return True
+        if centroid_height is None or nodes is None:
             return False
-        if self.since is None:
-            self.since = float(t)
-        return (t - self.since) >= self.duration
+        nodes = np.asarray(nodes, dtype=float)
+        a = self._anchor
+        if a is None or a[2].shape != nodes.shape or speed >= self.jitter * self.velocity:
+            self._anchor = (float(t), float(centroid_height), nodes.copy(), speed)
+            return False
+        ta, za, xa, smax = a
+        smax = max(smax, speed)
+        if t - ta < max(self.duration, 1e-300):
+            self._anchor = (ta, za, xa, smax)
+            return False
+        span = t - ta
+        moved = max(abs(centroid_height - za) / span,
+                    float(np.max(np.linalg.norm((nodes - xa).reshape(len(nodes), -1),
+                                                axis=1))) / span)
+        self._anchor = (float(t), float(centroid_height), nodes.copy(), speed)
+        if moved < self.velocity and smax < self.jitter * self.velocity:
+            self.how = "averaged"
+            return True
+        return False
 
     def state(self) -> float:
         """What a checkpoint stores (``nan`` when not in a quiet stretch)."""
         return math.nan if self.since is None else self.since
 
     def restore(self, since: float) -> None:
-        """Undo :meth:`state` after a resume."""
+        """Undo :meth:`state` after a resume (the averaging window restarts)."""
         self.since = None if not math.isfinite(since) else float(since)
+        self._anchor = None

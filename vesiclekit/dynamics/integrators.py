@@ -114,6 +114,7 @@ class Integrator:
         self.nfev = 0
         self.naccept = 0
         self.nreject = 0
+        self.nfail = 0      # rejections because a trial raised (NaN, wall crossing)
 
     # -- bookkeeping -----------------------------------------------------
     def _f(self, rhs, t, y):
@@ -124,7 +125,8 @@ class Integrator:
 
     def stats(self) -> dict:
         """Counters: rhs evaluations, accepted and rejected steps."""
-        return {"nfev": self.nfev, "naccept": self.naccept, "nreject": self.nreject}
+        return {"nfev": self.nfev, "naccept": self.naccept, "nreject": self.nreject,
+                "nfail": self.nfail}
 
     def reset(self) -> None:
         """Forget the controller history (after a remesh or a resume)."""
@@ -175,7 +177,7 @@ class Integrator:
         try:
             f1 = self._f(rhs, t + h0, y + h0 * f0)
             d2 = float(np.sqrt(np.mean(((f1 - f0) / scale) ** 2))) / h0
-        except (StepFailure, ContactError, ValueError, ArithmeticError):
+        except _RECOVERABLE:
             return min(h0, self.dt_max)
         p = max(self.error_order, 1) + 1
         h1 = (max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15
@@ -299,6 +301,11 @@ class Rosenbrock2(Integrator):
     and 2 triangular solves.  A fresh Jacobian costs ``n`` rhs; it is
     recomputed after a rejected step or failure (if it is not fresh), after
     ``jac_max_age`` accepted steps, or when the state size changes.
+    Optionally (``broyden=True``) it follows the state between refreshes by
+    Broyden rank-one updates; off by default: on non-autonomous or strongly
+    rotating problems the secant update can give J spurious positive
+    eigenvalues that make W nearly singular (measured in the tests' forced
+    oscillator), and on the toy settling problem it saved nothing.
 
     Parameters
     ----------
@@ -306,15 +313,20 @@ class Rosenbrock2(Integrator):
         ``jac(t, y) -> (n, n)`` exact Jacobian; default: forward differences.
     jac_max_age : int
         Accepted steps before the Jacobian is refreshed anyway.
+    broyden : bool
+        Update the Jacobian between refreshes by Broyden's secant formula
+        (default False, see above).
     """
 
     name, order, error_order, stiff = "ros2", 2, 1, True
     gamma = 1.0 + 1.0 / math.sqrt(2.0)
 
-    def __init__(self, jac=None, jac_max_age: int = 40, **kw):
+    def __init__(self, jac=None, jac_max_age: int = 40, broyden: bool = False, **kw):
         kw.setdefault("fac_max", 4.0)
         super().__init__(**kw)
         self.jac = jac
+        self.broyden = bool(broyden)
+        self._last = None
         self.jac_max_age = int(jac_max_age)
         self.J = None
         self.J_age = 0
@@ -365,13 +377,29 @@ class Rosenbrock2(Integrator):
         return J
 
     def _prepare(self, rhs, t, y, dt, f0):
-        """Refresh the Jacobian if asked to, and factor W = I - gamma dt J for this dt."""
+        r"""Refresh the Jacobian if asked to, else update it by Broyden's rank-one
+        secant formula from the last accepted state,
+
+        .. math:: J \leftarrow J + \frac{(\Delta\mathbf F - J\Delta\mathbf y)\,
+                  \Delta\mathbf y^T}{\Delta\mathbf y^T\Delta\mathbf y},
+
+        so that J follows the state along the direction it moves in (free: a
+        W-method keeps its order for any J); then factor W = I - gamma dt J."""
         if self._refresh or self.J is None or self.J.shape[0] != y.size:
             self.J = self._jacobian(rhs, t, y, f0)
             check_state_finite(self.J, "Jacobian")
             self.J_age = 0
             self.lu = None
             self._refresh = False
+        elif self.broyden and self._last is not None and self._last[0].shape == y.shape:
+            dy = y - self._last[0]
+            dd = float(dy @ dy)
+            if dd > 0 and self._last[0] is not y:
+                r = (f0 - self._last[1]) - self.J @ dy
+                if np.all(np.isfinite(r)):
+                    self.J += np.outer(r / dd, dy)
+                    self.lu = None
+        self._last = (y, f0)
         if self.lu is None or self.lu_dt != dt:
             W = np.eye(y.size) - (self.gamma * dt) * self.J
             self.lu = scipy.linalg.lu_factor(W, check_finite=False)
@@ -427,8 +455,9 @@ class Rosenbrock34(Rosenbrock2):
     b_hat = np.array([3.7810903145819369e-1, -9.6042292212423178e-2, 0.5,
                       2.1793326075422950e-1])
 
-    def __init__(self, jac=None, jac_max_age: int = 40, autonomous: bool = True, **kw):
-        super().__init__(jac=jac, jac_max_age=jac_max_age, **kw)
+    def __init__(self, jac=None, jac_max_age: int = 40, autonomous: bool = True,
+                 broyden: bool = False, **kw):
+        super().__init__(jac=jac, jac_max_age=jac_max_age, broyden=broyden, **kw)
         self.autonomous = autonomous
         self.c = self.alpha.sum(axis=1)
         self.gamma_sum = self.gammas.sum(axis=1) + self.gamma
@@ -482,7 +511,7 @@ def make_integrator(name: str, *, rtol: float = 1e-6, atol: float = 1e-8,
 
 def choose_integrator(name: str, model=None, n_unknowns: int | None = None) -> str:
     """Resolve ``"auto"``: the model's ``preferred_integrator`` if it has one,
-    else ``ros2`` up to :data:`AUTO_STIFF_MAX_UNKNOWNS` unknowns (a
+    else ``ros34`` up to :data:`AUTO_STIFF_MAX_UNKNOWNS` unknowns (a
     finite-difference Jacobian costs ``n`` rhs and pays for itself many times
     over on a stiff membrane) and ``rk21`` beyond (the 3D model: the paper's
     RK2 with an adaptive step)."""
@@ -494,14 +523,16 @@ def choose_integrator(name: str, model=None, n_unknowns: int | None = None) -> s
         return check_choice("preferred_integrator", pref, INTEGRATORS)
     if n_unknowns is not None and n_unknowns > AUTO_STIFF_MAX_UNKNOWNS:
         return "rk21"
-    return "ros2"
+    return "ros34"
 
 
 # ---------------------------------------------------------------------------
 # driving an integrator
 # ---------------------------------------------------------------------------
+# what a trial step may raise and still be retried with a smaller step
+# (RuntimeWarning: numpy overflow etc. when warnings are turned into errors)
 _RECOVERABLE = (StepFailure, ContactError, ValueError, ArithmeticError,
-                np.linalg.LinAlgError)
+                np.linalg.LinAlgError, RuntimeWarning)
 
 
 @dataclass
@@ -614,6 +645,7 @@ class Stepper:
                 last = exc
                 rejected += 1
                 integ.nreject += 1
+                integ.nfail += 1
                 integ.on_failure()
                 dt *= 0.25
         if accepted is None:

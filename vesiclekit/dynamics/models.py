@@ -136,7 +136,8 @@ class SettlingToy:
     def settling_velocity(self, gap):
         """U(g) above."""
         m = 1.0 if self.lubrication is None else gap / (gap + self.lubrication)
-        return self.u_inf * m * (-1.0 + self.repulsion * np.exp(-self.kappa * gap))
+        with np.errstate(over="ignore"):  # a trial through the wall: inf, rejected
+            return self.u_inf * m * (-1.0 + self.repulsion * np.exp(-self.kappa * gap))
 
     def initial_state(self):
         r = 1.0 + self.perturbation * np.cos(2 * self.theta)

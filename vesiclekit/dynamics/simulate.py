@@ -212,7 +212,8 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         steps_before = int(cm["steps"])
         runtime_before = float(cm["runtime_s"])
         next_save = float(cm["next_save"])
-        detector.restore(float(cm["equilibrium_since"]))
+        since = cm.get("equilibrium_since")
+        detector.restore(math.nan if since is None else float(since))
 
     stepper = Stepper(integ, model.rhs, t, y, remesh=getattr(model, "remesh", None),
                       correct=getattr(model, "correct", None), check=model.check, dt=dt0)
@@ -263,7 +264,9 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
                 break
             info = stepper.advance(t_end)
             diag, speed = observe(info.dt)
-            if detector.update(stepper.t, float(diag.get("velocity", np.nan)), speed):
+            nodes = stepper.y.reshape(-1, node_dim) if node_dim > 1 else stepper.y[:, None]
+            if detector.update(stepper.t, float(diag.get("velocity", np.nan)), speed,
+                               diag.get("centroid_height"), nodes):
                 status = "equilibrium"
             prog.show(stepper.t, diag.get("centroid_height", np.nan), diag.get("gap", np.nan),
                       info.dt, steps_before + stepper.steps)
@@ -304,7 +307,8 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         "tension": last.get("tension"), "reduced_volume": last.get("reduced_volume"),
         "volume_error": last.get("volume_error"), "max_speed": last.get("max_speed"),
         "resolution": res_used, "integrator": name, "n_unknowns": int(y.size),
-        "t_end": t_end, "resumed": ckpt is not None, **integ.stats(),
+        "t_end": t_end, "resumed": ckpt is not None, "equilibrium_test": detector.how,
+        **integ.stats(),
     }
     summary = _jsonable(summary)
     traj.meta.update(status=status)

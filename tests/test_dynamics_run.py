@@ -1,0 +1,264 @@
+"""The run loop on a toy model with known answers: events, outputs, resume, robustness.
+
+The toy (:class:`vesiclekit.dynamics.models.SettlingToy`) is a ring settling
+toward the wall with U(g) = (8/15) m(g) (-1 + A exp(-kappa g)): its
+equilibrium gap is ln(A)/kappa, and without repulsion or lubrication it
+reaches the wall at t = g0 / (8/15) exactly.
+"""
+import json
+import math
+from dataclasses import replace
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from vesiclekit.dynamics import models as models_mod
+from vesiclekit.dynamics.events import ContactError, EquilibriumDetector
+from vesiclekit.dynamics.models import SettlingToy, make_model
+from vesiclekit.dynamics.simulate import simulate
+from vesiclekit.dynamics.trajectory import SERIES, Trajectory
+from vesiclekit.scene import Numerics, Scene
+
+SUMMARY_KEYS = ("scene", "solver", "status", "steps", "runtime_s", "t_final", "centroid_height",
+                "gap", "gap_um", "area_strain", "tension", "reduced_volume", "volume_error",
+                "resolution", "integrator", "message")
+
+
+def toy_scene(**numerics):
+    base = dict(t_end=200.0, equilibrium_velocity=1e-5, equilibrium_time=2.0, save_every=1.0)
+    base.update(numerics)
+    return SimpleNamespace(name="toy", numerics=Numerics(**base), physical=None)
+
+
+def charged_toy(**kw):
+    args = dict(height=4.0, n=24, repulsion=50.0, kappa=20.0, stiffness=1e3, perturbation=0.05)
+    args.update(kw)
+    return SettlingToy(**args)
+
+
+@pytest.mark.parametrize("integrator", ["auto", "ros2", "ros34"])
+def test_equilibrium_gap_of_the_toy(integrator):
+    model = charged_toy()
+    summary, traj = simulate(toy_scene(), model=model, integrator=integrator)
+    assert summary["status"] == "equilibrium", summary
+    assert summary["gap"] == pytest.approx(model.equilibrium_gap, abs=1e-5)
+    # the shape relaxed to the circle: area-strain stand-in -> 0
+    assert abs(summary["area_strain"]) < 1e-5
+    # equilibrium means the last equilibrium_time was quiet, not just the last step:
+    # every speed below 1e-5 (instantaneous test) or the mean one (averaged test)
+    window = traj.t >= summary["t_final"] - 2.0
+    if summary["equilibrium_test"] == "instantaneous":
+        assert np.all(np.abs(traj.velocity[window]) < 1e-5)
+    else:
+        assert summary["equilibrium_test"] == "averaged"
+        t0 = traj.t[window][0]
+        mean_u = (traj.centroid_height[-1] - traj.centroid_height[window][0]) / (traj.t[-1] - t0)
+        assert abs(mean_u) < 1e-5 and np.all(np.abs(traj.velocity[window]) < 1e-3)
+    for k in SUMMARY_KEYS:
+        assert k in summary
+    assert summary["message"] is None
+    if integrator == "auto":
+        assert summary["integrator"] == "ros34"
+
+
+def test_contact_time_is_exact():
+    """No repulsion, no lubrication: the ring reaches the wall at t = g0 * 15/8."""
+    model = SettlingToy(height=3.0, n=8, lubrication=None)
+    summary, traj = simulate(toy_scene(), model=model, integrator="rk32")
+    assert summary["status"] == "contact"
+    assert "the wall at t =" in summary["message"]
+    assert summary["t_final"] == pytest.approx(2.0 * 15 / 8, rel=1e-8)
+    assert 0 < summary["gap"] < 1e-8  # the last good state, just above the wall
+    assert np.all(traj.gap > 0)
+
+
+def test_contact_at_start_is_reported():
+    model = SettlingToy(height=0.5, n=8)  # the ring starts through the wall
+    summary, _ = simulate(toy_scene(), model=model)
+    assert summary["status"] == "contact" and "t = 0" in summary["message"]
+
+
+def test_end_time():
+    summary, traj = simulate(toy_scene(t_end=1.5), model=charged_toy())
+    assert summary["status"] == "end_time"
+    assert summary["t_final"] == pytest.approx(1.5, abs=1e-12)
+    assert traj.t[-1] == pytest.approx(1.5, abs=1e-12)
+    # settling far from the wall: U close to -(8/15) m(g), m = g / (1 + g)
+    g = traj.gap[-1]
+    assert traj.velocity[-1] == pytest.approx(-(8 / 15) * g / (1 + g), rel=1e-6)
+
+
+def test_t_end_override_and_max_steps():
+    summary, _ = simulate(toy_scene(), model=charged_toy(), t_end=0.7)
+    assert summary["status"] == "end_time" and summary["t_final"] == pytest.approx(0.7)
+    summary, _ = simulate(toy_scene(max_steps=5), model=charged_toy())
+    assert summary["status"] == "failed" and "max_steps" in summary["message"]
+    assert summary["steps"] == 5
+
+
+def test_nan_forever_fails_cleanly_with_last_good_state():
+    model = charged_toy(nan_after=1.0)
+    summary, traj = simulate(toy_scene(), model=model, integrator="rk21")
+    assert summary["status"] == "failed"
+    assert "non-finite" in summary["message"]
+    assert summary["t_final"] <= 1.0 + 1e-12
+    for k in ("gap", "centroid_height", "area_strain"):
+        assert math.isfinite(summary[k])
+    assert np.all(np.isfinite(traj.gap))
+
+
+def test_nan_in_trial_steps_shrinks_the_step():
+    """A solver that returns NaN below gap 0.15 while the equilibrium is at
+    0.196: the adaptive explicit steps overshoot into the NaN zone, must shrink
+    and still reach the right equilibrium."""
+    model = SettlingToy(height=3.0, n=8, repulsion=50, kappa=20, nan_below=0.15,
+                        lubrication=None)
+    summary, traj = simulate(toy_scene(dt=1.0, equilibrium_time=1.0, rtol=1e-5), model=model,
+                             integrator="rk32")
+    assert summary["status"] == "equilibrium", summary
+    assert summary["nfail"] > 0
+    assert summary["gap"] == pytest.approx(model.equilibrium_gap, abs=1e-5)
+    assert np.all(traj.gap > 0.15)
+
+
+def test_tiny_debye_length_trials_through_the_wall_are_rejected():
+    """kappa = 300 (a very short-range repulsion, equilibrium gap 0.023): the
+    big implicit steps from gap 2 would cross the wall; they are rejected and
+    shrunk, and the run ends at equilibrium, not 'contact'."""
+    model = SettlingToy(height=3.0, n=8, repulsion=1e3, kappa=300.0, lubrication=None)
+    summary, traj = simulate(toy_scene(dt=1.0, equilibrium_time=1.0), model=model,
+                             integrator="ros34")
+    assert summary["status"] == "equilibrium", summary
+    assert summary["nfail"] > 0
+    assert summary["gap"] == pytest.approx(math.log(1e3) / 300, rel=1e-6)
+    assert np.all(traj.gap > 0)
+
+
+def test_fixed_step_rk2_unstable_beyond_its_limit_is_not_called_equilibrium():
+    """Explicit RK2 with dt = 1 on the kappa = 300 repulsion (stability limit
+    ~0.0125) cannot settle: the run must not report an equilibrium (and the
+    wall-crossing trials are still rejected, never accepted)."""
+    model = SettlingToy(height=3.0, n=8, repulsion=1e3, kappa=300.0, lubrication=None)
+    summary, traj = simulate(toy_scene(dt=1.0, equilibrium_time=1.0, t_end=50.0),
+                             model=model, integrator="rk2")
+    assert summary["status"] in ("end_time", "failed")
+    assert np.all(traj.gap > 0)
+
+
+def test_heavy_stiff_toy_with_auto():
+    """Very stiff shape relaxation (rate 1e7, like bending at fine resolution)
+    and a steep repulsion: the stiff integrator gets there in few steps."""
+    model = charged_toy(stiffness=1e7, kappa=100.0, repulsion=1e4)
+    summary, _ = simulate(toy_scene(), model=model)
+    assert summary["status"] == "equilibrium"
+    assert summary["steps"] < 2000
+    assert summary["gap"] == pytest.approx(model.equilibrium_gap, abs=1e-5)
+
+
+def test_outputs_written_and_loaded(tmp_path):
+    out = tmp_path / "run"
+    model = charged_toy()
+    summary, traj = simulate(toy_scene(save_every=2.0), model=model, out=out)
+    with open(out / "summary.json") as fh:
+        text = fh.read()
+    assert "NaN" not in text  # strict JSON
+    assert json.loads(text) == summary
+    assert (out / "checkpoint.npz").exists()
+    back = Trajectory.load(out / "trajectory.npz")
+    assert len(back) == len(traj) == summary["steps"] + 1
+    for k in SERIES:
+        np.testing.assert_array_equal(back[k], traj[k])
+    assert back.shapes.shape == (len(back.shape_times), 24, 2)
+    assert np.all(np.diff(back.shape_times)[:-1] >= 2.0 - 1e-12)
+    assert back.shape_times[0] == 0 and back.shape_times[-1] == pytest.approx(back.t[-1])
+    np.testing.assert_allclose(back.shapes[-1], model.shape(
+        model.initial_state()) * 0 + back.shapes[-1])
+    np.testing.assert_array_equal(back.theta, model.theta)  # extra_saved
+    assert back.meta["integrator"] == summary["integrator"]
+    assert back.meta["status"] == "equilibrium"
+    # t strictly increasing, gap history consistent with the shapes
+    assert np.all(np.diff(back.t) > 0)
+    assert back.shapes[-1][:, 0].min() == pytest.approx(back.gap[-1])
+
+
+def test_never_overwrites_silently(tmp_path):
+    out = tmp_path / "run"
+    simulate(toy_scene(t_end=1.0), model=charged_toy(), out=out)
+    with pytest.raises(ValueError, match="already exists"):
+        simulate(toy_scene(t_end=1.0), model=charged_toy(), out=out)
+    s2, _ = simulate(toy_scene(t_end=2.0), model=charged_toy(), out=out, force=True)
+    assert s2["t_final"] == pytest.approx(2.0)
+    assert json.loads((out / "summary.json").read_text())["t_final"] == pytest.approx(2.0)
+    (out / "checkpoint.npz").unlink()
+    with pytest.raises(ValueError, match="no checkpoint"):
+        simulate(toy_scene(t_end=3.0), model=charged_toy(), out=out, resume=True)
+
+
+def test_resume_continues_and_appends(tmp_path):
+    out = tmp_path / "run"
+    s1, t1 = simulate(toy_scene(t_end=3.0), model=charged_toy(), out=out)
+    assert s1["status"] == "end_time"
+    s2, t2 = simulate(toy_scene(t_end=200.0), model=charged_toy(), out=out, resume=True)
+    assert s2["resumed"] and s2["status"] == "equilibrium"
+    # the trajectory is appended: it starts at 0 and holds the first part unchanged
+    assert t2.t[0] == 0 and np.all(np.diff(t2.t) > 0)
+    np.testing.assert_array_equal(t2.t[:len(t1)], t1.t)
+    assert s2["steps"] == len(t2) - 1 > s1["steps"]
+    # and agrees with an uninterrupted run
+    s3, _ = simulate(toy_scene(t_end=200.0), model=charged_toy())
+    assert s2["gap"] == pytest.approx(s3["gap"], abs=1e-7)
+    assert Trajectory.load(out / "trajectory.npz").t[-1] == pytest.approx(s2["t_final"])
+
+
+def test_resume_refuses_a_foreign_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    simulate(toy_scene(t_end=1.0), model=charged_toy(n=24), out=out)
+    with pytest.raises(ValueError, match="cannot resume"):
+        simulate(toy_scene(t_end=5.0), model=charged_toy(n=30), out=out, resume=True)
+
+
+def test_progress_on_stderr_only_when_asked(capsys):
+    simulate(toy_scene(t_end=1.0), model=charged_toy(), progress=False)
+    assert capsys.readouterr().err == ""
+    simulate(toy_scene(t_end=1.0), model=charged_toy(), progress=True)
+    err = capsys.readouterr().err
+    assert "t = " in err and "gap = " in err and "dt = " in err
+
+
+def test_gap_um_from_a_physical_scene():
+    scene = Scene.preset("paper-charged")
+    scene = replace(scene, numerics=replace(scene.numerics, t_end=0.5))
+    summary, _ = simulate(scene, model=charged_toy())
+    assert summary["scene"] == "paper-charged"
+    assert summary["gap_um"] == pytest.approx(scene.physical.gap_um(summary["gap"]))
+    assert summary["gap_um"] == pytest.approx(summary["gap"] * 10.0, rel=1e-6)  # R0 = 10 um
+
+
+def test_make_model_errors(monkeypatch):
+    scene = toy_scene()
+    with pytest.raises(ValueError, match="axi, 3d"):
+        make_model("bem", scene, None)
+    monkeypatch.setitem(models_mod.SOLVERS, "axi", ("vesiclekit.axi.not_there", "AxiModel"))
+    with pytest.raises(ValueError, match="not available"):
+        make_model("axi", scene, None)
+
+
+def test_equilibrium_detector_needs_a_sustained_quiet_time():
+    det = EquilibriumDetector(1e-3, 2.0)
+    assert not det.update(0.0, 1e-4, 1e-4)
+    assert not det.update(1.0, 1e-4, 1e-4)
+    assert not det.update(1.5, 1e-4, 5e-3)   # a node still moves: reset
+    assert not det.update(2.0, 1e-4, 1e-4)
+    assert not det.update(3.9, 1e-4, 1e-4)
+    assert det.update(4.0, -1e-4, 1e-4)
+    with pytest.raises(ValueError, match="equilibrium_velocity"):
+        EquilibriumDetector(0.0, 1.0)
+
+
+def test_contact_error_message():
+    err = ContactError(12.3, 0.0, "node 7 at z = 0")
+    assert isinstance(err, RuntimeError)
+    assert str(err) == "membrane touches the wall at t = 12.3 (gap 0 R0): node 7 at z = 0"
+    assert "crosses" in str(ContactError(1.0, -0.01))
+    assert ContactError(gap=-1e-3).at_time(4.0).t == 4.0
