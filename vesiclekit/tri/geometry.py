@@ -275,6 +275,47 @@ def _accumulate(row, b, ncol, g, r):
             g[c1, c2] += rc * row[c2]
 
 
+@jit(cache=True)
+def _monomials(u, v, maxdeg, out):
+    """All monomials u^p v^q with p + q <= maxdeg, graded order 1, u, v, u^2, uv, v^2, ...:
+    out[d (d + 1) / 2 + q] = u^(d - q) v^q."""
+    out[0] = 1.0
+    k = 1
+    prev = 0
+    for d in range(1, maxdeg + 1):
+        for q in range(d):
+            out[k] = out[prev + q] * u
+            k += 1
+        out[k] = out[prev + d - 1] * v
+        k += 1
+        prev += d
+
+
+@jit(cache=True)
+def _gram_index(degree):
+    """Table t[a, b] such that basis_a * basis_b is monomial t[a, b] of :func:`_monomials`.
+
+    The basis is the monomials of degree 1..degree (u, v, u^2, ...), so the Gram
+    matrix sum_k basis_a basis_b of a fit is read off the moments sum_k u^p v^q,
+    45 of them for degree 4, instead of accumulating 105 products per point.
+    """
+    nb = (degree + 1) * (degree + 2) // 2 - 1
+    pw = np.empty((nb, 2), dtype=np.int64)
+    k = 0
+    for d in range(1, degree + 1):
+        for q in range(d + 1):
+            pw[k, 0] = d - q
+            pw[k, 1] = q
+            k += 1
+    t = np.empty((nb, nb), dtype=np.int64)
+    for a in range(nb):
+        for b in range(nb):
+            q = pw[a, 1] + pw[b, 1]
+            d = pw[a, 0] + pw[b, 0] + q
+            t[a, b] = d * (d + 1) // 2 + q
+    return t
+
+
 @jit(cache=True, parallel=True)
 def _jet_surface(x, ptr, idx, n0, degree, passes):
     """Jet fit of the surface height at every vertex (parallel over vertices).
@@ -289,8 +330,10 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
 
     Returns normals (N, 3), H, K, frames (N, 9) = (t1, t2, n) of the last fit,
     jet (N, 5) = (w_u, w_v, w_uu, w_uv, w_vv) of the last fit in that frame, and, for
-    :func:`_jet_laplacian_reuse`, the length scales h (N,), the Gram matrices of the
-    last fit (N, nb, nb; lower triangle) and the sums of the basis rows (N, nb).
+    :func:`_jet_laplacian_reuse`, the length scales h (N,), the Cholesky factors of the
+    last fit's Gram matrix G (N, nb, nb; lower triangle, Jacobi scaled), their scales
+    (N, nb), z = G^-1 s with s the sum of the basis rows (N, nb), and the Schur
+    complement sigma = m + 1 - s.z (N,).
     """
     n = x.shape[0]
     nb = (degree + 1) * (degree + 2) // 2 - 1
@@ -300,16 +343,22 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
     frames = np.empty((n, 9))
     jet = np.empty((n, 5))
     hs = np.empty(n)
-    grams = np.empty((n, nb, nb))
-    rowsums = np.empty((n, nb))
+    factors = np.empty((n, nb, nb))
+    scales = np.empty((n, nb))
+    zs = np.empty((n, nb))
+    schur = np.empty(n)
+    gidx = _gram_index(degree)
+    nmom = (2 * degree + 1) * (2 * degree + 2) // 2
     nchunk = min(n, 64)
     for ch in prange(nchunk):
         # one workspace per chunk of vertices, not per vertex
-        row = np.empty(nb)
+        mono = np.empty(nmom)
+        mom = np.empty(nmom)
         coef = np.empty(nb)
         g = np.empty((nb, nb))
         r = np.empty(nb)
         y = np.empty(nb)
+        srow = np.empty(nb)
         for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
             p0 = ptr[i]
             m = ptr[i + 1] - p0
@@ -327,9 +376,8 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
             hs[i] = h
             for it in range(passes):
                 t1x, t1y, t1z, t2x, t2y, t2z = _frame(nx, ny, nz)
-                g[:, :] = 0.0
+                mom[:] = 0.0
                 r[:] = 0.0
-                rowsums[i, :] = 0.0
                 for k in range(m):
                     j = idx[p0 + k]
                     dx = x[j, 0] - x[i, 0]
@@ -337,12 +385,18 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
                     dz = x[j, 2] - x[i, 2]
                     u = (dx * t1x + dy * t1y + dz * t1z) / h
                     v = (dx * t2x + dy * t2y + dz * t2z) / h
-                    _basis(u, v, degree, row, 0)
-                    _accumulate(row, (dx * nx + dy * ny + dz * nz) / h, nb, g, r)
+                    w = (dx * nx + dy * ny + dz * nz) / h
+                    _monomials(u, v, 2 * degree, mono)
+                    for c in range(nmom):
+                        mom[c] += mono[c]
                     for c in range(nb):
-                        rowsums[i, c] += row[c]
-                grams[i, :, :] = g
-                _chol_solve(g, r, nb, coef, y)
+                        r[c] += mono[c + 1] * w
+                for c1 in range(nb):
+                    srow[c1] = mom[c1 + 1]
+                    for c2 in range(c1 + 1):
+                        g[c1, c2] = mom[gidx[c1, c2]]
+                _chol_factor(g, nb, y)
+                _chol_apply(g, y, r, nb, coef)
                 # derivatives in physical units (w and u, v were scaled by h)
                 wu = coef[0]
                 wv = coef[1]
@@ -355,6 +409,18 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
                     gy = (-wu * t1y - wv * t2y + ny) / W
                     gz = (-wu * t1z - wv * t2z + nz) / W
                     nx, ny, nz = gx, gy, gz
+            # keep the factor for a second field on the same points (the fit of H):
+            # z = G^-1 s and the Schur complement of the bordered Gram matrix
+            factors[i, :, :] = g
+            scales[i, :] = y
+            for c in range(nb):
+                r[c] = srow[c]
+            _chol_apply(g, y, r, nb, coef)
+            sz = 0.0
+            for c in range(nb):
+                zs[i, c] = coef[c]
+                sz += srow[c] * coef[c]
+            schur[i] = m + 1.0 - sz
             E = 1.0 + wu * wu
             F = wu * wv
             G = 1.0 + wv * wv
@@ -382,7 +448,7 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
             jet[i, 2] = wuu
             jet[i, 3] = wuv
             jet[i, 4] = wvv
-    return normals, H, K, frames, jet, hs, grams, rowsums
+    return normals, H, K, frames, jet, hs, factors, scales, zs, schur
 
 
 @jit(cache=True)
@@ -409,38 +475,34 @@ def _laplacian_from_fit(coef, h, jet, i):
 
 
 @jit(cache=True, parallel=True)
-def _jet_laplacian_reuse(x, ptr, idx, frames, jet, hs, grams, rowsums, f, degree):
+def _jet_laplacian_reuse(x, ptr, idx, frames, jet, hs, factors, scales, zs, schur, f, degree):
     """Lap_s f by the fit of :func:`_jet_laplacian` on the surface fit's own points.
 
-    With the same ring, degree and frame as the height fit, the Gram matrix of the
-    f-fit (basis 1, u, v, ..., data the vertex and its ring) is the height fit's
-    Gram bordered by the constant column: [[m + 1, sum(rows)], [sum(rows), G_w]].
-    Reusing it leaves one right-hand side and one small Cholesky per vertex.
+    With the same ring, degree and frame as the height fit, the normal equations of
+    the f-fit (basis 1, u, v, ..., data the vertex and its ring) are the height fit's
+    Gram matrix G bordered by the constant column s (the row sums):
+    [[m + 1, s^T], [s, G]] [c0; c] = [r0; r].  Block elimination with the stored
+    factor of G: q = G^-1 r, c0 = (r0 - s.q) / (m + 1 - s.z), c = q - z c0 with
+    z = G^-1 s; one right-hand side per vertex and no new factorisation.
     """
     n = x.shape[0]
     nw = (degree + 1) * (degree + 2) // 2 - 1
-    nb = nw + 1
     out = np.empty(n)
     nchunk = min(n, 64)
     for ch in prange(nchunk):
-        row = np.empty(nb)
-        coef = np.empty(nb)
-        g = np.empty((nb, nb))
-        r = np.empty(nb)
-        y = np.empty(nb)
+        row = np.empty(nw + 1)
+        coef = np.empty(nw + 1)
+        q = np.empty(nw)
+        r = np.empty(nw)
         for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
             p0 = ptr[i]
             m = ptr[i + 1] - p0
             t1x, t1y, t1z = frames[i, 0], frames[i, 1], frames[i, 2]
             t2x, t2y, t2z = frames[i, 3], frames[i, 4], frames[i, 5]
             h = hs[i]
-            g[0, 0] = m + 1.0
-            for c1 in range(nw):
-                g[c1 + 1, 0] = rowsums[i, c1]
-                for c2 in range(c1 + 1):
-                    g[c1 + 1, c2 + 1] = grams[i, c1, c2]
             r[:] = 0.0
-            r[0] = f[i]
+            r0 = f[i]
+            sq = 0.0
             for k in range(m):
                 j = idx[p0 + k]
                 dx = x[j, 0] - x[i, 0]
@@ -448,12 +510,19 @@ def _jet_laplacian_reuse(x, ptr, idx, frames, jet, hs, grams, rowsums, f, degree
                 dz = x[j, 2] - x[i, 2]
                 u = (dx * t1x + dy * t1y + dz * t1z) / h
                 v = (dx * t2x + dy * t2y + dz * t2z) / h
-                row[0] = 1.0
-                _basis(u, v, degree, row, 1)
+                _monomials(u, v, degree, row)
                 fj = f[j]
-                for c in range(nb):
-                    r[c] += row[c] * fj
-            _chol_solve(g, r, nb, coef, y)
+                r0 += fj
+                for c in range(nw):
+                    r[c] += row[c + 1] * fj
+            # s.q = s.G^-1 r = z.r (G symmetric)
+            for c in range(nw):
+                sq += zs[i, c] * r[c]
+            _chol_apply(factors[i], scales[i], r, nw, q)
+            c0 = (r0 - sq) / schur[i]
+            coef[0] = c0
+            for c in range(nw):
+                coef[c + 1] = q[c] - zs[i, c] * c0
             out[i] = _laplacian_from_fit(coef, h, jet, i)
     return out
 
@@ -631,11 +700,11 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
         normals = n_area
     else:
         ptr, idx = mesh.ring(rings)
-        normals, H, K, frames, jet, hs, grams, rowsums = _jet_surface(
+        normals, H, K, frames, jet, hs, factors, scales, zs, schur = _jet_surface(
             x, ptr, idx, n_area, degree, passes)
         if method == "jet" and laplacian_degree == degree and laplacian_rings == rings:
-            lap_H = _jet_laplacian_reuse(x, ptr, idx, frames, jet, hs, grams, rowsums, H,
-                                         degree)
+            lap_H = _jet_laplacian_reuse(x, ptr, idx, frames, jet, hs, factors, scales, zs,
+                                         schur, H, degree)
         elif method == "jet":
             lptr, lidx = mesh.ring(laplacian_rings)
             lap_H = _jet_laplacian(x, lptr, lidx, frames, jet, H, laplacian_degree)

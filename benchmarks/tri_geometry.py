@@ -1,0 +1,230 @@
+"""Accuracy and speed of the discrete geometry on triangle meshes (vesiclekit.tri.geometry).
+
+Run ``python benchmarks/tri_geometry.py`` (about a minute), or with ``--quick`` (levels
+2-4, fewer shapes) or ``--timing`` (speed only).  Prints
+
+1. errors of H, K, Lap_s H and the bending traction q_b = 2 (Lap_s H + 2 H (H^2 - K))
+   against the analytic values, relative L2 (trapezoidal weights) and relative max
+   norms, on a sphere, spheroids of aspect ratio c/a from 0.6 to 1.6 (equal volume) and
+   a peanut with a saddle-shaped waist (negative K), at icosphere levels 2 to 5, for
+   each estimator; the observed order of convergence from a log-log fit against the
+   mean edge length; and where the worst node of q_b sits (its valence, polar angle);
+2. the time of surface_geometry + bending traction at level 4 (2562 vertices) per
+   method, with the ratio to a plain-numpy Meyer implementation measured in the same
+   run, on 1 thread and on all threads.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from vesiclekit.tri.geometry import (revolution_curvatures, spheroid_curvatures,  # noqa: E402
+                                     surface_geometry)
+from vesiclekit.tri.mesh import (icosphere, peanut, peanut_meridian, sphere_angles,  # noqa: E402
+                                 spheroid, spheroid_axes)
+
+#: estimator name -> (method, options)
+ESTIMATORS = {
+    "meyer": ("meyer", {}),
+    "jet-cotan": ("jet-cotan", {}),
+    "jet (default: quartic, 2-ring)": ("jet", {}),
+    "jet cubic/quadratic": ("jet", {"degree": 3, "laplacian_degree": 2}),
+    "jet quartic/quadratic": ("jet", {"degree": 4, "laplacian_degree": 2}),
+    "jet quartic, H fit on 3-ring": ("jet", {"laplacian_rings": 3}),
+}
+
+
+def shape(name: str, level: int):
+    """Mesh and analytic H, K, lap_H, bending at its vertices for a named test shape."""
+    t, _ = sphere_angles(icosphere(level).vertices)
+    if name == "sphere":
+        one = np.ones_like(t)
+        return icosphere(level), {"H": one, "K": one, "lap_H": 0 * t, "bending": 0 * t}
+    if name.startswith("spheroid"):
+        aspect = float(name.split()[1])
+        a, c = spheroid_axes(aspect)
+        return spheroid(level, aspect), spheroid_curvatures(a, c, t)
+    if name.startswith("peanut"):
+        depth = float(name.split()[1])
+        return peanut(level, depth), revolution_curvatures(peanut_meridian(depth), t)
+    raise ValueError(name)
+
+
+def errors(geom, exact: dict) -> dict:
+    """Relative L2 (trapezoidal weights) and max errors of each field.
+
+    Fields whose exact value vanishes (Lap_s H, q_b on a sphere) are measured in
+    absolute terms instead.
+    """
+    w = geom.weights
+    out = {}
+    for key, val in (("H", geom.H), ("K", geom.K), ("lap_H", geom.lap_H),
+                     ("bending", geom.bending())):
+        ex = exact[key]
+        e = val - ex
+        ref2 = np.sum(ex ** 2 * w)
+        scale2 = ref2 if ref2 > 1e-20 else np.sum(w)
+        refmax = np.abs(ex).max() if np.abs(ex).max() > 1e-10 else 1.0
+        out[key] = (np.sqrt(np.sum(e ** 2 * w) / scale2), np.abs(e).max() / refmax,
+                    int(np.argmax(np.abs(e))))
+    return out
+
+
+def order(h, err) -> float:
+    """Slope of log(err) against log(h) by least squares."""
+    h, err = np.asarray(h), np.asarray(err)
+    if np.any(err <= 0):
+        return float("nan")
+    return float(np.polyfit(np.log(h), np.log(err), 1)[0])
+
+
+def accuracy(shapes, levels, estimators):
+    print("## Errors against analytic curvatures (relative L2 / relative max)\n")
+    print("Columns: one per level, 'L2 / max'; 'order' = log-log slope of the L2 error "
+          "against the mean edge length (positive = converging).\n")
+    rows = []
+    for sname in shapes:
+        meshes = [shape(sname, lv) for lv in levels]
+        hs = [m.quality()["mean_edge"] for m, _ in meshes]
+        for ename in estimators:
+            method, opts = ESTIMATORS[ename]
+            res = [errors(surface_geometry(m, method, **opts), ex) for m, ex in meshes]
+            for key in ("H", "K", "lap_H", "bending"):
+                l2 = [r[key][0] for r in res]
+                mx = [r[key][1] for r in res]
+                rows.append((sname, ename, key, l2, mx, order(hs, l2), order(hs, mx)))
+            # where the worst node of the bending traction sits, at the finest level
+            m, _ = meshes[-1]
+            worst = res[-1]["bending"][2]
+            tt, _ = sphere_angles(icosphere(levels[-1]).vertices)
+            rows.append((sname, ename, "worst", int(m.valence[worst]),
+                         float(np.degrees(tt[worst])), None, None))
+    head = "| shape | estimator | field | " + " | ".join(f"level {lv}" for lv in levels) \
+        + " | order L2 | order max |"
+    print(head)
+    print("|" + "---|" * (head.count("|") - 1))
+    for r in rows:
+        if r[2] == "worst":
+            print(f"| {r[0]} | {r[1]} | worst q_b node (level {levels[-1]}) | valence {r[3]}, "
+                  f"polar angle {r[4]:.1f} deg |" + " |" * (len(levels) + 1))
+            continue
+        cells = " | ".join(f"{a:.2e} / {b:.2e}" for a, b in zip(r[3], r[4]))
+        print(f"| {r[0]} | {r[1]} | {r[2]} | {cells} | {r[5]:.2f} | {r[6]:.2f} |")
+    print()
+    return rows
+
+
+# ---------------------------------------------------------------------------- timing
+def meyer_numpy(mesh):
+    """Plain numpy Meyer operators (np.add.at scatters): the speed reference."""
+    x, f = mesh.vertices, mesh.faces
+    n = len(x)
+    p = x[f]
+    e = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
+    cr = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    dbl = np.linalg.norm(cr, axis=1)
+    area = 0.5 * dbl
+    dots = -np.einsum("mkd,mkd->mk", e[:, [2, 0, 1]], e[:, [1, 2, 0]])
+    cot = dots / dbl[:, None]
+    l2 = np.einsum("mkd,mkd->mk", e, e)
+    vor = (l2[:, [2, 0, 1]] * cot[:, [2, 0, 1]] + l2[:, [1, 2, 0]] * cot[:, [1, 2, 0]]) / 8
+    obt = dots < 0
+    anyo = obt.any(1)
+    mix = np.where(anyo[:, None], np.where(obt, area[:, None] / 2, area[:, None] / 4), vor)
+    mixed = np.zeros(n)
+    np.add.at(mixed, f, mix)
+    ang = np.zeros(n)
+    np.add.at(ang, f, np.arctan2(dbl[:, None], dots))
+    nsum = np.zeros((n, 3))
+    np.add.at(nsum, f, np.repeat(cr[:, None, :], 3, axis=1))
+    nrm = nsum / np.linalg.norm(nsum, axis=1, keepdims=True)
+    a, b = f[:, [1, 2, 0]].ravel(), f[:, [2, 0, 1]].ravel()
+    w = cot.ravel()
+
+    def lap(g):
+        d = (g[b] - g[a]) * (w if g.ndim == 1 else w[:, None])
+        out = np.zeros_like(g)
+        np.add.at(out, a, d)
+        np.add.at(out, b, -d)
+        return out / (2 * mixed if g.ndim == 1 else 2 * mixed[:, None])
+
+    lx = lap(x)
+    H = 0.5 * np.linalg.norm(lx, axis=1) * np.sign(-np.einsum("ij,ij->i", lx, nrm))
+    K = (2 * np.pi - ang) / mixed
+    L = lap(H)
+    return 2 * (L + 2 * H * (H * H - K))
+
+
+def best_time(fn, repeat=25):
+    fn()
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return min(ts), float(np.median(ts))
+
+
+def timing(level=4):
+    import numba
+    from vesiclekit.tri.geometry import _face_pass, _jet_laplacian_reuse, _jet_surface
+    mesh = spheroid(level, 1.5)
+    mesh.ring(2)
+    print(f"## Speed: geometry + bending traction, level {level} "
+          f"({mesh.n_vertices} vertices), best / median of 25 runs\n")
+    ref = meyer_numpy(mesh)
+    assert np.allclose(ref, surface_geometry(mesh, "meyer").bending())
+    nmax = numba.config.NUMBA_NUM_THREADS
+    print("| estimator | threads | best (ms) | median (ms) | best / numpy Meyer |")
+    print("|---|---|---|---|---|")
+    for nt in sorted({1, nmax}):
+        numba.set_num_threads(nt)
+        t_ref, m_ref = best_time(lambda: meyer_numpy(mesh))
+        print(f"| plain numpy Meyer (reference) | {nt} | {t_ref * 1e3:.2f} | {m_ref * 1e3:.2f} "
+              f"| 1.00 |")
+        for ename in ("meyer", "jet (default: quartic, 2-ring)", "jet cubic/quadratic",
+                      "jet quartic, H fit on 3-ring"):
+            method, opts = ESTIMATORS[ename]
+            tb, tm = best_time(lambda: surface_geometry(mesh, method, **opts).bending())
+            print(f"| {ename} | {nt} | {tb * 1e3:.2f} | {tm * 1e3:.2f} | {tb / t_ref:.2f} |")
+        # parts of the default
+        x = mesh.vertices
+        out = _face_pass(x, mesh.faces, mesh.n_vertices)
+        n0 = out[5] / np.linalg.norm(out[5], axis=1, keepdims=True)
+        p, i = mesh.ring(2)
+        tb, _ = best_time(lambda: _face_pass(x, mesh.faces, mesh.n_vertices))
+        print(f"| - face pass (areas, cotangents, normals, volume) | {nt} | {tb * 1e3:.2f} | | |")
+        tb, _ = best_time(lambda: _jet_surface(x, p, i, n0, 4, 1))
+        print(f"| - quartic height fits (n, H, K) | {nt} | {tb * 1e3:.2f} | | |")
+        r = _jet_surface(x, p, i, n0, 4, 1)
+        tb, _ = best_time(lambda: _jet_laplacian_reuse(x, p, i, *r[3:], r[1], 4))
+        print(f"| - quartic fit of H, Lap_s H | {nt} | {tb * 1e3:.2f} | | |")
+    numba.set_num_threads(nmax)
+    print()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="levels 2-4, three shapes")
+    ap.add_argument("--timing", action="store_true", help="speed only")
+    args = ap.parse_args(argv)
+    if not args.timing:
+        if args.quick:
+            shapes = ["spheroid 1.5", "spheroid 0.6", "peanut 0.45"]
+            levels = [2, 3, 4]
+        else:
+            shapes = ["sphere", "spheroid 0.6", "spheroid 0.8", "spheroid 1.25",
+                      "spheroid 1.5", "spheroid 1.6", "peanut 0.45"]
+            levels = [2, 3, 4, 5]
+        accuracy(shapes, levels, list(ESTIMATORS))
+    timing()
+
+
+if __name__ == "__main__":
+    main()
