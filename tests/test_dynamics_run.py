@@ -262,3 +262,47 @@ def test_contact_error_message():
     assert str(err) == "membrane touches the wall at t = 12.3 (gap 0 R0): node 7 at z = 0"
     assert "crosses" in str(ContactError(1.0, -0.01))
     assert ContactError(gap=-1e-3).at_time(4.0).t == 4.0
+
+
+class ToyAxi(SettlingToy):
+    """The toy behind the model protocol's constructor ``(scene, resolution)``."""
+
+    def __init__(self, scene, resolution=None):
+        super().__init__(height=scene.start_height, n=resolution or 16, repulsion=50.0,
+                         kappa=20.0, stiffness=1e3, perturbation=0.02)
+
+
+def test_command_line_run_writes_and_refuses_to_overwrite(tmp_path, monkeypatch, capsys):
+    """`python -m vesiclekit run SCENE --solver axi --out DIR --json` end to end, with
+    the toy standing in for the axisymmetric model."""
+    from vesiclekit.cli import main
+    monkeypatch.setitem(models_mod.SOLVERS, "axi", (__name__, "ToyAxi"))
+    out = tmp_path / "cli"
+    rc = main(["run", "stiff-drop", "--solver", "axi", "--out", str(out), "--json",
+               "--resolution", "12"])
+    captured = capsys.readouterr()
+    assert rc == 0
+    summary = json.loads(captured.out)
+    assert summary["scene"] == "stiff-drop" and summary["resolution"] == 12
+    assert summary["status"] in ("equilibrium", "end_time")
+    assert (out / "summary.json").exists() and (out / "trajectory.npz").exists()
+    assert Trajectory.load(out / "trajectory.npz").shapes.shape[1:] == (12, 2)
+    rc = main(["run", "stiff-drop", "--solver", "axi", "--out", str(out), "--json"])
+    assert rc == 2 and "already exists" in capsys.readouterr().err
+
+
+def test_trajectory_round_trip_with_a_changing_node_count(tmp_path):
+    traj = Trajectory({"scene": "x"})
+    for i, n in enumerate((5, 7, 6)):
+        traj.record(float(i), {"gap": 1.0 / (i + 1), "centroid_height": 2.0})
+        traj.add_shape(float(i), np.full((n, 3), float(i)))
+    traj.set_extra({"faces": np.arange(12).reshape(4, 3), "t": np.zeros(2)})
+    traj.save(tmp_path / "t.npz")
+    back = Trajectory.load(tmp_path / "t.npz")
+    assert back.shapes.shape == (3, 7, 3)
+    assert np.isnan(back.shapes[0, 5:]).all() and (back.shapes[1] == 1.0).all()
+    np.testing.assert_array_equal(back.shape_sizes, [5, 7, 6])
+    np.testing.assert_array_equal(back.faces, np.arange(12).reshape(4, 3))
+    np.testing.assert_array_equal(back.extra["t"], np.zeros(2))  # no clash with series t
+    np.testing.assert_array_equal(back.t, [0.0, 1.0, 2.0])
+    assert np.isnan(back.tension).all() and back.meta == {"scene": "x"}
