@@ -299,7 +299,8 @@ class Rosenbrock2(Integrator):
 
     Cost per step: 2 rhs, one LU of ``W`` (``n^3/3`` flops, ~2 ms at n = 400)
     and 2 triangular solves.  A fresh Jacobian costs ``n`` rhs; it is
-    recomputed after a rejected step or failure (if it is not fresh), after
+    recomputed after a failed trial or a second rejection in a row (if it is
+    not fresh), after
     ``jac_max_age`` accepted steps, or when the state size changes.
     Optionally (``broyden=True``) it follows the state between refreshes by
     Broyden rank-one updates; off by default: on non-autonomous or strongly
@@ -327,6 +328,7 @@ class Rosenbrock2(Integrator):
         self.jac = jac
         self.broyden = bool(broyden)
         self._last = None
+        self._rejects_in_row = 0
         self.jac_max_age = int(jac_max_age)
         self.J = None
         self.J_age = 0
@@ -350,10 +352,14 @@ class Rosenbrock2(Integrator):
             self._refresh = True
 
     def next_dt(self, dt, error, accepted):
-        if not accepted and self.J_age > 0:
-            # a stale Jacobian is the usual cause of a rejection in a W-method
-            self._refresh = True
-        if accepted:
+        if not accepted:
+            # one rejection is usually just a step too long for the accuracy; a second
+            # one in a row, with an old Jacobian, points at the Jacobian
+            self._rejects_in_row += 1
+            if self._rejects_in_row >= 2 and self.J_age > 0:
+                self._refresh = True
+        else:
+            self._rejects_in_row = 0
             self.J_age += 1
             if self.J_age >= self.jac_max_age:
                 self._refresh = True
