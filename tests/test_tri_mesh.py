@@ -70,6 +70,13 @@ def test_with_vertices_shares_connectivity():
     assert m2.faces is m.faces and m2.vv_idx is m.vv_idx and m2.ring(2) is m.ring(2)
     assert np.isclose(m2.signed_volume(), 8 * m.signed_volume())
     assert np.allclose(m.vertices, icosphere(3).vertices)   # the original is untouched
+    # the caller's array is copied, not frozen or aliased
+    x = 3.0 * m.vertices
+    m3 = m.with_vertices(x)
+    x[0] = 0.0
+    assert x.flags.writeable and np.allclose(m3.vertices, 3.0 * m.vertices)
+    with pytest.raises(ValueError):
+        m3.vertices[0, 0] = 1.0
     with pytest.raises(ValueError, match="shape"):
         m.with_vertices(m.vertices[:-1])
     bad = m.vertices.copy()

@@ -111,9 +111,10 @@ class TriMesh:
             k = int(np.flatnonzero(~used)[0])
             raise ParameterError(f"vertex {k} belongs to no face: every vertex must be "
                                  f"used ({int((~used).sum())} unused)")
-        self._vertices = np.ascontiguousarray(v, dtype=np.float64)
+        # own copies, frozen: the caller's arrays stay writeable and unchanged
+        self._vertices = np.array(v, dtype=np.float64, order="C", copy=True)
         self._vertices.flags.writeable = False
-        self._faces = np.ascontiguousarray(f)
+        self._faces = np.array(f, dtype=np.int64, order="C", copy=True)
         self._faces.flags.writeable = False
         self._build_connectivity()
         self._rings = {}      # k -> CSR of the k-ring, shared with with_vertices copies
@@ -227,7 +228,7 @@ class TriMesh:
             check_finite_array("vertices", v)
         new = object.__new__(TriMesh)
         new.__dict__.update(self.__dict__)   # shares every connectivity array and cache
-        new._vertices = np.ascontiguousarray(v)
+        new._vertices = np.array(v, order="C", copy=True)   # never freeze the caller's array
         new._vertices.flags.writeable = False
         return new
 
