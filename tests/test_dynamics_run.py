@@ -205,9 +205,11 @@ def test_resume_continues_and_appends(tmp_path):
     assert t2.t[0] == 0 and np.all(np.diff(t2.t) > 0)
     np.testing.assert_array_equal(t2.t[:len(t1)], t1.t)
     assert s2["steps"] == len(t2) - 1 > s1["steps"]
-    # and agrees with an uninterrupted run
+    # and agrees with an uninterrupted run (not bit for bit: the resumed run starts
+    # with a fresh Jacobian and controller history) and with the exact equilibrium
     s3, _ = simulate(toy_scene(t_end=200.0), model=charged_toy())
-    assert s2["gap"] == pytest.approx(s3["gap"], abs=1e-7)
+    assert s2["gap"] == pytest.approx(s3["gap"], abs=5e-7)
+    assert s2["gap"] == pytest.approx(charged_toy().equilibrium_gap, abs=5e-7)
     assert Trajectory.load(out / "trajectory.npz").t[-1] == pytest.approx(s2["t_final"])
 
 
