@@ -397,6 +397,18 @@ def blake_image_vector(points, weights, f):
     return out
 
 
+@jit(cache=True)
+def _lifted_midpoint(xa, xb, na, nb):
+    """Midpoint of a curved edge: chord midpoint + sagitta ``(n_a-n_b).(x_a-x_b)/8`` along
+    the mean normal (the normal curvature along the edge estimated from the normals)."""
+    m = 0.5 * (xa + xb)
+    nm = na + nb
+    nm = nm / math.sqrt(nm[0] * nm[0] + nm[1] * nm[1] + nm[2] * nm[2])
+    sag = ((na[0] - nb[0]) * (xa[0] - xb[0]) + (na[1] - nb[1]) * (xa[1] - xb[1])
+           + (na[2] - nb[2]) * (xa[2] - xb[2])) / 8.0
+    return m + sag * nm
+
+
 @jit(cache=True, parallel=True)
 def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fvec,
                                 reach, alpha, m_max):
@@ -407,8 +419,11 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
 
     .. math:: g(y) = (q(y) - c_i)\, n(y) + f_{vec}(y)
 
-    (linear on the flat triangle) is integrated against the image kernel with a
-    3-point rule on ``m^2`` sub-triangles, ``m = ceil(alpha L_T / d)``,
+    (linear in the barycentric coordinates) is integrated against the image kernel
+    over the curved 6-node patch (edge midpoints lifted by the sagitta estimated
+    from the vertex normals; the wall gap of a flat triangle is too large by
+    ``L^2/8R``, a 5% error at gap 0.1 on 642 nodes) with a 3-point rule on ``m^2``
+    sub-triangles, ``m = ceil(alpha L_T / d)``,
     ``d = x_{i,3} + \min_T y_3`` (a lower bound of the distance to the image
     point), ``m <= m_max``; the triangle's vertex-rule share
     ``(A_T/3) sum_v g_v . G(x_i, y_v)`` is subtracted.  Returns the (N, 3)
@@ -458,7 +473,7 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
             ga = (q[a] - ci) * normals[a] + fvec[a]
             gb = (q[b] - ci) * normals[b] + fvec[b]
             gc = (q[c] - ci) * normals[c] + fvec[c]
-            # vertex rule share, subtracted
+            # vertex rule share (flat 1/3-area weights), subtracted
             wv = -area / 3.0
             _blake_image_apply(xi0, xi1, xi2, points[a, 0], points[a, 1], points[a, 2],
                                wv * ga[0], wv * ga[1], wv * ga[2], acc)
@@ -466,18 +481,20 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
                                wv * gb[0], wv * gb[1], wv * gb[2], acc)
             _blake_image_apply(xi0, xi1, xi2, points[c, 0], points[c, 1], points[c, 2],
                                wv * gc[0], wv * gc[1], wv * gc[2], acc)
-            # m x m sub-triangles in barycentric (u, v) of (b, c); 3-point rule in each
-            ws = area / (m * m) / 3.0
-            hstep = 1.0 / m
+            # curved (6-node quadratic) patch: edge midpoints lifted by the sagitta
+            # (n_a - n_b).(x_a - x_b)/8 along the mean normal (exact to O(L^4) on a sphere)
+            mab = _lifted_midpoint(points[a], points[b], normals[a], normals[b])
+            mbc = _lifted_midpoint(points[b], points[c], normals[b], normals[c])
+            mca = _lifted_midpoint(points[c], points[a], normals[c], normals[a])
+            ws = 1.0 / (2.0 * m * m) / 3.0
             for iu in range(m):
                 for iv in range(m - iu):
                     for up in range(2):
                         if up == 1 and iv == m - iu - 1:
                             continue
                         for qp in range(3):
-                            # sub-triangle corners in (u, v) units of 1/m
                             if up == 0:
-                                # (iu, iv), (iu+1, iv), (iu, iv+1)
+                                # sub-triangle (iu, iv), (iu+1, iv), (iu, iv+1)
                                 if qp == 0:
                                     bu = iu + 2.0 / 3.0
                                     bv = iv + 1.0 / 6.0
@@ -488,26 +505,54 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
                                     bu = iu + 1.0 / 6.0
                                     bv = iv + 1.0 / 6.0
                             else:
-                                # (iu+1, iv+1), (iu, iv+1), (iu+1, iv)
+                                # sub-triangle (iu+1, iv+1), (iu, iv+1), (iu+1, iv)
                                 if qp == 0:
-                                    bu = iu + 1.0 - 2.0 / 3.0
-                                    bv = iv + 1.0 - 1.0 / 6.0
+                                    bu = iu + 1.0 / 3.0
+                                    bv = iv + 5.0 / 6.0
                                 elif qp == 1:
-                                    bu = iu + 1.0 - 1.0 / 6.0
-                                    bv = iv + 1.0 - 2.0 / 3.0
+                                    bu = iu + 5.0 / 6.0
+                                    bv = iv + 1.0 / 3.0
                                 else:
-                                    bu = iu + 1.0 - 1.0 / 6.0
-                                    bv = iv + 1.0 - 1.0 / 6.0
-                            u_ = bu * hstep
-                            v_ = bv * hstep
+                                    bu = iu + 5.0 / 6.0
+                                    bv = iv + 5.0 / 6.0
+                            u_ = bu / m
+                            v_ = bv / m
                             w_ = 1.0 - u_ - v_
-                            y0 = w_ * points[a, 0] + u_ * points[b, 0] + v_ * points[c, 0]
-                            y1 = w_ * points[a, 1] + u_ * points[b, 1] + v_ * points[c, 1]
-                            y2 = w_ * points[a, 2] + u_ * points[b, 2] + v_ * points[c, 2]
-                            g0 = ws * (w_ * ga[0] + u_ * gb[0] + v_ * gc[0])
-                            g1 = ws * (w_ * ga[1] + u_ * gb[1] + v_ * gc[1])
-                            g2 = ws * (w_ * ga[2] + u_ * gb[2] + v_ * gc[2])
-                            _blake_image_apply(xi0, xi1, xi2, y0, y1, y2, g0, g1, g2, acc)
+                            na = w_ * (2.0 * w_ - 1.0)
+                            nb = u_ * (2.0 * u_ - 1.0)
+                            nc = v_ * (2.0 * v_ - 1.0)
+                            nab = 4.0 * w_ * u_
+                            nbc = 4.0 * u_ * v_
+                            nca = 4.0 * v_ * w_
+                            # d/du and d/dv of the shape functions (w = 1 - u - v)
+                            da_u = -(4.0 * w_ - 1.0)
+                            db_u = 4.0 * u_ - 1.0
+                            dab_u = 4.0 * (w_ - u_)
+                            dbc_u = 4.0 * v_
+                            dca_u = -4.0 * v_
+                            dc_v = 4.0 * v_ - 1.0
+                            dab_v = -4.0 * u_
+                            dbc_v = 4.0 * u_
+                            dca_v = 4.0 * (w_ - v_)
+                            y = np.empty(3)
+                            tu = np.empty(3)
+                            tv = np.empty(3)
+                            for k in range(3):
+                                y[k] = (na * points[a, k] + nb * points[b, k] + nc * points[c, k]
+                                        + nab * mab[k] + nbc * mbc[k] + nca * mca[k])
+                                tu[k] = (da_u * points[a, k] + db_u * points[b, k]
+                                         + dab_u * mab[k] + dbc_u * mbc[k] + dca_u * mca[k])
+                                tv[k] = (da_u * points[a, k] + dc_v * points[c, k]
+                                         + dab_v * mab[k] + dbc_v * mbc[k] + dca_v * mca[k])
+                            j0 = tu[1] * tv[2] - tu[2] * tv[1]
+                            j1 = tu[2] * tv[0] - tu[0] * tv[2]
+                            j2 = tu[0] * tv[1] - tu[1] * tv[0]
+                            jac = math.sqrt(j0 * j0 + j1 * j1 + j2 * j2)
+                            wq = ws * jac
+                            g0 = wq * (w_ * ga[0] + u_ * gb[0] + v_ * gc[0])
+                            g1 = wq * (w_ * ga[1] + u_ * gb[1] + v_ * gc[1])
+                            g2 = wq * (w_ * ga[2] + u_ * gb[2] + v_ * gc[2])
+                            _blake_image_apply(xi0, xi1, xi2, y[0], y[1], y[2], g0, g1, g2, acc)
         out[i, 0] = acc[0] * INV_4PI
         out[i, 1] = acc[1] * INV_4PI
         out[i, 2] = acc[2] * INV_4PI

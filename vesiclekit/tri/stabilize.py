@@ -1,0 +1,105 @@
+r"""Passive mesh stabilisation (Zinchenko, Rother & Davis 1997).
+
+Only the normal velocity of a membrane is physical; the tangential motion of the
+nodes is free.  Moving the nodes with the full fluid velocity lets them drift
+into clusters, so the nodes move with
+
+.. math:: \dot x_i = (u_i\cdot n_i)\, n_i + V_i ,\qquad V_i\cdot n_i = 0,
+
+where the tangential field :math:`V` minimises the rate of change of the
+neighbour distances,
+
+.. math::
+
+    F(V) = \sum_{\text{edges } ij} \Big(\frac{1}{|x_{ij}|}\frac{d|x_{ij}|}{dt}\Big)^2
+         + \epsilon \sum_i \frac{|V_i|^2}{\bar\ell^2}
+         = \sum_{ij} \Big(\frac{x_{ij}\cdot(\dot x_i - \dot x_j)}{|x_{ij}|^2}\Big)^2 + \dots,
+
+the relative rate of change of each edge (ZRD's functional, with the edge
+weighting :math:`1/|x_{ij}|^2`) plus a tiny Tikhonov term that removes the null
+space of length-preserving tangential motions (rigid rotations of a surface of
+revolution).  With :math:`V_i = T_i \tau_i` (:math:`T_i` an orthonormal tangent
+basis, :math:`\tau_i \in \mathbb R^2`) this is the linear least-squares problem
+:math:`\min |A\tau + c|^2 + \epsilon|\tau|^2/\bar\ell^2`, solved through its
+normal equations by preconditioned conjugate gradients (scipy.sparse), warm
+started from the previous call.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import cg
+
+
+def tangent_basis(normals: np.ndarray) -> np.ndarray:
+    """Orthonormal tangent vectors ``(N, 2, 3)`` at each node, perpendicular to ``normals``."""
+    n = np.asarray(normals, dtype=float)
+    # pick the coordinate axis least aligned with n to avoid a degenerate cross product
+    k = np.argmin(np.abs(n), axis=1)
+    e = np.zeros_like(n)
+    e[np.arange(len(n)), k] = 1.0
+    t1 = np.cross(n, e)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = np.cross(n, t1)
+    return np.stack([t1, t2], axis=1)
+
+
+class PassiveStabilizer:
+    r"""Tangential node velocities that minimise the rate of change of edge lengths.
+
+    Parameters
+    ----------
+    edges : (E, 2) int array
+        The mesh edges (each undirected edge once).
+    epsilon : float
+        Weight of the Tikhonov term (relative to the edge terms).
+    rtol : float
+        CG relative tolerance.
+    """
+
+    def __init__(self, edges, epsilon: float = 1e-3, rtol: float = 1e-8):
+        self.edges = np.asarray(edges, dtype=np.int64)
+        self.epsilon = float(epsilon)
+        self.rtol = float(rtol)
+        self._tau = None
+        self.last_residual = 0.0
+
+    def tangential_velocity(self, points, normals, normal_velocity) -> np.ndarray:
+        r"""Return ``V`` (N, 3), tangential, for the node velocities ``(u.n) n + V``.
+
+        Parameters
+        ----------
+        points, normals : (N, 3)
+        normal_velocity : (N,)
+            :math:`u_i\cdot n_i`.
+        """
+        x = np.asarray(points, dtype=float)
+        nrm = np.asarray(normals, dtype=float)
+        un = np.asarray(normal_velocity, dtype=float)
+        N = x.shape[0]
+        i, j = self.edges[:, 0], self.edges[:, 1]
+        xij = x[i] - x[j]
+        l2 = np.einsum("ij,ij->i", xij, xij)
+        a = xij / l2[:, None]                       # d(ln|x_ij|)/dt = a . (xdot_i - xdot_j)
+        vn = un[:, None] * nrm
+        c = np.einsum("ij,ij->i", a, vn[i] - vn[j])
+        T = tangent_basis(nrm)                      # (N, 2, 3)
+        ai = np.einsum("ej,ekj->ek", a, T[i])       # (E, 2)
+        aj = -np.einsum("ej,ekj->ek", a, T[j])
+        E = len(i)
+        rows = np.repeat(np.arange(E), 4)
+        cols = np.stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1], axis=1).ravel()
+        vals = np.concatenate([ai, aj], axis=1).ravel()
+        A = sp.csr_matrix((vals, (rows, cols)), shape=(E, 2 * N))
+        ell2 = float(np.mean(l2))
+        M = (A.T @ A + sp.identity(2 * N) * (self.epsilon / ell2)).tocsr()
+        b = -(A.T @ c)
+        d = M.diagonal()
+        pre = sp.diags(1.0 / d)
+        x0 = self._tau if (self._tau is not None and self._tau.shape[0] == 2 * N) else None
+        tau, info = cg(M, b, x0=x0, rtol=self.rtol, atol=0.0, maxiter=2000, M=pre)
+        if info != 0:
+            raise RuntimeError(f"mesh stabilisation CG did not converge (info {info})")
+        self._tau = tau
+        self.last_residual = float(np.linalg.norm(A @ tau + c))
+        return np.einsum("nk,nkj->nj", tau.reshape(N, 2), T)
