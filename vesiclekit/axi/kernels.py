@@ -1,0 +1,359 @@
+r"""Ring Stokeslets: the 3D Stokeslet integrated over the azimuth (numba).
+
+A ring of force of density :math:`f = f_x e_x + f_\sigma e_\sigma` per unit
+length of meridian, at :math:`(x, \sigma)`, drives at :math:`(x_0, \sigma_0)`
+
+.. math:: u_\alpha(x_0,\sigma_0) = \frac{1}{4\pi}\int M_{\alpha\beta}\, f_\beta\, dl,\qquad
+          M_{\alpha\beta} = \sigma\int_0^{2\pi} e_\alpha\cdot G\cdot e_\beta(\phi)\,d\phi,
+
+with :math:`G = I/r + rr/r^3` (vesiclekit's unit-g0 normalisation, REFERENCE.md
+section 2).  With :math:`\hat x = x_0 - x`, :math:`d^2 = \hat x^2 + (\sigma-\sigma_0)^2`,
+:math:`D^2 = \hat x^2 + (\sigma+\sigma_0)^2`, :math:`m = k^2 = 4\sigma\sigma_0/D^2`,
+:math:`m_1 = k'^2 = d^2/D^2` and :math:`I_{nm} = \int_0^{2\pi}\cos^m\phi\, r^{-n}d\phi`:
+
+.. math::
+
+    M_{xx} &= \sigma(I_{10} + \hat x^2 I_{30}),\qquad
+    M_{x\sigma} = \sigma\hat x(\sigma_0 I_{31} - \sigma I_{30}),\qquad
+    M_{\sigma x} = \sigma\hat x(\sigma_0 I_{30} - \sigma I_{31}),\\
+    M_{\sigma\sigma} &= \sigma\Big[\tfrac32 I_{11}
+        + \tfrac12\big((\sigma_0-\sigma)^2 - \hat x^2\big) I_{31} - \frac{2(K-E)}{D}\Big],
+
+and, with :math:`K, E` the complete elliptic integrals of parameter :math:`m`,
+:math:`S = (K-E)/K`, :math:`T = 2S/m - 1`, :math:`U = m(1+T)/2 - T`:
+
+.. math::
+
+    I_{10} = \frac{4K}{D},\quad I_{11} = \frac{4KT}{D},\quad
+    I_{30} = \frac{4E}{D d^2},\quad I_{31} = \frac{4KU}{D d^2}.
+
+These forms have no cancellation anywhere: :math:`T` is summed from the
+arithmetic-geometric mean (AGM) without ever forming :math:`K - E` as a
+difference (so the axis, :math:`m\to0`, keeps all digits), and :math:`m_1` is
+formed as :math:`d^2/D^2` (so the self point, :math:`m_1 \to 0`, keeps all
+digits; :math:`K \sim \ln(4/k')` there).  The :math:`\sigma\sigma_0(I_{31}-I_{30})`
+part of :math:`M_{\sigma\sigma}` was reduced analytically to :math:`-2(K-E)/D`
+for the same reason.
+
+Wall images (Blake 1971, REFERENCE.md section 2): for a point force at height
+:math:`h` above the plane, :math:`G^B = S(r) - S(R) + 2h\,m_j\,\partial_{R_j}
+[hR_i/R^3 - (\delta_{i3}/R + R_iR_3/R^3)]` with :math:`R` from the image point
+and :math:`m = (1,1,-1)`.  The image part is smooth on the membrane (its
+singularity lies below the wall), so its azimuthal integral is done
+numerically: a periodic trapezoid rule whose size follows from the distance
+of the complex singularity, :math:`\cosh\phi^* = 1 + \xi^2/2` with
+:math:`\xi^2 = d_*^2/(\sigma\sigma_0)`, and, when the ring nearly touches the
+image (small gap, :math:`\xi < 2`), Gauss-Legendre panels graded geometrically
+toward :math:`\phi = 0`, where the integrand peaks with width :math:`\xi`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import jit, prange
+
+PI = math.pi
+
+# 12-point Gauss-Legendre on [0, 1] for the graded azimuthal panels
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
+GL12_X = 0.5 * (_GL_X + 1.0)
+GL12_W = 0.5 * _GL_W
+
+
+@jit(cache=True)
+def ellip_ket(m, m1):
+    r"""Complete elliptic integrals from the AGM, accurate at both ends.
+
+    Parameters
+    ----------
+    m, m1 : float
+        The parameter :math:`m = k^2` and its complement :math:`m_1 = 1 - m`,
+        both given (each computed without cancellation by the caller).
+
+    Returns
+    -------
+    K, E, T : float
+        :math:`K(m)`, :math:`E(m)` and :math:`T = 2(K-E)/(mK) - 1 =
+        \sum_{n\ge1}2^n c_n^2/m` (finite as :math:`m\to0`, where it is
+        :math:`m/8 + O(m^2)`).  AGM: :math:`a_0 = 1, b_0 = k'`,
+        :math:`c_{n} = (a_{n-1}-b_{n-1})/2 = c_{n-1}^2/(\sqrt{a_{n-2}}+\sqrt{b_{n-2}})^2`,
+        :math:`K = \pi/(2a_\infty)`, :math:`E = K(1 - \sum_{n\ge0}2^{n-1}c_n^2)`.
+    """
+    kp = math.sqrt(m1)
+    a = 1.0
+    b = kp
+    # c_1 = (1 - k')/2 = m / (2 (1 + k'))
+    c = m / (2.0 * (1.0 + kp))
+    q = m / (4.0 * (1.0 + kp) * (1.0 + kp))  # c_1^2 / m
+    T = 2.0 * q
+    p2 = 2.0
+    for _ in range(40):
+        sa = math.sqrt(a)
+        sb = math.sqrt(b)
+        an = 0.5 * (a + b)
+        bn = sa * sb
+        ssum = (sa + sb) * (sa + sb)
+        # next c from the stable recursion
+        cn = c * c / ssum
+        q = q * (c * c) / (ssum * ssum)
+        a, b = an, bn
+        c = cn
+        p2 *= 2.0
+        T += p2 * q
+        if c < 1e-17 * a:
+            break
+    a = 0.5 * (a + b)
+    K = PI / (2.0 * a)
+    S = 0.5 * m * (1.0 + T)
+    E = K * (1.0 - S)
+    return K, E, T
+
+
+@jit(cache=True)
+def ring_free(x0, s0, xh, ds, s):
+    r"""Free-space ring Stokeslet :math:`M_{\alpha\beta}` (module docstring).
+
+    Parameters
+    ----------
+    x0, s0 : float
+        Target (axial coordinate, distance from the axis).
+    xh : float
+        :math:`\hat x = x_0 - x` (given directly so that near-self pairs keep digits).
+    ds : float
+        :math:`\sigma - \sigma_0` (likewise).
+    s : float
+        Source distance from the axis :math:`\sigma`.
+
+    Returns
+    -------
+    Mxx, Mxs, Msx, Mss : float
+    """
+    d2 = xh * xh + ds * ds
+    D2 = xh * xh + (s + s0) * (s + s0)
+    D = math.sqrt(D2)
+    m = 4.0 * s * s0 / D2
+    m1 = d2 / D2
+    K, E, T = ellip_ket(m, m1)
+    U = 0.5 * m * (1.0 + T) - T
+    I10 = 4.0 * K / D
+    I11 = 4.0 * K * T / D
+    I30 = 4.0 * E / (D * d2)
+    I31 = 4.0 * K * U / (D * d2)
+    KmE = K * 0.5 * m * (1.0 + T)
+    Mxx = s * (I10 + xh * xh * I30)
+    Mxs = s * xh * (s0 * I31 - s * I30)
+    Msx = s * xh * (s0 * I30 - s * I31)
+    Mss = s * (1.5 * I11 + 0.5 * (ds * ds - xh * xh) * I31 - 2.0 * KmE / D)
+    return Mxx, Mxs, Msx, Mss
+
+
+@jit(cache=True)
+def _blake_image_point(x0, s0, x, s, c, sn, out):
+    # e_a . G_img . e_b(phi) for target (s0, 0, x0), source (s c, s sn, x);
+    # Cartesian index 0, 1 radial plane, 2 axial. out: xx, xs, sx, ss
+    R0 = s0 - s * c
+    R1 = -s * sn
+    R2 = x0 + x
+    h = x
+    R2s = R0 * R0 + R1 * R1 + R2 * R2
+    Ri = 1.0 / math.sqrt(R2s)
+    R3i = Ri * Ri * Ri
+    R5i = R3i * Ri * Ri
+    Rv = (R0, R1, R2)
+    # G_ij for i in (2, 0) [target axial, radial], j in 0..2
+    acc = np.zeros((2, 3))
+    for ii in range(2):
+        i = 2 if ii == 0 else 0
+        Ri_ = Rv[i]
+        for j in range(3):
+            dij = 1.0 if i == j else 0.0
+            g = -(dij * Ri + Ri_ * Rv[j] * R3i)
+            mj = -1.0 if j == 2 else 1.0
+            di3 = 1.0 if i == 2 else 0.0
+            d3j = 1.0 if j == 2 else 0.0
+            B = (h * (dij * R3i - 3.0 * Ri_ * Rv[j] * R5i) + di3 * Rv[j] * R3i
+                 - (dij * R2 + Ri_ * d3j) * R3i + 3.0 * Ri_ * R2 * Rv[j] * R5i)
+            acc[ii, j] = g + 2.0 * h * mj * B
+    out[0] = acc[0, 2]
+    out[1] = acc[0, 0] * c + acc[0, 1] * sn
+    out[2] = acc[1, 2]
+    out[3] = acc[1, 0] * c + acc[1, 1] * sn
+
+
+@jit(cache=True)
+def ring_image(x0, s0, x, s, gx, gw):
+    r"""Wall-image part of the ring Blake kernel, :math:`M^{img}_{\alpha\beta}`.
+
+    Azimuthal integral of the image terms of Blake's tensor, done numerically
+    (module docstring); the result includes the factor :math:`\sigma`.
+
+    Parameters
+    ----------
+    x0, s0 : float
+        Target.
+    x, s : float
+        Source (its height ``x`` is Blake's ``h``).
+    gx, gw : arrays
+        Gauss-Legendre nodes and weights on [0, 1] for the graded panels.
+    """
+    out = np.zeros(4)
+    tmp = np.zeros(4)
+    dst2 = (x0 + x) * (x0 + x) + (s0 - s) * (s0 - s)
+    ss0 = s * s0
+    xi2 = dst2 / ss0 if ss0 > 0.0 else 1e300
+    if xi2 > 4.0:
+        # periodic trapezoid on [0, 2 pi] via the even symmetry: [0, pi]
+        im = math.acosh(1.0 + 0.5 * xi2) if xi2 < 1e250 else 700.0
+        nphi = int(math.ceil(36.0 / im))
+        if nphi < 8:
+            nphi = 8
+        if nphi % 2 == 1:
+            nphi += 1
+        h = 2.0 * PI / nphi
+        half = nphi // 2
+        for k in range(half + 1):
+            phi = k * h
+            w = h if (k != 0 and k != half) else 0.5 * h
+            _blake_image_point(x0, s0, x, s, math.cos(phi), math.sin(phi), tmp)
+            for a in range(4):
+                out[a] += 2.0 * w * tmp[a]
+    else:
+        xi = math.sqrt(xi2)
+        lo = 0.0
+        hi = 0.5 * xi
+        while True:
+            if hi > PI:
+                hi = PI
+            L = hi - lo
+            for k in range(gx.size):
+                phi = lo + L * gx[k]
+                w = L * gw[k]
+                _blake_image_point(x0, s0, x, s, math.cos(phi), math.sin(phi), tmp)
+                for a in range(4):
+                    out[a] += 2.0 * w * tmp[a]
+            if hi >= PI:
+                break
+            lo = hi
+            hi = 2.0 * hi
+    for a in range(4):
+        out[a] *= s
+    return out[0], out[1], out[2], out[3]
+
+
+# -----------------------------------------------------------------------------
+# assembly: kernel values times quadrature weights, target by target
+# -----------------------------------------------------------------------------
+@jit(cache=True, parallel=True)
+def free_far_kernels(tx, ts, px, ps, pw, panel_of_point, lo, hi):
+    r"""Free-space kernels between targets and a shared set of quadrature points.
+
+    ``Kw[i, p] = w_p M(target i, point p)`` (four components), zero for the
+    points whose panel index is in ``[lo[i], hi[i])``: those panels are
+    integrated by the target's own singular rule.
+    """
+    N = tx.size
+    Q = px.size
+    Kw = np.zeros((N, Q, 4))
+    for i in prange(N):
+        for p in range(Q):
+            pan = panel_of_point[p]
+            if pan >= lo[i] and pan < hi[i]:
+                continue
+            Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], tx[i] - px[p], ps[p] - ts[i], ps[p])
+            w = pw[p]
+            Kw[i, p, 0] = w * Mxx
+            Kw[i, p, 1] = w * Mxs
+            Kw[i, p, 2] = w * Msx
+            Kw[i, p, 3] = w * Mss
+    return Kw
+
+
+@jit(cache=True, parallel=True)
+def free_local_kernels(tx, ts, dx, dsg, ps, pw):
+    r"""Free-space kernels at each target's own (singular) quadrature points.
+
+    ``dx[i, l] = x(t_l) - x_i`` and ``dsg[i, l] = sigma(t_l) - sigma_i`` are
+    given as accurate differences; ``ps`` the source sigma, ``pw`` the weights
+    (including ``s'``).
+    """
+    N, L = dx.shape
+    Kw = np.zeros((N, L, 4))
+    for i in prange(N):
+        for l in range(L):
+            w = pw[i, l]
+            if w == 0.0:
+                continue
+            Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], -dx[i, l], dsg[i, l], ps[i, l])
+            Kw[i, l, 0] = w * Mxx
+            Kw[i, l, 1] = w * Mxs
+            Kw[i, l, 2] = w * Msx
+            Kw[i, l, 3] = w * Mss
+    return Kw
+
+
+@jit(cache=True, parallel=True)
+def image_kernels(tx, ts, px, ps, pw, gx, gw):
+    r"""Wall-image kernels ``w_p M^img(target i, point p)`` (no singularity)."""
+    N = tx.size
+    Q = px.size
+    Kw = np.zeros((N, Q, 4))
+    for i in prange(N):
+        for p in range(Q):
+            a, b, c, d = ring_image(tx[i], ts[i], px[p], ps[p], gx, gw)
+            w = pw[p]
+            Kw[i, p, 0] = w * a
+            Kw[i, p, 1] = w * b
+            Kw[i, p, 2] = w * c
+            Kw[i, p, 3] = w * d
+    return Kw
+
+
+@jit(cache=True)
+def cos_sin_series(t, ce, so, tc):
+    r"""Evaluate cosine and sine series at points ``t`` by the rotation recurrence.
+
+    ``ce`` (Fe, n+1): cosine coefficients (k = 0..n) of even fields; ``so``
+    (Fo, n+1): sine coefficients (k = 0..n, entries 0 and n zero) of odd fields;
+    ``tc`` the node parameter of each point's target, so that the differences
+    :math:`g(t) - g(t_c)` are returned too, formed as
+    :math:`-2\sum a_k\sin(k(t+t_c)/2)\sin(k(t-t_c)/2)` and
+    :math:`2\sum b_k\cos(k(t+t_c)/2)\sin(k(t-t_c)/2)` (no cancellation when
+    :math:`t \to t_c`).
+
+    Returns
+    -------
+    ve (M, Fe), vo (M, Fo), de (M, Fe), do (M, Fo)
+    """
+    M = t.size
+    Fe, n1 = ce.shape
+    Fo = so.shape[0]
+    ve = np.zeros((M, Fe))
+    vo = np.zeros((M, Fo))
+    de = np.zeros((M, Fe))
+    do = np.zeros((M, Fo))
+    for p in range(M):
+        tt = t[p]
+        c1 = math.cos(tt)
+        s1 = math.sin(tt)
+        ca = math.cos(0.5 * (tt + tc[p]))
+        sa = math.sin(0.5 * (tt + tc[p]))
+        cb = math.cos(0.5 * (tt - tc[p]))
+        sb = math.sin(0.5 * (tt - tc[p]))
+        ck, sk = 1.0, 0.0
+        cak, sak = 1.0, 0.0
+        cbk, sbk = 1.0, 0.0
+        for f in range(Fe):
+            ve[p, f] += ce[f, 0]
+        for k in range(1, n1):
+            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+            cak, sak = cak * ca - sak * sa, sak * ca + cak * sa
+            cbk, sbk = cbk * cb - sbk * sb, sbk * cb + cbk * sb
+            for f in range(Fe):
+                ve[p, f] += ce[f, k] * ck
+                de[p, f] -= 2.0 * ce[f, k] * sak * sbk
+            for f in range(Fo):
+                vo[p, f] += so[f, k] * sk
+                do[p, f] += 2.0 * so[f, k] * cak * sbk
+    return ve, vo, de, do

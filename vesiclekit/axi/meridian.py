@@ -1,0 +1,392 @@
+r"""The generating curve of an axisymmetric membrane, with spectral geometry.
+
+The meridian is parametrised by :math:`t\in[0,\pi]` from the bottom pole
+(:math:`t = 0`, the point nearest the wall) to the top pole (:math:`t = \pi`).
+Columns of ``points`` are :math:`(x, \sigma)`: :math:`x` the axial coordinate
+(height above the wall :math:`z = 0`), :math:`\sigma \ge 0` the distance from
+the axis.  Nodes sit at :math:`t_j = j\pi/n`, :math:`j = 0..n` (``N = n + 1``
+nodes, both poles included).
+
+Representation
+--------------
+Extended to :math:`t\in[-\pi,\pi]` as the mirror image :math:`(x, -\sigma)`,
+the curve is a smooth closed curve with :math:`x` even and :math:`\sigma` odd in
+:math:`t`, so
+
+.. math:: x(t) = \sum_{k=0}^{n} a_k\cos kt,\qquad
+          \sigma(t) = \sum_{k=1}^{n-1} b_k\sin kt
+
+interpolate the nodes exactly (DCT-I and DST-I).  Derivatives of every order
+are exact derivatives of these series: spectral accuracy for smooth shapes,
+and the right parity (hence the right limits) at the poles for free.
+
+Quadrature
+----------
+Surface integrals :math:`\int g\,dS = 2\pi\int_0^\pi g\,\sigma\,s'\,dt` have an
+integrand that is *odd* in :math:`t`; the trapezoid rule on :math:`[0,\pi]` is
+only second order for it.  We use the rule that is exact for every sine
+polynomial of degree :math:`< n` (Fejér's second rule in disguise):
+
+.. math:: \int_0^\pi G\,dt \approx \sum_{j=1}^{n-1} v_j G(t_j),\qquad
+          v_j = \frac{2}{n}\sum_{k=1}^{n-1}\sin(kt_j)\frac{1-(-1)^k}{k},
+
+which converges spectrally and gives zero weight to the poles.
+
+Geometry (REFERENCE.md section 5, project sign convention)
+----------------------------------------------------------
+:math:`s' = |r'|`, outward normal :math:`n = (-\sigma', x')/s'`,
+:math:`\kappa_s = (\sigma' x'' - x'\sigma'')/s'^3`,
+:math:`\kappa_\phi = n_\sigma/\sigma` (:math:`\to\kappa_s` on the axis),
+:math:`H = (\kappa_s+\kappa_\phi)/2` (1 on the unit sphere),
+:math:`K = \kappa_s\kappa_\phi`,
+:math:`\nabla_s^2 H = \sigma^{-1}\partial_s(\sigma\partial_s H)` (:math:`\to 2H_{ss}`
+on the axis).  :math:`H` is re-expanded in its own cosine series to
+differentiate it.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from ..errors import ParameterError, check_finite_array, check_int, check_number
+
+
+# ----------------------------------------------------------------------------
+# spectral machinery for a grid of N = n + 1 nodes on [0, pi]
+# ----------------------------------------------------------------------------
+@lru_cache(maxsize=16)
+def spectral_matrices(N: int):
+    """Analysis matrices and the surface rule for ``N`` nodes.
+
+    Returns a dict with ``t`` (N,), ``Aeven`` ((n+1) x N: node values of an even
+    field -> cosine coefficients k = 0..n), ``Aodd`` ((n-1) x N: node values of
+    an odd field -> sine coefficients k = 1..n-1; pole values ignored), ``kc``
+    (0..n), ``ks`` (1..n-1), ``Ccos`` (N x (n+1)) = cos(k t_j), ``Csin``
+    (N x (n-1)) = sin(k t_j), and ``v`` (N,) the weights of the odd-integrand rule.
+    """
+    n = N - 1
+    t = np.pi * np.arange(N) / n
+    kc = np.arange(n + 1, dtype=float)
+    ks = np.arange(1, n, dtype=float)
+    Ccos = np.cos(np.outer(t, kc))
+    Csin = np.sin(np.outer(t, ks))
+    # DCT-I: a_k = (2/n) sum'' g_j cos(k t_j), with a_0 and a_n halved
+    wj = np.full(N, 2.0 / n)
+    wj[0] = wj[-1] = 1.0 / n
+    Aeven = (Ccos * wj[:, None]).T.copy()
+    Aeven[0] *= 0.5
+    Aeven[-1] *= 0.5
+    # DST-I on the interior nodes
+    Aodd = (2.0 / n) * Csin.T.copy()
+    Aodd[:, 0] = 0.0
+    Aodd[:, -1] = 0.0
+    odd_k = (1.0 - (-1.0) ** ks) / ks
+    v = Csin @ odd_k * (2.0 / n)
+    v[0] = v[-1] = 0.0
+    for a in (t, kc, ks, Ccos, Csin, Aeven, Aodd, v):
+        a.setflags(write=False)
+    return {"t": t, "kc": kc, "ks": ks, "Ccos": Ccos, "Csin": Csin,
+            "Aeven": Aeven, "Aodd": Aodd, "v": v}
+
+
+def eval_even(coef, t, deriv: int = 0):
+    r"""Evaluate :math:`\partial_t^p \sum_k a_k \cos kt` at ``t``."""
+    t = np.asarray(t, dtype=float)
+    k = np.arange(coef.shape[-1], dtype=float)
+    ph = np.outer(t.ravel(), k)
+    c = coef * k**deriv
+    if deriv % 4 == 0:
+        out = np.cos(ph) @ c
+    elif deriv % 4 == 1:
+        out = -np.sin(ph) @ c
+    elif deriv % 4 == 2:
+        out = -np.cos(ph) @ c
+    else:
+        out = np.sin(ph) @ c
+    return out.reshape(t.shape)
+
+
+def eval_odd(coef, t, deriv: int = 0):
+    r"""Evaluate :math:`\partial_t^p \sum_{k\ge1} b_k \sin kt` at ``t``."""
+    t = np.asarray(t, dtype=float)
+    k = np.arange(1, coef.shape[-1] + 1, dtype=float)
+    ph = np.outer(t.ravel(), k)
+    c = coef * k**deriv
+    if deriv % 4 == 0:
+        out = np.sin(ph) @ c
+    elif deriv % 4 == 1:
+        out = np.cos(ph) @ c
+    elif deriv % 4 == 2:
+        out = -np.sin(ph) @ c
+    else:
+        out = -np.cos(ph) @ c
+    return out.reshape(t.shape)
+
+
+def _node_derivs_even(coef, S, p):
+    k = S["kc"]
+    c = coef * k**p
+    if p % 4 == 0:
+        return S["Ccos"] @ c
+    if p % 4 == 1:
+        return -(np.sin(np.outer(S["t"], k)) @ c)
+    if p % 4 == 2:
+        return -(S["Ccos"] @ c)
+    return np.sin(np.outer(S["t"], k)) @ c
+
+
+def _node_derivs_odd(coef, S, p):
+    k = S["ks"]
+    c = coef * k**p
+    if p % 4 == 0:
+        return S["Csin"] @ c
+    if p % 4 == 1:
+        return np.cos(np.outer(S["t"], k)) @ c
+    if p % 4 == 2:
+        return -(S["Csin"] @ c)
+    return -(np.cos(np.outer(S["t"], k)) @ c)
+
+
+class Meridian:
+    r"""An axisymmetric closed membrane given by its meridian nodes.
+
+    Parameters
+    ----------
+    points : array (N, 2)
+        Node positions :math:`(x, \sigma)` at the parameter values
+        :math:`t_j = j\pi/(N-1)`, from the bottom pole to the top pole (a curve
+        given top-first is reversed).  The pole nodes are put on the axis.
+    filter_order : int or None
+        Optional exponential filter :math:`e^{-36 (k/n)^p}` applied to the
+        coefficients (used by the dynamics to damp round-off in the
+        fourth-derivative bending force); None = no filter.
+
+    Attributes
+    ----------
+    points, normals, H, K, lap_H, kappa_s, kappa_phi, height, normal_z, up,
+    weights, area, volume, centroid, min_height, t, ds_dt (= s'), arclength
+    (cumulative s(t_j)), length.
+    """
+
+    def __init__(self, points, filter_order: int | None = None):
+        p = check_finite_array("meridian points", points)
+        if p.ndim != 2 or p.shape[1] != 2:
+            raise ParameterError(f"meridian points have shape {p.shape}: must be (N, 2)")
+        N = p.shape[0]
+        check_int("number of meridian nodes", N, ge=7)
+        p = p.copy()
+        if p[0, 0] > p[-1, 0]:
+            p = p[::-1].copy()
+        p[0, 1] = 0.0
+        p[-1, 1] = 0.0
+        self.N = N
+        self.n = N - 1
+        S = spectral_matrices(N)
+        self._S = S
+        self.t = S["t"]
+        a = S["Aeven"] @ p[:, 0]
+        b = S["Aodd"] @ p[:, 1]
+        if filter_order is not None:
+            a = a * np.exp(-36.0 * (S["kc"] / self.n) ** filter_order)
+            b = b * np.exp(-36.0 * (S["ks"] / self.n) ** filter_order)
+        self.coef_x = a
+        self.coef_sigma = b
+        x = S["Ccos"] @ a
+        s = S["Csin"] @ b
+        self.points = np.column_stack([x, s])
+        self._geometry()
+
+    # -- construction ----------------------------------------------------------
+    @classmethod
+    def from_parametric(cls, N: int, x_of_t, sigma_of_t, **kw) -> "Meridian":
+        """Sample ``x(t), sigma(t)`` at the nodes ``t_j = j pi/(N-1)``."""
+        N = check_int("N", N, ge=7)
+        t = np.pi * np.arange(N) / (N - 1)
+        return cls(np.column_stack([x_of_t(t), sigma_of_t(t)]), **kw)
+
+    @classmethod
+    def sphere(cls, N: int, height: float, radius: float = 1.0, **kw) -> "Meridian":
+        """A sphere of ``radius`` centred at ``height`` on the axis."""
+        check_number("radius", radius, gt=0)
+        check_number("height", height)
+        return cls.from_parametric(N, lambda t: height - radius * np.cos(t),
+                                   lambda t: radius * np.sin(t), **kw)
+
+    @classmethod
+    def spheroid(cls, N: int, a: float, b: float, height: float, **kw) -> "Meridian":
+        """Spheroid with semi-axis ``a`` along the axis and ``b`` across, centred at ``height``."""
+        check_number("a", a, gt=0)
+        check_number("b", b, gt=0)
+        return cls.from_parametric(N, lambda t: height - a * np.cos(t),
+                                   lambda t: b * np.sin(t), **kw)
+
+    # -- geometry ----------------------------------------------------------------
+    def _geometry(self):
+        S = self._S
+        a, b = self.coef_x, self.coef_sigma
+        x, s = self.points[:, 0], self.points[:, 1]
+        x1 = _node_derivs_even(a, S, 1)
+        x2 = _node_derivs_even(a, S, 2)
+        s1 = _node_derivs_odd(b, S, 1)
+        s2 = _node_derivs_odd(b, S, 2)
+        x1[0] = x1[-1] = 0.0  # parity: x' is odd
+        sp = np.hypot(x1, s1)
+        if np.any(sp <= 0):
+            raise ParameterError("meridian has a node where dr/dt = 0: the curve is degenerate")
+        self.ds_dt = sp
+        self.dx_dt, self.dsigma_dt = x1, s1
+        nx = -s1 / sp
+        ns = x1 / sp
+        self.normals = np.column_stack([nx, ns])
+        ks = (s1 * x2 - x1 * s2) / sp**3
+        kp = np.empty_like(ks)
+        inner = slice(1, -1)
+        kp[inner] = ns[inner] / s[inner]
+        kp[0], kp[-1] = ks[0], ks[-1]
+        self.kappa_s, self.kappa_phi = ks, kp
+        H = 0.5 * (ks + kp)
+        self.H = H
+        self.K = ks * kp
+        # derivatives of H through its own cosine series
+        cH = S["Aeven"] @ H
+        Ht = _node_derivs_even(cH, S, 1)
+        Htt = _node_derivs_even(cH, S, 2)
+        Ht[0] = Ht[-1] = 0.0
+        spt = (x1 * x2 + s1 * s2) / sp
+        spt[0] = spt[-1] = 0.0
+        Hss = (Htt - Ht * spt / sp) / sp**2
+        lap = np.empty_like(H)
+        lap[inner] = Hss[inner] + s1[inner] * Ht[inner] / (s[inner] * sp[inner] ** 2)
+        lap[0], lap[-1] = 2.0 * Hss[0], 2.0 * Hss[-1]
+        self.lap_H = lap
+        self.coef_H = cH
+        v = S["v"]
+        self.v = v
+        self.weights = 2.0 * np.pi * v * s * sp
+        self.area = float(self.weights.sum())
+        self.volume = float(np.pi * np.dot(v, s * s * x1))
+        xc = float(np.pi * np.dot(v, s * s * x1 * x)) / self.volume
+        self.centroid = np.array([xc, 0.0])
+        self.height = x
+        self.normal_z = nx
+        self.up = np.array([1.0, 0.0])
+        # arclength s(t) = a0 t + sum a_k sin(kt)/k of the cosine series of s'
+        cs = S["Aeven"] @ sp
+        self.coef_ds = cs
+        self.length = float(cs[0] * np.pi)
+        self.arclength = self.arclength_at(self.t)
+        self.arclength[0] = 0.0
+        self.arclength[-1] = self.length
+
+    @property
+    def min_height(self) -> float:
+        """Smallest height of the membrane (the gap to the wall), from the spectral curve."""
+        i = int(np.argmin(self.points[:, 0]))
+        if i == 0:
+            return float(self.points[0, 0]) if self.dx_dt[1] >= 0 else self._refine_min(i)
+        return self._refine_min(i)
+
+    def _refine_min(self, i):
+        lo = self.t[max(i - 1, 0)]
+        hi = self.t[min(i + 1, self.n)]
+        tt = np.linspace(lo, hi, 41)
+        xx = eval_even(self.coef_x, tt)
+        j = int(np.argmin(xx))
+        tm = tt[j]
+        for _ in range(8):  # Newton on x'(t) = 0
+            d1 = eval_even(self.coef_x, tm, 1)
+            d2 = eval_even(self.coef_x, tm, 2)
+            if d2 <= 0:
+                break
+            tm = float(np.clip(tm - d1 / d2, lo, hi))
+        return float(min(eval_even(self.coef_x, tm), xx.min()))
+
+    @property
+    def reduced_volume(self) -> float:
+        r"""Reduced volume :math:`6\sqrt\pi V/A^{3/2}`."""
+        return 6.0 * math.sqrt(math.pi) * self.volume / self.area**1.5
+
+    def integrate(self, g) -> float:
+        r""":math:`\int_S g\,dS` for node values ``g`` of an even (axisymmetric) field."""
+        return float(np.dot(self.weights, g))
+
+    def bending_energy(self) -> float:
+        r"""Helfrich energy :math:`E = 2\int H^2\,dS` (units of :math:`\kappa_b`)."""
+        return 2.0 * self.integrate(self.H**2)
+
+    def evaluate(self, t):
+        """Curve points (M, 2) at arbitrary parameter values ``t``."""
+        return np.column_stack([eval_even(self.coef_x, t), eval_odd(self.coef_sigma, t)])
+
+    def arclength_at(self, t):
+        """Cumulative arclength s(t) from the bottom pole."""
+        t = np.asarray(t, dtype=float)
+        cs = self.coef_ds
+        k = self._S["kc"][1:]
+        return cs[0] * t + (np.sin(np.outer(t.ravel(), k)) @ (cs[1:] / k)).reshape(t.shape)
+
+    # -- redistribution ------------------------------------------------------------
+    def redistribute(self, N: int | None = None, cluster: float = 0.0,
+                     cluster_width: float = 0.2, **kw) -> "Meridian":
+        r"""The same curve with new nodes placed by a smooth arclength monitor.
+
+        Nodes are put at :math:`\Phi(s_j) = j/n\,\Phi(L)` with node density
+        :math:`\rho(s) = 1 + c\,[e^{-((s-s^*)/w)^2} + e^{-((s+s^*)/w)^2}]`,
+        :math:`s^*` the arclength of the point of smallest height (the bottom
+        pole unless the membrane is dimpled), ``c = cluster`` and
+        ``w = cluster_width``; ``cluster = 0`` gives equal arclength.  The
+        density is even about the pole so the new parametrisation keeps the
+        parity of the representation.
+
+        Parameters
+        ----------
+        N : int, optional
+            New number of nodes (default: the same).
+        cluster : float
+            Extra node density at the point of smallest gap (>= 0).
+        cluster_width : float
+            Arclength over which that extra density decays (> 0).
+        """
+        N = self.N if N is None else check_int("N", N, ge=7)
+        c = check_number("cluster", cluster, ge=0)
+        w = check_number("cluster_width", cluster_width, gt=0)
+        L = self.length
+        # where the gap is smallest, in arclength
+        i = int(np.argmin(self.points[:, 0]))
+        s_star = float(self.arclength[i]) if i not in (0, self.n) else 0.0
+        # cumulative node density Phi(s) in closed form (erf), inverted by Newton
+        from scipy.special import erf
+        k = 0.5 * math.sqrt(math.pi) * c * w
+
+        def Phi(s):
+            return s + k * (erf((s - s_star) / w) + erf((s + s_star) / w))
+
+        def rho(s):
+            return 1.0 + c * (np.exp(-((s - s_star) / w) ** 2) + np.exp(-((s + s_star) / w) ** 2))
+
+        target = np.linspace(Phi(0.0), Phi(L), N)
+        s_new = np.linspace(0.0, L, N)
+        for _ in range(100):
+            step = (Phi(s_new) - target) / rho(s_new)
+            s_new = np.clip(s_new - step, 0.0, L)
+            if np.max(np.abs(step)) < 1e-14 * L:
+                break
+        s_new[0], s_new[-1] = 0.0, L
+        # invert s(t) = s_new by Newton from the linear guess
+        tn = np.pi * s_new / L
+        cs = self.coef_ds
+        for _ in range(30):
+            f = self.arclength_at(tn) - s_new
+            d = eval_even(cs, tn)
+            step = f / d
+            tn = np.clip(tn - step, 0.0, np.pi)
+            if np.max(np.abs(step)) < 1e-15:
+                break
+        tn[0], tn[-1] = 0.0, np.pi
+        return Meridian(self.evaluate(tn), **kw)
+
+    def __repr__(self):
+        return (f"Meridian(N={self.N}, area={self.area:.6g}, volume={self.volume:.6g}, "
+                f"gap={self.min_height:.4g})")

@@ -1,0 +1,393 @@
+r"""Axisymmetric Stokes solver: tractions on a meridian -> membrane velocities.
+
+Formulation (unit-g0 normalisation, ``notes/common.md``): for viscosity ratio 1
+
+.. math:: u_\alpha(x_0) = \frac{1}{4\pi}\int_0^\pi M_{\alpha\beta}(x_0; t)\,
+          f_\beta(t)\, s'(t)\,dt,
+
+with the ring kernels of :mod:`vesiclekit.axi.kernels` (free space, plus the
+Blake images when there is a wall).
+
+Quadrature
+----------
+The density is known at the nodes through its spectral series (cosine series
+for the even fields :math:`x, f_x`, sine series for :math:`\sigma, f_\sigma`),
+so it can be evaluated anywhere.  The source interval :math:`[0,\pi]` is cut
+into ``P`` equal panels of about ``panel_nodes`` node spacings, each with
+``q_panel`` Gauss-Legendre points (shared by all targets).  For target
+:math:`i` the panel containing :math:`t_i` and its two neighbours are replaced
+by the target's own rule: two Gauss-Legendre rules on :math:`[\alpha, t_i]` and
+:math:`[t_i, \beta]` graded toward :math:`t_i` by :math:`\tau = L s^p`
+(``grading = p``).  The graded rule integrates functions of the form
+:math:`A(\tau) + B(\tau)\ln\tau` (the ring Stokeslet's log singularity) with an
+error of order :math:`q^{-2p}`, without needing the split; the coordinate
+differences at these points are formed without cancellation
+(:func:`~vesiclekit.axi.kernels.cos_sin_series`).  Targets near the axis are
+covered by the same rule: the mirror singularity at :math:`-t_i` stays at a
+distance of at least the sub-interval length.
+
+Wall images are smooth on the membrane but nearly singular when the gap is
+small; they use the shared panels, bisected wherever a panel is longer (in
+arclength) than ``image_ratio`` times twice its smallest height, so that every
+image point sits at least about a panel length away from every panel.
+
+For viscosity ratio :math:`\lambda \ne 1` the paper's Eq. 3 adds
+:math:`2\tilde\kappa\,\mathcal{D}[u]`; see :class:`AxiStokes`.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from ..errors import ParameterError, check_int, check_number
+from . import kernels
+from .meridian import Meridian, spectral_matrices
+
+FOUR_PI = 4.0 * math.pi
+
+
+def _gauss(q):
+    x, w = np.polynomial.legendre.leggauss(q)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+@lru_cache(maxsize=16)
+def quadrature_plan(N: int, panel_nodes: float = 4.0, q_panel: int = 10, q_local: int = 24,
+                    grading: int = 4):
+    """The target-independent panels and every target's singular rule, for ``N`` nodes."""
+    n = N - 1
+    S = spectral_matrices(N)
+    t = S["t"]
+    P = max(3, int(math.ceil(n / panel_nodes)))
+    dT = math.pi / P
+    gx, gw = _gauss(q_panel)
+    edges = dT * np.arange(P + 1)
+    tf = (edges[:-1, None] + dT * gx[None, :]).ravel()
+    wf = np.tile(dT * gw, P)
+    pan = np.repeat(np.arange(P), q_panel)
+    kk = np.arange(n + 1, dtype=float)
+    Ecf = np.cos(np.outer(tf, kk))
+    Esf = np.sin(np.outer(tf, kk))
+    # each target's near interval and graded points
+    pi_ = np.minimum((t / dT).astype(int), P - 1)
+    lo = np.maximum(pi_ - 1, 0)
+    hi = np.minimum(pi_ + 2, P)
+    lx, lw = _gauss(q_local)
+    g = float(grading)
+    sg = lx**g
+    wg = g * lx ** (g - 1.0) * lw
+    L1 = t - edges[lo]
+    L2 = edges[hi] - t
+    # the poles lie on the ends of the interval: one side is empty there
+    L1[np.abs(L1) < 1e-13] = 0.0
+    L2[np.abs(L2) < 1e-13] = 0.0
+    tl = np.concatenate([t[:, None] - L1[:, None] * sg[None, :],
+                         t[:, None] + L2[:, None] * sg[None, :]], axis=1)
+    wl = np.concatenate([L1[:, None] * wg[None, :], L2[:, None] * wg[None, :]], axis=1)
+    tc = np.repeat(t[:, None], tl.shape[1], axis=1)
+    return {"N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
+            "Ecf": Ecf, "Esf": Esf, "lo": lo, "hi": hi, "tl": tl, "wl": wl, "tc": tc,
+            "gx": gx, "gw": gw, "S": S}
+
+
+def _coefficients(geom: Meridian, f):
+    """Cosine/sine coefficient arrays (length n+1) of the geometry and the density."""
+    S = geom._S
+    n = geom.n
+    k = S["kc"]
+    a = geom.coef_x
+    b = np.zeros(n + 1)
+    b[1:n] = geom.coef_sigma
+    fx = S["Aeven"] @ f[:, 0]
+    fs = np.zeros(n + 1)
+    fs[1:n] = S["Aodd"] @ f[:, 1]
+    ce = np.vstack([a, k * b, fx])       # x, sigma', f_x   (even)
+    so = np.vstack([b, -k * a, fs])      # sigma, x', f_sigma (odd)
+    return ce, so
+
+
+def as_density(geom, f) -> np.ndarray:
+    """Node tractions (N, 2) from an array or a :class:`~vesiclekit.physics.tractions.Traction`."""
+    if hasattr(f, "total"):
+        f = f.total(geom.normals)
+    f = np.asarray(f, dtype=float)
+    if f.shape != (geom.N, 2):
+        raise ParameterError(f"traction has shape {f.shape}: must be ({geom.N}, 2)")
+    return f
+
+
+class AxiStokes:
+    r"""Boundary-integral solver on a meridian.
+
+    Parameters
+    ----------
+    wall : bool
+        Include the no-slip plane :math:`x = 0` (Blake images).  Without it the
+        image kernels are never evaluated.
+    viscosity_ratio : float
+        :math:`\lambda`; 1 gives the single layer only (no double layer is computed).
+    panel_nodes, q_panel, q_local, grading : quadrature controls (module docstring).
+    image_ratio : float
+        Image panels are bisected while longer than ``image_ratio * 2 * height``.
+    """
+
+    def __init__(self, wall: bool, viscosity_ratio: float = 1.0, panel_nodes: float = 4.0,
+                 q_panel: int = 10, q_local: int = 24, grading: int = 4,
+                 image_ratio: float = 1.0):
+        self.wall = bool(wall)
+        self.viscosity_ratio = check_number("viscosity_ratio", viscosity_ratio, gt=0)
+        self.panel_nodes = check_number("panel_nodes", panel_nodes, gt=0)
+        self.q_panel = check_int("q_panel", q_panel, ge=2)
+        self.q_local = check_int("q_local", q_local, ge=2)
+        self.grading = check_int("grading", grading, ge=1)
+        self.image_ratio = check_number("image_ratio", image_ratio, gt=0)
+        self.kappa_tilde = (self.viscosity_ratio - 1.0) / (self.viscosity_ratio + 1.0)
+        self.last_image_points = 0
+
+    @property
+    def double_layer(self) -> bool:
+        return self.viscosity_ratio != 1.0
+
+    def plan(self, N):
+        return quadrature_plan(N, self.panel_nodes, self.q_panel, self.q_local, self.grading)
+
+    # -- sampling the geometry at quadrature points ------------------------------------
+    def _sample(self, geom, f):
+        pl = self.plan(geom.N)
+        ce, so = _coefficients(geom, f)
+        vf_e = pl["Ecf"] @ ce.T      # (Qf, 3): x, sigma', f_x
+        vf_o = pl["Esf"] @ so.T      # (Qf, 3): sigma, x', f_sigma
+        tl = pl["tl"].ravel()
+        ve, vo, de, do = kernels.cos_sin_series(tl, ce, so, pl["tc"].ravel())
+        shp = pl["tl"].shape
+        return pl, ce, so, vf_e, vf_o, ve.reshape(shp + (3,)), vo.reshape(shp + (3,)), \
+            de.reshape(shp + (3,)), do.reshape(shp + (3,))
+
+    def _free_kernels(self, geom, pl, vf_e, vf_o, ve, vo, de, do):
+        tx = geom.points[:, 0].copy()
+        ts = geom.points[:, 1].copy()
+        spf = np.hypot(vf_e[:, 1], vf_o[:, 1])
+        Kf = kernels.free_far_kernels(tx, ts, vf_e[:, 0].copy(), vf_o[:, 0].copy(),
+                                      pl["wf"] * spf, pl["pan"], pl["lo"], pl["hi"])
+        spl = np.hypot(ve[..., 1], vo[..., 1])
+        Kl = kernels.free_local_kernels(tx, ts, de[..., 0].copy(), do[..., 0].copy(),
+                                        vo[..., 0].copy(), pl["wl"] * spl)
+        return Kf, Kl
+
+    def image_grid(self, geom, pl):
+        """Image quadrature panels: the shared panels, bisected near the wall."""
+        edges = list(pl["edges"])
+        out = []
+        stack = [(edges[i], edges[i + 1]) for i in range(len(edges) - 1)][::-1]
+        gx = pl["gx"]
+        while stack:
+            a, b = stack.pop()
+            tt = a + (b - a) * np.linspace(0.0, 1.0, 9)
+            xy = geom.evaluate(tt)
+            ell = float(np.sum(np.hypot(np.diff(xy[:, 0]), np.diff(xy[:, 1]))))
+            hmin = float(xy[:, 0].min())
+            if ell > self.image_ratio * 2.0 * max(hmin, 0.0) and (b - a) > 1e-7:
+                m = 0.5 * (a + b)
+                stack.append((m, b))
+                stack.append((a, m))
+            else:
+                out.append((a, b))
+        a = np.array([o[0] for o in out])
+        b = np.array([o[1] for o in out])
+        L = b - a
+        ti = (a[:, None] + L[:, None] * gx[None, :]).ravel()
+        wi = (L[:, None] * pl["gw"][None, :]).ravel()
+        return ti, wi
+
+    def _image_kernels(self, geom, pl, ce, so):
+        ti, wi = self.image_grid(geom, pl)
+        kk = np.arange(geom.n + 1, dtype=float)
+        Ec = np.cos(np.outer(ti, kk))
+        Es = np.sin(np.outer(ti, kk))
+        ve = Ec @ ce.T
+        vo = Es @ so.T
+        sp = np.hypot(ve[:, 1], vo[:, 1])
+        tx = geom.points[:, 0].copy()
+        ts = geom.points[:, 1].copy()
+        self.last_image_points = ti.size
+        Ki = image_kernels_call(tx, ts, ve[:, 0].copy(), vo[:, 0].copy(), wi * sp)
+        return Ki, Ec, Es, ve, vo
+
+    # -- the single-layer operator -----------------------------------------------
+    def single_layer(self, geom: Meridian, f) -> np.ndarray:
+        r""":math:`\frac1{4\pi}\int M f\,dl` at the nodes, (N, 2)."""
+        f = as_density(geom, f)
+        pl, ce, so, vf_e, vf_o, ve, vo, de, do = self._sample(geom, f)
+        Kf, Kl = self._free_kernels(geom, pl, vf_e, vf_o, ve, vo, de, do)
+        Ff = np.column_stack([vf_e[:, 2], vf_o[:, 2]])
+        Fl = np.stack([ve[..., 2], vo[..., 2]], axis=-1)
+        u = _apply(Kf, Ff) + _apply_local(Kl, Fl)
+        if self.wall:
+            Ki, Ec, Es, vie, vio = self._image_kernels(geom, pl, ce, so)
+            u += _apply(Ki, np.column_stack([vie[:, 2], vio[:, 2]]))
+        u /= FOUR_PI
+        u[0, 1] = u[-1, 1] = 0.0
+        return u
+
+    def single_layer_matrix(self, geom: Meridian) -> np.ndarray:
+        r"""The matrix of :meth:`single_layer`, shape (N, 2, N, 2): ``u[i,a] = A[i,a,j,b] f[j,b]``."""
+        N = geom.N
+        S = geom._S
+        zero = np.zeros((N, 2))
+        pl, ce, so, vf_e, vf_o, ve, vo, de, do = self._sample(geom, zero)
+        Kf, Kl = self._free_kernels(geom, pl, vf_e, vf_o, ve, vo, de, do)
+        Be = pl["Ecf"] @ S["Aeven"]                  # (Qf, N)
+        Aodd = np.zeros((N + 0, N))
+        Aodd[1:-1] = S["Aodd"]                        # coefficients k=1..n-1 at rows 1..n-1
+        Bo = pl["Esf"] @ Aodd                          # (Qf, N)
+        A = np.zeros((N, 2, N, 2))
+        Kf4 = Kf.reshape(N, -1, 2, 2)
+        A[:, :, :, 0] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 0], Be)
+        A[:, :, :, 1] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 1], Bo)
+        kk = np.arange(geom.n + 1, dtype=float)
+        tl = pl["tl"]
+        Bel = np.cos(tl[..., None] * kk) @ S["Aeven"]   # (N, L, N)
+        Bol = np.sin(tl[..., None] * kk) @ Aodd
+        Kl4 = Kl.reshape(N, -1, 2, 2)
+        A[:, :, :, 0] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 0], Bel)
+        A[:, :, :, 1] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 1], Bol)
+        if self.wall:
+            Ki, Ec, Es, _, _ = self._image_kernels(geom, pl, ce, so)
+            Ki4 = Ki.reshape(N, -1, 2, 2)
+            A[:, :, :, 0] += np.einsum("ipa,pj->iaj", Ki4[:, :, :, 0], Ec @ S["Aeven"])
+            A[:, :, :, 1] += np.einsum("ipa,pj->iaj", Ki4[:, :, :, 1], Es @ Aodd)
+        A /= FOUR_PI
+        return A
+
+    # -- the velocity of the membrane --------------------------------------------------
+    def velocity(self, geom: Meridian, f) -> np.ndarray:
+        r"""Membrane velocity (N, 2) driven by the traction ``f`` (unit-g0 form).
+
+        For :math:`\lambda = 1`: :meth:`single_layer`.  For :math:`\lambda\ne1`
+        the second-kind equation :math:`u = \mathcal S[f] + 2\tilde\kappa\mathcal D[u]`
+        (paper Eq. 3) is solved.
+        """
+        f = as_density(geom, f)
+        u0 = self.single_layer(geom, f)
+        if not self.double_layer:
+            return u0
+        return self._second_kind(geom, u0)
+
+    def _second_kind(self, geom, u0):
+        from .doublelayer import double_layer_matrix
+        D = double_layer_matrix(geom, self)
+        N = geom.N
+        idx = _unknown_index(N)
+        Dm = D.reshape(2 * N, 2 * N)[np.ix_(idx, idx)]
+        rhs = u0.reshape(-1)[idx]
+        sol = np.linalg.solve(np.eye(idx.size) - 2.0 * self.kappa_tilde * Dm, rhs)
+        u = np.zeros(2 * N)
+        u[idx] = sol
+        return u.reshape(N, 2)
+
+
+def image_kernels_call(tx, ts, px, ps, pw):
+    """Evaluate the wall-image kernels (a separate function so tests can watch it)."""
+    return kernels.image_kernels(tx, ts, px, ps, pw, kernels.GL12_X, kernels.GL12_W)
+
+
+def _apply(Kw, F):
+    K4 = Kw.reshape(Kw.shape[0], Kw.shape[1], 2, 2)
+    return np.einsum("ipab,pb->ia", K4, F)
+
+
+def _apply_local(Kl, F):
+    K4 = Kl.reshape(Kl.shape[0], Kl.shape[1], 2, 2)
+    return np.einsum("ilab,ilb->ia", K4, F)
+
+
+def _unknown_index(N):
+    """Flat indices of the unknowns (x components everywhere, sigma components off the poles)."""
+    idx = np.arange(2 * N).reshape(N, 2)
+    keep = np.ones((N, 2), dtype=bool)
+    keep[0, 1] = keep[-1, 1] = False
+    return idx[keep]
+
+
+# ---------------------------------------------------------------------------------
+# validation problems
+# ---------------------------------------------------------------------------------
+def rigid_sphere_drag(height: float, N: int, wall: bool = True, **kw) -> float:
+    r"""Rigid unit sphere translating along the axis: :math:`F/(6\pi\mu a U)`.
+
+    Solves the first-kind equation :math:`\mathcal S[f] = U e_x` on the sphere
+    for the traction :math:`f` (both components), then
+    :math:`F = \int f_x\,dS`; in the unit-g0 normalisation :math:`\mu = 1/2`, so
+    the ratio is :math:`F/(3\pi U)` (1 in free space, Brenner's value with the wall).
+    """
+    geom = Meridian.sphere(N, height)
+    solver = AxiStokes(wall=wall, **kw)
+    A = solver.single_layer_matrix(geom).reshape(2 * N, 2 * N)
+    idx = _unknown_index(N)
+    rhs = np.zeros((N, 2))
+    rhs[:, 0] = 1.0
+    sol = np.linalg.solve(A[np.ix_(idx, idx)], rhs.reshape(-1)[idx])
+    f = np.zeros(2 * N)
+    f[idx] = sol
+    f = f.reshape(N, 2)
+    return geom.integrate(f[:, 0]) / (3.0 * math.pi)
+
+
+def drop_drag(height: float, N: int, viscosity_ratio: float = 1.0, wall: bool = True,
+              **kw) -> float:
+    r"""Spherical drop (held spherical) translating along the axis: :math:`F/(6\pi\mu a U)`.
+
+    The interface is clean, so the traction jump is normal, :math:`f = q n`;
+    the drop keeps its shape, so :math:`u\cdot n = U n_x`.  For
+    :math:`\lambda = 1`: :math:`n\cdot\mathcal S[qn] = U n_x`.  For
+    :math:`\lambda \ne 1` the tangential velocity :math:`u_t` is unknown too,
+    with :math:`u = U n_x n + u_t \tau = \mathcal S[qn] + 2\tilde\kappa\mathcal D[u]`.
+    The force is :math:`\int q n_x dS`, reported as :math:`F/(3\pi U)`
+    (free space: :math:`(2+3\lambda)/(3(1+\lambda))`).  Here the viscosity
+    ratio :math:`\lambda` enters Eq. 3 through :math:`\mu(1+\lambda)/2 = 1/2`
+    of the unit-g0 form, so the ratio is rescaled by :math:`(1+\lambda)/2`.
+    """
+    geom = Meridian.sphere(N, height)
+    lam = check_number("viscosity_ratio", viscosity_ratio, gt=0)
+    solver = AxiStokes(wall=wall, viscosity_ratio=lam, **kw)
+    A = solver.single_layer_matrix(geom)
+    n = geom.normals
+    if not solver.double_layer:
+        # n_i . A_ij . n_j
+        Aq = np.einsum("ia,iajb,jb->ij", n, A, n)
+        q = np.linalg.solve(Aq, n[:, 0])
+        F = geom.integrate(q * n[:, 0])
+        return F / (3.0 * math.pi)
+    from .doublelayer import double_layer_matrix
+    D = double_layer_matrix(geom, solver)
+    tau = np.column_stack([n[:, 1], -n[:, 0]])  # unit tangent (x', sigma')/s'
+    # unknowns q (N) and u_t (N, zero at the poles); equations: all velocity components
+    # u = U n_x n + u_t tau ;  u - 2 kt D u - S[q n] = 0
+    N = geom.N
+    kt = solver.kappa_tilde
+    I = np.zeros((N, 2, N, 2))
+    for a in range(2):
+        I[np.arange(N), a, np.arange(N), a] = 1.0
+    Mop = I - 2.0 * kt * D                            # acting on u
+    Cq = np.einsum("iajb,jb->iaj", A, n)              # S[q n]
+    Ct = np.einsum("iajb,jb->iaj", Mop, tau)          # (I - 2kD)[u_t tau]
+    rhs = -np.einsum("iajb,jb->ia", Mop, n * n[:, :1])  # -(I - 2kD)[U n_x n], U = 1
+    idx = _unknown_index(N)
+    M = np.concatenate([-Cq, Ct[:, :, 1:-1]], axis=2).reshape(2 * N, -1)
+    sol = np.linalg.solve(M[idx], rhs.reshape(-1)[idx])
+    q = sol[:N]
+    F = geom.integrate(q * n[:, 0])
+    return F / (3.0 * math.pi) * 2.0 / (1.0 + lam)
+
+
+def settling_velocity(geom: Meridian, solver: AxiStokes) -> float:
+    r"""Centroid velocity of a vesicle under gravity alone, :math:`f = -(x - x_c) n` (g0 = 1).
+
+    :math:`\dot x_c = \frac1V\int x\,(u\cdot n)\,dS` (Reynolds transport).
+    """
+    q = -(geom.height - geom.centroid[0])
+    u = solver.velocity(geom, q[:, None] * geom.normals)
+    un = np.sum(u * geom.normals, axis=1)
+    return geom.integrate(geom.height * un) / geom.volume
