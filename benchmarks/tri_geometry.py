@@ -71,8 +71,9 @@ def errors(geom, exact: dict) -> dict:
         ref2 = np.sum(ex ** 2 * w)
         scale2 = ref2 if ref2 > 1e-20 else np.sum(w)
         refmax = np.abs(ex).max() if np.abs(ex).max() > 1e-10 else 1.0
+        v5 = geom.mesh.valence == 5
         out[key] = (np.sqrt(np.sum(e ** 2 * w) / scale2), np.abs(e).max() / refmax,
-                    int(np.argmax(np.abs(e))))
+                    int(np.argmax(np.abs(e))), np.abs(e[v5]).max() / np.abs(e[~v5]).max())
     return out
 
 
@@ -104,7 +105,7 @@ def accuracy(shapes, levels, estimators):
             worst = res[-1]["bending"][2]
             tt, _ = sphere_angles(icosphere(levels[-1]).vertices)
             rows.append((sname, ename, "worst", int(m.valence[worst]),
-                         float(np.degrees(tt[worst])), None, None))
+                         float(np.degrees(tt[worst])), res[-1]["bending"][3], None))
     head = "| shape | estimator | field | " + " | ".join(f"level {lv}" for lv in levels) \
         + " | order L2 | order max |"
     print(head)
@@ -112,12 +113,65 @@ def accuracy(shapes, levels, estimators):
     for r in rows:
         if r[2] == "worst":
             print(f"| {r[0]} | {r[1]} | worst q_b node (level {levels[-1]}) | valence {r[3]}, "
-                  f"polar angle {r[4]:.1f} deg |" + " |" * (len(levels) + 1))
+                  f"polar angle {r[4]:.1f} deg | max error on the valence-5 nodes / elsewhere "
+                  f"= {r[5]:.2f} |" + " |" * (len(levels)))
             continue
         cells = " | ".join(f"{a:.2e} / {b:.2e}" for a, b in zip(r[3], r[4]))
         print(f"| {r[0]} | {r[1]} | {r[2]} | {cells} | {r[5]:.2f} | {r[6]:.2f} |")
     print()
     return rows
+
+
+# ---------------------------------------------------------------------------- variational
+def variational_traction(mesh, method, eps=1e-6):
+    """q_i = -(dE/dx_i . n_i) / w_i with E = 2 sum H^2 w by central differences per vertex.
+
+    The force of a variational scheme is the exact gradient of a discrete energy; here
+    the gradient is taken numerically (6 N energy evaluations), which is slow but shows
+    what such a force would converge to.  ``w`` is the vertex area of the method (mixed
+    Voronoi areas for Meyer, trapezoidal weights for the jet).
+    """
+    x0 = mesh.vertices
+    g0 = surface_geometry(mesh, method)
+    area = g0.vertex_areas if method == "meyer" else g0.weights
+
+    def energy(x):
+        g = surface_geometry(mesh.with_vertices(x), method)
+        a = g.vertex_areas if method == "meyer" else g.weights
+        return 2.0 * np.sum(g.H ** 2 * a)
+
+    grad = np.zeros_like(x0)
+    x = x0.copy()
+    for i in range(len(x0)):
+        for d in range(3):
+            x[i, d] = x0[i, d] + eps
+            ep = energy(x)
+            x[i, d] = x0[i, d] - eps
+            em = energy(x)
+            x[i, d] = x0[i, d]
+            grad[i, d] = (ep - em) / (2 * eps)
+    return -np.einsum("ij,ij->i", grad, g0.normals) / area
+
+
+def variational(shapes, levels):
+    print("## Variational forces: minus the gradient of the discrete energy 2 sum H^2 A\n")
+    print("Relative L2 error of q_b against the analytic bending traction "
+          "(gradient by central differences per vertex).\n")
+    print("| shape | energy | " + " | ".join(f"level {lv}" for lv in levels) + " | order |")
+    print("|---|---|" + "---|" * (len(levels) + 1))
+    for sname in shapes:
+        for method, lvls in (("meyer", levels), ("jet", levels[:2])):
+            errs, hs = [], []
+            for lv in lvls:
+                m, ex = shape(sname, lv)
+                q = variational_traction(m, method)
+                w = surface_geometry(m, "meyer").weights
+                errs.append(np.sqrt(np.sum((q - ex["bending"]) ** 2 * w)
+                                    / np.sum(ex["bending"] ** 2 * w)))
+                hs.append(m.quality()["mean_edge"])
+            cells = [f"{e:.2e}" for e in errs] + ["-"] * (len(levels) - len(errs))
+            print(f"| {sname} | {method} | " + " | ".join(cells) + f" | {order(hs, errs):.2f} |")
+    print()
 
 
 # ---------------------------------------------------------------------------- timing
@@ -223,6 +277,7 @@ def main(argv=None):
                       "spheroid 1.5", "spheroid 1.6", "peanut 0.45"]
             levels = [2, 3, 4, 5]
         accuracy(shapes, levels, list(ESTIMATORS))
+        variational(["spheroid 1.5"], [2, 3] if args.quick else [2, 3, 4])
     timing()
 
 

@@ -216,7 +216,8 @@ def _basis(u, v, degree, row, first):
 
 @jit(cache=True)
 def _chol_factor(g, ncol, scale):
-    """Cholesky factor, in place, of the symmetric positive matrix in the lower triangle of g.
+    """Cholesky factor, in place, of the symmetric positive matrix in the lower triangle of g
+    (strictly lower part: L; diagonal: 1 / diag(L)).
 
     Jacobi scaling first (``scale`` receives 1/sqrt(g_jj), the scaled matrix has unit
     diagonal) and a relative ridge of 1e-12 against exact rank loss on degenerate
@@ -232,13 +233,13 @@ def _chol_factor(g, ncol, scale):
         s = g[j, j]
         for k in range(j):
             s -= g[j, k] * g[j, k]
-        d = math.sqrt(s) if s > 0.0 else 1e-150
-        g[j, j] = d
+        inv = 1.0 / math.sqrt(s) if s > 0.0 else 1e150
+        g[j, j] = inv          # the diagonal keeps 1 / L_jj: multiplications, not divisions
         for i in range(j + 1, ncol):
             s = g[i, j]
             for k in range(j):
                 s -= g[i, k] * g[j, k]
-            g[i, j] = s / d
+            g[i, j] = s * inv
 
 
 @jit(cache=True)
@@ -248,12 +249,12 @@ def _chol_apply(g, scale, r, ncol, coef):
         s = r[i] * scale[i]
         for k in range(i):
             s -= g[i, k] * r[k]
-        r[i] = s / g[i, i]
+        r[i] = s * g[i, i]
     for i in range(ncol - 1, -1, -1):
         s = r[i]
         for k in range(i + 1, ncol):
             s -= g[k, i] * coef[k]
-        coef[i] = s / g[i, i]
+        coef[i] = s * g[i, i]
     for i in range(ncol):
         coef[i] *= scale[i]
 
