@@ -276,25 +276,60 @@ def _accumulate(row, b, ncol, g, r):
             g[c1, c2] += rc * row[c2]
 
 
-@jit(cache=True)
-def _monomials(u, v, maxdeg, out):
-    """All monomials u^p v^q with p + q <= maxdeg, graded order 1, u, v, u^2, uv, v^2, ...:
-    out[d (d + 1) / 2 + q] = u^(d - q) v^q."""
-    out[0] = 1.0
-    k = 1
-    prev = 0
-    for d in range(1, maxdeg + 1):
-        for q in range(d):
-            out[k] = out[prev + q] * u
-            k += 1
-        out[k] = out[prev + d - 1] * v
-        k += 1
-        prev += d
+@jit(cache=True, fastmath={"reassoc", "contract"})
+def _power_moments(pu, pv, w, m, degree, mom, r):
+    """Moments mom[d (d + 1) / 2 + q] = sum_k u_k^(d - q) v_k^q (d <= 2 degree) and the
+    right-hand side r[a] = sum_k basis_a(u_k, v_k) w_k of a height fit.
+
+    ``pu[1, :m]``, ``pv[1, :m]`` hold the points' u, v (rows 0 are ones); the other
+    powers are filled here.  Each moment is a dot product over the points, which the
+    compiler vectorises (reassociation allowed for these short sums only).
+    """
+    maxdeg = 2 * degree
+    for p in range(2, maxdeg + 1):
+        for k in range(m):
+            pu[p, k] = pu[p - 1, k] * pu[1, k]
+            pv[p, k] = pv[p - 1, k] * pv[1, k]
+    c = 0
+    for d in range(maxdeg + 1):
+        for q in range(d + 1):
+            a = pu[d - q]
+            b = pv[q]
+            s = 0.0
+            for k in range(m):
+                s += a[k] * b[k]
+            mom[c] = s
+            if d >= 1 and d <= degree:
+                s = 0.0
+                for k in range(m):
+                    s += a[k] * b[k] * w[k]
+                r[c - 1] = s
+            c += 1
+
+
+@jit(cache=True, fastmath={"reassoc", "contract"})
+def _power_rhs(pu, pv, f, m, degree, r):
+    """r[a] = sum_k basis_a(u_k, v_k) f_k for the basis u, v, u^2, uv, ... of degree
+    1..degree, with ``pu[1, :m]``, ``pv[1, :m]`` holding u, v (rows 0 are ones)."""
+    for p in range(2, degree + 1):
+        for k in range(m):
+            pu[p, k] = pu[p - 1, k] * pu[1, k]
+            pv[p, k] = pv[p - 1, k] * pv[1, k]
+    c = 0
+    for d in range(1, degree + 1):
+        for q in range(d + 1):
+            a = pu[d - q]
+            b = pv[q]
+            s = 0.0
+            for k in range(m):
+                s += a[k] * b[k] * f[k]
+            r[c] = s
+            c += 1
 
 
 @jit(cache=True)
 def _gram_index(degree):
-    """Table t[a, b] such that basis_a * basis_b is monomial t[a, b] of :func:`_monomials`.
+    """Table t[a, b] such that basis_a * basis_b is moment t[a, b] of :func:`_power_moments`.
 
     The basis is the monomials of degree 1..degree (u, v, u^2, ...), so the Gram
     matrix sum_k basis_a basis_b of a fit is read off the moments sum_k u^p v^q,
@@ -350,10 +385,16 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
     schur = np.empty(n)
     gidx = _gram_index(degree)
     nmom = (2 * degree + 1) * (2 * degree + 2) // 2
+    maxdeg = 2 * degree
+    mmax = 0
+    for i in range(n):
+        mmax = max(mmax, ptr[i + 1] - ptr[i])
     nchunk = min(n, 64)
     for ch in prange(nchunk):
         # one workspace per chunk of vertices, not per vertex
-        mono = np.empty(nmom)
+        pu = np.ones((maxdeg + 1, mmax))
+        pv = np.ones((maxdeg + 1, mmax))
+        ww = np.empty(mmax)
         mom = np.empty(nmom)
         coef = np.empty(nb)
         g = np.empty((nb, nb))
@@ -377,21 +418,15 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
             hs[i] = h
             for it in range(passes):
                 t1x, t1y, t1z, t2x, t2y, t2z = _frame(nx, ny, nz)
-                mom[:] = 0.0
-                r[:] = 0.0
                 for k in range(m):
                     j = idx[p0 + k]
                     dx = x[j, 0] - x[i, 0]
                     dy = x[j, 1] - x[i, 1]
                     dz = x[j, 2] - x[i, 2]
-                    u = (dx * t1x + dy * t1y + dz * t1z) / h
-                    v = (dx * t2x + dy * t2y + dz * t2z) / h
-                    w = (dx * nx + dy * ny + dz * nz) / h
-                    _monomials(u, v, 2 * degree, mono)
-                    for c in range(nmom):
-                        mom[c] += mono[c]
-                    for c in range(nb):
-                        r[c] += mono[c + 1] * w
+                    pu[1, k] = (dx * t1x + dy * t1y + dz * t1z) / h
+                    pv[1, k] = (dx * t2x + dy * t2y + dz * t2z) / h
+                    ww[k] = (dx * nx + dy * ny + dz * nz) / h
+                _power_moments(pu, pv, ww, m, degree, mom, r)
                 for c1 in range(nb):
                     srow[c1] = mom[c1 + 1]
                     for c2 in range(c1 + 1):
@@ -490,8 +525,13 @@ def _jet_laplacian_reuse(x, ptr, idx, frames, jet, hs, factors, scales, zs, schu
     nw = (degree + 1) * (degree + 2) // 2 - 1
     out = np.empty(n)
     nchunk = min(n, 64)
+    mmax = 0
+    for i in range(n):
+        mmax = max(mmax, ptr[i + 1] - ptr[i])
     for ch in prange(nchunk):
-        row = np.empty(nw + 1)
+        pu = np.ones((degree + 1, mmax))
+        pv = np.ones((degree + 1, mmax))
+        fk = np.empty(mmax)
         coef = np.empty(nw + 1)
         q = np.empty(nw)
         r = np.empty(nw)
@@ -501,7 +541,6 @@ def _jet_laplacian_reuse(x, ptr, idx, frames, jet, hs, factors, scales, zs, schu
             t1x, t1y, t1z = frames[i, 0], frames[i, 1], frames[i, 2]
             t2x, t2y, t2z = frames[i, 3], frames[i, 4], frames[i, 5]
             h = hs[i]
-            r[:] = 0.0
             r0 = f[i]
             sq = 0.0
             for k in range(m):
@@ -509,13 +548,11 @@ def _jet_laplacian_reuse(x, ptr, idx, frames, jet, hs, factors, scales, zs, schu
                 dx = x[j, 0] - x[i, 0]
                 dy = x[j, 1] - x[i, 1]
                 dz = x[j, 2] - x[i, 2]
-                u = (dx * t1x + dy * t1y + dz * t1z) / h
-                v = (dx * t2x + dy * t2y + dz * t2z) / h
-                _monomials(u, v, degree, row)
-                fj = f[j]
-                r0 += fj
-                for c in range(nw):
-                    r[c] += row[c + 1] * fj
+                pu[1, k] = (dx * t1x + dy * t1y + dz * t1z) / h
+                pv[1, k] = (dx * t2x + dy * t2y + dz * t2z) / h
+                fk[k] = f[j]
+                r0 += f[j]
+            _power_rhs(pu, pv, fk, m, degree, r)
             # s.q = s.G^-1 r = z.r (G symmetric)
             for c in range(nw):
                 sq += zs[i, c] * r[c]
