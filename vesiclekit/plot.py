@@ -95,3 +95,79 @@ def plot_settling(ax, trajectory, reference=None, label=None):
     ax.set_ylabel(r"settling speed $U\,t_0/R_0$")
     ax.legend(frameon=False)
     return ax
+
+
+# ------------------------------------------------------------------ Lesson 3: curvature
+_QUANTITY_LABELS = {"H": r"$H$", "K": r"$K$", "lap_H": r"$\Delta_s H$",
+                    "bending": r"$q_b$ (bending)"}
+
+
+def plot_error_bars(ax, errors, title=None):
+    """Grouped bars (log scale) of errors ``{method: {quantity: error}}``, one group per
+    quantity (as returned by :func:`vesiclekit.widgets.curvature_panel`)."""
+    ax = _ax(ax)
+    methods = [m for m in errors if isinstance(errors[m], dict)]
+    quantities = list(next(iter(errors[m] for m in methods)))
+    x = np.arange(len(quantities))
+    width = 0.8 / len(methods)
+    for k, m in enumerate(methods):
+        ax.bar(x + (k - (len(methods) - 1) / 2) * width,
+               [errors[m][q] for q in quantities], width, label=m)
+    ax.set_xticks(x, [_QUANTITY_LABELS.get(q, q) for q in quantities])
+    ax.set_yscale("log")
+    ax.set_ylabel("relative L2 error")
+    ax.axhline(0.1, color="k", lw=0.6, ls=":")
+    if title:
+        ax.set_title(title)
+    ax.legend(frameon=False)
+    return ax
+
+
+def plot_convergence(ax, table, quantities=("H", "lap_H"), methods=("meyer", "jet")):
+    """Log-log error against mean edge length from
+    :func:`vesiclekit.widgets.curvature_errors`, with the fitted order in each label."""
+    ax = _ax(ax)
+    h = np.asarray(table["h"])
+    styles = {"meyer": "o-", "jet": "s--"}
+    for m in methods:
+        for q in quantities:
+            p = table["orders"].get(m, {}).get(q, float("nan"))
+            ax.loglog(h, table[m][q], styles.get(m, "^-"),
+                      label=f"{m} {_QUANTITY_LABELS.get(q, q)} (order {p:.2f})")
+    ax.set_xlabel("mean edge length")
+    ax.set_ylabel("relative L2 error")
+    ax.invert_xaxis()
+    ax.legend(frameon=False, fontsize=8)
+    return ax
+
+
+def plot_node_errors(ax, nodes):
+    """Per-node error against the polar angle (0 = top tip), valence-5 nodes marked,
+    from :func:`vesiclekit.widgets.curvature_nodes`."""
+    ax = _ax(ax)
+    t, err, v5 = nodes["t"], nodes["error"], nodes["valence"] == 5
+    ax.semilogy(t[~v5], err[~v5], ".", ms=3, color="0.5", label="valence 6")
+    ax.semilogy(t[v5], err[v5], "o", color="C3", label="valence 5")
+    ax.set_xlabel(r"polar angle $t$ (0 and $\pi$: the tips)")
+    ax.set_ylabel("absolute error")
+    ax.legend(frameon=False)
+    return ax
+
+
+def plot_mesh(ax, mesh, values=None, cmap="viridis", label=None):
+    """A triangle mesh in 3D, faces coloured by the mean of a per-vertex ``values``."""
+    import matplotlib.pyplot as plt
+    if ax is None:
+        fig = plt.figure(figsize=(4, 4))
+        ax = fig.add_subplot(projection="3d")
+    v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    surf = ax.plot_trisurf(v[:, 0], v[:, 1], v[:, 2], triangles=f, cmap=cmap,
+                           linewidth=0.1, edgecolor="k", antialiased=True)
+    if values is not None:
+        c = np.asarray(values, float)[f].mean(axis=1)
+        surf.set_array(c)
+        surf.set_clim(c.min(), c.max())
+        plt.colorbar(surf, ax=ax, shrink=0.6, label=label)
+    ax.set_box_aspect(np.ptp(v, axis=0))
+    ax.set_axis_off()
+    return ax

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .units import PhysicalParameters
 from .physics.electrostatics import rigid_sphere_equilibrium_gap
 from . import plot
@@ -76,4 +78,143 @@ def explore_tension():
     return w.interactive(tension_panel,
                          kappa_kT=w.FloatSlider(value=40, min=10, max=100, description="kappa (kT)"),
                          c=w.FloatLogSlider(value=0.1, base=10, min=-3, max=1, description="c"),
+                         show=w.fixed(True))
+
+
+# ============================================================ Lesson 3: curvature on a mesh
+#: Quantities compared by the curvature helpers, in the order they are drawn.
+CURVATURE_QUANTITIES = ("H", "K", "lap_H", "bending")
+
+
+def _spheroid_case(aspect, level):
+    """A spheroid mesh (equal volume, axis z), its nodes' parametric polar angle and the
+    exact H, K, Lap_s H, bending traction there (:func:`vesiclekit.tri.geometry.spheroid_curvatures`)."""
+    from .tri.mesh import spheroid, spheroid_axes, sphere_angles, icosphere
+    from .tri.geometry import spheroid_curvatures
+    a, c = spheroid_axes(aspect)
+    mesh = spheroid(level, aspect)
+    t, _ = sphere_angles(icosphere(level).vertices)   # the map keeps the parametric angle
+    return mesh, t, spheroid_curvatures(a, c, t)
+
+
+def relative_l2(value, exact, weights):
+    r"""Relative L2 error on a surface, :math:`\sqrt{\sum_i (v_i - e_i)^2 w_i / \sum_i e_i^2 w_i}`,
+    with the quadrature weights :math:`w_i` of the mesh (``geometry.weights``)."""
+    value, exact, weights = (np.asarray(q, dtype=float) for q in (value, exact, weights))
+    return float(np.sqrt(np.sum((value - exact) ** 2 * weights) / np.sum(exact ** 2 * weights)))
+
+
+def convergence_order(h, err):
+    r"""Observed order p of ``err ~ C h^p``: the slope of a least-squares line through
+    :math:`(\ln h, \ln err)`.  Negative p means the error grows under refinement."""
+    return float(np.polyfit(np.log(np.asarray(h, float)), np.log(np.asarray(err, float)), 1)[0])
+
+
+def valence5_distance(mesh):
+    """Graph distance (number of edges) from each vertex to the nearest valence-5 vertex.
+
+    Breadth-first over the mesh adjacency, one ring per sweep (vectorised per ring).
+    """
+    adj = mesh.adjacency
+    dist = np.full(mesh.n_vertices, -1, dtype=int)
+    front = np.flatnonzero(mesh.valence == 5)
+    dist[front] = 0
+    k = 0
+    while front.size and (dist < 0).any():
+        k += 1
+        nb = np.unique(adj[front].indices)
+        front = nb[dist[nb] < 0]
+        dist[front] = k
+    return dist
+
+
+def curvature_errors(aspect=1.5, levels=(1, 2, 3, 4), methods=("meyer", "jet")):
+    """Relative L2 errors of H, K, Lap_s H and the bending traction on icosphere-mapped
+    spheroids against the exact values, for each method of
+    :func:`vesiclekit.tri.geometry.surface_geometry`.
+
+    Parameters
+    ----------
+    aspect : float
+        Polar over equatorial semi-axis c/a (> 1 prolate, < 1 oblate, 1 sphere: then
+        Lap_s H = 0 exactly and its *absolute* RMS error is returned instead).
+    levels : sequence of int
+        Icosphere refinement levels.
+    methods : sequence of str
+        Estimator names (``"meyer"`` the paper's, ``"jet"`` the library's default).
+
+    Returns
+    -------
+    dict
+        ``levels``, ``n_vertices``, ``h`` (mean edge length), and for each method a dict
+        quantity -> list of errors, plus ``orders``: method -> quantity -> fitted order.
+    """
+    from .tri.geometry import surface_geometry
+    out = {"aspect": float(aspect), "levels": list(levels), "n_vertices": [], "h": []}
+    for m in methods:
+        out[m] = {q: [] for q in CURVATURE_QUANTITIES}
+    for lv in levels:
+        mesh, _, ex = _spheroid_case(aspect, lv)
+        out["n_vertices"].append(mesh.n_vertices)
+        out["h"].append(float(mesh.edge_lengths().mean()))
+        for m in methods:
+            g = surface_geometry(mesh, m)
+            got = {"H": g.H, "K": g.K, "lap_H": g.lap_H, "bending": g.bending()}
+            for q in CURVATURE_QUANTITIES:
+                if np.allclose(ex[q], 0.0):
+                    err = float(np.sqrt(np.sum(got[q] ** 2 * g.weights) / g.area))
+                else:
+                    err = relative_l2(got[q], ex[q], g.weights)
+                out[m][q].append(err)
+    out["orders"] = {m: {q: convergence_order(out["h"], out[m][q]) for q in CURVATURE_QUANTITIES}
+                     for m in methods} if len(levels) > 1 else {}
+    return out
+
+
+def curvature_nodes(aspect=1.5, level=3, method="meyer", quantity="lap_H"):
+    """Per-node absolute error of one quantity on a spheroid, with where each node sits.
+
+    Returns
+    -------
+    dict
+        ``mesh``, ``t`` (parametric polar angle, 0 at the top tip), ``error`` (N,),
+        ``valence`` (N,), ``distance`` (edges to the nearest valence-5 node), ``worst``
+        (index of the largest error) and ``mean_by_distance`` (mean error at distance
+        0, 1, 2, ...).
+    """
+    from .tri.geometry import surface_geometry
+    mesh, t, ex = _spheroid_case(aspect, level)
+    g = surface_geometry(mesh, method)
+    got = {"H": g.H, "K": g.K, "lap_H": g.lap_H, "bending": g.bending()}[quantity]
+    err = np.abs(got - ex[quantity])
+    dist = valence5_distance(mesh)
+    return {"mesh": mesh, "t": t, "error": err, "valence": np.asarray(mesh.valence),
+            "distance": dist, "worst": int(np.argmax(err)),
+            "mean_by_distance": [float(err[dist == k].mean()) for k in range(dist.max() + 1)]}
+
+
+def curvature_panel(aspect=1.5, level=3, show=True):
+    """Bars of the relative L2 errors of H, K, Lap_s H and the bending traction at one
+    aspect ratio and icosphere level, Meyer (the paper) against the default jet fit.
+
+    Returns ``{"meyer": {quantity: error}, "jet": {...}, "n_vertices": N}``.
+    """
+    e = curvature_errors(aspect, (int(level),), ("meyer", "jet"))
+    out = {m: {q: e[m][q][0] for q in CURVATURE_QUANTITIES} for m in ("meyer", "jet")}
+    out["n_vertices"] = e["n_vertices"][0]
+    if show:
+        import matplotlib.pyplot as plt
+        plot.plot_error_bars(None, out, title=f"aspect {aspect:.2f}, level {int(level)} "
+                                               f"({out['n_vertices']} nodes)")
+        plt.show()
+    return out
+
+
+def explore_curvature():
+    """Sliders for :func:`curvature_panel`: aspect ratio and icosphere level."""
+    import ipywidgets as w
+    return w.interactive(curvature_panel,
+                         aspect=w.FloatSlider(value=1.5, min=0.5, max=2.0, step=0.05,
+                                              description="c/a"),
+                         level=w.IntSlider(value=3, min=1, max=5, description="level"),
                          show=w.fixed(True))
