@@ -1,0 +1,151 @@
+"""The 3D model: the scene is honoured exactly, events, initial shapes, a short run."""
+import math
+
+import numpy as np
+import pytest
+
+from vesiclekit import exact
+from vesiclekit.dynamics.events import ContactError
+from vesiclekit.errors import ParameterError
+from vesiclekit.scene import Scene
+from vesiclekit.tri import kernels as K
+from vesiclekit.tri.model import TriModel, initial_mesh
+from vesiclekit.tri.stabilize import PassiveStabilizer, tangent_basis
+from vesiclekit.tri.mesh import icosphere, spheroid
+from vesiclekit.tri.geometry import surface_geometry
+
+
+def _boom(*args, **kwargs):
+    raise AssertionError("this term must not be evaluated for this scene")
+
+
+IMAGE_KERNELS = ("blake_image_normal", "blake_image_vector", "blake_image_near_correction",
+                 "nearest_to_image")
+
+
+def free_scene(**changes):
+    base = Scene.preset("paper-uncharged")
+    return base.replace(wall=False, **changes)
+
+
+def test_no_wall_never_calls_image_kernels(monkeypatch):
+    for name in IMAGE_KERNELS:
+        monkeypatch.setattr(K, name, _boom)
+    m = TriModel(free_scene(), resolution=2)
+    f = m.rhs(0.0, m.initial_state())
+    assert np.all(np.isfinite(f))
+
+
+def test_wall_calls_image_kernels(monkeypatch):
+    calls = []
+    orig = K.blake_image_normal
+
+    def spy(*a):
+        calls.append(1)
+        return orig(*a)
+    monkeypatch.setattr(K, "blake_image_normal", spy)
+    m = TriModel(Scene.preset("paper-uncharged"), resolution=2)
+    m.rhs(0.0, m.initial_state())
+    assert calls
+
+
+def test_no_charge_never_evaluates_electrostatics(monkeypatch):
+    import vesiclekit.physics.tractions as T
+    monkeypatch.setattr(T, "electrostatic_pressure", _boom)
+    m = TriModel(Scene.preset("paper-uncharged"), resolution=2)
+    assert np.all(np.isfinite(m.rhs(0.0, m.initial_state())))
+    m = TriModel(Scene.preset("paper-charged"), resolution=2)
+    with pytest.raises(AssertionError, match="must not"):
+        m.rhs(0.0, m.initial_state())
+
+
+def test_single_layer_only_for_lambda_one(monkeypatch):
+    monkeypatch.setattr(K, "stresslet_double_layer", _boom)
+    m = TriModel(Scene.preset("paper-uncharged"), resolution=2)
+    m.rhs(0.0, m.initial_state())
+    m = TriModel(free_scene(viscosity_ratio=3.0), resolution=2)
+    with pytest.raises(AssertionError, match="must not"):
+        m.rhs(0.0, m.initial_state())
+
+
+def test_lambda_with_wall_is_refused_clearly():
+    with pytest.raises(ParameterError, match="viscosity_ratio"):
+        TriModel(Scene.preset("paper-uncharged").replace(viscosity_ratio=2.0), resolution=2)
+
+
+def test_check_contact_and_nan():
+    m = TriModel(Scene.preset("paper-uncharged"), resolution=2)
+    y = m.initial_state()
+    m.check(y)
+    bad = y.reshape(-1, 3).copy()
+    bad[:, 2] -= bad[:, 2].min() + 1e-3
+    with pytest.raises(ContactError, match="wall"):
+        m.check(bad.ravel())
+    y2 = y.copy()
+    y2[5] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        m.check(y2)
+    assert m.extra_saved()["faces"].shape == (320, 3)
+    assert m.shape(y).shape == (162, 3)
+
+
+def test_free_settling_velocity_and_volume():
+    # a sphere with bending and tension in free space settles at Hadamard-Rybczynski's
+    # speed (the sphere is an exact solution); 20 RK2 steps keep volume to 1e-6
+    sc = free_scene()
+    m = TriModel(sc, resolution=3)
+    y = m.initial_state()
+    d0 = m.diagnostics(0.0, y)
+    assert -d0["velocity"] == pytest.approx(exact.hadamard_rybczynski(1.0), rel=6e-3)
+    dt = 5e-3
+    for _ in range(20):
+        k1 = m.rhs(0, y)
+        k2 = m.rhs(0, y + dt * k1)
+        y = m.correct(y + 0.5 * dt * (k1 + k2))
+    d = m.diagnostics(0.1, y)
+    assert abs(d["volume_error"]) < 1e-6
+    assert d["centroid_height"] == pytest.approx(d0["centroid_height"] + 0.1 * d0["velocity"],
+                                                 abs=1e-3)
+    assert abs(d["area_strain"]) < 1e-5
+    assert d["min_angle_deg"] > 50
+
+
+def test_prolate_tilted_start():
+    sc = Scene.preset("tilted-prolate")
+    mesh = initial_mesh(sc, 3)
+    g = surface_geometry(mesh)
+    v = 6 * math.sqrt(math.pi) * g.volume / g.area ** 1.5
+    assert v == pytest.approx(0.95, abs=3e-3)
+    assert g.area == pytest.approx(4 * math.pi, rel=1e-2)
+    assert g.centroid[2] == pytest.approx(sc.start_height, abs=1e-9)
+    # long axis = principal axis of the vertex cloud with the largest spread
+    x = mesh.vertices - mesh.vertices.mean(0)
+    w, vec = np.linalg.eigh(x.T @ x)
+    axis = vec[:, -1]
+    tilt = math.degrees(math.acos(abs(axis[2])))
+    assert tilt == pytest.approx(45.0, abs=0.5)
+    assert g.min_height == pytest.approx(sc.start_gap, abs=0.02)
+
+
+def test_stabilizer_keeps_edges_and_is_tangential():
+    # a rigid translation needs no tangential correction; a random tangential
+    # perturbation of the normal velocity field is removed (edges keep their lengths)
+    mesh = spheroid(3, 1.4)
+    g = surface_geometry(mesh)
+    st = PassiveStabilizer(mesh.edges)
+    U = np.array([0.0, 0.0, -1.0])
+    un = g.normals @ U
+    V = st.tangential_velocity(g.points, g.normals, un)
+    assert np.abs(np.einsum("ij,ij->i", V, g.normals)).max() < 1e-12
+    xdot = un[:, None] * g.normals + V
+    e = mesh.edges
+    xij = g.points[e[:, 0]] - g.points[e[:, 1]]
+    rate = np.einsum("ij,ij->i", xij, xdot[e[:, 0]] - xdot[e[:, 1]]) / np.einsum("ij,ij->i", xij, xij)
+    rate_normal_only = np.einsum("ij,ij->i", xij, (un[:, None] * g.normals)[e[:, 0]]
+                                 - (un[:, None] * g.normals)[e[:, 1]]) / \
+        np.einsum("ij,ij->i", xij, xij)
+    # the normal-only motion of a translating spheroid stretches edges; with V it is
+    # (nearly) the rigid translation again
+    assert np.abs(rate).max() < 0.05 * np.abs(rate_normal_only).max()
+    T = tangent_basis(g.normals)
+    assert np.allclose(np.einsum("nkj,nj->nk", T, g.normals), 0, atol=1e-12)
