@@ -122,6 +122,42 @@ def accuracy(shapes, levels, estimators):
     return rows
 
 
+# ---------------------------------------------------------------------------- irregular meshes
+def jittered_spheroid(level, aspect, amplitude, seed=1):
+    """Spheroid mesh whose sphere nodes were moved tangentially by ``amplitude`` times the
+    mean edge length (Gaussian, seeded), then mapped; returns the mesh and exact values."""
+    s = icosphere(level)
+    x = s.vertices
+    rng = np.random.default_rng(seed)
+    d = rng.standard_normal(x.shape)
+    d -= np.einsum("ij,ij->i", d, x)[:, None] * x
+    y = x + amplitude * s.edge_lengths().mean() * d
+    y /= np.linalg.norm(y, axis=1, keepdims=True)
+    a, c = spheroid_axes(aspect)
+    t, _ = sphere_angles(y)
+    return s.with_vertices(y * np.array([a, a, c])), spheroid_curvatures(a, c, t)
+
+
+def irregular(levels, amplitudes=(0.1, 0.25), aspect=1.5):
+    print(f"## Irregular meshes: spheroid {aspect} with tangential jitter\n")
+    print("Relative L2 errors of H and q_b; 'min angle' is the smallest triangle angle.\n")
+    print("| jitter / edge | level | min angle (deg) | Meyer H | Meyer q_b | jet-cotan q_b "
+          "| jet H | jet q_b |")
+    print("|---|---|---|---|---|---|---|---|")
+    for amp in amplitudes:
+        for lv in levels:
+            m, ex = jittered_spheroid(lv, aspect, amp)
+            cells = []
+            for method in ("meyer", "jet-cotan", "jet"):
+                e = errors(surface_geometry(m, method), ex)
+                if method != "jet-cotan":
+                    cells.append(f"{e['H'][0]:.1e}")
+                cells.append(f"{e['bending'][0]:.1e}")
+            print(f"| {amp} | {lv} | {m.quality()['min_angle_deg']:.1f} | " + " | ".join(cells)
+                  + " |")
+    print()
+
+
 # ---------------------------------------------------------------------------- variational
 def variational_traction(mesh, method, eps=1e-6):
     """q_i = -(dE/dx_i . n_i) / w_i with E = 2 sum H^2 w by central differences per vertex.
@@ -277,6 +313,7 @@ def main(argv=None):
                       "spheroid 1.5", "spheroid 1.6", "peanut 0.45"]
             levels = [2, 3, 4, 5]
         accuracy(shapes, levels, list(ESTIMATORS))
+        irregular(levels)
         variational(["spheroid 1.5"], [2, 3] if args.quick else [2, 3, 4])
     timing()
 

@@ -250,6 +250,38 @@ def test_worst_nodes_are_not_the_valence_five_nodes_for_the_jet():
     assert err_j.max() < 0.2 * err_m.max()
 
 
+def jittered_spheroid(level, aspect, amplitude, seed=1):
+    """Spheroid from an icosphere whose nodes were moved tangentially (Gaussian, amplitude
+    times the mean edge), with the exact values at the moved nodes."""
+    s = icosphere(level)
+    x = s.vertices
+    d = np.random.default_rng(seed).standard_normal(x.shape)
+    d -= np.einsum("ij,ij->i", d, x)[:, None] * x
+    y = x + amplitude * s.edge_lengths().mean() * d
+    y /= np.linalg.norm(y, axis=1, keepdims=True)
+    a, c = spheroid_axes(aspect)
+    t, _ = sphere_angles(y)
+    return s.with_vertices(y * np.array([a, a, c])), spheroid_curvatures(a, c, t)
+
+
+def test_irregular_meshes_jet_converges_meyer_does_not():
+    # measured (benchmarks/tri_geometry.py, "Irregular meshes"), jitter 0.1 edge:
+    # jet q_b 6.2 % -> 2.8 %, Meyer q_b 290 % -> 1100 %, Meyer H stalls at 1.6e-2
+    eq, em, ehj, ehm = [], [], [], []
+    for lv in (3, 4):
+        m, ex = jittered_spheroid(lv, 1.5, 0.1)
+        gj, gm = surface_geometry(m), surface_geometry(m, "meyer")
+        w = gj.weights
+        eq.append(rel_l2(gj.bending(), ex["bending"], w))
+        em.append(rel_l2(gm.bending(), ex["bending"], w))
+        ehj.append(rel_l2(gj.H, ex["H"], w))
+        ehm.append(rel_l2(gm.H, ex["H"], w))
+    assert eq[1] < 0.6 * eq[0] and eq[1] < 0.05
+    assert ehj[1] < 0.2 * ehj[0]                  # jet H keeps its order ~3
+    assert em[1] > 2 * em[0] and em[1] > 1.0      # Meyer's q_b blows up
+    assert ehm[1] > 0.7 * ehm[0]                  # Meyer's H stops converging
+
+
 # ------------------------------------------------------------------ variational sign check
 def deformed_sphere(level=3):
     m = icosphere(level)
