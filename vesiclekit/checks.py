@@ -98,4 +98,92 @@ def check_settling_speed(height: float, value: float) -> bool:
                    "read it off a run of the stiff-drop scene, or use vesiclekit.exact")
 
 
+# ------------------------------------------------------------------ exercise 3: curvature
+def _icosphere_reference_orders(levels=(1, 2, 3, 4, 5)):
+    """Fitted orders of |A - 4 pi| and |V - 4 pi/3| of the flat icosphere against the mean
+    edge length (library meshes, flat-triangle area and signed volume)."""
+    from .tri.mesh import icosphere
+    h, ea, ev = [], [], []
+    for lv in levels:
+        m = icosphere(lv)
+        h.append(m.edge_lengths().mean())
+        ea.append(abs(m.face_areas().sum() - 4 * math.pi))
+        ev.append(abs(m.signed_volume() - 4 * math.pi / 3))
+    fit = lambda e: float(np.polyfit(np.log(h), np.log(e), 1)[0])   # noqa: E731
+    return fit(ea), fit(ev)
+
+
+def check_icosphere_orders(area_order: float, volume_order: float) -> bool:
+    """Exercise 3.1: observed convergence orders of the area and the volume of the flat
+    icosphere (levels 1-5) against the mean edge length."""
+    ref_a, ref_v = _icosphere_reference_orders()
+    try:
+        ok = abs(float(area_order) - ref_a) < 0.1 and abs(float(volume_order) - ref_v) < 0.1
+    except (TypeError, ValueError):
+        ok = False
+    return _report(ok, f"area order {ref_a:.2f}, volume order {ref_v:.2f}: flat triangles "
+                       "cut the sphere's chords, an O(h^2) sagitta",
+                   "fit log|error| against log(mean edge length) with np.polyfit over levels 1-5; "
+                   "the order is the slope (positive when the error falls)")
+
+
+def check_angle_deficits(func) -> bool:
+    """Exercise 3.2: a function (vertices, faces) -> per-vertex angle deficit
+    2 pi - sum of the triangle angles at the vertex; the sum is 4 pi (Gauss-Bonnet)."""
+    from .tri.mesh import icosphere, spheroid, peanut
+    from .tri.geometry import surface_geometry
+    worst, sums = 0.0, []
+    for mesh in (icosphere(2), spheroid(2, 1.5), peanut(2, 0.45)):
+        try:
+            got = np.asarray(func(np.array(mesh.vertices), np.array(mesh.faces)), dtype=float)
+        except Exception as exc:
+            return _report(False, "", f"your function raised {type(exc).__name__}: {exc}")
+        g = surface_geometry(mesh, "meyer")
+        ref = g.K * g.vertex_areas          # Meyer: K_i A_i = 2 pi - sum of angles
+        if got.shape != ref.shape:
+            return _report(False, "", f"return one deficit per vertex: shape {ref.shape}, "
+                                      f"not {got.shape}")
+        worst = max(worst, float(np.max(np.abs(got - ref))))
+        sums.append(float(got.sum()))
+    ok = worst < 1e-9
+    return _report(ok, "sums of the deficits: " + ", ".join(f"{x / math.pi:.12f} pi" for x in sums)
+                   + " (Gauss-Bonnet: 4 pi for every closed surface of genus 0)",
+                   f"largest deviation {worst:.3g} rad: the angle at corner i of a triangle is "
+                   "arccos of the normalised dot product of its two edges from i; "
+                   "accumulate with np.add.at")
+
+
+def check_prolate_tip_traction(aspect: float, value: float) -> bool:
+    """Exercise 3.3: the exact bending traction q_b = 2(Lap_s H + 2H(H^2 - K)) at the tip of
+    an equal-volume spheroid of axis ratio c/a = aspect."""
+    from .tri.mesh import spheroid_axes
+    from .tri.geometry import spheroid_curvatures
+    a, c = spheroid_axes(aspect)
+    ref = float(spheroid_curvatures(a, c, np.array([0.0]))["bending"][0])
+    hint = ("at a tip both principal curvatures are c/a^2, so H^2 = K and only "
+            "2 Lap_s H = -8 c (c^2 - a^2)/a^6 remains, with a = aspect^(-1/3), c = aspect^(2/3)")
+    try:
+        if ref != 0 and np.sign(float(value)) == -np.sign(ref):
+            hint = "wrong sign: at a prolate tip the membrane pulls the tip in (q_b < 0); " + hint
+    except (TypeError, ValueError):
+        pass
+    return _report(_close(value, ref, 1e-3), f"q_b = {ref:.5g} at the tip: "
+                   + ("pulled in" if ref < 0 else "pushed out"), hint)
+
+
+def check_lap_h_orders(meyer_order: float, jet_order: float) -> bool:
+    """Exercise 3.4: fitted orders of the relative L2 error of Lap_s H on the prolate 1.5
+    spheroid, levels 2-5, for Meyer's cotangent operator and the default jet fit."""
+    from .widgets import curvature_errors
+    ref = curvature_errors(1.5, (2, 3, 4, 5), ("meyer", "jet"))["orders"]
+    rm, rj = ref["meyer"]["lap_H"], ref["jet"]["lap_H"]
+    try:
+        ok = abs(float(meyer_order) - rm) < 0.2 and abs(float(jet_order) - rj) < 0.2
+    except (TypeError, ValueError):
+        ok = False
+    return _report(ok, f"Meyer {rm:.2f} (it diverges), jet {rj:.2f}",
+                   "fit log(error) against log(mean edge length); a diverging method has a "
+                   "negative order")
+
+
 __all__ = [n for n in dir() if n.startswith("check_")]
