@@ -52,7 +52,7 @@ import math
 
 import numpy as np
 
-from ..config import jit, prange
+from ..config import jit
 
 PI = math.pi
 
@@ -150,36 +150,30 @@ def ring_free(x0, s0, xh, ds, s):
 
 
 @jit(cache=True)
-def _blake_image_point(x0, s0, x, s, c, sn, out):
-    # e_a . G_img . e_b(phi) for target (s0, 0, x0), source (s c, s sn, x);
-    # Cartesian index 0, 1 radial plane, 2 axial. out: xx, xs, sx, ss
+def _blake_image_point(x0, s0, x, s, c, sn):
+    r"""Image part of Blake's tensor projected on the meridian directions.
+
+    Target :math:`(\sigma_0, 0, x_0)`, source :math:`(\sigma c, \sigma s, x)`,
+    :math:`R = X_0 - Y^*`, :math:`h = x`, :math:`P = R\cdot e_\sigma(\phi) = \sigma_0 c - \sigma`.
+    Written out component by component from
+    :math:`-S(R) + 2h\,m_j\partial_{R_j}[hR_i/R^3 - \delta_{i3}/R - R_iR_3/R^3]`.
+    Returns (xx, x sigma, sigma x, sigma sigma).
+    """
     R0 = s0 - s * c
     R1 = -s * sn
     R2 = x0 + x
     h = x
-    R2s = R0 * R0 + R1 * R1 + R2 * R2
-    Ri = 1.0 / math.sqrt(R2s)
+    Ri = 1.0 / math.sqrt(R0 * R0 + R1 * R1 + R2 * R2)
     R3i = Ri * Ri * Ri
     R5i = R3i * Ri * Ri
-    Rv = (R0, R1, R2)
-    # G_ij for i in (2, 0) [target axial, radial], j in 0..2
-    acc = np.zeros((2, 3))
-    for ii in range(2):
-        i = 2 if ii == 0 else 0
-        Ri_ = Rv[i]
-        for j in range(3):
-            dij = 1.0 if i == j else 0.0
-            g = -(dij * Ri + Ri_ * Rv[j] * R3i)
-            mj = -1.0 if j == 2 else 1.0
-            di3 = 1.0 if i == 2 else 0.0
-            d3j = 1.0 if j == 2 else 0.0
-            B = (h * (dij * R3i - 3.0 * Ri_ * Rv[j] * R5i) + di3 * Rv[j] * R3i
-                 - (dij * R2 + Ri_ * d3j) * R3i + 3.0 * Ri_ * R2 * Rv[j] * R5i)
-            acc[ii, j] = g + 2.0 * h * mj * B
-    out[0] = acc[0, 2]
-    out[1] = acc[0, 0] * c + acc[0, 1] * sn
-    out[2] = acc[1, 2]
-    out[3] = acc[1, 0] * c + acc[1, 1] * sn
+    P = s0 * c - s
+    gxx = -(Ri + R2 * R2 * R3i) - 2.0 * h * (h * R3i - 3.0 * h * R2 * R2 * R5i - R2 * R3i
+                                             + 3.0 * R2 * R2 * R2 * R5i)
+    A1 = -R2 * R3i + 2.0 * h * (R3i - 3.0 * h * R2 * R5i + 3.0 * R2 * R2 * R5i)
+    A2 = -R2 * R3i + 2.0 * h * (R3i + 3.0 * h * R2 * R5i - 3.0 * R2 * R2 * R5i)
+    gss = -(c * Ri + R0 * P * R3i) + 2.0 * h * (h * (c * R3i - 3.0 * R0 * P * R5i)
+                                                - c * R2 * R3i + 3.0 * R0 * R2 * P * R5i)
+    return gxx, P * A1, R0 * A2, gss
 
 
 @jit(cache=True)
@@ -198,27 +192,35 @@ def ring_image(x0, s0, x, s, gx, gw):
     gx, gw : arrays
         Gauss-Legendre nodes and weights on [0, 1] for the graded panels.
     """
-    out = np.zeros(4)
-    tmp = np.zeros(4)
+    o0 = 0.0
+    o1 = 0.0
+    o2 = 0.0
+    o3 = 0.0
     dst2 = (x0 + x) * (x0 + x) + (s0 - s) * (s0 - s)
     ss0 = s * s0
     xi2 = dst2 / ss0 if ss0 > 0.0 else 1e300
     if xi2 > 4.0:
-        # periodic trapezoid on [0, 2 pi] via the even symmetry: [0, pi]
+        # periodic trapezoid on [0, 2 pi], folded onto [0, pi] by the even symmetry
         im = math.acosh(1.0 + 0.5 * xi2) if xi2 < 1e250 else 700.0
-        nphi = int(math.ceil(36.0 / im))
+        nphi = int(math.ceil(30.0 / im))
         if nphi < 8:
             nphi = 8
         if nphi % 2 == 1:
             nphi += 1
         h = 2.0 * PI / nphi
         half = nphi // 2
+        cr = math.cos(h)
+        sr = math.sin(h)
+        c = 1.0
+        sn = 0.0
         for k in range(half + 1):
-            phi = k * h
-            w = h if (k != 0 and k != half) else 0.5 * h
-            _blake_image_point(x0, s0, x, s, math.cos(phi), math.sin(phi), tmp)
-            for a in range(4):
-                out[a] += 2.0 * w * tmp[a]
+            w = 2.0 * h if (k != 0 and k != half) else h
+            a, b, cc, d = _blake_image_point(x0, s0, x, s, c, sn)
+            o0 += w * a
+            o1 += w * b
+            o2 += w * cc
+            o3 += w * d
+            c, sn = c * cr - sn * sr, sn * cr + c * sr
     else:
         xi = math.sqrt(xi2)
         lo = 0.0
@@ -229,23 +231,23 @@ def ring_image(x0, s0, x, s, gx, gw):
             L = hi - lo
             for k in range(gx.size):
                 phi = lo + L * gx[k]
-                w = L * gw[k]
-                _blake_image_point(x0, s0, x, s, math.cos(phi), math.sin(phi), tmp)
-                for a in range(4):
-                    out[a] += 2.0 * w * tmp[a]
+                w = 2.0 * L * gw[k]
+                a, b, cc, d = _blake_image_point(x0, s0, x, s, math.cos(phi), math.sin(phi))
+                o0 += w * a
+                o1 += w * b
+                o2 += w * cc
+                o3 += w * d
             if hi >= PI:
                 break
             lo = hi
             hi = 2.0 * hi
-    for a in range(4):
-        out[a] *= s
-    return out[0], out[1], out[2], out[3]
+    return s * o0, s * o1, s * o2, s * o3
 
 
 # -----------------------------------------------------------------------------
 # assembly: kernel values times quadrature weights, target by target
 # -----------------------------------------------------------------------------
-@jit(cache=True, parallel=True)
+@jit(cache=True)
 def free_far_kernels(tx, ts, px, ps, pw, panel_of_point, lo, hi):
     r"""Free-space kernels between targets and a shared set of quadrature points.
 
@@ -256,7 +258,7 @@ def free_far_kernels(tx, ts, px, ps, pw, panel_of_point, lo, hi):
     N = tx.size
     Q = px.size
     Kw = np.zeros((N, Q, 4))
-    for i in prange(N):
+    for i in range(N):
         for p in range(Q):
             pan = panel_of_point[p]
             if pan >= lo[i] and pan < hi[i]:
@@ -270,7 +272,7 @@ def free_far_kernels(tx, ts, px, ps, pw, panel_of_point, lo, hi):
     return Kw
 
 
-@jit(cache=True, parallel=True)
+@jit(cache=True)
 def free_local_kernels(tx, ts, dx, dsg, ps, pw):
     r"""Free-space kernels at each target's own (singular) quadrature points.
 
@@ -280,7 +282,7 @@ def free_local_kernels(tx, ts, dx, dsg, ps, pw):
     """
     N, L = dx.shape
     Kw = np.zeros((N, L, 4))
-    for i in prange(N):
+    for i in range(N):
         for l in range(L):
             w = pw[i, l]
             if w == 0.0:
@@ -293,13 +295,13 @@ def free_local_kernels(tx, ts, dx, dsg, ps, pw):
     return Kw
 
 
-@jit(cache=True, parallel=True)
+@jit(cache=True)
 def image_kernels(tx, ts, px, ps, pw, gx, gw):
     r"""Wall-image kernels ``w_p M^img(target i, point p)`` (no singularity)."""
     N = tx.size
     Q = px.size
     Kw = np.zeros((N, Q, 4))
-    for i in prange(N):
+    for i in range(N):
         for p in range(Q):
             a, b, c, d = ring_image(tx[i], ts[i], px[p], ps[p], gx, gw)
             w = pw[p]
@@ -357,3 +359,80 @@ def cos_sin_series(t, ce, so, tc):
                 vo[p, f] += so[f, k] * sk
                 do[p, f] += 2.0 * so[f, k] * cak * sbk
     return ve, vo, de, do
+
+
+@jit(cache=True)
+def free_far_apply(tx, ts, px, ps, pw, panel_of_point, lo, hi, fx, fs):
+    """Like :func:`free_far_kernels` but applied at once to the density (fx, fs) at the points."""
+    N = tx.size
+    Q = px.size
+    u = np.zeros((N, 2))
+    for i in range(N):
+        ux = 0.0
+        us = 0.0
+        for p in range(Q):
+            pan = panel_of_point[p]
+            if pan >= lo[i] and pan < hi[i]:
+                continue
+            Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], tx[i] - px[p], ps[p] - ts[i], ps[p])
+            w = pw[p]
+            ux += w * (Mxx * fx[p] + Mxs * fs[p])
+            us += w * (Msx * fx[p] + Mss * fs[p])
+        u[i, 0] = ux
+        u[i, 1] = us
+    return u
+
+
+@jit(cache=True)
+def free_local_apply(tx, ts, dx, dsg, ps, pw, fx, fs):
+    """Like :func:`free_local_kernels` but applied at once to the density at the local points."""
+    N, L = dx.shape
+    u = np.zeros((N, 2))
+    for i in range(N):
+        ux = 0.0
+        us = 0.0
+        for l in range(L):
+            w = pw[i, l]
+            if w == 0.0:
+                continue
+            Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], -dx[i, l], dsg[i, l], ps[i, l])
+            ux += w * (Mxx * fx[i, l] + Mxs * fs[i, l])
+            us += w * (Msx * fx[i, l] + Mss * fs[i, l])
+        u[i, 0] = ux
+        u[i, 1] = us
+    return u
+
+
+@jit(cache=True)
+def image_apply(tx, ts, px, ps, pw, gx, gw, fx, fs):
+    """Like :func:`image_kernels` but applied at once to the density at the points."""
+    N = tx.size
+    Q = px.size
+    u = np.zeros((N, 2))
+    for i in range(N):
+        ux = 0.0
+        us = 0.0
+        for p in range(Q):
+            a, b, c, d = ring_image(tx[i], ts[i], px[p], ps[p], gx, gw)
+            w = pw[p]
+            ux += w * (a * fx[p] + b * fs[p])
+            us += w * (c * fx[p] + d * fs[p])
+        u[i, 0] = ux
+        u[i, 1] = us
+    return u
+
+
+@jit(cache=True)
+def contract(E, C):
+    """``E @ C.T`` for a tall matrix ``E`` (M, K) and a few rows ``C`` (F, K), without BLAS
+    threads (which fight numba and other processes for the cores)."""
+    M, K = E.shape
+    F = C.shape[0]
+    out = np.zeros((M, F))
+    for p in range(M):
+        for f in range(F):
+            acc = 0.0
+            for k in range(K):
+                acc += E[p, k] * C[f, k]
+            out[p, f] = acc
+    return out

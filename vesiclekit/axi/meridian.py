@@ -85,10 +85,13 @@ def spectral_matrices(N: int):
     odd_k = (1.0 - (-1.0) ** ks) / ks
     v = Csin @ odd_k * (2.0 / n)
     v[0] = v[-1] = 0.0
-    for a in (t, kc, ks, Ccos, Csin, Aeven, Aodd, v):
+    SinC = np.sin(np.outer(t, kc))   # for odd derivatives of even fields
+    CosS = np.cos(np.outer(t, ks))   # for odd derivatives of odd fields
+    Sint = np.sin(np.outer(t, kc[1:])) / kc[1:]  # integration of cosine series
+    for a in (t, kc, ks, Ccos, Csin, Aeven, Aodd, v, SinC, CosS, Sint):
         a.setflags(write=False)
     return {"t": t, "kc": kc, "ks": ks, "Ccos": Ccos, "Csin": Csin,
-            "Aeven": Aeven, "Aodd": Aodd, "v": v}
+            "Aeven": Aeven, "Aodd": Aodd, "v": v, "SinC": SinC, "CosS": CosS, "Sint": Sint}
 
 
 def eval_even(coef, t, deriv: int = 0):
@@ -131,10 +134,10 @@ def _node_derivs_even(coef, S, p):
     if p % 4 == 0:
         return S["Ccos"] @ c
     if p % 4 == 1:
-        return -(np.sin(np.outer(S["t"], k)) @ c)
+        return -(S["SinC"] @ c)
     if p % 4 == 2:
         return -(S["Ccos"] @ c)
-    return np.sin(np.outer(S["t"], k)) @ c
+    return S["SinC"] @ c
 
 
 def _node_derivs_odd(coef, S, p):
@@ -143,10 +146,10 @@ def _node_derivs_odd(coef, S, p):
     if p % 4 == 0:
         return S["Csin"] @ c
     if p % 4 == 1:
-        return np.cos(np.outer(S["t"], k)) @ c
+        return S["CosS"] @ c
     if p % 4 == 2:
         return -(S["Csin"] @ c)
-    return -(np.cos(np.outer(S["t"], k)) @ c)
+    return -(S["CosS"] @ c)
 
 
 class Meridian:
@@ -276,7 +279,7 @@ class Meridian:
         cs = S["Aeven"] @ sp
         self.coef_ds = cs
         self.length = float(cs[0] * np.pi)
-        self.arclength = self.arclength_at(self.t)
+        self.arclength = cs[0] * self.t + S["Sint"] @ cs[1:]
         self.arclength[0] = 0.0
         self.arclength[-1] = self.length
 

@@ -87,7 +87,16 @@ def quadrature_plan(N: int, panel_nodes: float = 4.0, q_panel: int = 10, q_local
                          t[:, None] + L2[:, None] * sg[None, :]], axis=1)
     wl = np.concatenate([L1[:, None] * wg[None, :], L2[:, None] * wg[None, :]], axis=1)
     tc = np.repeat(t[:, None], tl.shape[1], axis=1)
-    return {"N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
+    # evaluation matrices at the local points: values, and differences from the
+    # target node formed by product formulas (no cancellation as t -> t_i)
+    ph = tl[..., None] * kk
+    Ecl = np.cos(ph)
+    Esl = np.sin(ph)
+    al = 0.5 * (tl + tc)[..., None] * kk
+    be = np.sin(0.5 * (tl - tc)[..., None] * kk)
+    dEcl = -2.0 * np.sin(al) * be
+    dEsl = 2.0 * np.cos(al) * be
+    return {"Ecl": Ecl, "Esl": Esl, "dEcl": dEcl, "dEsl": dEsl,"N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
             "Ecf": Ecf, "Esf": Esf, "lo": lo, "hi": hi, "tl": tl, "wl": wl, "tc": tc,
             "gx": gx, "gw": gw, "S": S}
 
@@ -145,6 +154,7 @@ class AxiStokes:
         self.image_ratio = check_number("image_ratio", image_ratio, gt=0)
         self.kappa_tilde = (self.viscosity_ratio - 1.0) / (self.viscosity_ratio + 1.0)
         self.last_image_points = 0
+        self.image_node_margin = math.inf  # the node rule aliases products; see image_on_nodes
 
     @property
     def double_layer(self) -> bool:
@@ -155,49 +165,71 @@ class AxiStokes:
 
     # -- sampling the geometry at quadrature points ------------------------------------
     def _sample(self, geom, f):
+        """Geometry and density at the shared panel points and at every target's local points."""
         pl = self.plan(geom.N)
         ce, so = _coefficients(geom, f)
-        vf_e = pl["Ecf"] @ ce.T      # (Qf, 3): x, sigma', f_x
-        vf_o = pl["Esf"] @ so.T      # (Qf, 3): sigma, x', f_sigma
-        tl = pl["tl"].ravel()
-        ve, vo, de, do = kernels.cos_sin_series(tl, ce, so, pl["tc"].ravel())
-        shp = pl["tl"].shape
-        return pl, ce, so, vf_e, vf_o, ve.reshape(shp + (3,)), vo.reshape(shp + (3,)), \
-            de.reshape(shp + (3,)), do.reshape(shp + (3,))
+        ct = kernels.contract
+        vf_e = ct(pl["Ecf"], ce)     # (Qf, 3): x, sigma', f_x
+        vf_o = ct(pl["Esf"], so)     # (Qf, 3): sigma, x', f_sigma
+        N, L, k1 = pl["Ecl"].shape
+        ve = ct(pl["Ecl"].reshape(N * L, k1), ce).reshape(N, L, 3)
+        vo = ct(pl["Esl"].reshape(N * L, k1), so).reshape(N, L, 3)
+        dx = ct(pl["dEcl"].reshape(N * L, k1), ce[:1]).reshape(N, L)    # x(t_l) - x_i
+        dsg = ct(pl["dEsl"].reshape(N * L, k1), so[:1]).reshape(N, L)   # sigma(t_l) - sigma_i
+        return pl, ce, so, vf_e, vf_o, ve, vo, dx, dsg
 
-    def _free_kernels(self, geom, pl, vf_e, vf_o, ve, vo, de, do):
+    def _free_kernels(self, geom, pl, vf_e, vf_o, ve, vo, dx, dsg):
         tx = geom.points[:, 0].copy()
         ts = geom.points[:, 1].copy()
         spf = np.hypot(vf_e[:, 1], vf_o[:, 1])
         Kf = kernels.free_far_kernels(tx, ts, vf_e[:, 0].copy(), vf_o[:, 0].copy(),
                                       pl["wf"] * spf, pl["pan"], pl["lo"], pl["hi"])
         spl = np.hypot(ve[..., 1], vo[..., 1])
-        Kl = kernels.free_local_kernels(tx, ts, de[..., 0].copy(), do[..., 0].copy(),
-                                        vo[..., 0].copy(), pl["wl"] * spl)
+        Kl = kernels.free_local_kernels(tx, ts, dx, dsg, vo[..., 0].copy(), pl["wl"] * spl)
         return Kf, Kl
 
+    def image_on_nodes(self, geom) -> bool:
+        r"""True when the image integrand is smooth enough for the node rule.
+
+        The image kernel's complex singularity lies about
+        :math:`\delta_j = 2x_j/s'_j` from the real :math:`t` axis; the node rule
+        converges like :math:`e^{-n\delta}`, so it is used when
+        :math:`n\min_j\delta_j \ge` ``image_node_margin`` (30: about 1e-13).
+        """
+        delta = 2.0 * geom.points[:, 0] / geom.ds_dt
+        return bool(geom.n * delta.min() >= self.image_node_margin)
+
     def image_grid(self, geom, pl):
-        """Image quadrature panels: the shared panels, bisected near the wall."""
-        edges = list(pl["edges"])
-        out = []
-        stack = [(edges[i], edges[i + 1]) for i in range(len(edges) - 1)][::-1]
-        gx = pl["gx"]
-        while stack:
-            a, b = stack.pop()
-            tt = a + (b - a) * np.linspace(0.0, 1.0, 9)
-            xy = geom.evaluate(tt)
-            ell = float(np.sum(np.hypot(np.diff(xy[:, 0]), np.diff(xy[:, 1]))))
-            hmin = float(xy[:, 0].min())
-            if ell > self.image_ratio * 2.0 * max(hmin, 0.0) and (b - a) > 1e-7:
-                m = 0.5 * (a + b)
-                stack.append((m, b))
-                stack.append((a, m))
-            else:
-                out.append((a, b))
-        a = np.array([o[0] for o in out])
-        b = np.array([o[1] for o in out])
+        """Image quadrature points: the shared panels, bisected near the wall.
+
+        A panel is bisected while its arclength exceeds ``image_ratio`` times
+        twice its smallest height (the distance from any image point to it is
+        at least about twice that height), so the nearly singular image
+        integrand is always integrated on panels no longer than their distance
+        to the singularity.
+        """
+        a = pl["edges"][:-1].copy()
+        b = pl["edges"][1:].copy()
+        done_a, done_b = [], []
+        frac = np.linspace(0.0, 1.0, 9)
+        for _ in range(60):
+            tt = a[:, None] + (b - a)[:, None] * frac[None, :]
+            xy = geom.evaluate(tt.ravel()).reshape(tt.shape + (2,))
+            ell = np.sum(np.hypot(np.diff(xy[..., 0], axis=1), np.diff(xy[..., 1], axis=1)),
+                         axis=1)
+            hmin = np.maximum(xy[..., 0].min(axis=1), 0.0)
+            split = (ell > self.image_ratio * 2.0 * hmin) & ((b - a) > 1e-9)
+            done_a.append(a[~split])
+            done_b.append(b[~split])
+            if not split.any():
+                break
+            m = 0.5 * (a[split] + b[split])
+            a = np.concatenate([a[split], m])
+            b = np.concatenate([m, b[split]])
+        a = np.concatenate(done_a)
+        b = np.concatenate(done_b)
         L = b - a
-        ti = (a[:, None] + L[:, None] * gx[None, :]).ravel()
+        ti = (a[:, None] + L[:, None] * pl["gx"][None, :]).ravel()
         wi = (L[:, None] * pl["gw"][None, :]).ravel()
         return ti, wi
 
@@ -219,14 +251,18 @@ class AxiStokes:
     def single_layer(self, geom: Meridian, f) -> np.ndarray:
         r""":math:`\frac1{4\pi}\int M f\,dl` at the nodes, (N, 2)."""
         f = as_density(geom, f)
-        pl, ce, so, vf_e, vf_o, ve, vo, de, do = self._sample(geom, f)
-        Kf, Kl = self._free_kernels(geom, pl, vf_e, vf_o, ve, vo, de, do)
-        Ff = np.column_stack([vf_e[:, 2], vf_o[:, 2]])
-        Fl = np.stack([ve[..., 2], vo[..., 2]], axis=-1)
-        u = _apply(Kf, Ff) + _apply_local(Kl, Fl)
+        pl, ce, so, vf_e, vf_o, ve, vo, dx, dsg = self._sample(geom, f)
+        tx = geom.points[:, 0].copy()
+        ts = geom.points[:, 1].copy()
+        spf = np.hypot(vf_e[:, 1], vf_o[:, 1])
+        u = kernels.free_far_apply(tx, ts, vf_e[:, 0].copy(), vf_o[:, 0].copy(),
+                                   pl["wf"] * spf, pl["pan"], pl["lo"], pl["hi"],
+                                   vf_e[:, 2].copy(), vf_o[:, 2].copy())
+        spl = np.hypot(ve[..., 1], vo[..., 1])
+        u += kernels.free_local_apply(tx, ts, dx, dsg, vo[..., 0].copy(), pl["wl"] * spl,
+                                      ve[..., 2].copy(), vo[..., 2].copy())
         if self.wall:
-            Ki, Ec, Es, vie, vio = self._image_kernels(geom, pl, ce, so)
-            u += _apply(Ki, np.column_stack([vie[:, 2], vio[:, 2]]))
+            u += image_apply_call(geom, self, pl, ce, so)
         u /= FOUR_PI
         u[0, 1] = u[-1, 1] = 0.0
         return u
@@ -236,8 +272,8 @@ class AxiStokes:
         N = geom.N
         S = geom._S
         zero = np.zeros((N, 2))
-        pl, ce, so, vf_e, vf_o, ve, vo, de, do = self._sample(geom, zero)
-        Kf, Kl = self._free_kernels(geom, pl, vf_e, vf_o, ve, vo, de, do)
+        pl, ce, so, vf_e, vf_o, ve, vo, dx, dsg = self._sample(geom, zero)
+        Kf, Kl = self._free_kernels(geom, pl, vf_e, vf_o, ve, vo, dx, dsg)
         Be = pl["Ecf"] @ S["Aeven"]                  # (Qf, N)
         Aodd = np.zeros((N + 0, N))
         Aodd[1:-1] = S["Aodd"]                        # coefficients k=1..n-1 at rows 1..n-1
@@ -246,10 +282,8 @@ class AxiStokes:
         Kf4 = Kf.reshape(N, -1, 2, 2)
         A[:, :, :, 0] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 0], Be)
         A[:, :, :, 1] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 1], Bo)
-        kk = np.arange(geom.n + 1, dtype=float)
-        tl = pl["tl"]
-        Bel = np.cos(tl[..., None] * kk) @ S["Aeven"]   # (N, L, N)
-        Bol = np.sin(tl[..., None] * kk) @ Aodd
+        Bel = pl["Ecl"] @ S["Aeven"]   # (N, L, N)
+        Bol = pl["Esl"] @ Aodd
         Kl4 = Kl.reshape(N, -1, 2, 2)
         A[:, :, :, 0] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 0], Bel)
         A[:, :, :, 1] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 1], Bol)
@@ -286,6 +320,27 @@ class AxiStokes:
         u = np.zeros(2 * N)
         u[idx] = sol
         return u.reshape(N, 2)
+
+
+def image_apply_call(geom, solver, pl, ce, so):
+    """The wall-image velocity (a separate function so tests can watch it)."""
+    if solver.image_on_nodes(geom):
+        # smooth enough for the spectral node rule (odd integrand, weights v_j)
+        ti = geom.t
+        wi = geom.v
+        ve = np.column_stack([geom.points[:, 0], geom.dsigma_dt, geom._S["Ccos"] @ ce[2]])
+        vo = np.column_stack([geom.points[:, 1], geom.dx_dt,
+                              geom._S["Csin"] @ so[2, 1:-1]])
+    else:
+        ti, wi = solver.image_grid(geom, pl)
+        kk = np.arange(geom.n + 1, dtype=float)
+        ve = np.cos(np.outer(ti, kk)) @ ce.T
+        vo = np.sin(np.outer(ti, kk)) @ so.T
+    sp = np.hypot(ve[:, 1], vo[:, 1])
+    solver.last_image_points = ti.size
+    return kernels.image_apply(geom.points[:, 0].copy(), geom.points[:, 1].copy(),
+                               ve[:, 0].copy(), vo[:, 0].copy(), wi * sp,
+                               kernels.GL12_X, kernels.GL12_W, ve[:, 2].copy(), vo[:, 2].copy())
 
 
 def image_kernels_call(tx, ts, px, ps, pw):
