@@ -395,6 +395,7 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
         pu = np.ones((maxdeg + 1, mmax))
         pv = np.ones((maxdeg + 1, mmax))
         ww = np.empty(mmax)
+        dd = np.empty((3, mmax))
         mom = np.empty(nmom)
         coef = np.empty(nb)
         g = np.empty((nb, nb))
@@ -407,25 +408,29 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
             nx, ny, nz = n0[i, 0], n0[i, 1], n0[i, 2]
             wu = wv = wuu = wuv = wvv = 0.0
             t1x = t1y = t1z = t2x = t2y = t2z = 0.0
-            h = 0.0
+            h2 = 0.0
             for k in range(m):
                 j = idx[p0 + k]
                 dx = x[j, 0] - x[i, 0]
                 dy = x[j, 1] - x[i, 1]
                 dz = x[j, 2] - x[i, 2]
-                h += math.sqrt(dx * dx + dy * dy + dz * dz)
-            h /= m   # length scale for conditioning: mean neighbour distance
+                dd[0, k] = dx
+                dd[1, k] = dy
+                dd[2, k] = dz
+                h2 += dx * dx + dy * dy + dz * dz
+            # length scale for conditioning: root-mean-square neighbour distance
+            h = math.sqrt(h2 / m)
             hs[i] = h
+            hinv = 1.0 / h
             for it in range(passes):
                 t1x, t1y, t1z, t2x, t2y, t2z = _frame(nx, ny, nz)
                 for k in range(m):
-                    j = idx[p0 + k]
-                    dx = x[j, 0] - x[i, 0]
-                    dy = x[j, 1] - x[i, 1]
-                    dz = x[j, 2] - x[i, 2]
-                    pu[1, k] = (dx * t1x + dy * t1y + dz * t1z) / h
-                    pv[1, k] = (dx * t2x + dy * t2y + dz * t2z) / h
-                    ww[k] = (dx * nx + dy * ny + dz * nz) / h
+                    dx = dd[0, k]
+                    dy = dd[1, k]
+                    dz = dd[2, k]
+                    pu[1, k] = (dx * t1x + dy * t1y + dz * t1z) * hinv
+                    pv[1, k] = (dx * t2x + dy * t2y + dz * t2z) * hinv
+                    ww[k] = (dx * nx + dy * ny + dz * nz) * hinv
                 _power_moments(pu, pv, ww, m, degree, mom, r)
                 for c1 in range(nb):
                     srow[c1] = mom[c1 + 1]
