@@ -198,6 +198,8 @@ def test_input_errors():
         surface_geometry(m, "cotangent")
     with pytest.raises(ValueError, match="degree"):
         surface_geometry(m, degree=7)
+    with pytest.raises(ValueError, match="rings = 1 is too small"):
+        surface_geometry(m, rings=1)              # 5 points for 14 quartic coefficients
     # an open mesh: remove the faces around one vertex and drop it
     keep = ~np.any(m.faces == 0, axis=1)
     f = m.faces[keep] - 1

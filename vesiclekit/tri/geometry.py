@@ -19,12 +19,14 @@ Two families of estimators, chosen with ``method``:
 
 ``"jet"`` (the default)
     Local polynomial fits.  At each vertex, in a frame whose third axis is the
-    current normal estimate, the 2-ring neighbours' heights :math:`w(u, v)` are fitted
-    by a cubic in the tangent coordinates (least squares, two passes: the second in
-    the frame of the first fit's normal).  The first and second fundamental forms of
-    the graph at the vertex give :math:`\mathbf n`, :math:`H` and :math:`K`.  Then
-    :math:`H` itself is fitted over the same neighbourhood by a polynomial
-    :math:`h(u, v)` and
+    area-weighted normal, the 2-ring neighbours' heights :math:`w(u, v)` are fitted by
+    a quartic in the tangent coordinates (least squares through the vertex, 14
+    coefficients from 15-18 points; ``passes=2`` refits in the fitted normal's frame).
+    The first and second fundamental forms of the graph at the vertex give
+    :math:`\mathbf n`, :math:`H` and :math:`K`.  Then :math:`H` itself is fitted over
+    the same points by a quartic :math:`h(u, v)` with a constant term (its normal
+    equations are the height fit's, bordered by the constant column, so the stored
+    Cholesky factor serves both) and
 
     .. math:: \Delta_s H = g^{\alpha\beta}\left(h_{,\alpha\beta}
               - \Gamma^\gamma_{\alpha\beta} h_{,\gamma}\right),\qquad
@@ -701,8 +703,9 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
     mesh : TriMesh
         Closed, outward-oriented.
     method : {"jet", "meyer", "jet-cotan"}
-        ``"jet"``: cubic height fits over the 2-ring for n, H, K and a polynomial
-        fit of H with the graph metric for Lap_s H (converges, the default).
+        ``"jet"``: quartic height fits over the 2-ring for n, H, K and a quartic
+        fit of H with the graph metric for Lap_s H (converges, the default; use
+        meshes of level >= 2, where a 2-ring is a small patch of the surface).
         ``"meyer"``: Meyer et al. 2002 cotangent operators (the paper's method).
         ``"jet-cotan"``: jet n, H, K with the cotangent Laplacian of H.
     degree : int in [2, 4]
@@ -713,6 +716,9 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
         Neighbourhood of the surface fit (k-ring; 1-ring only supports ``degree = 2``).
     laplacian_rings : int in [1, 3], optional
         Neighbourhood of the fit of H (default: ``rings``).
+    passes : int in [1, 4]
+        Height fits per vertex; each pass after the first works in the frame of the
+        previous fit's normal (no measurable gain on smooth meshes).
 
     Returns
     -------
@@ -726,6 +732,19 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
     passes = check_int("passes", passes, ge=1, le=4)
     laplacian_rings = rings if laplacian_rings is None else check_int(
         "laplacian_rings", laplacian_rings, ge=1, le=3)
+    if method != "meyer":
+        # each fit needs at least as many points as unknowns, in every neighbourhood
+        for name, k, deg, extra in (("rings", rings, degree, 0),
+                                    ("laplacian_rings", laplacian_rings, laplacian_degree, 1)):
+            if method == "jet-cotan" and name == "laplacian_rings":
+                continue
+            fewest = int(np.diff(mesh.ring(k)[0]).min()) + extra
+            unknowns = (deg + 1) * (deg + 2) // 2 - 1 + extra
+            if fewest < unknowns:
+                raise ParameterError(
+                    f"{name} = {k} is too small for a degree-{deg} fit: the smallest "
+                    f"{k}-ring has {fewest} points for {unknowns} coefficients; use more "
+                    f"rings or a lower degree")
     x = mesh.vertices
     cot, _, mixed, third, angle_sum, nsum, lapx, vol6, mom24 = _face_pass(
         x, mesh.faces, mesh.n_vertices)
