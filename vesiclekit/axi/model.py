@@ -79,6 +79,9 @@ class AxiModel:
         self.g0 = float(self.terms.g0)
         self.solver = solver if solver is not None else AxiStokes(
             wall=self.terms.wall, viscosity_ratio=self.terms.viscosity_ratio)
+        #: largest extra node density at the wall: clustering takes nodes from the top
+        #: of the vesicle, and beyond about 3 the rest of the shape is under-resolved
+        self.max_cluster = 3.0
         es = self.terms.electrostatics
         self.kappa_ie = None if es is None else float(es.kappa_ie)
         a, b = scene.axes
@@ -91,6 +94,7 @@ class AxiModel:
         self._cache_key = None
         self._cache = None
         self.nrhs = 0
+        self.tangential_rate = 1.0
 
     # -- protocol ----------------------------------------------------------------------
     def initial_state(self) -> np.ndarray:
@@ -132,8 +136,32 @@ class AxiModel:
         G = -np.diag(ks * sp) + np.outer(sp, lam_row)
         return Sint @ (Ae[1:] @ G)
 
+    def _restoring_tangential(self, g):
+        r"""Tangential velocity that damps grid-scale irregularity of the node spacing.
+
+        :math:`\partial_s v_t = -\beta\,\mathcal{H}[\ln s'] + C`, with
+        :math:`\mathcal H` the high-pass filter :math:`1 - e^{-(2k/n)^8}` on the
+        cosine coefficients of :math:`\ln s'` and :math:`C` such that
+        :math:`v_t(L) = 0`.  Without it the parametrisation is neutral (a
+        tangential shift of the nodes does not change the shape), so step
+        errors pile up into a node-to-node sawtooth; with it they decay at the
+        rate ``tangential_rate`` (:math:`\beta`, per t0).  The smooth part of the
+        distribution (set by :meth:`remesh`) is left alone.
+        """
+        S = g._S
+        n = g.n
+        k = S["kc"]
+        c = S["Aeven"] @ np.log(g.ds_dt)
+        hp = c * (1.0 - np.exp(-(2.0 * k / n) ** 8))
+        HP = S["Ccos"] @ hp
+        sp = g.ds_dt
+        G = -self.tangential_rate * HP * sp
+        a = S["Aeven"] @ G
+        a[0] = 0.0  # the constant C: v_t vanishes at both poles
+        return S["Sint"] @ a[1:]
+
     def _node_velocity(self, g, un):
-        vt = self._tangential_matrix(g) @ un
+        vt = self._tangential_matrix(g) @ un + self._restoring_tangential(g)
         tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
         V = un[:, None] * g.normals + vt[:, None] * tau
         V[0, 1] = V[-1, 1] = 0.0
@@ -189,7 +217,7 @@ class AxiModel:
         The width is the lateral size of the near-wall zone of a sphere at this
         gap, :math:`w = \sqrt{2(g + 6/\kappa_{ie})}` (lubrication and the
         electrostatic layer), clipped to [0.04, 1]; the extra density puts
-        about 12 node spacings across it.  No wall or a gap above 1: equal
+        about 12 node spacings across it, up to ``max_cluster`` (3).  No wall or a gap above 1: equal
         arclength.
         """
         if not self.terms.wall:
@@ -200,7 +228,7 @@ class AxiModel:
         extra = 0.0 if self.kappa_ie is None else 6.0 / self.kappa_ie
         w = float(np.clip(math.sqrt(2.0 * (max(gap, 0.0) + extra)), 0.04, 1.0))
         spacing = g.length / g.n
-        c = float(np.clip(spacing / (w / 12.0) - 1.0, 0.0, 30.0))
+        c = float(np.clip(spacing / (w / 12.0) - 1.0, 0.0, self.max_cluster))
         return c, w
 
     def remesh(self, y) -> np.ndarray:
