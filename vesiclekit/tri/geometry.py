@@ -309,26 +309,6 @@ def _power_moments(pu, pv, w, m, degree, mom, r):
             c += 1
 
 
-@jit(cache=True, fastmath={"reassoc", "contract"})
-def _power_rhs(pu, pv, f, m, degree, r):
-    """r[a] = sum_k basis_a(u_k, v_k) f_k for the basis u, v, u^2, uv, ... of degree
-    1..degree, with ``pu[1, :m]``, ``pv[1, :m]`` holding u, v (rows 0 are ones)."""
-    for p in range(2, degree + 1):
-        for k in range(m):
-            pu[p, k] = pu[p - 1, k] * pu[1, k]
-            pv[p, k] = pv[p - 1, k] * pv[1, k]
-    c = 0
-    for d in range(1, degree + 1):
-        for q in range(d + 1):
-            a = pu[d - q]
-            b = pv[q]
-            s = 0.0
-            for k in range(m):
-                s += a[k] * b[k] * f[k]
-            r[c] = s
-            c += 1
-
-
 @jit(cache=True)
 def _gram_index(degree):
     """Table t[a, b] such that basis_a * basis_b is moment t[a, b] of :func:`_power_moments`.
@@ -366,12 +346,20 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
     on a sphere, which lies below its tangent plane), K = (LN - M^2)/(EG - F^2).
     ``passes`` > 1 refits in the frame of the previous normal.
 
+    The fitted Laplacian.  Fitting a field f over the same points (the vertex and its
+    ring) by a polynomial of the same degree with a constant term gives coefficients
+    c = B^-1 [sum f; A^T f], B = [[m + 1, s^T], [s, G]] the height fit's Gram matrix G
+    bordered by the row sums s, and Lap_s f = l . c is linear in c (see
+    :func:`_laplacian_from_fit`).  So Lap_s f = gamma . [sum f; A^T f] with
+    gamma = B^-1 l, solved here by block elimination with G's Cholesky factor:
+    gamma_0 = (l_0 - s . G^-1 l_r) / (m + 1 - s . G^-1 s), gamma_r = G^-1 (l_r - s gamma_0).
+    That makes Lap_s a stencil: ``stencil[i, 0]`` (the vertex) = gamma_0 and
+    ``stencil[i, 1 + k]`` = gamma_0 + gamma_r . basis(u_k, v_k) for ring point k,
+    applied to H (or any field) by :func:`_apply_stencil`.
+
     Returns normals (N, 3), H, K, frames (N, 9) = (t1, t2, n) of the last fit,
-    jet (N, 5) = (w_u, w_v, w_uu, w_uv, w_vv) of the last fit in that frame, and, for
-    :func:`_jet_laplacian_reuse`, the length scales h (N,), the Cholesky factors of the
-    last fit's Gram matrix G (N, nb, nb; lower triangle, Jacobi scaled), their scales
-    (N, nb), z = G^-1 s with s the sum of the basis rows (N, nb), and the Schur
-    complement sigma = m + 1 - s.z (N,).
+    jet (N, 5) = (w_u, w_v, w_uu, w_uv, w_vv) of the last fit in that frame, and the
+    Laplacian stencil (N, 1 + largest ring).
     """
     n = x.shape[0]
     nb = (degree + 1) * (degree + 2) // 2 - 1
@@ -380,20 +368,18 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
     K = np.empty(n)
     frames = np.empty((n, 9))
     jet = np.empty((n, 5))
-    hs = np.empty(n)
-    factors = np.empty((n, nb, nb))
-    scales = np.empty((n, nb))
-    zs = np.empty((n, nb))
-    schur = np.empty(n)
     gidx = _gram_index(degree)
     nmom = (2 * degree + 1) * (2 * degree + 2) // 2
     maxdeg = 2 * degree
     mmax = 0
     for i in range(n):
         mmax = max(mmax, ptr[i + 1] - ptr[i])
+    stencil = np.zeros((n, mmax + 1))
     nchunk = min(n, 64)
     for ch in prange(nchunk):
         # one workspace per chunk of vertices, not per vertex
+        zz = np.empty(nb)
+        lr = np.empty(nb)
         pu = np.ones((maxdeg + 1, mmax))
         pv = np.ones((maxdeg + 1, mmax))
         ww = np.empty(mmax)
@@ -422,7 +408,6 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
                 h2 += dx * dx + dy * dy + dz * dz
             # length scale for conditioning: root-mean-square neighbour distance
             h = math.sqrt(h2 / m)
-            hs[i] = h
             hinv = 1.0 / h
             for it in range(passes):
                 t1x, t1y, t1z, t2x, t2y, t2z = _frame(nx, ny, nz)
@@ -452,21 +437,44 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
                     gy = (-wu * t1y - wv * t2y + ny) / W
                     gz = (-wu * t1z - wv * t2z + nz) / W
                     nx, ny, nz = gx, gy, gz
-            # keep the factor for a second field on the same points (the fit of H):
-            # z = G^-1 s and the Schur complement of the bordered Gram matrix
-            factors[i, :, :] = g
-            scales[i, :] = y
-            for c in range(nb):
-                r[c] = srow[c]
-            _chol_apply(g, y, r, nb, coef)
-            sz = 0.0
-            for c in range(nb):
-                zs[i, c] = coef[c]
-                sz += srow[c] * coef[c]
-            schur[i] = m + 1.0 - sz
             E = 1.0 + wu * wu
             F = wu * wv
             G = 1.0 + wv * wv
+            # the Laplacian stencil (see the docstring): l over the scaled coefficients
+            det = E * G - F * F
+            g11 = G / det
+            g12 = -F / det
+            g22 = E / det
+            trw = g11 * wuu + 2.0 * g12 * wuv + g22 * wvv
+            lr[:] = 0.0
+            lr[0] = -(g11 * wu + g12 * wv) * trw * hinv
+            lr[1] = -(g12 * wu + g22 * wv) * trw * hinv
+            lr[2] = 2.0 * g11 * hinv * hinv
+            lr[3] = 2.0 * g12 * hinv * hinv
+            lr[4] = 2.0 * g22 * hinv * hinv
+            for c in range(nb):
+                r[c] = srow[c]
+            _chol_apply(g, y, r, nb, zz)          # z = G^-1 s
+            for c in range(nb):
+                r[c] = lr[c]
+            _chol_apply(g, y, r, nb, coef)        # G^-1 l_r
+            sz = 0.0
+            sq = 0.0
+            for c in range(nb):
+                sz += srow[c] * zz[c]
+                sq += srow[c] * coef[c]
+            gamma0 = -sq / (m + 1.0 - sz)         # l_0 = 0: the constant has no Laplacian
+            for c in range(nb):
+                coef[c] -= zz[c] * gamma0         # gamma_r
+            stencil[i, 0] = gamma0
+            for k in range(m):
+                acc = gamma0
+                c = 0
+                for d in range(1, degree + 1):
+                    for q in range(d + 1):
+                        acc += coef[c] * pu[d - q, k] * pv[q, k]
+                        c += 1
+                stencil[i, 1 + k] = acc
             W = math.sqrt(1.0 + wu * wu + wv * wv)
             L = wuu / W
             M = wuv / W
@@ -491,7 +499,21 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
             jet[i, 2] = wuu
             jet[i, 3] = wuv
             jet[i, 4] = wvv
-    return normals, H, K, frames, jet, hs, factors, scales, zs, schur
+    return normals, H, K, frames, jet, stencil
+
+
+@jit(cache=True, parallel=True)
+def _apply_stencil(ptr, idx, stencil, f):
+    """(Lap_s f)_i = stencil[i, 0] f_i + sum_k stencil[i, 1 + k] f_{ring_i[k]}."""
+    n = f.shape[0]
+    out = np.empty(n)
+    for i in prange(n):
+        p0 = ptr[i]
+        s = stencil[i, 0] * f[i]
+        for k in range(ptr[i + 1] - p0):
+            s += stencil[i, 1 + k] * f[idx[p0 + k]]
+        out[i] = s
+    return out
 
 
 @jit(cache=True)
@@ -515,61 +537,6 @@ def _laplacian_from_fit(coef, h, jet, i):
     trw = g11 * wuu + 2.0 * g12 * wuv + g22 * wvv
     s = (g11 * wu + g12 * wv) * fu + (g12 * wu + g22 * wv) * fv
     return g11 * fuu + 2.0 * g12 * fuv + g22 * fvv - s * trw
-
-
-@jit(cache=True, parallel=True)
-def _jet_laplacian_reuse(x, ptr, idx, frames, jet, hs, factors, scales, zs, schur, f, degree):
-    """Lap_s f by the fit of :func:`_jet_laplacian` on the surface fit's own points.
-
-    With the same ring, degree and frame as the height fit, the normal equations of
-    the f-fit (basis 1, u, v, ..., data the vertex and its ring) are the height fit's
-    Gram matrix G bordered by the constant column s (the row sums):
-    [[m + 1, s^T], [s, G]] [c0; c] = [r0; r].  Block elimination with the stored
-    factor of G: q = G^-1 r, c0 = (r0 - s.q) / (m + 1 - s.z), c = q - z c0 with
-    z = G^-1 s; one right-hand side per vertex and no new factorisation.
-    """
-    n = x.shape[0]
-    nw = (degree + 1) * (degree + 2) // 2 - 1
-    out = np.empty(n)
-    nchunk = min(n, 64)
-    mmax = 0
-    for i in range(n):
-        mmax = max(mmax, ptr[i + 1] - ptr[i])
-    for ch in prange(nchunk):
-        pu = np.ones((degree + 1, mmax))
-        pv = np.ones((degree + 1, mmax))
-        fk = np.empty(mmax)
-        coef = np.empty(nw + 1)
-        q = np.empty(nw)
-        r = np.empty(nw)
-        for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
-            p0 = ptr[i]
-            m = ptr[i + 1] - p0
-            t1x, t1y, t1z = frames[i, 0], frames[i, 1], frames[i, 2]
-            t2x, t2y, t2z = frames[i, 3], frames[i, 4], frames[i, 5]
-            h = hs[i]
-            r0 = f[i]
-            sq = 0.0
-            for k in range(m):
-                j = idx[p0 + k]
-                dx = x[j, 0] - x[i, 0]
-                dy = x[j, 1] - x[i, 1]
-                dz = x[j, 2] - x[i, 2]
-                pu[1, k] = (dx * t1x + dy * t1y + dz * t1z) / h
-                pv[1, k] = (dx * t2x + dy * t2y + dz * t2z) / h
-                fk[k] = f[j]
-                r0 += f[j]
-            _power_rhs(pu, pv, fk, m, degree, r)
-            # s.q = s.G^-1 r = z.r (G symmetric)
-            for c in range(nw):
-                sq += zs[i, c] * r[c]
-            _chol_apply(factors[i], scales[i], r, nw, q)
-            c0 = (r0 - sq) / schur[i]
-            coef[0] = c0
-            for c in range(nw):
-                coef[c + 1] = q[c] - zs[i, c] * c0
-            out[i] = _laplacian_from_fit(coef, h, jet, i)
-    return out
 
 
 @jit(cache=True, parallel=True)
@@ -762,11 +729,11 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
         normals = n_area
     else:
         ptr, idx = mesh.ring(rings)
-        normals, H, K, frames, jet, hs, factors, scales, zs, schur = _jet_surface(
-            x, ptr, idx, n_area, degree, passes)
+        normals, H, K, frames, jet, stencil = _jet_surface(x, ptr, idx, n_area, degree,
+                                                           passes)
         if method == "jet" and laplacian_degree == degree and laplacian_rings == rings:
-            lap_H = _jet_laplacian_reuse(x, ptr, idx, frames, jet, hs, factors, scales, zs,
-                                         schur, H, degree)
+            # the fit of H over the height fit's own points is a precomputed stencil
+            lap_H = _apply_stencil(ptr, idx, stencil, H)
         elif method == "jet":
             lptr, lidx = mesh.ring(laplacian_rings)
             lap_H = _jet_laplacian(x, lptr, lidx, frames, jet, H, laplacian_degree)
