@@ -16,6 +16,7 @@ Run ``python benchmarks/tri_geometry.py`` (about a minute), or with ``--quick`` 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -23,6 +24,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# On a machine shared with other jobs, GNU OpenMP's default spin-waiting makes every
+# 2-thread prange cost milliseconds (measured 4-8 ms for an empty loop); passive waiting
+# removes that.  It must be set before numba starts its threads.
+os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
 from vesiclekit.tri.geometry import (revolution_curvatures, spheroid_curvatures,  # noqa: E402
                                      surface_geometry)
@@ -252,49 +257,58 @@ def meyer_numpy(mesh):
 
 
 def best_time(fn, repeat=25):
+    """Best and median wall time, and best process CPU time, of ``repeat`` calls."""
     fn()
-    ts = []
+    ts, cs = [], []
     for _ in range(repeat):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         fn()
         ts.append(time.perf_counter() - t0)
-    return min(ts), float(np.median(ts))
+        cs.append(time.process_time() - c0)
+    return min(ts), float(np.median(ts)), min(cs)
 
 
 def timing(level=4):
     import numba
-    from vesiclekit.tri.geometry import _face_pass, _jet_laplacian_reuse, _jet_surface
+    from vesiclekit.tri.geometry import _apply_stencil, _face_pass, _jet_surface
     mesh = spheroid(level, 1.5)
     mesh.ring(2)
     print(f"## Speed: geometry + bending traction, level {level} "
-          f"({mesh.n_vertices} vertices), best / median of 25 runs\n")
+          f"({mesh.n_vertices} vertices), 25 calls after compilation\n")
+    print("Wall time (best, median) and process CPU time (best; on one thread it does not "
+          "count time the process waited for a busy core).\n")
     ref = meyer_numpy(mesh)
     assert np.allclose(ref, surface_geometry(mesh, "meyer").bending())
     nmax = numba.config.NUMBA_NUM_THREADS
-    print("| estimator | threads | best (ms) | median (ms) | best / numpy Meyer |")
-    print("|---|---|---|---|---|")
+    print("| estimator | threads | best (ms) | median (ms) | CPU best (ms) | best / numpy Meyer |")
+    print("|---|---|---|---|---|---|")
     for nt in sorted({1, nmax}):
         numba.set_num_threads(nt)
-        t_ref, m_ref = best_time(lambda: meyer_numpy(mesh))
+        t_ref, m_ref, c_ref = best_time(lambda: meyer_numpy(mesh))
         print(f"| plain numpy Meyer (reference) | {nt} | {t_ref * 1e3:.2f} | {m_ref * 1e3:.2f} "
-              f"| 1.00 |")
+              f"| {c_ref * 1e3:.2f} | 1.00 |")
         for ename in ("meyer", "jet (default: quartic, 2-ring)", "jet cubic/quadratic",
                       "jet quartic, H fit on 3-ring"):
             method, opts = ESTIMATORS[ename]
-            tb, tm = best_time(lambda: surface_geometry(mesh, method, **opts).bending())
-            print(f"| {ename} | {nt} | {tb * 1e3:.2f} | {tm * 1e3:.2f} | {tb / t_ref:.2f} |")
+            tb, tm, cb = best_time(lambda: surface_geometry(mesh, method, **opts).bending())
+            print(f"| {ename} | {nt} | {tb * 1e3:.2f} | {tm * 1e3:.2f} | {cb * 1e3:.2f} "
+                  f"| {tb / t_ref:.2f} |")
         # parts of the default
         x = mesh.vertices
         out = _face_pass(x, mesh.faces, mesh.n_vertices)
         n0 = out[5] / np.linalg.norm(out[5], axis=1, keepdims=True)
         p, i = mesh.ring(2)
-        tb, _ = best_time(lambda: _face_pass(x, mesh.faces, mesh.n_vertices))
-        print(f"| - face pass (areas, cotangents, normals, volume) | {nt} | {tb * 1e3:.2f} | | |")
-        tb, _ = best_time(lambda: _jet_surface(x, p, i, n0, 4, 1))
-        print(f"| - quartic height fits (n, H, K) | {nt} | {tb * 1e3:.2f} | | |")
-        r = _jet_surface(x, p, i, n0, 4, 1)
-        tb, _ = best_time(lambda: _jet_laplacian_reuse(x, p, i, *r[3:], r[1], 4))
-        print(f"| - quartic fit of H, Lap_s H | {nt} | {tb * 1e3:.2f} | | |")
+        tb, _, cb = best_time(lambda: _face_pass(x, mesh.faces, mesh.n_vertices))
+        print(f"| - face pass (areas, cotangents, normals, volume) | {nt} | {tb * 1e3:.2f} | "
+              f"| {cb * 1e3:.2f} | |")
+        tb, _, cb = best_time(lambda: _jet_surface(x, p, i, n0, 4, 1))
+        print(f"| - quartic height fits (n, H, K, Laplacian stencil) | {nt} | {tb * 1e3:.2f} | "
+              f"| {cb * 1e3:.2f} | |")
+        st = _jet_surface(x, p, i, n0, 4, 1)[5]
+        H = _jet_surface(x, p, i, n0, 4, 1)[1]
+        tb, _, cb = best_time(lambda: _apply_stencil(p, i, st, H))
+        print(f"| - Lap_s H = stencil applied to H | {nt} | {tb * 1e3:.2f} | | {cb * 1e3:.2f} | |")
     numba.set_num_threads(nmax)
     print()
 
