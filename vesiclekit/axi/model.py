@@ -51,7 +51,7 @@ from .meridian import Meridian, spectral_matrices
 from .solver import AxiStokes
 
 #: meridian nodes when neither the caller nor the scene gives a resolution
-DEFAULT_RESOLUTION = 65
+DEFAULT_RESOLUTION = 49
 
 
 class AxiModel:
@@ -297,8 +297,7 @@ class AxiModel:
             dF[:, j] = (Fp - base).ravel() / scale
         M = self.solver.single_layer_matrix(g).reshape(2 * N, 2 * N)
         if self.solver.double_layer:
-            from .doublelayer import double_layer_matrix
-            D = double_layer_matrix(g, self.solver).reshape(2 * N, 2 * N)
+            D = self.solver.double_layer_matrix(g).reshape(2 * N, 2 * N)
             from .solver import _unknown_index
             idx = _unknown_index(N)
             Mi = np.zeros_like(M)

@@ -309,9 +309,14 @@ class AxiStokes:
             return u0
         return self._second_kind(geom, u0)
 
+    def double_layer_matrix(self, geom):
+        """The double-layer operator (paper Eq. 3's second integral): not available yet."""
+        raise ParameterError(
+            f"viscosity_ratio = {self.viscosity_ratio:g} needs the double layer (paper Eq. 3), "
+            "which the axi solver does not implement yet: use viscosity_ratio = 1")
+
     def _second_kind(self, geom, u0):
-        from .doublelayer import double_layer_matrix
-        D = double_layer_matrix(geom, self)
+        D = self.double_layer_matrix(geom)
         N = geom.N
         idx = _unknown_index(N)
         Dm = D.reshape(2 * N, 2 * N)[np.ix_(idx, idx)]
@@ -399,10 +404,9 @@ def drop_drag(height: float, N: int, viscosity_ratio: float = 1.0, wall: bool = 
     :math:`\lambda = 1`: :math:`n\cdot\mathcal S[qn] = U n_x`.  For
     :math:`\lambda \ne 1` the tangential velocity :math:`u_t` is unknown too,
     with :math:`u = U n_x n + u_t \tau = \mathcal S[qn] + 2\tilde\kappa\mathcal D[u]`.
-    The force is :math:`\int q n_x dS`, reported as :math:`F/(3\pi U)`
-    (free space: :math:`(2+3\lambda)/(3(1+\lambda))`).  Here the viscosity
-    ratio :math:`\lambda` enters Eq. 3 through :math:`\mu(1+\lambda)/2 = 1/2`
-    of the unit-g0 form, so the ratio is rescaled by :math:`(1+\lambda)/2`.
+    The force is :math:`\int q n_x dS`; in the unit-g0 form
+    :math:`\mu(1+\lambda) = 1`, so the ratio is :math:`F(1+\lambda)/(6\pi U)`
+    (free space: :math:`(2+3\lambda)/(3(1+\lambda))`).
     """
     geom = Meridian.sphere(N, height)
     lam = check_number("viscosity_ratio", viscosity_ratio, gt=0)
@@ -415,8 +419,7 @@ def drop_drag(height: float, N: int, viscosity_ratio: float = 1.0, wall: bool = 
         q = np.linalg.solve(Aq, n[:, 0])
         F = geom.integrate(q * n[:, 0])
         return F / (3.0 * math.pi)
-    from .doublelayer import double_layer_matrix
-    D = double_layer_matrix(geom, solver)
+    D = solver.double_layer_matrix(geom)
     tau = np.column_stack([n[:, 1], -n[:, 0]])  # unit tangent (x', sigma')/s'
     # unknowns q (N) and u_t (N, zero at the poles); equations: all velocity components
     # u = U n_x n + u_t tau ;  u - 2 kt D u - S[q n] = 0
@@ -434,7 +437,7 @@ def drop_drag(height: float, N: int, viscosity_ratio: float = 1.0, wall: bool = 
     sol = np.linalg.solve(M[idx], rhs.reshape(-1)[idx])
     q = sol[:N]
     F = geom.integrate(q * n[:, 0])
-    return F / (3.0 * math.pi) * 2.0 / (1.0 + lam)
+    return F * (1.0 + lam) / (6.0 * math.pi)
 
 
 def settling_velocity(geom: Meridian, solver: AxiStokes) -> float:

@@ -1,0 +1,119 @@
+"""Ring kernels against direct numerical azimuthal integration of the 3D kernels."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.special import ellipe, ellipk, ellipkm1
+
+from vesiclekit.axi import kernels
+
+
+def stokeslet(X, Y):
+    r = X - Y
+    d = math.sqrt(r @ r)
+    return np.eye(3) / d + np.outer(r, r) / d**3
+
+
+def blake_image(X, Y):
+    """Image part of Blake's tensor, written independently from the numba code (loops)."""
+    h = Y[2]
+    R = X - np.array([Y[0], Y[1], -h])
+    Rn = math.sqrt(R @ R)
+    G = -(np.eye(3) / Rn + np.outer(R, R) / Rn**3)
+    m = np.array([1.0, 1.0, -1.0])
+    for i in range(3):
+        for j in range(3):
+            dij, di3, d3j = float(i == j), float(i == 2), float(j == 2)
+            B = (h * (dij / Rn**3 - 3 * R[i] * R[j] / Rn**5) + di3 * R[j] / Rn**3
+                 - (dij * R[2] + R[i] * d3j) / Rn**3 + 3 * R[i] * R[2] * R[j] / Rn**5)
+            G[i, j] += 2 * h * m[j] * B
+    return G
+
+
+def ring_by_quadrature(x0, s0, x, s, kern):
+    """sigma * Int_0^2pi e_a . G . e_b(phi) dphi with scipy's adaptive quadrature."""
+    X = np.array([s0, 0.0, x0])
+    out = np.zeros(4)
+    for a in range(4):
+        al, bt = divmod(a, 2)
+
+        def comp(phi):
+            c, sn = math.cos(phi), math.sin(phi)
+            G = kern(X, np.array([s * c, s * sn, x]))
+            ea = (np.array([0, 0, 1.0]), np.array([1.0, 0, 0]))[al]
+            eb = (np.array([0, 0, 1.0]), np.array([c, sn, 0.0]))[bt]
+            return s * (ea @ G @ eb)
+        out[a] = 2 * quad(comp, 0, math.pi, epsabs=1e-13, epsrel=1e-12, limit=500,
+                          points=[1e-6, 1e-3, 1e-1])[0]
+    return out
+
+
+@pytest.mark.parametrize("m", [0.0, 1e-12, 1e-6, 0.3, 0.9, 1 - 1e-8])
+def test_elliptic_integrals_match_scipy(m):
+    K, E, T = kernels.ellip_ket(m, 1.0 - m)
+    assert K == pytest.approx(ellipk(m), rel=2e-15)
+    assert E == pytest.approx(ellipe(m), rel=2e-15)
+    if m > 0:
+        # reference in 40-digit arithmetic (the difference K - E cancels in double)
+        import mpmath
+        with mpmath.workdps(40):
+            mk, me = mpmath.ellipk(m), mpmath.ellipe(m)
+            ref = float(2 * (mk - me) / (m * mk) - 1)
+        assert T == pytest.approx(ref, rel=1e-13)
+
+
+def test_elliptic_K_near_the_self_point():
+    # k'^2 = m1 given directly: K ~ ln(4/k') keeps every digit
+    for m1 in (1e-10, 1e-20, 1e-30):
+        K, E, _ = kernels.ellip_ket(1.0 - m1, m1)
+        assert K == pytest.approx(ellipkm1(m1), rel=1e-14)
+        assert E == pytest.approx(1.0, abs=1e-8)
+
+
+@pytest.mark.parametrize("target,source", [
+    ((1.0, 0.5), (1.3, 0.7)),          # generic
+    ((1.0, 0.5), (1.0001, 0.5002)),    # near the self point (d ~ 2e-4)
+    ((2.0, 1e-3), (2.5, 0.3)),         # target next to the axis
+    ((2.0, 0.3), (2.05, 1e-4)),        # source next to the axis
+    ((1.0, 0.0), (1.5, 0.5)),          # target on the axis
+])
+def test_free_ring_kernel_against_quadrature(target, source):
+    (x0, s0), (x, s) = target, source
+    ours = np.array(kernels.ring_free(x0, s0, x0 - x, s - s0, s))
+    ref = ring_by_quadrature(x0, s0, x, s, stokeslet)
+    assert np.abs(ours - ref).max() <= 1e-11 * np.abs(ref).max()
+
+
+@pytest.mark.parametrize("target,source", [
+    ((1.0, 0.5), (1.3, 0.7)),
+    ((0.05, 0.2), (0.06, 0.25)),       # both near the wall: nearly singular image
+    ((0.01, 0.3), (0.012, 0.31)),      # closer still (xi < 2: graded azimuthal panels)
+    ((0.5, 0.0), (0.7, 0.3)),          # target on the axis
+    ((0.02, 0.01), (0.03, 0.5)),       # target near the axis and the wall
+])
+def test_image_ring_kernel_against_quadrature(target, source):
+    (x0, s0), (x, s) = target, source
+    ours = np.array(kernels.ring_image(x0, s0, x, s, kernels.GL12_X, kernels.GL12_W))
+    ref = ring_by_quadrature(x0, s0, x, s, blake_image)
+    assert np.abs(ours - ref).max() <= 1e-11 * np.abs(ref).max()
+
+
+def test_blake_tensor_vanishes_on_the_wall():
+    X = np.array([0.3, 0.1, 0.0])
+    Y = np.array([0.1, -0.2, 0.7])
+    assert np.abs(stokeslet(X, Y) + blake_image(X, Y)).max() < 1e-14
+    # and the ring version: a target ring on the wall does not move
+    free = np.array(kernels.ring_free(0.0, 0.4, 0.0 - 0.6, 0.5 - 0.4, 0.5))
+    img = np.array(kernels.ring_image(0.0, 0.4, 0.6, 0.5, kernels.GL12_X, kernels.GL12_W))
+    assert np.abs(free + img).max() < 1e-12 * np.abs(free).max()
+
+
+def test_log_singularity_strength():
+    """M_xx, M_ss ~ -2 ln d near the ring (REFERENCE.md section 5: the 2D Stokeslet limit)."""
+    x0, s0 = 1.0, 0.7
+    d1, d2 = 1e-6, 1e-7
+    for comp in (0, 3):
+        m1 = kernels.ring_free(x0, s0, d1, 0.0, s0)[comp]
+        m2 = kernels.ring_free(x0, s0, d2, 0.0, s0)[comp]
+        assert (m2 - m1) / math.log(d1 / d2) == pytest.approx(2.0, rel=1e-9)

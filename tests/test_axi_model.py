@@ -1,0 +1,153 @@
+"""AxiModel: the model protocol, conservation, the scene's terms honoured, events."""
+import math
+
+import numpy as np
+import pytest
+
+from vesiclekit import exact
+from vesiclekit.axi.model import AxiModel
+from vesiclekit.dynamics.events import ContactError
+from vesiclekit.scene import Scene
+from vesiclekit.shapes import reduced_volume
+
+KEYS = {"centroid_height", "velocity", "gap", "area_strain", "tension", "reduced_volume",
+        "volume_error"}
+
+
+@pytest.fixture(scope="module")
+def stiff():
+    return AxiModel(Scene.preset("stiff-drop"), resolution=33)
+
+
+def test_initial_state_and_diagnostics(stiff):
+    y = stiff.initial_state()
+    assert y.shape == (66,)
+    d = stiff.diagnostics(0.0, y)
+    assert set(d) >= KEYS
+    assert d["centroid_height"] == pytest.approx(6.0, abs=1e-12)
+    assert d["gap"] == pytest.approx(5.0, abs=1e-12)
+    assert abs(d["area_strain"]) < 1e-14 and abs(d["volume_error"]) < 1e-14
+    assert stiff.area0 == pytest.approx(4 * math.pi, rel=1e-12)
+
+
+def test_stiff_vesicle_settles_like_barts_drop(stiff):
+    """Far from the wall the t = 0 centroid velocity is within 1e-3 of Bart's drop (near
+    it a sphere that is free to deform moves differently from one held spherical)."""
+    for h in (6.0, 10.0):
+        sc = Scene.preset("stiff-drop").replace(start_height=h)
+        m = AxiModel(sc, resolution=33)
+        v = m.diagnostics(0.0, m.initial_state())["velocity"]
+        assert -v == pytest.approx(exact.bart_settling_velocity(h, 1.0), rel=1e-3)
+
+
+def test_prolate_start_for_reduced_volume():
+    sc = Scene.preset("stiff-drop").replace(reduced_volume=0.9, shape="prolate")
+    m = AxiModel(sc, resolution=49)
+    g = m.geometry(m.initial_state())
+    # equal-arclength nodes on the spheroid: spectral, not exact (4e-7 at N = 33)
+    assert g.area == pytest.approx(4 * math.pi, rel=1e-7)
+    assert reduced_volume(g.area, g.volume) == pytest.approx(0.9, rel=1e-7)
+    height = g.points[:, 0].max() - g.points[:, 0].min()
+    width = 2 * g.points[:, 1].max()
+    assert height > width   # axis vertical
+
+
+def test_rhs_conserves_volume_and_the_node_distribution(stiff):
+    y = stiff.initial_state().copy()
+    sc = Scene.preset("paper-uncharged").replace(start_height=1.6)
+    m = AxiModel(sc, resolution=33)
+    y = m.initial_state()
+    f = m.rhs(0.0, y)
+    g = m.geometry(y)
+    dt = 1e-4
+    g1 = m.geometry(y + dt * f)
+    g2 = m.geometry(y + 2 * dt * f)
+    # dV/dt = 0: the volume changes only at second order in dt
+    assert abs(g1.volume - g.volume) < 1e-9 * g.volume
+    # s'/L is kept by the tangential field: it changes only at second order in dt,
+    # while moving the nodes along the normal alone changes it at first order
+    r0, r1 = (gg.ds_dt / gg.length for gg in (g, g1))
+    assert np.abs(r1 - r0).max() < 1e-9
+    V = f.reshape(-1, 2)
+    un = np.sum(V * g.normals, axis=1)
+    gn = m.geometry(y + dt * (un[:, None] * g.normals).ravel())
+    assert np.abs(gn.ds_dt / gn.length - r0).max() > 1e-7
+
+
+def test_correct_restores_the_volume(stiff):
+    y = stiff.initial_state() * 1.001
+    y[1::2] *= 1.0
+    yc = stiff.correct(y)
+    g = stiff.geometry(yc)
+    assert abs(g.volume - stiff.volume0) < 1e-12 * stiff.volume0
+
+
+def test_jacobian_matches_finite_differences():
+    sc = Scene.preset("paper-charged").replace(start_height=1.4)
+    m = AxiModel(sc, resolution=25)
+    y = m.initial_state()
+    J = m.jacobian(0.0, y)
+    for j in (6, 20, 31):
+        e = 1e-6
+        yp, ym = y.copy(), y.copy()
+        yp[j] += e
+        ym[j] -= e
+        col = (m.rhs(0, yp) - m.rhs(0, ym)) / (2 * e)
+        # the frozen-mobility Jacobian holds the stiff part: agreement to ~1e-3 (it leaves
+        # out how the kernels change with the shape)
+        assert np.abs(col - J[:, j]).max() < 3e-2 * np.abs(col).max()
+    # on a stiff (grid-scale) normal perturbation it is accurate to a few 1e-3
+    g = m.geometry(y)
+    psi = np.cos(16 * g.t)
+    d = (psi[:, None] * g.normals).ravel()
+    e = 1e-7
+    col = (m.rhs(0, y + e * d) - m.rhs(0, y - e * d)) / (2 * e)
+    assert np.abs(col - J @ d).max() < 3e-3 * np.abs(col).max()
+
+
+def test_check_contact_and_nan(stiff):
+    y = stiff.initial_state().copy()
+    y[0::2] -= 5.5   # push the bottom through the wall
+    with pytest.raises(ContactError, match="wall"):
+        stiff.check(y)
+    y = stiff.initial_state().copy()
+    y[5] = np.nan
+    with pytest.raises(ValueError, match="state"):
+        stiff.check(y)
+    stiff.check(stiff.initial_state())
+
+
+def test_uncharged_scene_never_evaluates_electrostatics(monkeypatch):
+    import vesiclekit.physics.tractions as tr
+
+    def boom(*a, **k):
+        raise AssertionError("electrostatic pressure evaluated")
+    monkeypatch.setattr(tr, "electrostatic_pressure", boom)
+    m = AxiModel(Scene.preset("paper-uncharged").replace(start_height=1.5), resolution=25)
+    y = m.initial_state()
+    assert np.all(np.isfinite(m.rhs(0.0, y)))
+    m.diagnostics(0.0, y)
+    charged = AxiModel(Scene.preset("paper-charged").replace(start_height=1.5), resolution=25)
+    with pytest.raises(AssertionError, match="electrostatic"):   # the watch works
+        charged.rhs(0.0, charged.initial_state())
+
+
+def test_remesh_clusters_near_the_wall():
+    sc = Scene.preset("paper-uncharged").replace(start_height=1.05)
+    m = AxiModel(sc, resolution=33)
+    y = m.initial_state()
+    g = m.geometry(y)
+    ds = np.diff(g.arclength)
+    assert ds[0] < 0.5 * ds[len(ds) // 2]           # clustered from the start
+    # a state with equal arclength gets redistributed; the shape is kept
+    eq = g.redistribute().points.ravel()
+    y2 = m.remesh(eq)
+    assert not np.allclose(y2, eq)
+    # (the clustered 33-node curve is resolved to ~1e-7; correct() restores the volume)
+    assert m.geometry(y2).volume == pytest.approx(g.volume, rel=1e-6)
+
+
+def test_tilted_scene_is_refused():
+    sc = Scene.preset("stiff-drop").replace(tilt_deg=10.0, reduced_volume=0.9)
+    with pytest.raises(ValueError, match="tilt_deg"):
+        AxiModel(sc)

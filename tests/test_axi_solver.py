@@ -1,0 +1,105 @@
+"""The axisymmetric Stokes solver against exact solutions, with convergence rates, and
+the scene's terms honoured (no wall: no image kernel; lambda = 1: no double layer)."""
+import math
+
+import numpy as np
+import pytest
+
+from vesiclekit import exact
+from vesiclekit.axi import solver as axs
+from vesiclekit.axi import validation
+from vesiclekit.axi.meridian import Meridian
+from vesiclekit.axi.solver import AxiStokes, drop_drag, rigid_sphere_drag, settling_velocity
+
+
+def test_unit_g0_normalisation_hadamard_rybczynski():
+    """f = -z n on a sphere in free space moves it rigidly at 8/15 (lambda = 1)."""
+    g = Meridian.sphere(33, 0.0)
+    s = AxiStokes(wall=False)
+    u = s.velocity(g, -(g.height)[:, None] * g.normals)
+    un = np.sum(u * g.normals, axis=1)
+    assert np.allclose(un, -8.0 / 15.0 * g.normals[:, 0], atol=1e-10)
+    assert -settling_velocity(g, s) == pytest.approx(8.0 / 15.0, rel=1e-10)
+
+
+def test_free_space_drags():
+    assert rigid_sphere_drag(0.0, 33, wall=False) == pytest.approx(1.0, rel=1e-10)
+    assert drop_drag(0.0, 33, wall=False) == pytest.approx(
+        exact.hadamard_rybczynski_drag(1.0), rel=1e-10)
+
+
+@pytest.mark.parametrize("h", [1.5, 2.0, 10.0])
+def test_brenner_and_bart_at_default_resolution(h):
+    assert validation.compute("brenner", h) == pytest.approx(exact.brenner_drag(h), rel=1e-8)
+    assert validation.compute("drop", h) == pytest.approx(exact.bart_drag(h, 1.0), rel=1e-8)
+
+
+def test_near_contact_at_default_resolution():
+    assert validation.compute("brenner", 1.1) == pytest.approx(exact.brenner_drag(1.1), rel=1e-6)
+    assert validation.compute("drop", 1.1) == pytest.approx(exact.bart_drag(1.1, 1.0), rel=1e-6)
+
+
+def test_convergence_rate_near_contact():
+    """Brenner at h = 1.1: the error falls faster than any low algebraic order."""
+    Ns = np.array([13, 17, 21, 25])
+    ref = exact.brenner_drag(1.1)
+    err = np.array([abs(rigid_sphere_drag(1.1, N) / ref - 1) for N in Ns])
+    order = -np.polyfit(np.log(Ns), np.log(err), 1)[0]
+    assert order > 8, (err, order)
+    assert err[-1] < 1e-4
+
+
+def test_matrix_and_operator_agree():
+    g = Meridian.sphere(25, 1.4).redistribute(cluster=1.5, cluster_width=0.5)
+    s = AxiStokes(wall=True)
+    rng = np.random.default_rng(1)
+    f = np.column_stack([np.cos(g.t) + rng.normal(0, 0.0, g.N), np.sin(2 * g.t)])
+    f[0, 1] = f[-1, 1] = 0.0
+    u = s.single_layer(g, f)
+    A = s.single_layer_matrix(g)
+    assert np.allclose(np.einsum("iajb,jb->ia", A, f), u, atol=1e-12)
+
+
+def test_no_wall_never_evaluates_images(monkeypatch):
+    def boom(*a, **k):
+        raise AssertionError("image kernel evaluated without a wall")
+    monkeypatch.setattr(axs, "image_apply_call", boom)
+    monkeypatch.setattr(axs, "image_kernels_call", boom)
+    monkeypatch.setattr(axs.kernels, "image_apply", boom)
+    monkeypatch.setattr(axs.kernels, "image_kernels", boom)
+    assert validation.compute("hr") == pytest.approx(8 / 15, rel=1e-9)
+    assert rigid_sphere_drag(0.0, 17, wall=False) == pytest.approx(1.0, rel=1e-8)
+    with pytest.raises(AssertionError, match="without a wall"):   # the watch works
+        AxiStokes(wall=True).single_layer(Meridian.sphere(17, 2.0), np.ones((17, 2)))
+
+
+def test_lambda_one_never_computes_the_double_layer(monkeypatch):
+    def boom(*a, **k):
+        raise AssertionError("double layer computed for lambda = 1")
+    monkeypatch.setattr(AxiStokes, "double_layer_matrix", boom)
+    g = Meridian.sphere(17, 2.0)
+    AxiStokes(wall=True, viscosity_ratio=1.0).velocity(g, -g.height[:, None] * g.normals)
+    assert drop_drag(2.0, 17) == pytest.approx(exact.bart_drag(2.0, 1.0), rel=1e-6)
+    with pytest.raises(AssertionError, match="double layer"):
+        AxiStokes(wall=True, viscosity_ratio=2.0).velocity(g, -g.height[:, None] * g.normals)
+
+
+def test_viscosity_contrast_is_refused_clearly():
+    with pytest.raises(ValueError, match="viscosity_ratio = 2 needs the double layer"):
+        validation.compute("drop", 2.0, viscosity_ratio=2.0)
+
+
+def test_image_grid_refines_near_the_wall():
+    s = AxiStokes(wall=True)
+    far = Meridian.sphere(33, 3.0)
+    near = Meridian.sphere(33, 1.001)
+    pl = s.plan(33)
+    n_far = s.image_grid(far, pl)[0].size
+    ti, wi = s.image_grid(near, pl)
+    assert ti.size > n_far
+    assert wi.sum() == pytest.approx(math.pi, rel=1e-12)  # the panels still tile [0, pi]
+    # and the near-contact velocity is converged: a finer plan agrees
+    f = -(near.height - 1.001)[:, None] * near.normals
+    u1 = s.velocity(near, f)
+    u2 = AxiStokes(wall=True, image_ratio=0.25).velocity(near, f)
+    assert np.abs(u1 - u2).max() < 1e-8 * np.abs(u2).max()
