@@ -182,6 +182,35 @@ def test_sign_at_prolate_tips_and_oblate_rim():
     assert np.allclose(q[tips], spheroid_curvatures(a, c, 0.0)["bending"], rtol=0.02)
 
 
+def test_laplace_beltrami_of_spherical_harmonics():
+    # Lap_s Y_l = -l (l + 1) Y_l on the unit sphere: l = 1 (z) and l = 2 (x y, z^2 - 1/3)
+    errs = {m: [] for m in METHODS}
+    for lv in (3, 4):
+        m = icosphere(lv)
+        x = m.vertices
+        for method in METHODS:
+            g = surface_geometry(m, method)
+            e = 0.0
+            for f, lam in ((x[:, 2], 2.0), (x[:, 0] * x[:, 1], 6.0),
+                           (x[:, 2] ** 2 - 1 / 3, 6.0)):
+                e = max(e, rel_l2(g.laplace_beltrami(f), -lam * f, g.weights))
+            errs[method].append(e)
+    assert errs["jet"][1] < 1e-3 and errs["jet"][1] < 0.3 * errs["jet"][0]
+    assert errs["meyer"][1] < 1e-2      # the cotangent operator is fine on the icosphere
+    assert np.allclose(surface_geometry(icosphere(3)).laplace_beltrami(
+        surface_geometry(icosphere(3)).H), surface_geometry(icosphere(3)).lap_H)
+    with pytest.raises(ValueError, match="one value per vertex"):
+        surface_geometry(icosphere(2)).laplace_beltrami(np.ones(3))
+
+
+def test_second_pass_changes_little():
+    m, ex = case("1.5", 4)
+    g1, g2 = surface_geometry(m), surface_geometry(m, passes=2)
+    e1 = rel_l2(g1.bending(), ex["bending"], g1.weights)
+    e2 = rel_l2(g2.bending(), ex["bending"], g2.weights)
+    assert abs(e1 - e2) < 0.2 * e1 and e2 < 0.02
+
+
 def test_with_vertices_reuses_connectivity_and_matches_a_fresh_mesh():
     m = spheroid(3, 0.7)
     m.ring(2)

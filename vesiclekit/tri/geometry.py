@@ -625,6 +625,7 @@ class SurfaceGeometry:
     volume: float
     centroid: np.ndarray
     up: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    _laplacian: object = field(default=None, repr=False)
 
     @property
     def height(self) -> np.ndarray:
@@ -644,6 +645,19 @@ class SurfaceGeometry:
     @property
     def n(self) -> int:
         return self.points.shape[0]
+
+    def laplace_beltrami(self, f) -> np.ndarray:
+        """Surface Laplacian of a vertex field ``f`` (N,) by the operator used for ``lap_H``.
+
+        ``"jet"``: the fitted stencil of :func:`_jet_surface` (or, with a different fit
+        degree or ring for H, that fit); ``"meyer"`` and ``"jet-cotan"``: the cotangent
+        Laplace-Beltrami.
+        """
+        f = np.ascontiguousarray(f, dtype=float)
+        if f.shape != (self.n,):
+            raise ParameterError(f"f has shape {f.shape}: must be ({self.n},), one value "
+                                 f"per vertex")
+        return self._laplacian(f)
 
     def bending(self) -> np.ndarray:
         """Normal bending traction 2 (Lap_s H + 2 H (H^2 - K)) from this geometry."""
@@ -719,13 +733,16 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
     volume = vol6 / 6.0
     centroid = mom24 / (4.0 * vol6)
     n_area = nsum / np.linalg.norm(nsum, axis=1, keepdims=True)
+    def cotan(f):
+        return _cotan_laplacian(mesh.faces, cot, mixed, f)
+
     if method == "meyer":
         lap_x = lapx / (2.0 * mixed[:, None])
         # Lap_s x = -2 H n: magnitude from |Lap_s x|, sign from the area-weighted normal
         sgn = np.sign(-np.einsum("ij,ij->i", lap_x, n_area))
         H = 0.5 * np.linalg.norm(lap_x, axis=1) * np.where(sgn == 0, 1.0, sgn)
         K = (2.0 * np.pi - angle_sum) / mixed
-        lap_H = _cotan_laplacian(mesh.faces, cot, mixed, H)
+        laplacian = cotan
         normals = n_area
     else:
         ptr, idx = mesh.ring(rings)
@@ -733,15 +750,19 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
                                                            passes)
         if method == "jet" and laplacian_degree == degree and laplacian_rings == rings:
             # the fit of H over the height fit's own points is a precomputed stencil
-            lap_H = _apply_stencil(ptr, idx, stencil, H)
+            def laplacian(f):
+                return _apply_stencil(ptr, idx, stencil, f)
         elif method == "jet":
             lptr, lidx = mesh.ring(laplacian_rings)
-            lap_H = _jet_laplacian(x, lptr, lidx, frames, jet, H, laplacian_degree)
+
+            def laplacian(f):
+                return _jet_laplacian(x, lptr, lidx, frames, jet, f, laplacian_degree)
         else:
-            lap_H = _cotan_laplacian(mesh.faces, cot, mixed, H)
+            laplacian = cotan
+    lap_H = laplacian(H)
     return SurfaceGeometry(mesh=mesh, method=method, points=x, normals=normals, H=H, K=K,
                            lap_H=lap_H, weights=third, vertex_areas=mixed, area=area,
-                           volume=volume, centroid=centroid)
+                           volume=volume, centroid=centroid, _laplacian=laplacian)
 
 
 def bending_traction(mesh, method: str = "jet", **options) -> np.ndarray:
