@@ -127,6 +127,28 @@ def accuracy(shapes, levels, estimators):
     return rows
 
 
+# ---------------------------------------------------------------------------- harmonics
+def harmonics(levels):
+    """Lap_s of f = z, x y, z^2 - 1/3 on the unit icosphere (eigenvalues -2, -6, -6)."""
+    print("## Laplace-Beltrami of spherical harmonics (worst relative L2 error of three)\n")
+    print("| operator | " + " | ".join(f"level {lv}" for lv in levels) + " |")
+    print("|---|" + "---|" * len(levels))
+    for name, method in (("jet stencil", "jet"), ("cotangent (Meyer)", "meyer")):
+        cells = []
+        for lv in levels:
+            m = icosphere(lv)
+            x = m.vertices
+            g = surface_geometry(m, method)
+            w = g.weights
+            worst = 0.0
+            for f, lam in ((x[:, 2], 2.0), (x[:, 0] * x[:, 1], 6.0), (x[:, 2] ** 2 - 1 / 3, 6.0)):
+                e = g.laplace_beltrami(f) + lam * f
+                worst = max(worst, np.sqrt(np.sum(e ** 2 * w) / np.sum((lam * f) ** 2 * w)))
+            cells.append(f"{worst:.1e}")
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    print()
+
+
 # ---------------------------------------------------------------------------- irregular meshes
 def jittered_spheroid(level, aspect, amplitude, seed=1):
     """Spheroid mesh whose sphere nodes were moved tangentially by ``amplitude`` times the
@@ -327,6 +349,7 @@ def main(argv=None):
                       "spheroid 1.5", "spheroid 1.6", "peanut 0.45"]
             levels = [2, 3, 4, 5]
         accuracy(shapes, levels, list(ESTIMATORS))
+        harmonics(levels)
         irregular(levels)
         variational(["spheroid 1.5"], [2, 3] if args.quick else [2, 3, 4])
     timing()
