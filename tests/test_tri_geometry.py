@@ -139,6 +139,20 @@ def test_centroid_of_a_non_symmetric_shape_is_the_volume_centroid():
     assert abs(g.centroid[2] - z_c) < 2e-3 and np.allclose(g.centroid[:2], 0, atol=1e-12)
 
 
+def test_buoyancy_integral_with_the_quadrature_weights():
+    # Int (z - z_c) n dS = V z_hat (divergence theorem), the discrete weight of gravity
+    # tractions; second order with the trapezoidal weights and jet normals
+    errs, hs = [], []
+    for lv in (2, 3, 4):
+        m = spheroid(lv, 0.7)
+        g = surface_geometry(m)
+        F = np.sum(((g.height - g.centroid[2]) * g.weights)[:, None] * g.normals, axis=0)
+        errs.append(abs(F[2] / (4 * np.pi / 3) - 1))
+        hs.append(m.edge_lengths().mean())
+        assert np.allclose(F[:2], 0, atol=1e-12)
+    assert 1.8 < order(hs, errs) < 2.2 and errs[-1] < 2e-3
+
+
 def test_mixed_areas_with_obtuse_triangles():
     rng = np.random.default_rng(3)
     m = icosphere(3)
