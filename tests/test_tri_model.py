@@ -20,6 +20,7 @@ def _boom(*args, **kwargs):
 
 
 IMAGE_KERNELS = ("blake_image_normal", "blake_image_vector", "blake_image_near_correction",
+                 "blake_single_layer_normal",
                  "nearest_to_image")
 
 
@@ -38,12 +39,12 @@ def test_no_wall_never_calls_image_kernels(monkeypatch):
 
 def test_wall_calls_image_kernels(monkeypatch):
     calls = []
-    orig = K.blake_image_normal
+    orig = K.blake_single_layer_normal
 
     def spy(*a):
         calls.append(1)
         return orig(*a)
-    monkeypatch.setattr(K, "blake_image_normal", spy)
+    monkeypatch.setattr(K, "blake_single_layer_normal", spy)
     m = TriModel(Scene.preset("paper-uncharged"), resolution=2)
     m.rhs(0.0, m.initial_state())
     assert calls

@@ -212,3 +212,13 @@ def test_bad_input():
     geom = sphere_geometry(2, 0.5)      # crosses the wall
     with pytest.raises(ParameterError, match="above z = 0"):
         TriStokes(wall=True).velocity(geom, -geom.height)
+
+
+def test_fused_wall_kernel_equals_separate_kernels():
+    g = sphere_geometry(2, 1.3)
+    s = surface_data(g)
+    q = np.ascontiguousarray(-s.points[:, 2] + np.sin(3 * s.points[:, 0]))
+    sep = K.stokeslet_normal(s.points, s.normals, s.weights, q) + \
+        K.blake_image_normal(s.points, s.normals, s.weights, q, q[K.nearest_to_image(s.points)])
+    fused = K.blake_single_layer_normal(s.points, s.normals, s.weights, q)
+    assert np.allclose(fused, sep, rtol=1e-12, atol=1e-13)

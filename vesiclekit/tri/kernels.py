@@ -557,3 +557,57 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
         out[i, 1] = acc[1] * INV_4PI
         out[i, 2] = acc[2] * INV_4PI
     return out
+
+
+@jit(cache=True, parallel=True)
+def blake_single_layer_normal(points, normals, weights, q):
+    r"""Free + image single layer of a normal traction in one pass (the model's hot path).
+
+    Same sums as :func:`stokeslet_normal` + :func:`blake_image_normal` with
+    ``q_ref = q[nearest_to_image(points)]``: for each target the nearest node to its
+    image point is found first, then one loop over the sources accumulates both parts,
+    sharing the loads.
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        xi0 = points[i, 0]
+        xi1 = points[i, 1]
+        xi2 = points[i, 2]
+        best = 1e300
+        kbest = 0
+        for j in range(n):
+            d0 = points[j, 0] - xi0
+            d1 = points[j, 1] - xi1
+            d2 = points[j, 2] + xi2
+            dd = d0 * d0 + d1 * d1 + d2 * d2
+            if dd < best:
+                best = dd
+                kbest = j
+        qi = q[i]
+        ci = q[kbest]
+        acc = np.zeros(3)
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(n):
+            n0 = normals[j, 0]
+            n1 = normals[j, 1]
+            n2 = normals[j, 2]
+            if j != i:
+                r0 = xi0 - points[j, 0]
+                r1 = xi1 - points[j, 1]
+                r2 = xi2 - points[j, 2]
+                ir = 1.0 / math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+                c = (q[j] - qi) * weights[j] * ir
+                rn = (r0 * n0 + r1 * n1 + r2 * n2) * ir * ir
+                s0 += c * (n0 + r0 * rn)
+                s1 += c * (n1 + r1 * rn)
+                s2 += c * (n2 + r2 * rn)
+            c2 = (q[j] - ci) * weights[j]
+            _blake_image_apply(xi0, xi1, xi2, points[j, 0], points[j, 1], points[j, 2],
+                               c2 * n0, c2 * n1, c2 * n2, acc)
+        out[i, 0] = (s0 + acc[0]) * INV_4PI
+        out[i, 1] = (s1 + acc[1]) * INV_4PI
+        out[i, 2] = (s2 + acc[2]) * INV_4PI
+    return out

@@ -148,17 +148,18 @@ class TriStokes:
         self-correction for ``t``.  Image part (wall only): ``q`` subtracted at the
         node nearest the image point; the near-wall upsampling for ``t``.
         """
-        u = K.stokeslet_normal(s.points, s.normals, s.weights, q)
+        if self.wall:
+            if np.min(s.points[:, 2]) <= 0.0:
+                raise ParameterError(f"a node is at height {np.min(s.points[:, 2]):.3g}: with "
+                                     "a wall every node must be above z = 0")
+            u = K.blake_single_layer_normal(s.points, s.normals, s.weights, q)
+        else:
+            u = K.stokeslet_normal(s.points, s.normals, s.weights, q)
         if t is not None:
             u += K.stokeslet_vector(s.points, s.weights, t)
             u += K.stokeslet_self_correction(s.points, s.faces, s.vf_ptr, s.vf_idx, t,
                                              K.DUFFY_T, K.DUFFY_W)
         if self.wall:
-            if np.min(s.points[:, 2]) <= 0.0:
-                raise ParameterError(f"a node is at height {np.min(s.points[:, 2]):.3g}: with "
-                                     "a wall every node must be above z = 0")
-            q_ref = q[K.nearest_to_image(s.points)]
-            u += K.blake_image_normal(s.points, s.normals, s.weights, q, q_ref)
             if t is not None:
                 u += K.blake_image_vector(s.points, s.weights, t)
                 if self.near_wall:
