@@ -150,3 +150,19 @@ def test_stabilizer_keeps_edges_and_is_tangential():
     assert np.abs(rate).max() < 0.05 * np.abs(rate_normal_only).max()
     T = tangent_basis(g.normals)
     assert np.allclose(np.einsum("nkj,nj->nk", T, g.normals), 0, atol=1e-12)
+
+
+@pytest.mark.parametrize("h", [3.0, 2.0, 1.5])
+def test_agrees_with_axisymmetric_settling(h):
+    # the same scene in both models: the settling velocity of the spherical vesicle
+    # (measured: 0.47% at level 3, 0.12% at level 4, the 3D quadrature error)
+    axi = pytest.importorskip("vesiclekit.axi.model")
+    sc = Scene.preset("paper-uncharged").replace(start_height=h)
+    a = axi.AxiModel(sc)
+    va = a.diagnostics(0.0, a.initial_state())["velocity"]
+    t = TriModel(sc, resolution=3)
+    vt = t.diagnostics(0.0, t.initial_state())["velocity"]
+    assert vt == pytest.approx(va, rel=0.01)
+    # the 3D error is the level-3 quadrature error of free-space HR: it cancels in the ratio
+    hr3 = 0.5308170279415153 / (8 / 15)
+    assert vt / hr3 == pytest.approx(va, rel=1.5e-3)
