@@ -2,3 +2,4 @@
 from vesiclekit.tri.mesh import (TriMesh, icosphere, ellipsoid, spheroid, surface_of_revolution,
                                  peanut)
 from vesiclekit.tri.geometry import SurfaceGeometry, surface_geometry, bending_traction
+from vesiclekit.tri.solver import TriStokes
