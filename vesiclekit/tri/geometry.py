@@ -262,6 +262,30 @@ def _chol_apply(g, scale, r, ncol, coef):
 
 
 @jit(cache=True)
+def _chol_apply2(g, scale, r1, r2, ncol, c1, c2):
+    """:func:`_chol_apply` for two right-hand sides at once (two independent chains)."""
+    for i in range(ncol):
+        s1 = r1[i] * scale[i]
+        s2 = r2[i] * scale[i]
+        for k in range(i):
+            s1 -= g[i, k] * r1[k]
+            s2 -= g[i, k] * r2[k]
+        r1[i] = s1 * g[i, i]
+        r2[i] = s2 * g[i, i]
+    for i in range(ncol - 1, -1, -1):
+        s1 = r1[i]
+        s2 = r2[i]
+        for k in range(i + 1, ncol):
+            s1 -= g[k, i] * c1[k]
+            s2 -= g[k, i] * c2[k]
+        c1[i] = s1 * g[i, i]
+        c2[i] = s2 * g[i, i]
+    for i in range(ncol):
+        c1[i] *= scale[i]
+        c2[i] *= scale[i]
+
+
+@jit(cache=True)
 def _chol_solve(g, r, ncol, coef, y):
     """Least-squares normal equations g coef = r (g in the lower triangle, destroyed)."""
     _chol_factor(g, ncol, y)
@@ -424,7 +448,10 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
                     for c2 in range(c1 + 1):
                         g[c1, c2] = mom[gidx[c1, c2]]
                 _chol_factor(g, nb, y)
-                _chol_apply(g, y, r, nb, coef)
+                # the height coefficients, and z = G^-1 s for the Laplacian stencil
+                for c in range(nb):
+                    lr[c] = srow[c]
+                _chol_apply2(g, y, r, lr, nb, coef, zz)
                 # derivatives in physical units (w and u, v were scaled by h)
                 wu = coef[0]
                 wv = coef[1]
@@ -453,9 +480,6 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
             lr[3] = 2.0 * g12 * hinv * hinv
             lr[4] = 2.0 * g22 * hinv * hinv
             for c in range(nb):
-                r[c] = srow[c]
-            _chol_apply(g, y, r, nb, zz)          # z = G^-1 s
-            for c in range(nb):
                 r[c] = lr[c]
             _chol_apply(g, y, r, nb, coef)        # G^-1 l_r
             sz = 0.0
@@ -467,14 +491,19 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
             for c in range(nb):
                 coef[c] -= zz[c] * gamma0         # gamma_r
             stencil[i, 0] = gamma0
+            row = stencil[i, 1:]
             for k in range(m):
-                acc = gamma0
-                c = 0
-                for d in range(1, degree + 1):
-                    for q in range(d + 1):
-                        acc += coef[c] * pu[d - q, k] * pv[q, k]
-                        c += 1
-                stencil[i, 1 + k] = acc
+                row[k] = gamma0
+            c = 0
+            for d in range(1, degree + 1):
+                for q in range(d + 1):
+                    # basis term c over all ring points at once (contiguous, vectorised)
+                    cc = coef[c]
+                    a = pu[d - q]
+                    b = pv[q]
+                    for k in range(m):
+                        row[k] += cc * a[k] * b[k]
+                    c += 1
             W = math.sqrt(1.0 + wu * wu + wv * wv)
             L = wuu / W
             M = wuv / W
