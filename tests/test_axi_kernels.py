@@ -99,6 +99,23 @@ def test_image_ring_kernel_against_quadrature(target, source):
     assert np.abs(ours - ref).max() <= 1e-11 * np.abs(ref).max()
 
 
+def test_closed_form_image_kernel_matches_the_numerical_one():
+    """Two independent evaluations of the image ring kernel: elliptic closed form
+    (used by the solver) and adaptive azimuthal quadrature of Blake's image terms."""
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for trial in range(3000):
+        x0, x = rng.uniform(1e-3, 3, 2)
+        s0, s = rng.uniform(0, 2, 2)
+        if trial % 3 == 0:   # both rings close to the wall
+            x0 = rng.uniform(1e-4, 0.05)
+            x = x0 * rng.uniform(0.5, 2)
+        a = np.array(kernels.ring_image_closed(x0, s0, x, s, kernels.GL12_X, kernels.GL12_W))
+        b = np.array(kernels.ring_image(x0, s0, x, s, kernels.GL12_X, kernels.GL12_W))
+        worst = max(worst, np.abs(a - b).max() / np.abs(b).max())
+    assert worst < 1e-10
+
+
 def test_blake_tensor_vanishes_on_the_wall():
     X = np.array([0.3, 0.1, 0.0])
     Y = np.array([0.1, -0.2, 0.7])

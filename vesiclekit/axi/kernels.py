@@ -244,6 +244,58 @@ def ring_image(x0, s0, x, s, gx, gw):
     return s * o0, s * o1, s * o2, s * o3
 
 
+@jit(cache=True)
+def ring_image_closed(x0, s0, x, s, gx, gw):
+    r"""Wall-image ring kernel in closed form (complete elliptic integrals).
+
+    The image part of Blake's tensor is :math:`-S(R)` (the free ring Stokeslet
+    of the mirrored source ring, axial offset :math:`R_3 = x_0 + x`) plus the
+    doublets :math:`2h\,m_j B_{ij}`, whose azimuthal integrals are, with
+    :math:`I_{nm}` formed at the image distances and :math:`h = x`,
+
+    .. math::
+
+        D_{xx} &= 2hx_0\,(I_{30} - 3R_3^2 I_{50}),\\
+        D_{x\sigma} &= 2h[(\sigma_0 I_{31} - \sigma I_{30}) + 3R_3x_0(\sigma_0I_{51} - \sigma I_{50})],\\
+        D_{\sigma x} &= 2h[(\sigma_0 I_{30} - \sigma I_{31}) - 3R_3x_0(\sigma_0I_{50} - \sigma I_{51})],\\
+        D_{\sigma\sigma} &= 2hx_0[3((\sigma_0^2+\sigma^2)I_{51} - \sigma\sigma_0(I_{50}+I_{52})) - I_{31}],
+
+    :math:`I_{50} = \frac{4}{D^5}J_5`, :math:`I_{51} = \frac4{D^5}(AJ_5 - BE/m_1)`,
+    :math:`I_{52} = \frac4{D^5}(A^2J_5 - 2ABE/m_1 + B^2K)`, :math:`A = 2/m - 1`,
+    :math:`B = 2/m`, :math:`J_5 = (2(2-m)E - m_1K)/(3m_1^2)`.  The :math:`A, B`
+    combinations cancel as :math:`m \to 0` (rings near the axis); there, for
+    :math:`m < 0.1`, the azimuthal integrand is so smooth that
+    :func:`ring_image`'s trapezoid rule needs only ~5 points, and it is used instead.
+    """
+    R3 = x0 + x
+    ds = s - s0
+    d2 = R3 * R3 + ds * ds
+    D2 = R3 * R3 + (s + s0) * (s + s0)
+    m = 4.0 * s * s0 / D2
+    if m < 0.1:
+        return ring_image(x0, s0, x, s, gx, gw)
+    m1 = d2 / D2
+    K, E, T = ellip_ket(m, m1)
+    D = math.sqrt(D2)
+    U = 0.5 * m * (1.0 + T) - T
+    I30 = 4.0 * E / (D * d2)
+    I31 = 4.0 * K * U / (D * d2)
+    J5 = (2.0 * (2.0 - m) * E - m1 * K) / (3.0 * m1 * m1)
+    A = 2.0 / m - 1.0
+    B = 2.0 / m
+    c5 = 4.0 / (D2 * D2 * D)
+    I50 = c5 * J5
+    I51 = c5 * (A * J5 - B * E / m1)
+    I52 = c5 * (A * A * J5 - 2.0 * A * B * E / m1 + B * B * K)
+    h = x
+    fxx, fxs, fsx, fss = ring_free(x0, s0, R3, ds, s)
+    dxx = 2.0 * h * x0 * (I30 - 3.0 * R3 * R3 * I50)
+    dxs = 2.0 * h * ((s0 * I31 - s * I30) + 3.0 * R3 * x0 * (s0 * I51 - s * I50))
+    dsx = 2.0 * h * ((s0 * I30 - s * I31) - 3.0 * R3 * x0 * (s0 * I50 - s * I51))
+    dss = 2.0 * h * x0 * (3.0 * ((s0 * s0 + s * s) * I51 - s * s0 * (I50 + I52)) - I31)
+    return -fxx + s * dxx, -fxs + s * dxs, -fsx + s * dsx, -fss + s * dss
+
+
 # -----------------------------------------------------------------------------
 # assembly: kernel values times quadrature weights, target by target
 # -----------------------------------------------------------------------------
@@ -303,7 +355,7 @@ def image_kernels(tx, ts, px, ps, pw, gx, gw):
     Kw = np.zeros((N, Q, 4))
     for i in range(N):
         for p in range(Q):
-            a, b, c, d = ring_image(tx[i], ts[i], px[p], ps[p], gx, gw)
+            a, b, c, d = ring_image_closed(tx[i], ts[i], px[p], ps[p], gx, gw)
             w = pw[p]
             Kw[i, p, 0] = w * a
             Kw[i, p, 1] = w * b
@@ -413,7 +465,7 @@ def image_apply(tx, ts, px, ps, pw, gx, gw, fx, fs):
         ux = 0.0
         us = 0.0
         for p in range(Q):
-            a, b, c, d = ring_image(tx[i], ts[i], px[p], ps[p], gx, gw)
+            a, b, c, d = ring_image_closed(tx[i], ts[i], px[p], ps[p], gx, gw)
             w = pw[p]
             ux += w * (a * fx[p] + b * fs[p])
             us += w * (c * fx[p] + d * fs[p])

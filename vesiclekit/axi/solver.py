@@ -199,6 +199,16 @@ class AxiStokes:
         delta = 2.0 * geom.points[:, 0] / geom.ds_dt
         return bool(geom.n * delta.min() >= self.image_node_margin)
 
+    def needs_image_refinement(self, geom, pl, xf, spf) -> bool:
+        """Whether any shared panel is too long for the image integrand (see :meth:`image_grid`).
+
+        Checked on the panel's Gauss points (a slightly optimistic minimum
+        height, so the threshold is tightened by 20 %)."""
+        P = pl["P"]
+        ell = (pl["wf"] * spf).reshape(P, -1).sum(axis=1)
+        hmin = np.minimum(xf.reshape(P, -1).min(axis=1), geom.min_height)
+        return bool(np.any(ell > 0.8 * self.image_ratio * 2.0 * np.maximum(hmin, 0.0)))
+
     def image_grid(self, geom, pl):
         """Image quadrature points: the shared panels, bisected near the wall.
 
@@ -262,7 +272,7 @@ class AxiStokes:
         u += kernels.free_local_apply(tx, ts, dx, dsg, vo[..., 0].copy(), pl["wl"] * spl,
                                       ve[..., 2].copy(), vo[..., 2].copy())
         if self.wall:
-            u += image_apply_call(geom, self, pl, ce, so)
+            u += image_apply_call(geom, self, pl, ce, so, (vf_e, vf_o, spf))
         u /= FOUR_PI
         u[0, 1] = u[-1, 1] = 0.0
         return u
@@ -327,8 +337,19 @@ class AxiStokes:
         return u.reshape(N, 2)
 
 
-def image_apply_call(geom, solver, pl, ce, so):
-    """The wall-image velocity (a separate function so tests can watch it)."""
+def image_apply_call(geom, solver, pl, ce, so, shared=None):
+    """The wall-image velocity (a separate function so tests can watch it).
+
+    ``shared`` = (values at the shared panel points, s'): reused when no panel
+    needs refining (the common case away from contact)."""
+    if shared is not None and not solver.needs_image_refinement(geom, pl, shared[0][:, 0],
+                                                                   shared[2]):
+        vf_e, vf_o, spf = shared
+        solver.last_image_points = spf.size
+        return kernels.image_apply(geom.points[:, 0].copy(), geom.points[:, 1].copy(),
+                                   vf_e[:, 0].copy(), vf_o[:, 0].copy(), pl["wf"] * spf,
+                                   kernels.GL12_X, kernels.GL12_W, vf_e[:, 2].copy(),
+                                   vf_o[:, 2].copy())
     if solver.image_on_nodes(geom):
         # smooth enough for the spectral node rule (odd integrand, weights v_j)
         ti = geom.t
