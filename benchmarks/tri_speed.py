@@ -76,13 +76,13 @@ def reference_blake_single_layer(points, normals, weights, q):
     return out
 
 
-def median_ms(fn, repeat):
+def median_ms(fn, repeat, clock=time.perf_counter):
     fn()
     ts = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        ts.append(time.perf_counter() - t0)
+        ts.append(clock() - t0)
     return 1e3 * float(np.median(ts))
 
 
@@ -97,12 +97,11 @@ def main():
     geom = model.geometry(y)
     s = surface_data(geom)
     q = np.ascontiguousarray(-geom.height + 0.1 * geom.points[:, 0] ** 2)
-    zero = np.zeros_like(q)
     dt = 1e-3
 
     def kernels_ours():
-        K.stokeslet_normal(s.points, s.normals, s.weights, q)
-        K.blake_image_normal(s.points, s.normals, s.weights, q, zero)
+        # what the model calls: free + Blake, both subtracted, nearest image node included
+        K.blake_single_layer_normal(s.points, s.normals, s.weights, q)
 
     def kernels_ref():
         reference_blake_single_layer(s.points, s.normals, s.weights, q)
@@ -117,7 +116,7 @@ def main():
         k2 = model.rhs(dt, y + dt * k1)
         model.correct(y + 0.5 * dt * (k1 + k2))
 
-    rows = [("dense kernels (free + Blake, normal q)", kernels_ours),
+    rows = [("dense kernel (fused free + Blake, normal q)", kernels_ours),
             ("plain numba reference loop (same sum)", kernels_ref),
             ("geometry (surface_geometry, meyer)", lambda: model.geometry(y)),
             ("velocity (TriStokes.velocity)", lambda: model.solver.velocity(
@@ -128,15 +127,29 @@ def main():
             ("one RK2 step (2 rhs + volume correction)", rk2_step)]
     threads = sorted({1, numba.config.NUMBA_NUM_THREADS})
     res = {}
+    cpu = {}
     for nt in threads:
         numba.set_num_threads(nt)
         for name, fn in rows:
             res[(name, nt)] = median_ms(fn, args.repeat)
+    # CPU time of the 1-thread runs: meaningful even when other jobs share the cores
+    numba.set_num_threads(1)
+    for name, fn in rows:
+        cpu[name] = median_ms(fn, args.repeat, time.process_time)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    try:
+        load = "load average %.2f %.2f %.2f" % __import__("os").getloadavg()
+    except OSError:
+        load = ""
     print(f"3D solver speed, icosphere level {args.level} ({geom.points.shape[0]} nodes), "
-          f"median of {args.repeat}, ms")
-    print(f"{'':56s}" + "".join(f"{f'{nt} thread(s)':>14s}" for nt in threads))
+          f"median of {args.repeat}, ms; {load}")
+    print(f"{'':56s}" + "".join(f"{f'wall {nt} thr':>13s}" for nt in threads)
+          + f"{'CPU 1 thr':>13s}")
     for name, _ in rows:
-        print(f"{name:56s}" + "".join(f"{res[(name, nt)]:14.2f}" for nt in threads))
+        print(f"{name:56s}" + "".join(f"{res[(name, nt)]:13.2f}" for nt in threads)
+              + f"{cpu[name]:13.2f}")
+    r_cpu = cpu[rows[0][0]] / cpu[rows[1][0]]
+    print(f"ratio dense kernels / reference loop, CPU time 1 thread: {r_cpu:.2f}")
     for nt in threads:
         ratio = res[(rows[0][0], nt)] / res[(rows[1][0], nt)]
         print(f"ratio dense kernels / reference loop, {nt} thread(s): {ratio:.2f} (target <= 1.5)")

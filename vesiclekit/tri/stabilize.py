@@ -21,14 +21,14 @@ space of length-preserving tangential motions (rigid rotations of a surface of
 revolution).  With :math:`V_i = T_i \tau_i` (:math:`T_i` an orthonormal tangent
 basis, :math:`\tau_i \in \mathbb R^2`) this is the linear least-squares problem
 :math:`\min |A\tau + c|^2 + \epsilon|\tau|^2/\bar\ell^2`, solved through its
-normal equations by preconditioned conjugate gradients (scipy.sparse), warm
-started from the previous call.
+normal equations by Jacobi-preconditioned conjugate gradients (scipy.sparse,
+matrix-free in :math:`A^TA`), warm started from the previous call.
 """
 from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import cg
+from scipy.sparse.linalg import LinearOperator, cg
 
 
 def tangent_basis(normals: np.ndarray) -> np.ndarray:
@@ -62,6 +62,8 @@ class PassiveStabilizer:
         self.epsilon = float(epsilon)
         self.rtol = float(rtol)
         self._tau = None
+        self._indptr = None
+        self._indices = None
         self.last_residual = 0.0
 
     def tangential_velocity(self, points, normals, normal_velocity) -> np.ndarray:
@@ -87,15 +89,20 @@ class PassiveStabilizer:
         ai = np.einsum("ej,ekj->ek", a, T[i])       # (E, 2)
         aj = -np.einsum("ej,ekj->ek", a, T[j])
         E = len(i)
-        rows = np.repeat(np.arange(E), 4)
-        cols = np.stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1], axis=1).ravel()
+        if self._indptr is None or self._indices.size != 4 * E:
+            # the sparsity of A is fixed by the edges: build it once
+            self._indptr = np.arange(0, 4 * E + 1, 4, dtype=np.int64)
+            self._indices = np.stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1], axis=1).ravel()
         vals = np.concatenate([ai, aj], axis=1).ravel()
-        A = sp.csr_matrix((vals, (rows, cols)), shape=(E, 2 * N))
+        A = sp.csr_matrix((vals, self._indices, self._indptr), shape=(E, 2 * N))
+        At = A.T.tocsr()
         ell2 = float(np.mean(l2))
-        M = (A.T @ A + sp.identity(2 * N) * (self.epsilon / ell2)).tocsr()
-        b = -(A.T @ c)
-        d = M.diagonal()
-        pre = sp.diags(1.0 / d)
+        eps = self.epsilon / ell2
+        diag = np.bincount(self._indices, weights=vals * vals, minlength=2 * N) + eps
+        M = LinearOperator((2 * N, 2 * N), matvec=lambda x: At @ (A @ x) + eps * x,
+                           dtype=float)
+        pre = LinearOperator((2 * N, 2 * N), matvec=lambda x: x / diag, dtype=float)
+        b = -(At @ c)
         x0 = self._tau if (self._tau is not None and self._tau.shape[0] == 2 * N) else None
         tau, info = cg(M, b, x0=x0, rtol=self.rtol, atol=0.0, maxiter=2000, M=pre)
         if info != 0:
