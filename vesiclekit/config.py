@@ -10,7 +10,13 @@ from __future__ import annotations
 
 import os
 
-import numba
+# Busy-waiting OpenMP threads steal the other core from everything else on a
+# 2-core machine (a two-thread prange cost 4-8 ms even for an empty loop under
+# load); passive waiting brings that to ~0.06 ms.  Must be set before numba
+# starts its threads; a user's own setting wins.
+os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+
+import numba  # noqa: E402
 
 #: True when kernels are compiled (the default).
 JIT_ENABLED = os.environ.get("VESICLEKIT_NO_JIT", "0") not in ("1", "true", "yes")
