@@ -122,7 +122,7 @@ class TriModel:
         if self.stabilizer is not None:
             dx = dx + self.stabilizer.tangential_velocity(geom.points, geom.normals, un)
         self.n_rhs += 1
-        self._cache = (y.copy(), geom, traction, u, dx.ravel())
+        self._cache = (y.copy(), geom, traction, u, dx.ravel(), np.abs(un))
         return self._cache
 
     # ------------------------------------------------------------------ protocol
@@ -133,8 +133,17 @@ class TriModel:
         """Node velocities ``(u.n) n + V`` (flattened)."""
         return self._evaluate(y)[4].copy()
 
+    def node_speed(self, f) -> np.ndarray:
+        """Physical node speeds ``|u.n|`` for the equilibrium test: the tangential
+        stabilisation velocities only redistribute nodes and never stop exactly."""
+        c = self._cache
+        f = np.asarray(f, dtype=float).ravel()
+        if c is not None and c[4].shape == f.shape and np.array_equal(c[4], f):
+            return c[5]
+        return np.linalg.norm(f.reshape(-1, 3), axis=1)
+
     def diagnostics(self, t, y) -> dict:
-        _, geom, traction, u, _ = self._evaluate(y)
+        _, geom, traction, u, _, _ = self._evaluate(y)
         vc = centroid_velocity(geom, u)
         q = self.quality(y)
         for k, worst in (("min_angle_deg", min), ("edge_ratio", max)):
