@@ -151,3 +151,10 @@ def test_tilted_scene_is_refused():
     sc = Scene.preset("stiff-drop").replace(tilt_deg=10.0, reduced_volume=0.9)
     with pytest.raises(ValueError, match="tilt_deg"):
         AxiModel(sc)
+
+
+def test_rhs_on_a_trial_state_through_the_wall_raises_contact(stiff):
+    y = stiff.initial_state().copy()
+    y[0::2] -= 5.2
+    with pytest.raises(ContactError):
+        stiff.rhs(0.0, y)

@@ -103,3 +103,9 @@ def test_image_grid_refines_near_the_wall():
     u1 = s.velocity(near, f)
     u2 = AxiStokes(wall=True, image_ratio=0.25).velocity(near, f)
     assert np.abs(u1 - u2).max() < 1e-8 * np.abs(u2).max()
+
+
+def test_crossing_the_wall_is_refused_not_refined_forever():
+    g = Meridian.sphere(17, 0.999)   # dips below z = 0
+    with pytest.raises(ValueError, match="crosses the wall"):
+        AxiStokes(wall=True).velocity(g, -g.height[:, None] * g.normals)

@@ -117,6 +117,11 @@ class AxiModel:
         if key == self._cache_key:
             return self._cache
         g = self.geometry(y)
+        if self.terms.wall and g.min_height <= 0:
+            # a trial stage that dips into the wall: the run loop rejects it and shrinks dt
+            from vesiclekit.dynamics.events import ContactError
+            raise ContactError(gap=g.min_height, detail="a trial state of the axi model "
+                               "crossed the wall")
         tr = membrane_traction(g, self.terms, self.area0).scaled(1.0 / self.g0)
         u = self.solver.velocity(g, tr)
         un = np.sum(u * g.normals, axis=1)

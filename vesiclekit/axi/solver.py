@@ -154,6 +154,7 @@ class AxiStokes:
         self.image_ratio = check_number("image_ratio", image_ratio, gt=0)
         self.kappa_tilde = (self.viscosity_ratio - 1.0) / (self.viscosity_ratio + 1.0)
         self.last_image_points = 0
+        self.image_height_floor = 1e-6
         self.image_node_margin = math.inf  # the node rule aliases products; see image_on_nodes
 
     @property
@@ -218,6 +219,12 @@ class AxiStokes:
         integrand is always integrated on panels no longer than their distance
         to the singularity.
         """
+        gap = geom.min_height
+        if gap <= 0:
+            raise ParameterError(f"the membrane touches or crosses the wall (smallest height "
+                                 f"{gap:.3g}): the wall-bounded kernels need a height > 0")
+        # below this height the refinement stops (it would need ~1/sqrt(height) panels)
+        floor = max(self.image_height_floor, 0.0)
         a = pl["edges"][:-1].copy()
         b = pl["edges"][1:].copy()
         done_a, done_b = [], []
@@ -227,8 +234,8 @@ class AxiStokes:
             xy = geom.evaluate(tt.ravel()).reshape(tt.shape + (2,))
             ell = np.sum(np.hypot(np.diff(xy[..., 0], axis=1), np.diff(xy[..., 1], axis=1)),
                          axis=1)
-            hmin = np.maximum(xy[..., 0].min(axis=1), 0.0)
-            split = (ell > self.image_ratio * 2.0 * hmin) & ((b - a) > 1e-9)
+            hmin = np.maximum(xy[..., 0].min(axis=1), floor)
+            split = (ell > self.image_ratio * 2.0 * hmin) & ((b - a) > 1e-12)
             done_a.append(a[~split])
             done_b.append(b[~split])
             if not split.any():
