@@ -171,3 +171,43 @@ def plot_mesh(ax, mesh, values=None, cmap="viridis", label=None):
     ax.set_box_aspect(np.ptp(v, axis=0))
     ax.set_axis_off()
     return ax
+
+
+# ------------------------------------------------------------------ Lesson 4: validation
+def plot_validation(ax, rows):
+    """Relative error against run time (log-log) of validation records
+    (:func:`vesiclekit.widgets.validation_table`), one marker per solver and resolution."""
+    ax = _ax(ax)
+    markers = {"hr": "o", "brenner": "s", "drop": "^"}
+    groups = {}
+    for r in rows:
+        groups.setdefault((r["solver"], r["resolution"]), []).append(r)
+    for k, ((solver, res), rs) in enumerate(groups.items()):
+        for r in rs:
+            ax.loglog(max(r["runtime_s"], 1e-4), max(r["rel_error"], 1e-16),
+                      markers.get(r["case"], "x"), color=f"C{k}", ms=7)
+        ax.plot([], [], "o", color=f"C{k}", label=f"{solver} (res {res})")
+    for case, m in markers.items():
+        ax.plot([], [], m, color="0.4", label=case)
+    ax.set_xlabel("run time (s)")
+    ax.set_ylabel("relative error")
+    ax.legend(frameon=False, fontsize=8)
+    return ax
+
+
+def plot_solver_velocities(ax, table):
+    """Settling speed against height from :func:`vesiclekit.widgets.initial_settling_velocities`
+    with Bart's held-spherical drop for comparison."""
+    from .exact import bart_settling_velocity
+    ax = _ax(ax)
+    h = np.asarray(table["heights"])
+    hh = np.linspace(max(1.05, h.min() - 0.3), h.max() + 0.5, 200)
+    ax.plot(hh, [bart_settling_velocity(x, 1.0) for x in hh], "k--", lw=1,
+            label="Bart, drop held spherical")
+    for k, key in enumerate(x for x in table if x not in ("heights", "bart")):
+        ax.plot(h, table[key], "os^dv"[k % 5], label=key)
+    ax.axhline(8 / 15, color="0.6", lw=0.8, ls=":", label="Hadamard-Rybczynski 8/15")
+    ax.set_xlabel(r"centre height $h/R_0$")
+    ax.set_ylabel(r"settling speed $U\,t_0/R_0$")
+    ax.legend(frameon=False, fontsize=8)
+    return ax

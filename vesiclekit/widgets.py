@@ -218,3 +218,164 @@ def explore_curvature():
                                               description="c/a"),
                          level=w.IntSlider(value=3, min=1, max=5, description="level"),
                          show=w.fixed(True))
+
+
+# ============================================================ Lesson 4: two solvers, one physics
+#: (case, height) pairs of the validation table: free-space drop, rigid sphere and held
+#: spherical drop near the wall (REFERENCE.md section 6).
+VALIDATION_CASES = (("hr", None), ("brenner", 2.0), ("brenner", 1.5), ("drop", 2.0))
+
+
+def validation_table(cases=VALIDATION_CASES, solvers=(("axi", None), ("3d", 2), ("3d", 3)),
+                     viscosity_ratio=1.0):
+    """Run :func:`vesiclekit.validate.validate` for every case on every (solver, resolution).
+
+    Returns
+    -------
+    list of dict
+        The JSON records of ``python -m vesiclekit validate`` (case, solver, height,
+        resolution, value, reference, rel_error, runtime_s), in order.
+    """
+    from .validate import validate
+    return [validate(case, solver, height, viscosity_ratio, res)
+            for solver, res in solvers for case, height in cases]
+
+
+def format_validation(rows) -> str:
+    """A fixed-width text table of :func:`validation_table` records."""
+    lines = [f"{'solver':6s} {'res':>4s} {'case':8s} {'h/a':>5s} {'value':>11s} "
+             f"{'exact':>11s} {'rel. error':>10s} {'time (s)':>9s}"]
+    for r in rows:
+        h = "-" if r["height"] is None else f"{r['height']:g}"
+        lines.append(f"{r['solver']:6s} {str(r['resolution']):>4s} {r['case']:8s} {h:>5s} "
+                     f"{r['value']:11.7f} {r['reference']:11.7f} {r['rel_error']:10.2e} "
+                     f"{r['runtime_s']:9.3f}")
+    return "\n".join(lines)
+
+
+def initial_settling_velocities(scene="stiff-drop", heights=(3.0, 2.0, 1.5),
+                                solvers=(("axi", None), ("3d", 2), ("3d", 3))):
+    """Vertical centroid velocity at t = 0 of the same scene started at each height,
+    from each solver's model (:func:`vesiclekit.dynamics.models.make_model`; one
+    evaluation of the Stokes solver, no time stepping).
+
+    The starting shape is the scene's (a sphere for ``stiff-drop``): with only gravity
+    on a sphere (no bending stress yet) this is a *free* interface, not Bart's drop held
+    spherical, so the two differ close to the wall.
+
+    Returns
+    -------
+    dict
+        ``heights``, and ``"axi"``, ``"3d-2"``, ... -> list of settling speeds (> 0 down),
+        plus ``bart``: Bart's lambda = 1 settling speed at each height.
+    """
+    from .scene import Scene
+    from .dynamics.models import make_model
+    from .exact import bart_settling_velocity
+    sc = Scene.preset(scene) if isinstance(scene, str) else scene
+    out = {"heights": [float(h) for h in heights]}
+    for solver, res in solvers:
+        key = solver if res is None else f"{solver}-{res}"
+        speeds = []
+        for h in heights:
+            model = make_model(solver, sc.replace(start_height=float(h)), res)
+            speeds.append(-float(model.diagnostics(0.0, model.initial_state())["velocity"]))
+        out[key] = speeds
+    out["bart"] = [bart_settling_velocity(h, sc.viscosity_ratio) for h in heights]
+    return out
+
+
+# ============================================================ Lesson 2: a vesicle falls
+def speed_at_height(trajectory, height):
+    """Settling speed (> 0 downward) of a run at a given centroid height, by linear
+    interpolation of the trajectory's ``velocity`` against ``centroid_height``.
+
+    Raises ValueError if the run never passed that height.
+    """
+    h = np.asarray(trajectory.centroid_height, dtype=float)
+    u = -np.asarray(trajectory.velocity, dtype=float)
+    if not (h.min() <= height <= h.max()):
+        raise ValueError(f"height = {height} was not crossed by this run: its centroid "
+                         f"heights span [{h.min():.4g}, {h.max():.4g}]")
+    order = np.argsort(h)
+    return float(np.interp(height, h[order], u[order]))
+
+
+def charged_scene(radius_um=10.0, debye_nm=214.0, start_height=None, base="paper-charged",
+                  **numerics):
+    """The ``base`` preset (physical units) with another radius, Debye length, start height
+    and numerics: the scene the Lesson 2 widget runs.
+
+    Reads the preset's TOML table and rebuilds it with :meth:`vesiclekit.Scene.from_dict`,
+    so every other parameter (glass charge, kappa_b, drho, tension law) stays the paper's.
+    """
+    import tomllib
+    from importlib import resources
+    from .scene import Scene, PRESET_PACKAGE
+    data = tomllib.loads(resources.files(PRESET_PACKAGE).joinpath(f"{base}.toml").read_text())
+    data["name"] = f"{base}-R{radius_um:g}um-D{debye_nm:g}nm"
+    data["vesicle"]["radius_um"] = float(radius_um)
+    data.setdefault("electrostatics", {})["debye_nm"] = float(debye_nm)
+    if start_height is not None:
+        data["start"]["height"] = float(start_height)
+    data.setdefault("numerics", {}).update(numerics)
+    return Scene.from_dict(data)
+
+
+def equilibrium_gap_panel(radius_um=10.0, debye_nm=214.0, resolution=24, show=True):
+    """Run a charged vesicle of this radius and Debye length to equilibrium near the wall
+    (axisymmetric solver, low resolution) and report where it stops.
+
+    The run starts close to the wall (centre at 1 + max(0.3, 3 x the rigid-sphere gap)) to
+    keep the callback to a few seconds; the equilibrium does not depend on where it starts.
+
+    Returns
+    -------
+    dict
+        ``status``, ``gap`` (R0), ``gap_um``, ``rigid_gap_um`` (undeformed sphere,
+        :func:`vesiclekit.physics.electrostatics.rigid_sphere_equilibrium_gap`),
+        ``area_strain``, ``g0``, ``runtime_s``, and ``shape`` (the last meridian).
+    """
+    from .dynamics.simulate import simulate
+    p = PhysicalParameters.from_user(radius_um=radius_um, debye_nm=debye_nm)
+    try:
+        rigid = rigid_sphere_equilibrium_gap(p.g0, p.psi_ie, p.kappa_ie)
+    except ValueError:
+        rigid = float("nan")
+    h0 = 1.0 + max(0.3, 3.0 * rigid) if math.isfinite(rigid) else 1.5
+    scene = charged_scene(radius_um, debye_nm, start_height=h0)
+    summary, traj = simulate(scene, "axi", resolution=resolution)
+    out = {"status": summary["status"], "gap": summary["gap"], "gap_um": summary["gap_um"],
+           "rigid_gap_um": p.gap_um(rigid) if math.isfinite(rigid) else float("nan"),
+           "area_strain": summary["area_strain"], "g0": p.g0,
+           "runtime_s": summary["runtime_s"], "shape": np.asarray(traj.shapes[-1])}
+    if show:
+        import matplotlib.pyplot as plt
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.2))
+        plot.plot_shape(a1, out["shape"], label="equilibrium")
+        a2.semilogy(traj.t, np.asarray(traj.gap) * p.radius * 1e6)
+        a2.axhline(out["rigid_gap_um"], color="C3", lw=0.8, ls="--", label="rigid sphere")
+        a2.set_xlabel(r"time $t/t_0$")
+        a2.set_ylabel("gap (um)")
+        a2.legend(frameon=False)
+        plt.tight_layout()
+        plt.show()
+        print(f"R0 = {radius_um:g} um, Debye {debye_nm:g} nm, g0 = {p.g0:.3g}: {out['status']}, "
+              f"gap {out['gap_um']:.3g} um (rigid sphere {out['rigid_gap_um']:.3g} um), "
+              f"area strain {out['area_strain']:.2e}")
+    return out
+
+
+def explore_equilibrium_gap():
+    """Sliders for :func:`equilibrium_gap_panel` (press the button to run).
+
+    The ranges (R0 3-20 um, Debye 50-300 nm) keep each run to a few seconds at the
+    low resolution of the callback; thinner Debye layers need more meridian nodes
+    (``python -m vesiclekit run paper-screened``)."""
+    import ipywidgets as w
+    return w.interactive(equilibrium_gap_panel, {"manual": True},
+                         radius_um=w.FloatLogSlider(value=10, base=10, min=0.5,
+                                                    max=math.log10(20), description="R0 (um)"),
+                         debye_nm=w.FloatLogSlider(value=214, base=10, min=math.log10(50),
+                                                   max=math.log10(300), description="Debye (nm)"),
+                         resolution=w.fixed(24), show=w.fixed(True))
