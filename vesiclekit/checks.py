@@ -98,6 +98,47 @@ def check_settling_speed(height: float, value: float) -> bool:
                    "read it off a run of the stiff-drop scene, or use vesiclekit.exact")
 
 
+# ------------------------------------------------------------------ exercise 2: settling
+def _lubrication_height(tol=0.10):
+    """Centre height h/a below which the lubrication drag a/(h - a) is within ``tol``
+    (relative) of Brenner's exact drag on a rigid sphere."""
+    from scipy.optimize import brentq
+    from .exact import brenner_drag
+    return float(brentq(lambda h: 1.0 - 1.0 / ((h - 1.0) * brenner_drag(h)) - tol,
+                        1.0 + 1e-4, 3.0, xtol=1e-12))
+
+
+def check_lubrication_height(value: float) -> bool:
+    """Exercise 2.2: the centre height h/a below which lubrication, F/(6 pi mu a U) ~
+    a/(h - a), is within 10% of Brenner's exact drag."""
+    ref = _lubrication_height(0.10)
+    try:
+        ok = abs((float(value) - 1.0) / (ref - 1.0) - 1.0) < 0.02
+    except (TypeError, ValueError):
+        ok = False
+    return _report(ok, f"h/a = {ref:.4f}: a gap of {ref - 1:.3f} a; lubrication needs very "
+                       "thin gaps (its next term is (1/5) ln(a/gap))",
+                   "solve 1 - (a/(h-a)) / brenner_drag(h) = 0.10 for h with a bracketing "
+                   "root finder (scipy.optimize.brentq) between 1.0001 and 3")
+
+
+def check_equilibrium_gap(radius_um: float, debye_nm: float, gap_um: float) -> bool:
+    """Exercise 2.3: the equilibrium gap (um) of the paper's charged vesicle with this
+    radius and Debye length, from a run of the axisymmetric model."""
+    from .widgets import equilibrium_gap_panel
+    ref = equilibrium_gap_panel(radius_um, debye_nm, resolution=24, show=False)
+    hint = ("run the scene to equilibrium (vk.simulate(scene, 'axi')) and read "
+            "summary['gap_um']")
+    try:
+        if abs(float(gap_um) / ref["rigid_gap_um"] - 1.0) < 0.01:
+            hint = "that is the rigid-sphere gap: the vesicle deforms; " + hint
+    except (TypeError, ValueError, ZeroDivisionError):
+        pass
+    return _report(_close(gap_um, ref["gap_um"], 0.02),
+                   f"gap {ref['gap_um']:.3g} um, {ref['gap_um'] / ref['rigid_gap_um']:.2f} x the "
+                   f"rigid sphere's {ref['rigid_gap_um']:.3g} um", hint)
+
+
 # ------------------------------------------------------------------ exercise 3: curvature
 def _icosphere_reference_orders(levels=(1, 2, 3, 4, 5)):
     """Fitted orders of |A - 4 pi| and |V - 4 pi/3| of the flat icosphere against the mean

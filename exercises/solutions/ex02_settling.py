@@ -1,0 +1,42 @@
+"""Worked solutions of exercises/02-settling.md (runs with vesiclekit, the analysis by hand)."""
+import numpy as np
+
+import vesiclekit as vk
+from vesiclekit.exact import brenner_drag
+from vesiclekit.widgets import charged_scene
+
+
+def settling_speed_at(height=3.0, start=4.0, t_end=5.0):
+    """2.1: run stiff-drop from h = start and interpolate -velocity at the centre height."""
+    scene = vk.Scene.preset("stiff-drop").replace(start_height=start)
+    _, traj = vk.simulate(scene, solver="axi", t_end=t_end)
+    h = np.asarray(traj.centroid_height)
+    u = -np.asarray(traj.velocity)
+    order = np.argsort(h)
+    return float(np.interp(height, h[order], u[order]))
+
+
+def lubrication_height(tol=0.10):
+    """2.2: bisection on r(h) = 1 - (1/(h-1)) / K(h), which grows with h (r -> 0 at contact)."""
+    lo, hi = 1.0001, 3.0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if 1.0 - 1.0 / ((mid - 1.0) * brenner_drag(mid)) < tol:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def equilibrium_gap_um(radius_um=5.0, debye_nm=214.0):
+    """2.3: run the charged vesicle to equilibrium and read the final gap (um)."""
+    scene = charged_scene(radius_um, debye_nm, start_height=2.0)
+    summary, _ = vk.simulate(scene, solver="axi")
+    return summary["gap_um"]
+
+
+if __name__ == "__main__":
+    from vesiclekit import checks
+    checks.check_settling_speed(3.0, settling_speed_at(3.0))
+    checks.check_lubrication_height(lubrication_height())
+    checks.check_equilibrium_gap(5.0, 214.0, equilibrium_gap_um(5.0, 214.0))

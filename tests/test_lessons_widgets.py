@@ -1,0 +1,88 @@
+"""The lessons' widget callbacks and helpers return physical numbers (fast, no drawing).
+
+If a library change breaks what a lesson shows, these fail before the notebooks do.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from vesiclekit import widgets
+from vesiclekit.exact import bart_settling_velocity, hadamard_rybczynski
+
+HR = hadamard_rybczynski(1.0)     # 8/15
+
+
+# ---------------------------------------------------------------- Lesson 3: curvature
+def test_curvature_panel_meyer_fails_where_jet_succeeds():
+    out = widgets.curvature_panel(aspect=1.5, level=3, show=False)
+    assert out["n_vertices"] == 642
+    # both estimate H to better than 1%, only the jet fit gets the bending traction
+    assert out["meyer"]["H"] < 1e-2 and out["jet"]["H"] < 1e-2
+    assert out["meyer"]["bending"] > 0.3           # the paper's estimator at its resolution
+    assert out["jet"]["bending"] < 0.05
+
+
+def test_curvature_orders_meyer_lap_h_diverges_jet_converges():
+    t = widgets.curvature_errors(1.5, (2, 3, 4), ("meyer", "jet"))
+    assert t["orders"]["meyer"]["H"] > 1.0
+    assert t["orders"]["meyer"]["lap_H"] < -0.3     # error grows under refinement
+    assert t["orders"]["jet"]["lap_H"] > 1.0
+    assert np.all(np.diff(t["jet"]["bending"]) < 0)
+
+
+def test_worst_meyer_nodes_are_valence_5():
+    n = widgets.curvature_nodes(1.5, 3, "meyer", "lap_H")
+    assert n["valence"][n["worst"]] == 5
+    m = n["mean_by_distance"]
+    assert m[0] > 3 * m[2]                           # errors concentrate at the defects
+
+
+def test_convergence_order_recovers_a_known_power():
+    h = np.array([0.4, 0.2, 0.1])
+    assert math.isclose(widgets.convergence_order(h, 3 * h ** 2), 2.0, rel_tol=1e-12)
+
+
+# ---------------------------------------------------------------- Lesson 4: two solvers
+def test_axi_validation_rows_are_exact():
+    rows = widgets.validation_table(solvers=(("axi", None),))
+    assert [r["case"] for r in rows] == ["hr", "brenner", "brenner", "drop"]
+    assert max(r["rel_error"] for r in rows) < 1e-6
+    assert "rel. error" in widgets.format_validation(rows)
+
+
+def test_initial_settling_speeds_of_both_solvers_agree_and_lie_below_hr():
+    t = widgets.initial_settling_velocities("stiff-drop", heights=(3.0, 1.5),
+                                            solvers=(("axi", None), ("3d", 2)))
+    for key in ("axi", "3d-2"):
+        u = np.array(t[key])
+        assert np.all((0 < u) & (u < HR))
+        assert u[1] < u[0]                           # slower near the wall
+    assert np.allclose(t["3d-2"], t["axi"], rtol=0.03)
+    # a free interface at t = 0 is not slower than Bart's drop held spherical
+    assert np.all(np.array(t["axi"]) >= np.array(t["bart"]) * (1 - 1e-3))
+
+
+# ---------------------------------------------------------------- Lesson 2: a vesicle falls
+def test_stiff_drop_follows_bart_and_stays_below_hr():
+    import vesiclekit as vk
+    scene = vk.Scene.preset("stiff-drop").replace(start_height=3.5)
+    _, traj = vk.simulate(scene, solver="axi", t_end=2.0, resolution=33)
+    u3 = widgets.speed_at_height(traj, 3.0)
+    assert u3 < HR
+    assert abs(u3 / bart_settling_velocity(3.0, 1.0) - 1) < 5e-3
+    with pytest.raises(ValueError, match="height"):
+        widgets.speed_at_height(traj, 5.0)
+
+
+def test_equilibrium_gap_falls_as_the_radius_grows():
+    small = widgets.equilibrium_gap_panel(radius_um=5.0, debye_nm=214.0, show=False)
+    large = widgets.equilibrium_gap_panel(radius_um=10.0, debye_nm=214.0, show=False)
+    for out in (small, large):
+        assert out["status"] == "equilibrium"
+        assert 0 < out["area_strain"] < 0.01         # the paper: below 1% in all cases
+        assert out["gap_um"] > out["rigid_gap_um"]   # a flattened bottom floats higher
+    assert large["gap_um"] < small["gap_um"]
+    assert large["area_strain"] > small["area_strain"]
+    # the paper's vesicle at R0 = 10 um, 214 nm rests about 2.4 um above the glass
+    assert 2.0 < large["gap_um"] < 3.0
