@@ -86,3 +86,16 @@ def test_equilibrium_gap_falls_as_the_radius_grows():
     assert large["area_strain"] > small["area_strain"]
     # the paper's vesicle at R0 = 10 um, 214 nm rests about 2.4 um above the glass
     assert 2.0 < large["gap_um"] < 3.0
+
+
+def test_explore_builders_make_widgets():
+    pytest.importorskip("ipywidgets")
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    w = widgets.explore_curvature()             # runs the callback once, drawing
+    assert w.result["n_vertices"] == 642
+    g = widgets.explore_equilibrium_gap()       # manual: builds without running
+    assert {c.description for c in g.children if hasattr(c, "description")} >= {"R0 (um)",
+                                                                              "Debye (nm)"}
+    plt.close("all")
