@@ -116,6 +116,29 @@ def test_closed_form_image_kernel_matches_the_numerical_one():
     assert worst < 1e-10
 
 
+@pytest.mark.parametrize("cfg", [(1.0, 0.5, 1.3, 0.7, 0.6, 0.8), (1.0, 0.5, 1.01, 0.51, 0.6, 0.8),
+                                 (2.0, 0.01, 2.3, 0.3, -0.8, 0.6), (1.0, 0.0, 1.4, 0.4, 0.0, 1.0)])
+def test_ring_double_layer_against_quadrature(cfg):
+    x0, s0, x, s, nx, ns = cfg
+    ref = []
+    for a in range(4):
+        al, bt = divmod(a, 2)
+
+        def f(phi):
+            c, sn = math.cos(phi), math.sin(phi)
+            r = np.array([s * c - s0, s * sn, x - x0])
+            n = np.array([ns * c, ns * sn, nx])
+            ub = (np.array([0, 0, 1.0]), np.array([c, sn, 0.0]))[bt]
+            ea = (np.array([0, 0, 1.0]), np.array([1.0, 0, 0]))[al]
+            return (ub @ r) * (r @ n) * (ea @ r) / (r @ r) ** 2.5
+        ref.append(3 / (4 * math.pi) * s * 2 * quad(f, 0, math.pi, epsabs=1e-13, epsrel=1e-12,
+                                                     limit=500, points=[1e-4, 1e-2])[0])
+    ref = np.array(ref)
+    ours = np.array(kernels.ring_double(x0, s0, x - x0, s - s0, s, nx, ns,
+                                        kernels.GL12_X, kernels.GL12_W))
+    assert np.abs(ours - ref).max() <= 1e-10 * np.abs(ref).max()
+
+
 def test_blake_tensor_vanishes_on_the_wall():
     X = np.array([0.3, 0.1, 0.0])
     Y = np.array([0.1, -0.2, 0.7])

@@ -84,9 +84,26 @@ def test_lambda_one_never_computes_the_double_layer(monkeypatch):
         AxiStokes(wall=True, viscosity_ratio=2.0).velocity(g, -g.height[:, None] * g.normals)
 
 
-def test_viscosity_contrast_is_refused_clearly():
-    with pytest.raises(ValueError, match="viscosity_ratio = 2 needs the double layer"):
+def test_viscosity_contrast_with_a_wall_is_refused_clearly():
+    with pytest.raises(ValueError, match="viscosity_ratio = 2 with a wall needs"):
         validation.compute("drop", 2.0, viscosity_ratio=2.0)
+
+
+def test_double_layer_of_a_constant_field_is_half_of_it():
+    g = Meridian.spheroid(33, 1.2, 0.9, 0.0)
+    D = AxiStokes(wall=False, viscosity_ratio=2.0).double_layer_matrix(g)
+    e = np.zeros((33, 2))
+    e[:, 0] = 1.0
+    assert np.allclose(np.einsum("iajb,jb->ia", D, e), 0.5 * e, atol=1e-10)
+
+
+@pytest.mark.parametrize("lam", [0.5, 3.0, 10.0])
+def test_second_kind_equation_gives_hadamard_rybczynski(lam):
+    """Paper Eq. 3 with the double layer: U* = (2/3)(1+l)^2/(2+3l), F = (2+3l)/(3(1+l))."""
+    assert validation.compute("hr", viscosity_ratio=lam) == pytest.approx(
+        exact.hadamard_rybczynski(lam), rel=1e-9)
+    assert drop_drag(0.0, 33, viscosity_ratio=lam, wall=False) == pytest.approx(
+        exact.hadamard_rybczynski_drag(lam), rel=1e-9)
 
 
 def test_image_grid_refines_near_the_wall():

@@ -488,3 +488,98 @@ def contract(E, C):
                 acc += E[p, k] * C[f, k]
             out[p, f] = acc
     return out
+
+
+@jit(cache=True)
+def _stresslet_point(x0, s0, dx, dsg, s, nx, ns, c, sn):
+    # (u_b . r)(r . n) r_a / r^5 for r = y - x0; a: (axial, radial at target),
+    # b: (axial, e_sigma(phi)); differences formed without cancellation
+    one_minus_c = 2.0 * math.sin(0.5 * math.atan2(sn, c)) ** 2
+    W = dsg + s0 * one_minus_c                 # sigma - sigma0 cos(phi)
+    Rr = s * c - s0                            # radial component at the target
+    r2 = dx * dx + dsg * dsg + 2.0 * s * s0 * one_minus_c
+    rn = nx * dx + ns * W
+    r5 = r2 * r2 * math.sqrt(r2)
+    f = rn / r5
+    return dx * dx * f, W * dx * f, dx * Rr * f, W * Rr * f
+
+
+@jit(cache=True)
+def ring_double(x0, s0, dx, dsg, s, nx, ns, gx, gw):
+    r"""Ring double-layer kernel :math:`\frac{3}{4\pi}\sigma\int_0^{2\pi}
+    (u_\beta\cdot r)(r\cdot n)\,r_\alpha/r^5\,d\phi` (free space), by numerical
+    azimuthal integration with the same point placement as :func:`ring_image`
+    (the integrand peaks at :math:`\phi = 0` with width :math:`d/\sqrt{\sigma\sigma_0}`).
+
+    ``dx = x - x0`` and ``dsg = sigma - sigma0`` at the source, ``(nx, ns)`` its normal.
+    """
+    o0 = 0.0
+    o1 = 0.0
+    o2 = 0.0
+    o3 = 0.0
+    d2 = dx * dx + dsg * dsg
+    ss0 = s * s0
+    xi2 = d2 / ss0 if ss0 > 0.0 else 1e300
+    if xi2 > 4.0:
+        im = math.acosh(1.0 + 0.5 * xi2) if xi2 < 1e250 else 700.0
+        nphi = int(math.ceil(30.0 / im))
+        if nphi < 8:
+            nphi = 8
+        if nphi % 2 == 1:
+            nphi += 1
+        h = 2.0 * PI / nphi
+        half = nphi // 2
+        for k in range(half + 1):
+            phi = k * h
+            w = 2.0 * h if (k != 0 and k != half) else h
+            a, b, cc, d = _stresslet_point(x0, s0, dx, dsg, s, nx, ns, math.cos(phi),
+                                           math.sin(phi))
+            o0 += w * a
+            o1 += w * b
+            o2 += w * cc
+            o3 += w * d
+    else:
+        xi = math.sqrt(xi2)
+        lo = 0.0
+        hi = 0.5 * xi
+        while True:
+            if hi > PI:
+                hi = PI
+            L = hi - lo
+            for k in range(gx.size):
+                phi = lo + L * gx[k]
+                w = 2.0 * L * gw[k]
+                a, b, cc, d = _stresslet_point(x0, s0, dx, dsg, s, nx, ns, math.cos(phi),
+                                               math.sin(phi))
+                o0 += w * a
+                o1 += w * b
+                o2 += w * cc
+                o3 += w * d
+            if hi >= PI:
+                break
+            lo = hi
+            hi = 2.0 * hi
+    f = 3.0 / (4.0 * PI) * s
+    return f * o0, f * o1, f * o2, f * o3
+
+
+@jit(cache=True)
+def double_kernels(tx, ts, dx, dsg, ps, pnx, pns, pw, skip_lo, skip_hi, pan, gx, gw):
+    r"""``w_p K^{DL}(target i, point p)`` for points given per target (``dx`` etc. (N, Q));
+    points whose panel index ``pan[i, p]`` is in ``[skip_lo[i], skip_hi[i])`` are skipped."""
+    N, Q = dx.shape
+    Kw = np.zeros((N, Q, 4))
+    for i in range(N):
+        for p in range(Q):
+            if pan[i, p] >= skip_lo[i] and pan[i, p] < skip_hi[i]:
+                continue
+            w = pw[i, p]
+            if w == 0.0:
+                continue
+            a, b, c, d = ring_double(tx[i], ts[i], dx[i, p], dsg[i, p], ps[i, p], pnx[i, p],
+                                     pns[i, p], gx, gw)
+            Kw[i, p, 0] = w * a
+            Kw[i, p, 1] = w * b
+            Kw[i, p, 2] = w * c
+            Kw[i, p, 3] = w * d
+    return Kw

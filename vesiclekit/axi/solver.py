@@ -32,7 +32,9 @@ arclength) than ``image_ratio`` times twice its smallest height, so that every
 image point sits at least about a panel length away from every panel.
 
 For viscosity ratio :math:`\lambda \ne 1` the paper's Eq. 3 adds
-:math:`2\tilde\kappa\,\mathcal{D}[u]`; see :class:`AxiStokes`.
+:math:`2\tilde\kappa\,\mathcal{D}[u]`, a second-kind equation solved densely
+(:meth:`AxiStokes.double_layer_matrix`; free space only: the wall-bounded
+double layer, Blake's stresslet, is not implemented and is refused clearly).
 """
 from __future__ import annotations
 
@@ -326,11 +328,55 @@ class AxiStokes:
             return u0
         return self._second_kind(geom, u0)
 
-    def double_layer_matrix(self, geom):
-        """The double-layer operator (paper Eq. 3's second integral): not available yet."""
-        raise ParameterError(
-            f"viscosity_ratio = {self.viscosity_ratio:g} needs the double layer (paper Eq. 3), "
-            "which the axi solver does not implement yet: use viscosity_ratio = 1")
+    def double_layer_matrix(self, geom: Meridian) -> np.ndarray:
+        r"""The double layer :math:`\mathcal D[u] = \frac{3}{4\pi}\int (u\cdot r)(r\cdot n)\,r/r^5\,dS`
+        (:math:`r = y - x_0`), shape (N, 2, N, 2), free space only.
+
+        On a smooth surface the 3D kernel is :math:`O(1/r)`, so its ring version is
+        log-singular like the single layer and the same quadrature (shared
+        panels plus each target's graded rule) integrates it directly; the
+        azimuthal integral is numerical (:func:`~vesiclekit.axi.kernels.ring_double`).
+        With this normalisation :math:`\mathcal D[e] = e/2` for a constant field.
+        """
+        if self.wall:
+            raise ParameterError(
+                f"viscosity_ratio = {self.viscosity_ratio:g} with a wall needs the wall-bounded "
+                "double layer (Blake's stresslet), which the axi solver does not implement "
+                "yet: use viscosity_ratio = 1, or no wall")
+        N = geom.N
+        S = geom._S
+        pl, ce, so, vf_e, vf_o, ve, vo, dx, dsg = self._sample(geom, np.zeros((N, 2)))
+        tx = geom.points[:, 0].copy()
+        ts = geom.points[:, 1].copy()
+        spf = np.hypot(vf_e[:, 1], vf_o[:, 1])
+        Qf = spf.size
+        full = lambda a: np.ascontiguousarray(np.broadcast_to(a, (N, Qf)))
+        Kf = kernels.double_kernels(
+            tx, ts, vf_e[None, :, 0] - tx[:, None], vf_o[None, :, 0] - ts[:, None],
+            full(vf_o[:, 0]), full(-vf_e[:, 1] / spf), full(vf_o[:, 1] / spf),
+            full(pl["wf"] * spf), pl["lo"], pl["hi"], full(pl["pan"]),
+            kernels.GL12_X, kernels.GL12_W)
+        spl = np.hypot(ve[..., 1], vo[..., 1])
+        L = spl.shape[1]
+        zi = np.zeros(N, dtype=np.int64)
+        Kl = kernels.double_kernels(tx, ts, dx, dsg, vo[..., 0].copy(), -ve[..., 1] / spl,
+                                    vo[..., 1] / spl, pl["wl"] * spl, zi, zi,
+                                    np.zeros((N, L), dtype=np.int64),
+                                    kernels.GL12_X, kernels.GL12_W)
+        Aodd = np.zeros((N, N))
+        Aodd[1:-1] = S["Aodd"]
+        Be = pl["Ecf"] @ S["Aeven"]
+        Bo = pl["Esf"] @ Aodd
+        Kf4 = Kf.reshape(N, -1, 2, 2)
+        Kl4 = Kl.reshape(N, -1, 2, 2)
+        D = np.zeros((N, 2, N, 2))
+        D[:, :, :, 0] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 0], Be)
+        D[:, :, :, 1] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 1], Bo)
+        D[:, :, :, 0] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 0], pl["Ecl"] @ S["Aeven"])
+        D[:, :, :, 1] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 1], pl["Esl"] @ Aodd)
+        D[0, 1] = 0.0
+        D[-1, 1] = 0.0
+        return D
 
     def _second_kind(self, geom, u0):
         D = self.double_layer_matrix(geom)
