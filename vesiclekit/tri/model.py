@@ -143,8 +143,10 @@ class TriModel:
         return np.linalg.norm(f.reshape(-1, 3), axis=1)
 
     def diagnostics(self, t, y) -> dict:
-        _, geom, traction, u, _, _ = self._evaluate(y)
-        vc = centroid_velocity(geom, u)
+        _, geom, traction, u, dx, _ = self._evaluate(y)
+        # from the node motion (volume flux removed), not the raw fluid velocity: the
+        # discrete flux would show up as a spurious centroid drift of ~1e-4 at equilibrium
+        vc = centroid_velocity(geom, dx.reshape(-1, 3))
         q = self.quality(y)
         for k, worst in (("min_angle_deg", min), ("edge_ratio", max)):
             self.worst_quality[k] = worst(self.worst_quality[k], q[k])
