@@ -536,9 +536,10 @@ def choose_integrator(name: str, model=None, n_unknowns: int | None = None) -> s
 # driving an integrator
 # ---------------------------------------------------------------------------
 # what a trial step may raise and still be retried with a smaller step
-# (RuntimeWarning: numpy overflow etc. when warnings are turned into errors)
+# (RuntimeWarning: numpy overflow etc. when warnings are turned into errors;
+# MemoryError: a wild trial shape asking a solver for an absurd quadrature grid)
 _RECOVERABLE = (StepFailure, ContactError, ValueError, ArithmeticError,
-                np.linalg.LinAlgError, RuntimeWarning)
+                np.linalg.LinAlgError, RuntimeWarning, MemoryError)
 
 
 @dataclass

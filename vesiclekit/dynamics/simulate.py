@@ -148,6 +148,7 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     trajectory : Trajectory
     """
     wall0 = time.perf_counter()
+    cpu0 = time.process_time()
     numerics = scene.numerics
     t_end = check_number("t_end", numerics.t_end if t_end is None else t_end, gt=0,
                          allow_inf=True)
@@ -184,7 +185,7 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     if name == "rk2" and dt_fixed is None and hasattr(model, "stable_dt"):
         dt_fixed = float(model.stable_dt(y))
     kw = {}
-    if name == "ros2" and callable(getattr(model, "jacobian", None)):
+    if name in ("ros2", "ros34") and callable(getattr(model, "jacobian", None)):
         kw["jac"] = model.jacobian
     integ = make_integrator(name, rtol=numerics.rtol, atol=numerics.atol, dt=dt_fixed, **kw)
 
@@ -301,6 +302,7 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     summary = {
         "scene": meta["scene"], "solver": solver, "status": status, "message": message,
         "steps": steps_before + stepper.steps, "runtime_s": runtime,
+        "cpu_s": time.process_time() - cpu0,
         "t_final": traj.last("t") if len(traj) else stepper.t,
         "centroid_height": last.get("centroid_height"), "velocity": last.get("velocity"),
         "gap": gap, "gap_um": gap_um, "area_strain": last.get("area_strain"),
