@@ -139,6 +139,34 @@ def test_ring_double_layer_against_quadrature(cfg):
     assert np.abs(ours - ref).max() <= 1e-10 * np.abs(ref).max()
 
 
+def test_blake_image_pressure_satisfies_stokes():
+    """Lap G_ij = d_i P_j and div G = 0 for the image system (finite differences), the
+    pressure used by the image stresslet."""
+    X0 = np.array([0.1, 0.4, 0.5])
+    y = np.array([0.3, -0.2, 0.8])
+
+    def P(yy):
+        h = X0[2]
+        R = yy - np.array([X0[0], X0[1], -h])
+        Rn = np.sqrt(R @ R)
+        m = np.array([1, 1, -1.0])
+        return np.array([-2 * R[j] / Rn**3 - 4 * h * m[j] * (float(j == 2) / Rn**3
+                                                            - 3 * R[2] * R[j] / Rn**5)
+                         for j in range(3)])
+    e = 1e-3
+    lap = np.zeros((3, 3))
+    grad = np.zeros((3, 3))
+    div = np.zeros(3)
+    for k in range(3):
+        d = np.zeros(3)
+        d[k] = e
+        lap += (blake_image(y + d, X0) - 2 * blake_image(y, X0) + blake_image(y - d, X0)) / e**2
+        grad[k] = (P(y + d) - P(y - d)) / (2 * e)
+        div += (blake_image(y + d, X0) - blake_image(y - d, X0))[k] / (2 * e)
+    assert np.abs(lap - grad).max() < 1e-5 * np.abs(lap).max()
+    assert np.abs(div).max() < 1e-5
+
+
 def test_blake_tensor_vanishes_on_the_wall():
     X = np.array([0.3, 0.1, 0.0])
     Y = np.array([0.1, -0.2, 0.7])

@@ -84,9 +84,12 @@ def test_lambda_one_never_computes_the_double_layer(monkeypatch):
         AxiStokes(wall=True, viscosity_ratio=2.0).velocity(g, -g.height[:, None] * g.normals)
 
 
-def test_viscosity_contrast_with_a_wall_is_refused_clearly():
-    with pytest.raises(ValueError, match="viscosity_ratio = 2 with a wall needs"):
-        validation.compute("drop", 2.0, viscosity_ratio=2.0)
+@pytest.mark.parametrize("lam,h", [(0.5, 1.5), (3.0, 2.0), (3.0, 1.1)])
+def test_drop_with_viscosity_contrast_near_the_wall_matches_bart(lam, h):
+    """Second-kind equation with Blake's image stresslet against Bart's closed form."""
+    tol = 1e-6 if h < 1.2 else 1e-8
+    assert validation.compute("drop", h, viscosity_ratio=lam) == pytest.approx(
+        exact.bart_drag(h, lam), rel=tol)
 
 
 def test_double_layer_of_a_constant_field_is_half_of_it():

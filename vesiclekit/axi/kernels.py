@@ -583,3 +583,143 @@ def double_kernels(tx, ts, dx, dsg, ps, pnx, pns, pw, skip_lo, skip_hi, pan, gx,
             Kw[i, p, 2] = w * c
             Kw[i, p, 3] = w * d
     return Kw
+
+
+@jit(cache=True)
+def _blake_image_velocity(y0, y1, y2, s0, x0, out):
+    # image part of Blake's tensor G_ij(y, X0) for a point force at X0 = (s0, 0, x0),
+    # i = 0..2, j in (2, 0) stored as out[i, 0] (axial force), out[i, 1] (radial force);
+    # complex y so that derivatives can be taken by the complex step
+    h = x0
+    R0 = y0 - s0
+    R1 = y1
+    R2 = y2 + h
+    R2s = R0 * R0 + R1 * R1 + R2 * R2
+    Rn = np.sqrt(R2s)
+    R3 = Rn * R2s
+    R5 = R3 * R2s
+    Rv = (R0, R1, R2)
+    for i in range(3):
+        Ri = Rv[i]
+        for jj in range(2):
+            j = 2 if jj == 0 else 0
+            dij = 1.0 if i == j else 0.0
+            di3 = 1.0 if i == 2 else 0.0
+            d3j = 1.0 if j == 2 else 0.0
+            mj = -1.0 if j == 2 else 1.0
+            Rj = Rv[j]
+            g = -(dij / Rn + Ri * Rj / R3)
+            B = (h * (dij / R3 - 3.0 * Ri * Rj / R5) + di3 * Rj / R3
+                 - (dij * R2 + Ri * d3j) / R3 + 3.0 * Ri * R2 * Rj / R5)
+            out[i, jj] = g + 2.0 * h * mj * B
+
+
+@jit(cache=True)
+def _blake_image_stress_point(x0, s0, x, s, nx, ns, c, sn, Gc, dG):
+    r"""Image-stresslet integrand :math:`-\frac{1}{8\pi}\sum_{ik} e_{\beta,i}T^{img}_{ijk}n_k`
+    at one azimuth, :math:`T_{ijk} = -\delta_{ik}P_j + \partial_kG_{ij} + \partial_iG_{kj}`
+    (field point y on the ring, point force at the target), derivatives by the complex step."""
+    y = (s * c, s * sn, x)
+    hstep = 1e-30
+    for k in range(3):
+        y0 = complex(y[0], hstep if k == 0 else 0.0)
+        y1 = complex(y[1], hstep if k == 1 else 0.0)
+        y2 = complex(y[2], hstep if k == 2 else 0.0)
+        _blake_image_velocity(y0, y1, y2, s0, x0, Gc)
+        for i in range(3):
+            for jj in range(2):
+                dG[k, i, jj] = Gc[i, jj].imag / hstep
+    # image pressure P_j = -2R_j/R^3 - 4h m_j (delta_3j/R^3 - 3R_3R_j/R^5)
+    h = x0
+    R0 = y[0] - s0
+    R1 = y[1]
+    R2 = y[2] + h
+    R2s = R0 * R0 + R1 * R1 + R2 * R2
+    R3 = R2s * math.sqrt(R2s)
+    R5 = R3 * R2s
+    P_ax = -2.0 * R2 / R3 + 4.0 * h * (1.0 / R3 - 3.0 * R2 * R2 / R5)
+    P_rad = -2.0 * R0 / R3 - 4.0 * h * (-3.0 * R2 * R0 / R5)
+    n = (ns * c, ns * sn, nx)
+    eb0 = (0.0, 0.0, 1.0)
+    eb1 = (c, sn, 0.0)
+    res = np.zeros(4)
+    for jj in range(2):
+        Pj = P_ax if jj == 0 else P_rad
+        for b in range(2):
+            e = eb0 if b == 0 else eb1
+            acc = 0.0
+            for i in range(3):
+                for k in range(3):
+                    T = dG[k, i, jj] + dG[i, k, jj]
+                    if i == k:
+                        T -= Pj
+                    acc += e[i] * T * n[k]
+            res[jj * 2 + b] = -acc / (8.0 * PI)
+    return res
+
+
+@jit(cache=True)
+def ring_double_image(x0, s0, x, s, nx, ns, gx, gw):
+    r"""Wall-image part of the ring double-layer kernel (Blake's stresslet), numerical
+    in the azimuth with :func:`ring_image`'s point placement; includes the factor sigma."""
+    out = np.zeros(4)
+    Gc = np.zeros((3, 2), dtype=np.complex128)
+    dG = np.zeros((3, 3, 2))
+    dst2 = (x0 + x) * (x0 + x) + (s0 - s) * (s0 - s)
+    ss0 = s * s0
+    xi2 = dst2 / ss0 if ss0 > 0.0 else 1e300
+    if xi2 > 4.0:
+        im = math.acosh(1.0 + 0.5 * xi2) if xi2 < 1e250 else 700.0
+        nphi = int(math.ceil(30.0 / im))
+        if nphi < 8:
+            nphi = 8
+        if nphi % 2 == 1:
+            nphi += 1
+        h = 2.0 * PI / nphi
+        half = nphi // 2
+        for k in range(half + 1):
+            phi = k * h
+            w = 2.0 * h if (k != 0 and k != half) else h
+            r = _blake_image_stress_point(x0, s0, x, s, nx, ns, math.cos(phi), math.sin(phi),
+                                          Gc, dG)
+            for a in range(4):
+                out[a] += w * r[a]
+    else:
+        xi = math.sqrt(xi2)
+        lo = 0.0
+        hi = 0.5 * xi
+        while True:
+            if hi > PI:
+                hi = PI
+            L = hi - lo
+            for k in range(gx.size):
+                phi = lo + L * gx[k]
+                w = 2.0 * L * gw[k]
+                r = _blake_image_stress_point(x0, s0, x, s, nx, ns, math.cos(phi),
+                                              math.sin(phi), Gc, dG)
+                for a in range(4):
+                    out[a] += w * r[a]
+            if hi >= PI:
+                break
+            lo = hi
+            hi = 2.0 * hi
+    for a in range(4):
+        out[a] *= s
+    return out[0], out[1], out[2], out[3]
+
+
+@jit(cache=True)
+def double_image_kernels(tx, ts, px, ps, pnx, pns, pw, gx, gw):
+    """``w_p K^{DL,img}(target i, point p)`` on a shared set of points."""
+    N = tx.size
+    Q = px.size
+    Kw = np.zeros((N, Q, 4))
+    for i in range(N):
+        for p in range(Q):
+            a, b, c, d = ring_double_image(tx[i], ts[i], px[p], ps[p], pnx[p], pns[p], gx, gw)
+            w = pw[p]
+            Kw[i, p, 0] = w * a
+            Kw[i, p, 1] = w * b
+            Kw[i, p, 2] = w * c
+            Kw[i, p, 3] = w * d
+    return Kw

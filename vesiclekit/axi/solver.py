@@ -33,8 +33,7 @@ image point sits at least about a panel length away from every panel.
 
 For viscosity ratio :math:`\lambda \ne 1` the paper's Eq. 3 adds
 :math:`2\tilde\kappa\,\mathcal{D}[u]`, a second-kind equation solved densely
-(:meth:`AxiStokes.double_layer_matrix`; free space only: the wall-bounded
-double layer, Blake's stresslet, is not implemented and is refused clearly).
+(:meth:`AxiStokes.double_layer_matrix`, with Blake's image stresslet for the wall).
 """
 from __future__ import annotations
 
@@ -329,8 +328,13 @@ class AxiStokes:
         return self._second_kind(geom, u0)
 
     def double_layer_matrix(self, geom: Meridian) -> np.ndarray:
-        r"""The double layer :math:`\mathcal D[u] = \frac{3}{4\pi}\int (u\cdot r)(r\cdot n)\,r/r^5\,dS`
-        (:math:`r = y - x_0`), shape (N, 2, N, 2), free space only.
+        r"""The double layer :math:`\mathcal D[u]_j = -\frac{1}{8\pi}\int u_iT_{ijk}n_k\,dS`,
+        shape (N, 2, N, 2); in free space :math:`T = -6rrr/r^5`, i.e.
+        :math:`\frac{3}{4\pi}\int (u\cdot r)(r\cdot n)\,r/r^5\,dS` (:math:`r = y - x_0`);
+        with the wall, plus the stress of Blake's image system,
+        :math:`T^{img}_{ijk} = -\delta_{ik}P_j + \partial_kG^{img}_{ij} + \partial_iG^{img}_{kj}`,
+        :math:`P_j = -2R_j/R^3 - 4h\,m_j(\delta_{3j}/R^3 - 3R_3R_j/R^5)` (checked against
+        the Stokes equations in the tests; derivatives by the complex step).
 
         On a smooth surface the 3D kernel is :math:`O(1/r)`, so its ring version is
         log-singular like the single layer and the same quadrature (shared
@@ -338,11 +342,6 @@ class AxiStokes:
         azimuthal integral is numerical (:func:`~vesiclekit.axi.kernels.ring_double`).
         With this normalisation :math:`\mathcal D[e] = e/2` for a constant field.
         """
-        if self.wall:
-            raise ParameterError(
-                f"viscosity_ratio = {self.viscosity_ratio:g} with a wall needs the wall-bounded "
-                "double layer (Blake's stresslet), which the axi solver does not implement "
-                "yet: use viscosity_ratio = 1, or no wall")
         N = geom.N
         S = geom._S
         pl, ce, so, vf_e, vf_o, ve, vo, dx, dsg = self._sample(geom, np.zeros((N, 2)))
@@ -374,6 +373,21 @@ class AxiStokes:
         D[:, :, :, 1] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 1], Bo)
         D[:, :, :, 0] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 0], pl["Ecl"] @ S["Aeven"])
         D[:, :, :, 1] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 1], pl["Esl"] @ Aodd)
+        if self.wall:
+            # Blake's image stresslet: smooth on the membrane, on the image panels
+            ti, wi = self.image_grid(geom, pl)
+            kk = np.arange(geom.n + 1, dtype=float)
+            Ec = np.cos(np.outer(ti, kk))
+            Es = np.sin(np.outer(ti, kk))
+            vie = Ec @ ce.T
+            vio = Es @ so.T
+            spi = np.hypot(vie[:, 1], vio[:, 1])
+            Ki = kernels.double_image_kernels(tx, ts, vie[:, 0].copy(), vio[:, 0].copy(),
+                                              -vie[:, 1] / spi, vio[:, 1] / spi, wi * spi,
+                                              kernels.GL12_X, kernels.GL12_W)
+            Ki4 = Ki.reshape(N, -1, 2, 2)
+            D[:, :, :, 0] += np.einsum("ipa,pj->iaj", Ki4[:, :, :, 0], Ec @ S["Aeven"])
+            D[:, :, :, 1] += np.einsum("ipa,pj->iaj", Ki4[:, :, :, 1], Es @ Aodd)
         D[0, 1] = 0.0
         D[-1, 1] = 0.0
         return D
