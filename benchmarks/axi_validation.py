@@ -40,6 +40,29 @@ def main(quick: bool = False):
                 print(f"{case:8s} {h:5.2f} {N:5d} {v:18.12f} {abs(v / ref - 1):10.2e} {t:8.4f}")
     v, t = best_time(lambda: compute("hr", None, 1.0, DEFAULT_RESOLUTION))
     print(f"{'hr':8s} {'-':>5s} {DEFAULT_RESOLUTION:5d} {v:18.12f} {abs(v / (8 / 15) - 1):10.2e} {t:8.4f}")
+    # viscosity contrast (second-kind equation with the double layer)
+    print("\ndrop with viscosity ratio 3 (double layer, Blake image stresslet)")
+    for h in heights:
+        ref = exact.bart_drag(h, 3.0)
+        for N in (33, DEFAULT_RESOLUTION):
+            v, t = best_time(lambda: compute("drop", h, 3.0, N), repeat=1 if quick else 2)
+            print(f"{'drop L=3':8s} {h:5.2f} {N:5d} {v:18.12f} {abs(v / ref - 1):10.2e} {t:8.4f}")
+    # one right-hand side of the dynamics (what the time stepper pays per stage)
+    import numpy as np
+    from vesiclekit.scene import Scene
+    from vesiclekit.axi.model import AxiModel, DEFAULT_RESOLUTION as NM
+    print("\nAxiModel.rhs, paper-charged (CPU time per call, best of 5)")
+    for hgt in (7.0, 1.3):
+        m = AxiModel(Scene.preset("paper-charged").replace(start_height=hgt))
+        y = m.initial_state()
+        m.rhs(0.0, y)
+        best = float("inf")
+        for _ in range(5):
+            m._cache_key = None
+            t0 = time.process_time()
+            m.rhs(0.0, y)
+            best = min(best, time.process_time() - t0)
+        print(f"  centre height {hgt:4.1f}, {NM} nodes: {best * 1e3:6.2f} ms")
 
 
 if __name__ == "__main__":
