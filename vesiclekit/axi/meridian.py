@@ -286,12 +286,16 @@ class Meridian:
     @property
     def min_height(self) -> float:
         """Smallest height of the membrane (the gap to the wall), from the spectral curve."""
-        i = int(np.argmin(self.points[:, 0]))
-        if i == 0:
-            return float(self.points[0, 0]) if self.dx_dt[1] >= 0 else self._refine_min(i)
-        return self._refine_min(i)
+        return self.min_location()[1]
 
-    def _refine_min(self, i):
+    def min_location(self):
+        """``(t, height)`` of the lowest point of the spectral curve (t = 0: the bottom pole)."""
+        i = int(np.argmin(self.points[:, 0]))
+        if i == 0 and eval_even(self.coef_x, self.t[1] * 1e-3, 2) >= 0:
+            return 0.0, float(self.points[0, 0])
+        return self._refine_min(i, with_t=True)
+
+    def _refine_min(self, i, with_t=False):
         lo = self.t[max(i - 1, 0)]
         hi = self.t[min(i + 1, self.n)]
         tt = np.linspace(lo, hi, 41)
@@ -304,7 +308,10 @@ class Meridian:
             if d2 <= 0:
                 break
             tm = float(np.clip(tm - d1 / d2, lo, hi))
-        return float(min(eval_even(self.coef_x, tm), xx.min()))
+        xm = float(eval_even(self.coef_x, tm))
+        if xm > xx.min():
+            tm, xm = float(tt[j]), float(xx.min())
+        return (tm, xm) if with_t else xm
 
     @property
     def reduced_volume(self) -> float:
@@ -356,9 +363,11 @@ class Meridian:
         c = check_number("cluster", cluster, ge=0)
         w = check_number("cluster_width", cluster_width, gt=0)
         L = self.length
-        # where the gap is smallest, in arclength
-        i = int(np.argmin(self.points[:, 0]))
-        s_star = float(self.arclength[i]) if i not in (0, self.n) else 0.0
+        # where the gap is smallest, in arclength: from the continuous minimum of the
+        # spectral curve (a node index would jump from node to node on a dimpled
+        # bottom, and every jump would trigger a remesh)
+        tmin = self.min_location()[0]
+        s_star = float(self.arclength_at(tmin)) if tmin > 0 else 0.0
         # cumulative node density Phi(s) in closed form (erf), inverted by Newton
         from scipy.special import erf
         k = 0.5 * math.sqrt(math.pi) * c * w
