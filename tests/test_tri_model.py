@@ -166,3 +166,18 @@ def test_agrees_with_axisymmetric_settling(h):
     # the 3D error is the level-3 quadrature error of free-space HR: it cancels in the ratio
     hr3 = 0.5308170279415153 / (8 / 15)
     assert vt / hr3 == pytest.approx(va, rel=1.5e-3)
+
+
+@pytest.mark.slow
+def test_short_run_agrees_with_axisymmetric():
+    # a heavy charged vesicle (g0 = 500) from h = 1.5 for 3 t0, both models: centroid height,
+    # gap and area strain within 3%
+    axi = pytest.importorskip("vesiclekit.axi.model")
+    from vesiclekit.dynamics.simulate import simulate
+    sc = Scene.preset("paper-charged").replace(g0=500.0, start_height=1.5,
+                                               numerics={"t_end": 3.0})
+    s_axi, _ = simulate(sc, "axi")
+    s_3d, _ = simulate(sc, "3d", model=TriModel(sc, resolution=3))
+    assert s_3d["status"] == s_axi["status"] == "end_time"
+    for key in ("centroid_height", "gap", "area_strain"):
+        assert s_3d[key] == pytest.approx(s_axi[key], rel=0.03), key
