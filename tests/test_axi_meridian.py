@@ -119,3 +119,20 @@ def test_bad_input_raises():
         Meridian(np.zeros((10, 3)))
     with pytest.raises(ValueError, match="non-finite"):
         Meridian(np.full((10, 2), np.nan))
+
+
+def test_min_location_of_a_dimpled_bottom_is_continuous():
+    """A bottom with a dimple has its lowest point off the axis: it is found on the
+    spectral curve (not at a node) and moves continuously with the shape."""
+    def dimpled(a):
+        return Meridian.from_parametric(
+            65, lambda t: 1.05 - np.cos(t) + a * np.exp(-(t / 0.25) ** 2), np.sin)
+    t1, x1 = dimpled(0.05).min_location()
+    t2, x2 = dimpled(0.0501).min_location()
+    assert t1 > 0.1                                  # off the axis
+    g = dimpled(0.05)
+    fine = g.evaluate(np.linspace(0, 1.0, 20001))[:, 0].min()
+    assert x1 == pytest.approx(fine, abs=1e-9)       # the minimum of the curve itself
+    assert x1 < g.points[:, 0].min()                 # below every node
+    assert 0 < abs(t2 - t1) < 1e-2                   # continuous in the shape
+    assert Meridian.sphere(33, 2.0).min_location() == (0.0, pytest.approx(1.0, abs=1e-13))
