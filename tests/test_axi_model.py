@@ -158,3 +158,21 @@ def test_rhs_on_a_trial_state_through_the_wall_raises_contact(stiff):
     y[0::2] -= 5.2
     with pytest.raises(ContactError):
         stiff.rhs(0.0, y)
+
+
+def test_stiff_charged_vesicle_rests_near_the_rigid_sphere_gap():
+    """The equilibrium gap tends to the undeformed sphere's as g0 -> 0 (a physics check
+    across the whole chain: tractions, solver, model, run loop)."""
+    from vesiclekit.dynamics.simulate import simulate
+    from vesiclekit.physics.electrostatics import rigid_sphere_equilibrium_gap
+    base = Scene.preset("paper-charged")
+    es = base.electrostatics
+    excess = []
+    for g0 in (0.5, 2.0):
+        sc = base.replace(g0=g0, physical=None, start_height=2.0)
+        s, _ = simulate(sc, "axi", resolution=33)
+        assert s["status"] == "equilibrium"
+        rigid = rigid_sphere_equilibrium_gap(g0, es.psi_ie, es.kappa_ie)
+        excess.append(s["gap"] / rigid - 1)
+    assert 0 < excess[0] < 0.03          # g0 = 0.5: within 3 % (measured 1.7 %)
+    assert excess[0] < excess[1] / 2     # and closer than the softer vesicle
