@@ -54,10 +54,10 @@ class PassiveStabilizer:
     epsilon : float
         Weight of the Tikhonov term (relative to the edge terms).
     rtol : float
-        CG relative tolerance.
+        CG relative tolerance (the tangential field only shapes the mesh: 1e-5 is ample).
     """
 
-    def __init__(self, edges, epsilon: float = 1e-3, rtol: float = 1e-8):
+    def __init__(self, edges, epsilon: float = 1e-3, rtol: float = 1e-5):
         self.edges = np.asarray(edges, dtype=np.int64)
         self.epsilon = float(epsilon)
         self.rtol = float(rtol)
