@@ -308,3 +308,29 @@ def test_trajectory_round_trip_with_a_changing_node_count(tmp_path):
     np.testing.assert_array_equal(back.extra["t"], np.zeros(2))  # no clash with series t
     np.testing.assert_array_equal(back.t, [0.0, 1.0, 2.0])
     assert np.isnan(back.tension).all() and back.meta == {"scene": "x"}
+
+
+class _Terminated(SettlingToy):
+    """Sends itself SIGTERM at the 200th rhs call (a batch system ending the job)."""
+
+    def rhs(self, t, y):
+        import os
+        import signal
+        if self.nrhs == 200:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return super().rhs(t, y)
+
+
+def test_sigterm_writes_a_checkpoint_and_the_run_resumes(tmp_path):
+    out = tmp_path / "run"
+    model = _Terminated(height=4.0, n=24, repulsion=50.0, kappa=20.0, stiffness=1e3,
+                        perturbation=0.05)
+    with pytest.raises(KeyboardInterrupt):
+        simulate(toy_scene(), model=model, out=out, integrator="ros34")
+    assert (out / "checkpoint.npz").exists() and not (out / "summary.json").exists()
+    part = Trajectory.from_arrays(np.load(out / "checkpoint.npz"))
+    assert 0 < part.t[-1]
+    s, traj = simulate(toy_scene(), model=charged_toy(), out=out, resume=True,
+                       integrator="ros34")
+    assert s["status"] == "equilibrium" and s["resumed"]
+    np.testing.assert_array_equal(traj.t[:len(part)], part.t)

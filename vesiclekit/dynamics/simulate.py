@@ -25,10 +25,13 @@ non-finite or cross the wall):
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -88,6 +91,25 @@ class _Progress:
         if self.enabled and self.tty:
             sys.stderr.write("\n")
             sys.stderr.flush()
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt(enabled: bool):
+    """Turn SIGTERM (a batch system or ``timeout`` ending the job) into
+    KeyboardInterrupt while the run loop runs, so the checkpoint gets written."""
+    old = None
+    if enabled and threading.current_thread() is threading.main_thread():
+        def handler(signum, frame):
+            raise KeyboardInterrupt("SIGTERM")
+        try:
+            old = signal.signal(signal.SIGTERM, handler)
+        except (ValueError, OSError):  # pragma: no cover - exotic platforms
+            old = None
+    try:
+        yield
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
 
 
 def _node_speed(model, f, d):
@@ -247,44 +269,45 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
             next_save = stepper.t + numerics.save_every
         return diag, speed
 
-    try:
-        if ckpt is None:
-            try:
-                model.check(stepper.y)
-            except ContactError as exc:
-                raise exc.at_time(0.0) if not math.isfinite(exc.t) else exc
-            observe(0.0)
-        while status is None:
-            if t_end - stepper.t <= 1e-12 * max(1.0, abs(t_end)):
-                status = "end_time"
-                break
-            if steps_before + stepper.steps >= numerics.max_steps:
-                status = "failed"
-                message = (f"max_steps = {numerics.max_steps} reached at t = {stepper.t:.6g} "
-                           f"before equilibrium or t_end = {t_end:g}")
-                break
-            info = stepper.advance(t_end)
-            diag, speed = observe(info.dt)
-            nodes = stepper.y.reshape(-1, node_dim) if node_dim > 1 else stepper.y[:, None]
-            if detector.update(stepper.t, float(diag.get("velocity", np.nan)), speed,
-                               diag.get("centroid_height"), nodes):
-                status = "equilibrium"
-            prog.show(stepper.t, diag.get("centroid_height", np.nan), diag.get("gap", np.nan),
-                      info.dt, steps_before + stepper.steps)
-            if out is not None and time.perf_counter() - last_ckpt > checkpoint_every:
+    with _sigterm_as_interrupt(out is not None):
+        try:
+            if ckpt is None:
+                try:
+                    model.check(stepper.y)
+                except ContactError as exc:
+                    raise exc.at_time(0.0) if not math.isfinite(exc.t) else exc
+                observe(0.0)
+            while status is None:
+                if t_end - stepper.t <= 1e-12 * max(1.0, abs(t_end)):
+                    status = "end_time"
+                    break
+                if steps_before + stepper.steps >= numerics.max_steps:
+                    status = "failed"
+                    message = (f"max_steps = {numerics.max_steps} reached at t = {stepper.t:.6g} "
+                               f"before equilibrium or t_end = {t_end:g}")
+                    break
+                info = stepper.advance(t_end)
+                diag, speed = observe(info.dt)
+                nodes = stepper.y.reshape(-1, node_dim) if node_dim > 1 else stepper.y[:, None]
+                if detector.update(stepper.t, float(diag.get("velocity", np.nan)), speed,
+                                   diag.get("centroid_height"), nodes):
+                    status = "equilibrium"
+                prog.show(stepper.t, diag.get("centroid_height", np.nan), diag.get("gap", np.nan),
+                          info.dt, steps_before + stepper.steps)
+                if out is not None and time.perf_counter() - last_ckpt > checkpoint_every:
+                    save_checkpoint()
+                    last_ckpt = time.perf_counter()
+        except ContactError as exc:
+            status = "contact"
+            message = str(exc.at_time(stepper.t) if not math.isfinite(exc.t) else exc)
+        except KeyboardInterrupt:
+            if out is not None:
                 save_checkpoint()
-                last_ckpt = time.perf_counter()
-    except ContactError as exc:
-        status = "contact"
-        message = str(exc.at_time(stepper.t) if not math.isfinite(exc.t) else exc)
-    except KeyboardInterrupt:
-        if out is not None:
-            save_checkpoint()
-        prog.done()
-        raise
-    except Exception as exc:  # a failed run reports why, and keeps what it had
-        status = "failed"
-        message = f"{type(exc).__name__}: {exc}"
+            prog.done()
+            raise
+        except Exception as exc:  # a failed run reports why, and keeps what it had
+            status = "failed"
+            message = f"{type(exc).__name__}: {exc}"
     prog.done()
 
     if len(traj) and (not len(traj.shape_times) or traj.shape_times[-1] < stepper.t):
