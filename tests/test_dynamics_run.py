@@ -330,6 +330,8 @@ def test_sigterm_writes_a_checkpoint_and_the_run_resumes(tmp_path):
     assert (out / "checkpoint.npz").exists() and not (out / "summary.json").exists()
     part = Trajectory.from_arrays(np.load(out / "checkpoint.npz"))
     assert 0 < part.t[-1]
+    with pytest.raises(ValueError, match="unfinished run"):
+        simulate(toy_scene(), model=charged_toy(), out=out)
     s, traj = simulate(toy_scene(), model=charged_toy(), out=out, resume=True,
                        integrator="ros34")
     assert s["status"] == "equilibrium" and s["resumed"]

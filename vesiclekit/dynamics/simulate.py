@@ -182,6 +182,10 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         if (out / SUMMARY).exists() and not (resume or force):
             raise ValueError(f"{out / SUMMARY} already exists: pass resume=True (--resume) to "
                              f"continue that run or force=True (--force) to overwrite it")
+        if (out / CHECKPOINT).exists() and not (out / SUMMARY).exists() \
+                and not (resume or force):
+            raise ValueError(f"{out / CHECKPOINT} holds an unfinished run: pass resume=True "
+                             f"(--resume) to continue it or force=True (--force) to start over")
         if resume and (out / SUMMARY).exists() and not (out / CHECKPOINT).exists():
             raise ValueError(f"cannot resume in {out}: summary.json exists but there is no "
                              f"{CHECKPOINT}; pass force=True (--force) to start over")
