@@ -30,12 +30,19 @@ name       method                                    use it for
 ``rk32``   Bogacki-Shampine 3(2), FSAL, adaptive     non-stiff runs that need accuracy in time
                                                      (far from the wall, stiff vesicles)
 ``rk54``   Dormand-Prince 5(4), FSAL, adaptive       very tight tolerances on smooth problems
-``ros2``   2-stage Rosenbrock-W (Verwer et al.       stiff runs: bending (explicit dt ~ h^3),
-           1999), L-stable, reused FD Jacobian       electrostatics near the wall, Evans-Rawicz
-                                                     tension; the default for the axi model
+``ros2``   2-stage Rosenbrock-W (Verwer et al.       stiff runs at low accuracy; its error
+           1999), L-stable, reused Jacobian          estimate is first order (dt ~ tol^1/2)
+``ros34``  ROS34PW2 (Rang & Angermann 2005),         stiff runs: bending (explicit dt ~ h^3),
+           4-stage Rosenbrock-W, order 3(2),         electrostatics near the wall, Evans-Rawicz
+           L-stable, reused Jacobian                 tension; the default for the axi model
 =========  =======================================  ==========================================
 
-``"auto"`` (:func:`choose_integrator`) picks ``ros2`` when a Jacobian is
+Measured on ``paper-charged`` (axi, 49 nodes, rtol 1e-5, CPU s): ros34 1.7 s
+(140 steps), ros2 6.0 s (882 steps), explicit rk21 ~4 minutes (projected: its
+step is held at ~7e-4 by bending).  Keep ``rtol <= equilibrium_velocity``:
+looser tolerances leave velocity noise ~ rate x rtol and never look quiet.
+
+``"auto"`` (:func:`choose_integrator`) picks ``ros34`` when a Jacobian is
 affordable (at most ~1500 unknowns, i.e. the axisymmetric model) and ``rk21``
 otherwise (the 3D model, whose finite-difference Jacobian would cost thousands
 of solves); a model may override this with an attribute
