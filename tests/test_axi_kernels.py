@@ -56,11 +56,22 @@ def test_elliptic_integrals_match_scipy(m):
     assert E == pytest.approx(ellipe(m), rel=2e-15)
     if m > 0:
         # reference in 40-digit arithmetic (the difference K - E cancels in double)
-        import mpmath
-        with mpmath.workdps(40):
-            mk, me = mpmath.ellipk(m), mpmath.ellipe(m)
-            ref = float(2 * (mk - me) / (m * mk) - 1)
-        assert T == pytest.approx(ref, rel=1e-13)
+        assert T == pytest.approx(_t_reference(m), rel=1e-13)
+
+
+def _t_reference(m):
+    """2 (K - E)/(m K) - 1 by the arithmetic-geometric mean in 40-digit decimals:
+    1 - E/K = sum_n 2^(n-1) c_n^2 with c_0^2 = m (no pi, no cancellation)."""
+    from decimal import Decimal, getcontext
+    getcontext().prec = 45
+    md = Decimal(m)  # the exact binary value the kernel sees
+    a, b = Decimal(1), (1 - md).sqrt()
+    total, c2, w = Decimal(0), md, Decimal("0.5")
+    while c2 > Decimal(10) ** -44:
+        total += w * c2
+        a, b, c2 = (a + b) / 2, (a * b).sqrt(), ((a - b) / 2) ** 2
+        w *= 2
+    return float(2 * total / md - 1)
 
 
 def test_elliptic_K_near_the_self_point():
