@@ -1,6 +1,6 @@
 r"""Axisymmetric Stokes solver: tractions on a meridian -> membrane velocities.
 
-Formulation (unit-g0 normalisation, ``notes/common.md``): for viscosity ratio 1
+Formulation (unit-g0 normalisation, ``book/architecture.md``): for viscosity ratio 1
 
 .. math:: u_\alpha(x_0) = \frac{1}{4\pi}\int_0^\pi M_{\alpha\beta}(x_0; t)\,
           f_\beta(t)\, s'(t)\,dt,

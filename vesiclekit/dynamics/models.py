@@ -1,6 +1,6 @@
 """Which model a solver name means, imported only when asked for.
 
-A *model* is what the run loop drives (the protocol is in ``notes/common.md``
+A *model* is what the run loop drives (the protocol is in ``book/architecture.md``
 and repeated here):
 
 ``initial_state() -> y0``
