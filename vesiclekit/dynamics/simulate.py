@@ -17,7 +17,11 @@ non-finite or cross the wall):
    ends it with ``"failed"`` and the reason -- the summary then reports the
    last good state;
 4. progress on stderr (time, height, gap, dt; at most twice a second);
-5. a checkpoint ``out/checkpoint.npz`` every ``checkpoint_every`` seconds of
+5. for an explicit adaptive integrator and a model with ``dt_limit(y)``:
+   ``dt_max = model.dt_limit(y)`` at the start and every :data:`DT_LIMIT_EVERY`
+   steps, so that the step controller cannot park the step on the stability
+   boundary, where a stiff mode neither grows nor decays (book/time-stepping.md);
+6. a checkpoint ``out/checkpoint.npz`` every ``checkpoint_every`` seconds of
    wall time and at the end (temp file + rename), from which ``resume=True``
    continues and appends to the trajectory.  The model must be fully
    described by its state ``y`` (plus what ``initial_state`` sets up, such
@@ -47,6 +51,10 @@ from vesiclekit.dynamics.trajectory import DIAGNOSTICS, Trajectory, atomic_savez
 SUMMARY = "summary.json"
 TRAJECTORY = "trajectory.npz"
 CHECKPOINT = "checkpoint.npz"
+#: Accepted steps between refreshes of an explicit integrator's ``dt_max`` from
+#: ``model.dt_limit(y)`` (optional model method: the largest step inside the
+#: method's stability region; see :meth:`vesiclekit.tri.model.TriModel.dt_limit`).
+DT_LIMIT_EVERY = 100
 
 
 def _jsonable(v):
@@ -244,6 +252,14 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
 
     stepper = Stepper(integ, model.rhs, t, y, remesh=getattr(model, "remesh", None),
                       correct=getattr(model, "correct", None), check=model.check, dt=dt0)
+    # explicit adaptive steps capped inside the stability region (model.dt_limit)
+    dt_limit = getattr(model, "dt_limit", None)
+    dt_limit = dt_limit if (callable(dt_limit) and integ.adaptive and not integ.stiff) else None
+
+    def cap_dt():
+        integ.dt_max = float(dt_limit(stepper.y))
+        if stepper.dt is not None:
+            stepper.dt = min(stepper.dt, integ.dt_max)
     label = f"{meta['scene']} [{solver}, {name}]"
     prog = _Progress(progress, label)
     status, message = None, None
@@ -281,6 +297,8 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
                 except ContactError as exc:
                     raise exc.at_time(0.0) if not math.isfinite(exc.t) else exc
                 observe(0.0)
+            if dt_limit is not None:
+                cap_dt()
             while status is None:
                 if t_end - stepper.t <= 1e-12 * max(1.0, abs(t_end)):
                     status = "end_time"
@@ -291,6 +309,8 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
                                f"before equilibrium or t_end = {t_end:g}")
                     break
                 info = stepper.advance(t_end)
+                if dt_limit is not None and stepper.steps % DT_LIMIT_EVERY == 0:
+                    cap_dt()
                 diag, speed = observe(info.dt)
                 nodes = stepper.y.reshape(-1, node_dim) if node_dim > 1 else stepper.y[:, None]
                 if detector.update(stepper.t, float(diag.get("velocity", np.nan)), speed,

@@ -187,6 +187,61 @@ class TriModel:
     def extra_saved(self) -> dict:
         return {"faces": np.asarray(self.mesh0.faces)}
 
+    def stiffest_rate(self, y, *, rtol: float = 1e-3, max_iter: int = 50) -> float:
+        r"""Largest decay rate :math:`|\lambda_{max}|` (1/t0) of the linearised normal motion.
+
+        Power iteration on the Jacobian-vector product of the normal node velocity,
+        :math:`J v \approx (\mathbf F_n(\mathbf y + \epsilon v) - \mathbf F_n(\mathbf y))/\epsilon`
+        with :math:`|v| = 1`, :math:`\epsilon = 10^{-6}`, until :math:`|Jv|` changes by
+        less than ``rtol`` (50 rhs the first time, ~4 when warm started from the previous
+        call's vector).
+        :math:`\mathbf F_n` is the rhs without the tangential stabilisation, which only
+        slides nodes along the surface (and whose CG tolerance would be noise at this
+        :math:`\epsilon`).  On paper-charged (level 3) the dominant eigenvalue is real and
+        negative: -121 on the starting sphere, ~-162 pressed against the wall.
+        """
+        y = np.asarray(y, dtype=float).ravel()
+        stab, self.stabilizer = self.stabilizer, None
+        try:
+            f0 = self._evaluate(y)[4]
+            v = getattr(self, "_stiff_vector", None)
+            if v is None or v.shape != y.shape:
+                v = np.random.default_rng(12345).standard_normal(y.size)
+            v = v / np.linalg.norm(v)
+            eps = 1e-6
+            lam = 0.0
+            for it in range(max_iter):
+                w = (self._evaluate(y + eps * v)[4] - f0) / eps
+                lam_new = float(np.linalg.norm(w))
+                if not math.isfinite(lam_new) or lam_new == 0.0:
+                    raise ValueError("stiffest_rate: the linearised rhs is not finite/zero")
+                v = w / lam_new
+                if it >= 2 and abs(lam_new - lam) <= rtol * lam_new:
+                    lam = lam_new
+                    break
+                lam = lam_new
+            self._stiff_vector = v
+        finally:
+            self.stabilizer = stab
+            self._cache = None      # the cache holds unstabilised velocities
+        return lam
+
+    def dt_limit(self, y, safety: float = 0.8) -> float:
+        r"""Largest step an explicit adaptive integrator may take: :math:`0.8 \cdot 2/|\lambda_{max}|`.
+
+        Heun's method (rk21) multiplies a mode of rate :math:`\lambda` by
+        :math:`R(z) = 1 + z + z^2/2`, :math:`z = \lambda\Delta t`, and :math:`R(-2) = 1`:
+        left to itself the error controller settles at :math:`\Delta t = 2/|\lambda_{max}|`,
+        where the stiffest (mesh-scale bending) mode keeps a constant amplitude ~ the
+        tolerance and a constant, nonzero rate while the Heun update
+        :math:`(k_1 + k_2)/2` cancels -- a spurious fixed point of the integrator on
+        which the node speeds never fall (measured: 2.6e-3 R0/t0 at dt = 0.01232 =
+        2/162).  At :math:`z = -1.6`, :math:`R = 0.68`: the mode decays in a few steps.
+        ``vesiclekit.dynamics.simulate`` uses this as ``dt_max`` of explicit adaptive
+        integrators, refreshed every 100 steps.
+        """
+        return safety * 2.0 / self.stiffest_rate(y)
+
     def stable_dt(self, y) -> float:
         r"""Fixed RK2 step: the bending relaxation time of the shortest edge,
         :math:`\Delta t = 0.5\, g_0\, (\ell_{min}/\pi)^3` (bending tractions scale
