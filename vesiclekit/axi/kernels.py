@@ -63,6 +63,81 @@ GL12_W = 0.5 * _GL_W
 
 
 @jit(cache=True)
+def azimuth_rule(d2, ss0, ng):
+    r"""The azimuthal quadrature shared by the numerical ring kernels.
+
+    Their integrands, even in :math:`\phi`, peak at :math:`\phi = 0` with width
+    :math:`\xi`, :math:`\xi^2 = d^2/(\sigma\sigma_0)` (``d2`` the squared distance
+    of the two meridian points, or of the target and the image source, ``ss0``
+    :math:`= \sigma\sigma_0`); their complex singularity lies at
+    :math:`\cosh\phi^* = 1 + \xi^2/2`.  The integral over :math:`[0, 2\pi]` is
+    folded onto :math:`[0, \pi]`:
+
+    * :math:`\xi^2 > 4`: periodic trapezoid of :math:`n_\phi = \max(8,
+      \lceil 30/\phi^*\rceil)` points (made even), :math:`h = 2\pi/n_\phi`,
+      nodes :math:`\phi_k = kh`, :math:`k = 0..n_\phi/2`, weights :math:`2h`
+      (:math:`h` at both ends): one "panel" of :math:`n_\phi/2 + 1` nodes;
+    * :math:`\xi^2 \le 4`: ``ng``-point Gauss-Legendre panels
+      :math:`[0, \xi/2], [\xi/2, \xi], [\xi, 2\xi], \dots` up to :math:`\pi`,
+      weights doubled by the fold.
+
+    A kernel loops ``for p in range(npan)``, takes ``lo, L = azimuth_panel(p, h, half_xi)``,
+    then ``for k in range(nper)`` gets ``phi, w = azimuth_node(k, nper, lo, L, h, gx, gw)``.
+
+    Returns
+    -------
+    npan, nper : int
+        Number of panels and of nodes per panel.
+    h : float
+        The trapezoid step, or 0.0 for the graded panels.
+    half_xi : float
+        :math:`\xi/2`, the end of the first graded panel.
+    """
+    xi2 = d2 / ss0 if ss0 > 0.0 else 1e300
+    if xi2 > 4.0:
+        im = math.acosh(1.0 + 0.5 * xi2) if xi2 < 1e250 else 700.0
+        nphi = int(math.ceil(30.0 / im))
+        if nphi < 8:
+            nphi = 8
+        if nphi % 2 == 1:
+            nphi += 1
+        return 1, nphi // 2 + 1, 2.0 * PI / nphi, 0.0
+    half_xi = 0.5 * math.sqrt(xi2)
+    # the panels double in length until one reaches pi
+    npan = 1
+    hi = half_xi
+    while hi < PI:
+        hi = 2.0 * hi
+        npan += 1
+    return npan, ng, 0.0, half_xi
+
+
+@jit(cache=True)
+def azimuth_panel(p, h, half_xi):
+    r"""Start and length ``lo, L`` of graded panel ``p`` of :func:`azimuth_rule`:
+    :math:`[\xi 2^{p-2}, \xi 2^{p-1}]` (the first from 0), the last cut at :math:`\pi`
+    (0, 0 for the trapezoid, which needs neither)."""
+    if h > 0.0:
+        return 0.0, 0.0
+    lo = math.ldexp(half_xi, p - 1) if p > 0 else 0.0
+    hi = math.ldexp(half_xi, p)
+    if hi > PI:
+        hi = PI
+    return lo, hi - lo
+
+
+@jit(cache=True)
+def azimuth_node(k, nper, lo, L, h, gx, gw):
+    r"""Angle and weight ``phi, w`` of node ``k`` (of ``nper``) of a panel of
+    :func:`azimuth_rule`: the trapezoid (``h > 0``) or the graded panel ``lo, L``
+    (``gx, gw`` Gauss-Legendre on [0, 1])."""
+    if h > 0.0:
+        w = h if (k == 0 or k == nper - 1) else 2.0 * h
+        return k * h, w
+    return lo + L * gx[k], 2.0 * L * gw[k]
+
+
+@jit(cache=True)
 def ellip_ket(m, m1):
     r"""Complete elliptic integrals from the AGM, accurate at both ends.
 
@@ -181,7 +256,7 @@ def ring_image(x0, s0, x, s, gx, gw):
     r"""Wall-image part of the ring Blake kernel, :math:`M^{img}_{\alpha\beta}`.
 
     Azimuthal integral of the image terms of Blake's tensor, done numerically
-    (module docstring); the result includes the factor :math:`\sigma`.
+    by :func:`azimuth_rule` (module docstring); the result includes the factor :math:`\sigma`.
 
     Parameters
     ----------
@@ -197,50 +272,25 @@ def ring_image(x0, s0, x, s, gx, gw):
     o2 = 0.0
     o3 = 0.0
     dst2 = (x0 + x) * (x0 + x) + (s0 - s) * (s0 - s)
-    ss0 = s * s0
-    xi2 = dst2 / ss0 if ss0 > 0.0 else 1e300
-    if xi2 > 4.0:
-        # periodic trapezoid on [0, 2 pi], folded onto [0, pi] by the even symmetry
-        im = math.acosh(1.0 + 0.5 * xi2) if xi2 < 1e250 else 700.0
-        nphi = int(math.ceil(30.0 / im))
-        if nphi < 8:
-            nphi = 8
-        if nphi % 2 == 1:
-            nphi += 1
-        h = 2.0 * PI / nphi
-        half = nphi // 2
-        cr = math.cos(h)
-        sr = math.sin(h)
-        c = 1.0
-        sn = 0.0
-        for k in range(half + 1):
-            w = 2.0 * h if (k != 0 and k != half) else h
+    npan, nper, h, half_xi = azimuth_rule(dst2, s * s0, gx.size)
+    # trapezoid nodes by rotating (c, sn) through h: one cos/sin per ring, not per node
+    cr = math.cos(h)
+    sr = math.sin(h)
+    c = 1.0
+    sn = 0.0
+    for p in range(npan):
+        lo, L = azimuth_panel(p, h, half_xi)
+        for k in range(nper):
+            phi, w = azimuth_node(k, nper, lo, L, h, gx, gw)
+            if h == 0.0:
+                c = math.cos(phi)
+                sn = math.sin(phi)
             a, b, cc, d = _blake_image_point(x0, s0, x, s, c, sn)
             o0 += w * a
             o1 += w * b
             o2 += w * cc
             o3 += w * d
             c, sn = c * cr - sn * sr, sn * cr + c * sr
-    else:
-        xi = math.sqrt(xi2)
-        lo = 0.0
-        hi = 0.5 * xi
-        while True:
-            if hi > PI:
-                hi = PI
-            L = hi - lo
-            for k in range(gx.size):
-                phi = lo + L * gx[k]
-                w = 2.0 * L * gw[k]
-                a, b, cc, d = _blake_image_point(x0, s0, x, s, math.cos(phi), math.sin(phi))
-                o0 += w * a
-                o1 += w * b
-                o2 += w * cc
-                o3 += w * d
-            if hi >= PI:
-                break
-            lo = hi
-            hi = 2.0 * hi
     return s * o0, s * o1, s * o2, s * o3
 
 
@@ -508,7 +558,7 @@ def _stresslet_point(x0, s0, dx, dsg, s, nx, ns, c, sn):
 def ring_double(x0, s0, dx, dsg, s, nx, ns, gx, gw):
     r"""Ring double-layer kernel :math:`\frac{3}{4\pi}\sigma\int_0^{2\pi}
     (u_\beta\cdot r)(r\cdot n)\,r_\alpha/r^5\,d\phi` (free space), by numerical
-    azimuthal integration with the same point placement as :func:`ring_image`
+    azimuthal integration by :func:`azimuth_rule`, the point placement of :func:`ring_image`
     (the integrand peaks at :math:`\phi = 0` with width :math:`d/\sqrt{\sigma\sigma_0}`).
 
     ``dx = x - x0`` and ``dsg = sigma - sigma0`` at the source, ``(nx, ns)`` its normal.
@@ -518,47 +568,17 @@ def ring_double(x0, s0, dx, dsg, s, nx, ns, gx, gw):
     o2 = 0.0
     o3 = 0.0
     d2 = dx * dx + dsg * dsg
-    ss0 = s * s0
-    xi2 = d2 / ss0 if ss0 > 0.0 else 1e300
-    if xi2 > 4.0:
-        im = math.acosh(1.0 + 0.5 * xi2) if xi2 < 1e250 else 700.0
-        nphi = int(math.ceil(30.0 / im))
-        if nphi < 8:
-            nphi = 8
-        if nphi % 2 == 1:
-            nphi += 1
-        h = 2.0 * PI / nphi
-        half = nphi // 2
-        for k in range(half + 1):
-            phi = k * h
-            w = 2.0 * h if (k != 0 and k != half) else h
+    npan, nper, h, half_xi = azimuth_rule(d2, s * s0, gx.size)
+    for p in range(npan):
+        lo, L = azimuth_panel(p, h, half_xi)
+        for k in range(nper):
+            phi, w = azimuth_node(k, nper, lo, L, h, gx, gw)
             a, b, cc, d = _stresslet_point(x0, s0, dx, dsg, s, nx, ns, math.cos(phi),
                                            math.sin(phi))
             o0 += w * a
             o1 += w * b
             o2 += w * cc
             o3 += w * d
-    else:
-        xi = math.sqrt(xi2)
-        lo = 0.0
-        hi = 0.5 * xi
-        while True:
-            if hi > PI:
-                hi = PI
-            L = hi - lo
-            for k in range(gx.size):
-                phi = lo + L * gx[k]
-                w = 2.0 * L * gw[k]
-                a, b, cc, d = _stresslet_point(x0, s0, dx, dsg, s, nx, ns, math.cos(phi),
-                                               math.sin(phi))
-                o0 += w * a
-                o1 += w * b
-                o2 += w * cc
-                o3 += w * d
-            if hi >= PI:
-                break
-            lo = hi
-            hi = 2.0 * hi
     f = 3.0 / (4.0 * PI) * s
     return f * o0, f * o1, f * o2, f * o3
 
@@ -661,48 +681,20 @@ def _blake_image_stress_point(x0, s0, x, s, nx, ns, c, sn, Gc, dG):
 @jit(cache=True)
 def ring_double_image(x0, s0, x, s, nx, ns, gx, gw):
     r"""Wall-image part of the ring double-layer kernel (Blake's stresslet), numerical
-    in the azimuth with :func:`ring_image`'s point placement; includes the factor sigma."""
+    in the azimuth by :func:`azimuth_rule`; includes the factor sigma."""
     out = np.zeros(4)
     Gc = np.zeros((3, 2), dtype=np.complex128)
     dG = np.zeros((3, 3, 2))
     dst2 = (x0 + x) * (x0 + x) + (s0 - s) * (s0 - s)
-    ss0 = s * s0
-    xi2 = dst2 / ss0 if ss0 > 0.0 else 1e300
-    if xi2 > 4.0:
-        im = math.acosh(1.0 + 0.5 * xi2) if xi2 < 1e250 else 700.0
-        nphi = int(math.ceil(30.0 / im))
-        if nphi < 8:
-            nphi = 8
-        if nphi % 2 == 1:
-            nphi += 1
-        h = 2.0 * PI / nphi
-        half = nphi // 2
-        for k in range(half + 1):
-            phi = k * h
-            w = 2.0 * h if (k != 0 and k != half) else h
-            r = _blake_image_stress_point(x0, s0, x, s, nx, ns, math.cos(phi), math.sin(phi),
-                                          Gc, dG)
+    npan, nper, h, half_xi = azimuth_rule(dst2, s * s0, gx.size)
+    for p in range(npan):
+        lo, L = azimuth_panel(p, h, half_xi)
+        for k in range(nper):
+            phi, w = azimuth_node(k, nper, lo, L, h, gx, gw)
+            r = _blake_image_stress_point(x0, s0, x, s, nx, ns, math.cos(phi),
+                                          math.sin(phi), Gc, dG)
             for a in range(4):
                 out[a] += w * r[a]
-    else:
-        xi = math.sqrt(xi2)
-        lo = 0.0
-        hi = 0.5 * xi
-        while True:
-            if hi > PI:
-                hi = PI
-            L = hi - lo
-            for k in range(gx.size):
-                phi = lo + L * gx[k]
-                w = 2.0 * L * gw[k]
-                r = _blake_image_stress_point(x0, s0, x, s, nx, ns, math.cos(phi),
-                                              math.sin(phi), Gc, dG)
-                for a in range(4):
-                    out[a] += w * r[a]
-            if hi >= PI:
-                break
-            lo = hi
-            hi = 2.0 * hi
     for a in range(4):
         out[a] *= s
     return out[0], out[1], out[2], out[3]
