@@ -69,9 +69,10 @@ def test_single_layer_only_for_lambda_one(monkeypatch):
         m.rhs(0.0, m.initial_state())
 
 
-def test_lambda_with_wall_is_refused_clearly():
-    with pytest.raises(ParameterError, match="viscosity_ratio"):
-        TriModel(Scene.preset("paper-uncharged").replace(viscosity_ratio=2.0), resolution=2)
+def test_lambda_with_wall_uses_the_wall_double_layer():
+    # formerly refused; Blake's double layer is tested in tests/test_tri_double_layer.py
+    m = TriModel(Scene.preset("paper-uncharged").replace(viscosity_ratio=2.0), resolution=2)
+    assert m.solver.wall and m.solver.double_layer
 
 
 def test_check_contact_and_nan():

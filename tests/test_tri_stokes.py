@@ -201,12 +201,12 @@ def test_subtracted_normal_image_is_accurate_at_small_gap():
 
 # ------------------------------------------------------------------ input
 def test_bad_input():
-    with pytest.raises(ParameterError, match="viscosity_ratio"):
-        TriStokes(wall=True, viscosity_ratio=2.0)
+    # the wall double layer exists now (tests/test_tri_double_layer.py): no refusal
+    assert TriStokes(wall=True, viscosity_ratio=2.0).double_layer
     with pytest.raises(ParameterError, match="viscosity_ratio"):
         TriStokes(wall=False, viscosity_ratio=-1.0)
     with pytest.raises(ParameterError, match="drop"):
-        compute("drop", 2.0, viscosity_ratio=3.0)
+        compute("drop", None, viscosity_ratio=3.0)
     with pytest.raises(ParameterError, match="height"):
         compute("brenner", 0.5)
     geom = sphere_geometry(2, 0.5)      # crosses the wall

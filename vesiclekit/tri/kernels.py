@@ -611,3 +611,128 @@ def blake_single_layer_normal(points, normals, weights, q):
         out[i, 1] = (s1 + acc[1]) * INV_4PI
         out[i, 2] = (s2 + acc[2]) * INV_4PI
     return out
+
+
+# ----------------------------------------------------------------------------- Blake stresslet
+@jit(cache=True)
+def _image_grad_contract(a0, a1, a2, b0, b1, b2, R0, R1, R2, h, iR2, iR3, iR5, iR7, out):
+    r"""Add :math:`C_j(a, b) = \sum_{ik} a_i b_k\, \partial_{k} G^{img}_{ij}` to ``out``.
+
+    ``G^img_ij(y, x)`` is the image part of Blake's tensor seen from the field point
+    ``y`` for a point force at ``x`` (height ``h``), written with ``R = y - x^*``
+    (Blake 1971, as in :mod:`vesiclekit.axi.kernels`):
+
+    .. math::
+
+        G^{img}_{ij} = -\Big(\frac{\delta_{ij}}{R} + \frac{R_iR_j}{R^3}\Big)
+            + 2h\,m_j\Big[h\Big(\frac{\delta_{ij}}{R^3} - \frac{3R_iR_j}{R^5}\Big)
+            + \frac{\delta_{i3}R_j - \delta_{ij}R_3 - R_i\delta_{3j}}{R^3}
+            + \frac{3R_iR_3R_j}{R^5}\Big],\qquad m = (1, 1, -1),
+
+    differentiated analytically in ``y`` (``h`` fixed).
+    """
+    aR = a0 * R0 + a1 * R1 + a2 * R2
+    bR = b0 * R0 + b1 * R1 + b2 * R2
+    ab = a0 * b0 + a1 * b1 + a2 * b2
+    Rv = (R0, R1, R2)
+    av = (a0, a1, a2)
+    bv = (b0, b1, b2)
+    for j in range(3):
+        Rj = Rv[j]
+        aj = av[j]
+        bj = bv[j]
+        d3j = 1.0 if j == 2 else 0.0
+        mj = -1.0 if j == 2 else 1.0
+        # -S(R): derivative of -(delta_ij/R + R_i R_j/R^3)
+        g = aj * bR * iR3 - (ab * Rj + aR * bj) * iR3 + 3.0 * aR * bR * Rj * iR5
+        # h PD(R)
+        B = h * (-3.0 * aj * bR * iR5 - 3.0 * (ab * Rj + aR * bj) * iR5
+                 + 15.0 * aR * bR * Rj * iR7)
+        # delta_i3 R_j / R^3
+        B += a2 * (bj * iR3 - 3.0 * Rj * bR * iR5)
+        # -(delta_ij R_3 + R_i delta_3j) / R^3
+        B -= (aj * b2 + ab * d3j) * iR3 - 3.0 * (aj * R2 + aR * d3j) * bR * iR5
+        # 3 R_i R_3 R_j / R^5
+        B += 3.0 * ((ab * R2 * Rj + aR * b2 * Rj + aR * R2 * bj) * iR5
+                    - 5.0 * aR * R2 * bR * Rj * iR7)
+        out[j] += g + 2.0 * h * mj * B
+
+
+@jit(cache=True)
+def _blake_image_stresslet_apply(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n2, out):
+    r"""Add :math:`u_i\,T^{img}_{ijk}(y, x)\,n_k` (a vector in ``j``) to ``out``.
+
+    :math:`T_{ijk} = -\delta_{ik}P_j + \partial_kG_{ij} + \partial_iG_{kj}` is the
+    stress at the field point ``y`` of a unit point force ``e_j`` at the target ``x``
+    (unit normalisation: stress = T g / (8 pi)), image part only, with the image
+    pressure :math:`P_j = -2R_j/R^3 - 4h\,m_j(\delta_{3j}/R^3 - 3R_3R_j/R^5)`,
+    ``R = y - x^*``, ``h = x_3``.  Hence
+    :math:`u\cdot T\cdot n = -(u\cdot n)P + C(u, n) + C(n, u)`
+    (:func:`_image_grad_contract`).  Regular for ``x, y`` above the wall.
+    """
+    h = x2
+    R0 = y0 - x0
+    R1 = y1 - x1
+    R2 = y2 + x2
+    R2s = R0 * R0 + R1 * R1 + R2 * R2
+    iR2 = 1.0 / R2s
+    iR = math.sqrt(iR2)
+    iR3 = iR * iR2
+    iR5 = iR3 * iR2
+    iR7 = iR5 * iR2
+    un = u0 * n0 + u1 * n1 + u2 * n2
+    # -(u.n) P_j
+    P0 = -2.0 * R0 * iR3 - 4.0 * h * (-3.0 * R2 * R0 * iR5)
+    P1 = -2.0 * R1 * iR3 - 4.0 * h * (-3.0 * R2 * R1 * iR5)
+    P2 = -2.0 * R2 * iR3 + 4.0 * h * (iR3 - 3.0 * R2 * R2 * iR5)
+    out[0] -= un * P0
+    out[1] -= un * P1
+    out[2] -= un * P2
+    _image_grad_contract(u0, u1, u2, n0, n1, n2, R0, R1, R2, h, iR2, iR3, iR5, iR7, out)
+    _image_grad_contract(n0, n1, n2, u0, u1, u2, R0, R1, R2, h, iR2, iR3, iR5, iR7, out)
+
+
+@jit(cache=True)
+def blake_image_stresslet(x, y, u, nrm):
+    """``u . T^img(y, x) . n`` (3,) for one pair, for tests (see
+    :func:`_blake_image_stresslet_apply`)."""
+    out = np.zeros(3)
+    _blake_image_stresslet_apply(x[0], x[1], x[2], y[0], y[1], y[2], u[0], u[1], u[2],
+                                 nrm[0], nrm[1], nrm[2], out)
+    return out
+
+
+@jit(cache=True, parallel=True)
+def blake_image_double_layer(points, normals, weights, u, u_ref):
+    r"""Image part of the wall-bounded double layer, with a constant subtracted.
+
+    .. math::
+
+        D^{img}[u]_i = \frac{1}{4\pi}\sum_j (u_j - c_i)\cdot T^{img}(y_j, x_i)\cdot n_j\, w_j ,
+
+    the Blake-image completion of :func:`stresslet_double_layer` (same
+    normalisation: the full wall double layer is the free one plus this).  The image
+    stress is regular inside the closed surface (its singularity lies below the wall)
+    and divergence-free, so :math:`\int_S c\cdot T^{img}\cdot n\, dS = 0` for any
+    constant ``c`` (indeed for any rigid-body motion); ``c_i = u_ref[i]`` (``u`` at
+    the node nearest the image point of ``x_i``, where the integrand peaks) changes
+    nothing in the continuum and reduces the quadrature error near the wall.
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        acc = np.zeros(3)
+        c0 = u_ref[i, 0]
+        c1 = u_ref[i, 1]
+        c2 = u_ref[i, 2]
+        for j in range(n):
+            w = weights[j]
+            _blake_image_stresslet_apply(points[i, 0], points[i, 1], points[i, 2],
+                                         points[j, 0], points[j, 1], points[j, 2],
+                                         w * (u[j, 0] - c0), w * (u[j, 1] - c1),
+                                         w * (u[j, 2] - c2),
+                                         normals[j, 0], normals[j, 1], normals[j, 2], acc)
+        out[i, 0] = acc[0] * INV_4PI
+        out[i, 1] = acc[1] * INV_4PI
+        out[i, 2] = acc[2] * INV_4PI
+    return out

@@ -6,7 +6,7 @@ Unit-g0 normalisation (``notes/common.md``).  For viscosity ratio
 .. math:: u(x) = \frac{1}{4\pi}\int_S f(y)\cdot G(x, y)\, dS(y),
 
 with ``G`` the free-space Stokeslet, plus Blake's images when there is a wall.
-For :math:`\lambda \ne 1` (free space) the second-kind equation
+For :math:`\lambda \ne 1` (with or without the wall) the second-kind equation
 
 .. math::
 
@@ -18,8 +18,10 @@ For :math:`\lambda \ne 1` (free space) the second-kind equation
 is solved by GMRES; its eigenvalues lie in :math:`(-1, 1]` times
 :math:`(1-\lambda)/(1+\lambda)`, so a handful of iterations suffice for moderate
 :math:`\lambda` (no Wielandt deflation needed; the spectrum only approaches 1 for
-:math:`\lambda \to 0` or :math:`\infty`).  The Blake double layer is not
-implemented: :class:`TriStokes` refuses ``wall=True`` with ``viscosity_ratio != 1``.
+:math:`\lambda \to 0` or :math:`\infty`).  With the wall the double layer
+is that of Blake's Green's function: the free stresslet plus the stress of the
+image system (:func:`kernels.blake_image_double_layer`), regular on a surface
+above the wall.
 
 Validation problems: a rigid sphere translating normal to the wall (first-kind
 equation for the traction vector, GMRES), a spherical drop held spherical
@@ -127,11 +129,6 @@ class TriStokes:
         self.wall = bool(wall)
         self.viscosity_ratio = check_number("viscosity_ratio", viscosity_ratio, gt=0)
         self.double_layer = self.viscosity_ratio != 1.0
-        if self.wall and self.double_layer:
-            raise ParameterError(
-                f"viscosity_ratio = {self.viscosity_ratio:g} with a wall: the 3D solver has "
-                "no Blake double layer; allowed: viscosity_ratio = 1 with a wall, any value "
-                "in free space (use the axisymmetric solver for a drop near a wall)")
         self.kappa = (1.0 - self.viscosity_ratio) / (1.0 + self.viscosity_ratio)
         self.near_wall = bool(near_wall)
         self.reach = float(reach)
@@ -172,15 +169,38 @@ class TriStokes:
         return u
 
     # ------------------------------------------------------------------ double layer
+    def double_layer_operator(self, s: SurfaceData):
+        r"""The double layer ``D`` as a function ``u (N, 3) -> D[u] (N, 3)``.
+
+        Free space: :func:`kernels.stresslet_double_layer` (constant-density
+        subtraction, :math:`D[c] = -c`).  With the wall, plus Blake's image stresslet
+        :func:`kernels.blake_image_double_layer`, regular on a surface above the wall,
+        with ``u`` at the node nearest each image point subtracted (the image double
+        layer of any rigid-body motion vanishes).
+        """
+        if not self.wall:
+            return lambda u: K.stresslet_double_layer(s.points, s.normals, s.weights, u)
+        if np.min(s.points[:, 2]) <= 0.0:
+            raise ParameterError(f"a node is at height {np.min(s.points[:, 2]):.3g}: with "
+                                 "a wall every node must be above z = 0")
+        near = K.nearest_to_image(s.points)
+
+        def dl(u):
+            return (K.stresslet_double_layer(s.points, s.normals, s.weights, u)
+                    + K.blake_image_double_layer(s.points, s.normals, s.weights, u,
+                                                 np.ascontiguousarray(u[near])))
+        return dl
+
     def solve_second_kind(self, s: SurfaceData, rhs: np.ndarray) -> np.ndarray:
-        r"""Solve :math:`u - \frac{1-\lambda}{1+\lambda} D[u] = \mathrm{rhs}` by GMRES."""
+        r"""Solve :math:`u - \frac{1-\lambda}{1+\lambda} D[u] = \mathrm{rhs}` by GMRES
+        (``D`` with Blake's image stresslet when there is a wall)."""
         n = s.points.shape[0]
         kap = self.kappa
+        dl = self.double_layer_operator(s)
 
         def mv(x):
-            u = x.reshape(n, 3)
-            return (u - kap * K.stresslet_double_layer(s.points, s.normals, s.weights,
-                                                        np.ascontiguousarray(u))).ravel()
+            u = np.ascontiguousarray(x.reshape(n, 3))
+            return (u - kap * dl(u)).ravel()
         op = LinearOperator((3 * n, 3 * n), matvec=mv, dtype=float)
         count = [0]
 

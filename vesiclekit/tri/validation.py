@@ -10,8 +10,8 @@ r"""Validation cases of the 3D solver, called by :func:`vesiclekit.validate.vali
     :math:`F/(6\pi\mu a U)` (first-kind equation for the traction vector).
 ``"drop"``
     a drop held spherical moving toward the wall (Bart 1968); returns
-    :math:`F/(6\pi\mu a U)`.  Only ``viscosity_ratio = 1`` with the wall (the
-    3D solver has no Blake double layer).
+    :math:`F/(6\pi\mu a U)`; for ``viscosity_ratio != 1`` with the wall-bounded
+    (Blake) double layer.
 
 ``resolution`` is the icosphere level (default 3: 642 nodes, 1280 triangles).
 """
@@ -54,7 +54,4 @@ def compute(case: str, height: float | None = None, viscosity_ratio: float = 1.0
     geom = sphere_geometry(level, h)
     if case == "brenner":
         return rigid_sphere_drag(geom.mesh, geom, TriStokes(wall=True), tol=1e-6)
-    if lam != 1.0:
-        raise ParameterError(f"viscosity_ratio = {lam:g} for case 'drop' with the 3D solver: "
-                             "only 1 is allowed (no Blake double layer); use --solver axi")
-    return drop_drag(geom.mesh, geom, TriStokes(wall=True), tol=1e-6)
+    return drop_drag(geom.mesh, geom, TriStokes(wall=True, viscosity_ratio=lam), tol=1e-6)
