@@ -251,7 +251,13 @@ class AxiStokes:
         wi = (L[:, None] * pl["gw"][None, :]).ravel()
         return ti, wi
 
-    def _image_kernels(self, geom, pl, ce, so):
+    def _image_samples(self, geom, pl, ce, so):
+        """The series ``ce, so`` at the image points of :meth:`image_grid`.
+
+        Returns ``ti, wi`` (points, weights in t), the tables ``Ec = cos(k t_i)``,
+        ``Es = sin(k t_i)`` (Q, n+1), the values ``ve = Ec ce^T``, ``vo = Es so^T``
+        and the arclength rate ``s' = |(x', sigma')|`` there.
+        """
         ti, wi = self.image_grid(geom, pl)
         kk = np.arange(geom.n + 1, dtype=float)
         Ec = np.cos(np.outer(ti, kk))
@@ -259,6 +265,10 @@ class AxiStokes:
         ve = Ec @ ce.T
         vo = Es @ so.T
         sp = np.hypot(ve[:, 1], vo[:, 1])
+        return ti, wi, Ec, Es, ve, vo, sp
+
+    def _image_kernels(self, geom, pl, ce, so):
+        ti, wi, Ec, Es, ve, vo, sp = self._image_samples(geom, pl, ce, so)
         tx = geom.points[:, 0].copy()
         ts = geom.points[:, 1].copy()
         self.last_image_points = ti.size
@@ -375,13 +385,7 @@ class AxiStokes:
         D[:, :, :, 1] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 1], pl["Esl"] @ Aodd)
         if self.wall:
             # Blake's image stresslet: smooth on the membrane, on the image panels
-            ti, wi = self.image_grid(geom, pl)
-            kk = np.arange(geom.n + 1, dtype=float)
-            Ec = np.cos(np.outer(ti, kk))
-            Es = np.sin(np.outer(ti, kk))
-            vie = Ec @ ce.T
-            vio = Es @ so.T
-            spi = np.hypot(vie[:, 1], vio[:, 1])
+            ti, wi, Ec, Es, vie, vio, spi = self._image_samples(geom, pl, ce, so)
             Ki = kernels.double_image_kernels(tx, ts, vie[:, 0].copy(), vio[:, 0].copy(),
                                               -vie[:, 1] / spi, vio[:, 1] / spi, wi * spi,
                                               kernels.GL12_X, kernels.GL12_W)
@@ -425,10 +429,7 @@ def image_apply_call(geom, solver, pl, ce, so, shared=None):
         vo = np.column_stack([geom.points[:, 1], geom.dx_dt,
                               geom._S["Csin"] @ so[2, 1:-1]])
     else:
-        ti, wi = solver.image_grid(geom, pl)
-        kk = np.arange(geom.n + 1, dtype=float)
-        ve = np.cos(np.outer(ti, kk)) @ ce.T
-        vo = np.sin(np.outer(ti, kk)) @ so.T
+        ti, wi, _, _, ve, vo, _ = solver._image_samples(geom, pl, ce, so)
     sp = np.hypot(ve[:, 1], vo[:, 1])
     solver.last_image_points = ti.size
     return kernels.image_apply(geom.points[:, 0].copy(), geom.points[:, 1].copy(),
