@@ -94,62 +94,41 @@ def spectral_matrices(N: int):
             "Aeven": Aeven, "Aodd": Aodd, "v": v, "SinC": SinC, "CosS": CosS, "Sint": Sint}
 
 
+def _derivative_phase(p: int, odd: bool):
+    r"""The p-th t-derivative of :math:`\cos kt` is :math:`k^p\cos(kt + p\pi/2)`, of
+    :math:`\sin kt = \cos(kt - \pi/2)` likewise: returns ``(sign, sine)`` with that
+    derivative :math:`= \mathrm{sign}\,k^p` (:math:`\sin kt` if ``sine`` else :math:`\cos kt`)."""
+    q = (p + (3 if odd else 0)) % 4
+    return (1.0, -1.0, -1.0, 1.0)[q], q % 2 == 1
+
+
+def _eval_series(coef, t, k, deriv, odd):
+    t = np.asarray(t, dtype=float)
+    ph = np.outer(t.ravel(), k)
+    sign, sine = _derivative_phase(deriv, odd)
+    out = sign * ((np.sin(ph) if sine else np.cos(ph)) @ (coef * k**deriv))
+    return out.reshape(t.shape)
+
+
 def eval_even(coef, t, deriv: int = 0):
     r"""Evaluate :math:`\partial_t^p \sum_k a_k \cos kt` at ``t``."""
-    t = np.asarray(t, dtype=float)
-    k = np.arange(coef.shape[-1], dtype=float)
-    ph = np.outer(t.ravel(), k)
-    c = coef * k**deriv
-    if deriv % 4 == 0:
-        out = np.cos(ph) @ c
-    elif deriv % 4 == 1:
-        out = -np.sin(ph) @ c
-    elif deriv % 4 == 2:
-        out = -np.cos(ph) @ c
-    else:
-        out = np.sin(ph) @ c
-    return out.reshape(t.shape)
+    return _eval_series(coef, t, np.arange(coef.shape[-1], dtype=float), deriv, odd=False)
 
 
 def eval_odd(coef, t, deriv: int = 0):
     r"""Evaluate :math:`\partial_t^p \sum_{k\ge1} b_k \sin kt` at ``t``."""
-    t = np.asarray(t, dtype=float)
-    k = np.arange(1, coef.shape[-1] + 1, dtype=float)
-    ph = np.outer(t.ravel(), k)
-    c = coef * k**deriv
-    if deriv % 4 == 0:
-        out = np.sin(ph) @ c
-    elif deriv % 4 == 1:
-        out = np.cos(ph) @ c
-    elif deriv % 4 == 2:
-        out = -np.sin(ph) @ c
-    else:
-        out = -np.cos(ph) @ c
-    return out.reshape(t.shape)
+    return _eval_series(coef, t, np.arange(1, coef.shape[-1] + 1, dtype=float), deriv,
+                        odd=True)
 
 
 def _node_derivs_even(coef, S, p):
-    k = S["kc"]
-    c = coef * k**p
-    if p % 4 == 0:
-        return S["Ccos"] @ c
-    if p % 4 == 1:
-        return -(S["SinC"] @ c)
-    if p % 4 == 2:
-        return -(S["Ccos"] @ c)
-    return S["SinC"] @ c
+    sign, sine = _derivative_phase(p, odd=False)
+    return sign * ((S["SinC"] if sine else S["Ccos"]) @ (coef * S["kc"]**p))
 
 
 def _node_derivs_odd(coef, S, p):
-    k = S["ks"]
-    c = coef * k**p
-    if p % 4 == 0:
-        return S["Csin"] @ c
-    if p % 4 == 1:
-        return S["CosS"] @ c
-    if p % 4 == 2:
-        return -(S["Csin"] @ c)
-    return -(S["CosS"] @ c)
+    sign, sine = _derivative_phase(p, odd=True)
+    return sign * ((S["Csin"] if sine else S["CosS"]) @ (coef * S["ks"]**p))
 
 
 class Meridian:
