@@ -38,37 +38,32 @@ DIAGNOSTICS = ("centroid_height", "velocity", "gap", "area_strain", "tension",
 _RESERVED = set(SERIES) | {"shapes", "shape_times", "shape_sizes", "meta", "extra_keys"}
 
 
-def atomic_savez(path, **arrays) -> None:
-    """``np.savez`` to a temporary file in the same folder, then rename it over
-    ``path`` (a crash never leaves a half-written file)."""
+def _atomic_replace(path, suffix: str, mode: str, write) -> None:
+    """Call ``write(fh)`` on a temporary file in the folder of ``path``, then rename
+    it over ``path`` (a crash never leaves a half-written file)."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".npz")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=suffix)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
+        with os.fdopen(fd, mode) as fh:
+            write(fh)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def atomic_savez(path, **arrays) -> None:
+    """``np.savez`` to a temporary file in the same folder, then rename it over
+    ``path`` (a crash never leaves a half-written file)."""
+    _atomic_replace(path, ".npz", "wb", lambda fh: np.savez(fh, **arrays))
 
 
 def atomic_write_text(path, text: str) -> None:
     """Write a text file atomically (temp file + rename)."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".txt")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    _atomic_replace(path, ".txt", "w", lambda fh: fh.write(text))
 
 
 class Trajectory:
