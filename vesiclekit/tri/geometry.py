@@ -358,6 +358,27 @@ def _gram_index(degree):
     return t
 
 
+@jit(cache=True)
+def _inverse_metric(wu, wv, wuu, wuv, wvv):
+    r"""Inverse metric of the graph :math:`w(u, v)` at its origin, and :math:`g^{ab}w_{ab}`.
+
+    :math:`g_{ab} = \delta_{ab} + w_aw_b` (:math:`E = 1 + w_u^2`, :math:`F = w_uw_v`,
+    :math:`G = 1 + w_v^2`), so :math:`g^{11} = G/\det`, :math:`g^{12} = -F/\det`,
+    :math:`g^{22} = E/\det` with :math:`\det = EG - F^2`.  Returns g11, g12, g22 and
+    ``trw`` :math:`= g^{ab}w_{ab}`, the factor in the Christoffel term
+    :math:`g^{ab}\Gamma^c_{ab}f_c = (g^{ab}w_{ab})\,g^{cd}w_df_c`.
+    """
+    E = 1.0 + wu * wu
+    F = wu * wv
+    G = 1.0 + wv * wv
+    det = E * G - F * F
+    g11 = G / det
+    g12 = -F / det
+    g22 = E / det
+    trw = g11 * wuu + 2.0 * g12 * wuv + g22 * wvv
+    return g11, g12, g22, trw
+
+
 @jit(cache=True, parallel=True)
 def _jet_surface(x, ptr, idx, n0, degree, passes):
     """Jet fit of the surface height at every vertex (parallel over vertices).
@@ -464,15 +485,8 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
                     gy = (-wu * t1y - wv * t2y + ny) / W
                     gz = (-wu * t1z - wv * t2z + nz) / W
                     nx, ny, nz = gx, gy, gz
-            E = 1.0 + wu * wu
-            F = wu * wv
-            G = 1.0 + wv * wv
             # the Laplacian stencil (see the docstring): l over the scaled coefficients
-            det = E * G - F * F
-            g11 = G / det
-            g12 = -F / det
-            g22 = E / det
-            trw = g11 * wuu + 2.0 * g12 * wuv + g22 * wvv
+            g11, g12, g22, trw = _inverse_metric(wu, wv, wuu, wuv, wvv)
             lr[:] = 0.0
             lr[0] = -(g11 * wu + g12 * wv) * trw * hinv
             lr[1] = -(g12 * wu + g22 * wv) * trw * hinv
@@ -508,6 +522,9 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
             L = wuu / W
             M = wuv / W
             N = wvv / W
+            E = 1.0 + wu * wu
+            F = wu * wv
+            G = 1.0 + wv * wv
             det = E * G - F * F
             H[i] = -(E * N - 2.0 * F * M + G * L) / (2.0 * det)
             K[i] = (L * N - M * M) / det
@@ -555,15 +572,8 @@ def _laplacian_from_fit(coef, h, jet, i):
     fuv = coef[4] / (h * h)
     fvv = 2.0 * coef[5] / (h * h)
     wu, wv, wuu, wuv, wvv = jet[i, 0], jet[i, 1], jet[i, 2], jet[i, 3], jet[i, 4]
-    E = 1.0 + wu * wu
-    F = wu * wv
-    G = 1.0 + wv * wv
-    det = E * G - F * F
-    g11 = G / det
-    g12 = -F / det
-    g22 = E / det
     # g^{ab} Gamma^c_ab f_c = (g^{ab} w_ab) (g^{cd} w_d f_c)
-    trw = g11 * wuu + 2.0 * g12 * wuv + g22 * wvv
+    g11, g12, g22, trw = _inverse_metric(wu, wv, wuu, wuv, wvv)
     s = (g11 * wu + g12 * wv) * fu + (g12 * wu + g22 * wv) * fv
     return g11 * fuu + 2.0 * g12 * fuv + g22 * fvv - s * trw
 
