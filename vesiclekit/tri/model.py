@@ -63,19 +63,23 @@ class TriModel:
     resolution : int or None
         Icosphere level (3: 642 nodes, the paper's mesh); None -> 3.
     geometry_method : str
-        Passed to :func:`surface_geometry`.  Default "meyer" (the paper's operators):
-        with the converging "jet" bending traction the semi-discrete system has a
-        growing mesh-scale mode (measured on paper-charged, level 3: area strain
-        e-folds every ~0.02 t0 from t ~ 0.25, with fixed RK2 steps of 2e-3 as with
-        8.9e-4, and without tension; stable without bending), while Meyer's
-        operators run stably (book/three-d-solver.md).
+        Passed to :func:`surface_geometry`.  Default "jet-cotan": jet-fitted n, H, K
+        with the cotangent Laplacian of H.  The converging "jet" Lap_s H stencil is
+        indefinite (on the level-3 icosphere 91 of its 642 eigenvalues are positive, up
+        to +186, also after symmetrising with the vertex areas), so the linearised jet
+        bending flow has growing mesh modes (+27.6 per t0 at level 3, +3.4 at level 2);
+        the cotangent Laplacian is symmetric negative semi-definite with respect to the
+        mixed areas, and jet-cotan's linearised flow only decays (largest real part
+        -0.08, the rigid modes).  It is also more accurate than the paper's "meyer"
+        (paper-charged, level 3: equilibrium gap +0.04% from the axisymmetric model
+        against +0.24%; book/three-d-solver.md).
     stabilize : bool
         Add Zinchenko's passive tangential velocities.
     """
 
     preferred_integrator = "rk21"
 
-    def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "meyer",
+    def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
                  stabilize: bool = True):
         self.scene = scene
         self.resolution = DEFAULT_RESOLUTION if resolution is None else \
