@@ -56,6 +56,18 @@ def test_image_stresslet_agrees_with_axisymmetric_ring_kernel():
         assert np.allclose(res, -2.0 * ring, rtol=1e-7, atol=1e-12)
 
 
+def test_simplified_image_stresslet_equals_term_by_term_form():
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        x = rng.random(3) + [0.0, 0.0, 0.05]
+        y = 2.0 * rng.random(3) - 1.0
+        y[2] = abs(y[2]) + 0.05
+        u, nrm = rng.standard_normal(3), rng.standard_normal(3)
+        a = K.blake_image_stresslet(x, y, u, nrm)
+        b = K.blake_image_stresslet_generic(x, y, u, nrm)
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+
+
 def test_image_stress_is_divergence_free_and_symmetric():
     # Stokes equations at the field point: d_k T_ijk = 0 (central differences, O(eps^2))
     x = np.array([0.3, -0.2, 1.4])

@@ -659,8 +659,9 @@ def _image_grad_contract(a0, a1, a2, b0, b1, b2, R0, R1, R2, h, iR2, iR3, iR5, i
 
 
 @jit(cache=True)
-def _blake_image_stresslet_apply(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n2, out):
-    r"""Add :math:`u_i\,T^{img}_{ijk}(y, x)\,n_k` (a vector in ``j``) to ``out``.
+def _blake_image_stresslet_generic(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n2, out):
+    r"""Add :math:`u_i\,T^{img}_{ijk}(y, x)\,n_k` (a vector in ``j``) to ``out``, term by term
+    (the derivation; the hot path uses the simplified :func:`_blake_image_stresslet_apply`).
 
     :math:`T_{ijk} = -\delta_{ik}P_j + \partial_kG_{ij} + \partial_iG_{kj}` is the
     stress at the field point ``y`` of a unit point force ``e_j`` at the target ``x``
@@ -693,12 +694,61 @@ def _blake_image_stresslet_apply(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n2,
 
 
 @jit(cache=True)
+def _blake_image_stresslet_apply(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n2, out):
+    r"""Add :math:`u_i\,T^{img}_{ijk}(y, x)\,n_k` to ``out``, simplified form.
+
+    Summing the terms of :func:`_blake_image_stresslet_generic` (the 1/R^3 terms and
+    those in :math:`u_3 n\cdot R + n_3 u\cdot R` cancel), with ``R = y - x^*``,
+    ``h = x_3``, :math:`p = (u\cdot R)(n\cdot R)`,
+    :math:`Q = u\,(n\cdot R) + n\,(u\cdot R)`, :math:`m = (1, 1, -1)`:
+
+    .. math::
+
+        u\cdot T^{img}\cdot n = \frac{6pR}{R^5}
+            + 2h\,m\circ\Big[\frac{6y_3\,(Q + (u\cdot n)R)}{R^5}
+                              - \frac{30\,y_3\,p\,R}{R^7}
+                              - \frac{6\,(u\cdot n)\,R_3 R}{R^5}\Big]
+            - \frac{12\,h\,p}{R^5}\,e_3 ,
+
+    (the first term is minus the free stresslet of the image point; ``m o`` multiplies
+    componentwise).  The tests check it against the generic form.
+    """
+    h = x2
+    R0 = y0 - x0
+    R1 = y1 - x1
+    R2 = y2 + x2
+    R2s = R0 * R0 + R1 * R1 + R2 * R2
+    iR2 = 1.0 / R2s
+    iR5 = iR2 * iR2 * math.sqrt(iR2)
+    iR7 = iR5 * iR2
+    uR = u0 * R0 + u1 * R1 + u2 * R2
+    nR = n0 * R0 + n1 * R1 + n2 * R2
+    un = u0 * n0 + u1 * n1 + u2 * n2
+    p = uR * nR
+    a = 6.0 * p * iR5
+    b = 2.0 * h * (6.0 * y2 * iR5)
+    c = 2.0 * h * (un * (6.0 * y2 - 6.0 * R2) * iR5 - 30.0 * y2 * p * iR7)
+    out[0] += a * R0 + b * (u0 * nR + n0 * uR) + c * R0
+    out[1] += a * R1 + b * (u1 * nR + n1 * uR) + c * R1
+    out[2] += (a * R2 - b * (u2 * nR + n2 * uR) - c * R2 - 12.0 * h * p * iR5)
+
+
+@jit(cache=True)
 def blake_image_stresslet(x, y, u, nrm):
     """``u . T^img(y, x) . n`` (3,) for one pair, for tests (see
     :func:`_blake_image_stresslet_apply`)."""
     out = np.zeros(3)
     _blake_image_stresslet_apply(x[0], x[1], x[2], y[0], y[1], y[2], u[0], u[1], u[2],
                                  nrm[0], nrm[1], nrm[2], out)
+    return out
+
+
+@jit(cache=True)
+def blake_image_stresslet_generic(x, y, u, nrm):
+    """The same from the term-by-term derivation (:func:`_blake_image_stresslet_generic`)."""
+    out = np.zeros(3)
+    _blake_image_stresslet_generic(x[0], x[1], x[2], y[0], y[1], y[2], u[0], u[1], u[2],
+                                   nrm[0], nrm[1], nrm[2], out)
     return out
 
 
