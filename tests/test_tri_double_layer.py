@@ -120,6 +120,17 @@ def test_image_subtraction_helps_near_the_wall():
     assert np.abs(sub).max() < 2e-3
 
 
+def test_fused_wall_double_layer_equals_separate_kernels():
+    g = sphere_geometry(2, 1.3)
+    p = np.ascontiguousarray(g.points)
+    u = np.ascontiguousarray(np.random.default_rng(2).standard_normal(p.shape))
+    sep = (K.stresslet_double_layer(p, g.normals, g.weights, u)
+           + K.blake_image_double_layer(p, g.normals, g.weights, u,
+                                        np.ascontiguousarray(u[K.nearest_to_image(p)])))
+    fused = K.blake_double_layer(p, g.normals, g.weights, u)
+    assert np.allclose(fused, sep, rtol=1e-12, atol=1e-12 * np.abs(sep).max())
+
+
 # ------------------------------------------------------------------ Bart's drop
 @pytest.mark.parametrize("lam, tol", [(3.0, 1e-3), (0.2, 3e-3)])
 def test_bart_drop_with_double_layer_level3_and_convergence(lam, tol):
@@ -181,8 +192,8 @@ def test_model_runs_with_wall_and_lambda():
 
 # ------------------------------------------------------------------ honour the scene
 def test_lambda_one_with_wall_never_calls_double_layer(monkeypatch):
-    monkeypatch.setattr(K, "stresslet_double_layer", _boom)
-    monkeypatch.setattr(K, "blake_image_double_layer", _boom)
+    for name in ("stresslet_double_layer", "blake_image_double_layer", "blake_double_layer"):
+        monkeypatch.setattr(K, name, _boom)
     m = TriModel(Scene.preset("paper-uncharged"), resolution=2)
     assert np.all(np.isfinite(m.rhs(0.0, m.initial_state())))
     m = TriModel(Scene.preset("paper-uncharged").replace(viscosity_ratio=3.0), resolution=2)
@@ -191,8 +202,8 @@ def test_lambda_one_with_wall_never_calls_double_layer(monkeypatch):
 
 
 def test_free_space_lambda_never_calls_image_stresslet(monkeypatch):
-    monkeypatch.setattr(K, "blake_image_double_layer", _boom)
-    monkeypatch.setattr(K, "nearest_to_image", _boom)
+    for name in ("blake_image_double_layer", "blake_double_layer", "nearest_to_image"):
+        monkeypatch.setattr(K, name, _boom)
     m = TriModel(Scene.preset("paper-uncharged").replace(wall=False, viscosity_ratio=3.0),
                  resolution=2)
     assert np.all(np.isfinite(m.rhs(0.0, m.initial_state())))

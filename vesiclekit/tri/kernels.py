@@ -786,3 +786,66 @@ def blake_image_double_layer(points, normals, weights, u, u_ref):
         out[i, 1] = acc[1] * INV_4PI
         out[i, 2] = acc[2] * INV_4PI
     return out
+
+
+@jit(cache=True, parallel=True)
+def blake_double_layer(points, normals, weights, u):
+    r"""Free + image double layer of the wall-bounded Green's function in one pass.
+
+    Same sums as :func:`stresslet_double_layer` +
+    :func:`blake_image_double_layer` with ``u_ref = u[nearest_to_image(points)]``:
+    per target the node nearest its image point is found first, then one loop over
+    the sources accumulates both parts, sharing the loads.
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        xi0 = points[i, 0]
+        xi1 = points[i, 1]
+        xi2 = points[i, 2]
+        best = 1e300
+        kbest = 0
+        for j in range(n):
+            d0 = points[j, 0] - xi0
+            d1 = points[j, 1] - xi1
+            d2 = points[j, 2] + xi2
+            dd = d0 * d0 + d1 * d1 + d2 * d2
+            if dd < best:
+                best = dd
+                kbest = j
+        ui0 = u[i, 0]
+        ui1 = u[i, 1]
+        ui2 = u[i, 2]
+        c0 = u[kbest, 0]
+        c1 = u[kbest, 1]
+        c2 = u[kbest, 2]
+        acc = np.zeros(3)
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(n):
+            w = weights[j]
+            n0 = normals[j, 0]
+            n1 = normals[j, 1]
+            n2 = normals[j, 2]
+            if j != i:
+                r0 = xi0 - points[j, 0]
+                r1 = xi1 - points[j, 1]
+                r2 = xi2 - points[j, 2]
+                r2s = r0 * r0 + r1 * r1 + r2 * r2
+                ir2 = 1.0 / r2s
+                ir5 = ir2 * ir2 / math.sqrt(r2s)
+                ru = r0 * (u[j, 0] - ui0) + r1 * (u[j, 1] - ui1) + r2 * (u[j, 2] - ui2)
+                rn = r0 * n0 + r1 * n1 + r2 * n2
+                c = 6.0 * ru * rn * ir5 * w
+                s0 += c * r0
+                s1 += c * r1
+                s2 += c * r2
+            _blake_image_stresslet_apply(xi0, xi1, xi2, points[j, 0], points[j, 1],
+                                         points[j, 2], w * (u[j, 0] - c0),
+                                         w * (u[j, 1] - c1), w * (u[j, 2] - c2),
+                                         n0, n1, n2, acc)
+        out[i, 0] = (s0 + acc[0]) * INV_4PI - ui0
+        out[i, 1] = (s1 + acc[1]) * INV_4PI - ui1
+        out[i, 2] = (s2 + acc[2]) * INV_4PI - ui2
+    return out

@@ -174,21 +174,20 @@ class TriStokes:
 
         Free space: :func:`kernels.stresslet_double_layer` (constant-density
         subtraction, :math:`D[c] = -c`).  With the wall, plus Blake's image stresslet
-        :func:`kernels.blake_image_double_layer`, regular on a surface above the wall,
+        (:func:`kernels.blake_image_double_layer`), regular on a surface above the wall,
         with ``u`` at the node nearest each image point subtracted (the image double
-        layer of any rigid-body motion vanishes).
+        layer of any rigid-body motion vanishes); both in one pass,
+        :func:`kernels.blake_double_layer`.
         """
         if not self.wall:
             return lambda u: K.stresslet_double_layer(s.points, s.normals, s.weights, u)
         if np.min(s.points[:, 2]) <= 0.0:
             raise ParameterError(f"a node is at height {np.min(s.points[:, 2]):.3g}: with "
                                  "a wall every node must be above z = 0")
-        near = K.nearest_to_image(s.points)
 
         def dl(u):
-            return (K.stresslet_double_layer(s.points, s.normals, s.weights, u)
-                    + K.blake_image_double_layer(s.points, s.normals, s.weights, u,
-                                                 np.ascontiguousarray(u[near])))
+            # one fused pass (== stresslet_double_layer + blake_image_double_layer)
+            return K.blake_double_layer(s.points, s.normals, s.weights, u)
         return dl
 
     def solve_second_kind(self, s: SurfaceData, rhs: np.ndarray) -> np.ndarray:
