@@ -257,7 +257,12 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     dt_limit = dt_limit if (callable(dt_limit) and integ.adaptive and not integ.stiff) else None
 
     def cap_dt():
-        integ.dt_max = float(dt_limit(stepper.y))
+        try:
+            cap = float(dt_limit(stepper.y))
+        except (ValueError, ArithmeticError, RuntimeError):
+            return              # keep the previous cap; the error controller still guards
+        if math.isfinite(cap) and cap > 0:
+            integ.dt_max = cap
         if stepper.dt is not None:
             stepper.dt = min(stepper.dt, integ.dt_max)
     label = f"{meta['scene']} [{solver}, {name}]"
