@@ -99,6 +99,7 @@ class TriModel:
         self.stabilizer = PassiveStabilizer(self.mesh0.edges) if stabilize else None
         self.n_rhs = 0
         self._cache = None          # (y, geometry, traction, velocity, dydt)
+        self._stiff_vector = None   # warm start of the power iteration (stiffest_rate)
         self.worst_quality = self.quality(self.mesh0.vertices.ravel())
 
     # ------------------------------------------------------------------ pieces
@@ -208,7 +209,7 @@ class TriModel:
         stab, self.stabilizer = self.stabilizer, None
         try:
             f0 = self._evaluate(y)[4]
-            v = getattr(self, "_stiff_vector", None)
+            v = self._stiff_vector
             if v is None or v.shape != y.shape:
                 v = np.random.default_rng(12345).standard_normal(y.size)
             v = v / np.linalg.norm(v)
@@ -242,7 +243,8 @@ class TriModel:
         which the node speeds never fall (measured: 2.6e-3 R0/t0 at dt = 0.01232 =
         2/162).  At :math:`z = -1.6`, :math:`R = 0.68`: the mode decays in a few steps.
         ``vesiclekit.dynamics.simulate`` uses this as ``dt_max`` of explicit adaptive
-        integrators, refreshed every 100 steps.
+        integrators, refreshed every 100 steps; it is conservative for rk32 and rk54,
+        whose real-axis stability limits are z = -2.51 and -3.31.
         """
         return safety * 2.0 / self.stiffest_rate(y)
 
