@@ -1,7 +1,7 @@
 r"""Stokeslet, Blake-image and stresslet kernels on triangulated surfaces (numba).
 
 Everything is in the "unit-g0" normalisation shared by all vesiclekit solvers
-(``notes/common.md``): for a traction ``f`` (force per area the membrane exerts
+(``book/architecture.md``): for a traction ``f`` (force per area the membrane exerts
 on the fluid) the single layer is
 
 .. math::

@@ -1,6 +1,6 @@
 r"""The 3D boundary integral solver: tractions on a triangle mesh -> node velocities.
 
-Unit-g0 normalisation (``notes/common.md``).  For viscosity ratio
+Unit-g0 normalisation (``book/architecture.md``).  For viscosity ratio
 :math:`\lambda = 1` the velocity is the single layer
 
 .. math:: u(x) = \frac{1}{4\pi}\int_S f(y)\cdot G(x, y)\, dS(y),
