@@ -62,11 +62,13 @@ def test_tension_below_the_bound_is_rejected():
         evans_rawicz_tension(0.01, area=-1)
 
 
+@jit(cache=True)
+def _compiled_caller(alpha):
+    return _tension(alpha, 4 * math.pi, 40.0, 0.1, 1.2e8)
+
+
 def test_usable_from_numba():
-    @jit(cache=False)
-    def inside(alpha):
-        return _tension(alpha, 4 * math.pi, 40.0, 0.1, 1.2e8)
-    assert inside(0.003) == pytest.approx(evans_rawicz_tension(0.003), rel=1e-14)
+    assert _compiled_caller(0.003) == pytest.approx(evans_rawicz_tension(0.003), rel=1e-14)
 
 
 def test_models():

@@ -327,23 +327,30 @@ def blake_tensor(x, y):
     return G
 
 
+@jit(cache=True)
+def _nearest_to_image_of(points, i):
+    """Index of the node nearest to node ``i``'s mirror image ``(x, y, -z)``."""
+    x0, x1, x2 = points[i, 0], points[i, 1], points[i, 2]
+    best = 1e300
+    kbest = 0
+    for j in range(points.shape[0]):
+        d0 = points[j, 0] - x0
+        d1 = points[j, 1] - x1
+        d2 = points[j, 2] + x2
+        dd = d0 * d0 + d1 * d1 + d2 * d2
+        if dd < best:
+            best = dd
+            kbest = j
+    return kbest
+
+
 @jit(cache=True, parallel=True)
 def nearest_to_image(points):
     """Index of the node nearest to each node's mirror image ``(x, y, -z)``."""
     n = points.shape[0]
     out = np.zeros(n, dtype=np.int64)
     for i in prange(n):
-        best = 1e300
-        kbest = 0
-        for j in range(n):
-            d0 = points[j, 0] - points[i, 0]
-            d1 = points[j, 1] - points[i, 1]
-            d2 = points[j, 2] + points[i, 2]
-            dd = d0 * d0 + d1 * d1 + d2 * d2
-            if dd < best:
-                best = dd
-                kbest = j
-        out[i] = kbest
+        out[i] = _nearest_to_image_of(points, i)
     return out
 
 
@@ -574,16 +581,7 @@ def blake_single_layer_normal(points, normals, weights, q):
         xi0 = points[i, 0]
         xi1 = points[i, 1]
         xi2 = points[i, 2]
-        best = 1e300
-        kbest = 0
-        for j in range(n):
-            d0 = points[j, 0] - xi0
-            d1 = points[j, 1] - xi1
-            d2 = points[j, 2] + xi2
-            dd = d0 * d0 + d1 * d1 + d2 * d2
-            if dd < best:
-                best = dd
-                kbest = j
+        kbest = _nearest_to_image_of(points, i)
         qi = q[i]
         ci = q[kbest]
         acc = np.zeros(3)
@@ -803,16 +801,7 @@ def blake_double_layer(points, normals, weights, u):
         xi0 = points[i, 0]
         xi1 = points[i, 1]
         xi2 = points[i, 2]
-        best = 1e300
-        kbest = 0
-        for j in range(n):
-            d0 = points[j, 0] - xi0
-            d1 = points[j, 1] - xi1
-            d2 = points[j, 2] + xi2
-            dd = d0 * d0 + d1 * d1 + d2 * d2
-            if dd < best:
-                best = dd
-                kbest = j
+        kbest = _nearest_to_image_of(points, i)
         ui0 = u[i, 0]
         ui1 = u[i, 1]
         ui2 = u[i, 2]
