@@ -118,7 +118,7 @@ def main():
 
     rows = [("dense kernel (fused free + Blake, normal q)", kernels_ours),
             ("plain numba reference loop (same sum)", kernels_ref),
-            ("geometry (surface_geometry, meyer)", lambda: model.geometry(y)),
+            (f"geometry (surface_geometry, {model.geometry_method})", lambda: model.geometry(y)),
             ("velocity (TriStokes.velocity)", lambda: model.solver.velocity(
                 geom, model._evaluate(y)[2])),
             ("stabilisation (sparse CG)", lambda: model.stabilizer.tangential_velocity(
