@@ -29,8 +29,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 # removes that.  It must be set before numba starts its threads.
 os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
-from vesiclekit.tri.geometry import (revolution_curvatures, spheroid_curvatures,  # noqa: E402
-                                     surface_geometry)
+from vesiclekit.tri.geometry import (jittered_spheroid, revolution_curvatures,  # noqa: E402
+                                     spheroid_curvatures, surface_geometry)
 from vesiclekit.tri.mesh import (icosphere, peanut, peanut_meridian, sphere_angles,  # noqa: E402
                                  spheroid, spheroid_axes)
 
@@ -150,21 +150,6 @@ def harmonics(levels):
 
 
 # ---------------------------------------------------------------------------- irregular meshes
-def jittered_spheroid(level, aspect, amplitude, seed=1):
-    """Spheroid mesh whose sphere nodes were moved tangentially by ``amplitude`` times the
-    mean edge length (Gaussian, seeded), then mapped; returns the mesh and exact values."""
-    s = icosphere(level)
-    x = s.vertices
-    rng = np.random.default_rng(seed)
-    d = rng.standard_normal(x.shape)
-    d -= np.einsum("ij,ij->i", d, x)[:, None] * x
-    y = x + amplitude * s.edge_lengths().mean() * d
-    y /= np.linalg.norm(y, axis=1, keepdims=True)
-    a, c = spheroid_axes(aspect)
-    t, _ = sphere_angles(y)
-    return s.with_vertices(y * np.array([a, a, c])), spheroid_curvatures(a, c, t)
-
-
 def irregular(levels, amplitudes=(0.1, 0.25), aspect=1.5):
     print(f"## Irregular meshes: spheroid {aspect} with tangential jitter\n")
     print("Relative L2 errors of H and q_b; 'min angle' is the smallest triangle angle.\n")

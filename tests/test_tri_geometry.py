@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from vesiclekit.physics.tractions import bending_traction as q_physics
-from vesiclekit.tri.geometry import (METHODS, bending_energy, bending_traction,
+from vesiclekit.tri.geometry import (jittered_spheroid, METHODS, bending_energy, bending_traction,
                                      revolution_curvatures, spheroid_curvatures,
                                      surface_geometry)
 from vesiclekit.tri.mesh import (TriMesh, icosphere, peanut, peanut_meridian, sphere_angles,
@@ -293,20 +293,6 @@ def test_worst_nodes_are_not_the_valence_five_nodes_for_the_jet():
     gj = surface_geometry(m)
     err_j = np.abs(gj.bending() - ex["bending"])
     assert err_j.max() < 0.2 * err_m.max()
-
-
-def jittered_spheroid(level, aspect, amplitude, seed=1):
-    """Spheroid from an icosphere whose nodes were moved tangentially (Gaussian, amplitude
-    times the mean edge), with the exact values at the moved nodes."""
-    s = icosphere(level)
-    x = s.vertices
-    d = np.random.default_rng(seed).standard_normal(x.shape)
-    d -= np.einsum("ij,ij->i", d, x)[:, None] * x
-    y = x + amplitude * s.edge_lengths().mean() * d
-    y /= np.linalg.norm(y, axis=1, keepdims=True)
-    a, c = spheroid_axes(aspect)
-    t, _ = sphere_angles(y)
-    return s.with_vertices(y * np.array([a, a, c])), spheroid_curvatures(a, c, t)
 
 
 def test_irregular_meshes_jet_converges_meyer_does_not():

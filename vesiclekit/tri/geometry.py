@@ -852,6 +852,27 @@ def spheroid_curvatures(a: float, c: float, t) -> dict:
     return {"H": H, "K": K, "lap_H": lap, "bending": 2.0 * (lap + 2.0 * H * (H * H - K))}
 
 
+def jittered_spheroid(level: int, aspect: float, amplitude: float, seed: int = 1):
+    """An irregular spheroid mesh and the exact curvatures at its nodes.
+
+    The icosphere's nodes are moved tangentially by ``amplitude`` times the mean
+    edge length (Gaussian, seeded), put back on the sphere, then mapped to the
+    equal-volume spheroid of this ``aspect`` (:func:`~vesiclekit.tri.mesh.spheroid`).
+    Returns ``(mesh, spheroid_curvatures(...))``: the test case for estimators that
+    must survive a moving, irregular mesh.
+    """
+    from .mesh import icosphere, sphere_angles, spheroid_axes
+    s = icosphere(level)
+    x = s.vertices
+    d = np.random.default_rng(seed).standard_normal(x.shape)
+    d -= np.einsum("ij,ij->i", d, x)[:, None] * x
+    y = x + amplitude * s.edge_lengths().mean() * d
+    y /= np.linalg.norm(y, axis=1, keepdims=True)
+    a, c = spheroid_axes(aspect)
+    t, _ = sphere_angles(y)
+    return s.with_vertices(y * np.array([a, a, c])), spheroid_curvatures(a, c, t)
+
+
 def revolution_curvatures(meridian, t, n_modes: int = 256) -> dict:
     r"""H, K, Lap_s H of the surface of revolution with meridian ``(rho(t), z(t))``.
 
