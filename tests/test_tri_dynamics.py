@@ -42,20 +42,12 @@ class StiffRelaxation:
                 "gap": float(y[0]), "area_strain": 0.0, "tension": 0.0,
                 "reduced_volume": 1.0, "volume_error": 0.0}
 
-    def remesh(self, y):
-        return y
-
-    def correct(self, y):
-        return y
-
+    # remesh, correct and extra_saved are optional in the model protocol
     def shape(self, y):
         return np.asarray(y).copy()
 
     def check(self, y):
         pass
-
-    def extra_saved(self):
-        return {}
 
 
 def _scene():
