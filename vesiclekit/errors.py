@@ -18,12 +18,62 @@ class ParameterError(ValueError):
 def _fmt(value) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
-    return repr(value) if isinstance(value, str) else str(value)
+    text = repr(value) if isinstance(value, str) else str(value)
+    # a whole table or a long list would bury the message
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _kind(value) -> str:
+    """What the user gave, in words, for a message about a wrong type."""
+    if value is None:
+        return "empty (None)"
+    if isinstance(value, (bool, np.bool_)):
+        return "a boolean"
+    if isinstance(value, (str, bytes)):
+        return "a string"
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, (list, tuple, set, np.ndarray)):
+        return "a list"
+    if isinstance(value, (int, float, np.number)):
+        return "a number"
+    return f"a {type(value).__name__}"
+
+
+def _range_text(gt=None, ge=None, lt=None, le=None) -> str:
+    bounds = []
+    if gt is not None:
+        bounds.append(f"> {_fmt(gt)}")
+    if ge is not None:
+        bounds.append(f">= {_fmt(ge)}")
+    if lt is not None:
+        bounds.append(f"< {_fmt(lt)}")
+    if le is not None:
+        bounds.append(f"<= {_fmt(le)}")
+    return " and ".join(bounds)
+
+
+def _as_float(name: str, value, what: str = "a number") -> float:
+    # A boolean is not a number (``true`` would read as 1), nor is a string
+    # ("10" in a TOML file is a typo for 10, not a number to convert).
+    if isinstance(value, (bool, np.bool_, str, bytes)) or \
+            (isinstance(value, np.ndarray) and value.ndim != 0):
+        raise ParameterError(f"{name} = {_fmt(value)} is {_kind(value)}: must be {what}")
+    try:
+        return float(value)
+    except OverflowError:  # an integer too large for a float
+        raise ParameterError(f"{name} = {_fmt(value)} is too large: must be {what}") from None
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {_fmt(value)} is {_kind(value)}: must be {what}") \
+            from None
 
 
 def check_number(name: str, value, *, gt=None, ge=None, lt=None, le=None,
                  unit: str = "", allow_inf: bool = False) -> float:
     """Return ``float(value)`` after checking it is a finite number in range.
+
+    Booleans and strings are refused (they are not numbers, even where Python
+    would convert them).
 
     Parameters
     ----------
@@ -36,37 +86,54 @@ def check_number(name: str, value, *, gt=None, ge=None, lt=None, le=None,
     allow_inf : bool
         Accept ``+inf`` (for instance an end time).
     """
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} = {_fmt(value)} is not a number") from None
+    rng = _range_text(gt, ge, lt, le)
+    suffix = f" ({unit})" if unit else ""
+    x = _as_float(name, value, "a number" + (f" {rng}{suffix}" if rng else ""))
     if math.isnan(x) or (math.isinf(x) and not (allow_inf and x > 0)):
-        raise ParameterError(f"{name} = {_fmt(value)} is not allowed: must be a finite number")
-    bounds = []
-    if gt is not None:
-        bounds.append(f"> {_fmt(gt)}")
-    if ge is not None:
-        bounds.append(f">= {_fmt(ge)}")
-    if lt is not None:
-        bounds.append(f"< {_fmt(lt)}")
-    if le is not None:
-        bounds.append(f"<= {_fmt(le)}")
+        must = "a finite number" + (f" {rng}{suffix}" if rng else "")
+        raise ParameterError(f"{name} = {_fmt(value)} is not allowed: must be {must}"
+                             + (", or +inf" if allow_inf else ""))
     ok = ((gt is None or x > gt) and (ge is None or x >= ge)
           and (lt is None or x < lt) and (le is None or x <= le))
     if not ok:
-        rng = " and ".join(bounds)
-        suffix = f" ({unit})" if unit else ""
         raise ParameterError(f"{name} = {_fmt(value)} is out of range: must be {rng}{suffix}")
     return x
 
 
 def check_int(name: str, value, *, ge=None, le=None) -> int:
-    """Return ``int(value)`` after checking it is an integer in ``[ge, le]``."""
-    if isinstance(value, bool) or not float(value).is_integer():
-        raise ParameterError(f"{name} = {_fmt(value)} is not an integer")
-    x = int(value)
-    check_number(name, x, ge=ge, le=le)
+    """Return ``int(value)`` after checking it is an integer in ``[ge, le]``.
+
+    An integral float (``9.0``) is accepted; booleans and strings are not.
+    """
+    rng = _range_text(ge=ge, le=le)
+    what = "an integer" + (f" {rng}" if rng else "")
+    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        x = int(value)
+    else:
+        f = _as_float(name, value, what)
+        if not f.is_integer():
+            raise ParameterError(f"{name} = {_fmt(value)} is not an integer: must be {what}")
+        x = int(f)
+    if (ge is not None and x < ge) or (le is not None and x > le):
+        raise ParameterError(f"{name} = {_fmt(value)} is out of range: must be {rng}")
     return x
+
+
+def check_bool(name: str, value) -> bool:
+    """Return ``value`` if it is a real boolean (``true``/``false`` in TOML).
+
+    The string ``"false"`` is refused rather than read as true.
+    """
+    if not isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name} = {_fmt(value)} is {_kind(value)}: must be true or false")
+    return bool(value)
+
+
+def check_string(name: str, value) -> str:
+    """Return ``value`` if it is a string."""
+    if not isinstance(value, str):
+        raise ParameterError(f"{name} = {_fmt(value)} is {_kind(value)}: must be a string")
+    return value
 
 
 def check_finite_array(name: str, array) -> np.ndarray:
@@ -81,7 +148,9 @@ def check_finite_array(name: str, array) -> np.ndarray:
 
 def check_choice(name: str, value, choices) -> str:
     """Raise unless ``value`` is one of ``choices``."""
-    if value not in choices:
+    # the type test first: True == 1, and an array compared with a string is no answer
+    if isinstance(value, (bool, np.bool_)) or not any(
+            isinstance(value, type(c)) and value == c for c in choices):
         raise ParameterError(f"{name} = {_fmt(value)} is not one of: "
                              + ", ".join(str(c) for c in choices))
     return value

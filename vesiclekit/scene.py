@@ -42,17 +42,68 @@ TOML layout (every table but ``[vesicle]`` and ``[start]`` is optional)::
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
+import os
 from pathlib import Path
 import tomllib
 
-from .errors import ParameterError, check_number, check_choice, check_int
+from .errors import (ParameterError, check_bool, check_choice, check_int, check_number,
+                     check_string, _fmt, _kind)
 from .physics.tension import EvansRawicz, ConstantTension
 from .shapes import spheroid_axes, vertical_half_extent
-from .units import PhysicalParameters
+from .units import PhysicalParameters, USER_RANGES
 
 PRESET_PACKAGE = "vesiclekit.presets"
+
+#: Allowed ranges of the dimensionless inputs (``check_number`` bounds).  They
+#: hold every scene built from physical inputs in :data:`vesiclekit.units.USER_RANGES`
+#: and keep every group a finite float.  Below a reduced volume of 0.5 the
+#: starting spheroid is a needle (prolate, axis ratio > 8) or a thin disc
+#: (oblate, < 0.2) that neither mesh resolves.
+RANGES = {
+    "vesicle.g0": dict(ge=1e-15, le=1e15),
+    "vesicle.kappa_kT": dict(ge=USER_RANGES["kappa_kT"][0], le=USER_RANGES["kappa_kT"][1],
+                             unit="kT"),
+    "vesicle.reduced_volume": dict(ge=0.5, le=1.0),
+    "vesicle.tilt_deg": dict(ge=-180.0, le=180.0, unit="degrees"),
+    "fluid.viscosity_ratio": dict(ge=USER_RANGES["viscosity_ratio"][0],
+                                  le=USER_RANGES["viscosity_ratio"][1]),
+    "electrostatics.kappa_ie": dict(ge=1e-4, le=1e8),
+    "electrostatics.psi_ie": dict(ge=0.0, le=1e20),
+    "tension.c": dict(gt=0.0, le=100.0),
+    "tension.K_ext": dict(ge=1e-3, le=1e17),
+    "tension.Sigma": dict(ge=-1e15, le=1e15),
+    "start.height": dict(ge=-1e3, le=1e3, unit="R0"),
+}
+
+SHAPES = ("sphere", "prolate", "oblate")
+TENSION_MODELS = ("evans-rawicz", "constant")
+ELECTROSTATIC_MODES = ("normal", "vertical")
+
+#: Resolutions each solver accepts: axi meridian nodes, 3d icosphere level.
+RESOLUTION_RANGES = {"axi": (9, 1000), "3d": (1, 5)}
+RESOLUTION_WHAT = {"axi": "meridian nodes", "3d": "icosphere level"}
+
+
+def check_range(name: str, value) -> float:
+    """Check a dimensionless input against :data:`RANGES` (``name`` as in the TOML)."""
+    return check_number(name, value, **RANGES[name])
+
+
+def check_resolution(solver: str, resolution, name: str = "resolution") -> int | None:
+    """Check a resolution for ``solver`` against :data:`RESOLUTION_RANGES` (None passes)."""
+    if resolution is None:
+        return None
+    check_choice("solver", solver, tuple(RESOLUTION_RANGES))
+    lo, hi = RESOLUTION_RANGES[solver]
+    try:
+        return check_int(name, resolution, ge=lo, le=hi)
+    except ParameterError as exc:
+        raise ParameterError(f"{exc} ({solver}: number of {RESOLUTION_WHAT[solver]})"
+                             if solver == "axi" else
+                             f"{exc} ({solver}: the {RESOLUTION_WHAT[solver]})") from None
 
 
 @dataclass(frozen=True)
@@ -74,17 +125,32 @@ class Numerics:
     max_steps: int = 1_000_000
 
     def __post_init__(self):
-        if self.resolution is not None:
-            check_int("numerics.resolution", self.resolution, ge=0)
-        check_number("numerics.t_end", self.t_end, gt=0, allow_inf=True)
-        check_number("numerics.rtol", self.rtol, gt=0, lt=1)
-        check_number("numerics.atol", self.atol, gt=0)
-        if self.dt is not None:
-            check_number("numerics.dt", self.dt, gt=0)
-        check_number("numerics.equilibrium_velocity", self.equilibrium_velocity, gt=0)
-        check_number("numerics.equilibrium_time", self.equilibrium_time, ge=0)
-        check_number("numerics.save_every", self.save_every, gt=0)
-        check_int("numerics.max_steps", self.max_steps, ge=1)
+        from .dynamics.integrators import INTEGRATORS  # lazy: dynamics imports scenes
+        lo = min(r[0] for r in RESOLUTION_RANGES.values())
+        hi = max(r[1] for r in RESOLUTION_RANGES.values())
+        checked = {
+            # each solver checks its own range again (see check_resolution)
+            "resolution": None if self.resolution is None else
+            check_int("numerics.resolution", self.resolution, ge=lo, le=hi),
+            "t_end": check_number("numerics.t_end", self.t_end, gt=0, allow_inf=True,
+                                  unit="t0"),
+            "integrator": check_choice("numerics.integrator", self.integrator,
+                                       ("auto",) + tuple(INTEGRATORS)),
+            "rtol": check_number("numerics.rtol", self.rtol, gt=0, lt=1),
+            "atol": check_number("numerics.atol", self.atol, gt=0, le=1),
+            "dt": None if self.dt is None else
+            check_number("numerics.dt", self.dt, gt=0, le=1e6, unit="t0"),
+            "equilibrium_velocity": check_number("numerics.equilibrium_velocity",
+                                                 self.equilibrium_velocity, gt=0, le=10,
+                                                 unit="R0/t0"),
+            "equilibrium_time": check_number("numerics.equilibrium_time",
+                                             self.equilibrium_time, ge=0, le=1e9, unit="t0"),
+            "save_every": check_number("numerics.save_every", self.save_every, gt=0,
+                                       unit="t0"),
+            "max_steps": check_int("numerics.max_steps", self.max_steps, ge=1, le=10**12),
+        }
+        for key, value in checked.items():
+            object.__setattr__(self, key, value)
 
 
 @dataclass(frozen=True)
@@ -99,9 +165,10 @@ class Electrostatics:
     mode: str = "normal"
 
     def __post_init__(self):
-        check_number("psi_ie", self.psi_ie, ge=0)
-        check_number("kappa_ie", self.kappa_ie, gt=0)
-        check_choice("electrostatics.mode", self.mode, ("normal", "vertical"))
+        object.__setattr__(self, "psi_ie", check_range("electrostatics.psi_ie", self.psi_ie))
+        object.__setattr__(self, "kappa_ie",
+                           check_range("electrostatics.kappa_ie", self.kappa_ie))
+        check_choice("electrostatics.mode", self.mode, ELECTROSTATIC_MODES)
 
 
 @dataclass(frozen=True)
@@ -159,15 +226,32 @@ class Scene:
     physical: PhysicalParameters | None = None
 
     def __post_init__(self):
-        check_number("g0", self.g0, gt=0)
-        check_number("kappa_kT", self.kappa_kT, gt=0, unit="kT")
-        check_number("viscosity_ratio", self.viscosity_ratio, gt=0)
-        check_number("reduced_volume", self.reduced_volume, gt=0, le=1)
-        check_choice("shape", self.shape, ("sphere", "prolate", "oblate"))
+        check_string("name", self.name)
+        check_string("description", self.description)
+        for attr, key in (("g0", "vesicle.g0"), ("kappa_kT", "vesicle.kappa_kT"),
+                          ("viscosity_ratio", "fluid.viscosity_ratio"),
+                          ("reduced_volume", "vesicle.reduced_volume"),
+                          ("tilt_deg", "vesicle.tilt_deg"), ("start_height", "start.height")):
+            object.__setattr__(self, attr, check_range(key, getattr(self, attr)))
+        check_bool("wall.present", self.wall)
+        check_choice("vesicle.shape", self.shape, SHAPES)
         if self.reduced_volume < 1 and self.shape == "sphere":
             object.__setattr__(self, "shape", "prolate")
-        check_number("tilt_deg", self.tilt_deg, ge=-180, le=180, unit="degrees")
-        check_number("start.height", self.start_height)
+        if isinstance(self.tension, EvansRawicz):
+            check_range("tension.c", self.tension.c)
+            check_range("tension.K_ext", self.tension.K_ext)
+            check_range("vesicle.kappa_kT", self.tension.kappa_kT)
+        elif isinstance(self.tension, ConstantTension):
+            check_range("tension.Sigma", self.tension.Sigma)
+        else:
+            raise ParameterError(f"tension = {_fmt(self.tension)} is {_kind(self.tension)}: "
+                                 "must be an EvansRawicz or a ConstantTension")
+        for attr, cls in (("electrostatics", Electrostatics), ("numerics", Numerics),
+                          ("physical", PhysicalParameters)):
+            value = getattr(self, attr)
+            if not (isinstance(value, cls) or (value is None and attr != "numerics")):
+                raise ParameterError(f"{attr} = {_fmt(value)} is {_kind(value)}: must be "
+                                     f"a {cls.__name__}")
         if self.wall:
             half = self.half_extent
             if self.start_height <= half:
@@ -259,121 +343,196 @@ class Scene:
     # --- construction -----------------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict, name: str | None = None) -> "Scene":
-        """Build a scene from the TOML layout described in the module docstring."""
+        """Build a scene from the TOML layout described in the module docstring.
+
+        Every key that is present is checked, also one the chosen model does not
+        use (``tension.c`` with a constant tension); unknown keys and tables are
+        refused with the list of allowed ones.  Numbers must be TOML numbers,
+        booleans TOML booleans and tables tables.  Raises one
+        :class:`~vesiclekit.errors.ParameterError` naming the parameter.
+        """
+        if not isinstance(data, Mapping):
+            raise ParameterError(f"scene = {_fmt(data)} is {_kind(data)}: must be a table "
+                                 f"with the tables {', '.join(TABLES)}")
         data = dict(data)
         data.pop("physical", None)  # written by to_dict for the record only
-        known = {"name", "description", "vesicle", "fluid", "wall", "electrostatics",
-                 "tension", "start", "numerics"}
-        unknown = set(data) - known
-        if unknown:
-            raise ParameterError(f"unknown scene table(s) {sorted(unknown)}: allowed are "
-                                 f"{sorted(known)}")
-        ves = _table(data, "vesicle")
-        fluid = _table(data, "fluid")
-        wall = _table(data, "wall")
-        elec = data.get("electrostatics")
-        ten = _table(data, "tension")
-        start = _table(data, "start")
-        num = _table(data, "numerics")
-        _only(ves, "vesicle", {"radius_um", "g0", "kappa_kT", "reduced_volume", "shape",
-                               "tilt_deg"})
-        _only(fluid, "fluid", {"delta_rho", "viscosity", "viscosity_ratio"})
-        _only(wall, "wall", {"present"})
-        _only(ten, "tension", {"model", "c", "K_A", "K_ext", "Sigma"})
-        _only(start, "start", {"height"})
-        _only(num, "numerics", {f.name for f in fields(Numerics)})
+        _only(data, None, ("name", "description") + tuple(TABLES))
+        t = {key: _table(data, key) for key in TABLES}
+        ves, fluid, wall, ten, start = (t[k] for k in ("vesicle", "fluid", "wall", "tension",
+                                                       "start"))
+        elec = t["electrostatics"] if "electrostatics" in data else None
+        for key in ("vesicle", "wall", "start", "numerics"):
+            _only(t[key], key, TABLES[key])
+        if "radius_um" in ves and "g0" in ves:
+            raise ParameterError("vesicle.radius_um and vesicle.g0 are both given: "
+                                 "give one of them")
+        if "radius_um" not in ves and "g0" not in ves:
+            raise ParameterError("vesicle needs radius_um (physical units) or g0 "
+                                 "(dimensionless): neither is given")
+        physical_scene = "radius_um" in ves
+        kind = ("a physical scene (vesicle.radius_um)" if physical_scene
+                else "a dimensionless scene (vesicle.g0)")
+        if not physical_scene and ("delta_rho" in fluid or "viscosity" in fluid):
+            raise ParameterError("fluid.delta_rho and fluid.viscosity need a physical "
+                                 "scene: give vesicle.radius_um instead of vesicle.g0")
+        _only(fluid, "fluid", TABLES["fluid"] if physical_scene else ("viscosity_ratio",),
+              kind)
+        _only(ten, "tension", TABLES["tension"] if physical_scene else
+              ("model", "c", "K_ext", "Sigma"), kind)
+        if elec is not None:
+            _only(elec, "electrostatics",
+                  ("debye_nm", "salt_mM", "sigma_glass_mC", "mode") if physical_scene else
+                  ("kappa_ie", "psi_ie", "mode"), kind)
+
+        # every value present is checked here, in the order of the layout
+        name = check_string("name", data.get("name", name or "scene"))
+        description = check_string("description", data.get("description", ""))
+        kappa_kT = _value(ves, "vesicle.kappa_kT", 40.0, check_range)
+        reduced_volume = _value(ves, "vesicle.reduced_volume", 1.0, check_range)
+        shape = _value(ves, "vesicle.shape", "sphere",
+                       lambda n, v: check_choice(n, v, SHAPES))
+        tilt_deg = _value(ves, "vesicle.tilt_deg", 0.0, check_range)
+        lam = _value(fluid, "fluid.viscosity_ratio", 1.0, check_range)
+        has_wall = _value(wall, "wall.present", True, check_bool)
+        model = _value(ten, "tension.model", "evans-rawicz",
+                       lambda n, v: check_choice(n, v, TENSION_MODELS))
+        c = _value(ten, "tension.c", 0.1, check_range)
+        K_ext = _value(ten, "tension.K_ext", None, check_range)
+        Sigma = _value(ten, "tension.Sigma", 0.0, check_range)
         if "height" not in start:
             raise ParameterError("start.height is missing: the centre's height above the "
                                  "wall, in R0")
-        kappa_kT = float(ves.get("kappa_kT", 40.0))
-        lam = float(fluid.get("viscosity_ratio", 1.0))
-        has_wall = bool(wall.get("present", True))
+        height = check_range("start.height", start["height"])
+        mode = "normal" if elec is None else _value(
+            elec, "electrostatics.mode", "normal",
+            lambda n, v: check_choice(n, v, ELECTROSTATIC_MODES))
+        numerics = Numerics(**{k: v for k, v in t["numerics"].items()})
+
         physical = None
-        if "radius_um" in ves:
-            if "g0" in ves:
-                raise ParameterError("vesicle.radius_um and vesicle.g0 are both given: "
-                                     "give one of them")
-            if elec is not None:
-                _only(elec, "electrostatics", {"debye_nm", "salt_mM", "sigma_glass_mC", "mode"})
+        es = None
+        if physical_scene:
+            user = {key: _value(table, f"{tname}.{key}", None, _check_user)
+                    for tname, table, keys in (
+                        ("vesicle", ves, ("radius_um",)),
+                        ("fluid", fluid, ("delta_rho", "viscosity")),
+                        ("tension", ten, ("K_A",)),
+                        ("electrostatics", elec or {}, ("debye_nm", "salt_mM",
+                                                        "sigma_glass_mC")))
+                    for key in keys}
+            if user["debye_nm"] is not None and user["salt_mM"] is not None:
+                raise ParameterError("electrostatics.debye_nm and electrostatics.salt_mM are "
+                                     "both given: give one of them")
+            if user["K_A"] is not None and K_ext is not None:
+                raise ParameterError("tension.K_A and tension.K_ext are both given: give "
+                                     "one of them (K_ext = K_A R0^2/kappa_b)")
             physical = PhysicalParameters.from_user(
-                radius_um=ves["radius_um"], kappa_kT=kappa_kT,
-                delta_rho=fluid.get("delta_rho"), viscosity=fluid.get("viscosity"),
-                viscosity_ratio=lam, K_A=ten.get("K_A"),
-                debye_nm=None if elec is None else elec.get("debye_nm"),
-                salt_mM=None if elec is None else elec.get("salt_mM"),
-                sigma_glass_mC=None if elec is None else elec.get("sigma_glass_mC"),
-                charged=elec is not None)
+                kappa_kT=kappa_kT, viscosity_ratio=lam, charged=elec is not None, **user)
             g0 = physical.g0
-            K_ext = physical.K_ext
-            es = None
+            if K_ext is None:
+                K_ext = physical.K_ext
             if elec is not None:
-                es = Electrostatics(physical.psi_ie, physical.kappa_ie,
-                                    elec.get("mode", "normal"))
-        elif "g0" in ves:
-            if "delta_rho" in fluid or "viscosity" in fluid:
-                raise ParameterError("fluid.delta_rho and fluid.viscosity need a physical "
-                                     "scene: give vesicle.radius_um instead of vesicle.g0")
-            g0 = check_number("vesicle.g0", ves["g0"], gt=0)
-            K_ext = float(ten.get("K_ext", 1.2e8))
-            es = None
+                es = Electrostatics(physical.psi_ie, physical.kappa_ie, mode)
+        else:
+            g0 = check_range("vesicle.g0", ves["g0"])
+            if K_ext is None:
+                K_ext = 1.2e8
             if elec is not None:
-                _only(elec, "electrostatics", {"kappa_ie", "psi_ie", "mode"})
                 for key in ("kappa_ie", "psi_ie"):
                     if key not in elec:
                         raise ParameterError(f"electrostatics.{key} is missing: a "
                                              "dimensionless scene gives kappa_ie and psi_ie")
-                es = Electrostatics(float(elec["psi_ie"]), float(elec["kappa_ie"]),
-                                    elec.get("mode", "normal"))
-        else:
-            raise ParameterError("vesicle needs radius_um (physical units) or g0 "
-                                 "(dimensionless)")
-        model = ten.get("model", "evans-rawicz")
-        check_choice("tension.model", model, ("evans-rawicz", "constant"))
+                es = Electrostatics(check_range("electrostatics.psi_ie", elec["psi_ie"]),
+                                    check_range("electrostatics.kappa_ie", elec["kappa_ie"]),
+                                    mode)
         if model == "constant":
-            tension = ConstantTension(float(ten.get("Sigma", 0.0)))
+            tension = ConstantTension(Sigma)
         else:
-            tension = EvansRawicz(kappa_kT=kappa_kT, c=float(ten.get("c", 0.1)),
-                                  K_ext=float(ten.get("K_ext", K_ext)))
-        return cls(name=str(data.get("name", name or "scene")), g0=g0,
-                   start_height=float(start["height"]),
-                   description=str(data.get("description", "")), kappa_kT=kappa_kT,
-                   viscosity_ratio=lam, wall=has_wall, electrostatics=es, tension=tension,
-                   reduced_volume=float(ves.get("reduced_volume", 1.0)),
-                   shape=str(ves.get("shape", "sphere")),
-                   tilt_deg=float(ves.get("tilt_deg", 0.0)), numerics=Numerics(**num),
-                   physical=physical)
+            tension = EvansRawicz(kappa_kT=kappa_kT, c=c, K_ext=K_ext)
+        return cls(name=name, g0=g0, start_height=height, description=description,
+                   kappa_kT=kappa_kT, viscosity_ratio=lam, wall=has_wall, electrostatics=es,
+                   tension=tension, reduced_volume=reduced_volume, shape=shape,
+                   tilt_deg=tilt_deg, numerics=numerics, physical=physical)
 
     @classmethod
     def from_toml(cls, path) -> "Scene":
-        """Load a scene from a TOML file (raises ValueError on malformed TOML)."""
-        path = Path(path)
+        """Load a scene from a TOML file.
+
+        Every problem (a missing or unreadable file, a folder, text that is not
+        UTF-8 or not TOML, a bad value) raises one
+        :class:`~vesiclekit.errors.ParameterError` that names the file.
+        """
         try:
-            text = path.read_text()
+            path = Path(path)
+        except TypeError:
+            raise ParameterError(f"scene file {_fmt(path)} is {_kind(path)}: must be a "
+                                 "path") from None
+        where = f"scene file {str(path)!r}"
+        try:
+            raw = path.read_bytes()
         except FileNotFoundError:
-            raise ParameterError(f"scene file {str(path)!r} does not exist") from None
+            raise ParameterError(f"{where} does not exist") from None
+        except IsADirectoryError:
+            raise ParameterError(f"{where} is a folder, not a TOML file") from None
+        except PermissionError:
+            raise ParameterError(f"{where} cannot be read: permission denied") from None
+        except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
+            reason = getattr(exc, "strerror", None) or str(exc)
+            raise ParameterError(f"{where} cannot be read: {reason}") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ParameterError(f"{where} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at "
+                                 f"offset {exc.start}): TOML files are UTF-8") from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"scene file {str(path)!r} is not valid TOML: {exc}") from None
-        return cls.from_dict(data, name=path.stem)
+            raise ParameterError(f"{where} is not valid TOML: {exc}") from None
+        except RecursionError:  # arrays or inline tables nested thousands deep
+            raise ParameterError(f"{where} is not valid TOML: nested too deeply") from None
+        try:
+            return cls.from_dict(data, name=path.stem)
+        except ParameterError as exc:
+            raise ParameterError(f"{where}: {exc}") from None
 
     @classmethod
     def preset(cls, name: str) -> "Scene":
         """A named scene shipped with vesiclekit (see :func:`preset_names`)."""
         names = preset_names()
-        if name not in names:
-            raise ParameterError(f"scene {name!r} is not a preset: choose one of "
+        if not isinstance(name, str) or name not in names:
+            raise ParameterError(f"scene {_fmt(name)} is not a preset: choose one of "
                                  + ", ".join(names) + " (or give a .toml file)")
-        text = resources.files(PRESET_PACKAGE).joinpath(f"{name}.toml").read_text()
+        text = resources.files(PRESET_PACKAGE).joinpath(f"{name}.toml").read_text("utf-8")
         return cls.from_dict(tomllib.loads(text), name=name)
 
     @classmethod
-    def load(cls, name_or_path: str) -> "Scene":
-        """A preset by name, or a TOML file by path."""
-        p = Path(name_or_path)
-        if p.suffix == ".toml" or p.exists():
+    def load(cls, name_or_path) -> "Scene":
+        """A preset by name, or a TOML file by path.
+
+        The rule, in order: an argument ending in ``.toml`` is a file; else a
+        preset name is the preset (a file or folder of that name in the current
+        directory does not shadow it: write ``./name`` for the file); else an
+        existing file is read as TOML.  A folder is never a scene.
+        """
+        if isinstance(name_or_path, os.PathLike):
+            return cls.from_toml(name_or_path)
+        if not isinstance(name_or_path, str):
+            raise ParameterError(f"scene = {_fmt(name_or_path)} is {_kind(name_or_path)}: "
+                                 "must be a preset name or a path to a .toml file")
+        text = name_or_path
+        if not text.strip():
+            raise ParameterError(f"scene = {text!r} is empty: give a preset name (one of "
+                                 + ", ".join(preset_names()) + ") or a .toml file")
+        if text.lower().endswith(".toml"):
+            return cls.from_toml(text)
+        if text in preset_names():
+            return cls.preset(text)
+        p = Path(text)
+        if p.is_dir():
+            raise ParameterError(f"scene {text!r} is a folder, not a preset or a TOML file: "
+                                 "presets are " + ", ".join(preset_names()))
+        if p.exists():
             return cls.from_toml(p)
-        return cls.preset(name_or_path)
+        return cls.preset(text)
 
 
 def preset_names() -> list:
@@ -382,15 +541,43 @@ def preset_names() -> list:
     return sorted(f.name[:-5] for f in files if f.name.endswith(".toml"))
 
 
+#: The tables of the TOML layout and the keys each may hold (``fluid``,
+#: ``tension`` and ``electrostatics`` allow fewer in a dimensionless scene).
+TABLES = {
+    "vesicle": ("radius_um", "g0", "kappa_kT", "reduced_volume", "shape", "tilt_deg"),
+    "fluid": ("delta_rho", "viscosity", "viscosity_ratio"),
+    "wall": ("present",),
+    "electrostatics": ("debye_nm", "salt_mM", "sigma_glass_mC", "kappa_ie", "psi_ie", "mode"),
+    "tension": ("model", "c", "K_A", "K_ext", "Sigma"),
+    "start": ("height",),
+    "numerics": tuple(f.name for f in fields(Numerics)),
+}
+
+
 def _table(data, key):
     value = data.get(key, {})
-    if not isinstance(value, dict):
-        raise ParameterError(f"[{key}] must be a table")
+    if not isinstance(value, Mapping):
+        raise ParameterError(f"{key} = {_fmt(value)} is {_kind(value)}: [{key}] must be a "
+                             f"table with the keys {', '.join(TABLES[key])}")
     return value
 
 
-def _only(table, name, allowed):
-    unknown = set(table) - set(allowed)
+def _only(table, name, allowed, kind=None):
+    unknown = [k for k in table if k not in allowed]
     if unknown:
-        raise ParameterError(f"unknown key(s) {sorted(unknown)} in [{name}]: allowed are "
-                             f"{sorted(allowed)}")
+        where = f"in [{name}]" if name else "at the top of the scene"
+        note = f" in {kind}" if kind else ""
+        raise ParameterError(f"unknown key(s) {', '.join(_fmt(k) for k in unknown)} {where}: "
+                             f"allowed are {', '.join(allowed)}{note}")
+
+
+def _value(table, dotted, default, check):
+    key = dotted.rsplit(".", 1)[1]
+    return check(dotted, table[key]) if key in table else default
+
+
+def _check_user(dotted, value):
+    # a physical input in the units of the TOML (um, nm, mM), range from USER_RANGES;
+    # returned in those units, as PhysicalParameters.from_user takes them
+    lo, hi, unit, _ = USER_RANGES[dotted.rsplit(".", 1)[1]]
+    return check_number(dotted, value, ge=lo, le=hi, unit=unit)

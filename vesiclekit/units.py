@@ -20,9 +20,53 @@ from .physics.constants import BOLTZMANN, ELEMENTARY_CHARGE, STANDARD_GRAVITY
 from .physics.electrostatics import debye_length, glass_potential, renormalised_vesicle_potential
 
 
+#: Allowed range of each physical input, in the units people use:
+#: ``name: (lowest, highest, unit, factor to SI)``.  Wide enough for every
+#: experiment on giant vesicles (the paper spans R0 = 1-50 um, Debye lengths
+#: 1-300 nm), narrow enough that every dimensionless group and scale stays a
+#: finite float: beyond these a "result" would be overflow, not physics.
+USER_RANGES = {
+    "radius_um": (0.1, 1000.0, "um", 1e-6),
+    "debye_nm": (0.1, 1e5, "nm", 1e-9),
+    "salt_mM": (1e-5, 5000.0, "mM", 1e-3),          # up to about NaCl saturation
+    "kappa_kT": (1.0, 1e4, "kT", 1.0),
+    "delta_rho": (1e-3, 1e4, "kg/m^3", 1.0),
+    "viscosity": (1e-5, 1e3, "Pa s", 1.0),
+    "viscosity_ratio": (1e-3, 1e3, "", 1.0),
+    "sigma_glass_mC": (0.0, 1000.0, "mC/m^2", 1e-3),
+    "K_A": (1e-4, 10.0, "N/m", 1.0),
+    "temperature": (200.0, 500.0, "K", 1.0),
+}
+
+#: The same ranges for the SI fields of :class:`PhysicalParameters`.
+SI_RANGES = {
+    "radius": (1e-7, 1e-3, "m"),
+    "debye_length": (1e-10, 1e-4, "m"),
+    "sigma_glass": (0.0, 1.0, "C/m^2"),
+    "kappa_kT": USER_RANGES["kappa_kT"][:3],
+    "delta_rho": USER_RANGES["delta_rho"][:3],
+    "viscosity": USER_RANGES["viscosity"][:3],
+    "viscosity_ratio": USER_RANGES["viscosity_ratio"][:3],
+    "K_A": USER_RANGES["K_A"][:3],
+    "temperature": USER_RANGES["temperature"][:3],
+    "gravity": (1e-3, 1e6, "m/s^2"),
+    "relative_permittivity": (1.0, 1000.0, ""),
+}
+
+
+def check_user(name: str, value) -> float:
+    """Check a physical input given in user units (``radius_um``, ``debye_nm``, ...)
+    against :data:`USER_RANGES` and return it in SI units."""
+    lo, hi, unit, factor = USER_RANGES[name]
+    return check_number(name, value, ge=lo, le=hi, unit=unit) * factor
+
+
 @dataclass(frozen=True)
 class PhysicalParameters:
     """A vesicle experiment in SI units, with the paper's defaults (REFERENCE.md sec. 7).
+
+    Every field must lie in its range of :data:`SI_RANGES` (a
+    :class:`~vesiclekit.errors.ParameterError` names the one that does not).
 
     Parameters
     ----------
@@ -63,18 +107,20 @@ class PhysicalParameters:
     debye_length: float | None = 214e-9
 
     def __post_init__(self):
-        check_number("radius", self.radius, gt=0, unit="m")
-        check_number("delta_rho", self.delta_rho, gt=0, unit="kg/m^3")
-        check_number("gravity", self.gravity, gt=0, unit="m/s^2")
-        check_number("temperature", self.temperature, gt=0, unit="K")
-        check_number("kappa_kT", self.kappa_kT, gt=0, unit="kT")
-        check_number("K_A", self.K_A, gt=0, unit="N/m")
-        check_number("viscosity", self.viscosity, gt=0, unit="Pa s")
-        check_number("viscosity_ratio", self.viscosity_ratio, gt=0)
-        check_number("sigma_glass", self.sigma_glass, ge=0, unit="C/m^2")
-        check_number("relative_permittivity", self.relative_permittivity, gt=0)
+        for name, (lo, hi, unit) in SI_RANGES.items():
+            value = getattr(self, name)
+            if value is None and name == "debye_length":
+                continue
+            object.__setattr__(self, name, check_number(name, value, ge=lo, le=hi, unit=unit))
+        # the ranges keep every group finite; this says so if a range is ever widened
+        groups = {"g0": self.g0, "K_ext": self.K_ext, "t0": self.t0,
+                  "velocity_scale": self.velocity_scale}
         if self.debye_length is not None:
-            check_number("debye_length", self.debye_length, gt=0, unit="m")
+            groups.update(kappa_ie=self.kappa_ie, psi_ie=self.psi_ie)
+        for name, value in groups.items():
+            if not (math.isfinite(value) and value >= 0):
+                raise ParameterError(f"{name} = {value:.6g} is not a finite positive number: "
+                                     "these physical inputs are too extreme together")
 
     @classmethod
     def from_user(cls, radius_um=None, debye_nm=None, salt_mM=None, kappa_kT=None,
@@ -83,32 +129,28 @@ class PhysicalParameters:
         """Build from the units people use: um, nm, mM, mC/m^2, kT.
 
         Give at most one of ``debye_nm`` and ``salt_mM`` (a 1:1 electrolyte);
-        with neither, the paper's 214 nm is used when ``charged``.
+        with neither, the paper's 214 nm is used when ``charged``.  Each value
+        must lie in its range of :data:`USER_RANGES`; None keeps the default.
         """
-        kw = {}
-        if radius_um is not None:
-            kw["radius"] = check_number("radius_um", radius_um, gt=0, unit="um") * 1e-6
         if debye_nm is not None and salt_mM is not None:
             raise ParameterError("debye_nm and salt_mM are both given: give one of them")
-        if temperature is not None:
-            kw["temperature"] = check_number("temperature", temperature, gt=0, unit="K")
-        if debye_nm is not None:
-            kw["debye_length"] = check_number("debye_nm", debye_nm, gt=0, unit="nm") * 1e-9
-        elif salt_mM is not None:
-            c = check_number("salt_mM", salt_mM, gt=0, unit="mM") * 1e-3
-            kw["debye_length"] = debye_length(c, kw.get("temperature", 298.15))
-        elif not charged:
-            kw["debye_length"] = None
-        for name, value, key in (("kappa_kT", kappa_kT, "kappa_kT"),
+        kw = {}
+        for name, value, key in (("radius_um", radius_um, "radius"),
+                                 ("temperature", temperature, "temperature"),
+                                 ("kappa_kT", kappa_kT, "kappa_kT"),
                                  ("delta_rho", delta_rho, "delta_rho"),
                                  ("viscosity", viscosity, "viscosity"),
                                  ("viscosity_ratio", viscosity_ratio, "viscosity_ratio"),
-                                 ("K_A", K_A, "K_A")):
+                                 ("K_A", K_A, "K_A"),
+                                 ("sigma_glass_mC", sigma_glass_mC, "sigma_glass"),
+                                 ("debye_nm", debye_nm, "debye_length")):
             if value is not None:
-                kw[key] = float(value)
-        if sigma_glass_mC is not None:
-            kw["sigma_glass"] = check_number("sigma_glass_mC", sigma_glass_mC, ge=0,
-                                             unit="mC/m^2") * 1e-3
+                kw[key] = check_user(name, value)
+        if debye_nm is None and salt_mM is not None:
+            c = check_user("salt_mM", salt_mM)
+            kw["debye_length"] = debye_length(c, kw.get("temperature", 298.15))
+        elif debye_nm is None and not charged:
+            kw["debye_length"] = None
         return cls(**kw)
 
     def replace(self, **changes) -> "PhysicalParameters":
