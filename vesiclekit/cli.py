@@ -1,21 +1,35 @@
 """The command line: parse, call the library, print text or JSON.
 
 Every subcommand is a thin wrapper.  Bad input (a ValueError from the library,
-an unknown preset, a malformed TOML file) becomes one line on stderr and exit
-status 2, never a traceback.
+an unknown preset, a malformed TOML file, an unreadable file) becomes one line
+on stderr and exit status 2, never a traceback.  Negative numbers, also in
+exponent form (``--strain -1e-3``), are values, not options.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import re
 import sys
 
 from ._version import __version__
 
+#: What argparse must read as a (negative) number rather than an option:
+#: -1, -1.5, -.5, -1e-3, -2.5E+4, -inf, -nan (the last two so that the value
+#: check, not argparse, says why they are refused).
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$",
+                             re.IGNORECASE)
+
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # argparse's own pattern misses the exponent form and takes -1e-3 for an option
+        self._negative_number_matcher = NEGATIVE_NUMBER
+
     def error(self, message):  # one line, exit 2 (argparse would add a usage block)
+        message = " ".join(str(message).split())
         sys.stderr.write(f"vesiclekit: error: {message}\n")
         raise SystemExit(2)
 
@@ -83,18 +97,26 @@ def cmd_units(args):
 
 
 def cmd_debye(args):
-    from .errors import check_number
     from .physics.electrostatics import debye_length
-    c = check_number("salt_mM", args.salt_mM, gt=0, unit="mM")
-    lam = debye_length(c * 1e-3, temperature=args.temperature) * 1e9
+    from .units import check_user
+    c = check_user("salt_mM", args.salt_mM) * 1e3  # back to mM for the text
+    lam = debye_length(c * 1e-3, temperature=check_user("temperature", args.temperature)) * 1e9
     _print({"debye_nm": lam}, args.json, [f"Debye length {lam:.6g} nm at {c:g} mM (1:1 salt)"])
     return 0
 
 
 def cmd_tension(args):
+    from .errors import check_number
     from .physics.tension import evans_rawicz_tension
-    sigma = evans_rawicz_tension(args.strain, area=args.area, kappa_kT=args.kappa_kT,
-                                 c=args.c, K_ext=args.K_ext)
+    from .scene import check_range
+    # a strain of -1 is no membrane left; lipid bilayers tear at a few percent
+    strain = check_number("strain", args.strain, gt=-1, le=1)
+    area = check_number("area", args.area, gt=0, le=1e6, unit="R0^2")
+    sigma = evans_rawicz_tension(strain, area=area,
+                                 kappa_kT=check_range("vesicle.kappa_kT", args.kappa_kT),
+                                 c=check_range("tension.c", args.c),
+                                 K_ext=check_range("tension.K_ext", args.K_ext))
+    check_number("Sigma", sigma)  # finite, or the inputs say why not
     _print({"Sigma": sigma}, args.json,
            [f"Sigma = {sigma:.10g}  (reduced tension sigma R0^2/kappa_b at strain {args.strain:g})"])
     return 0
@@ -117,7 +139,15 @@ def cmd_scenes(args):
 
 
 def cmd_validate(args):
+    from .errors import check_int, check_number
+    from .scene import check_resolution
+    from .units import check_user
     from .validate import validate
+    check_resolution(args.solver, args.resolution, "--resolution")
+    check_user("viscosity_ratio", args.viscosity_ratio)
+    if args.height is not None:
+        check_number("height", args.height, gt=1, le=1e3, unit="radii")
+    check_int("repeat", args.repeat, ge=1, le=1000)
     result = validate(args.case, solver=args.solver, height=args.height,
                       viscosity_ratio=args.viscosity_ratio, resolution=args.resolution,
                       repeat=args.repeat)
@@ -185,12 +215,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_scenes)
 
     r = sub.add_parser("run", help="run a scene to equilibrium (or its end time)")
-    r.add_argument("scene", help="preset name (see `scenes`) or path to a .toml file")
+    r.add_argument("scene", help="preset name (see `scenes`) or a TOML file: an argument "
+                   "ending in .toml is a file; a preset name is the preset even if a file or "
+                   "folder of that name exists here (write ./NAME for the file); any other "
+                   "existing file is read as TOML; a folder is never a scene")
     r.add_argument("--solver", choices=("axi", "3d"), default="axi")
     r.add_argument("--out", default=None, help="folder for summary.json, trajectory.npz")
     r.add_argument("--resolution", type=int, default=None,
-                   help="axi: meridian nodes; 3d: icosphere level")
-    r.add_argument("--t-end", type=float, default=None, help="end time in t0")
+                   help="axi: meridian nodes (9-1000); 3d: icosphere level (1-5)")
+    r.add_argument("--t-end", type=float, default=None, help="end time in t0 (inf: until "
+                   "equilibrium)")
     r.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     r.add_argument("--force", action="store_true", help="overwrite results in DIR")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -203,11 +237,27 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--height", type=float, default=None,
                    help="centre height over radius (brenner, drop)")
     v.add_argument("--viscosity-ratio", type=float, default=1.0)
-    v.add_argument("--resolution", type=int, default=None)
-    v.add_argument("--repeat", type=int, default=1, help="report the fastest of N runs")
+    v.add_argument("--resolution", type=int, default=None,
+                   help="axi: meridian nodes (9-1000); 3d: icosphere level (1-5)")
+    v.add_argument("--repeat", type=int, default=1,
+                   help="report the fastest of N runs (1-1000)")
     v.add_argument("--json", action="store_true")
     v.set_defaults(func=cmd_validate)
     return p
+
+
+def _one_line(exc: BaseException) -> str:
+    msg = " ".join(str(exc).split())
+    if isinstance(exc, OSError) and exc.filename is not None and str(exc.filename) not in msg:
+        msg = f"{exc.filename}: {msg}"
+    return msg or type(exc).__name__
+
+
+def _check_args(args):
+    """Checks that need more than one argument (the resolution depends on the solver)."""
+    if getattr(args, "command", None) == "run":
+        from .scene import check_resolution
+        check_resolution(args.solver, args.resolution, "--resolution")
 
 
 def main(argv=None) -> int:
@@ -218,12 +268,13 @@ def main(argv=None) -> int:
         parser.print_help()
         return 0
     try:
+        _check_args(args)
         return args.func(args)
-    except (ValueError, FileNotFoundError, RuntimeError) as exc:
-        # RuntimeError covers a contact or an integrator that gives up:
-        # the message is the story, a traceback would only hide it
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        sys.stderr.write(f"vesiclekit: error: {msg}\n")
+    except (ValueError, OSError, RuntimeError) as exc:
+        # RuntimeError covers a contact or an integrator that gives up, OSError a
+        # file that cannot be read or written: the message is the story, a
+        # traceback would only hide it
+        sys.stderr.write(f"vesiclekit: error: {_one_line(exc)}\n")
         return 2
     except KeyboardInterrupt:
         sys.stderr.write("vesiclekit: interrupted\n")

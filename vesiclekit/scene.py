@@ -38,7 +38,18 @@ TOML layout (every table but ``[vesicle]`` and ``[start]`` is optional)::
     [start]
     height = 7.0       # centre height above the wall, in R0
     [numerics]
-    t_end = 2000.0
+    t_end = 2000.0     # inf runs until equilibrium
+
+Every key present is checked, also one the chosen model ignores: numbers must
+be TOML numbers (not strings, not booleans) inside the ranges of
+:data:`RANGES` and :data:`vesiclekit.units.USER_RANGES`, booleans real
+``true``/``false``, tables tables; unknown keys are refused with the allowed
+ones.  A dimensionless scene takes ``K_ext``, ``kappa_ie`` and ``psi_ie``; a
+physical one ``K_A``, ``debye_nm`` or ``salt_mM`` and ``sigma_glass_mC``.
+
+:meth:`Scene.load` reads an argument ending in ``.toml`` as a file, a preset
+name as the preset (a file or folder of that name does not shadow it; write
+``./name`` for the file), and any other existing file as TOML.
 """
 from __future__ import annotations
 
@@ -520,16 +531,16 @@ class Scene:
                                  "must be a preset name or a path to a .toml file")
         text = name_or_path
         if not text.strip():
-            raise ParameterError(f"scene = {text!r} is empty: give a preset name (one of "
-                                 + ", ".join(preset_names()) + ") or a .toml file")
+            raise ParameterError(f"scene = {text!r} is empty: give a preset name (listed by "
+                                 "`vesiclekit scenes`) or a .toml file")
         if text.lower().endswith(".toml"):
             return cls.from_toml(text)
         if text in preset_names():
             return cls.preset(text)
         p = Path(text)
         if p.is_dir():
-            raise ParameterError(f"scene {text!r} is a folder, not a preset or a TOML file: "
-                                 "presets are " + ", ".join(preset_names()))
+            raise ParameterError(f"scene {text!r} is a folder, not a preset or a TOML file "
+                                 "(presets are listed by `vesiclekit scenes`)")
         if p.exists():
             return cls.from_toml(p)
         return cls.preset(text)

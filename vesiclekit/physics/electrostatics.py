@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ..errors import check_number
+from ..errors import check_choice, check_number
 from .constants import BOLTZMANN, ELEMENTARY_CHARGE, AVOGADRO, VACUUM_PERMITTIVITY
 
 
@@ -26,9 +26,10 @@ def debye_length(salt_molar: float, temperature: float = 298.15,
     salt_molar : float
         Salt concentration in mol/L (> 0).
     """
-    check_number("salt concentration", salt_molar, gt=0, unit="mol/L")
-    check_number("temperature", temperature, gt=0, unit="K")
-    check_number("relative_permittivity", relative_permittivity, gt=0)
+    # above ~10 mol/L no salt dissolves; the bounds also keep the result a finite float
+    check_number("salt concentration", salt_molar, gt=0, le=10.0, unit="mol/L")
+    check_number("temperature", temperature, gt=0, le=1e4, unit="K")
+    check_number("relative_permittivity", relative_permittivity, ge=1, le=1e4)
     c_m3 = 1000.0 * salt_molar
     kT = BOLTZMANN * temperature
     eps = VACUUM_PERMITTIVITY * relative_permittivity
@@ -48,14 +49,15 @@ def glass_potential(sigma_glass: float, debye_length_m: float,
     debye_length_m : float
         Debye length in metres.
     """
-    check_number("sigma_glass", sigma_glass, ge=0, unit="C/m^2")
-    check_number("debye_length", debye_length_m, gt=0, unit="m")
+    check_number("sigma_glass", sigma_glass, ge=0, le=1.0, unit="C/m^2")
+    check_number("debye_length", debye_length_m, gt=0, le=1.0, unit="m")
+    check_number("relative_permittivity", relative_permittivity, ge=1, le=1e4)
     return abs(sigma_glass) * debye_length_m / (VACUUM_PERMITTIVITY * relative_permittivity)
 
 
 def renormalised_vesicle_potential(temperature: float = 298.15) -> float:
     r"""Renormalised potential of the highly charged membrane, :math:`4k_BT/e` (Eq. 11), volts."""
-    check_number("temperature", temperature, gt=0, unit="K")
+    check_number("temperature", temperature, gt=0, le=1e4, unit="K")
     return 4.0 * BOLTZMANN * temperature / ELEMENTARY_CHARGE
 
 
@@ -95,7 +97,8 @@ def sphere_electrostatic_force(gap: float, psi_ie: float, kappa_ie: float,
     :math:`F = \tfrac{4}{3}\pi g_0`.
     """
     from scipy.integrate import quad
-    check_number("gap", gap, gt=0)
+    check_number("gap", gap, gt=0, le=1e3)
+    _check_pressure(psi_ie, kappa_ie, mode)
     w = (lambda u: u * u) if mode == "normal" else (lambda u: 1.0)
     # the integrand lives within a few Debye lengths of the bottom (u = -1)
     width = min(2.0, 40.0 / kappa_ie)
@@ -116,15 +119,25 @@ def rigid_sphere_equilibrium_gap(g0: float, psi_ie: float, kappa_ie: float,
     :math:`g \approx (2/\kappa_{ie})\ln(6\psi_{ie}/(g_0\kappa_{ie}))`.
     """
     from scipy.optimize import brentq
-    check_number("g0", g0, gt=0)
+    check_number("g0", g0, gt=0, le=1e15)
+    _check_pressure(psi_ie, kappa_ie, mode)
     weight = 4.0 * math.pi * g0 / 3.0
     lo, hi = 1e-12, 1.0
     while sphere_electrostatic_force(hi, psi_ie, kappa_ie, mode) > weight:
         hi *= 2.0
         if hi > 1e6:
-            raise ValueError("the electrostatic force never balances the weight")
+            raise ValueError(f"g0 = {g0:.6g} is too light for psi_ie = {psi_ie:.6g}, "
+                             f"kappa_ie = {kappa_ie:.6g}: the electrostatic force never "
+                             "balances the weight within 1e6 R0")
     if sphere_electrostatic_force(lo, psi_ie, kappa_ie, mode) < weight:
         raise ValueError(f"g0 = {g0:.6g} is too heavy: the electrostatics cannot hold the "
                          "sphere off the wall")
     return brentq(lambda g: sphere_electrostatic_force(g, psi_ie, kappa_ie, mode) - weight,
                   lo, hi, xtol=1e-14, rtol=1e-12)
+
+
+def _check_pressure(psi_ie, kappa_ie, mode):
+    # the ranges of vesiclekit.scene.RANGES (a zero kappa_ie would divide by zero)
+    check_number("psi_ie", psi_ie, ge=0, le=1e20)
+    check_number("kappa_ie", kappa_ie, ge=1e-4, le=1e8)
+    check_choice("mode", mode, ("normal", "vertical"))
