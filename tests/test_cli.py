@@ -70,3 +70,115 @@ def test_malformed_toml_exit_2(tmp_path):
     bad.write_text("[vesicle\n")
     rc, _, err = run("run", str(bad))
     assert rc == 2 and "not valid TOML" in err and len(err.strip().splitlines()) == 1
+
+
+# --- in-process checks (a subprocess costs ~2 s each) -------------------------------
+
+def main_rc(args, capsys):
+    """Run ``cli.main`` in this process: (exit status, stdout, stderr)."""
+    from vesiclekit import cli
+    try:
+        rc = cli.main(list(args))
+    except SystemExit as exc:  # argparse errors exit from inside the parser
+        rc = exc.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def assert_one_line_error(rc, err, *words):
+    assert rc == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("vesiclekit: error: "), err
+    assert "Traceback" not in err
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+
+
+def test_negative_numbers_in_exponent_form_are_values(capsys):
+    from vesiclekit.cli import build_parser
+    from vesiclekit.physics.tension import evans_rawicz_tension
+    rc, out, err = main_rc(["tension", "--strain", "-1e-3", "--json"], capsys)
+    assert rc == 0, err
+    assert json.loads(out)["Sigma"] == pytest.approx(evans_rawicz_tension(-1e-3), rel=1e-12)
+    p = build_parser()
+    for text, value in (("-1e-3", -1e-3), ("-.5", -0.5), ("-2.5E+1", -25.0), ("-7", -7.0)):
+        assert p.parse_args(["tension", "--strain", text]).strain == value
+    args = p.parse_args(["run", "paper-charged", "--t-end", "inf"])
+    assert args.t_end == float("inf")
+    rc, _, err = main_rc(["run", "paper-charged", "--t-end", "-inf"], capsys)
+    assert_one_line_error(rc, err, "t_end")
+
+
+def write(tmp_path, name, text, mode="w"):
+    p = tmp_path / name
+    (p.write_bytes if mode == "wb" else p.write_text)(text)
+    return str(p)
+
+
+SCENE = '[vesicle]\nradius_um = 10.0\n[start]\nheight = 7.0\n'
+
+
+@pytest.mark.parametrize("args, words", [
+    (("units", "--kappa-kT", "1e-300"), ["kappa_kT", ">= 1"]),
+    (("units", "--radius-um", "1e100"), ["radius_um", "<= 1000"]),
+    (("units", "--radius-um", "-1e-3"), ["radius_um"]),
+    (("units", "--viscosity", "nan"), ["viscosity", "finite"]),
+    (("debye", "--salt-mM", "3", "--temperature", "-5"), ["temperature"]),
+    (("tension", "--strain", "1e300"), ["strain"]),
+    (("tension", "--strain", "0.01", "--K-ext", "1e300"), ["K_ext"]),
+    (("tension", "--strain", "x"), ["--strain", "invalid float"]),
+    (("run", ""), ["empty"]),
+    (("run", "paper-charged", "--resolution", "0"), ["--resolution", ">= 9", "axi"]),
+    (("run", "paper-charged", "--resolution", "-5"), ["--resolution", ">= 9"]),
+    (("run", "paper-charged", "--solver", "3d", "--resolution", "0"), ["--resolution", "3d"]),
+    (("run", "paper-charged", "--resolution", "9.5"), ["--resolution", "invalid int"]),
+    (("validate", "hr", "--resolution", "0"), ["--resolution"]),
+    (("validate", "brenner", "--height", "1e300"), ["height"]),
+    (("run",), ["scene"]),
+    (("nonsense",), ["invalid choice"]),
+])
+def test_bad_arguments_one_line_exit_2(args, words, capsys):
+    rc, _, err = main_rc(args, capsys)
+    assert_one_line_error(rc, err, *words)
+
+
+@pytest.mark.parametrize("name, content, words", [
+    ("strval.toml", '[vesicle]\nradius_um = "10"\n[start]\nheight = 7\n',
+     ["strval.toml", "vesicle.radius_um", "string"]),
+    ("list.toml", '[vesicle]\nradius_um = [10]\n[start]\nheight = 7\n',
+     ["vesicle.radius_um", "list"]),
+    ("scalar.toml", "electrostatics = 5\n" + SCENE, ["electrostatics", "table"]),
+    ("wall.toml", SCENE + '[wall]\npresent = "false"\n', ["wall.present", "true or false"]),
+    ("kappa.toml", SCENE.replace("radius_um = 10.0", "radius_um = 10.0\nkappa_kT = true"),
+     ["vesicle.kappa_kT", "boolean"]),
+    ("huge.toml", SCENE.replace("10.0", "1e100"), ["vesicle.radius_um", "<= 1000"]),
+    ("v.toml", SCENE + '[vesicle.x]\n', ["vesicle"]),
+    ("rv.toml", SCENE.replace("10.0", "10.0\nreduced_volume = 0.01"),
+     ["vesicle.reduced_volume", ">= 0.5"]),
+    ("res.toml", SCENE + '[numerics]\nresolution = 0\n', ["numerics.resolution"]),
+    ("ka.toml", '[vesicle]\ng0 = 1.0\n[tension]\nK_A = -5\n[start]\nheight = 3\n', ["K_A"]),
+    ("c.toml", SCENE + '[tension]\nmodel = "constant"\nc = -5\n', ["tension.c"]),
+    ("bytes.toml", b'name = "\xff"\n', ["bytes.toml", "UTF-8"]),
+    ("broken.toml", '[vesicle\n', ["broken.toml", "not valid TOML"]),
+    ("empty.toml", '', ["empty.toml", "radius_um"]),
+])
+def test_bad_scene_files_one_line_exit_2(tmp_path, name, content, words, capsys):
+    path = write(tmp_path, name, content, "wb" if isinstance(content, bytes) else "w")
+    rc, _, err = main_rc(["run", path], capsys)
+    assert_one_line_error(rc, err, *words)
+
+
+def test_folders_are_never_scenes(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "out.toml").mkdir()
+    rc, _, err = main_rc(["run", "out.toml"], capsys)
+    assert_one_line_error(rc, err, "out.toml", "folder")
+    rc, _, err = main_rc(["run", str(tmp_path)], capsys)
+    assert_one_line_error(rc, err, "folder")
+    # an earlier output folder named like the preset: the preset is still found,
+    # and the run then fails on its own (here: a refused resolution), not on the folder
+    (tmp_path / "paper-charged").mkdir()
+    from vesiclekit.scene import Scene
+    assert Scene.load("paper-charged").physical is not None
+    rc, out, err = main_rc(["run", "--help"], capsys)
+    assert rc == 0 and "folder is never a scene" in " ".join(out.split())

@@ -87,3 +87,64 @@ def test_salt_or_debye_not_both():
         PhysicalParameters.from_user(debye_nm=10, salt_mM=1)
     p = PhysicalParameters.from_user(salt_mM=3)
     assert p.debye_length * 1e9 == pytest.approx(5.55, rel=0.01)
+
+
+@pytest.mark.parametrize("kw, words", [
+    (dict(radius_um=1e100), ["radius_um", "<= 1000"]),      # g0 ~ R^4 overflowed
+    (dict(kappa_kT=1e-300), ["kappa_kT", ">= 1"]),          # psi_ie divided by zero
+    (dict(kappa_kT=True), ["kappa_kT", "boolean"]),         # true is not 1 kT
+    (dict(radius_um="10"), ["radius_um", "string"]),
+    (dict(radius_um=[10.0]), ["radius_um", "list"]),
+    (dict(viscosity=1e-300), ["viscosity", "Pa s"]),
+    (dict(salt_mM=1e-300), ["salt_mM", "mM"]),
+    (dict(debye_nm=float("inf")), ["debye_nm", "finite"]),
+    (dict(K_A=0), ["K_A", "N/m"]),
+    (dict(temperature=1e300), ["temperature", "K"]),
+])
+def test_physical_inputs_are_bounded(kw, words):
+    with pytest.raises(ValueError) as info:
+        PhysicalParameters.from_user(**kw)
+    for word in words:
+        assert word in str(info.value)
+
+
+def test_si_fields_are_bounded_too():
+    with pytest.raises(ValueError, match="radius"):
+        PhysicalParameters(radius=1.0)
+    with pytest.raises(ValueError, match="kappa_kT"):
+        PhysicalParameters(kappa_kT=False)
+
+
+def test_check_number_and_int_refuse_booleans_and_strings():
+    from vesiclekit.errors import check_bool, check_int, check_number
+    for bad in (True, False, np.bool_(True), "1", b"1", [1.0], {"a": 1}, None,
+                np.array([1.0, 2.0])):
+        with pytest.raises(ValueError, match="x = "):
+            check_number("x", bad)
+        with pytest.raises(ValueError, match="x = "):
+            check_int("x", bad)
+    assert check_number("x", np.float32(2.5)) == 2.5 and check_number("x", 3) == 3.0
+    assert check_int("n", 9.0) == 9 and check_int("n", np.int64(9)) == 9
+    with pytest.raises(ValueError, match="not an integer: must be an integer >= 9"):
+        check_int("n", 9.5, ge=9)
+    with pytest.raises(ValueError, match="too large"):
+        check_number("x", 10**400)
+    assert check_number("t", float("inf"), gt=0, allow_inf=True) == float("inf")
+    with pytest.raises(ValueError, match=r"or \+inf"):
+        check_number("t", float("-inf"), gt=0, allow_inf=True)
+    assert check_bool("b", False) is False
+    with pytest.raises(ValueError, match="true or false"):
+        check_bool("b", "false")
+
+
+def test_electrostatics_helpers_check_their_inputs():
+    from vesiclekit.physics.electrostatics import (rigid_sphere_equilibrium_gap,
+                                                   sphere_electrostatic_force)
+    with pytest.raises(ValueError, match="kappa_ie"):
+        sphere_electrostatic_force(0.1, 1.0, 0.0)
+    with pytest.raises(ValueError, match="mode"):
+        sphere_electrostatic_force(0.1, 1.0, 10.0, mode="sideways")
+    with pytest.raises(ValueError, match="psi_ie"):
+        rigid_sphere_equilibrium_gap(1.0, float("nan"), 10.0)
+    with pytest.raises(ValueError, match="salt concentration"):
+        debye_length(1e6)
