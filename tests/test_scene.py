@@ -262,6 +262,14 @@ def test_file_errors_name_the_file(tmp_path):
     deep.write_text("x = " + "[" * 50000)
     with pytest.raises(ValueError, match=r"deep\.toml.*not valid TOML"):
         Scene.from_toml(deep)
+    big = tmp_path / "big.toml"
+    big.write_text("# " + "x" * 1_100_000 + "\n")
+    with pytest.raises(ValueError, match=r"big\.toml.*larger than"):
+        Scene.from_toml(big)        # bounded read: /dev/zero does not hang the loader
+    with pytest.raises(ValueError, match="not a preset"):
+        Scene.load("a" * 5000)      # too long for a path: still one clear error
+    with pytest.raises(ValueError, match="cannot be read"):
+        Scene.load("a" * 5000 + ".toml")
     val = tmp_path / "value.toml"
     val.write_text('[vesicle]\nradius_um = "ten"\n[start]\nheight = 7\n')
     with pytest.raises(ValueError, match=r"value\.toml.*vesicle\.radius_um = 'ten'"):

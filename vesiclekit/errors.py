@@ -19,8 +19,8 @@ def _fmt(value) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
     text = repr(value) if isinstance(value, str) else str(value)
-    # a whole table or a long list would bury the message
-    return text if len(text) <= 60 else text[:57] + "..."
+    # a whole table, a long list or a long path would bury the message
+    return text if len(text) <= 80 else text[:38] + "..." + text[-38:]
 
 
 def _kind(value) -> str:

@@ -68,6 +68,9 @@ from .units import PhysicalParameters, USER_RANGES
 
 PRESET_PACKAGE = "vesiclekit.presets"
 
+#: A scene file is a few hundred bytes; anything past this is not one.
+MAX_SCENE_BYTES = 1_000_000
+
 #: Allowed ranges of the dimensionless inputs (``check_number`` bounds).  They
 #: hold every scene built from physical inputs in :data:`vesiclekit.units.USER_RANGES`
 #: and keep every group a finite float.  Below a reduced volume of 0.5 the
@@ -268,7 +271,10 @@ class Scene:
             if self.start_height <= half:
                 raise ParameterError(
                     f"start.height = {self.start_height:.6g} puts the vesicle inside the wall: "
-                    f"must be > {half:.6g} (its vertical half-extent, in R0)")
+                    f"must be > {half:.6g} (its vertical half-extent, in R0"
+                    + (f", for vesicle.reduced_volume = {self.reduced_volume:g} "
+                       f"({self.shape}) and vesicle.tilt_deg = {self.tilt_deg:g})"
+                       if self.reduced_volume < 1 else ")"))
         if self.electrostatics is not None and not self.wall:
             raise ParameterError("electrostatics needs a wall: set [wall] present = true "
                                  "or remove [electrostatics]")
@@ -477,9 +483,10 @@ class Scene:
         except TypeError:
             raise ParameterError(f"scene file {_fmt(path)} is {_kind(path)}: must be a "
                                  "path") from None
-        where = f"scene file {str(path)!r}"
+        where = f"scene file {_fmt(str(path))}"
         try:
-            raw = path.read_bytes()
+            with open(path, "rb") as fh:  # bounded: /dev/zero is a file name too
+                raw = fh.read(MAX_SCENE_BYTES + 1)
         except FileNotFoundError:
             raise ParameterError(f"{where} does not exist") from None
         except IsADirectoryError:
@@ -489,6 +496,9 @@ class Scene:
         except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
             reason = getattr(exc, "strerror", None) or str(exc)
             raise ParameterError(f"{where} cannot be read: {reason}") from None
+        if len(raw) > MAX_SCENE_BYTES:
+            raise ParameterError(f"{where} is larger than {MAX_SCENE_BYTES // 10**6} MB: "
+                                 "not a scene file")
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as exc:
@@ -538,10 +548,14 @@ class Scene:
         if text in preset_names():
             return cls.preset(text)
         p = Path(text)
-        if p.is_dir():
-            raise ParameterError(f"scene {text!r} is a folder, not a preset or a TOML file "
-                                 "(presets are listed by `vesiclekit scenes`)")
-        if p.exists():
+        try:
+            is_dir, exists = p.is_dir(), p.exists()
+        except (OSError, ValueError):  # a name too long for a path, a NUL byte
+            is_dir = exists = False
+        if is_dir:
+            raise ParameterError(f"scene {_fmt(text)} is a folder, not a preset or a TOML "
+                                 "file (presets are listed by `vesiclekit scenes`)")
+        if exists:
             return cls.from_toml(p)
         return cls.preset(text)
 
