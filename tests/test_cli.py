@@ -182,3 +182,13 @@ def test_folders_are_never_scenes(tmp_path, monkeypatch, capsys):
     assert Scene.load("paper-charged").physical is not None
     rc, out, err = main_rc(["run", "--help"], capsys)
     assert rc == 0 and "folder is never a scene" in " ".join(out.split())
+
+
+def test_scenes_lists_the_extreme_presets(capsys):
+    from vesiclekit.scene import preset_names
+    rc, out, err = main_rc(["scenes", "--json"], capsys)
+    assert rc == 0, err
+    rows = json.loads(out)
+    extreme = [n for n in preset_names() if n.startswith("extreme-")]
+    assert len(extreme) >= 10 and set(extreme) <= set(rows)
+    assert all(rows[n]["description"] for n in extreme)
