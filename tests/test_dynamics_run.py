@@ -100,11 +100,15 @@ def test_t_end_override_and_max_steps():
 def test_nan_forever_fails_cleanly_with_last_good_state():
     model = charged_toy(nan_after=1.0)
     summary, traj = simulate(toy_scene(), model=model, integrator="rk21")
-    assert summary["status"] == "failed"
+    assert summary["status"] == "failed" and summary["ok"] is False
     assert "non-finite" in summary["message"]
-    assert summary["t_final"] <= 1.0 + 1e-12
+    # nothing of a failed run reads as a result; the last good state is kept apart
+    for k in ("t_final", "gap", "centroid_height", "area_strain", "tension", "velocity"):
+        assert summary[k] is None
+    good = summary["last_good_state"]
+    assert good["t"] <= 1.0 + 1e-12 and good["t"] == traj.t[-1]
     for k in ("gap", "centroid_height", "area_strain"):
-        assert math.isfinite(summary[k])
+        assert math.isfinite(good[k])
     assert np.all(np.isfinite(traj.gap))
 
 
@@ -190,21 +194,42 @@ def test_never_overwrites_silently(tmp_path):
     s2, _ = simulate(toy_scene(t_end=2.0), model=charged_toy(), out=out, force=True)
     assert s2["t_final"] == pytest.approx(2.0)
     assert json.loads((out / "summary.json").read_text())["t_final"] == pytest.approx(2.0)
-    (out / "checkpoint.npz").unlink()
-    with pytest.raises(ValueError, match="no checkpoint"):
+    # a finished run is finished: resume refuses it and leaves every file as it was
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    with pytest.raises(ValueError, match="finished run is not resumed"):
         simulate(toy_scene(t_end=3.0), model=charged_toy(), out=out, resume=True)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+class _Interrupted(SettlingToy):
+    """Raises KeyboardInterrupt (Ctrl-C) at its ``stop_at``-th rhs call."""
+
+    stop_at = 150
+
+    def rhs(self, t, y):
+        if self.nrhs == self.stop_at:
+            raise KeyboardInterrupt
+        return super().rhs(t, y)
+
+
+def interrupted_toy(**kw):
+    args = dict(height=4.0, n=24, repulsion=50.0, kappa=20.0, stiffness=1e3, perturbation=0.05)
+    args.update(kw)
+    return _Interrupted(**args)
 
 
 def test_resume_continues_and_appends(tmp_path):
     out = tmp_path / "run"
-    s1, t1 = simulate(toy_scene(t_end=3.0), model=charged_toy(), out=out)
-    assert s1["status"] == "end_time"
+    with pytest.raises(KeyboardInterrupt):
+        simulate(toy_scene(t_end=200.0), model=interrupted_toy(), out=out)
+    t1 = Trajectory.load(out / "checkpoint.npz")
+    assert 0 < t1.t[-1] < 200 and not (out / "summary.json").exists()
     s2, t2 = simulate(toy_scene(t_end=200.0), model=charged_toy(), out=out, resume=True)
     assert s2["resumed"] and s2["status"] == "equilibrium"
     # the trajectory is appended: it starts at 0 and holds the first part unchanged
     assert t2.t[0] == 0 and np.all(np.diff(t2.t) > 0)
     np.testing.assert_array_equal(t2.t[:len(t1)], t1.t)
-    assert s2["steps"] == len(t2) - 1 > s1["steps"]
+    assert s2["steps"] == len(t2) - 1 > len(t1) - 1
     # and agrees with an uninterrupted run (not bit for bit: the resumed run starts
     # with a fresh Jacobian and controller history) and with the exact equilibrium
     s3, _ = simulate(toy_scene(t_end=200.0), model=charged_toy())

@@ -129,7 +129,28 @@ def cmd_validate(args):
     return 0
 
 
+def _run_outcome(summary) -> int:
+    """Say on stderr how a run ended, unless it is an ordinary result; the exit status.
+
+    0: equilibrium or end time; 0 and one line for a contact with the wall (a
+    physical outcome: the state at contact is the result); 1 and ``run failed:
+    ...`` for a failed run (its summary holds no result, only ``last_good_state``).
+    """
+    status = summary.get("status")
+    msg = str(summary.get("message") or "").splitlines()
+    msg = msg[0] if msg else status
+    if status == "failed":
+        sys.stderr.write(f"vesiclekit: run failed: {msg}\n")
+        return 1
+    if status == "contact":
+        sys.stderr.write(f"vesiclekit: run ended in contact with the wall: {msg}\n")
+    return 0
+
+
 def cmd_run(args):
+    """``run``: exit 0 with a result (equilibrium, end time, contact -- the last said
+    on stderr), 1 for a failed run, 2 for bad input, 130 on Ctrl-C and 143 on SIGTERM
+    (both after writing the checkpoint that ``--resume`` continues)."""
     from .scene import Scene
     scene = Scene.load(args.scene)
     try:
@@ -138,11 +159,18 @@ def cmd_run(args):
         raise ValueError(f"the time-stepping layer is not available: {exc}") from None
     if args.t_end is not None:
         scene = scene.replace(numerics={"t_end": args.t_end})
-    summary = run_scene(scene, solver=args.solver, out=args.out, resolution=args.resolution,
-                        resume=args.resume, force=args.force,
-                        progress=not (args.quiet or args.json))
+    try:
+        summary = run_scene(scene, solver=args.solver, out=args.out, resolution=args.resolution,
+                            resume=args.resume, force=args.force,
+                            progress=not (args.quiet or args.json))
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", None)
+        where = f"; checkpoint in {args.out}, continue with --resume" if args.out else ""
+        sys.stderr.write(f"vesiclekit: run {'terminated' if signum else 'interrupted'}"
+                         f"{where}\n")
+        return 128 + (signum or 2)
     _print(summary, args.json)
-    return 0 if summary.get("status") != "failed" else 1
+    return _run_outcome(summary)
 
 
 def build_parser() -> argparse.ArgumentParser:

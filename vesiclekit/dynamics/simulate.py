@@ -7,34 +7,79 @@ same and also returns the :class:`~vesiclekit.dynamics.trajectory.Trajectory`
 
 What the loop does, per accepted step (:class:`~vesiclekit.dynamics.integrators.Stepper`
 makes the step, rejecting and shrinking trial steps that are inaccurate,
-non-finite or cross the wall):
+non-finite, cross the wall or fail one of the model's checks):
 
 1. ``model.diagnostics`` -> one row of the time series;
 2. the shape every ``numerics.save_every`` (t0), plus the first and last;
-3. events (:mod:`vesiclekit.dynamics.events`): equilibrium, end time,
+3. events (:mod:`vesiclekit.dynamics.events`): equilibrium, end time (an
+   infinite ``t_end`` runs on to equilibrium, ``max_steps`` or a failure),
    ``max_steps``; a :class:`ContactError` that no smaller step avoids ends the
    run with status ``"contact"``; anything else that cannot be stepped past
-   ends it with ``"failed"`` and the reason -- the summary then reports the
-   last good state;
+   ends it with ``"failed"`` and the reason;
 4. progress on stderr (time, height, gap, dt; at most twice a second);
 5. for an explicit adaptive integrator and a model with ``dt_limit(y)``:
    ``dt_max = model.dt_limit(y)`` at the start and every :data:`DT_LIMIT_EVERY`
    steps, so that the step controller cannot park the step on the stability
    boundary, where a stiff mode neither grows nor decays (book/time-stepping.md);
 6. a checkpoint ``out/checkpoint.npz`` every ``checkpoint_every`` seconds of
-   wall time and at the end (temp file + rename), from which ``resume=True``
-   continues and appends to the trajectory.  The model must be fully
-   described by its state ``y`` (plus what ``initial_state`` sets up, such
-   as the reference area A0), which holds for both solvers.
+   wall time, on Ctrl-C or SIGTERM, and at the end (temp file + rename), from
+   which ``resume=True`` continues an unfinished run and appends to the
+   trajectory.  The model must be fully described by its state ``y`` (plus
+   what ``initial_state`` sets up, such as the reference area A0), which holds
+   for both solvers.
+
+Good states and what the summary reports
+----------------------------------------
+A *good* state is one the stepper accepted (it passed the model's ``remesh``,
+``correct`` and ``check``, each of which may refuse a state by raising) and
+whose diagnostics are finite.  Only good states enter the trajectory, the saved
+shapes and the checkpoint, so the last row of a trajectory is never a
+corrupted state.  ``summary["status"]`` is one of
+
+* ``"equilibrium"``, ``"end_time"``: ``ok`` is true and the result fields
+  (:data:`RESULT_KEYS`: ``t_final``, ``gap``, ``area_strain``, ``tension``,
+  ``velocity`` ...) are the final state;
+* ``"contact"``: a physical outcome, the membrane reached the wall and no
+  smaller step avoids it.  ``ok`` is true, the result fields are the last good
+  state (the moment of contact, just above the wall) and ``message`` says when;
+  the command line says so on stderr and exits 0;
+* ``"failed"`` (NaN, a step that shrank to nothing, a state no step makes
+  acceptable to the model, ``max_steps``): ``ok`` is false, every result field
+  is null so that nothing can read the failure as a result, ``message`` says
+  why, and ``last_good_state`` holds the last good state with its time ``t``
+  for diagnosis; the command line prints ``run failed: ...`` on stderr and
+  exits 1.
+
+The output folder
+-----------------
+* ``out`` is created and probed for writing before anything is computed;
+* ``run.lock`` (pid and host of the run, :class:`RunLock`) is held for the
+  whole run, so a second run into the same folder is refused; a lock left by a
+  process that no longer runs on this host is taken over;
+* a finished run (``summary.json``) is never overwritten without ``force`` and
+  never resumed;
+* ``force`` replaces the old results only once the new run writes its first
+  checkpoint, after the scene, the model and the resolution are validated: a
+  refused run leaves them as they were;
+* ``resume`` continues a started, unfinished run, and only one with the same
+  *digest* (:func:`run_digest`): the sha256 of the canonical JSON of the scene
+  (``scene.to_dict()`` without :data:`DIGEST_IGNORES`), solver, resolution,
+  integrator and state size.  ``t_end`` and ``max_steps`` may differ: they say
+  how far to run, not what is computed.  The counters (steps, rhs evaluations,
+  rejections, runtime) of a resumed run cover the whole run.
 """
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import hashlib
 import json
 import math
 import os
 import signal
+import socket
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -46,15 +91,24 @@ from vesiclekit.dynamics.events import (ContactError, EquilibriumDetector, StepF
                                         check_state_finite)
 from vesiclekit.dynamics.integrators import (Stepper, choose_integrator, make_integrator)
 from vesiclekit.dynamics.models import make_model
-from vesiclekit.dynamics.trajectory import DIAGNOSTICS, Trajectory, atomic_savez, atomic_write_text
+from vesiclekit.dynamics.trajectory import (DIAGNOSTICS, OPTIONAL_DIAGNOSTICS, Trajectory,
+                                            atomic_savez, atomic_write_text, load_npz)
 
 SUMMARY = "summary.json"
 TRAJECTORY = "trajectory.npz"
 CHECKPOINT = "checkpoint.npz"
+LOCK = "run.lock"
 #: Accepted steps between refreshes of an explicit integrator's ``dt_max`` from
 #: ``model.dt_limit(y)`` (optional model method: the largest step inside the
 #: method's stability region; see :meth:`vesiclekit.tri.model.TriModel.dt_limit`).
 DT_LIMIT_EVERY = 100
+#: Summary entries that describe the final state: null when the run failed.
+RESULT_KEYS = ("t_final",) + DIAGNOSTICS[:3] + ("gap_um",) + DIAGNOSTICS[3:] + ("max_speed",)
+#: Parts of ``scene.to_dict()`` left out of the run digest (how far to run, and words).
+DIGEST_IGNORES = ("description", "numerics.t_end", "numerics.max_steps")
+#: What a checkpoint must hold.
+CHECKPOINT_ARRAYS = ("state_y", "state_t", "state_dt", "checkpoint_meta", "t")
+_START_OVER = "; pass force=True (--force) to start over"
 
 
 def _jsonable(v):
@@ -101,14 +155,24 @@ class _Progress:
             sys.stderr.flush()
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a batch system or ``timeout`` ending the job) during a run.
+
+    A ``KeyboardInterrupt``, so the run loop writes its checkpoint before it
+    propagates; the command line exits with ``128 + signum`` (143).
+    """
+
+    signum = int(signal.SIGTERM)
+
+
 @contextlib.contextmanager
 def _sigterm_as_interrupt(enabled: bool):
-    """Turn SIGTERM (a batch system or ``timeout`` ending the job) into
-    KeyboardInterrupt while the run loop runs, so the checkpoint gets written."""
+    """Turn SIGTERM into :class:`Terminated` while the run loop runs, so the
+    checkpoint gets written."""
     old = None
     if enabled and threading.current_thread() is threading.main_thread():
         def handler(signum, frame):
-            raise KeyboardInterrupt("SIGTERM")
+            raise Terminated("SIGTERM")
         try:
             old = signal.signal(signal.SIGTERM, handler)
         except (ValueError, OSError):  # pragma: no cover - exotic platforms
@@ -118,6 +182,157 @@ def _sigterm_as_interrupt(enabled: bool):
     finally:
         if old is not None:
             signal.signal(signal.SIGTERM, old)
+
+
+def _pid_alive(pid: int) -> bool:
+    """True if a process ``pid`` runs on this host (or may: no permission to ask)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
+class RunLock:
+    """Exclusive use of an output folder for one run: the file ``run.lock``.
+
+    The file is created with ``O_CREAT | O_EXCL`` (of two runs starting
+    together exactly one gets it) and holds the pid, host and start time of its
+    run; :meth:`release` removes it however the run ends.  A lock whose
+    process no longer runs on this host is stale and taken over; a lock from
+    another host cannot be checked and is respected.
+
+    Raises
+    ------
+    ValueError
+        from :meth:`acquire`, when another run holds the folder (the message
+        names it and the lock file).
+    """
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self.path = self.folder / LOCK
+        self.held = False
+        self.owner = {"pid": os.getpid(), "host": socket.gethostname()}
+
+    def holder(self) -> dict | None:
+        """What the lock file says (None when it is unreadable or being written)."""
+        try:
+            info = json.loads(self.path.read_text())
+        except (OSError, ValueError):
+            return None
+        return info if isinstance(info, dict) else None
+
+    def _stale(self, info) -> bool:
+        if not info or info.get("host") != self.owner["host"]:
+            return False
+        pid = info.get("pid")
+        return isinstance(pid, int) and pid > 0 and not _pid_alive(pid)
+
+    def _busy(self, info) -> str:
+        if info:
+            who = (f"pid {info.get('pid')} on {info.get('host')}, started "
+                   f"{info.get('started', '?')}")
+        else:
+            who = "its lock file cannot be read"
+        return (f"out = {str(self.folder)!r} is in use by another run ({who}): wait for it to "
+                f"end, or delete {self.path} if no run uses the folder")
+
+    def acquire(self) -> "RunLock":
+        """Take the lock, or raise ValueError naming the run that holds it."""
+        me = {**self.owner, "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+        for _ in range(3):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
+            except FileExistsError:
+                info = self.holder()
+                if self._stale(info):  # its run died without cleaning up
+                    with contextlib.suppress(FileNotFoundError):
+                        self.path.unlink()
+                    continue
+                raise ValueError(self._busy(info)) from None
+            except OSError as exc:
+                raise ValueError(f"out = {str(self.folder)!r}: cannot create {self.path}: "
+                                 f"{exc.strerror or exc}") from None
+            with os.fdopen(fd, "w") as fh:
+                fh.write(json.dumps(me) + "\n")
+            self.held = True
+            return self
+        raise ValueError(self._busy(self.holder()))
+
+    def release(self) -> None:
+        """Remove the lock file if it is still this run's."""
+        if not self.held:
+            return
+        self.held = False
+        info = self.holder()
+        if info is None or (info.get("pid"), info.get("host")) == (self.owner["pid"],
+                                                                     self.owner["host"]):
+            with contextlib.suppress(FileNotFoundError):
+                self.path.unlink()
+
+    def __enter__(self):
+        return self.acquire()
+
+    def __exit__(self, *exc):
+        self.release()
+
+
+def _prepare_folder(out: Path) -> None:
+    """Create ``out`` and prove that files can be written in it, before any work."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out = {str(out)!r} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=out, prefix=".probe-")
+        try:
+            os.write(fd, b"probe\n")
+        finally:
+            os.close(fd)
+            os.unlink(probe)
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        where = exc.filename if exc.filename is not None else ""
+        where = f" ({os.fspath(where)})" if where and os.fspath(where) != str(out) else ""
+        raise ValueError(f"out = {str(out)!r} is not a writable folder: {why}{where}") from None
+
+
+def _finished_status(out: Path):
+    try:
+        return json.loads((out / SUMMARY).read_text()).get("status")
+    except Exception:  # an unreadable summary is still a finished run's
+        return None
+
+
+def load_checkpoint(path):
+    """Read ``checkpoint.npz``: ``(arrays, meta, trajectory)``.
+
+    Raises ``ValueError`` naming the file when it is not a valid checkpoint
+    (empty, truncated, garbage, or with parts missing or inconsistent).
+    """
+    path = Path(path)
+    data = load_npz(path, "checkpoint", require=CHECKPOINT_ARRAYS, hint=_START_OVER)
+    try:
+        meta = json.loads(str(data["checkpoint_meta"]))
+        if not isinstance(meta, dict):
+            raise ValueError("its record is not a table")
+        for key in ("steps", "runtime_s", "next_save"):
+            if key not in meta:
+                raise ValueError(f"its record lacks {key}")
+        y = np.asarray(data["state_y"], dtype=float).ravel()
+        t = float(np.asarray(data["state_t"], dtype=float).reshape(-1)[0])
+        if not y.size or not np.all(np.isfinite(y)) or not math.isfinite(t):
+            raise ValueError("its state is empty or not finite")
+        traj = Trajectory.from_arrays(data)
+        if not len(traj) or traj.last("t") != t:
+            raise ValueError("its time series does not end at its state")
+    except Exception as exc:
+        from vesiclekit.dynamics.trajectory import _reason
+        raise ValueError(f"{path} is not a valid checkpoint file ({_reason(exc)})"
+                         f"{_START_OVER}") from None
+    return data, meta, traj
 
 
 def _node_speed(model, f, d):
@@ -134,6 +349,62 @@ def _scene_name(scene) -> str:
     return str(getattr(scene, "name", type(scene).__name__))
 
 
+def run_identity(scene, solver: str, resolution, integrator: str, n_unknowns: int) -> dict:
+    """What a run computes, as plain JSON values: the input of :func:`run_digest`.
+
+    ``{"scene": scene.to_dict() without DIGEST_IGNORES, "solver", "resolution",
+    "integrator", "n_unknowns"}``; a stand-in scene without ``to_dict`` (tests,
+    notebooks) contributes its name and numerics.
+    """
+    to_dict = getattr(scene, "to_dict", None)
+    if callable(to_dict):
+        described = to_dict()
+    else:
+        numerics = getattr(scene, "numerics", None)
+        described = {"name": _scene_name(scene),
+                     "numerics": (dataclasses.asdict(numerics)
+                                  if dataclasses.is_dataclass(numerics) else {})}
+    described = json.loads(json.dumps(_jsonable(described), default=str))
+    for dotted in DIGEST_IGNORES:
+        *parents, leaf = dotted.split(".")
+        table = described
+        for key in parents:
+            table = table.get(key) if isinstance(table, dict) else None
+        if isinstance(table, dict):
+            table.pop(leaf, None)
+    return {"scene": described, "solver": str(solver), "resolution": _jsonable(resolution),
+            "integrator": str(integrator), "n_unknowns": int(n_unknowns)}
+
+
+def run_digest(identity: dict) -> str:
+    """sha256 of the canonical JSON (sorted keys, no spaces) of :func:`run_identity`."""
+    text = json.dumps(identity, sort_keys=True, separators=(",", ":"), allow_nan=False,
+                      default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _flatten(table, prefix=""):
+    flat = {}
+    for key, value in table.items():
+        if isinstance(value, dict) and value:
+            flat.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
+def identity_differences(then: dict, now: dict, limit: int = 6) -> list:
+    """``["scene.vesicle.g0 = 20.85 in the checkpoint, 333.6 now", ...]``."""
+    a, b = _flatten(then), _flatten(now)
+    show = lambda v: json.dumps(v, default=str)  # noqa: E731
+    diffs = [f"{k} = {show(a[k]) if k in a else '(not set)'} in the checkpoint, "
+             f"{show(b[k]) if k in b else '(not set)'} now"
+             for k in sorted(set(a) | set(b)) if a.get(k, ...) != b.get(k, ...)]
+    if len(diffs) > limit:
+        diffs = diffs[:limit] + [f"and {len(diffs) - limit} more"]
+    return diffs
+
+
 def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = None,
              resume: bool = False, force: bool = False, progress: bool = False,
              t_end: float | None = None, model=None, integrator: str | None = None,
@@ -145,22 +416,28 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     scene : Scene
         Uses ``scene.name``, ``scene.numerics`` (``t_end``, ``integrator``,
         ``rtol``, ``atol``, ``dt``, ``equilibrium_velocity``,
-        ``equilibrium_time``, ``save_every``, ``max_steps``) and
-        ``scene.physical`` (for ``gap_um``).
+        ``equilibrium_time``, ``save_every``, ``max_steps``),
+        ``scene.physical`` (for ``gap_um``) and ``scene.to_dict()`` (for the
+        run digest).
     solver : {"axi", "3d"}
     out : path or None
-        Folder for ``summary.json``, ``trajectory.npz`` and ``checkpoint.npz``;
-        None writes nothing.
+        Folder for ``summary.json``, ``trajectory.npz`` and ``checkpoint.npz``
+        (created; locked with ``run.lock`` while the run goes); None writes
+        nothing.
     resolution : int or None
         Passed to :func:`~vesiclekit.dynamics.models.make_model`.
     resume : bool
-        Continue from ``out/checkpoint.npz`` (fresh start if there is none).
+        Continue the unfinished run in ``out`` from its checkpoint (a fresh
+        start if there is none); refused for a finished run and for a
+        checkpoint with another digest.
     force : bool
-        Overwrite existing results in ``out``.
+        Replace the results in ``out`` (once the new run writes its first
+        checkpoint).  Excludes ``resume``.
     progress : bool
         Progress line on stderr.
     t_end : float or None
-        Overrides ``scene.numerics.t_end`` (t0).
+        Overrides ``scene.numerics.t_end`` (t0; ``inf``: until equilibrium,
+        ``max_steps`` or a failure).
     model : object, optional
         A ready model (implementing the protocol of
         :mod:`vesiclekit.dynamics.models`) instead of building one.
@@ -172,39 +449,66 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     Returns
     -------
     summary : dict
-        ``scene, solver, status, message, steps, runtime_s, t_final,
-        centroid_height, velocity, gap, gap_um, area_strain, tension,
-        reduced_volume, volume_error, resolution, integrator`` and counters.
+        ``scene, solver, status, ok, message``, the result fields
+        :data:`RESULT_KEYS` (null when the run failed), ``last_good_state``
+        (failed runs only, else null), ``steps, runtime_s, cpu_s, resolution,
+        integrator, n_unknowns, t_end`` (``"inf"`` for an infinite one),
+        ``resumed, equilibrium_test, digest`` and the integrator's counters.
+        Plain JSON values (NaN and inf become null).
     trajectory : Trajectory
+
+    Raises
+    ------
+    ValueError
+        bad input, an unusable ``out`` (not a folder, not writable, locked by
+        another run, holding results that are not to be replaced), or a
+        checkpoint that cannot be resumed -- all before anything is computed
+        or any file changes.
+    KeyboardInterrupt
+        Ctrl-C, or :class:`Terminated` on SIGTERM, after the checkpoint is
+        written.
     """
+    t_end = check_number("t_end", scene.numerics.t_end if t_end is None else t_end, gt=0,
+                         allow_inf=True)
+    if resume and force:
+        raise ValueError("resume and force exclude each other: resume continues an unfinished "
+                         "run, force replaces the results with a new one")
+    out = None if out is None else Path(out)
+    if out is None:
+        return _simulate(scene, solver, None, resolution, resume, force, progress, t_end, model,
+                         integrator, checkpoint_every)
+    _prepare_folder(out)
+    with RunLock(out):
+        return _simulate(scene, solver, out, resolution, resume, force, progress, t_end, model,
+                         integrator, checkpoint_every)
+
+
+def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, model,
+              integrator, checkpoint_every):
+    """:func:`simulate` once ``out`` is ready and locked."""
     wall0 = time.perf_counter()
     cpu0 = time.process_time()
     numerics = scene.numerics
-    t_end = check_number("t_end", numerics.t_end if t_end is None else t_end, gt=0,
-                         allow_inf=True)
-    out = None if out is None else Path(out)
     ckpt = None
+    replace_old = False  # old results in out, to go when the new run first writes
     if out is not None:
-        if out.exists() and not out.is_dir():
-            raise ValueError(f"out = {str(out)!r} exists and is not a folder")
-        if (out / SUMMARY).exists() and not (resume or force):
-            raise ValueError(f"{out / SUMMARY} already exists: pass resume=True (--resume) to "
-                             f"continue that run or force=True (--force) to overwrite it")
-        if (out / CHECKPOINT).exists() and not (out / SUMMARY).exists() \
-                and not (resume or force):
+        finished = (out / SUMMARY).exists()
+        started = (out / CHECKPOINT).exists()
+        if finished and not force:
+            if resume:
+                raise ValueError(
+                    f"cannot resume in {out}: the run there is finished (status "
+                    f"{_finished_status(out)!r} in {SUMMARY}) and a finished run is not "
+                    f"resumed; pass force=True (--force) to run it again from the start")
+            raise ValueError(f"{out / SUMMARY} already exists: a finished run is not "
+                             f"overwritten; pass force=True (--force) to replace it")
+        if started and not finished and not (resume or force):
             raise ValueError(f"{out / CHECKPOINT} holds an unfinished run: pass resume=True "
                              f"(--resume) to continue it or force=True (--force) to start over")
-        if resume and (out / SUMMARY).exists() and not (out / CHECKPOINT).exists():
-            raise ValueError(f"cannot resume in {out}: summary.json exists but there is no "
-                             f"{CHECKPOINT}; pass force=True (--force) to start over")
-        if resume and (out / CHECKPOINT).exists():
-            with np.load(out / CHECKPOINT, allow_pickle=False) as data:
-                ckpt = {k: data[k] for k in data.files}
-        elif force:
-            for name in (SUMMARY, TRAJECTORY, CHECKPOINT):
-                if (out / name).exists():
-                    (out / name).unlink()
-        out.mkdir(parents=True, exist_ok=True)
+        if resume and started:
+            ckpt = load_checkpoint(out / CHECKPOINT)
+        replace_old = force and any((out / n).exists() for n in (SUMMARY, TRAJECTORY,
+                                                                 CHECKPOINT))
 
     if model is None:
         model = make_model(solver, scene, resolution)
@@ -223,8 +527,10 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         kw["jac"] = model.jacobian
     integ = make_integrator(name, rtol=numerics.rtol, atol=numerics.atol, dt=dt_fixed, **kw)
 
+    identity = run_identity(scene, solver, res_used, name, y.size)
+    digest = run_digest(identity)
     meta = {"scene": _scene_name(scene), "solver": solver, "resolution": res_used,
-            "integrator": name, "n_unknowns": int(y.size)}
+            "integrator": name, "n_unknowns": int(y.size), "digest": digest}
     traj = Trajectory(meta)
     traj.set_extra(getattr(model, "extra_saved", lambda: {})())
     detector = EquilibriumDetector(numerics.equilibrium_velocity, numerics.equilibrium_time)
@@ -232,26 +538,36 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     dt0 = dt_fixed
     steps_before = 0
     runtime_before = 0.0
+    cpu_before = 0.0
+    counts_before = {}
     next_save = 0.0
     if ckpt is not None:
-        cm = json.loads(str(ckpt["checkpoint_meta"]))
-        for key in ("scene", "solver", "n_unknowns"):
-            if cm.get(key) != meta[key]:
-                raise ValueError(f"cannot resume from {out / CHECKPOINT}: it belongs to "
-                                 f"{key} = {cm.get(key)!r}, this run has {meta[key]!r}")
-        traj = Trajectory.from_arrays(ckpt)
+        data, cm, traj = ckpt
+        path = out / CHECKPOINT
+        if cm.get("digest") is None:
+            raise ValueError(f"cannot resume from {path}: it records no run digest, so it "
+                             f"cannot be shown to belong to this scene{_START_OVER}")
+        if cm["digest"] != digest:
+            diffs = identity_differences(cm.get("identity") or {}, identity)
+            raise ValueError(f"cannot resume from {path}: it belongs to another run ("
+                             + ("; ".join(diffs) or "digest differs") + ")" + _START_OVER)
         traj.meta.update(meta)
-        y = np.asarray(ckpt["state_y"], dtype=float)
-        t = float(ckpt["state_t"])
-        dt0 = float(ckpt["state_dt"]) if math.isfinite(float(ckpt["state_dt"])) else dt0
+        y = np.asarray(data["state_y"], dtype=float).ravel()
+        t = float(np.asarray(data["state_t"]).reshape(-1)[0])
+        dt_saved = float(np.asarray(data["state_dt"]).reshape(-1)[0])
+        dt0 = dt_saved if math.isfinite(dt_saved) and dt_saved > 0 else dt0
         steps_before = int(cm["steps"])
         runtime_before = float(cm["runtime_s"])
+        cpu_before = float(cm.get("cpu_s", 0.0))
+        counts_before = {k: int(v) for k, v in (cm.get("counters") or {}).items()}
         next_save = float(cm["next_save"])
         since = cm.get("equilibrium_since")
         detector.restore(math.nan if since is None else float(since))
 
     stepper = Stepper(integ, model.rhs, t, y, remesh=getattr(model, "remesh", None),
                       correct=getattr(model, "correct", None), check=model.check, dt=dt0)
+    # the last good state: accepted by the stepper, finite diagnostics, recorded
+    good_t, good_y = (t, y.copy()) if ckpt is not None else (None, None)
     # explicit adaptive steps capped inside the stability region (model.dt_limit)
     dt_limit = getattr(model, "dt_limit", None)
     dt_limit = dt_limit if (callable(dt_limit) and integ.adaptive and not integ.stiff) else None
@@ -270,25 +586,48 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     status, message = None, None
     last_ckpt = time.perf_counter()
 
-    def save_checkpoint():
-        cm = {**meta, "steps": steps_before + stepper.steps,
+    def counters() -> dict:
+        now = integ.stats()
+        return {k: counts_before.get(k, 0) + int(now.get(k, 0))
+                for k in list(now) + [k for k in counts_before if k not in now]}
+
+    def retire_old(keep=()):
+        """Remove the results a forced run replaces (after its first write)."""
+        nonlocal replace_old
+        if replace_old:
+            for fname in (SUMMARY, TRAJECTORY, CHECKPOINT):
+                if fname not in keep:
+                    with contextlib.suppress(FileNotFoundError):
+                        (out / fname).unlink()
+            replace_old = False
+
+    def save_checkpoint() -> bool:
+        """Write the checkpoint at the last good state (False: none yet)."""
+        if good_y is None:
+            return False
+        cm = {**meta, "identity": identity, "steps": steps_before + stepper.steps,
               "runtime_s": runtime_before + time.perf_counter() - wall0,
-              "next_save": next_save, "equilibrium_since": detector.state()}
-        atomic_savez(out / CHECKPOINT, state_y=stepper.y, state_t=np.array(stepper.t),
+              "cpu_s": cpu_before + time.process_time() - cpu0, "counters": counters(),
+              "next_save": next_save, "equilibrium_since": detector.state(),
+              "status": status}
+        atomic_savez(out / CHECKPOINT, state_y=good_y, state_t=np.array(good_t),
                      state_dt=np.array(np.nan if stepper.dt is None else stepper.dt),
                      checkpoint_meta=np.array(json.dumps(_jsonable(cm))), **traj.to_arrays())
+        retire_old(keep=(CHECKPOINT,))
+        return True
 
     def observe(dt_step):
         """Diagnostics, shapes and the equilibrium test at the current state."""
-        nonlocal next_save
+        nonlocal next_save, good_t, good_y
         diag = model.diagnostics(stepper.t, stepper.y)
-        bad = [k for k in DIAGNOSTICS if k in diag and diag[k] is not None
-               and not math.isfinite(float(diag[k]))]
+        bad = [k for k in DIAGNOSTICS if k not in OPTIONAL_DIAGNOSTICS and k in diag
+               and diag[k] is not None and not math.isfinite(float(diag[k]))]
         if bad:
             raise StepFailure(f"diagnostics {', '.join(bad)} are not finite at "
                               f"t = {stepper.t:.6g}")
         speed = _node_speed(model, stepper.current_f(), node_dim)
         traj.record(stepper.t, diag, max_speed=speed, dt=dt_step)
+        good_t, good_y = stepper.t, np.array(stepper.y, dtype=float)
         if stepper.t >= next_save - 1e-12 * max(1.0, next_save):
             traj.add_shape(stepper.t, model.shape(stepper.y))
             next_save = stepper.t + numerics.save_every
@@ -305,7 +644,9 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
             if dt_limit is not None:
                 cap_dt()
             while status is None:
-                if t_end - stepper.t <= 1e-12 * max(1.0, abs(t_end)):
+                # an infinite end time is never reached (inf - t <= inf would say it is)
+                if math.isfinite(t_end) and \
+                        t_end - stepper.t <= 1e-12 * max(1.0, abs(t_end)):
                     status = "end_time"
                     break
                 if steps_before + stepper.steps >= numerics.max_steps:
@@ -338,36 +679,41 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
             status = "failed"
             message = f"{type(exc).__name__}: {exc}"
     prog.done()
+    if status == "failed":
+        message = (f"{message} (the last good state, t = {good_t:.6g}, is under "
+                   f"last_good_state)" if good_t is not None else
+                   f"{message} (no good state was reached)")
 
-    if len(traj) and (not len(traj.shape_times) or traj.shape_times[-1] < stepper.t):
-        try:
-            traj.add_shape(stepper.t, model.shape(stepper.y))
-        except Exception:  # pragma: no cover - the shape of a good state
-            pass
-    last = {k: traj.last(k) for k in DIAGNOSTICS + ("max_speed",)} if len(traj) else {}
-    gap = last.get("gap", math.nan)
+    if good_y is not None and (not len(traj.shape_times) or traj.shape_times[-1] < good_t):
+        with contextlib.suppress(Exception):  # the shape of a good state; never fatal
+            traj.add_shape(good_t, model.shape(good_y))
+    state = {k: (traj.last(k) if len(traj) else None) for k in DIAGNOSTICS + ("max_speed",)}
+    state["t_final"] = traj.last("t") if len(traj) else None
     physical = getattr(scene, "physical", None)
-    gap_um = None
-    if physical is not None and math.isfinite(gap):
-        gap_um = float(physical.gap_um(gap))
-    runtime = runtime_before + time.perf_counter() - wall0
+    gap = state.get("gap")
+    state["gap_um"] = (float(physical.gap_um(gap)) if physical is not None and gap is not None
+                       and math.isfinite(gap) else None)
+    ok = status != "failed"
+    result = {k: (state[k] if ok else None) for k in RESULT_KEYS}
+    last_good = None
+    if not ok and len(traj):
+        last_good = {"t": state["t_final"],
+                     **{k: state[k] for k in RESULT_KEYS if k != "t_final"}}
     summary = {
-        "scene": meta["scene"], "solver": solver, "status": status, "message": message,
-        "steps": steps_before + stepper.steps, "runtime_s": runtime,
-        "cpu_s": time.process_time() - cpu0,
-        "t_final": traj.last("t") if len(traj) else stepper.t,
-        "centroid_height": last.get("centroid_height"), "velocity": last.get("velocity"),
-        "gap": gap, "gap_um": gap_um, "area_strain": last.get("area_strain"),
-        "tension": last.get("tension"), "reduced_volume": last.get("reduced_volume"),
-        "volume_error": last.get("volume_error"), "max_speed": last.get("max_speed"),
+        "scene": meta["scene"], "solver": solver, "status": status, "ok": ok,
+        "message": message, **result, "last_good_state": last_good,
+        "steps": steps_before + stepper.steps,
+        "runtime_s": runtime_before + time.perf_counter() - wall0,
+        "cpu_s": cpu_before + time.process_time() - cpu0,
         "resolution": res_used, "integrator": name, "n_unknowns": int(y.size),
-        "t_end": t_end, "resumed": ckpt is not None, "equilibrium_test": detector.how,
-        **integ.stats(),
+        "t_end": t_end if math.isfinite(t_end) else "inf", "resumed": ckpt is not None,
+        "equilibrium_test": detector.how, "digest": digest, **counters(),
     }
     summary = _jsonable(summary)
-    traj.meta.update(status=status)
+    traj.meta.update(status=status, ok=ok, message=message)
     if out is not None:
-        save_checkpoint()
+        if not save_checkpoint():
+            retire_old()
         traj.save(out / TRAJECTORY)
         atomic_write_text(out / SUMMARY, json.dumps(summary, indent=2) + "\n")
     return summary, traj

@@ -7,8 +7,9 @@ A :class:`Trajectory` holds
   velocity, R0/t0; negative while settling), ``gap`` (smallest height of the
   membrane above the wall, R0), ``area_strain`` ``(A - A0)/A0``, ``tension``
   (the uniform Sigma, kappa_b/R0^2), ``reduced_volume``, ``volume_error``
-  ``(V - V0)/V0``, ``max_speed`` (largest node speed, R0/t0) and ``dt``
-  (the step that led to the state; 0 for the first);
+  ``(V - V0)/V0``, ``max_speed`` (largest node speed, R0/t0), ``dt``
+  (the step that led to the state; 0 for the first) and ``energy`` (the
+  model's total energy, kappa_b; NaN where the model does not give it);
 * shapes at saved times: ``shapes`` (n_saved, N, d) with ``shape_times``
   (axi: the meridian (x, sigma); 3D: the vertices).  If the node count changes
   during a run the array is padded with NaN and ``shape_sizes`` says how many
@@ -16,26 +17,95 @@ A :class:`Trajectory` holds
 * the model's ``extra_saved()`` arrays, saved once (e.g. the mesh ``faces``);
 * ``meta``: a dict (scene, solver, resolution, integrator).
 
-``Trajectory.save(path)`` writes one ``.npz`` (atomically, temp file + rename);
-``Trajectory.load(path)`` reads it back.
+``Trajectory.save(path)`` writes one ``.npz`` (atomically, temp file + rename,
+with the usual permissions ``0o666 & ~umask``); ``Trajectory.load(path)``
+reads it back, and a file that is not a trajectory (empty, truncated,
+garbage, keys missing) raises one ``ValueError`` naming it.
 """
 from __future__ import annotations
 
 import json
 import os
 import tempfile
+import zipfile
 
 import numpy as np
 
 #: The time series every trajectory has (in this order).
 SERIES = ("t", "centroid_height", "velocity", "gap", "area_strain", "tension",
-          "reduced_volume", "volume_error", "max_speed", "dt")
+          "reduced_volume", "volume_error", "max_speed", "dt", "energy")
 
 #: Keys of ``model.diagnostics`` that the series are filled from.
 DIAGNOSTICS = ("centroid_height", "velocity", "gap", "area_strain", "tension",
-               "reduced_volume", "volume_error")
+               "reduced_volume", "volume_error", "energy")
+
+#: Diagnostics a model may leave out (recorded as NaN; a NaN there does not fail a run).
+OPTIONAL_DIAGNOSTICS = ("energy",)
 
 _RESERVED = set(SERIES) | {"shapes", "shape_times", "shape_sizes", "meta", "extra_keys"}
+
+
+def _umask() -> int:
+    """The process umask (read by setting and restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _reason(exc: BaseException) -> str:
+    """A short reason why a file could not be read as an ``.npz`` archive.
+
+    NumPy answers a file that is neither ``.npy`` nor ``.npz`` with advice to
+    allow pickles; that advice is wrong here (it would execute the file), so it
+    is replaced by what it means."""
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    if "pickle" in text.lower():
+        return "not a NumPy .npz archive"
+    if isinstance(exc, EOFError):
+        return "empty or cut short"
+    if isinstance(exc, zipfile.BadZipFile):
+        return f"damaged archive: {text}" if text else "damaged archive"
+    if isinstance(exc, KeyError):
+        return f"no {text} in it"
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def load_npz(path, what: str, require=(), hint: str = "") -> dict:
+    """Read every array of an ``.npz`` file, or raise one ``ValueError``.
+
+    Parameters
+    ----------
+    path : path
+    what : str
+        What the file should be ("trajectory", "checkpoint"), for the message.
+    require : sequence of str
+        Arrays the file must hold.
+    hint : str
+        Appended to the message (what to do instead).
+
+    Raises
+    ------
+    FileNotFoundError
+        no such file;
+    ValueError
+        ``"<path> is not a valid <what> file (<reason>)<hint>"`` for an empty,
+        truncated or garbage file, or one that lacks a required array.
+    """
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"{path}: no such {what} file")
+    try:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise ValueError("a single .npy array, not an .npz archive")
+        with data:
+            arrays = {k: data[k] for k in data.files}
+        missing = [k for k in require if k not in arrays]
+        if missing:
+            raise KeyError(", ".join(missing))
+    except Exception as exc:  # anything unreadable: one clear message, never a traceback
+        raise ValueError(f"{path} is not a valid {what} file ({_reason(exc)}){hint}") from None
+    return arrays
 
 
 def _atomic_replace(path, suffix: str, mode: str, write) -> None:
@@ -46,6 +116,7 @@ def _atomic_replace(path, suffix: str, mode: str, write) -> None:
     os.makedirs(folder, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=suffix)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; results are for sharing
         with os.fdopen(fd, mode) as fh:
             write(fh)
         os.replace(tmp, path)
@@ -198,9 +269,17 @@ class Trajectory:
 
     @classmethod
     def load(cls, path) -> "Trajectory":
-        """Read a trajectory written by :meth:`save` (or the run's checkpoint)."""
-        with np.load(os.fspath(path), allow_pickle=False) as data:
-            return cls.from_arrays({k: data[k] for k in data.files})
+        """Read a trajectory written by :meth:`save` (or the run's checkpoint).
+
+        Raises ``ValueError`` naming ``path`` when it is not a trajectory file
+        (empty, truncated, garbage, or without its time series).
+        """
+        data = load_npz(path, "trajectory", require=("t",))
+        try:
+            return cls.from_arrays(data)
+        except Exception as exc:
+            raise ValueError(f"{os.fspath(path)} is not a valid trajectory file "
+                             f"({_reason(exc)})") from None
 
     def __repr__(self) -> str:
         return (f"Trajectory({len(self)} states, t = {self.last('t'):.4g}, "
