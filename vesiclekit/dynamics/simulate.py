@@ -280,10 +280,14 @@ class RunLock:
         self.release()
 
 
-def _prepare_folder(out: Path) -> None:
-    """Create ``out`` and prove that files can be written in it, before any work."""
+def _prepare_folder(out: Path) -> bool:
+    """Create ``out`` and prove that files can be written in it, before any work.
+
+    Returns True when the folder was created here (so that a refused run can
+    remove it again)."""
     if out.exists() and not out.is_dir():
         raise ValueError(f"out = {str(out)!r} exists and is not a folder")
+    created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(dir=out, prefix=".probe-")
@@ -297,6 +301,7 @@ def _prepare_folder(out: Path) -> None:
         where = exc.filename if exc.filename is not None else ""
         where = f" ({os.fspath(where)})" if where and os.fspath(where) != str(out) else ""
         raise ValueError(f"out = {str(out)!r} is not a writable folder: {why}{where}") from None
+    return created
 
 
 def _finished_status(out: Path):
@@ -393,13 +398,35 @@ def _flatten(table, prefix=""):
     return flat
 
 
-def identity_differences(then: dict, now: dict, limit: int = 6) -> list:
-    """``["scene.vesicle.g0 = 20.85 in the checkpoint, 333.6 now", ...]``."""
+#: SI inputs of a physical scene, shown in the units of the scene file.
+_USER_UNITS = {"scene.physical.radius": ("scene.physical.radius_um", 1e6),
+               "scene.physical.debye_length": ("scene.physical.debye_nm", 1e9),
+               "scene.physical.sigma_glass": ("scene.physical.sigma_glass_mC", 1e3)}
+
+
+def identity_differences(then: dict, now: dict, limit: int = 8) -> list:
+    """What differs between two :func:`run_identity` records, for a message.
+
+    ``["scene.physical.radius_um = 10 in the checkpoint, 12 now",
+    "scene.vesicle.g0 = 20.85 in the checkpoint, 43.23 now", ...]``: the
+    physical inputs first (what a user edits), then the rest.
+    """
     a, b = _flatten(then), _flatten(now)
-    show = lambda v: json.dumps(v, default=str)  # noqa: E731
-    diffs = [f"{k} = {show(a[k]) if k in a else '(not set)'} in the checkpoint, "
-             f"{show(b[k]) if k in b else '(not set)'} now"
-             for k in sorted(set(a) | set(b)) if a.get(k, ...) != b.get(k, ...)]
+
+    def show(key, table):
+        if key not in table:
+            return "(not set)"
+        value = table[key]
+        if key in _USER_UNITS and isinstance(value, (int, float)):
+            return f"{value * _USER_UNITS[key][1]:.6g}"
+        if isinstance(value, float):
+            return f"{value:.10g}"
+        return json.dumps(value, default=str)
+
+    keys = [k for k in sorted(set(a) | set(b)) if a.get(k, ...) != b.get(k, ...)]
+    keys.sort(key=lambda k: not k.startswith("scene.physical."))
+    diffs = [f"{_USER_UNITS.get(k, (k,))[0]} = {show(k, a)} in the checkpoint, "
+             f"{show(k, b)} now" for k in keys]
     if len(diffs) > limit:
         diffs = diffs[:limit] + [f"and {len(diffs) - limit} more"]
     return diffs
@@ -477,10 +504,18 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     if out is None:
         return _simulate(scene, solver, None, resolution, resume, force, progress, t_end, model,
                          integrator, checkpoint_every)
-    _prepare_folder(out)
-    with RunLock(out):
-        return _simulate(scene, solver, out, resolution, resume, force, progress, t_end, model,
-                         integrator, checkpoint_every)
+    # SIGTERM from here on ends the run like Ctrl-C: checkpoint (if any), lock released
+    with _sigterm_as_interrupt(True):
+        created = _prepare_folder(out)
+        try:
+            with RunLock(out):
+                return _simulate(scene, solver, out, resolution, resume, force, progress,
+                                 t_end, model, integrator, checkpoint_every)
+        except BaseException:
+            if created:  # a refused run leaves no trace: not even the folder it made
+                with contextlib.suppress(OSError):
+                    out.rmdir()  # only if empty
+            raise
 
 
 def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, model,
@@ -499,7 +534,8 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
                 raise ValueError(
                     f"cannot resume in {out}: the run there is finished (status "
                     f"{_finished_status(out)!r} in {SUMMARY}) and a finished run is not "
-                    f"resumed; pass force=True (--force) to run it again from the start")
+                    f"resumed; to run it again from the start pass force=True (--force) "
+                    f"instead of resume")
             raise ValueError(f"{out / SUMMARY} already exists: a finished run is not "
                              f"overwritten; pass force=True (--force) to replace it")
         if started and not finished and not (resume or force):
@@ -554,6 +590,10 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
         traj.meta.update(meta)
         y = np.asarray(data["state_y"], dtype=float).ravel()
         t = float(np.asarray(data["state_t"]).reshape(-1)[0])
+        if t_end - t <= 1e-12 * max(1.0, abs(t_end)):
+            raise ValueError(f"t_end = {t_end:g} is not after the time t = {t:.6g} of the "
+                             f"checkpoint {path}: pass a later t_end (--t-end) to continue "
+                             f"the run")
         dt_saved = float(np.asarray(data["state_dt"]).reshape(-1)[0])
         dt0 = dt_saved if math.isfinite(dt_saved) and dt_saved > 0 else dt0
         steps_before = int(cm["steps"])
@@ -633,51 +673,50 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
             next_save = stepper.t + numerics.save_every
         return diag, speed
 
-    with _sigterm_as_interrupt(out is not None):
-        try:
-            if ckpt is None:
-                try:
-                    model.check(stepper.y)
-                except ContactError as exc:
-                    raise exc.at_time(0.0) if not math.isfinite(exc.t) else exc
-                observe(0.0)
-            if dt_limit is not None:
+    try:
+        if ckpt is None:
+            try:
+                model.check(stepper.y)
+            except ContactError as exc:
+                raise exc.at_time(0.0) if not math.isfinite(exc.t) else exc
+            observe(0.0)
+        if dt_limit is not None:
+            cap_dt()
+        while status is None:
+            # an infinite end time is never reached (inf - t <= inf would say it is)
+            if math.isfinite(t_end) and \
+                    t_end - stepper.t <= 1e-12 * max(1.0, abs(t_end)):
+                status = "end_time"
+                break
+            if steps_before + stepper.steps >= numerics.max_steps:
+                status = "failed"
+                message = (f"max_steps = {numerics.max_steps} reached at t = {stepper.t:.6g} "
+                           f"before equilibrium or t_end = {t_end:g}")
+                break
+            info = stepper.advance(t_end)
+            if dt_limit is not None and stepper.steps % DT_LIMIT_EVERY == 0:
                 cap_dt()
-            while status is None:
-                # an infinite end time is never reached (inf - t <= inf would say it is)
-                if math.isfinite(t_end) and \
-                        t_end - stepper.t <= 1e-12 * max(1.0, abs(t_end)):
-                    status = "end_time"
-                    break
-                if steps_before + stepper.steps >= numerics.max_steps:
-                    status = "failed"
-                    message = (f"max_steps = {numerics.max_steps} reached at t = {stepper.t:.6g} "
-                               f"before equilibrium or t_end = {t_end:g}")
-                    break
-                info = stepper.advance(t_end)
-                if dt_limit is not None and stepper.steps % DT_LIMIT_EVERY == 0:
-                    cap_dt()
-                diag, speed = observe(info.dt)
-                nodes = stepper.y.reshape(-1, node_dim) if node_dim > 1 else stepper.y[:, None]
-                if detector.update(stepper.t, float(diag.get("velocity", np.nan)), speed,
-                                   diag.get("centroid_height"), nodes):
-                    status = "equilibrium"
-                prog.show(stepper.t, diag.get("centroid_height", np.nan), diag.get("gap", np.nan),
-                          info.dt, steps_before + stepper.steps)
-                if out is not None and time.perf_counter() - last_ckpt > checkpoint_every:
-                    save_checkpoint()
-                    last_ckpt = time.perf_counter()
-        except ContactError as exc:
-            status = "contact"
-            message = str(exc.at_time(stepper.t) if not math.isfinite(exc.t) else exc)
-        except KeyboardInterrupt:
-            if out is not None:
+            diag, speed = observe(info.dt)
+            nodes = stepper.y.reshape(-1, node_dim) if node_dim > 1 else stepper.y[:, None]
+            if detector.update(stepper.t, float(diag.get("velocity", np.nan)), speed,
+                               diag.get("centroid_height"), nodes):
+                status = "equilibrium"
+            prog.show(stepper.t, diag.get("centroid_height", np.nan), diag.get("gap", np.nan),
+                      info.dt, steps_before + stepper.steps)
+            if out is not None and time.perf_counter() - last_ckpt > checkpoint_every:
                 save_checkpoint()
-            prog.done()
-            raise
-        except Exception as exc:  # a failed run reports why, and keeps what it had
-            status = "failed"
-            message = f"{type(exc).__name__}: {exc}"
+                last_ckpt = time.perf_counter()
+    except ContactError as exc:
+        status = "contact"
+        message = str(exc.at_time(stepper.t) if not math.isfinite(exc.t) else exc)
+    except KeyboardInterrupt:
+        if out is not None:
+            save_checkpoint()
+        prog.done()
+        raise
+    except Exception as exc:  # a failed run reports why, and keeps what it had
+        status = "failed"
+        message = f"{type(exc).__name__}: {exc}"
     prog.done()
     if status == "failed":
         message = (f"{message} (the last good state, t = {good_t:.6g}, is under "
