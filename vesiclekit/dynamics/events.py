@@ -11,11 +11,13 @@ A run ends with exactly one *status*:
     the time reached ``numerics.t_end`` first;
 ``"contact"``
     the membrane touches or crosses the wall (gap ``<= 0``) and no smaller
-    step avoids it: the model's ``check`` raised :class:`ContactError`;
+    step avoids it: the model's ``check`` raised :class:`ContactError`.  A
+    physical outcome: the result is the last good state, just above the wall;
 ``"failed"``
     something else went wrong (NaN in the state, a step size that shrank to
-    nothing, ``max_steps`` reached); the summary carries the reason in
-    ``message`` and the last *good* state is what is reported -- never garbage.
+    nothing, a state the model refuses, ``max_steps`` reached).  No result:
+    the summary has ``ok = false``, null result fields, the reason in
+    ``message`` and the last *good* state apart, under ``last_good_state``.
 """
 from __future__ import annotations
 

@@ -9,7 +9,10 @@ and repeated here):
     node velocities from the Stokes solver (the g0 scaling inside).
 ``diagnostics(t, y) -> dict``
     ``centroid_height``, ``velocity`` (vertical centroid velocity), ``gap``,
-    ``area_strain``, ``tension``, ``reduced_volume``, ``volume_error``.
+    ``area_strain``, ``tension``, ``reduced_volume``, ``volume_error`` and,
+    optionally, ``energy`` (the total energy, kappa_b; recorded as NaN when a
+    model leaves it out).  A non-finite value of any other one ends the run
+    as failed.
 ``remesh(y) -> y``, ``correct(y) -> y``
     node redistribution and volume correction between accepted steps.
 ``shape(y)``

@@ -765,7 +765,8 @@ def run_scene(scene, solver: str = "axi", out=None, resolution: int | None = Non
 
     Writes ``out/summary.json``, ``out/trajectory.npz`` and
     ``out/checkpoint.npz`` when ``out`` is given; refuses (ValueError) to
-    overwrite an existing ``summary.json`` unless ``resume`` or ``force``.
+    overwrite a finished run unless ``force``, and resumes only an unfinished
+    one with the same digest.
     See :func:`simulate` for the parameters and the summary keys.
     """
     summary, _ = simulate(scene, solver, out=out, resolution=resolution, resume=resume,
