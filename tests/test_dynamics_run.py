@@ -22,7 +22,8 @@ from vesiclekit.scene import Numerics, Scene
 
 SUMMARY_KEYS = ("scene", "solver", "status", "steps", "runtime_s", "t_final", "centroid_height",
                 "gap", "gap_um", "area_strain", "tension", "reduced_volume", "volume_error",
-                "resolution", "integrator", "message")
+                "resolution", "integrator", "message", "ok", "last_good_state", "digest",
+                "energy", "t_end", "nfev", "naccept", "nreject", "cpu_s")
 
 
 def toy_scene(**numerics):
@@ -58,6 +59,7 @@ def test_equilibrium_gap_of_the_toy(integrator):
     for k in SUMMARY_KEYS:
         assert k in summary
     assert summary["message"] is None
+    assert summary["ok"] is True and summary["last_good_state"] is None
     if integrator == "auto":
         assert summary["integrator"] == "ros34"
 
@@ -71,6 +73,8 @@ def test_contact_time_is_exact():
     assert summary["t_final"] == pytest.approx(2.0 * 15 / 8, rel=1e-8)
     assert 0 < summary["gap"] < 1e-8  # the last good state, just above the wall
     assert np.all(traj.gap > 0)
+    # a contact is a physical outcome, not a failure: the state at contact is the result
+    assert summary["ok"] is True and summary["last_good_state"] is None
 
 
 def test_contact_at_start_is_reported():
@@ -92,9 +96,30 @@ def test_end_time():
 def test_t_end_override_and_max_steps():
     summary, _ = simulate(toy_scene(), model=charged_toy(), t_end=0.7)
     assert summary["status"] == "end_time" and summary["t_final"] == pytest.approx(0.7)
-    summary, _ = simulate(toy_scene(max_steps=5), model=charged_toy())
+    summary, traj = simulate(toy_scene(max_steps=5), model=charged_toy())
     assert summary["status"] == "failed" and "max_steps" in summary["message"]
     assert summary["steps"] == 5
+    # unfinished is not a result: the state after 5 steps is only the last good one
+    assert summary["ok"] is False and summary["t_final"] is None and summary["gap"] is None
+    assert summary["last_good_state"]["t"] == traj.t[-1] > 0
+    assert summary["last_good_state"]["gap"] == pytest.approx(traj.gap[-1])
+    assert "last good state, t = " in summary["message"]
+
+
+def test_infinite_end_time_runs_to_equilibrium():
+    """t_end = inf: no end time, the run goes on to equilibrium (the end test
+    inf - t <= 1e-12 inf once said that every run had ended before its first step)."""
+    model = charged_toy()
+    summary, traj = simulate(toy_scene(t_end=math.inf), model=model)
+    assert summary["status"] == "equilibrium" and summary["steps"] > 10
+    assert summary["gap"] == pytest.approx(model.equilibrium_gap, abs=1e-5)
+    assert summary["t_end"] == "inf" and "Infinity" not in json.dumps(summary)
+    # the override too; and with no equilibrium in sight it ends at max_steps, as failed
+    summary, _ = simulate(toy_scene(), model=charged_toy(), t_end=math.inf)
+    assert summary["status"] == "equilibrium" and summary["t_end"] == "inf"
+    summary, _ = simulate(toy_scene(t_end=math.inf, max_steps=40), model=charged_toy())
+    assert summary["status"] == "failed" and summary["steps"] == 40
+    assert "max_steps" in summary["message"] and summary["ok"] is False
 
 
 def test_nan_forever_fails_cleanly_with_last_good_state():
@@ -236,6 +261,73 @@ def test_resume_continues_and_appends(tmp_path):
     assert s2["gap"] == pytest.approx(s3["gap"], abs=5e-7)
     assert s2["gap"] == pytest.approx(charged_toy().equilibrium_gap, abs=5e-7)
     assert Trajectory.load(out / "trajectory.npz").t[-1] == pytest.approx(s2["t_final"])
+
+
+def test_counters_of_a_resumed_run_cover_the_whole_run(tmp_path):
+    """steps, rhs evaluations, accepted and rejected steps, runtime: the first part
+    (up to Ctrl-C) plus the resumed part, not just the last."""
+    out = tmp_path / "run"
+    first = interrupted_toy()
+    with pytest.raises(KeyboardInterrupt):
+        simulate(toy_scene(), model=first, out=out)
+    with np.load(out / "checkpoint.npz") as data:
+        ck = json.loads(str(data["checkpoint_meta"]))
+    # every evaluation is counted, the one Ctrl-C interrupted included
+    assert ck["counters"]["nfev"] in (first.nrhs, first.nrhs + 1) and first.nrhs == 150
+    assert ck["steps"] > 0
+    second = charged_toy()
+    s, traj = simulate(toy_scene(), model=second, out=out, resume=True)
+    assert s["status"] == "equilibrium" and s["resumed"]
+    assert s["nfev"] == ck["counters"]["nfev"] + second.nrhs
+    assert s["steps"] == s["naccept"] == len(traj) - 1
+    assert s["nreject"] >= ck["counters"]["nreject"]
+    assert s["runtime_s"] >= ck["runtime_s"] and s["cpu_s"] >= ck["cpu_s"]
+    # an uninterrupted run does the same work, give or take the restart of the controller
+    whole = charged_toy()
+    simulate(toy_scene(), model=whole)
+    assert s["nfev"] == pytest.approx(whole.nrhs, rel=0.25)
+
+
+def test_resume_refuses_an_end_time_before_the_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        simulate(toy_scene(), model=interrupted_toy(), out=out)
+    t_ck = Trajectory.load(out / "checkpoint.npz").t[-1]
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    with pytest.raises(ValueError, match=r"t_end = .* is not after the time t = "):
+        simulate(toy_scene(), model=charged_toy(), out=out, resume=True, t_end=0.5 * t_ck)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+class _WithEnergy(SettlingToy):
+    r"""The toy with its energy: the rigid ring settles down the potential
+    :math:`E(g) = U_\infty (g + (A/\kappa) e^{-\kappa g})`, since
+    :math:`U = -m(g)\, dE/dg` with a mobility ``m >= 0``."""
+
+    def diagnostics(self, t, y):
+        d = super().diagnostics(t, y)
+        g = d["gap"]
+        d["energy"] = self.u_inf * (g + self.repulsion / self.kappa * math.exp(-self.kappa * g))
+        return d
+
+
+def test_energy_is_recorded_and_nan_when_a_model_does_not_give_it(tmp_path):
+    assert "energy" in SERIES
+    model = _WithEnergy(height=3.0, n=8, repulsion=50.0, kappa=20.0)
+    summary, traj = simulate(toy_scene(), model=model, out=tmp_path / "e")
+    assert summary["status"] == "equilibrium"
+    g = traj.gap
+    np.testing.assert_allclose(traj.energy, (8 / 15) * (g + 2.5 * np.exp(-20 * g)), rtol=1e-12)
+    assert summary["energy"] == pytest.approx(traj.energy[-1])
+    # settling in Stokes flow: the energy never grows (beyond round-off)
+    assert np.all(np.diff(traj.energy) <= 1e-12 * np.abs(traj.energy[1:]))
+    assert traj.energy[-1] < traj.energy[0]
+    np.testing.assert_array_equal(Trajectory.load(tmp_path / "e" / "trajectory.npz").energy,
+                                  traj.energy)
+    # the plain toy gives no energy: NaN in the series, null in the summary, not a failure
+    summary, traj = simulate(toy_scene(t_end=1.0), model=charged_toy())
+    assert summary["status"] == "end_time" and summary["energy"] is None
+    assert len(traj) > 1 and np.isnan(traj.energy).all()
 
 
 def test_resume_refuses_a_foreign_checkpoint(tmp_path):
