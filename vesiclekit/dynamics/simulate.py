@@ -608,6 +608,7 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
                       correct=getattr(model, "correct", None), check=model.check, dt=dt0)
     # the last good state: accepted by the stepper, finite diagnostics, recorded
     good_t, good_y = (t, y.copy()) if ckpt is not None else (None, None)
+    good_steps = steps_before  # accepted steps up to the last good state
     # explicit adaptive steps capped inside the stability region (model.dt_limit)
     dt_limit = getattr(model, "dt_limit", None)
     dt_limit = dt_limit if (callable(dt_limit) and integ.adaptive and not integ.stiff) else None
@@ -645,7 +646,7 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
         """Write the checkpoint at the last good state (False: none yet)."""
         if good_y is None:
             return False
-        cm = {**meta, "identity": identity, "steps": steps_before + stepper.steps,
+        cm = {**meta, "identity": identity, "steps": good_steps,
               "runtime_s": runtime_before + time.perf_counter() - wall0,
               "cpu_s": cpu_before + time.process_time() - cpu0, "counters": counters(),
               "next_save": next_save, "equilibrium_since": detector.state(),
@@ -658,7 +659,7 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
 
     def observe(dt_step):
         """Diagnostics, shapes and the equilibrium test at the current state."""
-        nonlocal next_save, good_t, good_y
+        nonlocal next_save, good_t, good_y, good_steps
         diag = model.diagnostics(stepper.t, stepper.y)
         bad = [k for k in DIAGNOSTICS if k not in OPTIONAL_DIAGNOSTICS and k in diag
                and diag[k] is not None and not math.isfinite(float(diag[k]))]
@@ -668,6 +669,7 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
         speed = _node_speed(model, stepper.current_f(), node_dim)
         traj.record(stepper.t, diag, max_speed=speed, dt=dt_step)
         good_t, good_y = stepper.t, np.array(stepper.y, dtype=float)
+        good_steps = steps_before + stepper.steps
         if stepper.t >= next_save - 1e-12 * max(1.0, next_save):
             traj.add_shape(stepper.t, model.shape(stepper.y))
             next_save = stepper.t + numerics.save_every
@@ -741,7 +743,7 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
     summary = {
         "scene": meta["scene"], "solver": solver, "status": status, "ok": ok,
         "message": message, **result, "last_good_state": last_good,
-        "steps": steps_before + stepper.steps,
+        "steps": good_steps,  # the accepted steps the trajectory holds
         "runtime_s": runtime_before + time.perf_counter() - wall0,
         "cpu_s": cpu_before + time.process_time() - cpu0,
         "resolution": res_used, "integrator": name, "n_unknowns": int(y.size),

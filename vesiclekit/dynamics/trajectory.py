@@ -65,8 +65,8 @@ def _reason(exc: BaseException) -> str:
         return "empty or cut short"
     if isinstance(exc, zipfile.BadZipFile):
         return f"damaged archive: {text}" if text else "damaged archive"
-    if isinstance(exc, KeyError):
-        return f"no {text} in it"
+    if isinstance(exc, KeyError):  # str() of a KeyError quotes its key
+        return f"no {exc.args[0] if exc.args else text} in it"
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
