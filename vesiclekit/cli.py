@@ -165,7 +165,12 @@ def cmd_run(args):
                             progress=not (args.quiet or args.json))
     except KeyboardInterrupt as exc:
         signum = getattr(exc, "signum", None)
-        where = f"; checkpoint in {args.out}, continue with --resume" if args.out else ""
+        import os
+        where = ""
+        if args.out and os.path.exists(os.path.join(args.out, "checkpoint.npz")):
+            where = f"; checkpoint in {args.out}, continue with --resume"
+        elif args.out:
+            where = "; it had not reached a first state, nothing to resume"
         sys.stderr.write(f"vesiclekit: run {'terminated' if signum else 'interrupted'}"
                          f"{where}\n")
         return 128 + (signum or 2)
