@@ -294,6 +294,8 @@ def test_unwritable_out_is_refused_before_computing(tmp_path, monkeypatch):
         simulate(toy_scene(), model=model, out=tmp_path / "file")
     with pytest.raises(ValueError, match="not a writable folder: Not a directory"):
         simulate(toy_scene(), model=model, out=tmp_path / "file" / "sub")
+    with pytest.raises(ValueError, match="out = '' is empty"):
+        simulate(toy_scene(), model=model, out="")
     assert model.nrhs == 0
 
 

@@ -500,6 +500,8 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     if resume and force:
         raise ValueError("resume and force exclude each other: resume continues an unfinished "
                          "run, force replaces the results with a new one")
+    if out is not None and not str(out).strip():
+        raise ValueError(f"out = {str(out)!r} is empty: it must name a folder for the results")
     out = None if out is None else Path(out)
     if out is None:
         return _simulate(scene, solver, None, resolution, resume, force, progress, t_end, model,
