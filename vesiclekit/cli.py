@@ -207,6 +207,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--repeat", type=int, default=1, help="report the fastest of N runs")
     v.add_argument("--json", action="store_true")
     v.set_defaults(func=cmd_validate)
+
+    from .book import add_parser as add_book_parser    # `book`: vesiclekit/book.py
+    add_book_parser(sub)
     return p
 
 

@@ -1,0 +1,60 @@
+"""Sphinx configuration of the vesiclekit course book (MyST Markdown + MyST-NB).
+
+Build it with ``python -m vesiclekit book`` (figures, HTML, link check) or by hand with
+``python -m sphinx -b html -W --keep-going -n book build/book``.  Chapters are registered
+in the ``toctree`` of ``index.md``.
+"""
+import os
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))          # the working tree's vesiclekit, as the tests use
+
+from vesiclekit._version import __version__  # noqa: E402
+
+project = "vesiclekit: a charged vesicle settles"
+author = "the vesiclekit authors"
+copyright = "the vesiclekit authors"
+release = version = __version__
+
+extensions = ["myst_nb", "sphinxcontrib.bibtex"]
+source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
+root_doc = "index"
+# book/README.md says how to build; lessons/ and exercises/ are links to the
+# repository's notebooks/ and exercises/ folders, shown as pages of the book
+exclude_patterns = ["README.md", "_build", "_generated/*.md", "**/.ipynb_checkpoints",
+                    "exercises/solutions"]
+
+myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
+myst_heading_anchors = 3               # [text](page.md#a-heading) links resolve
+myst_dmath_double_inline = True
+
+# The lessons are shown as written (their figures are drawn by the build, see
+# vesiclekit/book.py); `python -m vesiclekit book --execute` runs them as well.
+nb_execution_mode = "force" if os.environ.get("VESICLEKIT_BOOK_EXECUTE") == "1" else "off"
+nb_execution_timeout = 600
+nb_execution_raise_on_error = True
+nb_execution_show_tb = True
+
+bibtex_bibfiles = ["references.bib"]
+bibtex_reference_style = "author_year"
+bibtex_default_style = "plain"
+
+html_theme = "alabaster"
+html_title = "vesiclekit course"
+html_theme_options = {"description": "Stokes flow, membranes and charges, computed",
+                      "fixed_sidebar": True, "show_relbars": True}
+html_sidebars = {"**": ["about.html", "navigation.html", "relations.html", "searchbox.html"]}
+html_show_sourcelink = False
+nitpicky = True
+
+
+def _figures(app):
+    # draw the figures the chapters show, if missing (the CLI redraws them all)
+    from vesiclekit.book import make_figures, FIGURE_DIR
+    make_figures(FIGURE_DIR, force=False, log=lambda msg: print(msg, flush=True))
+
+
+def setup(app):
+    app.connect("builder-inited", _figures)
