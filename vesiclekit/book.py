@@ -213,7 +213,7 @@ def check_links(html_dir):
 
 
 # ---------------------------------------------------------------- build
-def build(out=DEFAULT_OUT, figures=True, execute=False, log=print):
+def build(out=DEFAULT_OUT, figures=True, execute=False, source=BOOK, log=print):
     """Build the book's HTML into ``out`` and fail on any warning or broken link.
 
     Parameters
@@ -225,6 +225,8 @@ def build(out=DEFAULT_OUT, figures=True, execute=False, log=print):
     execute : bool
         Run the lesson notebooks during the build (MyST-NB) so their pages show
         outputs; about a minute more.  By default they are shown as written.
+    source : path
+        The Sphinx source folder (``book/``; the figures are drawn only for it).
 
     Returns
     -------
@@ -243,13 +245,14 @@ def build(out=DEFAULT_OUT, figures=True, execute=False, log=print):
     except ImportError as exc:
         raise RuntimeError(f"the book builder is not installed ({exc.name}): "
                            f"pip install -e '.[book]'") from None
-    out = Path(out).resolve()
-    make_figures(FIGURE_DIR, force=figures, log=log)
+    out, source = Path(out).resolve(), Path(source).resolve()
+    if source == BOOK:
+        make_figures(FIGURE_DIR, force=figures, log=log)
     env = dict(os.environ, VESICLEKIT_BOOK_EXECUTE="1" if execute else "0",
                MPLBACKEND="Agg")
     doctrees = out.parent / (out.name + "-doctrees")
     cmd = [sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going", "-n", "-q",
-           "-E", "-d", str(doctrees), str(BOOK), str(out)]
+           "-E", "-d", str(doctrees), str(source), str(out)]
     log("book: " + " ".join(cmd[1:]))
     done = subprocess.run(cmd, env=env, cwd=ROOT)
     if done.returncode != 0:
