@@ -4,9 +4,9 @@ Run:  python benchmarks/axi_validation.py [--quick]
 
 Prints one row per (case, h/a, nodes): the value, its relative error against the
 exact series of vesiclekit.exact, and the run time of one solve (best of 3, after
-compilation).  For comparison (REFERENCE.md section 8): Pozrikidis' BEMLIB
-prtcl_ax reaches 1e-4 with 64 circular-arc elements in ~5 s (Octave), its compiled
-version 5e-4 to 7e-4 with 64 straight elements in 0.1 s.
+compilation).  For comparison (book/reference.md, "Other codes, as data points"):
+Pozrikidis' BEMLIB prtcl_ax reaches 1e-4 with 64 circular-arc elements in ~5 s
+(Octave), its compiled version 5e-4 to 7e-4 with 64 straight elements in 0.1 s.
 """
 from __future__ import annotations
 

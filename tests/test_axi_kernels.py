@@ -189,7 +189,8 @@ def test_blake_tensor_vanishes_on_the_wall():
 
 
 def test_log_singularity_strength():
-    """M_xx, M_ss ~ -2 ln d near the ring (REFERENCE.md section 5: the 2D Stokeslet limit)."""
+    """M_xx, M_ss ~ -2 ln d near the ring (the 2D Stokeslet limit;
+    book/reference.md, "The axisymmetric meridian")."""
     x0, s0 = 1.0, 0.7
     d1, d2 = 1e-6, 1e-7
     for comp in (0, 3):

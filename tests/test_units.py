@@ -1,4 +1,5 @@
-"""The dimensionless groups and the paper's own numbers (REFERENCE.md sections 1 and 7)."""
+"""The dimensionless groups and the paper's own numbers (book/reference.md:
+"Scaling with the radius" and "The paper's numbers")."""
 import math
 
 import numpy as np

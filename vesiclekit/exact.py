@@ -1,4 +1,5 @@
-r"""Exact solutions the solvers are checked against (REFERENCE.md section 6).
+r"""Exact solutions the solvers are checked against (book/reference.md,
+"Exact solutions").
 
 All drags are :math:`F/(6\pi\mu a U)`; settling velocities are in vesiclekit's
 units :math:`R_0/t_0` with :math:`t_0 = \mu(1+\lambda)/(\Delta\rho\, g R_0)`.

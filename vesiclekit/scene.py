@@ -218,7 +218,7 @@ class Terms:
 
 @dataclass(frozen=True)
 class Scene:
-    """A sedimentation problem in dimensionless form (REFERENCE.md section 1).
+    """A sedimentation problem in dimensionless form (book/reference.md, "Conventions").
 
     Build one with :meth:`preset`, :meth:`from_toml`, :meth:`from_dict`, or
     directly.  ``physical`` keeps the SI parameters when the scene was given in

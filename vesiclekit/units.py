@@ -1,6 +1,7 @@
 r"""Physical parameters in SI units, the dimensionless groups, and the way back.
 
-Scaling (REFERENCE.md section 1): length :math:`R_0`; time
+Scaling (book/reference.md, "Conventions" and "Scaling with the radius"):
+length :math:`R_0`; time
 :math:`t_0 = \mu(1+\lambda)/(\Delta\rho\, g R_0)`; traction :math:`f_0 = \kappa_b/R_0^3`;
 velocity :math:`R_0/t_0 = \Delta\rho\, g R_0^2/(\mu(1+\lambda))`.  The groups are
 
@@ -63,7 +64,9 @@ def check_user(name: str, value) -> float:
 
 @dataclass(frozen=True)
 class PhysicalParameters:
-    """A vesicle experiment in SI units, with the paper's defaults (REFERENCE.md sec. 7).
+    """A vesicle experiment in SI units, with the paper's defaults.
+
+    The defaults and where they come from: book/reference.md, "The paper's numbers".
 
     Every field must lie in its range of :data:`SI_RANGES` (a
     :class:`~vesiclekit.errors.ParameterError` names the one that does not).

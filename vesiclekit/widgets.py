@@ -222,7 +222,7 @@ def explore_curvature():
 
 # ============================================================ Lesson 4: two solvers, one physics
 #: (case, height) pairs of the validation table: free-space drop, rigid sphere and held
-#: spherical drop near the wall (REFERENCE.md section 6).
+#: spherical drop near the wall (book/reference.md, "Exact solutions").
 VALIDATION_CASES = (("hr", None), ("brenner", 2.0), ("brenner", 1.5), ("drop", 2.0))
 
 

@@ -6,8 +6,8 @@ length of meridian, at :math:`(x, \sigma)`, drives at :math:`(x_0, \sigma_0)`
 .. math:: u_\alpha(x_0,\sigma_0) = \frac{1}{4\pi}\int M_{\alpha\beta}\, f_\beta\, dl,\qquad
           M_{\alpha\beta} = \sigma\int_0^{2\pi} e_\alpha\cdot G\cdot e_\beta(\phi)\,d\phi,
 
-with :math:`G = I/r + rr/r^3` (vesiclekit's unit-g0 normalisation, REFERENCE.md
-section 2).  With :math:`\hat x = x_0 - x`, :math:`d^2 = \hat x^2 + (\sigma-\sigma_0)^2`,
+with :math:`G = I/r + rr/r^3` (vesiclekit's unit-g0 normalisation, book/reference.md,
+"Conventions").  With :math:`\hat x = x_0 - x`, :math:`d^2 = \hat x^2 + (\sigma-\sigma_0)^2`,
 :math:`D^2 = \hat x^2 + (\sigma+\sigma_0)^2`, :math:`m = k^2 = 4\sigma\sigma_0/D^2`,
 :math:`m_1 = k'^2 = d^2/D^2` and :math:`I_{nm} = \int_0^{2\pi}\cos^m\phi\, r^{-n}d\phi`:
 
@@ -35,7 +35,7 @@ digits; :math:`K \sim \ln(4/k')` there).  The :math:`\sigma\sigma_0(I_{31}-I_{30
 part of :math:`M_{\sigma\sigma}` was reduced analytically to :math:`-2(K-E)/D`
 for the same reason.
 
-Wall images (Blake 1971, REFERENCE.md section 2): for a point force at height
+Wall images (Blake 1971; book/reference.md, "Exact solutions"): for a point force at height
 :math:`h` above the plane, :math:`G^B = S(r) - S(R) + 2h\,m_j\,\partial_{R_j}
 [hR_i/R^3 - (\delta_{i3}/R + R_iR_3/R^3)]` with :math:`R` from the image point
 and :math:`m = (1,1,-1)`.  The image part is smooth on the membrane (its

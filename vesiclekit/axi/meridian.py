@@ -32,8 +32,8 @@ polynomial of degree :math:`< n` (Fejér's second rule in disguise):
 
 which converges spectrally and gives zero weight to the poles.
 
-Geometry (REFERENCE.md section 5, project sign convention)
-----------------------------------------------------------
+Geometry (book/reference.md, "The axisymmetric meridian")
+---------------------------------------------------------
 :math:`s' = |r'|`, outward normal :math:`n = (-\sigma', x')/s'`,
 :math:`\kappa_s = (\sigma' x'' - x'\sigma'')/s'^3`,
 :math:`\kappa_\phi = n_\sigma/\sigma` (:math:`\to\kappa_s` on the axis),

@@ -3,8 +3,8 @@
 Every function here takes the geometric quantities that the axisymmetric
 meridian and the triangulated surface both provide (``H``, ``K``, ``lap_H``,
 ``normals``, ``height``, ``normal_z``, ``area``) and never asks which geometry
-it has.  Sign convention (REFERENCE.md section 3): outward normal, ``H > 0`` on
-a sphere, ``f`` is the force per area the membrane exerts on the fluid.
+it has.  Sign convention (book/reference.md, "Conventions"): outward normal,
+``H > 0`` on a sphere, ``f`` is the force per area the membrane exerts on the fluid.
 """
 from .tension import (EvansRawicz, ConstantTension, area_strain, tension_from_strain,
                       evans_rawicz_strain, evans_rawicz_tension)

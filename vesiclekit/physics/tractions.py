@@ -1,6 +1,6 @@
 r"""Membrane tractions from geometric quantities, for both geometries.
 
-One sign convention for the whole project (REFERENCE.md section 3): outward
+One sign convention for the whole project (book/reference.md, "Conventions"): outward
 normal :math:`n`, :math:`H = (C_1 + C_2)/2 > 0` on a sphere, :math:`K = C_1 C_2`,
 and :math:`f` is the force per area that the membrane exerts on the fluid,
 :math:`f = -\delta E/\delta x` with :math:`E = 2\int H^2 dS` (units of

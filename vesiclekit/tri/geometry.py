@@ -43,8 +43,8 @@ All methods return the same :class:`SurfaceGeometry`, whose quadrature ``weights
 are the paper's trapezoidal vertex rule (one third of the areas of the flat
 triangles around each vertex), identical for every method.
 
-Sign convention (REFERENCE.md section 3): outward normal, :math:`H > 0` on a
-sphere, normal bending traction :math:`q_b = 2(\Delta_s H + 2H(H^2 - K))`.
+Sign convention (book/reference.md, "Conventions"): outward normal,
+:math:`H > 0` on a sphere, normal bending traction :math:`q_b = 2(\Delta_s H + 2H(H^2 - K))`.
 
 Analytic references for surfaces of revolution are at the end of this module
 (:func:`spheroid_curvatures`, :func:`revolution_curvatures`).
