@@ -154,7 +154,7 @@ def main():
         ratio = res[(rows[0][0], nt)] / res[(rows[1][0], nt)]
         print(f"ratio dense kernels / reference loop, {nt} thread(s): {ratio:.2f} (target <= 1.5)")
     print("authors' MATLAB code under Octave, 642 nodes: ~31600 ms per RK2 step "
-          "(book/reference.md, 'Other codes, as data points')")
+          '(book/reference.md, "Other codes, as data points")')
 
 
 if __name__ == "__main__":

@@ -84,6 +84,25 @@ def test_chapters_link_each_lesson_and_exercise_and_nothing_outside_the_reposito
         assert not re.search(r"\n\n {4}\S[^\n]*=", body), chapter.name
 
 
+
+def test_the_code_cites_the_reference_chapter_and_nothing_outside_the_repository():
+    """Docstrings, comments, benchmarks and tests point at sections of book/reference.md
+    by their titles; every title they name exists, and no file outside is cited."""
+    headings = set(re.findall(r"^## (.+)$", (BOOK / "reference.md").read_text(), re.M))
+    files = [p for d in ("vesiclekit", "benchmarks", "tests", "exercises")
+             for p in (ROOT / d).rglob("*.py") if p.name != "test_book.py"]
+    cited = 0
+    for path in files + [ROOT / "README.md"]:
+        text = path.read_text()
+        assert "REFERENCE.md" not in text and "/shared/" not in text, path.name
+        for where in re.findall(r'book/reference\.md[,:]\s*((?:"[^"]+"(?:\s*and\s*)?)+)', text):
+            for title in re.findall(r'"([^"]+)"', where):
+                assert any(h == title or h.startswith(title + " (") for h in headings), \
+                    f"{path.name} cites a missing section {title!r} of book/reference.md"
+                cited += 1
+    assert cited >= 10
+
+
 def test_check_links_reports_a_missing_page_and_a_missing_anchor(tmp_path):
     (tmp_path / "sub").mkdir()
     (tmp_path / "a.html").write_text(

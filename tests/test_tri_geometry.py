@@ -186,8 +186,8 @@ def test_bending_traction_goes_through_the_physics_layer():
 
 
 def test_sign_at_prolate_tips_and_oblate_rim():
-    # tips of a prolate spheroid are pulled in (q < 0); book/reference.md,
-    # "Where the paper slips" (the sign of bending)
+    # tips of a prolate spheroid are pulled in (q < 0), the sign of bending:
+    # book/reference.md, "Where the paper slips"
     m = spheroid(4, 1.5)
     q = bending_traction(m)
     z = m.vertices[:, 2]
