@@ -24,7 +24,8 @@ Sweep file layout (TOML)::
 several products, in order.  Grid keys: ``radius_um``, ``g0`` (converted to a
 radius for a physical base), ``debye_nm``, ``salt_mM``, ``charged`` (false
 drops the electrostatics), ``kappa_kT``, ``viscosity_ratio``,
-``start_height``, ``solver``, ``resolution``, ``t_end_s``, ``t_end``.
+``start_height``, ``solver``, ``resolution``, ``t_end_s``, ``t_end``, and
+``series`` (a label carried into the rows, changing nothing).
 
 What can go wrong with a run becomes its row, never a crashed sweep:
 
@@ -63,14 +64,14 @@ from pathlib import Path
 from .errors import ParameterError, check_choice, check_int, check_number
 
 #: Grid keys a sweep understands.
-GRID_KEYS = ("radius_um", "g0", "debye_nm", "salt_mM", "charged", "kappa_kT",
+GRID_KEYS = ("series", "radius_um", "g0", "debye_nm", "salt_mM", "charged", "kappa_kT",
              "viscosity_ratio", "start_height", "solver", "resolution", "t_end_s", "t_end")
 
 #: Statuses that a resumed sweep does not run again.
 FINAL_STATUSES = ("equilibrium", "end_time", "contact", "failed")
 
 #: The columns of ``results.csv`` after the grid keys (in this order).
-COLUMNS = ("index", "run", "solver", "resolution", "radius_um", "debye_nm", "charged",
+COLUMNS = ("index", "run", "series", "solver", "resolution", "radius_um", "debye_nm", "charged",
            "kappa_kT", "viscosity_ratio", "g0", "kappa_ie", "psi_ie", "start_height",
            "t_end", "t_end_s", "status", "gap", "gap_um", "area_strain", "tension",
            "centroid_height", "velocity", "reduced_volume", "t_final", "t_final_s",

@@ -1,0 +1,390 @@
+"""The paper's simulated figures, regenerated over its parameter range.
+
+All runs are one sweep (:mod:`vesiclekit.sweep`) with a ``series`` tag per
+figure, so they share one pool of workers (local processes or a Dask cluster)
+and resume together.  The series:
+
+* ``fig5-charged`` / ``fig5-uncharged``: settling from 7 radii (R0 = 5, 10,
+  20 um, Debye length 214 nm; and an uncharged R0 = 10 um vesicle for one hour);
+* ``fig7``: equilibrium over radii 1-50 um for Debye lengths 214 nm and 5.5 nm;
+* ``fig9``: the same at 214 nm for stiffer membranes (2x and 4x 40 kT);
+* ``fig8-salt`` / ``fig8-uncharged``: 3 mM salt against no charge, the gap
+  after the experiment's one hour.
+
+The paper's figures carry no data in its text: what is compared is the
+simulated content, and the numbers and claims the text states
+(:mod:`vesiclekit.paper.claims`).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import check_choice
+
+#: Rows at these statuses are results; any other status is marked in the figures.
+RESULT_STATUS = {"fig5-charged": ("equilibrium",), "fig5-uncharged": ("end_time",),
+                 "fig7": ("equilibrium",), "fig9": ("equilibrium",),
+                 "fig8-salt": ("end_time", "equilibrium"),
+                 "fig8-uncharged": ("end_time", "equilibrium")}
+
+NO_DATA = ("The paper's figures carry no data in its text: these figures are the simulated "
+           "content regenerated over the paper's parameter range, and the comparison is with "
+           "the numbers and claims the text states (claims.md).")
+
+
+def _radii(lo, hi, n):
+    return [float(f"{r:.3g}") for r in np.geomspace(lo, hi, n)]
+
+
+def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
+    """The sweep (sweep file layout) behind every figure; ``quick`` is a coarse grid."""
+    from ..sweep import load_scene_dict
+    check_choice("solver", solver, ("axi", "3d"))
+    if quick:
+        r5, r7, r9, r8 = [5.0, 10.0, 20.0], [1.0, 3.0, 10.0, 30.0], [3.0, 10.0, 30.0], \
+            [3.0, 10.0, 30.0]
+        resolution, cap = (25 if solver == "axi" else 2), 40.0
+    else:
+        r5, r7, r9, r8 = [2.0, 5.0, 10.0, 20.0, 50.0], _radii(1, 50, 10), _radii(1, 50, 10), \
+            _radii(1, 50, 6)
+        resolution, cap = None, 240.0
+    hour = 3600.0
+    grids = [
+        {"series": ["fig5-charged"], "radius_um": r5, "debye_nm": [214.0], "start_height": [7.0]},
+        {"series": ["fig5-uncharged"], "radius_um": [10.0], "charged": [False],
+         "start_height": [7.0], "t_end_s": [hour]},
+        {"series": ["fig7"], "radius_um": r7, "debye_nm": [214.0, 5.5], "start_height": [3.0]},
+        {"series": ["fig9"], "radius_um": r9, "debye_nm": [214.0], "kappa_kT": [80.0, 160.0],
+         "start_height": [3.0]},
+        {"series": ["fig8-salt"], "radius_um": r8, "salt_mM": [3.0], "start_height": [7.0],
+         "t_end_s": [hour]},
+        {"series": ["fig8-uncharged"], "radius_um": r8, "charged": [False],
+         "start_height": [7.0], "t_end_s": [hour]},
+    ]
+    return {"name": "paper-quick" if quick else "paper", "scene": load_scene_dict("paper-charged"),
+            "solver": solver, "resolution": resolution, "wall_time_s": cap, "grids": grids}
+
+
+# --- tables ------------------------------------------------------------------------------
+
+def _ok(row):
+    return row.get("status") in RESULT_STATUS.get(row.get("series"), ("equilibrium",))
+
+
+def _num(v):
+    return math.nan if v is None else float(v)
+
+
+def rigid_gap(radius_um: float, debye_nm: float, kappa_kT: float = 40.0) -> float:
+    """Equilibrium gap (R0) of an undeformed sphere with the paper's parameters."""
+    from ..units import PhysicalParameters
+    from ..physics.electrostatics import rigid_sphere_equilibrium_gap
+    p = PhysicalParameters.from_user(radius_um=radius_um, debye_nm=debye_nm, kappa_kT=kappa_kT)
+    try:
+        return rigid_sphere_equilibrium_gap(p.g0, p.psi_ie, p.kappa_ie)
+    except ValueError:
+        return math.nan
+
+
+def _trajectory(out, row):
+    from ..dynamics.trajectory import Trajectory
+    p = Path(out) / "runs" / row["run"] / "trajectory.npz"
+    return Trajectory.load(p) if p.exists() else None
+
+
+def fig5_table(rows, out) -> list:
+    """One row per saved step of each Fig. 5 run: settling speed against the gap."""
+    from ..units import PhysicalParameters
+    table = []
+    for r in rows:
+        if not str(r.get("series", "")).startswith("fig5"):
+            continue
+        tr = _trajectory(out, r)
+        if tr is None:
+            continue
+        p = PhysicalParameters.from_user(radius_um=r["radius_um"])
+        for gap, h, u, t in zip(tr.gap, tr.centroid_height, tr.velocity, tr.t):
+            table.append({"series": r["series"], "radius_um": r["radius_um"],
+                          "charged": r["charged"], "t": float(t), "t_s": p.time_s(float(t)),
+                          "gap": float(gap), "centroid_height": float(h),
+                          "speed": -float(u), "speed_um_s": -p.velocity_um_s(float(u)),
+                          "status": r["status"]})
+    return table
+
+
+def reference_curves(gaps) -> list:
+    """Bart's drop, Hadamard-Rybczynski and Brenner's rigid sphere at these gaps (R0/t0)."""
+    from ..exact import (bart_settling_velocity, brenner_drag, hadamard_rybczynski)
+    hr = hadamard_rybczynski(1.0)
+    stokes_rigid = 4.0 / 9.0          # (2/9) drho g R^2/mu in units R0/t0 with lambda = 1
+    return [{"gap": float(g), "bart": bart_settling_velocity(1.0 + g),
+             "hadamard_rybczynski": hr, "brenner": stokes_rigid / brenner_drag(1.0 + g)}
+            for g in gaps]
+
+
+def fig7_table(rows) -> list:
+    out = []
+    for r in rows:
+        if r.get("series") != "fig7":
+            continue
+        rg = rigid_gap(r["radius_um"], r["debye_nm"])
+        out.append({"g0": r["g0"], "radius_um": r["radius_um"], "debye_nm": r["debye_nm"],
+                    "gap": r["gap"], "gap_um": r["gap_um"], "area_strain": r["area_strain"],
+                    "status": r["status"], "rigid_gap": rg, "rigid_gap_um": rg * r["radius_um"],
+                    "t_equilibrium_s": r.get("t_equilibrium_s"), "message": r.get("message")})
+    return sorted(out, key=lambda x: (x["debye_nm"] or 0, x["g0"] or 0))
+
+
+def fig8_table(rows) -> list:
+    out = []
+    for r in rows:
+        if not str(r.get("series", "")).startswith("fig8"):
+            continue
+        out.append({"series": r["series"], "g0": r["g0"], "radius_um": r["radius_um"],
+                    "charged": r["charged"], "debye_nm": r["debye_nm"], "gap": r["gap"],
+                    "gap_um": r["gap_um"], "t_final_s": r.get("t_final_s"),
+                    "speed": None if r.get("velocity") is None else -r["velocity"],
+                    "status": r["status"], "message": r.get("message")})
+    return sorted(out, key=lambda x: (x["series"], x["g0"] or 0))
+
+
+def fig9_table(rows) -> list:
+    out = []
+    for r in rows:
+        if r.get("series") == "fig9" or (r.get("series") == "fig7" and r.get("debye_nm") == 214.0):
+            out.append({"g0": r["g0"], "g0_40kT": None if r["g0"] is None
+                        else r["g0"] * r["kappa_kT"] / 40.0,
+                        "radius_um": r["radius_um"], "kappa_kT": r["kappa_kT"],
+                        "debye_nm": r["debye_nm"], "area_strain": r["area_strain"],
+                        "tension": r["tension"], "status": r["status"],
+                        "message": r.get("message")})
+    return sorted(out, key=lambda x: (x["kappa_kT"] or 0, x["g0"] or 0))
+
+
+def log_fit(g0, strain):
+    r"""Least-squares :math:`\alpha = a + b\ln g_0`; returns ``(a, b, R^2)``."""
+    x, y = np.log(np.asarray(g0, float)), np.asarray(strain, float)
+    if len(x) < 3:
+        return math.nan, math.nan, math.nan
+    b, a = np.polyfit(x, y, 1)
+    res = y - (a + b * x)
+    tot = np.sum((y - y.mean()) ** 2)
+    return float(a), float(b), float(1.0 - np.sum(res**2) / tot) if tot > 0 else math.nan
+
+
+def measurement_table(rows, out, solver="axi") -> list:
+    """SPIM gap and Eq. 1 fit of every equilibrium shape (Fig. 7 and 9 runs)."""
+    from .measure import measure_run
+    table = []
+    for r in rows:
+        if r.get("series") not in ("fig7", "fig9") or r.get("status") != "equilibrium":
+            continue
+        try:
+            m = measure_run(Path(out) / "runs" / r["run"], r.get("solver", solver))
+        except (ValueError, OSError) as exc:
+            table.append({"run": r["run"], "status": "error", "message": str(exc)})
+            continue
+        table.append({"series": r["series"], "g0": r["g0"], "radius_um": r["radius_um"],
+                      "debye_nm": r["debye_nm"], "kappa_kT": r["kappa_kT"],
+                      "gap": r["gap"], "spim_gap": m["spim_gap"],
+                      "spim_gap_R0": m["spim_gap_R0"], "gap_um": r["gap_um"],
+                      "spim_gap_um": m["spim_gap"] * r["radius_um"],
+                      "area_strain": r["area_strain"], "fit_strain": m["fit_strain"],
+                      "outline_strain": m["outline_strain"], "fit_alpha": m["alpha"],
+                      "fit_beta": m["beta"], "fit_rms": m["rms"], "status": r["status"]})
+    return table
+
+
+# --- plots -------------------------------------------------------------------------------
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _note(fig, text):
+    fig.text(0.01, 0.005, text, fontsize=6.5, color="0.35", ha="left", va="bottom", wrap=True)
+
+
+def plot_fig5(table, path):
+    from ..units import PhysicalParameters
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.2, 4.8))
+    series = {}
+    for r in table:
+        series.setdefault((r["series"], r["radius_um"]), []).append(r)
+    for i, ((name, R), pts) in enumerate(sorted(series.items())):
+        g = np.array([p["gap"] for p in pts])
+        u = np.array([p["speed"] for p in pts])
+        keep = g > 0
+        charged = name.endswith("charged") and not name.endswith("uncharged")
+        label = (f"charged, R0 = {R:g} um (214 nm)" if charged
+                 else f"uncharged, R0 = {R:g} um")
+        line, = ax.plot(g[keep], np.clip(u[keep], 1e-9, None), lw=1.6 if R == 10 else 1.0,
+                        ls="-" if charged else "--", label=label)
+        st = pts[-1]["status"]
+        if st not in RESULT_STATUS[name]:
+            ax.plot(g[keep][-1:], np.clip(u[keep][-1:], 1e-9, None), "x", ms=9,
+                    color=line.get_color(), label=f"run ends: {st} (R0 = {R:g} um)")
+    gaps = np.geomspace(1e-3, 7.0, 200)
+    ref = reference_curves(gaps)
+    ax.plot(gaps, [r["bart"] for r in ref], "k:", lw=1.2, label="Bart: spherical drop, lambda = 1")
+    ax.plot(gaps, [r["brenner"] for r in ref], "k-.", lw=1.0, label="Brenner: rigid sphere")
+    ax.axhline(ref[0]["hadamard_rybczynski"], color="0.5", lw=0.8,
+               label="Hadamard-Rybczynski (no wall)")
+    ax.axvline(0.2, color="C3", lw=0.6, ls=":", label="gap 0.2 R0 (paper: electrostatics negligible beyond)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_ylim(1e-4, 1.0)
+    ax.set_xlabel("gap to the wall h / R0")
+    ax.set_ylabel("settling speed U / (R0/t0)")
+    p = PhysicalParameters.from_user(radius_um=10.0)
+    k = p.velocity_scale * 1e6
+    sec = ax.secondary_yaxis("right", functions=(lambda u: u * k, lambda v: v / k))
+    sec.set_ylabel("settling speed for R0 = 10 um (um/s)")
+    ax.set_title("Fig. 5: settling speed against the gap")
+    ax.legend(fontsize=6.5, loc="lower right")
+    _note(fig, NO_DATA)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def _mark(ax, xs, ys, ok, color, label):
+    xs, ys, ok = np.asarray(xs, float), np.asarray(ys, float), np.asarray(ok, bool)
+    bad = ~ok & np.isfinite(ys) & (ys > 0)
+    if np.any(bad):
+        ax.plot(xs[bad], ys[bad], "x", ms=8, color=color, label=label)
+
+
+def plot_fig7(table, path):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.2, 4.8))
+    for i, D in enumerate(sorted({r["debye_nm"] for r in table}, reverse=True)):
+        pts = [r for r in table if r["debye_nm"] == D]
+        g0 = [r["g0"] for r in pts]
+        gap = [_num(r["gap"]) for r in pts]
+        ok = [r["status"] == "equilibrium" for r in pts]
+        c = f"C{i}"
+        good = [(x, y) for x, y, o in zip(g0, gap, ok) if o]
+        if good:
+            ax.plot(*zip(*good), "o--", color=c, label=f"simulation, Debye length {D:g} nm")
+        _mark(ax, g0, gap, ok, c, f"not at equilibrium, {D:g} nm (last state)")
+        gs = np.geomspace(min(g0), max(g0), 60)
+        from ..sweep import radius_for_g0
+        ax.plot(gs, [rigid_gap(radius_for_g0(x), D) for x in gs], ":", color=c, lw=1,
+                label=f"rigid sphere, {D:g} nm")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("g0 = drho g R0^4 / kappa_b (kappa_b = 40 kT)")
+    ax.set_ylabel("equilibrium gap h / R0")
+    ax.set_title("Fig. 7: equilibrium gap against g0 (R0 = 1-50 um)")
+    ax.legend(fontsize=7)
+    _note(fig, NO_DATA)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def plot_fig8(table, path):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.2, 4.8))
+    for i, (name, label) in enumerate((("fig8-salt", "charged, 3 mM NaCl (5.55 nm)"),
+                                       ("fig8-uncharged", "uncharged"))):
+        pts = [r for r in table if r["series"] == name]
+        if not pts:
+            continue
+        R = [r["radius_um"] for r in pts]
+        gap = [_num(r["gap_um"]) for r in pts]
+        ok = [r["status"] in RESULT_STATUS[name] for r in pts]
+        c = f"C{i + 2}"
+        good = [(x, y) for x, y, o in zip(R, gap, ok) if o]
+        if good:
+            ax.plot(*zip(*good), "o-" if i == 0 else "s--", color=c,
+                    label=f"{label}: gap after 1 h")
+        _mark(ax, R, gap, ok, c, f"{label}: run ended early (last state)")
+    ax.axhline(0.29, color="0.5", lw=0.8, ls=":", label="microscope resolution 0.29 um")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("vesicle radius R0 (um)")
+    ax.set_ylabel("gap to the glass after one hour (um)")
+    ax.set_title("Fig. 8: 3 mM salt against no charge, after the experiment's hour")
+    ax.legend(fontsize=7)
+    _note(fig, NO_DATA + " Uncharged approaches are drainage-limited and have no equilibrium.")
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def plot_fig9(table, path, fit_min_g0: float = 1.0):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.2, 4.8))
+    for i, k in enumerate(sorted({r["kappa_kT"] for r in table})):
+        pts = [r for r in table if r["kappa_kT"] == k]
+        x = [_num(r["g0_40kT"]) for r in pts]
+        y = [_num(r["area_strain"]) for r in pts]
+        ok = [r["status"] == "equilibrium" for r in pts]
+        c = f"C{i}"
+        good = [(a, b) for a, b, o in zip(x, y, ok) if o]
+        if good:
+            ax.plot(*zip(*good), "s", color=c, label=f"simulation, kappa_b = {k:g} kT")
+            fx = [a for a, b in good if a >= fit_min_g0]
+            fy = [b for a, b in good if a >= fit_min_g0]
+            a0, b0, r2 = log_fit(fx, fy)
+            if math.isfinite(b0):
+                xs = np.geomspace(min(fx), max(fx), 20)
+                ax.plot(xs, a0 + b0 * np.log(xs), "--", color=c,
+                        label=f"fit a + b ln g0 (kappa_b = {k:g} kT): b = {b0:.3g}, R^2 = {r2:.3f}")
+        _mark(ax, x, y, ok, c, f"not at equilibrium, {k:g} kT (last state)")
+    ax.axhline(0.01, color="C3", lw=0.7, ls=":", label="strain 0.01 (paper: below in all cases)")
+    ax.set_xscale("log")
+    ax.set_xlabel("g0 = drho g R0^4 / (40 kT)   (the paper's scaling for every kappa_b)")
+    ax.set_ylabel("equilibrium area strain (A - A0)/A0")
+    ax.set_title("Fig. 9: area strain against g0 (Debye length 214 nm)")
+    ax.legend(fontsize=6.5, loc="upper left")
+    _note(fig, NO_DATA)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def plot_measurement(table, path):
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.5, 4.4))
+    rows = [r for r in table if r.get("status") == "equilibrium"]
+    for i, D in enumerate(sorted({r["debye_nm"] for r in rows}, reverse=True)):
+        pts = [r for r in rows if r["debye_nm"] == D and r["kappa_kT"] == 40.0]
+        if pts:
+            a1.plot([r["gap_um"] for r in pts], [r["spim_gap_um"] for r in pts], "o",
+                    color=f"C{i}", label=f"SPIM estimate, {D:g} nm")
+    lim = [min([r["gap_um"] for r in rows] + [1e-3]), max([r["gap_um"] for r in rows] + [1])]
+    a1.plot(lim, lim, "k:", lw=0.8, label="estimate = true gap")
+    a1.set_xscale("log")
+    a1.set_yscale("symlog", linthresh=1e-2)
+    a1.set_xlabel("true gap (um)")
+    a1.set_ylabel("SPIM gap estimate (um)")
+    a1.set_title("centroid/mirror gap against the true gap")
+    a1.legend(fontsize=7)
+    for i, k in enumerate(sorted({r["kappa_kT"] for r in rows})):
+        pts = [r for r in rows if r["kappa_kT"] == k and r["area_strain"] > 0]
+        if pts:
+            a2.plot([r["area_strain"] for r in pts], [r["fit_strain"] for r in pts], "s",
+                    color=f"C{i}", label=f"Eq. 1 fit, kappa_b = {k:g} kT")
+    s = [r["area_strain"] for r in rows if r["area_strain"] > 0]
+    if s:
+        a2.plot([min(s), max(s)], [min(s), max(s)], "k:", lw=0.8, label="fitted = true strain")
+    a2.set_xscale("log")
+    a2.set_yscale("symlog", linthresh=1e-5)
+    a2.set_xlabel("true area strain")
+    a2.set_ylabel("area strain from the Eq. 1 contour fit")
+    a2.set_title("contour fit against the true strain")
+    a2.legend(fontsize=7)
+    _note(fig, "The measurements applied to simulated equilibrium shapes. " + NO_DATA)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.savefig(path, dpi=130)
+    plt.close(fig)

@@ -1,0 +1,90 @@
+"""``python -m vesiclekit paper``: every figure, table and claim in one folder.
+
+:func:`run_paper` runs the paper's sweep (:func:`vesiclekit.paper.figures.paper_sweep`)
+and writes into ``out``:
+
+* ``fig5.png fig7.png fig8.png fig9.png measurement.png``;
+* ``fig5.csv fig5_reference.csv fig7.csv fig8.csv fig9.csv measurement.csv``
+  (one row per point, named columns);
+* ``claims.md`` (and ``claims.csv``);
+* ``sweep/`` (the sweep's ``results.csv`` and each run's folder; a re-run
+  resumes from it).
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from ..dynamics.trajectory import atomic_write_text
+from . import figures as F
+from .claims import all_claims, claims_markdown
+
+
+def write_table(path, rows: list) -> None:
+    """Rows (dicts) as CSV with named columns, atomically."""
+    cols = []
+    for r in rows:
+        cols += [k for k in r if k not in cols]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        w.writerow(["" if r.get(c) is None or (isinstance(r.get(c), float)
+                                               and not math.isfinite(r.get(c)))
+                    else (repr(r[c]) if isinstance(r[c], float) else r[c]) for c in cols])
+    atomic_write_text(path, buf.getvalue())
+
+
+def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
+              workers: int | None = None, scheduler=None, progress=True) -> dict:
+    """Run the paper's sweep and write figures, tables and ``claims.md`` into ``out``.
+
+    Returns a dict with the rows, the claims and the file names written.
+    """
+    from ..sweep import run_sweep
+    wall0 = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    sweep_dir = out / "sweep"
+    rows = run_sweep(F.paper_sweep(solver, quick), out=sweep_dir, workers=workers,
+                     scheduler=scheduler, progress=progress)
+    sweep_s = time.perf_counter() - wall0
+    files = {}
+
+    t5 = F.fig5_table(rows, sweep_dir)
+    write_table(out / "fig5.csv", t5)
+    gaps = sorted({round(r["gap"], 6) for r in t5 if r["gap"] > 0}) or [1.0]
+    write_table(out / "fig5_reference.csv", F.reference_curves(
+        [g for g in gaps[:: max(1, len(gaps) // 200)]]))
+    F.plot_fig5(t5, out / "fig5.png")
+    t7 = F.fig7_table(rows)
+    write_table(out / "fig7.csv", t7)
+    F.plot_fig7(t7, out / "fig7.png")
+    t8 = F.fig8_table(rows)
+    write_table(out / "fig8.csv", t8)
+    F.plot_fig8(t8, out / "fig8.png")
+    t9 = F.fig9_table(rows)
+    write_table(out / "fig9.csv", t9)
+    F.plot_fig9(t9, out / "fig9.png")
+    tm = F.measurement_table(rows, sweep_dir, solver)
+    write_table(out / "measurement.csv", tm)
+    F.plot_measurement(tm, out / "measurement.png")
+
+    claims = all_claims(rows, sweep_dir, solver)
+    counts = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    header = (f"Solver `{solver}`, {'quick (coarse) grid' if quick else 'full grid'}: "
+              f"{len(rows)} runs (" + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+              + f"); sweep wall time {sweep_s:.0f} s. Runs that did not reach their intended "
+              "end (equilibrium, or the one hour of Fig. 8) are marked x in the figures and "
+              "listed with their status in the CSV tables.")
+    atomic_write_text(out / "claims.md", claims_markdown(claims, header) + "\n")
+    write_table(out / "claims.csv", [asdict(c) for c in claims])
+    files = sorted(p.name for p in out.iterdir() if p.is_file())
+    return {"rows": rows, "claims": claims, "files": files, "out": str(out),
+            "wall_s": time.perf_counter() - wall0, "counts": counts}
