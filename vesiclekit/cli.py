@@ -207,6 +207,11 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--repeat", type=int, default=1, help="report the fastest of N runs")
     v.add_argument("--json", action="store_true")
     v.set_defaults(func=cmd_validate)
+
+    from .sweep import add_parser as add_sweep_parser
+    from .paper.cli import add_parsers as add_paper_parsers
+    add_sweep_parser(sub)
+    add_paper_parsers(sub)
     return p
 
 

@@ -293,7 +293,6 @@ def _input_columns(task: dict, scene) -> dict:
     row = {"index": task["index"], "run": task["run"], "solver": task["solver"],
            "resolution": task.get("resolution"), "start_height": None, "charged": None,
            "t_end": None, "t_end_s": task.get("t_end_s")}
-    row.update({k: v for k, v in task["point"].items()})
     if scene is not None:
         phys = scene.physical
         row.update(g0=scene.g0, kappa_kT=scene.kappa_kT, viscosity_ratio=scene.viscosity_ratio,
@@ -304,6 +303,10 @@ def _input_columns(task: dict, scene) -> dict:
             row["radius_um"] = phys.radius * 1e6
             row["debye_nm"] = (phys.debye_length * 1e9 if scene.charged
                                and phys.debye_length is not None else None)
+    # the grid's own values, not their round trip through SI units
+    row.update({k: v for k, v in task["point"].items()})
+    if scene is not None and not scene.charged:
+        row["debye_nm"] = None
     return row
 
 
