@@ -354,7 +354,7 @@ def run_task(task: dict) -> dict:
         if message and "WallTimeExceeded" in message:
             status = "timeout"
         t_final = _finite(summary.get("t_final"))
-        row.update(status=status, message=message or "",
+        row.update(status=status, message=message or None,
                    **{k: _finite(summary.get(k)) for k in
                       ("gap", "gap_um", "area_strain", "tension", "centroid_height",
                        "velocity", "reduced_volume")},
