@@ -275,7 +275,7 @@ def plot_fig7(table, path):
         if good:
             ax.plot(*zip(*good), "o--", color=c, label=f"simulation, Debye length {D:g} nm")
         _mark(ax, g0, gap, ok, c, f"not at equilibrium, {D:g} nm (last state)")
-        gs = np.geomspace(min(g0), max(g0), 60)
+        gs = np.geomspace(min(g0), max(g0), 24)
         from ..sweep import radius_for_g0
         ax.plot(gs, [rigid_gap(radius_for_g0(x), D) for x in gs], ":", color=c, lw=1,
                 label=f"rigid sphere, {D:g} nm")

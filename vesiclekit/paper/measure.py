@@ -42,7 +42,7 @@ import numpy as np
 from ..errors import ParameterError, check_int
 
 
-def outline(shape, solver: str = "axi", n: int = 401) -> np.ndarray:
+def outline(shape, solver: str = "axi", n: int = 4001) -> np.ndarray:
     """The membrane's meridian as ``(n, 2)`` columns (height z, distance r from the axis),
     from the bottom pole to the top.
 
@@ -52,7 +52,8 @@ def outline(shape, solver: str = "axi", n: int = 401) -> np.ndarray:
         A saved shape: axi ``(N, 2)`` (height, sigma); 3D ``(N, 3)`` vertices.
     solver : {"axi", "3d"}
     n : int
-        Points on the returned meridian.
+        Points on the returned meridian (the excess area is a small difference of
+        polygon quadratures, whose error falls like 1/n^2: keep n large).
     """
     check_int("n", n, ge=9)
     p = np.asarray(shape, dtype=float)
@@ -189,7 +190,7 @@ def fit_contour(meridian, planes: int = 41) -> dict:
     res = minimize(cost, q0, method="Nelder-Mead",
                    options={"xatol": 1e-10, "fatol": 1e-16, "maxiter": 20000, "maxfev": 40000})
     s, alpha, beta = (float(v) for v in res.x)
-    th = np.linspace(0.0, math.pi, 2001)
+    th = np.linspace(0.0, math.pi, 8001)
     A, V = revolution_area_volume(th, contour_model(th, s, alpha, beta))
     # the true meridian's own excess area, by the same quadrature
     ds = np.hypot(np.diff(z), np.diff(r))
