@@ -44,13 +44,12 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
     from ..sweep import load_scene_dict
     check_choice("solver", solver, ("axi", "3d"))
     if quick:
-        r5, r7, r9, r8 = [5.0, 10.0, 20.0], [1.0, 5.0, 10.0, 30.0], [5.0, 10.0, 30.0], \
-            [3.0, 30.0]
-        resolution, cap = (25 if solver == "axi" else 2), 20.0
+        r5, r7, r9, r8 = [5.0, 10.0, 20.0], [1.0, 5.0, 10.0, 30.0], [5.0, 10.0, 30.0], [10.0]
+        resolution, cap = (25 if solver == "axi" else 2), 15.0
     else:
         r5, r7, r9, r8 = [2.0, 5.0, 10.0, 20.0, 50.0], _radii(1, 50, 10), _radii(1, 50, 10), \
             _radii(1, 50, 6)
-        resolution, cap = None, 240.0
+        resolution, cap = None, 90.0
     hour = 3600.0
     grids = [
         {"series": ["fig5-charged"], "radius_um": r5, "debye_nm": [214.0], "start_height": [7.0]},
@@ -307,7 +306,11 @@ def plot_fig8(table, path):
         if good:
             ax.plot(*zip(*good), "o-" if i == 0 else "s--", color=c,
                     label=f"{label}: gap after 1 h")
-        _mark(ax, R, gap, ok, c, f"{label}: run ended early (last state)")
+        _mark(ax, R, gap, ok, c, f"{label}: run stopped before 1 h (its last state)")
+        for r, x, y, o in zip(pts, R, gap, ok):
+            if not o and math.isfinite(y) and r.get("t_final_s") is not None:
+                ax.annotate(f"{r['status']} at {r['t_final_s'] / 60:.3g} min", (x, y),
+                            fontsize=6, color=c, xytext=(4, 4), textcoords="offset points")
     ax.axhline(0.29, color="0.5", lw=0.8, ls=":", label="microscope resolution 0.29 um")
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -357,29 +360,35 @@ def plot_measurement(table, path):
     plt = _plt()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.5, 4.4))
     rows = [r for r in table if r.get("status") == "equilibrium"]
+    lim_lo = 0.5 * min([r["gap_um"] for r in rows] + [1.0])
     for i, D in enumerate(sorted({r["debye_nm"] for r in rows}, reverse=True)):
         pts = [r for r in rows if r["debye_nm"] == D and r["kappa_kT"] == 40.0]
         if pts:
-            a1.plot([r["gap_um"] for r in pts], [r["spim_gap_um"] for r in pts], "o",
-                    color=f"C{i}", label=f"SPIM estimate, {D:g} nm")
-    lim = [min([r["gap_um"] for r in rows] + [1e-3]), max([r["gap_um"] for r in rows] + [1])]
+            x = np.array([r["gap_um"] for r in pts])
+            y = np.array([r["spim_gap_um"] for r in pts])
+            a1.plot(x[y > 0], y[y > 0], "o", color=f"C{i}", label=f"SPIM estimate, {D:g} nm")
+            if np.any(y <= 0):
+                a1.plot(x[y <= 0], np.full(np.sum(y <= 0), lim_lo), "v", color=f"C{i}",
+                        label=f"SPIM estimate <= 0 (inside the glass), {D:g} nm")
+    lim = [lim_lo, max([r["gap_um"] for r in rows] + [1])]
     a1.plot(lim, lim, "k:", lw=0.8, label="estimate = true gap")
     a1.set_xscale("log")
-    a1.set_yscale("symlog", linthresh=1e-2)
+    a1.set_yscale("log")
     a1.set_xlabel("true gap (um)")
     a1.set_ylabel("SPIM gap estimate (um)")
     a1.set_title("centroid/mirror gap against the true gap")
     a1.legend(fontsize=7)
     for i, k in enumerate(sorted({r["kappa_kT"] for r in rows})):
-        pts = [r for r in rows if r["kappa_kT"] == k and r["area_strain"] > 0]
+        pts = [r for r in rows if r["kappa_kT"] == k and r["area_strain"] > 1e-6
+               and r["fit_strain"] > 0]
         if pts:
             a2.plot([r["area_strain"] for r in pts], [r["fit_strain"] for r in pts], "s",
                     color=f"C{i}", label=f"Eq. 1 fit, kappa_b = {k:g} kT")
-    s = [r["area_strain"] for r in rows if r["area_strain"] > 0]
+    s = [r["area_strain"] for r in rows if r["area_strain"] > 1e-6]
     if s:
         a2.plot([min(s), max(s)], [min(s), max(s)], "k:", lw=0.8, label="fitted = true strain")
     a2.set_xscale("log")
-    a2.set_yscale("symlog", linthresh=1e-5)
+    a2.set_yscale("log")
     a2.set_xlabel("true area strain")
     a2.set_ylabel("area strain from the Eq. 1 contour fit")
     a2.set_title("contour fit against the true strain")
