@@ -104,3 +104,14 @@ def test_sweep_cli_writes_results(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
     bad.write_text('name = "b"\nbase = "no-such-preset"\n')
     assert main(["sweep", str(bad)]) == 2
+
+
+def test_notebook_progress_widget_counts_runs():
+    pytest.importorskip("ipywidgets")
+    from vesiclekit.sweep import WidgetProgress
+    prog = WidgetProgress("w")
+    spec = {"name": "w", "base": "paper-charged", "grid": {"debye_nm": [-1.0, -2.0]}}
+    rows = run_sweep(spec, workers=1, progress=prog)
+    assert [r["status"] for r in rows] == ["error", "error"]
+    assert prog.bar.value == prog.bar.max == 2
+    assert "2/2 runs done" in prog.text.value and "2 not at equilibrium" in prog.text.value
