@@ -393,6 +393,10 @@ def plot_measurement(table, path):
     a2.set_ylabel("area strain from the Eq. 1 contour fit")
     a2.set_title("contour fit against the true strain")
     a2.legend(fontsize=7)
+    from matplotlib.ticker import NullFormatter
+    for a in (a1, a2):
+        a.xaxis.set_minor_formatter(NullFormatter())
+        a.yaxis.set_minor_formatter(NullFormatter())
     _note(fig, "The measurements applied to simulated equilibrium shapes. " + NO_DATA)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.savefig(path, dpi=130)
