@@ -37,9 +37,13 @@ What can go wrong with a run becomes its row, never a crashed sweep:
 * ``error``: the scene could not be built or the run raised; the row holds the
   exception.
 
+Rows are deterministic for runs that end by their own status; a ``timeout``
+depends on the machine's speed (how far the run got within its cap).
+
 Resume: a re-run of the same sweep into the same folder skips every point
 whose ``row.json`` exists with the same inputs and a final status (anything
-but ``timeout`` and ``error``).
+but ``timeout`` and ``error``).  The inputs are compared, not the code: after
+changing the solvers, run with ``resume=False`` (``--no-resume``).
 """
 from __future__ import annotations
 

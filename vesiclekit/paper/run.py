@@ -40,7 +40,8 @@ def write_table(path, rows: list) -> None:
 
 
 def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
-              workers: int | None = None, scheduler=None, progress=True) -> dict:
+              workers: int | None = None, scheduler=None, progress=True,
+              resume: bool = True) -> dict:
     """Run the paper's sweep and write figures, tables and ``claims.md`` into ``out``.
 
     Returns a dict with the rows, the claims and the file names written.
@@ -51,7 +52,7 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     out.mkdir(parents=True, exist_ok=True)
     sweep_dir = out / "sweep"
     rows = run_sweep(F.paper_sweep(solver, quick), out=sweep_dir, workers=workers,
-                     scheduler=scheduler, progress=progress)
+                     scheduler=scheduler, progress=progress, resume=resume)
     sweep_s = time.perf_counter() - wall0
     files = {}
 
