@@ -60,6 +60,7 @@ import sys
 import threading
 import time
 import tomllib
+import uuid
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from importlib import resources
@@ -667,8 +668,10 @@ def run_sweep(sweep, out=None, workers: int | None = None, scheduler=None, progr
             client, own = _dask_client(scheduler)
             try:
                 from distributed import as_completed as dask_completed
+                # a fresh token per submission: a resumed run must not get an old result
+                token = uuid.uuid4().hex[:8]
                 futs = {client.submit(run_task, t, pure=False,
-                                      key=f"vesiclekit-{sweep.name}-{t['run']}-{t['key']}"): t
+                                      key=f"vesiclekit-{sweep.name}-{t['run']}-{token}"): t
                         for t in todo}
                 for fut in dask_completed(futs):
                     t = futs[fut]
