@@ -44,8 +44,10 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
     from ..sweep import load_scene_dict
     check_choice("solver", solver, ("axi", "3d"))
     if quick:
-        r5, r7, r9, r8 = [5.0, 10.0, 20.0], [1.0, 5.0, 10.0, 30.0], [5.0, 10.0, 30.0], [10.0]
-        resolution, cap = (25 if solver == "axi" else 2), 15.0
+        # the default meridian (49 nodes): a coarser one saves little per step and
+        # needs many more steps to settle a tiny-Debye film
+        r5, r7, r9, r8 = [5.0, 10.0], [1.0, 5.0, 10.0, 30.0], [10.0, 30.0], [10.0]
+        resolution, cap = (None if solver == "axi" else 2), 20.0
     else:
         r5, r7, r9, r8 = [2.0, 5.0, 10.0, 20.0, 50.0], _radii(1, 50, 10), _radii(1, 50, 10), \
             _radii(1, 50, 6)
