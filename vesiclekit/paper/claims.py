@@ -263,8 +263,9 @@ def uncharged_never_stops(rows) -> Claim:
     if not un:
         return _missing("uncharged_never_stops", st, "no uncharged run")
     eq = [r for r in un if r["status"] == "equilibrium"]
-    parts = [f"R0 = {r['radius_um']:g} um: {r['status']} at gap "
-             f"{(r['gap_um'] if r['gap_um'] is not None else math.nan):.3g} um" for r in un]
+    parts = [f"R0 = {r['radius_um']:g} um: {r['status']}"
+             + (f" at gap {r['gap_um']:.3g} um" if r.get("gap_um") is not None else
+                " (no state)") for r in un]
     return Claim("uncharged_never_stops", st, "; ".join(parts), _verdict(not eq),
                  "no uncharged run reaches equilibrium within one hour (runs that end early "
                  "with contact or failed are solver limits, not equilibria)")
