@@ -279,6 +279,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .book import add_parser as add_book_parser    # `book`: vesiclekit/book.py
     add_book_parser(sub)
+    from .sweep import add_parser as add_sweep_parser
+    from .paper.cli import add_parsers as add_paper_parsers
+    add_sweep_parser(sub)
+    add_paper_parsers(sub)
     return p
 
 
