@@ -136,3 +136,45 @@ def test_min_location_of_a_dimpled_bottom_is_continuous():
     assert x1 < g.points[:, 0].min()                 # below every node
     assert 0 < abs(t2 - t1) < 1e-2                   # continuous in the shape
     assert Meridian.sphere(33, 2.0).min_location() == (0.0, pytest.approx(1.0, abs=1e-13))
+
+
+def test_redistribute_of_a_dimpled_bottom_keeps_the_curve():
+    """Strong clustering at the rim of a dimple: the density's steep flanks used to make
+    the Newton inversion bounce unconverged, with nodes out of order and the area off by
+    23%.  The bracketed inversion keeps the curve: area and volume to the interpolation
+    error, ordered nodes that equidistribute the density."""
+    from scipy.special import erf
+    m = Meridian.from_parametric(
+        49, lambda t: 1.012 - np.cos(t) + 0.1 * np.exp(-(t / 0.25) ** 2), np.sin)
+    tmin, _ = m.min_location()
+    assert tmin > 0.2                                 # the lowest point is a ring
+    c, w = 3.0, 0.154
+    r = m.redistribute(cluster=c, cluster_width=w)
+    assert r.area == pytest.approx(m.area, rel=1e-5)
+    assert r.volume == pytest.approx(m.volume, rel=1e-5)
+    s = r.arclength
+    assert np.all(np.diff(s) > 0)
+    s_star = float(m.arclength_at(tmin))
+    k = 0.5 * np.sqrt(np.pi) * c * w
+    Phi = s + k * (erf((s - s_star) / w) + erf((s + s_star) / w))
+    d = np.diff(Phi)
+    assert d.max() / d.min() < 1.0 + 1e-2            # equal steps of the cumulative density
+    assert np.diff(s).min() < np.diff(s).max() / 3    # and really clustered
+
+
+def test_invert_increasing_converges_where_newton_bounces():
+    """A steep step in an increasing function: Newton alone cycles between the flanks;
+    the safeguarded iteration reaches every root to round-off."""
+    from scipy.special import erf
+    from vesiclekit.axi.meridian import RedistributionError, invert_increasing
+    def F(x):
+        return x + 40.0 * erf((x - 0.3) / 0.01)
+    def dF(x):
+        return 1.0 + 40.0 * 2.0 / np.sqrt(np.pi) / 0.01 * np.exp(-((x - 0.3) / 0.01) ** 2)
+    target = np.linspace(F(0.0), F(1.0), 200)
+    x = invert_increasing(F, dF, target, 0.0, 1.0, np.linspace(0.0, 1.0, 200), tol=1e-14)
+    assert np.abs(F(x) - target).max() < 1e-12
+    assert np.all(np.diff(x) > 0)
+    with pytest.raises(RedistributionError, match="did not converge"):
+        invert_increasing(F, dF, target, 0.0, 1.0, np.linspace(0.0, 1.0, 200), tol=1e-14,
+                          maxiter=3)

@@ -75,11 +75,21 @@ def test_rhs_conserves_volume_and_the_node_distribution(stiff):
 
 
 def test_correct_restores_the_volume(stiff):
-    y = stiff.initial_state() * 1.001
-    y[1::2] *= 1.0
+    y = stiff.initial_state()
+    y = y + 1e-6 * (stiff.geometry(y).normals * np.cos(np.linspace(0, 3, 33))[:, None]).ravel()
+    assert stiff.geometry(y).volume != pytest.approx(stiff.volume0, rel=1e-8)
     yc = stiff.correct(y)
     g = stiff.geometry(yc)
     assert abs(g.volume - stiff.volume0) < 1e-12 * stiff.volume0
+
+
+def test_correct_refuses_a_volume_drift_no_step_makes(stiff):
+    """One step's quadrature drift is ~1e-10; a 0.3% drift is a corrupted state."""
+    from vesiclekit.dynamics.events import StepFailure
+    y = stiff.initial_state()
+    y[0::2] = 1.001 * (y[0::2] - 6.0) + 6.0
+    with pytest.raises(StepFailure, match="volume drifted"):
+        stiff.correct(y)
 
 
 def test_jacobian_matches_finite_differences():

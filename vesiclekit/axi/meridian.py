@@ -131,6 +131,69 @@ def _node_derivs_odd(coef, S, p):
     return sign * ((S["Csin"] if sine else S["CosS"]) @ (coef * S["ks"]**p))
 
 
+class RedistributionError(ArithmeticError):
+    """A node redistribution that cannot be trusted (not converged, nodes out of order)."""
+
+
+def invert_increasing(F, dF, target, lo, hi, guess, tol, what="F", maxiter=200):
+    r"""Solve :math:`F(x_i) = f_i` on :math:`[lo, hi]` for an increasing :math:`F`.
+
+    Safeguarded Newton: each unknown keeps a bracket :math:`[a_i, b_i]` with
+    :math:`F(a_i) \le f_i \le F(b_i)`; a Newton step that leaves it (or a
+    derivative that is not positive) is replaced by bisection.  The bracket
+    never grows, and a Newton step that does not at least halve the previous
+    step is replaced by bisection too, so the steps shrink geometrically and
+    the iteration converges for any increasing :math:`F` (quadratically near
+    the root, at worst one bit per iteration).
+
+    Parameters
+    ----------
+    F, dF : callable
+        The function and its derivative, vectorised.
+    target : array
+        The values :math:`f_i`, within :math:`[F(lo), F(hi)]`.
+    lo, hi : float
+        The interval.
+    guess : array
+        Starting points (clipped into the interval).
+    tol : float
+        Stop when every unknown has made a step below ``tol`` or has a residual
+        at the round-off level of ``F``.
+    what : str
+        Name of :math:`F` for the error message.
+
+    Raises
+    ------
+    RedistributionError
+        not converged after ``maxiter`` iterations (only possible if ``F`` is
+        not increasing or not finite).
+    """
+    f = np.asarray(target, dtype=float)
+    a = np.full(f.shape, float(lo))
+    b = np.full(f.shape, float(hi))
+    x = np.clip(np.asarray(guess, dtype=float), lo, hi)
+    step = np.full(f.shape, float(hi - lo))
+    # a residual at round-off level of F is as converged as it gets
+    floor = 16.0 * np.finfo(float).eps * max(1.0, float(np.max(np.abs(f))))
+    for _ in range(maxiter):
+        r = F(x) - f
+        if np.all((step <= tol) | (np.abs(r) <= floor)):
+            return x
+        a = np.where(r <= 0, x, a)
+        b = np.where(r >= 0, x, b)
+        d = dF(x)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xn = x - r / d
+        # bisect when Newton leaves the bracket or does not at least halve the last
+        # step (Newton can bounce between the two ends of a bracket without shrinking it)
+        bisect = ~((d > 0) & (xn >= a) & (xn <= b) & (np.abs(xn - x) <= 0.5 * step))
+        xn = np.where(bisect, 0.5 * (a + b), xn)
+        step = np.abs(xn - x)
+        x = xn
+    raise RedistributionError(f"inverting {what} did not converge in {maxiter} iterations "
+                              f"(largest step {float(np.max(step)):.3g})")
+
+
 class Meridian:
     r"""An axisymmetric closed membrane given by its meridian nodes.
 
@@ -149,7 +212,7 @@ class Meridian:
     ----------
     points, normals, H, K, lap_H, kappa_s, kappa_phi, height, normal_z, up,
     weights, area, volume, centroid, min_height, t, ds_dt (= s'), arclength
-    (cumulative s(t_j)), length.
+    (cumulative s(t_j)), length, resolution_error.
     """
 
     def __init__(self, points, filter_order: int | None = None):
@@ -293,6 +356,20 @@ class Meridian:
         return (tm, xm) if with_t else xm
 
     @property
+    def resolution_error(self) -> float:
+        r"""Estimated interpolation error of the curve (R0): the sum of
+        :math:`|a_k| + |b_k|` over the top third of the spectrum, :math:`k > 2n/3`.
+
+        For a resolved shape the coefficients decay fast and this is tiny; a
+        feature the nodes cannot follow (a kink, a sawtooth from node to node)
+        leaves its amplitude there.  The curve between the nodes is only known
+        to about this accuracy, so heights, and a gap, smaller than it are not
+        resolved.
+        """
+        k0 = (2 * self.n) // 3
+        return float(np.abs(self.coef_x[k0:]).sum() + np.abs(self.coef_sigma[k0 - 1:]).sum())
+
+    @property
     def reduced_volume(self) -> float:
         r"""Reduced volume :math:`6\sqrt\pi V/A^{3/2}`."""
         return 6.0 * math.sqrt(math.pi) * self.volume / self.area**1.5
@@ -337,6 +414,13 @@ class Meridian:
             Extra node density at the point of smallest gap (>= 0).
         cluster_width : float
             Arclength over which that extra density decays (> 0).
+
+        Raises
+        ------
+        RedistributionError
+            the inversion did not converge or the new nodes are out of order
+            (possible only when the curve's arclength rate is not positive
+            between the nodes).
         """
         N = self.N if N is None else check_int("N", N, ge=7)
         c = check_number("cluster", cluster, ge=0)
@@ -347,7 +431,9 @@ class Meridian:
         # bottom, and every jump would trigger a remesh)
         tmin = self.min_location()[0]
         s_star = float(self.arclength_at(tmin)) if tmin > 0 else 0.0
-        # cumulative node density Phi(s) in closed form (erf), inverted by Newton
+        # cumulative node density Phi(s) in closed form (erf); Phi' = rho >= 1, so Phi is
+        # strictly increasing and its bracketed inversion cannot fail (plain Newton
+        # overshoots where rho has its steep flanks and can leave the nodes out of order)
         from scipy.special import erf
         k = 0.5 * math.sqrt(math.pi) * c * w
 
@@ -358,24 +444,21 @@ class Meridian:
             return 1.0 + c * (np.exp(-((s - s_star) / w) ** 2) + np.exp(-((s + s_star) / w) ** 2))
 
         target = np.linspace(Phi(0.0), Phi(L), N)
-        s_new = np.linspace(0.0, L, N)
-        for _ in range(100):
-            step = (Phi(s_new) - target) / rho(s_new)
-            s_new = np.clip(s_new - step, 0.0, L)
-            if np.max(np.abs(step)) < 1e-14 * L:
-                break
+        s_new = invert_increasing(Phi, rho, target, 0.0, L, np.linspace(0.0, L, N),
+                                  tol=1e-14 * L, what="the cumulative node density")
         s_new[0], s_new[-1] = 0.0, L
-        # invert s(t) = s_new by Newton from the linear guess
-        tn = np.pi * s_new / L
+        # invert s(t) = s_new, with s' the cosine series of |r'(t)|
         cs = self.coef_ds
-        for _ in range(30):
-            f = self.arclength_at(tn) - s_new
-            d = eval_even(cs, tn)
-            step = f / d
-            tn = np.clip(tn - step, 0.0, np.pi)
-            if np.max(np.abs(step)) < 1e-15:
-                break
+        tn = invert_increasing(self.arclength_at, lambda t: eval_even(cs, t), s_new, 0.0,
+                               np.pi, np.pi * s_new / L, tol=1e-15,
+                               what="the arclength s(t)")
         tn[0], tn[-1] = 0.0, np.pi
+        if not np.all(np.diff(tn) > 0):
+            j = int(np.argmin(np.diff(tn)))
+            raise RedistributionError(
+                f"redistribution puts nodes out of order (t[{j + 1}] - t[{j}] = "
+                f"{tn[j + 1] - tn[j]:.3g}): the arclength of the curve is not increasing "
+                "between its nodes")
         return Meridian(self.evaluate(tn), **kw)
 
     def __repr__(self):

@@ -88,6 +88,16 @@ class AxiModel:
         #: largest extra node density at the wall: clustering takes nodes from the top
         #: of the vesicle, and beyond about 3 the rest of the shape is under-resolved
         self.max_cluster = 3.0
+        #: largest relative change of area or volume a remesh may make (it only moves
+        #: nodes along the curve, so anything larger is a corrupted redistribution)
+        self.remesh_tolerance = 1e-4
+        #: largest relative volume drift of one step that ``correct`` accepts
+        self.volume_drift_tolerance = 1e-4
+        #: largest |area strain| of a trusted state (lipid membranes rupture at 3-5%)
+        self.max_area_strain = 0.05
+        #: a gap is resolved when the curve's interpolation error is below this
+        #: fraction of the smallest node height
+        self.resolution_margin = 0.25
         es = self.terms.electrostatics
         self.kappa_ie = None if es is None else float(es.kappa_ie)
         a, b = scene.axes
@@ -119,9 +129,7 @@ class AxiModel:
         g = self.geometry(y)
         if self.terms.wall and g.min_height <= 0:
             # a trial stage that dips into the wall: the run loop rejects it and shrinks dt
-            from vesiclekit.dynamics.events import ContactError
-            raise ContactError(gap=g.min_height, detail="a trial state of the axi model "
-                               "crossed the wall")
+            self._wall_contact(g, "a trial state of the axi model crossed the wall")
         tr = membrane_traction(g, self.terms, self.area0).scaled(1.0 / self.g0)
         u = self.solver.velocity(g, tr)
         un = np.sum(u * g.normals, axis=1)
@@ -198,23 +206,63 @@ class AxiModel:
         return np.asarray(y, dtype=float).reshape(self.N, 2).copy()
 
     def check(self, y) -> None:
-        """Raise on NaN (ValueError) or when the membrane touches/crosses the wall (ContactError)."""
-        from vesiclekit.dynamics.events import ContactError
+        """Raise on NaN (ValueError), a corrupted shape (StepFailure, see
+        :meth:`shape_problem`) or when the membrane touches/crosses the wall
+        (ContactError)."""
+        from vesiclekit.dynamics.events import ContactError, StepFailure
         y = np.asarray(y, dtype=float)
         if not np.all(np.isfinite(y)):
             bad = int(np.count_nonzero(~np.isfinite(y)))
             raise ValueError(f"AxiModel state holds {bad} non-finite value(s) (NaN or inf): "
                              "the meridian nodes must be finite")
-        if not self.terms.wall:
+        g = self.geometry(y)
+        problem = self.shape_problem(g)
+        if problem:
+            raise StepFailure(f"axi state rejected: {problem}")
+        if self.terms.wall:
+            self._wall_contact(g)
+
+    def _wall_contact(self, g: Meridian, detail: str = "") -> None:
+        r"""Raise when the membrane touches or crosses the wall -- as far as the nodes resolve it.
+
+        The gap is the minimum of the spectral curve, which between the nodes is
+        known to about :attr:`Meridian.resolution_error`.  A node at or below
+        :math:`z = 0`, or a curve that dips through the wall while it is
+        resolved (error below a quarter of the smallest node height), is a
+        contact (:class:`~vesiclekit.dynamics.events.ContactError`).  A dip
+        between nodes that all stand clear of the wall by more than four times
+        that error is an artefact of the interpolant, not a contact: it raises
+        :class:`~vesiclekit.dynamics.events.StepFailure` (the step is retried,
+        and if no step avoids it the run stops as failed, asking for more nodes).
+        """
+        from vesiclekit.dynamics.events import ContactError, StepFailure
+        x = g.points[:, 0]
+        j = int(np.argmin(x))
+        node_gap = float(x[j])
+        where = f"meridian node {j} of {self.N} at sigma = {g.points[j, 1]:.3g} R0"
+        if node_gap <= 0:
+            raise ContactError(gap=node_gap, detail=detail or f"{where} reached the wall z = 0")
+        gap = g.min_height
+        if gap > 0 and self.resolved(g):
             return
-        p = y.reshape(self.N, 2)
-        gap = float(p[:, 0].min())
-        if gap > 0:
-            gap = self.geometry(y).min_height
-        if gap <= 0:
-            j = int(np.argmin(p[:, 0]))
-            raise ContactError(gap=gap, detail=f"meridian node {j} of {self.N} at "
-                               f"sigma = {p[j, 1]:.3g} R0 reached the wall z = 0")
+        if gap <= 0 and self.resolved(g):
+            raise ContactError(gap=gap, detail=detail or f"the membrane near {where} "
+                               "reached the wall z = 0")
+        raise StepFailure(
+            f"the film at the wall is not resolved by {self.N} meridian nodes: the nodes stand "
+            f"{node_gap:.3g} R0 above the wall but the curve between them is only known to "
+            f"{g.resolution_error:.2g} R0 (curve minimum {gap:.3g}); increase the resolution")
+
+    def resolved(self, g: Meridian) -> bool:
+        """Whether the nodes resolve the shape near the wall: the interpolation error
+        (:attr:`Meridian.resolution_error`) is below ``resolution_margin`` (1/4) of the
+        smallest node height, and below 1e-2 R0 anyway."""
+        err = g.resolution_error
+        if err > 1e-2:
+            return False
+        if not self.terms.wall:
+            return True
+        return err <= self.resolution_margin * float(g.points[:, 0].min())
 
     def extra_saved(self) -> dict:
         """The parameter values of the nodes (saved once)."""
@@ -243,10 +291,23 @@ class AxiModel:
         return c, w
 
     def remesh(self, y) -> np.ndarray:
-        """Redistribute the nodes when they have drifted from the wanted distribution."""
+        """Redistribute the nodes when they have drifted from the wanted distribution.
+
+        A redistribution only moves nodes along the same curve, so it must keep
+        the area and the volume to the interpolation error; one that does not
+        converge, puts nodes out of order or changes either by more than
+        ``remesh_tolerance`` (relative) would corrupt the shape, and raises
+        :class:`~vesiclekit.dynamics.events.StepFailure` (the run loop rejects the
+        trial step and retries with a smaller one).
+        """
+        from vesiclekit.dynamics.events import StepFailure
+        from .meridian import RedistributionError
         g = self.geometry(y)
         c, w = self.cluster_parameters(g)
-        new = g.redistribute(cluster=c, cluster_width=w)
+        try:
+            new = g.redistribute(cluster=c, cluster_width=w)
+        except (RedistributionError, ParameterError) as exc:
+            raise StepFailure(f"axi remesh failed: {exc}") from None
         s_old = g.arclength
         s_new = new.arclength
         spacing = np.diff(s_new)
@@ -254,23 +315,89 @@ class AxiModel:
                            np.concatenate([spacing[:1], spacing]))
         if np.max(np.abs(s_old - s_new) / local) < 0.3:
             return y
+        dA = (new.area - g.area) / g.area
+        dV = (new.volume - g.volume) / g.volume
+        tol = self.remesh_tolerance
+        if not (abs(dA) <= tol and abs(dV) <= tol):
+            raise StepFailure(f"axi remesh rejected: it changes the area by {dA:.3g} and the "
+                              f"volume by {dV:.3g} (tolerance {tol:g}); the meridian is "
+                              f"under-resolved with {self.N} nodes")
+        problem = self.shape_problem(new)
+        if problem:
+            raise StepFailure(f"axi remesh rejected: {problem}")
+        if not self.resolved(new) and self.resolved(g):
+            # the wanted distribution resolves this shape worse than the current nodes
+            # do: keep them (the remesh is tried again after the next step)
+            return y
         return new.points.ravel().copy()
 
     def correct(self, y) -> np.ndarray:
-        r"""Restore the volume by a uniform normal displacement :math:`(V_0 - V)/A`."""
+        r"""Restore the volume by a uniform normal displacement :math:`(V_0 - V)/A`.
+
+        The drift it removes is the quadrature error of one step; a drift above
+        ``volume_drift_tolerance``, a displacement comparable to the gap, or a
+        correction that does not converge means the state is not trustworthy:
+        :class:`~vesiclekit.dynamics.events.StepFailure`.
+        """
+        from vesiclekit.dynamics.events import StepFailure
         g = self.geometry(y)
         err = (g.volume - self.volume0) / self.volume0
         if abs(err) <= 1e-12:
             return y
+        if not abs(err) <= self.volume_drift_tolerance:
+            raise StepFailure(f"axi volume drifted by {err:.3g} in one step (tolerance "
+                              f"{self.volume_drift_tolerance:g}): the step is not trusted")
+        gap0 = g.min_height
         p = g.points.copy()
+        moved = 0.0
         for _ in range(3):
             delta = (self.volume0 - g.volume) / g.area
+            moved += delta
             p = g.points + delta * g.normals
             p[0, 1] = p[-1, 1] = 0.0
             g = Meridian(p)
             if abs(g.volume - self.volume0) <= 1e-14 * self.volume0:
                 break
+        left = abs(g.volume - self.volume0) / self.volume0
+        if not left <= 1e-12:
+            raise StepFailure(f"axi volume correction did not converge (volume error "
+                              f"{left:.3g} after 3 passes)")
+        if self.terms.wall and not abs(moved) < 0.1 * max(gap0, 0.0):
+            raise StepFailure(f"axi volume correction moves the membrane by {moved:.3g} R0, "
+                              f"not small against the gap {gap0:.3g} R0")
         return p.ravel().copy()
+
+    def shape_problem(self, g: Meridian) -> str:
+        """What makes a meridian unphysical or corrupted ('' if nothing).
+
+        Checked: the interior nodes off the axis (sigma > 0), the cumulative
+        arclength increasing from node to node, every chord at least half its
+        arc (a curve that loops or doubles back between two nodes is not
+        resolved by them), and the area strain within ``max_area_strain`` (a
+        lipid membrane ruptures at a few percent).
+        """
+        sig = g.points[1:-1, 1]
+        if not np.all(sig > 0):
+            j = 1 + int(np.argmin(sig))
+            return f"meridian node {j} of {self.N} is on or across the axis (sigma = {sig[j - 1]:.3g})"
+        arc = np.diff(g.arclength)
+        chord = np.hypot(*np.diff(g.points, axis=0).T)
+        if not np.all(arc > 0):
+            j = int(np.argmin(arc))
+            return f"meridian nodes {j} and {j + 1} are out of order along the curve"
+        ratio = chord / arc
+        if not np.all(ratio >= 0.5):
+            j = int(np.argmin(ratio))
+            return (f"the meridian doubles back between nodes {j} and {j + 1} (chord/arc "
+                    f"{ratio[j]:.3g}): not resolved by {self.N} nodes")
+        if g.resolution_error > 1e-2:
+            return (f"the meridian is not resolved by {self.N} nodes (interpolation error "
+                    f"{g.resolution_error:.2g} R0): increase the resolution")
+        strain = (g.area - self.area0) / self.area0
+        if not abs(strain) <= self.max_area_strain:
+            return (f"area strain {strain:.3g} is beyond {self.max_area_strain:g}, past the "
+                    "rupture strain of a lipid membrane: the state is corrupted")
+        return ""
 
     # -- helpers for the integrators -------------------------------------------------------
     def stable_dt(self, y) -> float:
