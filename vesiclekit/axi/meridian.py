@@ -399,10 +399,10 @@ class Meridian:
         r"""The same curve with new nodes placed by a smooth arclength monitor.
 
         Nodes are put at :math:`\Phi(s_j) = j/n\,\Phi(L)` with node density
-        :math:`\rho(s) = 1 + c\,[e^{-((s-s^*)/w)^2} + e^{-((s+s^*)/w)^2}]`,
+        :math:`\rho(s) = 1 + \sum_i c_i\,[e^{-((s-s^*)/w_i)^2} + e^{-((s+s^*)/w_i)^2}]`,
         :math:`s^*` the arclength of the point of smallest height (the bottom
-        pole unless the membrane is dimpled), ``c = cluster`` and
-        ``w = cluster_width``; ``cluster = 0`` gives equal arclength.  The
+        pole unless the membrane is dimpled), :math:`c_i` = ``cluster`` and
+        :math:`w_i` = ``cluster_width``; ``cluster = 0`` gives equal arclength.  The
         density is even about the pole so the new parametrisation keeps the
         parity of the representation.
 
@@ -410,10 +410,13 @@ class Meridian:
         ----------
         N : int, optional
             New number of nodes (default: the same).
-        cluster : float
-            Extra node density at the point of smallest gap (>= 0).
-        cluster_width : float
-            Arclength over which that extra density decays (> 0).
+        cluster : float or sequence of float
+            Extra node density at the point of smallest gap (>= 0); several
+            values superpose several clusters (e.g. a narrow one for a thin
+            film inside a wide one for the electrostatic layer).
+        cluster_width : float or sequence of float
+            Arclength over which each extra density decays (> 0), one per
+            ``cluster`` value.
 
         Raises
         ------
@@ -423,8 +426,13 @@ class Meridian:
             between the nodes).
         """
         N = self.N if N is None else check_int("N", N, ge=7)
-        c = check_number("cluster", cluster, ge=0)
-        w = check_number("cluster_width", cluster_width, gt=0)
+        cs_ = np.atleast_1d(np.asarray(cluster, dtype=float))
+        ws_ = np.atleast_1d(np.asarray(cluster_width, dtype=float))
+        if cs_.shape != ws_.shape or cs_.ndim != 1:
+            raise ParameterError(f"cluster ({cs_.size} values) and cluster_width "
+                                 f"({ws_.size} values) must have the same length")
+        terms = [(check_number("cluster", c, ge=0), check_number("cluster_width", w, gt=0))
+                 for c, w in zip(cs_, ws_)]
         L = self.length
         # where the gap is smallest, in arclength: from the continuous minimum of the
         # spectral curve (a node index would jump from node to node on a dimpled
@@ -435,13 +443,20 @@ class Meridian:
         # strictly increasing and its bracketed inversion cannot fail (plain Newton
         # overshoots where rho has its steep flanks and can leave the nodes out of order)
         from scipy.special import erf
-        k = 0.5 * math.sqrt(math.pi) * c * w
 
         def Phi(s):
-            return s + k * (erf((s - s_star) / w) + erf((s + s_star) / w))
+            out = np.array(s, dtype=float)
+            for c, w in terms:
+                k = 0.5 * math.sqrt(math.pi) * c * w
+                out = out + k * (erf((s - s_star) / w) + erf((s + s_star) / w))
+            return out
 
         def rho(s):
-            return 1.0 + c * (np.exp(-((s - s_star) / w) ** 2) + np.exp(-((s + s_star) / w) ** 2))
+            out = np.ones_like(np.asarray(s, dtype=float))
+            for c, w in terms:
+                out = out + c * (np.exp(-((s - s_star) / w) ** 2)
+                                 + np.exp(-((s + s_star) / w) ** 2))
+            return out
 
         target = np.linspace(Phi(0.0), Phi(L), N)
         s_new = invert_increasing(Phi, rho, target, 0.0, L, np.linspace(0.0, L, N),

@@ -102,8 +102,7 @@ class AxiModel:
         self.kappa_ie = None if es is None else float(es.kappa_ie)
         a, b = scene.axes
         geom = Meridian.spheroid(N, a, b, scene.start_height)
-        c, w = self.cluster_parameters(geom)
-        geom = geom.redistribute(cluster=c, cluster_width=w)
+        geom = self._redistributed(geom)
         self._y0 = geom.points.ravel().copy()
         self.area0 = geom.area
         self.volume0 = geom.volume
@@ -271,24 +270,37 @@ class AxiModel:
 
     # -- remeshing and volume ------------------------------------------------------------
     def cluster_parameters(self, g: Meridian):
-        r"""Wanted node clustering ``(cluster, width)`` for the current shape.
+        r"""Wanted node clustering ``(clusters, widths)`` for the current shape.
 
-        The width is the lateral size of the near-wall zone of a sphere at this
-        gap, :math:`w = \sqrt{2(g + 6/\kappa_{ie})}` (lubrication and the
-        electrostatic layer), clipped to [0.04, 1]; the extra density puts
-        about 12 node spacings across it, up to ``max_cluster`` (3).  No wall or a gap above 1: equal
-        arclength.
+        Two zones of a sphere at gap :math:`g` need resolving: the electrostatic
+        layer, of lateral size :math:`w_e = \sqrt{2(g + 6/\kappa_{ie})}`, with about 12
+        node spacings across it, and the lubrication film, of lateral size
+        :math:`w_l = \sqrt{2g}` (where the membrane is within :math:`2g` of the
+        wall), with about 8; each extra density is capped at ``max_cluster`` (3)
+        and each width clipped to [2.5 node spacings, 1] (a narrower density
+        would make the new parametrisation itself unresolved).  Without electrostatics only the film
+        term.  No wall or a gap above 1: equal arclength.
         """
         if not self.terms.wall:
-            return 0.0, 1.0
+            return (0.0,), (1.0,)
         gap = g.min_height
         if gap > 1.0:
-            return 0.0, 1.0
-        extra = 0.0 if self.kappa_ie is None else 6.0 / self.kappa_ie
-        w = float(np.clip(math.sqrt(2.0 * (max(gap, 0.0) + extra)), 0.04, 1.0))
+            return (0.0,), (1.0,)
+        gap = max(gap, 0.0)
         spacing = g.length / g.n
-        c = float(np.clip(spacing / (w / 12.0) - 1.0, 0.0, self.max_cluster))
-        return c, w
+        cs, ws = [], []
+        zones = [(2.0 * gap, 8.0)]
+        if self.kappa_ie is not None:
+            zones.insert(0, (2.0 * (gap + 6.0 / self.kappa_ie), 12.0))
+        # a density narrower than a few node spacings would itself be unresolved: the
+        # curve in the new parameter would carry its steep flanks (interpolation error)
+        w_min = min(2.5 * spacing, 1.0)
+        for w2, per in zones:
+            zone = math.sqrt(w2)
+            cs.append(float(np.clip(spacing / (max(zone, 1e-300) / per) - 1.0, 0.0,
+                                    self.max_cluster)))
+            ws.append(float(np.clip(zone, w_min, 1.0)))
+        return tuple(cs), tuple(ws)
 
     def remesh(self, y) -> np.ndarray:
         """Redistribute the nodes when they have drifted from the wanted distribution.
@@ -303,9 +315,8 @@ class AxiModel:
         from vesiclekit.dynamics.events import StepFailure
         from .meridian import RedistributionError
         g = self.geometry(y)
-        c, w = self.cluster_parameters(g)
         try:
-            new = g.redistribute(cluster=c, cluster_width=w)
+            new = self._redistributed(g)
         except (RedistributionError, ParameterError) as exc:
             raise StepFailure(f"axi remesh failed: {exc}") from None
         s_old = g.arclength
@@ -330,6 +341,20 @@ class AxiModel:
             # do: keep them (the remesh is tried again after the next step)
             return y
         return new.points.ravel().copy()
+
+    def _redistributed(self, g: Meridian) -> Meridian:
+        """``g`` redistributed with :meth:`cluster_parameters`; when that clustering
+        leaves the curve unresolved (:meth:`resolved`), weaker clusterings (halved,
+        quartered, none) are tried and the first resolved one is returned."""
+        c, w = self.cluster_parameters(g)
+        new = g.redistribute(cluster=c, cluster_width=w)
+        if self.resolved(new) or not any(c):
+            return new
+        for f in (0.5, 0.25, 0.0):
+            trial = g.redistribute(cluster=[f * ci for ci in c], cluster_width=w)
+            if self.resolved(trial):
+                return trial
+        return new
 
     def correct(self, y) -> np.ndarray:
         r"""Restore the volume by a uniform normal displacement :math:`(V_0 - V)/A`.
