@@ -186,3 +186,58 @@ def test_stiff_charged_vesicle_rests_near_the_rigid_sphere_gap():
         excess.append(s["gap"] / rigid - 1)
     assert 0 < excess[0] < 0.03          # g0 = 0.5: within 3 % (measured 1.7 %)
     assert excess[0] < excess[1] / 2     # and closer than the softer vesicle
+
+
+def test_a_dip_of_the_interpolant_between_clear_nodes_is_not_a_contact():
+    """Every node stands 1.7e-3 above the wall; a kink at one node makes the spectral
+    curve dip through the wall between two others.  The nodes do not resolve that dip:
+    it is refused as unresolved (StepFailure, retried with a smaller step), never
+    reported as a contact.  A node through the wall is a contact."""
+    from vesiclekit.dynamics.events import StepFailure
+    m = AxiModel(Scene.preset("paper-charged").replace(start_height=1.0017), resolution=33)
+    y = m.initial_state().reshape(-1, 2).copy()
+    y[2, 0] += 0.02
+    g = m.geometry(y.ravel())
+    assert g.points[:, 0].min() > 1.6e-3 and g.min_height < 0
+    with pytest.raises(StepFailure, match="not resolved by 33"):
+        m.check(y.ravel())
+    with pytest.raises(StepFailure, match="not resolved"):
+        m.rhs(0.0, y.ravel())
+    y = m.initial_state().reshape(-1, 2).copy()
+    y[:, 0] -= 0.002
+    with pytest.raises(ContactError, match="node 0 of 33"):
+        m.check(y.ravel())
+
+
+def test_start_at_gap_1e_3_is_resolved():
+    """The clustering at a start 1e-3 above the wall resolves the film: the curve's
+    interpolation error is far below the gap, nodes crowd the bottom."""
+    m = AxiModel(Scene.preset("extreme-near-start"))
+    g = m.geometry(m.initial_state())
+    assert g.min_height == pytest.approx(1e-3, rel=1e-9)
+    assert g.resolution_error < 0.05 * 1e-3
+    d = np.diff(g.arclength)
+    assert d[0] < d[len(d) // 2] / 3
+    m.check(m.initial_state())
+
+
+def test_resolution_zero_is_refused_and_a_coarse_one_warns():
+    import warnings
+    from vesiclekit.axi.model import minimum_resolution
+    sc = Scene.preset("paper-charged")
+    for bad in (0, 8, -3):
+        with pytest.raises(ValueError, match="resolution"):
+            AxiModel(sc, resolution=bad)
+    need = minimum_resolution(sc)
+    assert 10 < need <= 49
+    with pytest.warns(UserWarning, match=rf"resolution = 9 .*resolution >= {need}"):
+        AxiModel(sc, resolution=9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        AxiModel(sc, resolution=need)
+        AxiModel(sc)
+    # a 1 nm Debye layer on a 50 um vesicle: the default cannot resolve it
+    big = Scene.preset("extreme-screened-large")
+    assert minimum_resolution(big) > 49
+    with pytest.warns(UserWarning, match="resolution = 49"):
+        AxiModel(big)

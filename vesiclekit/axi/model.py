@@ -48,6 +48,7 @@ Jacobian (``jacobian``)
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -58,6 +59,28 @@ from .solver import AxiStokes
 
 #: meridian nodes when neither the caller nor the scene gives a resolution
 DEFAULT_RESOLUTION = 49
+#: fewest meridian nodes the model accepts at all
+MIN_RESOLUTION = 9
+#: fewest nodes for a settled shape (a flattened bottom, the spectral tail small)
+MIN_RESOLVED = 17
+
+
+def minimum_resolution(scene) -> int:
+    r"""Fewest meridian nodes that resolve ``scene`` (a warning below it).
+
+    At least ``MIN_RESOLVED`` (17).  With electrostatics, the layer at the wall
+    has a lateral size :math:`w_e = \sqrt{12/\kappa_{ie}}` (where a sphere touching
+    the wall is within :math:`6/\kappa_{ie}` of it); even with the strongest
+    clustering (node density :math:`1 + 2c_{max} = 7` times the mean) it needs
+    at least 6 node spacings across it (the clustering aims at 12):
+    :math:`\pi/(N-1) \le 7 w_e/6`.
+    """
+    need = MIN_RESOLVED
+    es = scene.terms().electrostatics if getattr(scene, "wall", True) else None
+    if es is not None:
+        w_e = math.sqrt(12.0 / float(es.kappa_ie))
+        need = max(need, 1 + int(math.ceil(6.0 * math.pi / (7.0 * w_e))))
+    return need
 
 
 class AxiModel:
@@ -78,8 +101,9 @@ class AxiModel:
                                  "solver: must be 0 (use --solver 3d for tilted vesicles)")
         self.scene = scene
         self.terms = scene.terms()
-        N = DEFAULT_RESOLUTION if resolution in (None, 0) else \
-            check_int("resolution", resolution, ge=9)
+        # None means the default; 0 is a bad value, not a request for the default
+        N = DEFAULT_RESOLUTION if resolution is None else \
+            check_int("resolution", resolution, ge=MIN_RESOLUTION)
         self.N = N
         self.resolution = N
         self.g0 = float(self.terms.g0)
@@ -100,6 +124,12 @@ class AxiModel:
         self.resolution_margin = 0.25
         es = self.terms.electrostatics
         self.kappa_ie = None if es is None else float(es.kappa_ie)
+        need = minimum_resolution(scene)
+        if N < need:
+            warnings.warn(f"resolution = {N} meridian nodes cannot resolve this scene: the node "
+                          f"spacing is too coarse for the shape and the layer at the wall "
+                          f"(use resolution >= {need}); the gap and the dynamics may be wrong",
+                          UserWarning, stacklevel=2)
         a, b = scene.axes
         geom = Meridian.spheroid(N, a, b, scene.start_height)
         geom = self._redistributed(geom)
