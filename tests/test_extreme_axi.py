@@ -1,0 +1,154 @@
+"""The extreme presets in the axisymmetric solver: a correct result or a clear stop.
+
+Every ``extreme-*`` scene must end with a status allowed for it and a physical final
+state (volume kept, area strain in the range a lipid membrane survives, above the wall,
+nodes in order, finite); an equilibrium must also balance its forces (electrostatic
+lift = weight).  The default run uses short versions (lower resolution, early end);
+the full presets run under ``-m slow``.
+"""
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from vesiclekit.scene import Scene, preset_names
+
+pytest.importorskip("vesiclekit.axi.model")
+
+from vesiclekit.axi.model import AxiModel  # noqa: E402
+from vesiclekit.dynamics.simulate import simulate  # noqa: E402
+from vesiclekit.physics.tractions import membrane_traction  # noqa: E402
+
+#: lysis: a lipid membrane ruptures at an area strain of a few percent
+MAX_STRAIN = 0.05
+
+#: allowed statuses of the full presets (a "failed" stop must say why, see FAILED_OK)
+FULL = {
+    "extreme-screened-large": {"end_time"},
+    "extreme-heavy-1e3": {"equilibrium"},
+    "extreme-heavy-1e4": {"equilibrium"},
+    "extreme-light": {"equilibrium"},
+    "extreme-glass-charge": {"equilibrium"},
+    "extreme-near-start": {"equilibrium"},
+    "extreme-long-uncharged": {"end_time"},
+    "extreme-deflated": {"equilibrium"},
+    "extreme-lambda-0.1": {"equilibrium"},
+    "extreme-lambda-10": {"equilibrium"},
+}
+
+#: a "failed" stop allowed for a full preset, with the words its message must carry
+FAILED_OK = {
+    # the film the repulsion must open is held by lubrication suction; at its rim the
+    # membrane kinks more sharply than 49 (or 97) nodes resolve, and the run says so
+    "extreme-near-start": r"film at the wall is not resolved by \d+ meridian nodes",
+}
+
+#: short default versions: (resolution, t_end (None: the preset's), allowed statuses)
+SHORT = {
+    "extreme-screened-large": (49, 0.5, {"end_time"}),
+    "extreme-heavy-1e3": (25, 1.0, {"end_time"}),
+    "extreme-heavy-1e4": (25, 1.0, {"end_time"}),
+    "extreme-light": (25, None, {"equilibrium"}),
+    "extreme-glass-charge": (25, None, {"equilibrium"}),
+    "extreme-near-start": (49, 0.004, {"end_time"}),
+    "extreme-long-uncharged": (25, 1.0, {"end_time"}),
+    "extreme-deflated": (33, 0.5, {"end_time"}),
+    "extreme-lambda-0.1": (17, 0.1, {"end_time"}),
+    "extreme-lambda-10": (17, 0.1, {"end_time"}),
+}
+
+
+def test_every_extreme_preset_is_covered():
+    names = {n for n in preset_names() if n.startswith("extreme-")}
+    assert names == set(FULL) == set(SHORT)
+
+
+def run(name, resolution=None, t_end=None):
+    scene = Scene.preset(name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)   # coarse short versions warn
+        model = AxiModel(scene, resolution=resolution)
+    summary, traj = simulate(scene, "axi", model=model, progress=False, t_end=t_end)
+    return scene, model, summary, traj
+
+
+def assert_physical(model, summary, traj):
+    """The reported final state is a state of a vesicle, not a corrupted one."""
+    assert summary["status"] in ("equilibrium", "end_time", "contact", "failed")
+    y = traj.shapes[-1]
+    assert np.all(np.isfinite(y))
+    g = model.geometry(y.ravel())
+    assert abs(summary["volume_error"]) < 1e-6
+    assert abs((g.volume - model.volume0) / model.volume0) < 1e-6
+    assert abs(summary["area_strain"]) < MAX_STRAIN
+    assert summary["gap"] > 0 and g.points[:, 0].min() > 0
+    assert np.all(g.points[1:-1, 1] > 0)                 # off the axis
+    assert np.all(np.diff(g.arclength) > 0)              # nodes in order
+    assert model.shape_problem(g) == ""
+    for key in ("centroid_height", "velocity", "tension", "gap"):
+        assert math.isfinite(summary[key])
+    return g
+
+
+def force_balance(model, g):
+    """Electrostatic lift over weight, from the tractions of the final state."""
+    tr = membrane_traction(g, model.terms, model.area0, parts=True)
+    up = g.normals[:, 0]
+    lift = g.integrate(tr.parts["electrostatic"] * up)
+    weight = -g.integrate(tr.parts["gravity"] * up)
+    return lift / weight
+
+
+def check_run(name, resolution=None, t_end=None, allowed=None):
+    scene, model, s, traj = run(name, resolution, t_end)
+    if allowed is None:
+        allowed = FULL[name]
+        if s["status"] == "failed" and name in FAILED_OK:
+            import re
+            assert re.search(FAILED_OK[name], s["message"]), s["message"]
+            allowed = allowed | {"failed"}
+    assert s["status"] in allowed, s
+    g = assert_physical(model, s, traj)
+    if s["status"] == "equilibrium" and scene.terms().electrostatics is not None:
+        assert force_balance(model, g) == pytest.approx(1.0, abs=1e-3)
+    return s, g
+
+
+def _compression_law_saturates():
+    """True while the tension law lets the area shrink without bound (Evans-Rawicz as
+    written: Sigma -> -1/(cA) as the strain goes to -inf)."""
+    law = Scene.preset("extreme-deflated").terms().tension
+    A0 = 4 * math.pi
+    return law.tension(A0 * 0.98, A0) > -1.0 / (0.1 * A0 * 0.98) * 1.01
+
+
+DEFLATED = pytest.mark.xfail(
+    _compression_law_saturates(), strict=False,
+    reason="the tension law does not resist compression: the deflated vesicle loses area")
+
+
+@pytest.mark.parametrize("name", sorted(n for n in SHORT if n != "extreme-deflated"))
+def test_short_version_ends_physical(name):
+    res, t_end, allowed = SHORT[name]
+    check_run(name, res, t_end, allowed)
+
+
+@DEFLATED
+def test_deflated_keeps_its_area():
+    """Reduced volume 0.7: a fluid membrane under compression keeps its area."""
+    res, t_end, allowed = SHORT["extreme-deflated"]
+    s, g = check_run("extreme-deflated", res, t_end, allowed)
+    assert abs(s["area_strain"]) < 2e-3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [pytest.param(n, marks=DEFLATED) if n == "extreme-deflated"
+                                  else n for n in sorted(FULL)])
+def test_full_preset(name):
+    s, g = check_run(name)
+    if name == "extreme-long-uncharged":
+        # the film drains without end: the vesicle is still approaching at t_end
+        assert s["velocity"] < 0 and s["gap"] < 0.01
+    if name == "extreme-deflated":
+        assert abs(s["area_strain"]) < 2e-3
