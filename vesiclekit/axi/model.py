@@ -24,13 +24,28 @@ Remeshing (``remesh``)
     between steps the nodes are redistributed
     (:meth:`~vesiclekit.axi.meridian.Meridian.redistribute`) when the wanted
     distribution has moved: equal arclength far from the wall, clustered at
-    the point of smallest gap near it, with a cluster width set by the gap
-    and the Debye length (:meth:`AxiModel.cluster_parameters`).
+    the point of smallest gap near it, resolving both the electrostatic layer
+    and the lubrication film (:meth:`AxiModel.cluster_parameters`).  The new
+    nodes come from a bracketed inversion of the cumulative node density,
+    which converges for any density; a remesh that changes the area or the
+    volume by more than ``remesh_tolerance`` (1e-4) is rejected.
 Volume (``correct``)
     the mean-free normal velocity conserves the volume to the quadrature
     error; ``correct`` then removes the remaining drift exactly by a uniform
     normal displacement :math:`\delta = (V_0 - V)/A` whenever
     :math:`|V - V_0|/V_0 > 10^{-12}`, so ``volume_error`` stays below 1e-10.
+    A one-step drift above 1e-4 is rejected.
+Checks (``check``)
+    a state is trusted only if its interior nodes are off the axis and in
+    order along the curve, the curve does not double back between nodes, its
+    interpolation error (:attr:`~vesiclekit.axi.meridian.Meridian.resolution_error`)
+    is below 1e-2 and below a quarter of the smallest node height near the
+    wall, and the area strain is below 5% (lysis).  Otherwise
+    :class:`~vesiclekit.dynamics.events.StepFailure`: the run loop retries
+    with a smaller step and, if none helps, stops as failed with the reason.
+    A contact is reported only where the nodes resolve it; a dip of the
+    curve through the wall between nodes that stand clear of it is an
+    unresolved film, not a contact.
 Jacobian (``jacobian``)
     for the stiff integrator: the frozen-mobility approximation
     :math:`J \approx R\,\mathcal S\,\partial f/\partial y`, with the traction
