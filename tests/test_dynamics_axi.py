@@ -73,3 +73,22 @@ def test_stiff_drop_follows_bart_between_h_5_and_1_5():
     assert sel.sum() > 10
     ub = np.array([bart_settling_velocity(x, 1.0) for x in h[sel]])
     np.testing.assert_allclose(-tr.velocity[sel], ub, rtol=5e-3)
+
+
+def test_paper_uncharged_film_is_remeshed_without_corrupting_the_shape():
+    """paper-uncharged drains a dimpled film from t ~ 30 on: the remesh that clusters
+    nodes at its rim once raised the area by 11.6% (tension 1.3e7, the run failed at
+    t = 34.3 and reported that state).  Through t = 36 every accepted state keeps its
+    area strain near the 0.47% that the tension law gives, and every saved shape passes
+    the model's checks."""
+    from vesiclekit.axi.model import AxiModel
+    scene = Scene.preset("paper-uncharged")
+    model = AxiModel(scene)
+    s, tr = simulate(scene, "axi", model=model, t_end=36.0)
+    assert s["status"] == "end_time", s
+    assert s["gap"] < 0.02                              # the film has formed
+    assert np.all(np.abs(tr.area_strain) < 0.006)
+    assert np.all(tr.tension < 200.0)
+    assert abs(s["volume_error"]) < 1e-10
+    for y in tr.shapes:
+        assert model.shape_problem(model.geometry(y.ravel())) == ""
