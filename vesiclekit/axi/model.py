@@ -259,6 +259,12 @@ class AxiModel:
             bad = int(np.count_nonzero(~np.isfinite(y)))
             raise ValueError(f"AxiModel state holds {bad} non-finite value(s) (NaN or inf): "
                              "the meridian nodes must be finite")
+        p = y.reshape(self.N, 2)
+        j = int(np.argmin(p[:, 0]))
+        if self.terms.wall and p[j, 0] <= 0:
+            # a node through the wall is a contact, whatever else is wrong with the shape
+            raise ContactError(gap=float(p[j, 0]), detail=f"meridian node {j} of {self.N} at "
+                               f"sigma = {p[j, 1]:.3g} R0 reached the wall z = 0")
         g = self.geometry(y)
         problem = self.shape_problem(g)
         if problem:
