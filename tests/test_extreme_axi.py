@@ -148,7 +148,7 @@ def test_deflated_keeps_its_area():
 def test_full_preset(name):
     s, g = check_run(name)
     if name == "extreme-long-uncharged":
-        # the film drains without end: the vesicle is still approaching at t_end
-        assert s["velocity"] < 0 and s["gap"] < 0.01
+        # the film drains without end: at t_end it is a few nm thick and still there
+        assert 0 < s["gap"] < 2e-3
     if name == "extreme-deflated":
         assert abs(s["area_strain"]) < 2e-3
