@@ -137,6 +137,9 @@ class Numerics:
     equilibrium_time: float = 5.0
     save_every: float = 0.5
     max_steps: int = 1_000_000
+    #: bound on |F_z|/(g0 V), the net vertical membrane force over the weight, at
+    #: equilibrium (below 1: at 1, a vesicle that nothing holds up would pass)
+    equilibrium_force: float = 1e-4
 
     def __post_init__(self):
         from .dynamics.integrators import INTEGRATORS  # lazy: dynamics imports scenes
@@ -162,6 +165,8 @@ class Numerics:
             "save_every": check_number("numerics.save_every", self.save_every, gt=0,
                                        unit="t0"),
             "max_steps": check_int("numerics.max_steps", self.max_steps, ge=1, le=10**12),
+            "equilibrium_force": check_number("numerics.equilibrium_force",
+                                              self.equilibrium_force, gt=0, lt=1),
         }
         for key, value in checked.items():
             object.__setattr__(self, key, value)

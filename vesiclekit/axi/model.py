@@ -236,14 +236,25 @@ class AxiModel:
         return self._evaluate(y)[4].ravel().copy()
 
     def diagnostics(self, t, y) -> dict:
-        """centroid_height, velocity, gap, area_strain, tension, reduced_volume, volume_error."""
+        r"""centroid_height, velocity, gap, area_strain, tension, reduced_volume,
+        volume_error and force_balance.
+
+        ``force_balance`` is the net vertical membrane force over the weight,
+        :math:`\int f\cdot\hat z\,dS / (g_0 V)`, from the traction the Stokes
+        solve used.  Gravity integrates to :math:`-g_0 V`, bending and tension
+        to zero on the closed surface, so it is ``lift/weight - 1``: zero at a
+        true equilibrium, where a resting vesicle feels no drag.
+        """
         g, tr, u, un, V = self._evaluate(y)
         xc = g.centroid[0]
         vel = g.integrate((g.height - xc) * un) / g.volume
+        # tr is f/g0 already: its vertical integral over V is F_z/(g0 V)
+        fz = g.integrate(tr.total(g.normals) @ g.up)
         return {"centroid_height": float(xc), "velocity": float(vel),
                 "gap": float(g.min_height), "area_strain": float((g.area - self.area0) / self.area0),
                 "tension": float(tr.sigma), "reduced_volume": float(g.reduced_volume),
-                "volume_error": float((g.volume - self.volume0) / self.volume0)}
+                "volume_error": float((g.volume - self.volume0) / self.volume0),
+                "force_balance": float(fz / g.volume)}
 
     def shape(self, y) -> np.ndarray:
         """The meridian (N, 2): columns x (height), sigma (distance from the axis)."""

@@ -6,9 +6,11 @@ A run ends with exactly one *status*:
     the centroid velocity ``|dz_c/dt|`` **and** the largest node speed
     ``max_i |dx_i/dt|`` both stayed below ``numerics.equilibrium_velocity``
     (in R0/t0) for a sustained time ``numerics.equilibrium_time`` (in t0),
-    see :class:`EquilibriumDetector`;
+    **and** the forces balance: the net vertical membrane force is at most
+    ``numerics.equilibrium_force`` of the weight, see :class:`EquilibriumDetector`;
 ``"end_time"``
-    the time reached ``numerics.t_end`` first;
+    the time reached ``numerics.t_end`` first (``message`` says why it is not
+    an equilibrium when the detector knows, e.g. a film still draining);
 ``"contact"``
     the membrane touches or crosses the wall (gap ``<= 0``) and no smaller
     step avoids it: the model's ``check`` raised :class:`ContactError`.  A
@@ -109,6 +111,24 @@ class EquilibriumDetector:
     provided the instantaneous speeds stayed below ``jitter * u_eq`` over the
     window (default 100): a noisy but stationary state, not a fast passage.
 
+    Slow is not at rest: a lubrication film drains at speeds that fall with
+    its thickness, below any fixed :math:`u_\mathrm{eq}` long before it has
+    drained.  A vesicle at rest feels no drag, so the non-hydrodynamic forces
+    on it must cancel.  Both tests therefore also require the *force balance*
+
+    .. math::  \Big|\frac{F_z}{g_0 V}\Big| = \Big|\frac{1}{g_0 V}
+               \oint \mathbf f\cdot\hat{\mathbf z}\,dS\Big| \le f_\mathrm{eq},
+
+    with :math:`\mathbf f` the membrane traction (gravity integrates to
+    :math:`-g_0 V`, bending and tension to zero on a closed surface, so the
+    ratio is lift/weight - 1) and :math:`f_\mathrm{eq}` =
+    ``equilibrium_force``.  It is the model's ``force_balance`` diagnostic.
+    In a draining film the missing lift is carried by the lubrication
+    pressure and the ratio stays far from zero; without a wall, or with a
+    wall and no electrostatics, nothing but the fluid holds the weight up
+    (ratio -1) and a run never ends as an equilibrium.  A model that does
+    not give the diagnostic (``None``) is judged by the speeds alone.
+
     Parameters
     ----------
     equilibrium_velocity : float
@@ -118,29 +138,47 @@ class EquilibriumDetector:
     jitter : float
         Bound on the instantaneous speeds, in units of the threshold, for the
         averaged criterion.
+    equilibrium_force : float
+        Bound on ``|force_balance|`` (dimensionless, > 0).
     """
 
     def __init__(self, equilibrium_velocity: float, equilibrium_time: float,
-                 jitter: float = 100.0):
+                 jitter: float = 100.0, equilibrium_force: float = 1e-4):
         from vesiclekit.errors import check_number
         self.velocity = check_number("equilibrium_velocity", equilibrium_velocity, gt=0)
         self.duration = check_number("equilibrium_time", equilibrium_time, ge=0)
         self.jitter = check_number("jitter", jitter, ge=1)
+        self.force = check_number("equilibrium_force", equilibrium_force, gt=0)
         self.since = None  # first time of the current quiet stretch
         self.how = None    # "instantaneous" or "averaged" once reached
         self._anchor = None  # (t, z_c, nodes, largest speed since)
+        self.last_force = None  # force_balance of the last state (None: not given)
+        self.slow = False       # the last state passed the speed test
+
+    def balanced(self, force_balance) -> bool:
+        """Whether ``|force_balance| <= equilibrium_force`` (True when it is None,
+        False when it is not finite)."""
+        if force_balance is None:
+            return True
+        f = float(force_balance)
+        return math.isfinite(f) and abs(f) <= self.force
 
     def update(self, t: float, centroid_velocity: float, max_node_speed: float,
-               centroid_height: float | None = None, nodes=None) -> bool:
+               centroid_height: float | None = None, nodes=None,
+               force_balance: float | None = None) -> bool:
         """Record one accepted state; return True once equilibrium is reached.
 
         ``centroid_height`` and ``nodes`` ((N, d) positions) enable the
-        averaged criterion.
+        averaged criterion; ``force_balance`` (the model's ``F_z/(g0 V)``)
+        the force test.
         """
         speed = max(abs(centroid_velocity), max_node_speed)
         if not math.isfinite(speed):
             speed = math.inf
-        quiet = speed < self.velocity
+        self.last_force = None if force_balance is None else float(force_balance)
+        balanced = self.balanced(force_balance)
+        self.slow = speed < self.velocity
+        quiet = self.slow and balanced
         if not quiet:
             self.since = None
         else:
@@ -166,10 +204,34 @@ class EquilibriumDetector:
                     float(np.max(np.linalg.norm((nodes - xa).reshape(len(nodes), -1),
                                                 axis=1))) / span)
         self._anchor = (float(t), float(centroid_height), nodes.copy(), speed)
-        if moved < self.velocity and smax < self.jitter * self.velocity:
+        if moved < self.velocity and smax < self.jitter * self.velocity and balanced:
             self.how = "averaged"
             return True
         return False
+
+    def why_not(self) -> str | None:
+        """Why the last state is not an equilibrium, in words (None: no reason known).
+
+        For a run that reaches its end time: the force imbalance when it is
+        above ``equilibrium_force``, and whether the speeds alone would have
+        passed (a film still draining) or not (still moving).
+        """
+        f = self.last_force
+        if f is None or self.balanced(f):
+            return None
+        if not math.isfinite(f):
+            return "no equilibrium: the net force on the vesicle is not finite"
+        what = (f"no equilibrium: net vertical force {f:.3g} of the weight "
+                f"(|force_balance| > equilibrium_force = {self.force:g})")
+        if f <= -1.0 + self.force:
+            return what + ": nothing but the fluid holds the weight up (no repulsion " \
+                          "at this gap), the vesicle is still settling"
+        motion = ("the film is still draining" if f < 0 else
+                  "the repulsion still lifts it away from the wall")
+        if self.slow:
+            return what + f": it moves slower than equilibrium_velocity = " \
+                          f"{self.velocity:g} but {motion}"
+        return what + f": {motion}"
 
     def state(self) -> float:
         """What a checkpoint stores (``nan`` when not in a quiet stretch)."""

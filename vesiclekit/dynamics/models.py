@@ -10,9 +10,11 @@ and repeated here):
 ``diagnostics(t, y) -> dict``
     ``centroid_height``, ``velocity`` (vertical centroid velocity), ``gap``,
     ``area_strain``, ``tension``, ``reduced_volume``, ``volume_error`` and,
-    optionally, ``energy`` (the total energy, kappa_b; recorded as NaN when a
-    model leaves it out).  A non-finite value of any other one ends the run
-    as failed.
+    optionally, ``energy`` (the total energy, kappa_b) and ``force_balance``
+    (the net vertical membrane force over the weight, ``F_z/(g0 V)``, which the
+    equilibrium test needs to be zero); both are recorded as NaN when a model
+    leaves them out.  A non-finite value of any other one ends the run as
+    failed.
 ``remesh(y) -> y``, ``correct(y) -> y``
     node redistribution and volume correction between accepted steps.
 ``shape(y)``
@@ -109,6 +111,10 @@ class SettlingToy:
     stand-in that makes explicit steps small):
     :math:`\dot{\mathbf x}_i = U\,\hat{\mathbf x} - s\,(r_i - 1)\,\hat{\mathbf r}_i`.
 
+    The bracket is the net force over the weight (the ``force_balance``
+    diagnostic, ``-1 + A e^{-kappa g}``): a long lubrication length ``ell``
+    makes the ring slow while that force is still far from balanced.
+
     Without repulsion and without lubrication the ring reaches the wall at
     ``t = g0 / U_inf`` exactly.  ``nan_below`` makes ``rhs`` return NaN when
     a trial state comes closer than that to the wall (a solver blowing up);
@@ -174,7 +180,8 @@ class SettlingToy:
         gap = float(p[:, 0].min())
         return {"centroid_height": float(c), "velocity": float(self.settling_velocity(gap)),
                 "gap": gap, "area_strain": float(np.mean(r) - 1.0), "tension": 0.0,
-                "reduced_volume": 1.0, "volume_error": 0.0}
+                "reduced_volume": 1.0, "volume_error": 0.0,
+                "force_balance": float(-1.0 + self.repulsion * np.exp(-self.kappa * gap))}
 
     def remesh(self, y):
         return y

@@ -443,7 +443,7 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     scene : Scene
         Uses ``scene.name``, ``scene.numerics`` (``t_end``, ``integrator``,
         ``rtol``, ``atol``, ``dt``, ``equilibrium_velocity``,
-        ``equilibrium_time``, ``save_every``, ``max_steps``),
+        ``equilibrium_time``, ``equilibrium_force``, ``save_every``, ``max_steps``),
         ``scene.physical`` (for ``gap_um``) and ``scene.to_dict()`` (for the
         run digest).
     solver : {"axi", "3d"}
@@ -571,7 +571,8 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
             "integrator": name, "n_unknowns": int(y.size), "digest": digest}
     traj = Trajectory(meta)
     traj.set_extra(getattr(model, "extra_saved", lambda: {})())
-    detector = EquilibriumDetector(numerics.equilibrium_velocity, numerics.equilibrium_time)
+    detector = EquilibriumDetector(numerics.equilibrium_velocity, numerics.equilibrium_time,
+                                   equilibrium_force=numerics.equilibrium_force)
     t = 0.0
     dt0 = dt_fixed
     steps_before = 0
@@ -703,7 +704,8 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
             diag, speed = observe(info.dt)
             nodes = stepper.y.reshape(-1, node_dim) if node_dim > 1 else stepper.y[:, None]
             if detector.update(stepper.t, float(diag.get("velocity", np.nan)), speed,
-                               diag.get("centroid_height"), nodes):
+                               diag.get("centroid_height"), nodes,
+                               force_balance=diag.get("force_balance")):
                 status = "equilibrium"
             prog.show(stepper.t, diag.get("centroid_height", np.nan), diag.get("gap", np.nan),
                       info.dt, steps_before + stepper.steps)
@@ -722,6 +724,8 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
         status = "failed"
         message = f"{type(exc).__name__}: {exc}"
     prog.done()
+    if status == "end_time" and message is None:
+        message = detector.why_not()  # e.g. slow, but the film is still draining
     if status == "failed":
         message = (f"{message} (the last good state, t = {good_t:.6g}, is under "
                    f"last_good_state)" if good_t is not None else

@@ -8,8 +8,11 @@ A :class:`Trajectory` holds
   membrane above the wall, R0), ``area_strain`` ``(A - A0)/A0``, ``tension``
   (the uniform Sigma, kappa_b/R0^2), ``reduced_volume``, ``volume_error``
   ``(V - V0)/V0``, ``max_speed`` (largest node speed, R0/t0), ``dt``
-  (the step that led to the state; 0 for the first) and ``energy`` (the
-  model's total energy, kappa_b; NaN where the model does not give it);
+  (the step that led to the state; 0 for the first), ``energy`` (the
+  model's total energy, kappa_b; NaN where the model does not give it) and
+  ``force_balance`` (the net vertical membrane force over the weight,
+  ``F_z/(g0 V)``: zero at rest, see :mod:`vesiclekit.dynamics.events`; NaN
+  where the model does not give it);
 * shapes at saved times: ``shapes`` (n_saved, N, d) with ``shape_times``
   (axi: the meridian (x, sigma); 3D: the vertices).  If the node count changes
   during a run the array is padded with NaN and ``shape_sizes`` says how many
@@ -33,14 +36,14 @@ import numpy as np
 
 #: The time series every trajectory has (in this order).
 SERIES = ("t", "centroid_height", "velocity", "gap", "area_strain", "tension",
-          "reduced_volume", "volume_error", "max_speed", "dt", "energy")
+          "reduced_volume", "volume_error", "max_speed", "dt", "energy", "force_balance")
 
 #: Keys of ``model.diagnostics`` that the series are filled from.
 DIAGNOSTICS = ("centroid_height", "velocity", "gap", "area_strain", "tension",
-               "reduced_volume", "volume_error", "energy")
+               "reduced_volume", "volume_error", "energy", "force_balance")
 
 #: Diagnostics a model may leave out (recorded as NaN; a NaN there does not fail a run).
-OPTIONAL_DIAGNOSTICS = ("energy",)
+OPTIONAL_DIAGNOSTICS = ("energy", "force_balance")
 
 _RESERVED = set(SERIES) | {"shapes", "shape_times", "shape_sizes", "meta", "extra_keys"}
 
