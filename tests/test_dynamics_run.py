@@ -453,3 +453,66 @@ def test_sigterm_writes_a_checkpoint_and_the_run_resumes(tmp_path):
                        integrator="ros34")
     assert s["status"] == "equilibrium" and s["resumed"]
     np.testing.assert_array_equal(traj.t[:len(part)], part.t)
+
+
+# --- equilibrium is a force balance, not just slow motion --------------------------
+
+def draining_toy(**kw):
+    """The charged toy with a very long lubrication length: it settles from a gap of
+    0.3 toward ln(50)/20 = 0.196 at ~1e-6 R0/t0, far below the speed threshold,
+    while the repulsion holds only 12 % of its weight."""
+    args = dict(height=1.3, n=8, repulsion=50.0, kappa=20.0, lubrication=1e5)
+    args.update(kw)
+    return SettlingToy(**args)
+
+
+def test_slow_but_unbalanced_is_not_equilibrium():
+    model = draining_toy()
+    summary, traj = simulate(toy_scene(t_end=20.0), model=model)
+    assert np.all(np.abs(traj.velocity) < 2e-6)  # the speed test alone would pass
+    assert summary["status"] == "end_time" and summary["ok"] is True
+    assert "no equilibrium" in summary["message"]
+    assert "film is still draining" in summary["message"]
+    # the recorded diagnostic is the toy's net force over the weight, -1 + A exp(-kappa g)
+    np.testing.assert_allclose(traj.force_balance, -1 + 50 * np.exp(-20 * traj.gap),
+                               rtol=1e-12)
+    assert summary["force_balance"] == pytest.approx(-0.876, abs=2e-3)
+    # it is the force test that refuses it: allow any imbalance below 1 and the same run
+    # is called an equilibrium after equilibrium_time
+    loose, _ = simulate(toy_scene(t_end=20.0, equilibrium_force=0.99), model=draining_toy())
+    assert loose["status"] == "equilibrium" and loose["t_final"] < 10.0
+
+
+def test_slow_start_below_the_equilibrium_gap_is_lifted_not_resting():
+    summary, _ = simulate(toy_scene(t_end=5.0), model=draining_toy(height=1.1))
+    assert summary["status"] == "end_time"
+    assert "repulsion still lifts it" in summary["message"]
+    assert summary["force_balance"] > 0.5
+
+
+def test_nothing_holds_it_up_without_repulsion():
+    """No repulsion (an uncharged vesicle, or no wall): the net force is the whole
+    weight, and however slowly it moves it never rests."""
+    summary, traj = simulate(toy_scene(t_end=5.0), model=draining_toy(repulsion=0.0))
+    assert summary["status"] == "end_time"
+    assert np.all(traj.force_balance == -1.0)
+    assert "nothing but the fluid holds the weight up" in summary["message"]
+
+
+def test_detector_force_test():
+    det = EquilibriumDetector(1e-5, 1.0, equilibrium_force=1e-4)
+    # slow but unbalanced: never
+    assert not any(det.update(t, 0.0, 0.0, force_balance=-0.5) for t in np.arange(0, 5, 0.5))
+    assert "-0.5 of the weight" in det.why_not()
+    # a non-finite force is not a balance
+    det = EquilibriumDetector(1e-5, 1.0)
+    assert not any(det.update(t, 0.0, 0.0, force_balance=math.nan) for t in range(5))
+    # balanced within the bound: reached after equilibrium_time, and nothing to explain
+    det = EquilibriumDetector(1e-5, 1.0)
+    hits = [det.update(t, 0.0, 0.0, force_balance=5e-5) for t in np.arange(0, 2, 0.5)]
+    assert hits == [False, False, True, True][:len(hits)] and det.why_not() is None
+    # a model without the diagnostic is judged by the speeds alone
+    det = EquilibriumDetector(1e-5, 1.0)
+    assert [det.update(t, 0.0, 0.0) for t in (0.0, 0.5, 1.0)] == [False, False, True]
+    with pytest.raises(ValueError, match="equilibrium_force"):
+        EquilibriumDetector(1e-5, 1.0, equilibrium_force=0.0)

@@ -171,6 +171,11 @@ def with_(base, **tables):
     (with_(G, numerics={"resolution": 0}), ["numerics.resolution", ">= 1"]),
     (with_(G, numerics={"integrator": "euler"}), ["numerics.integrator", "rk2"]),
     (with_(G, numerics={"t_end": float("nan")}), ["numerics.t_end"]),
+    # a bound of 1 on |F_z|/(g0 V) would pass a vesicle that nothing holds up
+    (with_(G, numerics={"equilibrium_force": 1.0}), ["numerics.equilibrium_force", "< 1"]),
+    (with_(G, numerics={"equilibrium_force": 0}), ["numerics.equilibrium_force", "> 0"]),
+    (with_(G, numerics={"equilibrium_force": "1e-4"}), ["numerics.equilibrium_force",
+                                                         "string"]),
     (with_(G, colour={}), ["colour", "allowed are", "vesicle"]),
     (with_(G, tension={"k_a": 1}), ["k_a", "allowed are", "K_ext"]),
     ({1: 2, "x": 3}, ["allowed are"]),

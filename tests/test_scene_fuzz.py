@@ -69,6 +69,7 @@ PLAUSIBLE = {
     "resolution": [9, 49, 3], "t_end": [float("inf"), 10.0], "integrator": ["auto", "rk21"],
     "rtol": [1e-5], "atol": [1e-8], "dt": [0.01], "equilibrium_velocity": [1e-5],
     "equilibrium_time": [5.0], "save_every": [0.5], "max_steps": [1000],
+    "equilibrium_force": [1e-4, 0.5],
 }
 
 
@@ -171,7 +172,8 @@ def assert_named(exc, paths):
             words |= {"start.height", "vesicle"}
         if table in ("wall", "electrostatics"):
             words |= {"wall", "electrostatics"}
-        assert any(str(w) in msg for w in words), (paths, msg)
+        # a key is quoted as Python writes it (a backslash doubled)
+        assert any(str(w) in msg or repr(str(w))[1:-1] in msg for w in words), (paths, msg)
 
 
 @settings(max_examples=400, deadline=None, derandomize=True)
