@@ -52,6 +52,7 @@ import math
 import numpy as np
 
 from ..errors import ParameterError, check_finite_array, check_int
+from ..physics.energy import membrane_energy
 from ..physics.tractions import membrane_traction
 from .meridian import Meridian, spectral_matrices
 from .solver import AxiStokes
@@ -191,7 +192,8 @@ class AxiModel:
         return {"centroid_height": float(xc), "velocity": float(vel),
                 "gap": float(g.min_height), "area_strain": float((g.area - self.area0) / self.area0),
                 "tension": float(tr.sigma), "reduced_volume": float(g.reduced_volume),
-                "volume_error": float((g.volume - self.volume0) / self.volume0)}
+                "volume_error": float((g.volume - self.volume0) / self.volume0),
+                "energy": membrane_energy(g, self.terms, self.area0)["total"]}
 
     def shape(self, y) -> np.ndarray:
         """The meridian (N, 2): columns x (height), sigma (distance from the axis)."""

@@ -1,4 +1,4 @@
-r"""Membrane tension from area strain: the Evans-Rawicz law (paper Eq. 6).
+r"""Membrane tension from area strain: the Evans-Rawicz law (paper Eq. 6), and compression.
 
 A vesicle membrane stores excess area in thermal undulations.  Pulling on it
 first smooths them out (a logarithmic, entropic response) and only at much
@@ -14,8 +14,34 @@ reduced tension, :math:`A` the dimensionless area and :math:`K_{ext} = K_A R_0^2
 The log term makes :math:`\Sigma` grow like :math:`e^{8\pi\bar\kappa\alpha}`: a strain
 error of 1e-3 changes the tension by about e.  :math:`\Sigma > -1/(cA)`.
 
-The scalar kernels ``_strain`` and ``_tension`` are numba functions, so compiled
-solvers can call them too; the public functions accept scalars or arrays.
+Compression (:math:`\alpha < 0`).  Read backwards, Eq. 6 lets the area shrink
+without bound as :math:`\Sigma \to -1/(cA)`: the undulation reservoir would absorb
+any amount of area at a small negative tension, and a deflated vesicle, whose
+bending energy falls as it rounds up, relaxes to a sphere by giving up 7-21 % of
+its membrane (reduced volume 0.9-0.7).  A fluid membrane does not do that: the
+tension at which the divergence sets in is the buckling threshold of the longest
+undulation, and beyond it the excess area is in the resolved shape, not in the
+sub-resolution fluctuations.  Under compression the membrane is therefore taken as
+area-conserving, the tension being the reaction that holds the area, enforced by
+a linear penalty that continues the law in value at :math:`\alpha = 0`:
+
+.. math::  \Sigma = K_c\,\alpha,\qquad K_c = \min(K_{ext}, K_{comp}),\qquad \alpha < 0 .
+
+With the lipid modulus itself (:math:`K_{ext} \sim 10^8`) the area mode of a
+deflated vesicle would relax at ~7e5 per t0 (3D, icosphere level 2), which neither
+the explicit nor the Rosenbrock integrator can follow in a useful time;
+:math:`K_{comp} = 2\times 10^4` keeps that rate (~120 per t0) at the scale of the
+mesh bending modes, and a compressive tension :math:`\Sigma` costs a strain of only
+:math:`\Sigma/K_{comp}` (5e-5 per unit of :math:`\kappa_b/R_0^2`; a deflated vesicle
+of reduced volume 0.7 settling at g0 = 21 needs about -13 at most, -6.6 at rest).
+The reaction tension itself does not depend on the penalty (-6.59 and -6.58 with
+1e4 and 3e4).
+
+The scalar kernels ``_strain``, ``_tension`` (Eq. 6) and ``_membrane_tension``
+(Eq. 6 plus compression) are numba functions, so compiled solvers can call them
+too; the public functions accept scalars or arrays.  The solvers use the
+membrane law through :class:`EvansRawicz`; :func:`evans_rawicz_strain` and
+:func:`evans_rawicz_tension` are Eq. 6 as the paper writes it.
 """
 from __future__ import annotations
 
@@ -28,6 +54,8 @@ from ..config import jit
 from ..errors import check_number, ParameterError
 
 FOUR_PI = 4.0 * math.pi
+#: Penalty modulus of compression, kappa_b/R0^2 (module docstring).
+K_COMPRESSION = 2.0e4
 
 
 @jit(cache=True)
@@ -58,6 +86,22 @@ def _tension(alpha, area, kappa_kT, c, K_ext):
         if abs(step) <= 1e-15 * (1.0 + abs(y)):
             break
     return math.expm1(y) / (c * area)
+
+
+@jit(cache=True)
+def _membrane_tension(alpha, area, kappa_kT, c, K_ext, K_comp):
+    # alpha >= 0: Eq. 6 unchanged; compressed: the area-holding penalty K_c alpha
+    if alpha >= 0.0:
+        return _tension(alpha, area, kappa_kT, c, K_ext)
+    return min(K_ext, K_comp) * alpha
+
+
+@jit(cache=True)
+def _membrane_tension_array(alpha, area, kappa_kT, c, K_ext, K_comp):
+    out = np.empty_like(alpha)
+    for i in range(alpha.size):
+        out[i] = _membrane_tension(alpha[i], area[i], kappa_kT, c, K_ext, K_comp)
+    return out
 
 
 @jit(cache=True)
@@ -135,6 +179,28 @@ def evans_rawicz_tension(alpha, area=FOUR_PI, kappa_kT=40.0, c=0.1, K_ext=1.2e8)
     return float(out) if out.ndim == 0 else out
 
 
+def membrane_tension(alpha, area=FOUR_PI, kappa_kT=40.0, c=0.1, K_ext=1.2e8,
+                     K_comp=K_COMPRESSION):
+    r"""Tension from area strain as the solvers apply it: Eq. 6 when stretched, the
+    area-holding penalty :math:`\Sigma = \min(K_{ext}, K_{comp})\,\alpha` when compressed.
+
+    Equal to :func:`evans_rawicz_tension` (bit for bit) for :math:`\alpha \ge 0`;
+    continuous in value at :math:`\alpha = 0`.  Parameters as in
+    :func:`evans_rawicz_strain`, plus ``K_comp``, the penalty modulus of compression
+    (module docstring).
+    """
+    _check_law(area, kappa_kT, c, K_ext)
+    check_number("K_comp", K_comp, gt=0)
+    s = np.asarray(alpha, dtype=float)
+    if not np.all(np.isfinite(s)):
+        raise ParameterError("strain holds a non-finite value: must be finite")
+    a = np.broadcast_to(np.asarray(area, dtype=float), s.shape)
+    out = _membrane_tension_array(np.ascontiguousarray(s.ravel()),
+                                  np.ascontiguousarray(a.ravel()), float(kappa_kT), float(c),
+                                  float(K_ext), float(K_comp)).reshape(s.shape)
+    return float(out) if out.ndim == 0 else out
+
+
 # short names used across the package
 area_strain = evans_rawicz_strain
 tension_from_strain = evans_rawicz_tension
@@ -142,26 +208,60 @@ tension_from_strain = evans_rawicz_tension
 
 @dataclass(frozen=True)
 class EvansRawicz:
-    """Uniform tension from the Evans-Rawicz law, recomputed from the area strain.
+    r"""Uniform tension from the area strain: Evans-Rawicz when stretched, area-holding
+    when compressed (:func:`membrane_tension`).
 
-    ``tension(area, area0)`` returns :math:`\\Sigma(\\alpha)` with
-    :math:`\\alpha = (A - A_0)/A_0`, ``A0`` the initial (discrete) area.
+    ``tension(area, area0)`` returns :math:`\Sigma(\alpha)` with
+    :math:`\alpha = (A - A_0)/A_0`, ``A0`` the initial (discrete) area;
+    ``energy(area, area0)`` the work :math:`W(A) = \int_{A_0}^{A}\Sigma\,dA'`
+    stored by the tension, whose gradient is the tension traction.
     """
     kappa_kT: float = 40.0
     c: float = 0.1
     K_ext: float = 1.2e8
+    K_comp: float = K_COMPRESSION
 
     def __post_init__(self):
         _check_law(1.0, self.kappa_kT, self.c, self.K_ext)
+        check_number("K_comp", self.K_comp, gt=0)
 
     name = "evans-rawicz"
 
+    @property
+    def compression_modulus(self) -> float:
+        """The modulus :math:`K_c = \\min(K_{ext}, K_{comp})` of the compressed branch."""
+        return min(self.K_ext, self.K_comp)
+
     def tension(self, area: float, area0: float) -> float:
         alpha = (area - area0) / area0
-        return float(_tension(alpha, area, self.kappa_kT, self.c, self.K_ext))
+        return float(_membrane_tension(alpha, area, self.kappa_kT, self.c, self.K_ext,
+                                       self.K_comp))
 
     def strain(self, Sigma: float, area: float = FOUR_PI) -> float:
+        """The strain at which the membrane has tension ``Sigma`` (inverse of :meth:`tension`)."""
+        if Sigma < 0:
+            check_number("Sigma", Sigma)
+            return float(Sigma) / self.compression_modulus
         return evans_rawicz_strain(Sigma, area, self.kappa_kT, self.c, self.K_ext)
+
+    def energy(self, area: float, area0: float) -> float:
+        r"""Tension work :math:`W = \int_{A_0}^{A}\Sigma(A')\,dA' = A_0\int_0^\alpha
+        \Sigma(\alpha')\,d\alpha'` (units of :math:`\kappa_b`).
+
+        Compressed: :math:`W = K_c A_0 \alpha^2/2` exactly.  Stretched: adaptive
+        Gauss-Kronrod quadrature (relative accuracy 1e-12) of the smooth, increasing
+        :math:`\Sigma(\alpha')`, evaluated on the path :math:`A' = A_0(1 + \alpha')`
+        because the law depends on the current area through :math:`c\Sigma A`.
+        """
+        from scipy.integrate import quad
+        area, area0 = float(area), float(area0)
+        alpha = (area - area0) / area0
+        if alpha <= 0.0:
+            return 0.5 * self.compression_modulus * area0 * alpha * alpha
+        k, c, K = self.kappa_kT, self.c, self.K_ext
+        f = lambda a: _tension(a, area0 * (1.0 + a), k, c, K)
+        w, _ = quad(f, 0.0, alpha, epsabs=0.0, epsrel=1e-12, limit=200)
+        return area0 * w
 
 
 @dataclass(frozen=True)
@@ -176,3 +276,7 @@ class ConstantTension:
 
     def tension(self, area: float, area0: float) -> float:
         return float(self.Sigma)
+
+    def energy(self, area: float, area0: float) -> float:
+        r"""Tension work :math:`W = \Sigma (A - A_0)` (units of :math:`\kappa_b`)."""
+        return float(self.Sigma) * (float(area) - float(area0))

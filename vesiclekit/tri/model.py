@@ -26,6 +26,7 @@ import numpy as np
 
 from vesiclekit.dynamics.events import ContactError
 from vesiclekit.errors import ParameterError, check_int
+from vesiclekit.physics.energy import membrane_energy
 from vesiclekit.physics.tractions import membrane_traction
 from vesiclekit.shapes import rotation_about_x
 from vesiclekit.tri.geometry import surface_geometry
@@ -160,7 +161,8 @@ class TriModel:
                 "gap": float(geom.min_height), "area_strain": (A - self.area0) / self.area0,
                 "tension": float(traction.sigma),
                 "reduced_volume": 6.0 * math.sqrt(math.pi) * V / A ** 1.5,
-                "volume_error": (V - self.volume0) / self.volume0, **q}
+                "volume_error": (V - self.volume0) / self.volume0,
+                "energy": membrane_energy(geom, self.terms, self.area0)["total"], **q}
 
     def remesh(self, y):
         return y
