@@ -182,3 +182,17 @@ def test_short_run_agrees_with_axisymmetric():
     assert s_3d["status"] == s_axi["status"] == "end_time"
     for key in ("centroid_height", "gap", "area_strain"):
         assert s_3d[key] == pytest.approx(s_axi[key], rel=0.03), key
+
+
+def test_stiffest_rate_ignores_cached_stabilised_velocities():
+    """The run loop asks for the diagnostics (which cache the stabilised rhs) before the
+    step cap: the rate must still be that of the normal motion (17 at level 2, not 7e6,
+    which capped the first 100 steps of every 3D run at dt ~ 2e-7)."""
+    scene = Scene.preset("paper-charged")
+    fresh = TriModel(scene, resolution=2)
+    y = fresh.initial_state()
+    rate = fresh.stiffest_rate(y)
+    used = TriModel(scene, resolution=2)
+    used.diagnostics(0.0, y)
+    assert used.stiffest_rate(y) == pytest.approx(rate, rel=1e-2)
+    assert rate < 100

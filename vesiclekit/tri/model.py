@@ -209,6 +209,9 @@ class TriModel:
         """
         y = np.asarray(y, dtype=float).ravel()
         stab, self.stabilizer = self.stabilizer, None
+        # the cache may hold this very state with the stabilisation velocities (the run
+        # loop asks for the diagnostics first): F_n(y) must be recomputed without them
+        self._cache = None
         try:
             f0 = self._evaluate(y)[4]
             v = self._stiff_vector
