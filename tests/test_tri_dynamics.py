@@ -135,7 +135,7 @@ def test_linearised_bending_flow_growth(method, grows):
 
 
 def test_default_geometry_is_jet_cotan():
-    assert TriModel(Scene.preset("paper-uncharged"), resolution=1).geometry_method == "jet-cotan"
+    assert TriModel(Scene.preset("paper-uncharged"), resolution=2).geometry_method == "jet-cotan"
 
 
 @pytest.mark.slow

@@ -196,3 +196,68 @@ def test_stiffest_rate_ignores_cached_stabilised_velocities():
     used.diagnostics(0.0, y)
     assert used.stiffest_rate(y) == pytest.approx(rate, rel=1e-2)
     assert rate < 100
+
+
+# --- resolutions and starts the mesh cannot resolve; corrupted states -------------------
+from vesiclekit.dynamics.events import StepFailure
+from vesiclekit.tri import model as tri_model
+
+
+@pytest.mark.parametrize("level", [0, 1])
+def test_too_coarse_levels_are_refused(level):
+    with pytest.raises(ParameterError, match=f"resolution = {level} .*>= 2"):
+        TriModel(Scene.preset("paper-charged"), resolution=level)
+
+
+def test_a_start_closer_than_the_mesh_resolves_is_refused():
+    """Level 2 blows up from a gap of 1e-3 (strain 6 %, velocity 4e5 by t = 0.056) and from
+    3e-3, and pushes out from 5e-3; level 3 pushes out from 1e-3."""
+    near = Scene.preset("extreme-near-start")
+    with pytest.raises(ParameterError, match=r"start.height = 1.001 .*resolution 2.*0.0032"):
+        TriModel(near, resolution=2)
+    with pytest.raises(ParameterError, match="start.height"):
+        TriModel(near.replace(start_height=1.003), resolution=2)
+    TriModel(near.replace(start_height=1.005), resolution=2)
+    m = TriModel(near, resolution=3)
+    assert tri_model.resolvable_gap(m.mesh0) < 1e-3
+    TriModel(near.replace(wall=False, electrostatics=None), resolution=2)  # no wall, no gap
+
+
+def test_corrupted_states_raise_step_failure(monkeypatch):
+    m = TriModel(Scene.preset("paper-uncharged"), resolution=2)
+    y = m.initial_state()
+    x = y.reshape(-1, 3)
+    c = x.mean(axis=0)
+    m.check(y)
+    # the area jumps by 0.4 % of A0 in one step
+    with pytest.raises(StepFailure, match="area jumped"):
+        m.check((c + 1.002 * (x - c)).ravel())
+    # an area strain past lysis, whatever the previous state
+    m._accepted_area = None
+    with pytest.raises(StepFailure, match="lyses"):
+        m.check((c + 1.03 * (x - c)).ravel())
+    # a collapsed triangle
+    bad = x.copy()
+    f = m.mesh0.faces[0]
+    bad[f[0]] = 0.5 * (bad[f[1]] + bad[f[2]]) + 0.02 * (bad[f[0]] - 0.5 * (bad[f[1]] + bad[f[2]]))
+    with pytest.raises(StepFailure, match="mesh collapsed"):
+        m.check(bad.ravel())
+    # a volume jump that correct() would have to hide
+    with pytest.raises(StepFailure, match="volume jumped"):
+        m.correct((c + 1.01 * (x - c)).ravel())
+    assert np.array_equal(m.correct(y), y)
+    # a Stokes solve that returns garbage
+    monkeypatch.setattr(m.solver, "velocity", lambda g, t: np.full_like(g.points, np.nan))
+    with pytest.raises(StepFailure, match="non-finite velocity"):
+        m.rhs(0.0, y + 1e-9)
+
+
+def test_a_run_into_a_corrupted_state_ends_failed_with_the_reason(monkeypatch):
+    """With the start refusal bypassed, level 2 from a gap of 1e-3 runs into the spike
+    instability; the model's checks stop it as failed (not as a result) with the reason."""
+    from vesiclekit.dynamics.simulate import simulate
+    monkeypatch.setattr(tri_model, "resolvable_gap", lambda mesh: 0.0)
+    summary, _ = simulate(Scene.preset("extreme-near-start"), "3d", resolution=2, t_end=0.2)
+    assert summary["status"] == "failed"
+    assert "StepFailure" in summary["message"] and "3D" in summary["message"]
+    assert abs(summary["area_strain"]) <= tri_model.LYSIS_STRAIN

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from vesiclekit.dynamics.events import ContactError
+from vesiclekit.dynamics.events import ContactError, StepFailure
 from vesiclekit.errors import ParameterError, check_int
 from vesiclekit.physics.energy import membrane_energy
 from vesiclekit.physics.tractions import membrane_traction
@@ -35,6 +35,38 @@ from vesiclekit.tri.solver import TriStokes, centroid_velocity
 from vesiclekit.tri.stabilize import PassiveStabilizer
 
 DEFAULT_RESOLUTION = 3
+#: Coarsest icosphere level: level 1 (42 nodes) has too few 2-ring neighbours for the
+#: quartic jet fit of n, H, K to resolve anything but a sphere.
+MIN_RESOLUTION = 2
+#: Largest area strain a state may have: lipid membranes lyse at 2-5 %.
+LYSIS_STRAIN = 0.05
+#: Largest change of the area (relative to A0) and of the volume (relative to V0) in one
+#: step, and the mesh quality below which a state is taken as corrupted.
+MAX_AREA_JUMP = 2e-3
+MAX_VOLUME_JUMP = 1e-3
+MIN_ANGLE_DEG = 15.0
+MAX_EDGE_RATIO = 4.0
+
+
+def resolvable_gap(mesh) -> float:
+    r"""Smallest starting gap the mesh resolves: :math:`\ell^2/24`, :math:`\ell` the mean
+    length of the edges at the lowest node.
+
+    A membrane pushed off the wall from a gap :math:`g` first lifts around the
+    lubrication film, of width :math:`\sqrt{2g}`, under the lowest point.  When the film
+    is narrower than about 0.3 of an edge (:math:`g < \ell^2/24`) it lies under that one
+    node, which the wall holds while its neighbours are pushed up: the node is left
+    behind as a spike that the mesh cannot bend back, and the tension of the growing area
+    feeds the spike until the run blows up.  Measured on the paper's charged vesicle:
+    level 2 (:math:`\ell^2/24 = 0.0033`) blows up from gaps 0.001 and 0.003 and pushes out
+    from 0.005; level 3 (0.0008) pushes out from 0.001.
+    """
+    x = mesh.vertices
+    i = int(np.argmin(x[:, 2]))
+    e = mesh.edges
+    at = np.any(e == i, axis=1)
+    ell = float(np.mean(np.linalg.norm(x[e[at, 0]] - x[e[at, 1]], axis=1)))
+    return ell * ell / 24.0
 
 
 def initial_mesh(scene, level: int) -> TriMesh:
@@ -84,7 +116,12 @@ class TriModel:
                  stabilize: bool = True):
         self.scene = scene
         self.resolution = DEFAULT_RESOLUTION if resolution is None else \
-            check_int("resolution", resolution, ge=1, le=5)
+            check_int("resolution", resolution, le=5)
+        if self.resolution < MIN_RESOLUTION:
+            raise ParameterError(
+                f"resolution = {self.resolution} is out of range for the 3D solver: must be "
+                f">= {MIN_RESOLUTION} (icosphere levels 0-1, 12 and 42 nodes, are too coarse "
+                "for the 2-ring jet fit of the curvatures; level 3, 642 nodes, is the paper's)")
         self.terms = scene.terms()
         self.g0 = float(self.terms.g0)
         self.solver = TriStokes(wall=self.terms.wall,
@@ -94,6 +131,15 @@ class TriModel:
         if self.terms.wall and self.mesh0.vertices[:, 2].min() <= 0:
             raise ParameterError(f"start.height = {scene.start_height:g}: the starting mesh "
                                  "crosses the wall")
+        if self.terms.wall:
+            gap, g_min = float(self.mesh0.vertices[:, 2].min()), resolvable_gap(self.mesh0)
+            if gap < g_min:
+                raise ParameterError(
+                    f"start.height = {scene.start_height:g} is out of range for the 3D solver "
+                    f"at resolution {self.resolution}: the starting gap {gap:.3g} R0 is below "
+                    f"the {g_min:.2g} R0 this mesh resolves (the lubrication film under the "
+                    "lowest node must span about 0.3 of an edge); start higher or use a "
+                    "finer resolution (each level divides the smallest gap by 4)")
         g = self.geometry(self.mesh0.vertices.ravel())
         self.area0 = float(g.area)
         self.volume0 = float(g.volume)
@@ -102,6 +148,7 @@ class TriModel:
         self._cache = None          # (y, geometry, traction, velocity, dydt)
         self._stiff_vector = None   # warm start of the power iteration (stiffest_rate)
         self.worst_quality = self.quality(self.mesh0.vertices.ravel())
+        self._accepted_area = None    # area of the last state that passed check()
 
     # ------------------------------------------------------------------ pieces
     def geometry(self, y):
@@ -122,6 +169,9 @@ class TriModel:
         geom = self.geometry(y)
         traction = membrane_traction(geom, self.terms, self.area0).scaled(1.0 / self.g0)
         u = self.solver.velocity(geom, traction)
+        if not np.all(np.isfinite(u)):
+            raise StepFailure(f"3D Stokes solve returned {int(np.count_nonzero(~np.isfinite(u)))}"
+                              " non-finite velocity component(s)")
         un = np.einsum("ij,ij->i", u, geom.normals)
         un = un - np.dot(un, geom.weights) / geom.area        # no discrete volume flux
         dx = un[:, None] * geom.normals
@@ -173,6 +223,10 @@ class TriModel:
         dv = self.volume0 - float(geom.volume)
         if abs(dv) <= 1e-7 * self.volume0:
             return y
+        if abs(dv) > MAX_VOLUME_JUMP * self.volume0:
+            # the mean-free normal velocity conserves the volume to the quadrature error
+            raise StepFailure(f"3D volume jumped by {-dv / self.volume0:.3g} (relative) in one "
+                              f"step: more than {MAX_VOLUME_JUMP:g}, the state is corrupted")
         x = geom.points + (dv / geom.area) * geom.normals
         return x.ravel()
 
@@ -180,7 +234,11 @@ class TriModel:
         return np.asarray(y, dtype=float).reshape(-1, 3).copy()
 
     def check(self, y) -> None:
-        """Raise ValueError on NaN, ContactError when a node reaches the wall."""
+        """Raise ValueError on NaN, ContactError when a node reaches the wall, and
+        StepFailure on a corrupted state: an area strain beyond lysis (``LYSIS_STRAIN``),
+        an area jump since the last state that passed (``MAX_AREA_JUMP``), or a collapsed
+        mesh (``MIN_ANGLE_DEG``, ``MAX_EDGE_RATIO``).  The run loop retries such a step
+        with a smaller dt and stops the run as failed when none passes."""
         y = np.asarray(y, dtype=float)
         if not np.all(np.isfinite(y)):
             raise ValueError(f"3D state holds {int(np.count_nonzero(~np.isfinite(y)))} "
@@ -190,6 +248,22 @@ class TriModel:
             if z.min() <= 0.0:
                 raise ContactError(gap=float(z.min()),
                                    detail=f"node {int(np.argmin(z))} of {z.size} (3D model)")
+        mesh = self.mesh0.with_vertices(y.reshape(-1, 3))
+        area = float(mesh.face_areas().sum())
+        strain = (area - self.area0) / self.area0
+        if abs(strain) > LYSIS_STRAIN:
+            raise StepFailure(f"3D area strain {strain:.3g} is beyond the {LYSIS_STRAIN:g} at "
+                              "which a lipid membrane lyses: the state is corrupted")
+        jump = 0.0 if self._accepted_area is None else (area - self._accepted_area) / self.area0
+        if abs(jump) > MAX_AREA_JUMP:
+            raise StepFailure(f"3D area jumped by {jump:.3g} of A0 in one step: more than "
+                              f"{MAX_AREA_JUMP:g}, the state is corrupted")
+        q = mesh.quality()
+        if q["min_angle_deg"] < MIN_ANGLE_DEG or q["edge_ratio"] > MAX_EDGE_RATIO:
+            raise StepFailure(f"3D mesh collapsed: smallest angle {q['min_angle_deg']:.3g} deg "
+                              f"(at least {MIN_ANGLE_DEG:g}), edge ratio {q['edge_ratio']:.3g} "
+                              f"(at most {MAX_EDGE_RATIO:g})")
+        self._accepted_area = area
 
     def extra_saved(self) -> dict:
         return {"faces": np.asarray(self.mesh0.faces)}
