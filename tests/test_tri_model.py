@@ -261,3 +261,19 @@ def test_a_run_into_a_corrupted_state_ends_failed_with_the_reason(monkeypatch):
     assert summary["status"] == "failed"
     assert "StepFailure" in summary["message"] and "3D" in summary["message"]
     assert abs(summary["area_strain"]) <= tri_model.LYSIS_STRAIN
+
+
+def test_a_state_closer_than_the_mesh_resolves_stops_the_run():
+    """A sphere-like bottom at 2e-3 above the wall at level 2 (resolves 3.2e-3) is not a
+    step to retry with a smaller dt: ResolutionLimit ends the run; a flattened bottom at
+    the same gap is resolved (its film is wider)."""
+    m = TriModel(Scene.preset("paper-uncharged").replace(start_height=1.005), resolution=2)
+    x = m.initial_state().reshape(-1, 3)
+    m.check(x.ravel())
+    down = x - np.array([0.0, 0.0, 0.003])
+    with pytest.raises(tri_model.ResolutionLimit, match="finer resolution"):
+        m.check(down.ravel())
+    assert not isinstance(tri_model.ResolutionLimit("x"), StepFailure)
+    flat = down.copy()
+    flat[:, 2] = np.where(flat[:, 2] < 0.1, 0.002 + 0.2 * (flat[:, 2] - 0.002), flat[:, 2])
+    assert tri_model.resolvable_gap(m.mesh0.with_vertices(flat)) < 0.002

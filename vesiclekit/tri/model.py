@@ -48,25 +48,39 @@ MIN_ANGLE_DEG = 15.0
 MAX_EDGE_RATIO = 4.0
 
 
-def resolvable_gap(mesh) -> float:
-    r"""Smallest starting gap the mesh resolves: :math:`\ell^2/24`, :math:`\ell` the mean
-    length of the edges at the lowest node.
+class ResolutionLimit(RuntimeError):
+    """The membrane came closer to the wall than the mesh resolves (:func:`resolvable_gap`).
 
-    A membrane pushed off the wall from a gap :math:`g` first lifts around the
-    lubrication film, of width :math:`\sqrt{2g}`, under the lowest point.  When the film
-    is narrower than about 0.3 of an edge (:math:`g < \ell^2/24`) it lies under that one
-    node, which the wall holds while its neighbours are pushed up: the node is left
-    behind as a spike that the mesh cannot bend back, and the tension of the growing area
-    feeds the spike until the run blows up.  Measured on the paper's charged vesicle:
-    level 2 (:math:`\ell^2/24 = 0.0033`) blows up from gaps 0.001 and 0.003 and pushes out
-    from 0.005; level 3 (0.0008) pushes out from 0.001.
+    Not a step failure: a smaller step cannot help, so the run loop ends the run at once
+    (status ``"failed"`` with this message), reporting the last state that was resolved.
+    """
+
+
+def resolvable_gap(mesh) -> float:
+    r"""Smallest gap the mesh resolves under its lowest node: :math:`H_b\ell^2/24`.
+
+    :math:`\ell` is the mean length of the edges at the lowest node and
+    :math:`H_b = \langle 2(z_j - z_b)/r_j^2\rangle` the curvature of the paraboloid
+    through its neighbours (1 on the unit sphere, smaller on a flattened bottom).  A
+    membrane at a gap :math:`g` above the wall has a lubrication film of width
+    :math:`\sqrt{2g/H_b}` under its lowest point.  When the film is narrower than about
+    0.3 of an edge (:math:`g < H_b\ell^2/24`) it lies under that one node, which the wall
+    holds while its neighbours move: pushed off the wall, the node is left behind as a
+    spike that the mesh cannot bend back, and the tension of the growing area feeds the
+    spike until the run blows up.  Measured on the paper's charged vesicle started as a
+    sphere: level 2 (:math:`\ell^2/24 = 0.0032`) blows up from gaps 0.001 and 0.003 and
+    pushes out from 0.005; level 3 (0.0008) pushes out from 0.001.
     """
     x = mesh.vertices
-    i = int(np.argmin(x[:, 2]))
+    b = int(np.argmin(x[:, 2]))
     e = mesh.edges
-    at = np.any(e == i, axis=1)
-    ell = float(np.mean(np.linalg.norm(x[e[at, 0]] - x[e[at, 1]], axis=1)))
-    return ell * ell / 24.0
+    at = e[np.any(e == b, axis=1)]
+    nb = np.where(at[:, 0] == b, at[:, 1], at[:, 0])
+    d = x[nb] - x[b]
+    ell = float(np.mean(np.linalg.norm(d, axis=1)))
+    r2 = np.maximum(d[:, 0] ** 2 + d[:, 1] ** 2, 1e-300)
+    H_b = max(float(np.mean(2.0 * d[:, 2] / r2)), 0.0)
+    return H_b * ell * ell / 24.0
 
 
 def initial_mesh(scene, level: int) -> TriMesh:
@@ -234,7 +248,8 @@ class TriModel:
         return np.asarray(y, dtype=float).reshape(-1, 3).copy()
 
     def check(self, y) -> None:
-        """Raise ValueError on NaN, ContactError when a node reaches the wall, and
+        """Raise ValueError on NaN, ContactError when a node reaches the wall,
+        :class:`ResolutionLimit` when it comes closer than :func:`resolvable_gap`, and
         StepFailure on a corrupted state: an area strain beyond lysis (``LYSIS_STRAIN``),
         an area jump since the last state that passed (``MAX_AREA_JUMP``), or a collapsed
         mesh (``MIN_ANGLE_DEG``, ``MAX_EDGE_RATIO``).  The run loop retries such a step
@@ -243,12 +258,19 @@ class TriModel:
         if not np.all(np.isfinite(y)):
             raise ValueError(f"3D state holds {int(np.count_nonzero(~np.isfinite(y)))} "
                              "non-finite coordinate(s)")
+        mesh = self.mesh0.with_vertices(y.reshape(-1, 3))
         if self.terms.wall:
             z = y.reshape(-1, 3)[:, 2]
             if z.min() <= 0.0:
                 raise ContactError(gap=float(z.min()),
                                    detail=f"node {int(np.argmin(z))} of {z.size} (3D model)")
-        mesh = self.mesh0.with_vertices(y.reshape(-1, 3))
+            g_min = resolvable_gap(mesh)
+            if z.min() < g_min:
+                raise ResolutionLimit(
+                    f"the membrane came within {z.min():.3g} R0 of the wall, closer than the "
+                    f"{g_min:.2g} R0 the level-{self.resolution} mesh resolves (the lubrication "
+                    "film under the lowest node spans less than 0.3 of an edge): the 3D run "
+                    "stops at the last resolved state; use a finer resolution")
         area = float(mesh.face_areas().sum())
         strain = (area - self.area0) / self.area0
         if abs(strain) > LYSIS_STRAIN:
