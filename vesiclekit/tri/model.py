@@ -41,11 +41,13 @@ MIN_RESOLUTION = 2
 #: Largest area strain a state may have: lipid membranes lyse at 2-5 %.
 LYSIS_STRAIN = 0.05
 #: Largest change of the area (relative to A0) and of the volume (relative to V0) in one
-#: step, and the mesh quality below which a state is taken as corrupted.
+#: step, and the mesh quality, relative to the starting mesh's, below which a state is
+#: taken as corrupted (the starting spheroid of reduced volume 0.7 has angles down to 16 deg
+#: and an edge ratio of 3.8 at level 2; the sphere 54 deg and 1.18).
 MAX_AREA_JUMP = 2e-3
 MAX_VOLUME_JUMP = 1e-3
-MIN_ANGLE_DEG = 15.0
-MAX_EDGE_RATIO = 4.0
+MIN_ANGLE_FRACTION = 0.4
+MAX_EDGE_RATIO_FACTOR = 3.0
 
 
 class ResolutionLimit(RuntimeError):
@@ -162,6 +164,9 @@ class TriModel:
         self._cache = None          # (y, geometry, traction, velocity, dydt)
         self._stiff_vector = None   # warm start of the power iteration (stiffest_rate)
         self.worst_quality = self.quality(self.mesh0.vertices.ravel())
+        q0 = dict(self.worst_quality)
+        self.min_angle = MIN_ANGLE_FRACTION * q0["min_angle_deg"]
+        self.max_edge_ratio = MAX_EDGE_RATIO_FACTOR * q0["edge_ratio"]
         self._accepted_area = None    # area of the last state that passed check()
 
     # ------------------------------------------------------------------ pieces
@@ -252,7 +257,8 @@ class TriModel:
         :class:`ResolutionLimit` when it comes closer than :func:`resolvable_gap`, and
         StepFailure on a corrupted state: an area strain beyond lysis (``LYSIS_STRAIN``),
         an area jump since the last state that passed (``MAX_AREA_JUMP``), or a collapsed
-        mesh (``MIN_ANGLE_DEG``, ``MAX_EDGE_RATIO``).  The run loop retries such a step
+        mesh (smallest angle below ``MIN_ANGLE_FRACTION`` of the starting mesh's, edge ratio
+        above ``MAX_EDGE_RATIO_FACTOR`` times its).  The run loop retries such a step
         with a smaller dt and stops the run as failed when none passes."""
         y = np.asarray(y, dtype=float)
         if not np.all(np.isfinite(y)):
@@ -281,10 +287,10 @@ class TriModel:
             raise StepFailure(f"3D area jumped by {jump:.3g} of A0 in one step: more than "
                               f"{MAX_AREA_JUMP:g}, the state is corrupted")
         q = mesh.quality()
-        if q["min_angle_deg"] < MIN_ANGLE_DEG or q["edge_ratio"] > MAX_EDGE_RATIO:
+        if q["min_angle_deg"] < self.min_angle or q["edge_ratio"] > self.max_edge_ratio:
             raise StepFailure(f"3D mesh collapsed: smallest angle {q['min_angle_deg']:.3g} deg "
-                              f"(at least {MIN_ANGLE_DEG:g}), edge ratio {q['edge_ratio']:.3g} "
-                              f"(at most {MAX_EDGE_RATIO:g})")
+                              f"(at least {self.min_angle:.3g}), edge ratio "
+                              f"{q['edge_ratio']:.3g} (at most {self.max_edge_ratio:.3g})")
         self._accepted_area = area
 
     def extra_saved(self) -> dict:
