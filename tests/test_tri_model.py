@@ -256,7 +256,7 @@ def test_a_run_into_a_corrupted_state_ends_failed_with_the_reason(monkeypatch):
     """With the start refusal bypassed, level 2 from a gap of 1e-3 runs into the spike
     instability; the model's checks stop it as failed (not as a result) with the reason."""
     from vesiclekit.dynamics.simulate import simulate
-    monkeypatch.setattr(tri_model, "resolvable_gap", lambda mesh: 0.0)
+    monkeypatch.setattr(tri_model, "resolvable_gap", lambda mesh, *cap: 0.0)
     summary, _ = simulate(Scene.preset("extreme-near-start"), "3d", resolution=2, t_end=0.2)
     assert summary["status"] == "failed"
     assert "StepFailure" in summary["message"] and "3D" in summary["message"]

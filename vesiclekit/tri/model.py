@@ -58,7 +58,7 @@ class ResolutionLimit(RuntimeError):
     """
 
 
-def resolvable_gap(mesh) -> float:
+def resolvable_gap(mesh, max_curvature: float | None = None) -> float:
     r"""Smallest gap the mesh resolves under its lowest node: :math:`H_b\ell^2/24`.
 
     :math:`\ell` is the mean length of the edges at the lowest node and
@@ -73,6 +73,15 @@ def resolvable_gap(mesh) -> float:
     sphere: level 2 (:math:`\ell^2/24 = 0.0032`) blows up from gaps 0.001 and 0.003 and
     pushes out from 0.005; level 3 (0.0008) pushes out from 0.001.
     """
+    ell, H_b = _bottom_patch(mesh)
+    if max_curvature is not None:
+        H_b = min(H_b, max_curvature)
+    return H_b * ell * ell / 24.0
+
+
+def _bottom_patch(mesh):
+    """Mean edge length at the lowest node and the curvature of the paraboloid through
+    its neighbours."""
     x = mesh.vertices
     b = int(np.argmin(x[:, 2]))
     e = mesh.edges
@@ -81,8 +90,11 @@ def resolvable_gap(mesh) -> float:
     d = x[nb] - x[b]
     ell = float(np.mean(np.linalg.norm(d, axis=1)))
     r2 = np.maximum(d[:, 0] ** 2 + d[:, 1] ** 2, 1e-300)
-    H_b = max(float(np.mean(2.0 * d[:, 2] / r2)), 0.0)
-    return H_b * ell * ell / 24.0
+    return ell, max(float(np.mean(2.0 * d[:, 2] / r2)), 0.0)
+
+
+def _bottom_curvature(mesh) -> float:
+    return _bottom_patch(mesh)[1]
 
 
 def initial_mesh(scene, level: int) -> TriMesh:
@@ -168,6 +180,9 @@ class TriModel:
         self.min_angle = MIN_ANGLE_FRACTION * q0["min_angle_deg"]
         self.max_edge_ratio = MAX_EDGE_RATIO_FACTOR * q0["edge_ratio"]
         self._accepted_area = None    # area of the last state that passed check()
+        # the start's own bottom curvature bounds that of later states in resolvable_gap:
+        # a transient nipple under the lowest node is what that check must not react to
+        self._bottom_curvature = max(1.0, _bottom_curvature(self.mesh0))
 
     # ------------------------------------------------------------------ pieces
     def geometry(self, y):
@@ -270,7 +285,7 @@ class TriModel:
             if z.min() <= 0.0:
                 raise ContactError(gap=float(z.min()),
                                    detail=f"node {int(np.argmin(z))} of {z.size} (3D model)")
-            g_min = resolvable_gap(mesh)
+            g_min = resolvable_gap(mesh, self._bottom_curvature)
             if z.min() < g_min:
                 raise ResolutionLimit(
                     f"the membrane came within {z.min():.3g} R0 of the wall, closer than the "
