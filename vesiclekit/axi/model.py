@@ -68,6 +68,7 @@ import warnings
 import numpy as np
 
 from ..errors import ParameterError, check_finite_array, check_int
+from ..physics.energy import membrane_energy
 from ..physics.tractions import membrane_traction
 from .meridian import Meridian, spectral_matrices
 from .solver import AxiStokes
@@ -237,7 +238,7 @@ class AxiModel:
 
     def diagnostics(self, t, y) -> dict:
         r"""centroid_height, velocity, gap, area_strain, tension, reduced_volume,
-        volume_error and force_balance.
+        volume_error, energy and force_balance.
 
         ``force_balance`` is the net vertical membrane force over the weight,
         :math:`\int f\cdot\hat z\,dS / (g_0 V)`, from the traction the Stokes
@@ -254,6 +255,7 @@ class AxiModel:
                 "gap": float(g.min_height), "area_strain": float((g.area - self.area0) / self.area0),
                 "tension": float(tr.sigma), "reduced_volume": float(g.reduced_volume),
                 "volume_error": float((g.volume - self.volume0) / self.volume0),
+                "energy": membrane_energy(g, self.terms, self.area0)["total"],
                 "force_balance": float(fz / g.volume)}
 
     def shape(self, y) -> np.ndarray:

@@ -24,8 +24,9 @@ import math
 
 import numpy as np
 
-from vesiclekit.dynamics.events import ContactError
+from vesiclekit.dynamics.events import ContactError, StepFailure
 from vesiclekit.errors import ParameterError, check_int
+from vesiclekit.physics.energy import membrane_energy
 from vesiclekit.physics.tractions import membrane_traction
 from vesiclekit.shapes import rotation_about_x
 from vesiclekit.tri.geometry import surface_geometry
@@ -34,6 +35,66 @@ from vesiclekit.tri.solver import TriStokes, centroid_velocity
 from vesiclekit.tri.stabilize import PassiveStabilizer
 
 DEFAULT_RESOLUTION = 3
+#: Coarsest icosphere level: level 1 (42 nodes) has too few 2-ring neighbours for the
+#: quartic jet fit of n, H, K to resolve anything but a sphere.
+MIN_RESOLUTION = 2
+#: Largest area strain a state may have: lipid membranes lyse at 2-5 %.
+LYSIS_STRAIN = 0.05
+#: Largest change of the area (relative to A0) and of the volume (relative to V0) in one
+#: step, and the mesh quality, relative to the starting mesh's, below which a state is
+#: taken as corrupted (the starting spheroid of reduced volume 0.7 has angles down to 16 deg
+#: and an edge ratio of 3.8 at level 2; the sphere 54 deg and 1.18).
+MAX_AREA_JUMP = 2e-3
+MAX_VOLUME_JUMP = 1e-3
+MIN_ANGLE_FRACTION = 0.4
+MAX_EDGE_RATIO_FACTOR = 3.0
+
+
+class ResolutionLimit(RuntimeError):
+    """The membrane came closer to the wall than the mesh resolves (:func:`resolvable_gap`).
+
+    Not a step failure: a smaller step cannot help, so the run loop ends the run at once
+    (status ``"failed"`` with this message), reporting the last state that was resolved.
+    """
+
+
+def resolvable_gap(mesh, max_curvature: float | None = None) -> float:
+    r"""Smallest gap the mesh resolves under its lowest node: :math:`H_b\ell^2/24`.
+
+    :math:`\ell` is the mean length of the edges at the lowest node and
+    :math:`H_b = \langle 2(z_j - z_b)/r_j^2\rangle` the curvature of the paraboloid
+    through its neighbours (1 on the unit sphere, smaller on a flattened bottom).  A
+    membrane at a gap :math:`g` above the wall has a lubrication film of width
+    :math:`\sqrt{2g/H_b}` under its lowest point.  When the film is narrower than about
+    0.3 of an edge (:math:`g < H_b\ell^2/24`) it lies under that one node, which the wall
+    holds while its neighbours move: pushed off the wall, the node is left behind as a
+    spike that the mesh cannot bend back, and the tension of the growing area feeds the
+    spike until the run blows up.  Measured on the paper's charged vesicle started as a
+    sphere: level 2 (:math:`\ell^2/24 = 0.0032`) blows up from gaps 0.001 and 0.003 and
+    pushes out from 0.005; level 3 (0.0008) pushes out from 0.001.
+    """
+    ell, H_b = _bottom_patch(mesh)
+    if max_curvature is not None:
+        H_b = min(H_b, max_curvature)
+    return H_b * ell * ell / 24.0
+
+
+def _bottom_patch(mesh):
+    """Mean edge length at the lowest node and the curvature of the paraboloid through
+    its neighbours."""
+    x = mesh.vertices
+    b = int(np.argmin(x[:, 2]))
+    e = mesh.edges
+    at = e[np.any(e == b, axis=1)]
+    nb = np.where(at[:, 0] == b, at[:, 1], at[:, 0])
+    d = x[nb] - x[b]
+    ell = float(np.mean(np.linalg.norm(d, axis=1)))
+    r2 = np.maximum(d[:, 0] ** 2 + d[:, 1] ** 2, 1e-300)
+    return ell, max(float(np.mean(2.0 * d[:, 2] / r2)), 0.0)
+
+
+def _bottom_curvature(mesh) -> float:
+    return _bottom_patch(mesh)[1]
 
 
 def initial_mesh(scene, level: int) -> TriMesh:
@@ -83,7 +144,12 @@ class TriModel:
                  stabilize: bool = True):
         self.scene = scene
         self.resolution = DEFAULT_RESOLUTION if resolution is None else \
-            check_int("resolution", resolution, ge=1, le=5)
+            check_int("resolution", resolution, le=5)
+        if self.resolution < MIN_RESOLUTION:
+            raise ParameterError(
+                f"resolution = {self.resolution} is out of range for the 3D solver: must be "
+                f">= {MIN_RESOLUTION} (icosphere levels 0-1, 12 and 42 nodes, are too coarse "
+                "for the 2-ring jet fit of the curvatures; level 3, 642 nodes, is the paper's)")
         self.terms = scene.terms()
         self.g0 = float(self.terms.g0)
         self.solver = TriStokes(wall=self.terms.wall,
@@ -93,6 +159,15 @@ class TriModel:
         if self.terms.wall and self.mesh0.vertices[:, 2].min() <= 0:
             raise ParameterError(f"start.height = {scene.start_height:g}: the starting mesh "
                                  "crosses the wall")
+        if self.terms.wall:
+            gap, g_min = float(self.mesh0.vertices[:, 2].min()), resolvable_gap(self.mesh0)
+            if gap < g_min:
+                raise ParameterError(
+                    f"start.height = {scene.start_height:g} is out of range for the 3D solver "
+                    f"at resolution {self.resolution}: the starting gap {gap:.3g} R0 is below "
+                    f"the {g_min:.2g} R0 this mesh resolves (the lubrication film under the "
+                    "lowest node must span about 0.3 of an edge); start higher or use a "
+                    "finer resolution (each level divides the smallest gap by 4)")
         g = self.geometry(self.mesh0.vertices.ravel())
         self.area0 = float(g.area)
         self.volume0 = float(g.volume)
@@ -101,6 +176,13 @@ class TriModel:
         self._cache = None          # (y, geometry, traction, velocity, dydt)
         self._stiff_vector = None   # warm start of the power iteration (stiffest_rate)
         self.worst_quality = self.quality(self.mesh0.vertices.ravel())
+        q0 = dict(self.worst_quality)
+        self.min_angle = MIN_ANGLE_FRACTION * q0["min_angle_deg"]
+        self.max_edge_ratio = MAX_EDGE_RATIO_FACTOR * q0["edge_ratio"]
+        self._accepted_area = None    # area of the last state that passed check()
+        # the start's own bottom curvature bounds that of later states in resolvable_gap:
+        # a transient nipple under the lowest node is what that check must not react to
+        self._bottom_curvature = max(1.0, _bottom_curvature(self.mesh0))
 
     # ------------------------------------------------------------------ pieces
     def geometry(self, y):
@@ -121,6 +203,9 @@ class TriModel:
         geom = self.geometry(y)
         traction = membrane_traction(geom, self.terms, self.area0).scaled(1.0 / self.g0)
         u = self.solver.velocity(geom, traction)
+        if not np.all(np.isfinite(u)):
+            raise StepFailure(f"3D Stokes solve returned {int(np.count_nonzero(~np.isfinite(u)))}"
+                              " non-finite velocity component(s)")
         un = np.einsum("ij,ij->i", u, geom.normals)
         un = un - np.dot(un, geom.weights) / geom.area        # no discrete volume flux
         dx = un[:, None] * geom.normals
@@ -160,7 +245,8 @@ class TriModel:
                 "gap": float(geom.min_height), "area_strain": (A - self.area0) / self.area0,
                 "tension": float(traction.sigma),
                 "reduced_volume": 6.0 * math.sqrt(math.pi) * V / A ** 1.5,
-                "volume_error": (V - self.volume0) / self.volume0, **q}
+                "volume_error": (V - self.volume0) / self.volume0,
+                "energy": membrane_energy(geom, self.terms, self.area0)["total"], **q}
 
     def remesh(self, y):
         return y
@@ -171,6 +257,10 @@ class TriModel:
         dv = self.volume0 - float(geom.volume)
         if abs(dv) <= 1e-7 * self.volume0:
             return y
+        if abs(dv) > MAX_VOLUME_JUMP * self.volume0:
+            # the mean-free normal velocity conserves the volume to the quadrature error
+            raise StepFailure(f"3D volume jumped by {-dv / self.volume0:.3g} (relative) in one "
+                              f"step: more than {MAX_VOLUME_JUMP:g}, the state is corrupted")
         x = geom.points + (dv / geom.area) * geom.normals
         return x.ravel()
 
@@ -178,16 +268,45 @@ class TriModel:
         return np.asarray(y, dtype=float).reshape(-1, 3).copy()
 
     def check(self, y) -> None:
-        """Raise ValueError on NaN, ContactError when a node reaches the wall."""
+        """Raise ValueError on NaN, ContactError when a node reaches the wall,
+        :class:`ResolutionLimit` when it comes closer than :func:`resolvable_gap`, and
+        StepFailure on a corrupted state: an area strain beyond lysis (``LYSIS_STRAIN``),
+        an area jump since the last state that passed (``MAX_AREA_JUMP``), or a collapsed
+        mesh (smallest angle below ``MIN_ANGLE_FRACTION`` of the starting mesh's, edge ratio
+        above ``MAX_EDGE_RATIO_FACTOR`` times its).  The run loop retries such a step
+        with a smaller dt and stops the run as failed when none passes."""
         y = np.asarray(y, dtype=float)
         if not np.all(np.isfinite(y)):
             raise ValueError(f"3D state holds {int(np.count_nonzero(~np.isfinite(y)))} "
                              "non-finite coordinate(s)")
+        mesh = self.mesh0.with_vertices(y.reshape(-1, 3))
         if self.terms.wall:
             z = y.reshape(-1, 3)[:, 2]
             if z.min() <= 0.0:
                 raise ContactError(gap=float(z.min()),
                                    detail=f"node {int(np.argmin(z))} of {z.size} (3D model)")
+            g_min = resolvable_gap(mesh, self._bottom_curvature)
+            if z.min() < g_min:
+                raise ResolutionLimit(
+                    f"the membrane came within {z.min():.3g} R0 of the wall, closer than the "
+                    f"{g_min:.2g} R0 the level-{self.resolution} mesh resolves (the lubrication "
+                    "film under the lowest node spans less than 0.3 of an edge): the 3D run "
+                    "stops at the last resolved state; use a finer resolution")
+        area = float(mesh.face_areas().sum())
+        strain = (area - self.area0) / self.area0
+        if abs(strain) > LYSIS_STRAIN:
+            raise StepFailure(f"3D area strain {strain:.3g} is beyond the {LYSIS_STRAIN:g} at "
+                              "which a lipid membrane lyses: the state is corrupted")
+        jump = 0.0 if self._accepted_area is None else (area - self._accepted_area) / self.area0
+        if abs(jump) > MAX_AREA_JUMP:
+            raise StepFailure(f"3D area jumped by {jump:.3g} of A0 in one step: more than "
+                              f"{MAX_AREA_JUMP:g}, the state is corrupted")
+        q = mesh.quality()
+        if q["min_angle_deg"] < self.min_angle or q["edge_ratio"] > self.max_edge_ratio:
+            raise StepFailure(f"3D mesh collapsed: smallest angle {q['min_angle_deg']:.3g} deg "
+                              f"(at least {self.min_angle:.3g}), edge ratio "
+                              f"{q['edge_ratio']:.3g} (at most {self.max_edge_ratio:.3g})")
+        self._accepted_area = area
 
     def extra_saved(self) -> dict:
         return {"faces": np.asarray(self.mesh0.faces)}
@@ -207,6 +326,9 @@ class TriModel:
         """
         y = np.asarray(y, dtype=float).ravel()
         stab, self.stabilizer = self.stabilizer, None
+        # the cache may hold this very state with the stabilisation velocities (the run
+        # loop asks for the diagnostics first): F_n(y) must be recomputed without them
+        self._cache = None
         try:
             f0 = self._evaluate(y)[4]
             v = self._stiff_vector
