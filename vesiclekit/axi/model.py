@@ -249,14 +249,19 @@ class AxiModel:
         g, tr, u, un, V = self._evaluate(y)
         xc = g.centroid[0]
         vel = g.integrate((g.height - xc) * un) / g.volume
-        # tr is f/g0 already: its vertical integral over V is F_z/(g0 V)
-        fz = g.integrate(tr.total(g.normals) @ g.up)
+        # tr is f/g0 already: its vertical integral over V is F_z/(g0 V).  The normal part
+        # enters less its mean (the same force: a uniform pressure exerts none), as in 3D
+        q = tr.normal - g.integrate(tr.normal) / g.area
+        fz = g.integrate(q * g.normal_z)
+        if tr.vector is not None:
+            fz += g.integrate(tr.vector @ g.up)
+        weight = g.integrate((g.height - xc) * g.normal_z)  # V, by the same rule
         return {"centroid_height": float(xc), "velocity": float(vel),
                 "gap": float(g.min_height), "area_strain": float((g.area - self.area0) / self.area0),
                 "tension": float(tr.sigma), "reduced_volume": float(g.reduced_volume),
                 "volume_error": float((g.volume - self.volume0) / self.volume0),
                 "energy": membrane_energy(g, self.terms, self.area0)["total"],
-                "force_balance": float(fz / g.volume)}
+                "force_balance": float(fz / weight)}
 
     def shape(self, y) -> np.ndarray:
         """The meridian (N, 2): columns x (height), sigma (distance from the axis)."""

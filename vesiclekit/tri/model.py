@@ -241,12 +241,25 @@ class TriModel:
         for k, worst in (("min_angle_deg", min), ("edge_ratio", max)):
             self.worst_quality[k] = worst(self.worst_quality[k], q[k])
         A, V = float(geom.area), float(geom.volume)
+        # net vertical membrane force over the weight, F_z/(g0 V) (traction is f/g0), zero
+        # at rest.  The normal part enters less its mean: the same force (a uniform pressure
+        # exerts none), without the vertex quadrature's defect sum_i w_i n_i != 0 (~1e-3 A
+        # at level 2), which times the large tension pressure would read as a 2 % imbalance.
+        # V as the same rule integrates the gravity traction: a vesicle held up by nothing
+        # reads -1, not -1.016
+        w = geom.weights
+        qn = traction.normal - np.dot(traction.normal, w) / np.sum(w)
+        fz = float(np.dot(qn * geom.normal_z, w))
+        if traction.vector is not None:
+            fz += float(np.dot(traction.vector @ geom.up, w))
+        weight = float(np.dot((geom.height - geom.centroid[2]) * geom.normal_z, w))
         return {"centroid_height": float(geom.centroid[2]), "velocity": float(vc[2]),
                 "gap": float(geom.min_height), "area_strain": (A - self.area0) / self.area0,
                 "tension": float(traction.sigma),
                 "reduced_volume": 6.0 * math.sqrt(math.pi) * V / A ** 1.5,
                 "volume_error": (V - self.volume0) / self.volume0,
-                "energy": membrane_energy(geom, self.terms, self.area0)["total"], **q}
+                "energy": membrane_energy(geom, self.terms, self.area0)["total"],
+                "force_balance": fz / weight, **q}
 
     def remesh(self, y):
         return y
