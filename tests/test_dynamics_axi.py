@@ -92,3 +92,62 @@ def test_paper_uncharged_film_is_remeshed_without_corrupting_the_shape():
     assert abs(s["volume_error"]) < 1e-10
     for y in tr.shapes:
         assert model.shape_problem(model.geometry(y.ravel())) == ""
+
+
+def _lift_over_weight(model, y):
+    """Electrostatic lift over weight from the separate tractions (not the diagnostic)."""
+    from vesiclekit.physics.tractions import membrane_traction
+    g = model.geometry(y)
+    tr = membrane_traction(g, model.terms, model.area0, parts=True)
+    up = g.normals[:, 0]
+    return g.integrate(tr.parts["electrostatic"] * up) / -g.integrate(tr.parts["gravity"] * up)
+
+
+def test_paper_charged_equilibrium_is_a_force_balance():
+    """paper-charged ends at equilibrium at the gap it always had; there the net vertical
+    membrane force vanishes (|F_z|/(g0 V) ~ 1e-6, far below equilibrium_force = 1e-4), and
+    while the film drains it is the part of the weight the repulsion does not yet carry,
+    lift/weight - 1, computed here from the separate tractions.  (Bending and tension
+    integrate to zero on a closed surface; at single states just after a remesh their
+    quadrature on 49 nodes leaves up to ~1 % of the weight, which the Stokes solve feels
+    too and which relaxes within a few steps.)"""
+    from vesiclekit.axi.model import AxiModel
+    scene = scene_with("paper-charged")
+    model = AxiModel(scene)
+    s, tr = simulate(scene, "axi", model=model)
+    assert s["status"] == "equilibrium", s
+    assert s["gap"] == pytest.approx(0.24370918, abs=1e-6)
+    assert abs(s["force_balance"]) < 1e-5
+    assert s["message"] is None
+    # far from the wall nothing but the fluid holds it up
+    assert tr.force_balance[0] == pytest.approx(-1.0, abs=1e-9)
+    draining = [i for i, t in enumerate(tr.shape_times)
+                if -0.9 < np.interp(t, tr.t, tr.force_balance) < -1e-3]
+    assert len(draining) >= 5
+    close = 0
+    for i in draining:
+        k = int(np.argmin(np.abs(tr.t - tr.shape_times[i])))
+        assert tr.t[k] == pytest.approx(tr.shape_times[i], abs=1e-12)
+        expected = _lift_over_weight(model, tr.shapes[i].ravel()) - 1.0
+        assert tr.force_balance[k] == pytest.approx(expected, abs=2e-2)
+        close += abs(tr.force_balance[k] - expected) < 1e-4
+    assert close >= 0.75 * len(draining)
+
+
+@pytest.mark.slow
+def test_large_screened_vesicle_drains_without_equilibrium():
+    """R0 = 50 um, 5.5 nm Debye length: by t = 700 the film drains at a few 1e-6 R0/t0,
+    below equilibrium_velocity, but the lubrication pressure still carries ~98 % of the
+    weight.  It is not an equilibrium: the run ends at its end time and says why."""
+    import tomllib
+    from importlib import resources
+    d = tomllib.loads(resources.files("vesiclekit.presets")
+                      .joinpath("paper-screened.toml").read_text("utf-8"))
+    d["vesicle"]["radius_um"] = 50.0
+    scene = Scene.from_dict(d, name="screened-50")
+    with pytest.warns(UserWarning, match="resolution"):
+        s, tr = simulate(scene, "axi", t_end=700.0)
+    assert s["status"] == "end_time" and s["ok"], s
+    assert abs(s["velocity"]) < 1e-5
+    assert -1.0 < s["force_balance"] < -0.9
+    assert "film is still draining" in s["message"]
