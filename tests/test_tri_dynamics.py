@@ -147,3 +147,40 @@ def test_paper_charged_3d_reaches_equilibrium_at_the_axisymmetric_gap():
     assert tri["gap"] == pytest.approx(axi["gap"], rel=3e-3)
     assert tri["area_strain"] == pytest.approx(axi["area_strain"], rel=1e-2)
     assert abs(tri["volume_error"]) < 1e-6 and math.isfinite(tri["tension"])
+    # at rest the net vertical membrane force vanishes in 3D too
+    assert abs(tri["force_balance"]) < 1e-6 and abs(axi["force_balance"]) < 1e-5
+
+
+def test_3d_force_balance_ignores_a_uniform_pressure(monkeypatch):
+    """The 3D diagnostic F_z/(g0 V) is the whole weight (-1) where nothing holds the
+    vesicle up, and a uniform pressure -- which exerts no net force on a closed surface
+    but which the vertex quadrature does not integrate to zero on a deformed mesh
+    (sum_i w_i n_i != 0) -- does not change it.  (On the level-2 equilibrium the raw
+    quadrature reads -0.023 for this reason; the diagnostic reads ~0.)"""
+    import vesiclekit.tri.model as tri_model
+    from vesiclekit.physics.tractions import Traction
+    m = TriModel(Scene.preset("paper-charged"), resolution=2)
+    assert m.diagnostics(0.0, m.initial_state())["force_balance"] == pytest.approx(-1.0,
+                                                                                   abs=1e-9)
+    x = m.initial_state().reshape(-1, 3)
+    x[:, 2] = 7.0 + 0.8 * (x[:, 2] - 7.0) + 0.1 * x[:, 0] ** 2   # an egg, far from the wall
+    y = x.ravel()
+    g = m.geometry(y)
+    assert abs(np.dot(g.normals[:, 2], g.weights)) > 1e-4 * g.area  # the defect is there
+    before = m.diagnostics(0.0, y)["force_balance"]
+    plain = tri_model.membrane_traction
+
+    def with_pressure(*args, **kw):
+        t = plain(*args, **kw)
+        return Traction(t.normal + 50.0 * m.g0, t.vector, t.sigma, t.parts)
+    monkeypatch.setattr(tri_model, "membrane_traction", with_pressure)
+    m._cache = None
+    assert m.diagnostics(0.0, y)["force_balance"] == pytest.approx(before, abs=1e-10)
+
+
+@pytest.mark.slow
+def test_paper_charged_3d_level_2_rests_with_balanced_forces():
+    s, tr = simulate(Scene.preset("paper-charged"), "3d", resolution=2, t_end=60.0)
+    assert s["status"] == "equilibrium", s
+    assert abs(s["force_balance"]) < 1e-6
+    assert np.nanmin(tr.force_balance) == pytest.approx(-1.0, abs=1e-3)
