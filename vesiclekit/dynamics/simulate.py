@@ -38,7 +38,10 @@ corrupted state.  ``summary["status"]`` is one of
 
 * ``"equilibrium"``, ``"end_time"``: ``ok`` is true and the result fields
   (:data:`RESULT_KEYS`: ``t_final``, ``gap``, ``area_strain``, ``tension``,
-  ``velocity`` ...) are the final state;
+  ``velocity`` ...) are the final state.  An ``"end_time"`` whose last state
+  is not balanced says why in ``message`` (the net force ``force_balance``
+  over the weight, e.g. a film still draining, see
+  :class:`~vesiclekit.dynamics.events.EquilibriumDetector`);
 * ``"contact"``: a physical outcome, the membrane reached the wall and no
   smaller step avoids it.  ``ok`` is true, the result fields are the last good
   state (the moment of contact, just above the wall) and ``message`` says when;
