@@ -516,3 +516,9 @@ def test_detector_force_test():
     assert [det.update(t, 0.0, 0.0) for t in (0.0, 0.5, 1.0)] == [False, False, True]
     with pytest.raises(ValueError, match="equilibrium_force"):
         EquilibriumDetector(1e-5, 1.0, equilibrium_force=0.0)
+
+
+def test_end_time_while_still_settling_says_so():
+    summary, traj = simulate(toy_scene(t_end=1.5), model=charged_toy())
+    assert summary["status"] == "end_time"
+    assert f"still moves at {abs(traj.velocity[-1]):.3g} R0/t0" in summary["message"]

@@ -154,6 +154,7 @@ class EquilibriumDetector:
         self._anchor = None  # (t, z_c, nodes, largest speed since)
         self.last_force = None  # force_balance of the last state (None: not given)
         self.slow = False       # the last state passed the speed test
+        self.last_speed = math.inf
 
     def balanced(self, force_balance) -> bool:
         """Whether ``|force_balance| <= equilibrium_force`` (True when it is None,
@@ -178,6 +179,7 @@ class EquilibriumDetector:
         self.last_force = None if force_balance is None else float(force_balance)
         balanced = self.balanced(force_balance)
         self.slow = speed < self.velocity
+        self.last_speed = speed
         quiet = self.slow and balanced
         if not quiet:
             self.since = None
@@ -214,7 +216,8 @@ class EquilibriumDetector:
 
         For a run that reaches its end time: the force imbalance when it is
         above ``equilibrium_force``, and whether the speeds alone would have
-        passed (a film still draining) or not (still moving).
+        passed (a film still draining, or still lifted by the repulsion) or
+        not (still moving).
         """
         f = self.last_force
         if f is None or self.balanced(f):
@@ -223,15 +226,14 @@ class EquilibriumDetector:
             return "no equilibrium: the net force on the vesicle is not finite"
         what = (f"no equilibrium: net vertical force {f:.3g} of the weight "
                 f"(|force_balance| > equilibrium_force = {self.force:g})")
-        if f <= -1.0 + self.force:
-            return what + ": nothing but the fluid holds the weight up (no repulsion " \
-                          "at this gap), the vesicle is still settling"
-        motion = ("the film is still draining" if f < 0 else
-                  "the repulsion still lifts it away from the wall")
-        if self.slow:
-            return what + f": it moves slower than equilibrium_velocity = " \
-                          f"{self.velocity:g} but {motion}"
-        return what + f": {motion}"
+        if not self.slow:
+            return what + f": it still moves at {self.last_speed:.3g} R0/t0"
+        what += f": it moves slower than equilibrium_velocity = {self.velocity:g}, but "
+        if f > 0:
+            return what + "the repulsion still lifts it away from the wall"
+        if f < -0.99:
+            what += "nothing but the fluid holds the weight up (no repulsion at this gap): "
+        return what + "the film is still draining"
 
     def state(self) -> float:
         """What a checkpoint stores (``nan`` when not in a quiet stretch)."""
