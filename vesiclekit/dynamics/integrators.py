@@ -60,7 +60,7 @@ from vesiclekit.errors import check_choice, check_number
 from vesiclekit.dynamics.events import ContactError, StepFailure, check_state_finite
 
 #: Names accepted by :func:`make_integrator` (plus ``"auto"``).
-INTEGRATORS = ("rk2", "rk21", "rk32", "rk54", "ros2", "ros34")
+INTEGRATORS = ("rk2", "rk21", "rk32", "rk54", "ros2", "ros34", "ros34s")
 
 #: Up to this many unknowns ``"auto"`` chooses the stiff ``ros2``.
 AUTO_STIFF_MAX_UNKNOWNS = 1500
@@ -519,6 +519,10 @@ def make_integrator(name: str, *, rtol: float = 1e-6, atol: float = 1e-8,
         raise ValueError("integrator = 'rk2' is a fixed-step method: it needs a time step "
                          "dt > 0 (numerics.dt), or choose an adaptive integrator "
                          "('rk21', 'rk32', 'rk54', 'ros2' or 'auto')")
+    if name == "ros34s":
+        # its own module (it subclasses Rosenbrock34): imported when asked for
+        from vesiclekit.dynamics.rosenbrock_frozen import FrozenRosenbrock34
+        return FrozenRosenbrock34(rtol=rtol, atol=atol, dt=dt, **kw)
     return _CLASSES[name](rtol=rtol, atol=atol, dt=dt, **kw)
 
 

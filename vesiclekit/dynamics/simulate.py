@@ -219,7 +219,7 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     if name == "rk2" and dt_fixed is None and hasattr(model, "stable_dt"):
         dt_fixed = float(model.stable_dt(y))
     kw = {}
-    if name in ("ros2", "ros34") and callable(getattr(model, "jacobian", None)):
+    if name in ("ros2", "ros34", "ros34s") and callable(getattr(model, "jacobian", None)):
         kw["jac"] = model.jacobian
     integ = make_integrator(name, rtol=numerics.rtol, atol=numerics.atol, dt=dt_fixed, **kw)
 

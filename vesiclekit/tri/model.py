@@ -255,3 +255,23 @@ class TriModel:
         divided by :math:`g_0`)."""
         lmin = float(self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)).edge_lengths().min())
         return 0.5 * self.g0 * (lmin / math.pi) ** 3
+
+    # ------------------------------------------------------------------ stiff integrator
+    def jacobian(self, t, y):
+        r"""Frozen-mobility Jacobian of the normal motion,
+        :math:`J = \mathcal N\, P S L_q\, \mathcal N^T`
+        (:class:`vesiclekit.tri.implicit.NormalLinearisation`): the linearised bending,
+        tension, gravity and electrostatic tractions times the single layer frozen at
+        ``y``.  One N x N kernel matrix (~0.05 s at 642 nodes); dense only when asked
+        (``np.asarray``), its shifted systems are N x N."""
+        from vesiclekit.tri.implicit import normal_linearisation
+        return normal_linearisation(self, np.asarray(y, dtype=float).ravel())
+
+    def _colouring(self):
+        """Node colouring for the coloured finite differences of the traction (fixed mesh
+        connectivity: computed once)."""
+        c = getattr(self, "_colour_cache", None)
+        if c is None or c[0].size != self.mesh0.n_vertices:
+            from vesiclekit.tri.implicit import dependency_colouring
+            c = self._colour_cache = dependency_colouring(self.mesh0)
+        return c

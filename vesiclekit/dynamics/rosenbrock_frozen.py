@@ -1,0 +1,122 @@
+r"""ROS34PW2 with a structured, frozen Jacobian: stiff steps for the 3D model.
+
+The 3D membrane is stiff through bending (explicit steps :math:`\Delta t \sim h^3`
+in the node spacing ``h``), tension and the electrostatic pressure, all acting through
+the single-layer operator.  This integrator is the Rosenbrock-W method ROS34PW2
+(:class:`vesiclekit.dynamics.integrators.Rosenbrock34`: order 3, embedded order 2,
+L-stable) with two changes that make it affordable for thousands of nodes:
+
+* the Jacobian is whatever the model's ``jacobian(t, y)`` returns, used only through
+  ``J @ v`` and ``J.shifted_solver(c) -> (r -> (I - cJ)^{-1} r)``.  For the 3D model
+  that is the frozen-mobility linearisation of the normal motion
+  (:class:`vesiclekit.tri.implicit.NormalLinearisation`), whose shifted systems are
+  N x N instead of 3N x 3N; a plain matrix works too (dense LU);
+* ``W = I - \gamma\,\Delta t_W J`` is factored at a step ``\Delta t_W`` and reused while
+  :math:`\Delta t/\Delta t_W` stays within ``refactor_band``.  The method then uses
+  :math:`J' = (\Delta t_W/\Delta t) J` in place of ``J`` -- still a W-method, of order 3
+  for any matrix, so nothing is lost but a little of the stability margin of an
+  exact Jacobian.
+
+Error control, rejections, refreshing the Jacobian after failures or
+``jac_max_age`` accepted steps: as :class:`~vesiclekit.dynamics.integrators.Rosenbrock2`.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from vesiclekit.dynamics.events import check_state_finite
+from vesiclekit.dynamics.integrators import Rosenbrock34, Trial, error_norm
+
+
+class _DenseJacobian:
+    """A plain matrix with the interface of the structured Jacobians."""
+
+    def __init__(self, J):
+        self.J = np.asarray(J, dtype=float)
+
+    def __matmul__(self, v):
+        return self.J @ v
+
+    def shifted_solver(self, c):
+        lu = scipy.linalg.lu_factor(np.eye(self.J.shape[0]) - c * self.J, check_finite=False)
+        return lambda r: scipy.linalg.lu_solve(lu, r, check_finite=False)
+
+
+class FrozenRosenbrock34(Rosenbrock34):
+    r"""ROS34PW2 (Rang & Angermann 2005) with a structured Jacobian and a reused ``W``.
+
+    Parameters
+    ----------
+    jac : callable
+        ``jac(t, y)`` -> an object with ``@`` and ``shifted_solver(c)`` (for instance
+        :meth:`vesiclekit.tri.model.TriModel.jacobian`) or an (n, n) array.
+    jac_max_age : int
+        Accepted steps before the Jacobian is formed again.
+    refactor_band : (float, float)
+        ``W`` is factored again when :math:`\Delta t/\Delta t_W` leaves this interval.
+    length_scale : float
+        The error of a coordinate is measured against
+        ``atol + rtol max(|y_i|, length_scale)``: node coordinates pass through zero on
+        every closed membrane, and a tolerance relative to a coordinate near 0 asks for
+        1e-8 R0 there (measured: it held the 3D step at ~0.03 t0 far from the wall).
+        Default 1 (R0, the vesicle's radius).
+    """
+
+    name = "ros34s"
+
+    def __init__(self, jac=None, jac_max_age: int = 20, refactor_band=(0.75, 1.35),
+                 length_scale: float = 1.0, **kw):
+        if jac is None:
+            raise ValueError("integrator = 'ros34s' needs a model with a jacobian(t, y) "
+                             "method (the 3D model has one); choose 'ros34' or 'rk21'")
+        super().__init__(jac=jac, jac_max_age=jac_max_age, **kw)
+        self.refactor_band = (float(refactor_band[0]), float(refactor_band[1]))
+        self.solve = None
+        self.length_scale = float(length_scale)
+
+    def _prepare(self, rhs, t, y, dt, f0):
+        if self._refresh or self.J is None or self.J.shape[0] != y.size:
+            self.njev += 1
+            J = self.jac(t, y)
+            if isinstance(J, np.ndarray):
+                check_state_finite(J, "Jacobian")
+                J = _DenseJacobian(J)
+            self.J = J
+            if not hasattr(self.J, "shape"):
+                self.J.shape = (y.size, y.size)
+            self.J_age = 0
+            self.solve = None
+            self._refresh = False
+        lo, hi = self.refactor_band
+        if self.solve is None or not (lo <= dt / self.lu_dt <= hi):
+            self.solve = self.J.shifted_solver(self.gamma * dt)
+            self.lu_dt = dt
+            self.nlu += 1
+
+    def attempt(self, rhs, t, y, dt, f0=None) -> Trial:
+        f0 = self._f(rhs, t, y) if f0 is None else f0
+        self._prepare(rhs, t, y, dt, f0)
+        s = len(self.b)
+        k = np.zeros((s, y.size))
+        for i in range(s):
+            if i == 0:
+                fi = f0
+            else:
+                yi = y + self.alpha[i, :i] @ k[:i]
+                check_state_finite(yi, "stage")
+                fi = self._f(rhs, t + self.c[i] * dt, yi)
+            r = dt * fi
+            if i > 0:
+                # dt J' = dt_W J: the matrix the reused W was factored with
+                r = r + self.lu_dt * (self.J @ (self.gammas[i, :i] @ k[:i]))
+            k[i] = self.solve(r)
+            check_state_finite(k[i], "stage")
+        y1 = y + self.b @ k
+        check_state_finite(y1)
+        # positions: relative to the size of the body (R0 = 1), not to each coordinate,
+        # which passes through 0 on every vesicle (scale atol there, 1e-8 R0)
+        floor = np.full_like(y, self.length_scale)
+        err = error_norm((self.b - self.b_hat) @ k, floor, np.maximum(np.abs(y), np.abs(y1)),
+                         self.rtol, self.atol)
+        return Trial(y1, err, None)
