@@ -100,7 +100,7 @@ def dependency_colouring(mesh, reach: int = 3):
 def traction_linearisation(model, y, geom, eps: float = 1e-7):
     r"""The normal traction's response :math:`L_q = \partial q/\partial\delta` to normal
     node displacements (unit-g0 form), as ``(sparse part, u, v)`` with
-    :math:`L_q = \text{sparse} + u v^T`.
+    :math:`L_q = \text{sparse} + u v^T` (``u, v``: N x 2, the tension and the centroid).
 
     The local part (bending, tension at fixed :math:`\Sigma`, gravity, electrostatics)
     is taken by forward differences of the model's own discrete traction, all nodes
@@ -117,7 +117,9 @@ def traction_linearisation(model, y, geom, eps: float = 1e-7):
     terms, g0, area0 = model.terms, model.g0, model.area0
     A = float(geom.area)
     sigma = float(terms.tension.tension(A, area0))
-    frozen = dataclasses.replace(terms, tension=ConstantTension(sigma))
+    # tension at fixed Sigma and no gravity: what is left is local (the uniform tension
+    # and the centroid in the hydrostatic pressure are global: added below, exactly)
+    frozen = dataclasses.replace(terms, tension=ConstantTension(sigma), g0=0.0)
     colour, B = model._colouring()
     x0 = np.asarray(geom.points, dtype=float)
     nrm = np.asarray(geom.normals, dtype=float)
@@ -137,14 +139,23 @@ def traction_linearisation(model, y, geom, eps: float = 1e-7):
         vals.append(dq[Bi[sel]])
     L = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                       shape=(n, n)).tocsr()
+    # hydrostatic pressure -(z - z_c) (unit-g0 form): dz_i = n_z delta_i, and the
+    # centroid moves by delta z_c = sum_j (z_j - z_c) w_j delta_j / V
+    nz = nrm[:, 2]
+    L = (L - sp.diags(nz)).tocsr()
     H = np.asarray(geom.H)
+    w = np.asarray(geom.weights)
     dA = 1e-7 * A
     dsigma = (float(terms.tension.tension(A + dA, area0)) - sigma) / dA
-    return L, -2.0 * H * dsigma / g0, 2.0 * H * np.asarray(geom.weights)
+    zc = float(geom.centroid[2])
+    u = np.column_stack([-2.0 * H * dsigma / g0, np.ones(n)])
+    v = np.column_stack([2.0 * H * w, (x0[:, 2] - zc) * w / float(geom.volume)])
+    return L, u, v
 
 
 class NormalLinearisation:
-    r"""The frozen-mobility Jacobian :math:`J = \mathcal N A \mathcal N^T` of the 3D model.
+    r"""The frozen-mobility Jacobian of the 3D model,
+    :math:`J = (\mathcal N + \mathcal T) A \mathcal N^T + E Q^T`.
 
     Parameters
     ----------
@@ -152,14 +163,22 @@ class NormalLinearisation:
         Unit normals of the state it was formed at (kept fixed).
     A : (N, N)
         Normal velocity response to normal displacements.
+    tangential : callable or None
+        ``a (N,) -> (N, 3)``: the passive stabilisation's tangential velocities for the
+        normal velocities ``a`` (:math:`\mathcal T`, linear), frozen at the same state.
+    Q, E : (3N, m) arrays or None
+        A low-rank correction on the rigid motions: ``Q`` orthonormal, and
+        ``E = (J_{true} - J_0) Q`` so that ``J Q = J_true Q``.
 
     ``J @ v`` and ``np.asarray(J)`` (dense 3N x 3N, for small problems and tests) act
     like a matrix; :meth:`shifted_solver` gives :math:`(I - cJ)^{-1}`.
     """
 
-    def __init__(self, normals, A):
+    def __init__(self, normals, A, tangential=None, Q=None, E=None):
         self.normals = np.ascontiguousarray(normals, dtype=float)
         self.A = np.ascontiguousarray(A, dtype=float)
+        self.tangential = tangential
+        self.Q, self.E = Q, E
         n = self.normals.shape[0]
         self.shape = (3 * n, 3 * n)
 
@@ -168,34 +187,75 @@ class NormalLinearisation:
         return np.einsum("ij,ij->i", np.asarray(v).reshape(-1, 3), self.normals)
 
     def lift(self, a):
-        """:math:`\\mathcal N a`: normal values to flattened 3-vectors."""
-        return (np.asarray(a)[:, None] * self.normals).ravel()
+        """:math:`(\\mathcal N + \\mathcal T) a`: normal node velocities to flattened
+        3-vectors, with the stabilisation's tangential response when there is one."""
+        v = np.asarray(a)[:, None] * self.normals
+        if self.tangential is not None:
+            v = v + self.tangential(a)
+        return v.ravel()
+
+    def base_matvec(self, v):
+        """:math:`J_0 v` without the low-rank correction."""
+        return self.lift(self.A @ self.normal_part(v))
 
     def __matmul__(self, v):
         v = np.asarray(v, dtype=float)
         if v.ndim != 1:
             return np.column_stack([self @ c for c in v.T])
-        return self.lift(self.A @ self.normal_part(v))
+        out = self.base_matvec(v)
+        if self.Q is not None:
+            out = out + self.E @ (self.Q.T @ v)
+        return out
 
     def __array__(self, dtype=None, copy=None):
-        Nm = np.zeros((self.shape[0], self.normals.shape[0]))
-        i = np.arange(self.normals.shape[0])
-        for d in range(3):
-            Nm[3 * i + d, i] = self.normals[:, d]
-        J = Nm @ self.A @ Nm.T
+        J = np.column_stack([self @ e for e in np.eye(self.shape[0])])
         return J if dtype is None else J.astype(dtype)
 
     def shifted_solver(self, c: float):
-        r"""A function ``r -> (I - cJ)^{-1} r`` (one LU of :math:`I_N - cA`)."""
+        r"""A function ``r -> (I - cJ)^{-1} r``.
+
+        One LU of :math:`I_N - cA`: with :math:`\mathcal N^T\mathcal N = I` and
+        :math:`\mathcal N^T\mathcal T = 0`,
+        :math:`(I - cJ_0)^{-1} r = r + (\mathcal N + \mathcal T)(b - a)`,
+        :math:`a = \mathcal N^T r`, :math:`b = (I_N - cA)^{-1} a`; the rank-m
+        correction by Woodbury's formula (m more solves, once).
+        """
         n = self.A.shape[0]
         lu = scipy.linalg.lu_factor(np.eye(n) - c * self.A, check_finite=False)
 
-        def solve(r):
+        def solve0(r):
             r = np.asarray(r, dtype=float)
             a = self.normal_part(r)
             b = scipy.linalg.lu_solve(lu, a, check_finite=False)
             return r + self.lift(b - a)
+        if self.Q is None:
+            return solve0
+        Z = np.column_stack([solve0(e) for e in self.E.T])       # W0^{-1} E
+        small = np.eye(self.Q.shape[1]) - c * (self.Q.T @ Z)
+        small_lu = scipy.linalg.lu_factor(small, check_finite=False)
+
+        def solve(r):
+            x = solve0(r)
+            return x + c * (Z @ scipy.linalg.lu_solve(small_lu, self.Q.T @ x,
+                                                      check_finite=False))
         return solve
+
+
+def rigid_motions(points) -> np.ndarray:
+    """Orthonormal basis (3N x 6) of the rigid translations and rotations of ``points``."""
+    x = np.asarray(points, dtype=float)
+    d = x - x.mean(axis=0)
+    cols = []
+    for k in range(3):
+        t = np.zeros_like(x)
+        t[:, k] = 1.0
+        cols.append(t.ravel())
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = 1.0
+        cols.append(np.cross(e, d).ravel())
+    Q, _ = np.linalg.qr(np.column_stack(cols))
+    return Q
 
 
 def normal_linearisation(model, y) -> NormalLinearisation:
@@ -206,7 +266,40 @@ def normal_linearisation(model, y) -> NormalLinearisation:
     w = np.ascontiguousarray(geom.weights, dtype=float)
     S = normal_single_layer_matrix(p, nrm, w, bool(model.terms.wall))
     L, u, v = traction_linearisation(model, y, geom)
-    SL = (L.T @ S.T).T + np.outer(S @ u, v)
+    SL = (L.T @ S.T).T + (S @ u) @ v.T
     # no discrete volume flux: u_n - <u_n> (area average)
     SL -= np.outer(np.ones(p.shape[0]), (w @ SL) / w.sum())
-    return NormalLinearisation(nrm, SL)
+    tangential = None
+    if model.stabilizer is not None:
+        # the passive tangential field is linear in u.n: it follows the stiff normal
+        # modes, so it belongs in J (measured: without it the tangential part of the
+        # error estimate is ~100x the normal part and holds the step); its own
+        # instance, so the warm start of the model's CG is left alone
+        from vesiclekit.tri.stabilize import PassiveStabilizer
+        stab = PassiveStabilizer(model.stabilizer.edges, model.stabilizer.epsilon,
+                                 model.stabilizer.rtol)
+
+        def tangential(un):
+            return stab.tangential_velocity(p, nrm, np.asarray(un, dtype=float))
+    J = NormalLinearisation(nrm, SL, tangential)
+    # A normal-only linearisation is badly wrong along rigid motions: a translation
+    # seen as normal displacements n.e crowds the nodes, and the discrete bending
+    # traction answers (measured: |J0 e_z| ~ 13 against ~0 for the model); the state
+    # moves along exactly that direction.  Make J exact there, from central
+    # differences of the rhs (12 rhs, the stabiliser solved tightly so that its CG
+    # tolerance does not pollute the differences).
+    Q = rigid_motions(p)
+    eps = 1e-6
+    stab_model = model.stabilizer
+    old_rtol = None if stab_model is None else stab_model.rtol
+    if stab_model is not None:
+        stab_model.rtol = 1e-12
+    try:
+        JQ = np.column_stack([(model.rhs(0.0, y + eps * q) - model.rhs(0.0, y - eps * q))
+                              / (2.0 * eps) for q in Q.T])
+    finally:
+        if stab_model is not None:
+            stab_model.rtol = old_rtol
+        model._cache = None
+    E = JQ - np.column_stack([J.base_matvec(q) for q in Q.T])
+    return NormalLinearisation(nrm, SL, tangential, Q, E)
