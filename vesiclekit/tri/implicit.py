@@ -269,18 +269,11 @@ def normal_linearisation(model, y) -> NormalLinearisation:
     SL = (L.T @ S.T).T + (S @ u) @ v.T
     # no discrete volume flux: u_n - <u_n> (area average)
     SL -= np.outer(np.ones(p.shape[0]), (w @ SL) / w.sum())
+    # The passive tangential field is linear in u.n and could be put in J (the
+    # ``tangential`` argument); measured on stiff-drop (level 3), it makes things worse:
+    # with it the stiffest mesh modes are kicked every ~20 steps (node speed 0.44 ->
+    # 0.77), without it the run is smooth.  Left out.
     tangential = None
-    if model.stabilizer is not None:
-        # the passive tangential field is linear in u.n: it follows the stiff normal
-        # modes, so it belongs in J (measured: without it the tangential part of the
-        # error estimate is ~100x the normal part and holds the step); its own
-        # instance, so the warm start of the model's CG is left alone
-        from vesiclekit.tri.stabilize import PassiveStabilizer
-        stab = PassiveStabilizer(model.stabilizer.edges, model.stabilizer.epsilon,
-                                 model.stabilizer.rtol)
-
-        def tangential(un):
-            return stab.tangential_velocity(p, nrm, np.asarray(un, dtype=float))
     J = NormalLinearisation(nrm, SL, tangential)
     # A normal-only linearisation is badly wrong along rigid motions: a translation
     # seen as normal displacements n.e crowds the nodes, and the discrete bending

@@ -77,7 +77,7 @@ class TriModel:
         Add Zinchenko's passive tangential velocities.
     """
 
-    preferred_integrator = "rk21"
+    preferred_integrator = "ros34s"   # stiff: vesiclekit.dynamics.rosenbrock_frozen
 
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
                  stabilize: bool = True):
