@@ -65,7 +65,7 @@ class FrozenRosenbrock34(Rosenbrock34):
 
     name = "ros34s"
 
-    def __init__(self, jac=None, jac_max_age: int = 20, refactor_band=(0.7, 1.0),
+    def __init__(self, jac=None, jac_max_age: int = 20, refactor_band=(0.6, 1.25),
                  length_scale: float = 1.0, **kw):
         if jac is None:
             raise ValueError("integrator = 'ros34s' needs a model with a jacobian(t, y) "
