@@ -25,7 +25,7 @@ Which integrator when (measured numbers in ``book/time-stepping.md``):
 name       method                                    use it for
 =========  =======================================  ==========================================
 ``rk2``    Heun (explicit trapezoid), fixed ``dt``   reproducing the paper (its RK2); tests
-``rk21``   Heun with embedded Euler, adaptive        the 3D solver: the paper's RK2 with an
+``rk21``   Heun with embedded Euler, adaptive        reproducing the paper's 3D RK2, with an
                                                      error-controlled step on top
 ``rk32``   Bogacki-Shampine 3(2), FSAL, adaptive     non-stiff runs that need accuracy in time
                                                      (far from the wall, stiff vesicles)
@@ -35,6 +35,8 @@ name       method                                    use it for
 ``ros34``  ROS34PW2 (Rang & Angermann 2005),         stiff runs: bending (explicit dt ~ h^3),
            4-stage Rosenbrock-W, order 3(2),         electrostatics near the wall, Evans-Rawicz
            L-stable, reused Jacobian                 tension; the default for the axi model
+``ros34s`` ROS34PW2 with the model's structured      the 3D model's default: frozen-mobility
+           Jacobian (:mod:`.rosenbrock_frozen`)      Jacobian, N x N shifted solves, W reused
 =========  =======================================  ==========================================
 
 Measured on ``paper-charged`` (axi, 49 nodes, rtol 1e-5, CPU s): ros34 1.7 s
@@ -42,11 +44,11 @@ Measured on ``paper-charged`` (axi, 49 nodes, rtol 1e-5, CPU s): ros34 1.7 s
 step is held at ~7e-4 by bending).  Keep ``rtol <= equilibrium_velocity``:
 looser tolerances leave velocity noise ~ rate x rtol and never look quiet.
 
-``"auto"`` (:func:`choose_integrator`) picks ``ros34`` when a Jacobian is
-affordable (at most ~1500 unknowns, i.e. the axisymmetric model) and ``rk21``
-otherwise (the 3D model, whose finite-difference Jacobian would cost thousands
-of solves); a model may override this with an attribute
-``preferred_integrator``.
+``"auto"`` (:func:`choose_integrator`) takes the model's attribute
+``preferred_integrator`` when it has one (the 3D model: ``ros34s``, 34x fewer
+steps than rk21 on paper-charged at 642 nodes, book/implicit-3d.md); else
+``ros34`` when a finite-difference Jacobian is affordable (at most ~1500
+unknowns, i.e. the axisymmetric model) and ``rk21`` otherwise.
 """
 from __future__ import annotations
 
@@ -59,8 +61,12 @@ import scipy.linalg
 from vesiclekit.errors import check_choice, check_number
 from vesiclekit.dynamics.events import ContactError, StepFailure, check_state_finite
 
-#: Names accepted by :func:`make_integrator` (plus ``"auto"``).
-INTEGRATORS = ("rk2", "rk21", "rk32", "rk54", "ros2", "ros34", "ros34s")
+#: Integrators for any rhs, accepted by :func:`make_integrator` (plus ``"auto"``).
+INTEGRATORS = ("rk2", "rk21", "rk32", "rk54", "ros2", "ros34")
+
+#: Integrators that need the model's structured ``jacobian(t, y)``: ``ros34s``, ROS34PW2
+#: with the 3D model's frozen-mobility Jacobian (:mod:`vesiclekit.dynamics.rosenbrock_frozen`).
+MODEL_INTEGRATORS = ("ros34s",)
 
 #: Up to this many unknowns ``"auto"`` chooses the stiff ``ros2``.
 AUTO_STIFF_MAX_UNKNOWNS = 1500
@@ -514,7 +520,7 @@ def make_integrator(name: str, *, rtol: float = 1e-6, atol: float = 1e-8,
 
     ``rk2`` needs ``dt``.
     """
-    check_choice("integrator", name, INTEGRATORS)
+    check_choice("integrator", name, INTEGRATORS + MODEL_INTEGRATORS)
     if name == "rk2" and dt is None:
         raise ValueError("integrator = 'rk2' is a fixed-step method: it needs a time step "
                          "dt > 0 (numerics.dt), or choose an adaptive integrator "
@@ -533,11 +539,11 @@ def choose_integrator(name: str, model=None, n_unknowns: int | None = None) -> s
     over on a stiff membrane) and ``rk21`` beyond (the 3D model: the paper's
     RK2 with an adaptive step)."""
     if name != "auto":
-        check_choice("integrator", name, INTEGRATORS + ("auto",))
+        check_choice("integrator", name, INTEGRATORS + MODEL_INTEGRATORS + ("auto",))
         return name
     pref = getattr(model, "preferred_integrator", None)
     if pref:
-        return check_choice("preferred_integrator", pref, INTEGRATORS)
+        return check_choice("preferred_integrator", pref, INTEGRATORS + MODEL_INTEGRATORS)
     if n_unknowns is not None and n_unknowns > AUTO_STIFF_MAX_UNKNOWNS:
         return "rk21"
     return "ros34"
