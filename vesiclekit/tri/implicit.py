@@ -1,39 +1,42 @@
 r"""The linearised normal motion of a triangulated vesicle, for stiff time stepping.
 
-The stiffness of the 3D model sits in one linear, local and well understood part:
-bending, tension and the electrostatic pressure respond to a normal displacement
-:math:`\delta_i` of the nodes (node ``i`` moves by :math:`\delta_i n_i`) through
+The stiffness of the 3D model sits in one local, well understood part: bending,
+tension and the electrostatic and hydrostatic pressures respond to a normal
+displacement :math:`\delta_i` of the nodes (node ``i`` moves by :math:`\delta_i n_i`)
+like
 
 .. math::
 
-    \delta q = \frac{1}{g_0}\Big[-\Delta_s(\Delta_s + D)\,\delta
-               + \Sigma\,(\Delta_s + D)\,\delta
-               - 2H\,\Sigma'(A)\,\delta A
-               + \big(p'(z)\, n_z^2 - g_0 n_z\big)\,\delta\Big],
-    \qquad D = 4H^2 - 2K,\quad \delta A = \sum_j 2H_j w_j\delta_j,
+    \delta q \approx \frac{1}{g_0}\Big[-\Delta_s(\Delta_s + 4H^2 - 2K)
+        + \Sigma(\Delta_s + 4H^2 - 2K) + p'(z) n_z^2\Big]\delta - n_z\delta + \dots
 
-(:math:`\delta H = -\tfrac12(\Delta_s + 4H^2 - 2K)\,\delta`; on a sphere of radius
-``R`` the bending part has the exact eigenvalues
-:math:`-l(l+1)(l-1)(l+2)/R^4` on the spherical harmonics), and the fluid turns the
-traction into normal velocities through the single layer, a dense but *frozen*
-matrix ``S`` (:mod:`vesiclekit.tri.mobility_kernels`).  With the discrete volume
-flux removed (``P``: :math:`u_n - \langle u_n\rangle`),
+(on a sphere of radius ``R`` the bending part has the exact eigenvalues
+:math:`-l(l+1)(l-1)(l+2)/R^4`), and the fluid turns tractions into normal velocities
+through the single layer, a dense matrix ``S`` that changes slowly with the shape
+(:mod:`vesiclekit.tri.mobility_kernels`).  The Jacobian formed here is
 
-.. math:: J = \mathcal N\, A\, \mathcal N^T,\qquad A = P\, S\, L_q ,
+.. math:: J = \mathcal N A \mathcal N^T + E Q^T,\qquad A = P\, S\, L_q ,
 
-where :math:`\mathcal N` (3N x N) puts a normal value on each node's normal and
-:math:`\Delta_s` is the cotangent Laplace-Beltrami operator (the one the model's
-``lap_H`` uses, symmetric negative semi-definite).  ``J`` leaves out what is not
-stiff: the change of the mobility with the shape, the double layer of
-:math:`\lambda \ne 1`, the tangential stabilisation, lower-order curvature terms.
-A Rosenbrock-W method keeps its order for any ``J``
-(:mod:`vesiclekit.dynamics.rosenbrock_frozen`); ``J`` only has to hold the stiff
-modes.  Its shifted systems reduce to the normal space:
+* :math:`L_q = \partial q/\partial\delta`: the derivative of the model's *own* discrete
+  traction by coloured forward differences (:func:`traction_linearisation`; the
+  continuum formula above, with the cotangent Laplacian, misses the stiffest rate of
+  the jet-fitted H by 20%), plus the global tension and centroid terms exactly;
+* ``P`` removes the discrete volume flux (:math:`u_n - \langle u_n\rangle`), and
+  :math:`\mathcal N` (3N x N) puts a normal value on each node's normal;
+* :math:`E Q^T`: J made exact along the six rigid motions (``Q``), where a normal-only
+  linearisation is badly wrong (a translation seen as normal displacements crowds the
+  nodes and the discrete bending answers).
 
-.. math:: (I - cJ)^{-1} r = r - \mathcal N\mathcal N^T r
+``J`` leaves out what is not stiff: the change of the mobility with the shape, the
+double layer of :math:`\lambda \ne 1`, the tangential stabilisation.  A Rosenbrock-W
+method keeps its order for any ``J`` (:mod:`vesiclekit.dynamics.rosenbrock_frozen`).
+Its shifted systems reduce to the normal space,
+
+.. math:: (I - c\mathcal N A\mathcal N^T)^{-1} r = r - \mathcal N\mathcal N^T r
           + \mathcal N\,(I_N - cA)^{-1}\mathcal N^T r ,
 
-one dense LU of an N x N matrix (N = number of nodes, not 3N).
+one dense LU of an N x N matrix (N nodes, not 3N), and Woodbury's formula for the
+rank-6 part.
 """
 from __future__ import annotations
 
@@ -42,29 +45,6 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from vesiclekit.tri.mobility_kernels import normal_single_layer_matrix
-
-
-def cotangent_laplacian(points, faces, areas) -> sp.csr_matrix:
-    r"""Sparse cotangent Laplace-Beltrami operator
-    :math:`(\Delta_s f)_i = \frac{1}{2A_i}\sum_j (\cot\alpha_{ij} + \cot\beta_{ij})(f_j - f_i)`
-    with the vertex areas ``areas`` (Meyer's mixed areas, as the model's geometry)."""
-    x = np.asarray(points, dtype=float)
-    f = np.asarray(faces, dtype=np.int64)
-    n = x.shape[0]
-    rows, cols, vals = [], [], []
-    for k in range(3):
-        a, b, c = f[:, k], f[:, (k + 1) % 3], f[:, (k + 2) % 3]
-        u = x[b] - x[a]
-        v = x[c] - x[a]
-        cot = np.einsum("ij,ij->i", u, v) / np.linalg.norm(np.cross(u, v), axis=1)
-        # the angle at corner a weights the opposite edge (b, c)
-        rows += [b, c]
-        cols += [c, b]
-        vals += [cot, cot]
-    rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
-    C = sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
-    C = C - sp.diags(np.asarray(C.sum(axis=1)).ravel())
-    return (sp.diags(0.5 / np.asarray(areas, dtype=float)) @ C).tocsr()
 
 
 def dependency_colouring(mesh, reach: int = 3):
