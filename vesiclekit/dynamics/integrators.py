@@ -516,7 +516,8 @@ _CLASSES = {"rk2": RK2, "rk21": HeunEuler, "rk32": BogackiShampine,
 
 def make_integrator(name: str, *, rtol: float = 1e-6, atol: float = 1e-8,
                     dt: float | None = None, **kw) -> Integrator:
-    """Build an integrator by name (one of :data:`INTEGRATORS`; not ``"auto"``).
+    """Build an integrator by name (one of :data:`INTEGRATORS` or :data:`MODEL_INTEGRATORS`;
+    not ``"auto"``).
 
     ``rk2`` needs ``dt``.
     """
