@@ -1,0 +1,278 @@
+r"""The linearised normal motion of a triangulated vesicle, for stiff time stepping.
+
+The stiffness of the 3D model sits in one local, well understood part: bending,
+tension and the electrostatic and hydrostatic pressures respond to a normal
+displacement :math:`\delta_i` of the nodes (node ``i`` moves by :math:`\delta_i n_i`)
+like
+
+.. math::
+
+    \delta q \approx \frac{1}{g_0}\Big[-\Delta_s(\Delta_s + 4H^2 - 2K)
+        + \Sigma(\Delta_s + 4H^2 - 2K) + p'(z) n_z^2\Big]\delta - n_z\delta + \dots
+
+(on a sphere of radius ``R`` the bending part has the exact eigenvalues
+:math:`-l(l+1)(l-1)(l+2)/R^4`), and the fluid turns tractions into normal velocities
+through the single layer, a dense matrix ``S`` that changes slowly with the shape
+(:mod:`vesiclekit.tri.mobility_kernels`).  The Jacobian formed here is
+
+.. math:: J = \mathcal N A \mathcal N^T + E Q^T,\qquad A = P\, S\, L_q ,
+
+* :math:`L_q = \partial q/\partial\delta`: the derivative of the model's *own* discrete
+  traction by coloured forward differences (:func:`traction_linearisation`; the
+  continuum formula above, with the cotangent Laplacian, misses the stiffest rate of
+  the jet-fitted H by 20%), plus the global tension and centroid terms exactly;
+* ``P`` removes the discrete volume flux (:math:`u_n - \langle u_n\rangle`), and
+  :math:`\mathcal N` (3N x N) puts a normal value on each node's normal;
+* :math:`E Q^T`: J made exact along the six rigid motions (``Q``), where a normal-only
+  linearisation is badly wrong (a translation seen as normal displacements crowds the
+  nodes and the discrete bending answers).
+
+``J`` leaves out what is not stiff: the change of the mobility with the shape, the
+double layer of :math:`\lambda \ne 1`, the tangential stabilisation.  A Rosenbrock-W
+method keeps its order for any ``J`` (:mod:`vesiclekit.dynamics.rosenbrock_frozen`).
+Its shifted systems reduce to the normal space,
+
+.. math:: (I - c\mathcal N A\mathcal N^T)^{-1} r = r - \mathcal N\mathcal N^T r
+          + \mathcal N\,(I_N - cA)^{-1}\mathcal N^T r ,
+
+one dense LU of an N x N matrix (N nodes, not 3N), and Woodbury's formula for the
+rank-6 part.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+
+from vesiclekit.tri.mobility_kernels import normal_single_layer_matrix
+
+
+def dependency_colouring(mesh, reach: int = 3):
+    r"""Colour the nodes so that no node's traction depends on two nodes of one colour.
+
+    The normal traction at a node depends on the positions within ``reach`` rings
+    (jet fit of n, H, K over the 2-ring, the cotangent Laplacian of H over the
+    1-ring: 3 rings).  Two nodes may share a colour when no node lies within
+    ``reach`` rings of both (graph distance > 2 ``reach``); greedy colouring of that
+    conflict graph.  Returns ``(colour (N,), B)`` with ``B`` the sparse pattern
+    "node i depends on node j".
+    """
+    adj = sp.csr_matrix(mesh.adjacency)
+    n = adj.shape[0]
+    step = (adj + sp.identity(n, format="csr")).tocsr()
+    step.data[:] = 1.0
+    B = sp.identity(n, format="csr")
+    for _ in range(reach):
+        B = (B @ step).tocsr()
+        B.data[:] = 1.0
+    conflict = (B.T @ B).tocsr()
+    colour = -np.ones(n, dtype=np.int64)
+    for i in range(n):
+        used = colour[conflict.indices[conflict.indptr[i]:conflict.indptr[i + 1]]]
+        c = 0
+        taken = set(used[used >= 0].tolist())
+        while c in taken:
+            c += 1
+        colour[i] = c
+    return colour, B
+
+
+def traction_linearisation(model, y, geom, eps: float = 1e-7):
+    r"""The normal traction's response :math:`L_q = \partial q/\partial\delta` to normal
+    node displacements (unit-g0 form), as ``(sparse part, u, v)`` with
+    :math:`L_q = \text{sparse} + u v^T` (``u, v``: N x 2, the tension and the centroid).
+
+    The local part (bending, tension at fixed :math:`\Sigma`, gravity, electrostatics)
+    is taken by forward differences of the model's own discrete traction, all nodes
+    of one colour of :func:`dependency_colouring` displaced at once (~100 geometry
+    evaluations whatever the level), so it is the derivative of exactly the operator
+    the model integrates; the tension's dependence on the total area is the rank-one
+    part :math:`u = -2H\Sigma'(A)/g_0`, :math:`v = 2H w` (:math:`\delta A = \sum_j 2 H_j
+    w_j \delta_j`).
+    """
+    import dataclasses
+
+    from vesiclekit.physics.tension import ConstantTension
+    from vesiclekit.physics.tractions import membrane_traction
+    terms, g0, area0 = model.terms, model.g0, model.area0
+    A = float(geom.area)
+    sigma = float(terms.tension.tension(A, area0))
+    # tension at fixed Sigma and no gravity: what is left is local (the uniform tension
+    # and the centroid in the hydrostatic pressure are global: added below, exactly)
+    frozen = dataclasses.replace(terms, tension=ConstantTension(sigma), g0=0.0)
+    colour, B = model._colouring()
+    x0 = np.asarray(geom.points, dtype=float)
+    nrm = np.asarray(geom.normals, dtype=float)
+    q0 = membrane_traction(geom, frozen, area0).normal / g0
+    n = x0.shape[0]
+    h = eps * max(1.0, float(np.max(np.abs(x0))))
+    rows, cols, vals = [], [], []
+    Bi, Bj = B.nonzero()
+    for c in range(int(colour.max()) + 1):
+        on = colour == c
+        x = x0 + h * on[:, None] * nrm
+        g = model.geometry(x.ravel())
+        dq = (membrane_traction(g, frozen, area0).normal / g0 - q0) / h
+        sel = on[Bj]
+        rows.append(Bi[sel])
+        cols.append(Bj[sel])
+        vals.append(dq[Bi[sel]])
+    L = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(n, n)).tocsr()
+    # hydrostatic pressure -(z - z_c) (unit-g0 form): dz_i = n_z delta_i, and the
+    # centroid moves by delta z_c = sum_j (z_j - z_c) w_j delta_j / V
+    nz = nrm[:, 2]
+    L = (L - sp.diags(nz)).tocsr()
+    H = np.asarray(geom.H)
+    w = np.asarray(geom.weights)
+    dA = 1e-7 * A
+    dsigma = (float(terms.tension.tension(A + dA, area0)) - sigma) / dA
+    zc = float(geom.centroid[2])
+    u = np.column_stack([-2.0 * H * dsigma / g0, np.ones(n)])
+    v = np.column_stack([2.0 * H * w, (x0[:, 2] - zc) * w / float(geom.volume)])
+    return L, u, v
+
+
+class NormalLinearisation:
+    r"""The frozen-mobility Jacobian of the 3D model,
+    :math:`J = (\mathcal N + \mathcal T) A \mathcal N^T + E Q^T`.
+
+    Parameters
+    ----------
+    normals : (N, 3)
+        Unit normals of the state it was formed at (kept fixed).
+    A : (N, N)
+        Normal velocity response to normal displacements.
+    tangential : callable or None
+        ``a (N,) -> (N, 3)``: the passive stabilisation's tangential velocities for the
+        normal velocities ``a`` (:math:`\mathcal T`, linear), frozen at the same state.
+    Q, E : (3N, m) arrays or None
+        A low-rank correction on the rigid motions: ``Q`` orthonormal, and
+        ``E = (J_{true} - J_0) Q`` so that ``J Q = J_true Q``.
+
+    ``J @ v`` and ``np.asarray(J)`` (dense 3N x 3N, for small problems and tests) act
+    like a matrix; :meth:`shifted_solver` gives :math:`(I - cJ)^{-1}`.
+    """
+
+    def __init__(self, normals, A, tangential=None, Q=None, E=None):
+        self.normals = np.ascontiguousarray(normals, dtype=float)
+        self.A = np.ascontiguousarray(A, dtype=float)
+        self.tangential = tangential
+        self.Q, self.E = Q, E
+        n = self.normals.shape[0]
+        self.shape = (3 * n, 3 * n)
+
+    def normal_part(self, v):
+        """:math:`\\mathcal N^T v`: the normal component of each node's 3-vector."""
+        return np.einsum("ij,ij->i", np.asarray(v).reshape(-1, 3), self.normals)
+
+    def lift(self, a):
+        """:math:`(\\mathcal N + \\mathcal T) a`: normal node velocities to flattened
+        3-vectors, with the stabilisation's tangential response when there is one."""
+        v = np.asarray(a)[:, None] * self.normals
+        if self.tangential is not None:
+            v = v + self.tangential(a)
+        return v.ravel()
+
+    def base_matvec(self, v):
+        """:math:`J_0 v` without the low-rank correction."""
+        return self.lift(self.A @ self.normal_part(v))
+
+    def __matmul__(self, v):
+        v = np.asarray(v, dtype=float)
+        if v.ndim != 1:
+            return np.column_stack([self @ c for c in v.T])
+        out = self.base_matvec(v)
+        if self.Q is not None:
+            out = out + self.E @ (self.Q.T @ v)
+        return out
+
+    def __array__(self, dtype=None, copy=None):
+        J = np.column_stack([self @ e for e in np.eye(self.shape[0])])
+        return J if dtype is None else J.astype(dtype)
+
+    def shifted_solver(self, c: float):
+        r"""A function ``r -> (I - cJ)^{-1} r``.
+
+        One LU of :math:`I_N - cA`: with :math:`\mathcal N^T\mathcal N = I` and
+        :math:`\mathcal N^T\mathcal T = 0`,
+        :math:`(I - cJ_0)^{-1} r = r + (\mathcal N + \mathcal T)(b - a)`,
+        :math:`a = \mathcal N^T r`, :math:`b = (I_N - cA)^{-1} a`; the rank-m
+        correction by Woodbury's formula (m more solves, once).
+        """
+        n = self.A.shape[0]
+        lu = scipy.linalg.lu_factor(np.eye(n) - c * self.A, check_finite=False)
+
+        def solve0(r):
+            r = np.asarray(r, dtype=float)
+            a = self.normal_part(r)
+            b = scipy.linalg.lu_solve(lu, a, check_finite=False)
+            return r + self.lift(b - a)
+        if self.Q is None:
+            return solve0
+        Z = np.column_stack([solve0(e) for e in self.E.T])       # W0^{-1} E
+        small = np.eye(self.Q.shape[1]) - c * (self.Q.T @ Z)
+        small_lu = scipy.linalg.lu_factor(small, check_finite=False)
+
+        def solve(r):
+            x = solve0(r)
+            return x + c * (Z @ scipy.linalg.lu_solve(small_lu, self.Q.T @ x,
+                                                      check_finite=False))
+        return solve
+
+
+def rigid_motions(points) -> np.ndarray:
+    """Orthonormal basis (3N x 6) of the rigid translations and rotations of ``points``."""
+    x = np.asarray(points, dtype=float)
+    d = x - x.mean(axis=0)
+    cols = []
+    for k in range(3):
+        t = np.zeros_like(x)
+        t[:, k] = 1.0
+        cols.append(t.ravel())
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = 1.0
+        cols.append(np.cross(e, d).ravel())
+    Q, _ = np.linalg.qr(np.column_stack(cols))
+    return Q
+
+
+def normal_linearisation(model, y) -> NormalLinearisation:
+    r"""Form :math:`A = P S L_q` for ``model`` (a TriModel) at the state ``y``."""
+    geom = model.geometry(y)
+    p = np.ascontiguousarray(geom.points, dtype=float)
+    nrm = np.ascontiguousarray(geom.normals, dtype=float)
+    w = np.ascontiguousarray(geom.weights, dtype=float)
+    S = normal_single_layer_matrix(p, nrm, w, bool(model.terms.wall))
+    L, u, v = traction_linearisation(model, y, geom)
+    SL = (L.T @ S.T).T + (S @ u) @ v.T
+    # no discrete volume flux: u_n - <u_n> (area average)
+    SL -= np.outer(np.ones(p.shape[0]), (w @ SL) / w.sum())
+    # The passive tangential field is linear in u.n and could be put in J (the
+    # ``tangential`` argument); measured on stiff-drop (level 3), it makes things worse:
+    # with it the stiffest mesh modes are kicked every ~20 steps (node speed 0.44 ->
+    # 0.77), without it the run is smooth.  Left out.
+    tangential = None
+    J = NormalLinearisation(nrm, SL, tangential)
+    # A normal-only linearisation is badly wrong along rigid motions: a translation
+    # seen as normal displacements n.e crowds the nodes, and the discrete bending
+    # traction answers (measured: |J0 e_z| ~ 13 against ~0 for the model); the state
+    # moves along exactly that direction.  Make J exact there, from central
+    # differences of the rhs (12 rhs, the stabiliser solved tightly so that its CG
+    # tolerance does not pollute the differences).
+    Q = rigid_motions(p)
+    eps = 1e-6
+    stab_model = model.stabilizer
+    old_rtol = None if stab_model is None else stab_model.rtol
+    if stab_model is not None:
+        stab_model.rtol = 1e-12
+    try:
+        JQ = np.column_stack([(model.rhs(0.0, y + eps * q) - model.rhs(0.0, y - eps * q))
+                              / (2.0 * eps) for q in Q.T])
+    finally:
+        if stab_model is not None:
+            stab_model.rtol = old_rtol
+        model._cache = None
+    E = JQ - np.column_stack([J.base_matvec(q) for q in Q.T])
+    return NormalLinearisation(nrm, SL, tangential, Q, E)
