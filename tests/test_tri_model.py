@@ -260,7 +260,8 @@ def test_a_run_into_a_corrupted_state_ends_failed_with_the_reason(monkeypatch):
     summary, _ = simulate(Scene.preset("extreme-near-start"), "3d", resolution=2, t_end=0.2)
     assert summary["status"] == "failed"
     assert "StepFailure" in summary["message"] and "3D" in summary["message"]
-    assert abs(summary["area_strain"]) <= tri_model.LYSIS_STRAIN
+    assert summary["ok"] is False and summary["area_strain"] is None   # no result presented
+    assert abs(summary["last_good_state"]["area_strain"]) <= tri_model.LYSIS_STRAIN
 
 
 def test_a_state_closer_than_the_mesh_resolves_stops_the_run():

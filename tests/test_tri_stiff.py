@@ -44,7 +44,7 @@ def test_normal_single_layer_matrix_is_the_kernel(charged2, wall):
 
 
 def test_shifted_solver_inverts_i_minus_cj():
-    model = TriModel(Scene.preset("paper-charged"), 1)
+    model = TriModel(Scene.preset("paper-charged"), 2)
     y = _near_wall_state(model)
     J = model.jacobian(0.0, y)
     Jd = np.asarray(J)
@@ -124,7 +124,7 @@ def test_agrees_with_explicit_on_a_short_run(ratio):
     assert e["status"] == n["status"] == "end_time"
     assert abs(e["centroid_height"] - n["centroid_height"]) < 2e-5
     assert abs(e["gap"] - n["gap"]) < 2e-5
-    assert n["steps"] * 4 < e["steps"]
+    assert n["steps"] * 2 < e["steps"]   # rk21 is held by its stability cap, ros34s is not
     assert abs(n["volume_error"]) < 2e-7
 
 

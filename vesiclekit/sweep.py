@@ -358,9 +358,15 @@ def run_task(task: dict) -> dict:
         status, message = summary.get("status"), summary.get("message")
         if message and "WallTimeExceeded" in message:
             status = "timeout"
-        t_final = _finite(summary.get("t_final"))
+        # a run stopped by the wall-time cap carries no result of its own: its row holds
+        # the last good state the run reached (a failed run's row holds no state at all)
+        state = summary
+        if status == "timeout" and not summary.get("ok", True):
+            state = {**summary, **(summary.get("last_good_state") or {})}
+            state["t_final"] = state.get("t")
+        t_final = _finite(state.get("t_final"))
         row.update(status=status, message=message or None,
-                   **{k: _finite(summary.get(k)) for k in
+                   **{k: _finite(state.get(k)) for k in
                       ("gap", "gap_um", "area_strain", "tension", "centroid_height",
                        "velocity", "reduced_volume")},
                    t_final=t_final, steps=summary.get("steps"))
