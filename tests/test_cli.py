@@ -192,3 +192,13 @@ def test_scenes_lists_the_extreme_presets(capsys):
     extreme = [n for n in preset_names() if n.startswith("extreme-")]
     assert len(extreme) >= 10 and set(extreme) <= set(rows)
     assert all(rows[n]["description"] for n in extreme)
+
+
+def test_integrator_option_reaches_the_run(capsys):
+    """--integrator picks the time integrator (checked like the scene's) and is recorded."""
+    rc, _, err = main_rc(["run", "paper-charged", "--integrator", "bogus"], capsys)
+    assert rc == 2 and "numerics.integrator" in err and "ros34s" in err
+    rc, out, _ = main_rc(["run", "stiff-drop", "--resolution", "17", "--t-end", "0.5",
+                          "--integrator", "ros2", "--json", "--quiet"], capsys)
+    summary = json.loads(out)
+    assert rc == 0 and summary["integrator"] == "ros2" and summary["status"] == "end_time"

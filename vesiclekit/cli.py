@@ -189,6 +189,8 @@ def cmd_run(args):
         raise ValueError(f"the time-stepping layer is not available: {exc}") from None
     if args.t_end is not None:
         scene = scene.replace(numerics={"t_end": args.t_end})
+    if args.integrator is not None:   # checked by Numerics against the known integrators
+        scene = scene.replace(numerics={"integrator": args.integrator})
     try:
         summary = run_scene(scene, solver=args.solver, out=args.out, resolution=args.resolution,
                             resume=args.resume, force=args.force,
@@ -258,6 +260,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="axi: meridian nodes (9-1000); 3d: icosphere level (1-5)")
     r.add_argument("--t-end", type=float, default=None, help="end time in t0 (inf: until "
                    "equilibrium)")
+    r.add_argument("--integrator", default=None,
+                   help="time integrator (default: the scene's, usually auto; rk21 is the "
+                   "paper's RK2 in 3D, ros34s the stiff 3D default, ros34 the axi default)")
     r.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     r.add_argument("--force", action="store_true", help="overwrite results in DIR")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")

@@ -139,7 +139,7 @@ class Numerics:
     max_steps: int = 1_000_000
 
     def __post_init__(self):
-        from .dynamics.integrators import INTEGRATORS  # lazy: dynamics imports scenes
+        from .dynamics.integrators import INTEGRATORS, MODEL_INTEGRATORS  # lazy: dynamics imports scenes
         lo = min(r[0] for r in RESOLUTION_RANGES.values())
         hi = max(r[1] for r in RESOLUTION_RANGES.values())
         checked = {
@@ -149,7 +149,7 @@ class Numerics:
             "t_end": check_number("numerics.t_end", self.t_end, gt=0, allow_inf=True,
                                   unit="t0"),
             "integrator": check_choice("numerics.integrator", self.integrator,
-                                       ("auto",) + tuple(INTEGRATORS)),
+                                       ("auto",) + tuple(INTEGRATORS) + tuple(MODEL_INTEGRATORS)),
             "rtol": check_number("numerics.rtol", self.rtol, gt=0, lt=1),
             "atol": check_number("numerics.atol", self.atol, gt=0, le=1),
             "dt": None if self.dt is None else
