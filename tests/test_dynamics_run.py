@@ -522,3 +522,20 @@ def test_end_time_while_still_settling_says_so():
     summary, traj = simulate(toy_scene(t_end=1.5), model=charged_toy())
     assert summary["status"] == "end_time"
     assert f"still moves at {abs(traj.velocity[-1]):.3g} R0/t0" in summary["message"]
+
+
+def test_averaged_test_averages_the_force_too():
+    """A state that jitters in place: instantaneous speeds and force above the bounds
+    (but within the jitter allowance), zero on average -- the averaged test accepts it;
+    the same jitter about a net force of -0.5 of the weight is refused."""
+    nodes = np.zeros((4, 2))
+    for offset, expected in ((0.0, True), (-0.5, False)):
+        det = EquilibriumDetector(1e-5, 1.0, equilibrium_force=1e-4)
+        hits = []
+        for k, t in enumerate(np.arange(0.0, 3.01, 0.125)):
+            sign = 1.0 if k % 2 else -1.0
+            hits.append(det.update(t, sign * 5e-5, 5e-5, centroid_height=2.0, nodes=nodes,
+                                   force_balance=offset + sign * 5e-4))
+        assert any(hits) is expected
+        if expected:
+            assert det.how == "averaged"

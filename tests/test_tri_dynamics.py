@@ -147,8 +147,9 @@ def test_paper_charged_3d_reaches_equilibrium_at_the_axisymmetric_gap():
     assert tri["gap"] == pytest.approx(axi["gap"], rel=3e-3)
     assert tri["area_strain"] == pytest.approx(axi["area_strain"], rel=1e-2)
     assert abs(tri["volume_error"]) < 1e-6 and math.isfinite(tri["tension"])
-    # at rest the net vertical membrane force vanishes in 3D too
-    assert abs(tri["force_balance"]) < 1e-6 and abs(axi["force_balance"]) < 1e-5
+    # at rest the net vertical membrane force vanishes in 3D too (it jitters with the
+    # stiff modes' drag at a few 1e-5 under ros34s; a draining film has 1e-2 to 1)
+    assert abs(tri["force_balance"]) < 1e-4 and abs(axi["force_balance"]) < 1e-5
 
 
 def test_3d_force_balance_ignores_a_uniform_pressure(monkeypatch):
@@ -182,5 +183,6 @@ def test_3d_force_balance_ignores_a_uniform_pressure(monkeypatch):
 def test_paper_charged_3d_level_2_rests_with_balanced_forces():
     s, tr = simulate(Scene.preset("paper-charged"), "3d", resolution=2, t_end=60.0)
     assert s["status"] == "equilibrium", s
-    assert abs(s["force_balance"]) < 1e-6
-    assert np.nanmin(tr.force_balance) == pytest.approx(-1.0, abs=1e-3)
+    assert abs(s["force_balance"]) < 1e-4
+    assert tr.force_balance[0] == pytest.approx(-1.0, abs=1e-9)
+    assert np.any((tr.force_balance < -0.1) & (tr.gap < 0.3))  # the film drains first

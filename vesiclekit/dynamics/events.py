@@ -122,7 +122,9 @@ class EquilibriumDetector:
     with :math:`\mathbf f` the membrane traction (gravity integrates to
     :math:`-g_0 V`, bending and tension to zero on a closed surface, so the
     ratio is lift/weight - 1) and :math:`f_\mathrm{eq}` =
-    ``equilibrium_force``.  It is the model's ``force_balance`` diagnostic.
+    ``equilibrium_force``.  It is the model's ``force_balance`` diagnostic:
+    instantaneous in the instantaneous test, time-averaged over the window in
+    the averaged one (a jittering state's drag averages out with its motion).
     In a draining film the missing lift is carried by the lubrication
     pressure and the ratio stays far from zero; without a wall, or with a
     wall and no electrostatics, nothing but the fluid holds the weight up
@@ -152,6 +154,7 @@ class EquilibriumDetector:
         self.since = None  # first time of the current quiet stretch
         self.how = None    # "instantaneous" or "averaged" once reached
         self._anchor = None  # (t, z_c, nodes, largest speed since)
+        self._impulse = (0.0, math.nan, None)  # (integral of force_balance dt, t, f) since
         self.last_force = None  # force_balance of the last state (None: not given)
         self.slow = False       # the last state passed the speed test
         self.last_speed = math.inf
@@ -192,12 +195,19 @@ class EquilibriumDetector:
         if centroid_height is None or nodes is None:
             return False
         nodes = np.asarray(nodes, dtype=float)
+        # the force as the speeds: time-averaged over the window (trapezoidal rule)
+        f_now = None if force_balance is None else float(force_balance)
         a = self._anchor
         if a is None or a[2].shape != nodes.shape or speed >= self.jitter * self.velocity:
             self._anchor = (float(t), float(centroid_height), nodes.copy(), speed)
+            self._impulse = (0.0, float(t), f_now)
             return False
         ta, za, xa, smax = a
         smax = max(smax, speed)
+        impulse, t_prev, f_prev = self._impulse
+        if f_now is not None and f_prev is not None:
+            impulse += 0.5 * (f_now + f_prev) * (t - t_prev)
+        self._impulse = (impulse, float(t), f_now)
         if t - ta < max(self.duration, 1e-300):
             self._anchor = (ta, za, xa, smax)
             return False
@@ -206,7 +216,10 @@ class EquilibriumDetector:
                     float(np.max(np.linalg.norm((nodes - xa).reshape(len(nodes), -1),
                                                 axis=1))) / span)
         self._anchor = (float(t), float(centroid_height), nodes.copy(), speed)
-        if moved < self.velocity and smax < self.jitter * self.velocity and balanced:
+        self._impulse = (0.0, float(t), f_now)
+        mean_force = None if f_now is None else impulse / span
+        if moved < self.velocity and smax < self.jitter * self.velocity \
+                and self.balanced(mean_force):
             self.how = "averaged"
             return True
         return False
