@@ -50,7 +50,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..errors import ParameterError, check_finite_array, check_int, check_number
+from ..errors import (ParameterError, check_choice, check_finite_array, check_int,
+                      check_number)
 
 
 # ----------------------------------------------------------------------------
@@ -395,7 +396,8 @@ class Meridian:
 
     # -- redistribution ------------------------------------------------------------
     def redistribute(self, N: int | None = None, cluster: float = 0.0,
-                     cluster_width: float = 0.2, **kw) -> "Meridian":
+                     cluster_width: float = 0.2, profile: str = "gauss",
+                     **kw) -> "Meridian":
         r"""The same curve with new nodes placed by a smooth arclength monitor.
 
         Nodes are put at :math:`\Phi(s_j) = j/n\,\Phi(L)` with node density
@@ -405,6 +407,14 @@ class Meridian:
         :math:`w_i` = ``cluster_width``; ``cluster = 0`` gives equal arclength.  The
         density is even about the pole so the new parametrisation keeps the
         parity of the representation.
+
+        With ``profile = "algebraic"`` each Gaussian is replaced by
+        :math:`(1 + u^2)^{-1/2}`, :math:`u = (s \mp s^*)/w_i`: the extra density
+        falls off as :math:`c_i w_i/|s - s^*|`, a geometric grading of the node
+        spacing (neighbouring spacings differ by about :math:`\Delta/(c_i w_i)`,
+        :math:`\Delta` the spacing far away) instead of the Gaussian's abrupt
+        edge.  A core far narrower than the far spacing is then still a smooth
+        parametrisation, as long as :math:`c_i w_i` is several :math:`\Delta`.
 
         Parameters
         ----------
@@ -416,6 +426,9 @@ class Meridian:
             film inside a wide one for the electrostatic layer).
         cluster_width : float or sequence of float
             Arclength over which each extra density decays (> 0), one per
+            ``cluster`` value.
+        profile : {"gauss", "algebraic"} or sequence of them
+            Shape of each extra density (see above), one for all or one per
             ``cluster`` value.
 
         Raises
@@ -433,6 +446,12 @@ class Meridian:
                                  f"({ws_.size} values) must have the same length")
         terms = [(check_number("cluster", c, ge=0), check_number("cluster_width", w, gt=0))
                  for c, w in zip(cs_, ws_)]
+        profiles = [profile] * len(terms) if isinstance(profile, str) else list(profile)
+        if len(profiles) != len(terms):
+            raise ParameterError(f"profile ({len(profiles)} values) must have one value per "
+                                 f"cluster ({len(terms)} values)")
+        terms = [(c, w, check_choice("profile", pr, ("gauss", "algebraic")) == "gauss")
+                 for (c, w), pr in zip(terms, profiles)]
         L = self.length
         # where the gap is smallest, in arclength: from the continuous minimum of the
         # spectral curve (a node index would jump from node to node on a dimpled
@@ -446,16 +465,24 @@ class Meridian:
 
         def Phi(s):
             out = np.array(s, dtype=float)
-            for c, w in terms:
-                k = 0.5 * math.sqrt(math.pi) * c * w
-                out = out + k * (erf((s - s_star) / w) + erf((s + s_star) / w))
+            for c, w, gauss in terms:
+                if gauss:
+                    k = 0.5 * math.sqrt(math.pi) * c * w
+                    out = out + k * (erf((s - s_star) / w) + erf((s + s_star) / w))
+                else:
+                    out = out + c * w * (np.arcsinh((s - s_star) / w)
+                                         + np.arcsinh((s + s_star) / w))
             return out
 
         def rho(s):
             out = np.ones_like(np.asarray(s, dtype=float))
-            for c, w in terms:
-                out = out + c * (np.exp(-((s - s_star) / w) ** 2)
-                                 + np.exp(-((s + s_star) / w) ** 2))
+            for c, w, gauss in terms:
+                if gauss:
+                    out = out + c * (np.exp(-((s - s_star) / w) ** 2)
+                                     + np.exp(-((s + s_star) / w) ** 2))
+                else:
+                    out = out + c * (1.0 / np.sqrt(1.0 + ((s - s_star) / w) ** 2)
+                                     + 1.0 / np.sqrt(1.0 + ((s + s_star) / w) ** 2))
             return out
 
         target = np.linspace(Phi(0.0), Phi(L), N)

@@ -134,6 +134,10 @@ class AxiModel:
         self.volume_drift_tolerance = 1e-4
         #: largest |area strain| of a trusted state (lipid membranes rupture at 3-5%)
         self.max_area_strain = 0.05
+        #: node spacings across the lateral scale sqrt(2 gap) of a thin film, and the
+        #: core width of its graded cluster in those spacings (:meth:`film_cluster`)
+        self.film_nodes = 16.0
+        self.film_grading = 4.0
         #: a gap is resolved when the curve's interpolation error is below this
         #: fraction of the smallest node height
         self.resolution_margin = 0.25
@@ -353,6 +357,46 @@ class AxiModel:
             ws.append(float(np.clip(zone, w_min, 1.0)))
         return tuple(cs), tuple(ws)
 
+    def _cluster_terms(self, g: Meridian):
+        """``(clusters, widths, profiles)`` for :meth:`Meridian.redistribute`: the
+        Gaussian zones of :meth:`cluster_parameters`, plus, when the film is thinner
+        than they resolve, the graded film cluster of :meth:`film_cluster`."""
+        c, w = self.cluster_parameters(g)
+        pr = ["gauss"] * len(c)
+        extra = self.film_cluster(g)
+        if extra is not None:
+            c, w, pr = c + (extra[0],), w + (extra[1],), pr + ["algebraic"]
+        return c, w, pr
+
+    def film_cluster(self, g: Meridian):
+        r"""Graded node cluster for a film thinner than the Gaussian zones resolve, or None.
+
+        A film of gap :math:`g` has lateral features (its rim, a dimple) on the
+        scale :math:`w_l = \sqrt{2g}`; the Gaussian film zone of
+        :meth:`cluster_parameters` is capped at ``max_cluster`` and at 2.5 mean node
+        spacings :math:`\Delta`, so below a gap of about :math:`(16\Delta/7)^2/2`
+        (0.011 at 49 nodes) it no longer resolves them (from a start at a gap of 1e-3 the rim of
+        the film that lubrication holds while the body lifts sharpens between the
+        nodes).  This adds an algebraic density
+        (:meth:`Meridian.redistribute`, ``profile = "algebraic"``) aiming at a spacing
+        :math:`h = w_l/16` at the point of smallest gap, with a core
+        ``film_grading`` :math:`h` (4) wide: beyond it the spacing grows
+        geometrically (by about 1/``film_grading`` per node), so the narrow
+        core stays a smooth parametrisation, at a cost of only a logarithmic
+        number of nodes.  Its strength
+        :math:`c = \Delta/h - (1 + 2\,c_{max})` starts from zero where the Gaussian
+        zones reach their cap.
+        """
+        if not self.terms.wall:
+            return None
+        gap = max(g.min_height, 0.0)
+        spacing = g.length / g.n
+        h = math.sqrt(2.0 * gap) / self.film_nodes
+        c = spacing / max(h, 1e-300) - (1.0 + 2.0 * self.max_cluster)
+        if not c > 0:
+            return None
+        return (float(min(c, 1e6)), float(self.film_grading * h))
+
     def remesh(self, y) -> np.ndarray:
         """Redistribute the nodes when they have drifted from the wanted distribution.
 
@@ -397,12 +441,12 @@ class AxiModel:
         """``g`` redistributed with :meth:`cluster_parameters`; when that clustering
         leaves the curve unresolved (:meth:`resolved`), weaker clusterings (halved,
         quartered, none) are tried and the first resolved one is returned."""
-        c, w = self.cluster_parameters(g)
-        new = g.redistribute(cluster=c, cluster_width=w)
+        c, w, pr = self._cluster_terms(g)
+        new = g.redistribute(cluster=c, cluster_width=w, profile=pr)
         if self.resolved(new) or not any(c):
             return new
         for f in (0.5, 0.25, 0.0):
-            trial = g.redistribute(cluster=[f * ci for ci in c], cluster_width=w)
+            trial = g.redistribute(cluster=[f * ci for ci in c], cluster_width=w, profile=pr)
             if self.resolved(trial):
                 return trial
         return new
