@@ -38,11 +38,10 @@ FULL = {
 }
 
 #: a "failed" stop allowed for a full preset, with the words its message must carry
-FAILED_OK = {
-    # the film the repulsion must open is held by lubrication suction; at its rim the
-    # membrane kinks more sharply than 49 (or 97) nodes resolve, and the run says so
-    "extreme-near-start": r"film at the wall is not resolved by \d+ meridian nodes",
-}
+FAILED_OK = {}
+
+#: paper-charged's equilibrium gap (R0) at the default 49 nodes
+PAPER_CHARGED_GAP = 0.24370918
 
 #: short default versions: (resolution, t_end (None: the preset's), allowed statuses)
 SHORT = {
@@ -51,7 +50,7 @@ SHORT = {
     "extreme-heavy-1e4": (25, 1.0, {"end_time"}),
     "extreme-light": (25, None, {"equilibrium"}),
     "extreme-glass-charge": (25, None, {"equilibrium"}),
-    "extreme-near-start": (49, 0.004, {"end_time"}),
+    "extreme-near-start": (49, 0.004, {"end_time"}),   # and test_near_start_* below
     "extreme-long-uncharged": (25, 1.0, {"end_time"}),
     "extreme-deflated": (33, 0.5, {"end_time"}),
     "extreme-lambda-0.1": (17, 0.1, {"end_time"}),
@@ -152,3 +151,23 @@ def test_full_preset(name):
         assert 0 < s["gap"] < 2e-3
     if name == "extreme-deflated":
         assert abs(s["area_strain"]) < 2e-3
+    if name == "extreme-near-start":
+        # pushed out from a gap of 1e-3 to paper-charged's equilibrium
+        assert s["gap"] == pytest.approx(PAPER_CHARGED_GAP, rel=1e-3)
+
+
+def test_near_start_body_lifts_while_the_film_holds():
+    """From a gap of 1e-3 the repulsion lifts the body at once (the centroid climbs at
+    about 0.5 R0/t0) while lubrication holds the film under it: at t = 0.01 the bottom
+    pole is still within 2% of its start while the centroid has risen by 6e-3; the
+    graded film cluster keeps the curve resolved (interpolation error 2e-5, far below
+    the gap).  The full run to equilibrium is ``test_full_preset[extreme-near-start]``."""
+    scene, model, s, traj = run("extreme-near-start", 49, 0.01)
+    assert s["status"] == "end_time", s
+    g = assert_physical(model, s, traj)
+    assert g.points[0, 0] == pytest.approx(1e-3, rel=0.02)        # measured 1.007e-3
+    assert s["centroid_height"] - scene.start_height > 4e-3       # measured 6.3e-3
+    assert s["velocity"] > 0.3                                    # measured 0.56
+    assert model.resolved(g) and g.resolution_error < 0.1 * s["gap"]
+    d = np.diff(g.arclength)
+    assert d[0] < 0.005                                           # nodes crowd the film
