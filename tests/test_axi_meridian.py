@@ -178,3 +178,29 @@ def test_invert_increasing_converges_where_newton_bounces():
     with pytest.raises(RedistributionError, match="did not converge"):
         invert_increasing(F, dF, target, 0.0, 1.0, np.linspace(0.0, 1.0, 200), tol=1e-14,
                           maxiter=3)
+
+
+def test_algebraic_cluster_grades_a_narrow_core_smoothly():
+    """A cluster 20 times the density in a core 0.012 wide at the pole of a sphere 1e-3
+    above the wall (the film cluster of a start at that gap): with the algebraic profile
+    the spacing grows geometrically away from the core (neighbour ratio below 1.3), the
+    curve stays resolved (interpolation error 2e-5, far below the gap) and keeps its
+    area and volume; a Gaussian of the same width jumps from dense to sparse within a
+    few nodes (ratio 3.8) and leaves the curve unresolved (error 6e-3)."""
+    m = Meridian.sphere(49, 1.001)
+    r = m.redistribute(cluster=20.0, cluster_width=0.012, profile="algebraic")
+    d = np.diff(r.arclength)
+    assert d[0] < 0.004                              # measured 0.0032 (mean 0.065)
+    assert np.all(d[1:] / d[:-1] < 1.3)              # measured 1.24
+    assert r.resolution_error < 5e-5                 # measured 1.9e-5
+    assert r.area == pytest.approx(m.area, rel=1e-7)
+    assert r.volume == pytest.approx(m.volume, rel=1e-6)
+    assert np.abs(np.hypot(r.points[:, 0] - 1.001, r.points[:, 1]) - 1).max() < 1e-10
+    gs = m.redistribute(cluster=20.0, cluster_width=0.012, profile="gauss")
+    dg = np.diff(gs.arclength)
+    assert np.max(dg[1:] / dg[:-1]) > 2.5
+    assert gs.resolution_error > 1e-3
+    with pytest.raises(ValueError, match="profile = 'cubic'"):
+        m.redistribute(cluster=1.0, profile="cubic")
+    with pytest.raises(ValueError, match="profile"):
+        m.redistribute(cluster=[1.0, 2.0], cluster_width=[0.1, 0.2], profile=["gauss"])

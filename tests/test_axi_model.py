@@ -241,3 +241,20 @@ def test_resolution_zero_is_refused_and_a_coarse_one_warns():
     assert minimum_resolution(big) > 49
     with pytest.warns(UserWarning, match="resolution = 49"):
         AxiModel(big)
+
+
+def test_film_cluster_only_for_films_thinner_than_the_gaussian_zones_resolve():
+    """The graded film cluster aims at sqrt(2 gap)/16 at the smallest gap: it is off at
+    paper-charged's equilibrium gap (the Gaussian zones resolve it; the equilibrium is
+    unchanged) and without a wall, and strong at a gap of 1e-3."""
+    import math
+    from vesiclekit.axi.meridian import Meridian
+    m = AxiModel(Scene.preset("paper-charged"))
+    assert m.film_cluster(Meridian.sphere(49, 1.2437)) is None
+    assert m.film_cluster(Meridian.sphere(49, 1.02)) is None
+    c, w = m.film_cluster(Meridian.sphere(49, 1.001))
+    h = math.sqrt(2e-3) / 16
+    assert w == pytest.approx(4 * h, rel=1e-9)
+    assert 1 + c + 2 * m.max_cluster == pytest.approx(np.pi / 48 / h, rel=1e-6)
+    free = AxiModel(Scene.preset("paper-uncharged").replace(wall=False))
+    assert free.film_cluster(Meridian.sphere(49, 1.001)) is None
