@@ -25,7 +25,15 @@ Remeshing (``remesh``)
     (:meth:`~vesiclekit.axi.meridian.Meridian.redistribute`) when the wanted
     distribution has moved: equal arclength far from the wall, clustered at
     the point of smallest gap near it, resolving both the electrostatic layer
-    and the lubrication film (:meth:`AxiModel.cluster_parameters`).  The new
+    and the lubrication film (:meth:`AxiModel.cluster_parameters`); a film
+    thinner than those Gaussian zones resolve (below a gap of about 0.01 at 49
+    nodes) gets a graded cluster on top (:meth:`AxiModel.film_cluster`), with
+    the spacing growing geometrically away from a core a few times
+    :math:`\sqrt{2g}/16` wide.  From a start at a gap of 1e-3 this resolves the
+    transient in which the body lifts while lubrication holds the film, the
+    film rim dimples slightly and the pole is then drawn down to a gap of
+    1.8e-4 before the film opens (49, 65 and 97 nodes agree on that minimum to
+    0.2%).  The new
     nodes come from a bracketed inversion of the cumulative node density,
     which converges for any density; a remesh that changes the area or the
     volume by more than ``remesh_tolerance`` (1e-4) is rejected.
