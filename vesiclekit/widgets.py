@@ -16,12 +16,41 @@ from .physics.electrostatics import rigid_sphere_equilibrium_gap
 from . import plot
 
 
+#: Debye lengths a slider offers (nm): the paper's 5.5 nm (3 mM NaCl), 214 nm (calcein
+#: counterions) and about 300 nm (no salt added) are among them.
+DEBYE_CHOICES_NM = (1.0, 2.0, 5.5, 10.0, 20.0, 50.0, 100.0, 150.0, 214.0, 300.0, 500.0, 1000.0)
+
+#: Below this kappa R0 the Derjaguin approximation (a sphere seen as a stack of flat
+#: rings, each feeling the pressure between two planes) is no longer a good description.
+DERJAGUIN_MIN_KAPPA_R0 = 20.0
+
+
+def validity_warnings(params) -> list:
+    """Plain-language warnings where the model leaves its validity for these parameters.
+
+    * ``kappa R0`` not >> 1: the Debye layer is not thin next to the vesicle, the
+      Derjaguin approximation the solvers use fails (lesson 4 measures by how much);
+    * a rigid sphere's resting gap above half a radius: the electrostatics would hold the
+      vesicle so far off that its shape near the glass is no longer a small perturbation.
+    """
+    out = []
+    if params.debye_length is not None and params.kappa_ie < DERJAGUIN_MIN_KAPPA_R0:
+        out.append(f"warning: kappa R0 = {params.kappa_ie:.3g} is not >> 1 (Debye length "
+                   f"{params.debye_length * 1e9:.3g} nm against R0 = {params.radius * 1e6:.3g} um): "
+                   "the Derjaguin approximation of the model is not valid here")
+    return out
+
+
 def groups_panel(radius_um=10.0, debye_nm=214.0, kappa_kT=40.0, delta_rho=35.0, show=True):
     """The dimensionless groups of one experiment, and the pressure they imply.
 
     Returns the groups (``PhysicalParameters.groups()``) plus the gap at which the
-    electrostatics would hold an undeformed sphere (``rigid_gap``, in R0 and um).
+    electrostatics would hold an undeformed sphere (``rigid_gap``, in R0 and um) and
+    ``warnings`` (:func:`validity_warnings`).  The left figure is the pressure against the
+    gap, the right one the groups against the radius at this kappa_b, drho and Debye length.
     """
+    from .physics.electrostatics import derjaguin_pressure
+    from . import plot_physics
     p = PhysicalParameters.from_user(radius_um=radius_um, debye_nm=debye_nm, kappa_kT=kappa_kT,
                                      delta_rho=delta_rho)
     out = p.groups()
@@ -30,55 +59,115 @@ def groups_panel(radius_um=10.0, debye_nm=214.0, kappa_kT=40.0, delta_rho=35.0, 
         out["rigid_gap_um"] = p.gap_um(out["rigid_gap"])
     except ValueError:
         out["rigid_gap"] = out["rigid_gap_um"] = float("nan")
+    out["warnings"] = validity_warnings(p)
+    if math.isfinite(out["rigid_gap"]) and out["rigid_gap"] > 0.5:
+        out["warnings"].append(f"warning: a rigid sphere would rest {out['rigid_gap']:.2g} R0 "
+                               "above the glass: the electrostatics outweighs gravity so far "
+                               "that the vesicle hardly feels the wall")
     if show:
         import matplotlib.pyplot as plt
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.2))
-        plot.plot_derjaguin(a1, p, gap_max=max(0.05, min(1.0, 3 * out["rigid_gap"]))
-                            if math.isfinite(out["rigid_gap"]) else 0.5)
-        a1.axvline(out["rigid_gap"], color="C3", lw=0.8)
-        plot.plot_groups_vs_radius(a2, debye_nm=debye_nm)
-        a2.axvline(radius_um, color="k", lw=0.8)
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.6))
+        g = out["rigid_gap"]
+        gmax = max(0.05, min(1.0, 3 * g)) if math.isfinite(g) else 0.5
+        h = np.linspace(0.0, gmax, 300)
+        scale = p.kappa_b / p.radius ** 3            # Pa per unit of kappa_b/R0^3
+        plot_physics.plot_pressure_vs_gap(
+            a1, h * p.radius * 1e6,
+            {f"electrostatic, Debye length {p.debye_length * 1e9:.3g} nm":
+             derjaguin_pressure(h, p.psi_ie, p.kappa_ie) * scale},
+            rest_gap_um=p.gap_um(g) if math.isfinite(g) else None,
+            weight_pa=4.0 / 3.0 * p.delta_rho * p.gravity * p.radius)
+        plot_physics.plot_groups_vs_radius(a2, debye_nm=debye_nm, kappa_kT=kappa_kT,
+                                           delta_rho=delta_rho, mark_um=radius_um)
         plt.tight_layout()
         plt.show()
-        print(f"g0 = {p.g0:.4g}, kappa_ie = {p.kappa_ie:.4g}, psi_ie = {p.psi_ie:.4g}, "
+        print(f"g0 = {p.g0:.4g}, kappa R0 = {p.kappa_ie:.4g}, psi_ie = {p.psi_ie:.4g}, "
               f"K_ext = {p.K_ext:.3g}; an undeformed sphere would rest at a gap of "
               f"{out['rigid_gap_um']:.3g} um")
+        for line in out["warnings"]:
+            print(line)
     return out
 
 
-def tension_panel(kappa_kT=40.0, c=0.1, show=True):
-    """The Evans-Rawicz law for one bending rigidity; returns the strain at Sigma = 1, 100, 1e4."""
+def strain_tension_curves(kappa_kT=40.0, K_A=0.2, radius_um=10.0, c=0.1, spectrum=False,
+                          Sigma=None):
+    r"""The Evans-Rawicz law and its parts on a grid of reduced tensions.
+
+    Returns ``Sigma``, ``evans_rawicz`` (the full law of
+    :func:`vesiclekit.physics.tension.evans_rawicz_strain`), ``entropic``
+    (:math:`\ln(1 + c\Sigma A)/(8\pi\bar\kappa)`), ``direct`` (:math:`\Sigma/K_{ext}`),
+    ``K_ext`` (:math:`K_A R_0^2/\kappa_b`), ``crossover``
+    (:math:`\Sigma^* = K_{ext}/(8\pi\bar\kappa)`, where the two slopes
+    :math:`d\alpha/d\ln\Sigma` are equal) and ``crossover_N_per_m`` (:math:`\sigma^*`);
+    with ``spectrum``, also the strain the undulation spectrum releases
+    (:func:`released_strain`).
+    """
     from .physics.tension import evans_rawicz_strain
-    out = {f"strain_at_{s:g}": evans_rawicz_strain(s, kappa_kT=kappa_kT, c=c)
-           for s in (1.0, 100.0, 1e4)}
+    p = PhysicalParameters.from_user(radius_um=radius_um, kappa_kT=kappa_kT, K_A=K_A)
+    s = np.logspace(-2, 10, 300) if Sigma is None else np.asarray(Sigma, dtype=float)
+    area = 4.0 * math.pi
+    out = {"Sigma": s, "K_ext": p.K_ext,
+           "evans_rawicz": evans_rawicz_strain(s, area, kappa_kT, c, p.K_ext),
+           "entropic": np.log1p(c * s * area) / (8 * math.pi * kappa_kT),
+           "direct": s / p.K_ext,
+           "crossover": p.K_ext / (8 * math.pi * kappa_kT)}
+    out["crossover_N_per_m"] = out["crossover"] * p.kappa_b / p.radius ** 2
+    if spectrum:
+        out["spectrum"] = released_strain(s, kappa_kT)
+    return out
+
+
+def tension_panel(kappa_kT=40.0, K_A=0.2, radius_um=10.0, c=0.1, show=True):
+    """The Evans-Rawicz law for one bending rigidity and stretching modulus, with
+    K_ext = K_A R0^2 / kappa_b recomputed from them.
+
+    Returns ``K_ext``, the crossover tension (reduced and in N/m) and the strain at
+    Sigma = 1, 100, 1e4.
+    """
+    from .physics.tension import evans_rawicz_strain
+    from . import plot_physics
+    law = strain_tension_curves(kappa_kT, K_A, radius_um, c)
+    out = {"K_ext": law["K_ext"], "crossover": law["crossover"],
+           "crossover_N_per_m": law["crossover_N_per_m"]}
+    out.update({f"strain_at_{s:g}": evans_rawicz_strain(s, kappa_kT=kappa_kT, c=c,
+                                                         K_ext=law["K_ext"])
+                for s in (1.0, 100.0, 1e4)})
     if show:
         import matplotlib.pyplot as plt
-        plot.plot_tension_law(None, kappa_kT=kappa_kT, c=c)
+        plot_physics.plot_strain_vs_tension(None, law)
         plt.show()
+        print(f"K_ext = {law['K_ext']:.3g}; undulations give way to stretching at "
+              f"Sigma* = {law['crossover']:.3g} (sigma* = {law['crossover_N_per_m'] * 1e3:.3g} mN/m)")
     return out
 
 
 def explore_groups():
-    """Sliders for :func:`groups_panel`."""
+    """Sliders for :func:`groups_panel` (the Debye slider offers :data:`DEBYE_CHOICES_NM`)."""
     import ipywidgets as w
     return w.interactive(groups_panel,
-                         radius_um=w.FloatLogSlider(value=10, base=10, min=0, max=math.log10(50),
-                                                    description="R0 (um)"),
-                         debye_nm=w.FloatLogSlider(value=214, base=10, min=0, max=3,
-                                                   description="Debye (nm)"),
-                         kappa_kT=w.FloatSlider(value=40, min=10, max=100, description="kappa (kT)"),
-                         delta_rho=w.FloatSlider(value=35, min=5, max=100,
-                                                 description="drho (kg/m3)"),
+                         radius_um=w.SelectionSlider(options=[1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0,
+                                                              20.0, 30.0, 50.0],
+                                                     value=10.0, description="R0 (µm)"),
+                         debye_nm=w.SelectionSlider(options=list(DEBYE_CHOICES_NM), value=214.0,
+                                                    description="Debye (nm)"),
+                         kappa_kT=w.FloatSlider(value=40, min=10, max=100, step=1,
+                                                description="κ_b (kT)"),
+                         delta_rho=w.FloatSlider(value=35, min=5, max=100, step=1,
+                                                 description="Δρ (kg/m³)"),
                          show=w.fixed(True))
 
 
 def explore_tension():
-    """Sliders for :func:`tension_panel`."""
+    """Sliders for :func:`tension_panel`: bending rigidity, stretching modulus, radius."""
     import ipywidgets as w
     return w.interactive(tension_panel,
-                         kappa_kT=w.FloatSlider(value=40, min=10, max=100, description="kappa (kT)"),
-                         c=w.FloatLogSlider(value=0.1, base=10, min=-3, max=1, description="c"),
-                         show=w.fixed(True))
+                         kappa_kT=w.FloatSlider(value=40, min=10, max=100, step=1,
+                                                description="κ_b (kT)"),
+                         K_A=w.FloatSlider(value=0.2, min=0.05, max=1.0, step=0.05,
+                                           description="K_A (N/m)"),
+                         radius_um=w.SelectionSlider(options=[1.0, 2.0, 5.0, 10.0, 20.0, 50.0],
+                                                     value=10.0, description="R0 (µm)"),
+                         c=w.fixed(0.1), show=w.fixed(True))
 
 
 # ============================================================ Lesson 3: curvature on a mesh
@@ -217,6 +306,448 @@ def explore_curvature():
                          aspect=w.FloatSlider(value=1.5, min=0.5, max=2.0, step=0.05,
                                               description="c/a"),
                          level=w.IntSlider(value=3, min=1, max=5, description="level"),
+                         show=w.fixed(True))
+
+
+# ------------------------------------------------------------ Lesson 2: Helfrich bending
+def _revolution_energy(meridian, dmeridian, n=400):
+    r"""Exact Helfrich energy :math:`E/\kappa_b = 2\int H^2\,dS` of a surface of revolution
+    (:func:`vesiclekit.tri.geometry.revolution_curvatures`), by Gauss-Legendre in the
+    meridian parameter t in [0, pi]; ``dmeridian(t)`` gives (rho', z')."""
+    from .tri.geometry import revolution_curvatures
+    x, wq = np.polynomial.legendre.leggauss(n)
+    t = 0.5 * math.pi * (x + 1.0)
+    rho, _ = meridian(t)
+    dr, dz = dmeridian(t)
+    H = revolution_curvatures(meridian, t)["H"]
+    dS = 2.0 * math.pi * rho * np.hypot(dr, dz)
+    return float(0.5 * math.pi * np.sum(wq * 2.0 * H ** 2 * dS))
+
+
+def exact_bending_energy(shape="spheroid", parameter=1.5):
+    r"""Exact :math:`E/\kappa_b = 2\int H^2\,dS` of the unit-volume-equivalent spheroid of
+    axis ratio ``parameter`` (c/a) or of the peanut of depth ``parameter``
+    (:func:`vesiclekit.tri.mesh.peanut_meridian`); a sphere (``"sphere"``) gives 8 pi."""
+    from .tri.mesh import spheroid_axes, peanut_meridian
+    if shape == "sphere":
+        return 8.0 * math.pi
+    if shape == "spheroid":
+        a, c = spheroid_axes(parameter)
+        return _revolution_energy(lambda t: (a * np.sin(t), c * np.cos(t)),
+                                  lambda t: (a * np.cos(t), -c * np.sin(t)))
+    if shape == "peanut":
+        d = parameter
+
+        def dmer(t):
+            r, dr = 1.0 - d * np.sin(t) ** 2, -2.0 * d * np.sin(t) * np.cos(t)
+            return dr * np.sin(t) + r * np.cos(t), dr * np.cos(t) - r * np.sin(t)
+        return _revolution_energy(peanut_meridian(d), dmer)
+    raise ValueError(f"shape = {shape!r} is not one of 'sphere', 'spheroid', 'peanut'")
+
+
+def _shape_mesh(shape, parameter, level):
+    from .tri.mesh import icosphere, spheroid, peanut
+    return {"sphere": lambda: icosphere(level), "spheroid": lambda: spheroid(level, parameter),
+            "peanut": lambda: peanut(level, parameter)}[shape]()
+
+
+def bending_energy_table(levels=(2, 3, 4), methods=("meyer", "jet"),
+                         shapes=(("sphere", 1.0), ("spheroid", 1.5), ("peanut", 0.45))):
+    """Discrete Helfrich energies (:func:`vesiclekit.tri.geometry.bending_energy`) of each
+    shape at each level and method, with the exact value.
+
+    Returns a list of dicts ``shape, parameter, level, n_vertices, method, energy, exact,
+    rel_error``.
+    """
+    from .tri.geometry import bending_energy
+    rows = []
+    for shape, par in shapes:
+        exact = exact_bending_energy(shape, par)
+        for lv in levels:
+            mesh = _shape_mesh(shape, par, lv)
+            for m in methods:
+                e = bending_energy(mesh, m)
+                rows.append({"shape": shape, "parameter": par, "level": lv,
+                             "n_vertices": mesh.n_vertices, "method": m, "energy": e,
+                             "exact": exact, "rel_error": abs(e / exact - 1.0)})
+    return rows
+
+
+def first_variation(aspect=1.5, level=3, method="jet", step=1e-4):
+    r"""The bending traction is minus the first variation of the Helfrich energy.
+
+    Deform the equal-volume spheroid along its family, :math:`s \to s + ds` (s = c/a),
+    with node velocity :math:`\partial\mathbf x/\partial s`.  Then
+
+    .. math:: \frac{dE}{ds} = -\int q_b\, \frac{\partial\mathbf x}{\partial s}\cdot\mathbf n\, dS,
+
+    with :math:`q_b = 2(\Delta_s H + 2H(H^2 - K))` (units :math:`\kappa_b`).
+
+    Returns ``dE_ds`` (central difference of the exact energy), ``exact_work``
+    (:math:`-\int q_b\,\delta x_n\,dS` with the exact traction, by quadrature) and
+    ``mesh_work`` (the same sum on the mesh with ``method``'s traction and the trapezoidal
+    weights).
+    """
+    from .tri.mesh import spheroid_axes, spheroid
+    from .tri.geometry import spheroid_curvatures, surface_geometry
+    dE = (exact_bending_energy("spheroid", aspect + step)
+          - exact_bending_energy("spheroid", aspect - step)) / (2 * step)
+    a, c = spheroid_axes(aspect)
+    da, dc = -a / (3 * aspect), 2 * c / (3 * aspect)      # a = s^(-1/3), c = s^(2/3)
+    x, wq = np.polynomial.legendre.leggauss(400)
+    t = 0.5 * math.pi * (x + 1.0)
+    D = np.sqrt(a ** 2 * np.cos(t) ** 2 + c ** 2 * np.sin(t) ** 2)
+    dxn = (da * np.sin(t) * c * np.sin(t) + dc * np.cos(t) * a * np.cos(t)) / D
+    qb = spheroid_curvatures(a, c, t)["bending"]
+    exact_work = -0.5 * math.pi * float(np.sum(wq * qb * dxn * 2 * math.pi * a * np.sin(t) * D))
+    h = 1e-4
+    dx = (spheroid(level, aspect + h).vertices - spheroid(level, aspect - h).vertices) / (2 * h)
+    g = surface_geometry(spheroid(level, aspect), method)
+    mesh_work = -float(np.sum(g.bending() * np.einsum("ij,ij->i", dx, g.normals) * g.weights))
+    return {"dE_ds": float(dE), "exact_work": exact_work, "mesh_work": mesh_work}
+
+
+def laplacian_matrix(geometry):
+    """The (N, N) matrix of a geometry's surface Laplacian (the operator that gives
+    ``lap_H``), assembled column by column from ``geometry.laplace_beltrami``."""
+    n = geometry.n
+    L = np.empty((n, n))
+    e = np.zeros(n)
+    for j in range(n):
+        e[j] = 1.0
+        L[:, j] = geometry.laplace_beltrami(e)
+        e[j] = 0.0
+    return L
+
+
+def laplacian_spectrum(level=3, method="jet", aspect=1.0):
+    r"""Eigenvalues of the discrete surface Laplacian on an icosphere (or a spheroid of this
+    aspect ratio) for one estimator.
+
+    A surface Laplacian is negative semi-definite: every eigenvalue :math:`\le 0`, and on the
+    unit sphere they are :math:`-l(l+1)`.  The bending flow contains :math:`-\Delta_s^2`-like
+    terms, so a positive eigenvalue is a mesh mode that grows in a simulation.
+
+    Returns ``n_vertices``, ``eigenvalues`` (complex, sorted by real part, largest first),
+    ``n_positive`` (real part above 1e-8 of the spectral radius), ``largest`` (largest real
+    part), ``mode`` (the real part of its eigenvector, None if nothing grows), ``mesh``, and ``low`` (the first
+    nine eigenvalues after the zero one, -6 on the unit sphere).
+    """
+    from .tri.geometry import surface_geometry
+    mesh = _shape_mesh("sphere" if aspect == 1.0 else "spheroid", aspect, int(level))
+    g = surface_geometry(mesh, method)
+    L = laplacian_matrix(g)
+    ev = np.linalg.eigvals(L)
+    ev = ev[np.argsort(-ev.real)]
+    radius = float(np.abs(ev).max())
+    pos = ev.real > 1e-8 * radius
+    mode = None
+    if pos.any():
+        # the eigenvector of the fastest-growing mode by Arnoldi: cheaper than all of them
+        from scipy.sparse.linalg import eigs
+        mode = eigs(L, k=1, which="LR")[1][:, 0].real
+    near_zero = np.argsort(np.abs(ev))[0]
+    rest = np.delete(ev, near_zero)
+    low = rest[np.argsort(np.abs(rest))][:9]
+    return {"n_vertices": mesh.n_vertices, "eigenvalues": ev, "n_positive": int(pos.sum()),
+            "largest": float(ev.real[0]), "mode": mode, "mesh": mesh,
+            "low": low.real}
+
+
+def spectrum_panel(method="jet", aspect=1.0, level=2, show=True):
+    """Eigenvalues of one estimator's surface Laplacian on the icosphere (real against
+    imaginary part); returns :func:`laplacian_spectrum`'s counts."""
+    s = laplacian_spectrum(level, method, aspect)
+    out = {"n_vertices": s["n_vertices"], "n_positive": s["n_positive"], "largest": s["largest"]}
+    if show:
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(5.5, 3.5))
+        ev = s["eigenvalues"]
+        ax.plot(ev.real, ev.imag, ".", ms=4, label=f"{method}: {s['n_vertices']} eigenvalues")
+        ax.plot(ev.real[ev.real > 0], ev.imag[ev.real > 0], "o", mfc="none", color="C3",
+                label=f"{s['n_positive']} with positive real part (growing mesh modes)")
+        ax.axvline(0, color="k", lw=0.6, label="stability limit (real part 0)")
+        ax.set_xscale("symlog", linthresh=10)
+        ax.set_xlabel(r"real part of the eigenvalue (units $1/R_0^2$)")
+        ax.set_ylabel(r"imaginary part (units $1/R_0^2$)")
+        ax.legend(frameon=False, fontsize=7)
+        plt.tight_layout()
+        plt.show()
+        print(f"{method}, c/a = {aspect:g}, level {level} ({s['n_vertices']} nodes): {s['n_positive']} eigenvalues "
+              f"with positive real part, largest {s['largest']:.3g}")
+    return out
+
+
+def explore_spectrum():
+    """Laplacian estimator and spheroid aspect ratio for :func:`spectrum_panel`, on the
+    level-2 mesh (162 nodes: the eigenvalues of the 642-node mesh take several seconds)."""
+    import ipywidgets as w
+    return w.interactive(spectrum_panel,
+                         method=w.Dropdown(options=["jet", "jet-cotan", "meyer"], value="jet",
+                                           description="Laplacian"),
+                         aspect=w.FloatSlider(value=1.0, min=0.6, max=2.0, step=0.1,
+                                              description="c/a"),
+                         level=w.fixed(2), show=w.fixed(True))
+
+
+# ------------------------------------------------------------ Lesson 3: the area reservoir
+def undulation_spectrum(l, kappa_kT=40.0, Sigma=0.0):
+    r"""Equipartition spectrum of a quasi-spherical vesicle,
+
+    .. math:: \langle|u_{lm}|^2\rangle = \frac{k_BT}{\kappa_b\,(l-1)(l+2)\,(l(l+1) + \Sigma)},
+
+    with :math:`r = R_0(1 + \sum u_{lm}Y_{lm})`, :math:`l \ge 2` (l = 0 is fixed by the
+    volume, l = 1 is a translation)."""
+    l = np.asarray(l, dtype=float)
+    if np.any(l < 2):
+        raise ValueError(f"l = {l.min():g} is out of range: modes start at l = 2")
+    return 1.0 / (kappa_kT * (l - 1) * (l + 2) * (l * (l + 1) + Sigma))
+
+
+def stored_excess_area(Sigma=0.0, kappa_kT=40.0, l_max=2000):
+    r"""Excess area held in the undulations up to mode ``l_max`` (relative to
+    :math:`4\pi R_0^2`), at fixed volume,
+
+    .. math:: \alpha_{und} = \frac{1}{8\pi}\sum_{l,m}(l-1)(l+2)\langle|u_{lm}|^2\rangle
+              = \frac{1}{8\pi\bar\kappa}\sum_{l=2}^{l_{max}}\frac{2l+1}{l(l+1)+\Sigma}.
+
+    It grows like :math:`\ln l_{max}`: the cutoff is the membrane thickness."""
+    l = np.arange(2, int(l_max) + 1, dtype=float)
+    s = np.atleast_1d(np.asarray(Sigma, dtype=float))
+    out = np.array([np.sum((2 * l + 1) / (l * (l + 1) + x)) for x in s]) / (8 * math.pi * kappa_kT)
+    return float(out[0]) if np.ndim(Sigma) == 0 else out
+
+
+def released_strain(Sigma, kappa_kT=40.0, l_cut=20000):
+    r"""Strain pulled out of the undulations by a tension Sigma,
+    :math:`\alpha_{und}(0) - \alpha_{und}(\Sigma)` with no mode cutoff,
+
+    .. math:: \frac{1}{8\pi\bar\kappa}\sum_{l\ge2}\frac{(2l+1)\,\Sigma}{l(l+1)\,(l(l+1)+\Sigma)},
+
+    summed to ``l_cut`` and the tail integrated, :math:`\ln(1 + \Sigma/l_{cut}^2)`.  For
+    :math:`\Sigma \gg 6` it is :math:`\ln\Sigma/(8\pi\bar\kappa)` plus a constant: the
+    Evans-Rawicz log."""
+    l = np.arange(2, int(l_cut) + 1, dtype=float)
+    q = l * (l + 1)
+    s = np.atleast_1d(np.asarray(Sigma, dtype=float))
+    out = np.array([np.sum((2 * l + 1) * x / (q * (q + x))) + math.log1p(x / l_cut ** 2)
+                    for x in s]) / (8 * math.pi * kappa_kT)
+    return float(out[0]) if np.ndim(Sigma) == 0 else out
+
+
+def spectrum_log_constant(Sigma=1e6):
+    r"""The constant C of :math:`8\pi\bar\kappa\,\alpha_{released} \to \ln\Sigma + C`
+    (large Sigma), and the coefficient :math:`c = e^C/(4\pi)` it implies for
+    :math:`\ln(1 + c\Sigma A)`, A = 4 pi."""
+    C = 8 * math.pi * released_strain(Sigma, 1.0) - math.log(Sigma)
+    return {"C": C, "c": math.exp(C) / (4 * math.pi)}
+
+
+def reservoir_panel(kappa_kT=40.0, K_A=0.2, radius_um=10.0, run_point=None, show=True):
+    """The undulation spectrum and the strain-tension law for one kappa_b and K_A.
+
+    ``run_point`` = (Sigma, strain) of a run at rest is drawn on the law.  Returns
+    ``K_ext``, ``crossover`` (reduced), ``crossover_N_per_m``, ``strain_at_run`` (the law's
+    strain at the run's tension, if given) and ``crossover_mode`` (the mode number
+    sqrt(Sigma*) below which the crossover tension flattens the spectrum).
+    """
+    from .physics.tension import evans_rawicz_strain
+    from . import plot_physics
+    law = strain_tension_curves(kappa_kT, K_A, radius_um, spectrum=True,
+                                Sigma=np.logspace(-2, 10, 120))
+    out = {"K_ext": law["K_ext"], "crossover": law["crossover"],
+           "crossover_N_per_m": law["crossover_N_per_m"],
+           "crossover_mode": math.sqrt(law["crossover"])}
+    if run_point is not None:
+        out["strain_at_run"] = evans_rawicz_strain(run_point[0], kappa_kT=kappa_kT,
+                                                   K_ext=law["K_ext"])
+    if show:
+        import matplotlib.pyplot as plt
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
+        l = np.arange(2, 3001)
+        spectra = {rf"$\Sigma$ = {s:g}": (l, undulation_spectrum(l, kappa_kT, s))
+                   for s in (0.0, 100.0, 1e4)}
+        plot_physics.plot_undulation_spectrum(a1, spectra)
+        plot_physics.plot_strain_vs_tension(a2, law, run_point)
+        plt.tight_layout()
+        plt.show()
+        print(f"kappa_b = {kappa_kT:g} kT, K_A = {K_A:g} N/m, R0 = {radius_um:g} um: "
+              f"K_ext = {law['K_ext']:.3g}, crossover Sigma* = {law['crossover']:.3g} "
+              f"({law['crossover_N_per_m'] * 1e3:.3g} mN/m)")
+    return out
+
+
+def explore_reservoir(run_point=None):
+    """Sliders for :func:`reservoir_panel`: kappa_b (kT), K_A (N/m), R0 (um)."""
+    import ipywidgets as w
+    return w.interactive(reservoir_panel,
+                         kappa_kT=w.FloatSlider(value=40, min=10, max=100, step=1,
+                                                description="κ_b (kT)"),
+                         K_A=w.FloatSlider(value=0.2, min=0.05, max=1.0, step=0.05,
+                                           description="K_A (N/m)"),
+                         radius_um=w.SelectionSlider(options=[1.0, 2.0, 5.0, 10.0, 20.0, 50.0],
+                                                     value=10.0, description="R0 (µm)"),
+                         run_point=w.fixed(run_point), show=w.fixed(True))
+
+
+# ------------------------------------------------------------ Lesson 4: DLVO screening
+#: Ion valences (cation, anion) of the electrolytes the lesson uses.
+ELECTROLYTES = {"1:1": (1, 1), "2:1": (2, 1), "1:2": (1, 2), "2:2": (2, 2)}
+
+
+def ionic_strength(salt_molar, electrolyte="1:1"):
+    r"""Ionic strength :math:`I = \tfrac12\sum_i c_i z_i^2` (mol/L) of a fully dissociated
+    salt :math:`z_+{:}z_-` at ``salt_molar`` mol/L: each formula unit gives
+    :math:`z_-` cations and :math:`z_+` anions (CaCl2, "2:1": I = 3c)."""
+    if electrolyte not in ELECTROLYTES:
+        raise ValueError(f"electrolyte = {electrolyte!r} is not one of {sorted(ELECTROLYTES)}")
+    zp, zm = ELECTROLYTES[electrolyte]
+    return 0.5 * salt_molar * (zm * zp ** 2 + zp * zm ** 2)
+
+
+def debye_length_salt(salt_molar, electrolyte="1:1", temperature=298.15):
+    r"""Debye length (m) of a salt solution: the 1:1 formula of
+    :func:`vesiclekit.physics.electrostatics.debye_length` with C replaced by the ionic
+    strength, :math:`\kappa^2 = 2e^2N_A I/(\varepsilon_0\varepsilon_r k_BT)`."""
+    from .physics.electrostatics import debye_length
+    return debye_length(ionic_strength(salt_molar, electrolyte), temperature)
+
+
+def salt_for_debye(debye_nm, electrolyte="1:1"):
+    """Salt concentration (mol/L) of this electrolyte that gives this Debye length."""
+    from .physics.electrostatics import debye_length
+    ref = debye_length(1.0) * 1e9                       # nm at I = 1 mol/L
+    return (ref / debye_nm) ** 2 / ionic_strength(1.0, electrolyte)
+
+
+def hamaker_pressure(gap_m, hamaker_J=1e-20):
+    r"""Non-retarded van der Waals pressure between two half-spaces,
+    :math:`p = -A/(6\pi h^3)` (Pa, attractive).  For comparison only: the solvers have no
+    van der Waals force."""
+    h = np.asarray(gap_m, dtype=float)
+    return -hamaker_J / (6.0 * math.pi * h ** 3)
+
+
+def double_layer_pressure(gap_m, params):
+    """The solvers' electrostatic pressure (the paper's, psi_ie / cosh(kappa h / 2)) in Pa
+    at a gap in metres, for :class:`vesiclekit.units.PhysicalParameters`."""
+    from .physics.electrostatics import derjaguin_pressure
+    return (derjaguin_pressure(np.asarray(gap_m) / params.radius, params.psi_ie, params.kappa_ie)
+            * params.kappa_b / params.radius ** 3)
+
+
+def superposition_pressure(gap_m, params):
+    r"""Pressure between two weakly overlapping flat double layers by linear superposition,
+    :math:`p = 2\varepsilon_0\varepsilon_r\kappa^2\Psi_{ves}\Psi_{glass}e^{-\kappa h}` (Pa),
+    with the paper's potentials (glass :math:`\sigma/(\varepsilon\kappa)`, vesicle 4kT/e)."""
+    from .physics.constants import VACUUM_PERMITTIVITY
+    eps = VACUUM_PERMITTIVITY * params.relative_permittivity
+    k = 1.0 / params.debye_length
+    return (2 * eps * k ** 2 * params.vesicle_potential * params.glass_potential
+            * np.exp(-k * np.asarray(gap_m, dtype=float)))
+
+
+def derjaguin_sphere_force(gap, psi_ie, kappa_ie):
+    r"""Derjaguin's force on a unit sphere from the flat-plate pressure
+    :math:`p = \psi/\cosh(\kappa h/2)`: :math:`F = 2\pi R\,W(g)` with
+    :math:`W(g) = \int_g^\infty p\,dh = \frac{2\psi}{\kappa}\left(\frac{\pi}{2}
+    - 2\arctan\tanh\frac{\kappa g}{4}\right)` (units of :math:`\kappa_b/R_0`)."""
+    W = 2 * psi_ie / kappa_ie * (0.5 * math.pi - 2 * np.arctan(np.tanh(kappa_ie * gap / 4)))
+    return 2 * math.pi * W
+
+
+def derjaguin_ratio(kappa_r0, gap_debye=2.0):
+    r"""The surface-integrated force on a sphere
+    (:func:`vesiclekit.physics.electrostatics.sphere_electrostatic_force`, each surface
+    element feels the flat-plate pressure at its own height) over Derjaguin's
+    :math:`2\pi R\,W`, at a gap of ``gap_debye`` Debye lengths: 1 when
+    :math:`\kappa R_0 \gg 1`."""
+    from .physics.electrostatics import sphere_electrostatic_force
+    k = np.atleast_1d(np.asarray(kappa_r0, dtype=float))
+    out = np.array([sphere_electrostatic_force(gap_debye / x, 1.0, x)
+                    / derjaguin_sphere_force(gap_debye / x, 1.0, x) for x in k])
+    return float(out[0]) if np.ndim(kappa_r0) == 0 else out
+
+
+def gap_vs_debye(radius_um=10.0, debye_nm=(5.5, 10, 20, 50, 100, 214, 300)):
+    r"""Rigid-sphere resting gap (um) against the Debye length: the exact force balance
+    (:func:`vesiclekit.physics.electrostatics.rigid_sphere_equilibrium_gap`) and the
+    strong-screening estimate :math:`(2/\kappa)\ln(6\psi_{ie}/(g_0\kappa))`."""
+    out = {"debye_nm": list(map(float, debye_nm)), "gap_um": [], "estimate_um": []}
+    for d in debye_nm:
+        p = PhysicalParameters.from_user(radius_um=radius_um, debye_nm=d)
+        g = rigid_sphere_equilibrium_gap(p.g0, p.psi_ie, p.kappa_ie)
+        est = 2 / p.kappa_ie * math.log(6 * p.psi_ie / (p.g0 * p.kappa_ie))
+        out["gap_um"].append(p.gap_um(g))
+        out["estimate_um"].append(p.gap_um(est))
+    return out
+
+
+def dlvo_panel(debye_nm=214.0, radius_um=10.0, hamaker_zJ=10.0, show=True):
+    """The double-layer pressure of the solvers, linear superposition, and a van der Waals
+    pressure (not in the solvers) against the gap; and how good Derjaguin's approximation is.
+
+    Returns the salt (mM) giving this Debye length for 1:1 and 2:1 salts, ``kappa_r0``, the
+    rigid-sphere gap (um), the three pressures there (Pa), the Derjaguin ratio at that
+    kappa R0 and ``warnings``.
+    """
+    from . import plot_physics
+    p = PhysicalParameters.from_user(radius_um=radius_um, debye_nm=debye_nm)
+    A = hamaker_zJ * 1e-21
+    try:
+        g_um = p.gap_um(rigid_sphere_equilibrium_gap(p.g0, p.psi_ie, p.kappa_ie))
+    except ValueError:
+        g_um = float("nan")
+    out = {"salt_mM_1:1": salt_for_debye(debye_nm, "1:1") * 1e3,
+           "salt_mM_2:1": salt_for_debye(debye_nm, "2:1") * 1e3,
+           "kappa_r0": p.kappa_ie, "rigid_gap_um": g_um,
+           "derjaguin_ratio": derjaguin_ratio(p.kappa_ie), "warnings": validity_warnings(p)}
+    if math.isfinite(g_um):
+        h = g_um * 1e-6
+        out.update(double_layer_pa=float(double_layer_pressure(h, p)),
+                   superposition_pa=float(superposition_pressure(h, p)),
+                   van_der_waals_pa=float(hamaker_pressure(h, A)))
+    if show:
+        import matplotlib.pyplot as plt
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
+        h = np.logspace(-9, math.log10(min(30 * p.debye_length, 0.5 * p.radius)), 300)
+        plot_physics.plot_pressure_vs_gap(
+            a1, h * 1e6,
+            {r"double layer, the solvers' $\psi/\cosh(\kappa h/2)$": double_layer_pressure(h, p),
+             r"double layer, linear superposition $\propto e^{-\kappa h}$":
+                 superposition_pressure(h, p),
+             rf"van der Waals $A/(6\pi h^3)$, A = {A:.2g} J (not in the solvers)":
+                 hamaker_pressure(h, A)},
+            rest_gap_um=g_um, weight_pa=4 / 3 * p.delta_rho * p.gravity * p.radius, logx=True)
+        a1.set_ylim(1e-6, 1e6)
+        k = np.logspace(0, 4, 40)
+        a2.semilogx(k, derjaguin_ratio(k), label="surface-integrated / Derjaguin, gap 2 Debye lengths")
+        a2.axhline(1, color="0.5", lw=0.8, ls=":", label=r"Derjaguin exact ($\kappa R_0 \to \infty$)")
+        a2.axvline(p.kappa_ie, color="k", lw=0.8, label=rf"this vesicle, $\kappa R_0$ = {p.kappa_ie:.3g}")
+        a2.set_xlabel(r"vesicle radius in Debye lengths $\kappa R_0$")
+        a2.set_ylabel("force ratio (dimensionless)")
+        a2.legend(frameon=False, fontsize=7)
+        plt.tight_layout()
+        plt.show()
+        print(f"Debye {debye_nm:g} nm = {out['salt_mM_1:1']:.3g} mM of a 1:1 salt or "
+              f"{out['salt_mM_2:1']:.3g} mM of a 2:1 salt; kappa R0 = {p.kappa_ie:.4g}; "
+              f"rigid sphere at rest {g_um:.3g} um above the glass")
+        for line in out["warnings"]:
+            print(line)
+    return out
+
+
+def explore_dlvo():
+    """Sliders for :func:`dlvo_panel`: Debye length (:data:`DEBYE_CHOICES_NM`), radius,
+    Hamaker constant."""
+    import ipywidgets as w
+    return w.interactive(dlvo_panel,
+                         debye_nm=w.SelectionSlider(options=list(DEBYE_CHOICES_NM), value=214.0,
+                                                    description="Debye (nm)"),
+                         radius_um=w.SelectionSlider(options=[1.0, 2.0, 5.0, 10.0, 20.0, 50.0],
+                                                     value=10.0, description="R0 (µm)"),
+                         hamaker_zJ=w.FloatSlider(value=10, min=1, max=100, step=1,
+                                                  description="A (zJ)"),
                          show=w.fixed(True))
 
 
