@@ -75,8 +75,7 @@ def groups_panel(radius_um=10.0, debye_nm=214.0, kappa_kT=40.0, delta_rho=35.0, 
             a1, h * p.radius * 1e6,
             {f"electrostatic, Debye length {p.debye_length * 1e9:.3g} nm":
              derjaguin_pressure(h, p.psi_ie, p.kappa_ie) * scale},
-            rest_gap_um=p.gap_um(g) if math.isfinite(g) else None,
-            weight_pa=4.0 / 3.0 * p.delta_rho * p.gravity * p.radius)
+            rest_gap_um=p.gap_um(g) if math.isfinite(g) else None)
         plot_physics.plot_groups_vs_radius(a2, debye_nm=debye_nm, kappa_kT=kappa_kT,
                                            delta_rho=delta_rho, mark_um=radius_um)
         plt.tight_layout()
@@ -718,7 +717,7 @@ def dlvo_panel(debye_nm=214.0, radius_um=10.0, hamaker_zJ=10.0, show=True):
                  superposition_pressure(h, p),
              rf"van der Waals $A/(6\pi h^3)$, A = {A:.2g} J (not in the solvers)":
                  hamaker_pressure(h, A)},
-            rest_gap_um=g_um, weight_pa=4 / 3 * p.delta_rho * p.gravity * p.radius, logx=True)
+            rest_gap_um=g_um, logx=True)
         a1.set_ylim(1e-6, 1e6)
         k = np.logspace(0, 4, 40)
         a2.semilogx(k, derjaguin_ratio(k), label="surface-integrated / Derjaguin, gap 2 Debye lengths")
