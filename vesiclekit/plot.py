@@ -100,6 +100,9 @@ def plot_settling(ax, trajectory, reference=None, label=None):
 # ------------------------------------------------------------------ Lesson 3: curvature
 _QUANTITY_LABELS = {"H": r"$H$", "K": r"$K$", "lap_H": r"$\Delta_s H$",
                     "bending": r"$q_b$ (bending)"}
+#: How the figures name the curvature estimators.
+_METHOD_LABELS = {"meyer": "Meyer (cotangent, the paper's)", "jet": "jet fit",
+                  "jet-cotan": "jet fit + cotangent Laplacian"}
 
 
 def plot_error_bars(ax, errors, title=None):
@@ -112,11 +115,11 @@ def plot_error_bars(ax, errors, title=None):
     width = 0.8 / len(methods)
     for k, m in enumerate(methods):
         ax.bar(x + (k - (len(methods) - 1) / 2) * width,
-               [errors[m][q] for q in quantities], width, label=m)
+               [errors[m][q] for q in quantities], width, label=_METHOD_LABELS.get(m, m))
     ax.set_xticks(x, [_QUANTITY_LABELS.get(q, q) for q in quantities])
     ax.set_yscale("log")
-    ax.set_ylabel("relative L2 error")
-    ax.axhline(0.1, color="k", lw=0.6, ls=":")
+    ax.set_ylabel("relative L2 error (dimensionless)")
+    ax.axhline(0.1, color="k", lw=0.6, ls=":", label="10% error")
     if title:
         ax.set_title(title)
     ax.legend(frameon=False)
@@ -133,9 +136,10 @@ def plot_convergence(ax, table, quantities=("H", "lap_H"), methods=("meyer", "je
         for q in quantities:
             p = table["orders"].get(m, {}).get(q, float("nan"))
             ax.loglog(h, table[m][q], styles.get(m, "^-"),
-                      label=f"{m} {_QUANTITY_LABELS.get(q, q)} (order {p:.2f})")
-    ax.set_xlabel("mean edge length")
-    ax.set_ylabel("relative L2 error")
+                      label=f"{_METHOD_LABELS.get(m, m)}, {_QUANTITY_LABELS.get(q, q)} "
+                            f"(order {p:.2f})")
+    ax.set_xlabel(r"mean edge length $h/R_0$")
+    ax.set_ylabel("relative L2 error (dimensionless)")
     ax.invert_xaxis()
     ax.legend(frameon=False, fontsize=8)
     return ax
@@ -148,8 +152,8 @@ def plot_node_errors(ax, nodes):
     t, err, v5 = nodes["t"], nodes["error"], nodes["valence"] == 5
     ax.semilogy(t[~v5], err[~v5], ".", ms=3, color="0.5", label="valence 6")
     ax.semilogy(t[v5], err[v5], "o", color="C3", label="valence 5")
-    ax.set_xlabel(r"polar angle $t$ (0 and $\pi$: the tips)")
-    ax.set_ylabel("absolute error")
+    ax.set_xlabel(r"polar angle $t$ (rad; 0 and $\pi$: the tips)")
+    ax.set_ylabel(r"absolute error (units $R_0^{-3}$ for $\Delta_s H$)")
     ax.legend(frameon=False)
     return ax
 
