@@ -589,6 +589,29 @@ def explore_reservoir(run_point=None):
                          run_point=w.fixed(run_point), show=w.fixed(True))
 
 
+def reservoir_runs(radii_um=(5.0, 7.0, 10.0, 15.0), debye_nm=214.0, resolution=24):
+    """Run the paper's charged vesicle of each radius to rest (axisymmetric model) and
+    collect what the area reservoir did: ``g0``, ``tension`` (reduced Sigma),
+    ``tension_N_per_m``, ``area_strain``, ``gap_um`` and ``status`` per radius.
+
+    Each run starts at a centre height of 1.3 R0 (the rest state does not depend on it)
+    and takes a few seconds at this resolution."""
+    from .dynamics.simulate import simulate
+    out = {k: [] for k in ("radius_um", "g0", "tension", "tension_N_per_m", "area_strain",
+                           "gap_um", "status")}
+    for r in radii_um:
+        p = PhysicalParameters.from_user(radius_um=r, debye_nm=debye_nm)
+        summary, _ = simulate(charged_scene(r, debye_nm, start_height=1.3), "axi",
+                              resolution=resolution)
+        out["radius_um"].append(float(r))
+        out["g0"].append(p.g0)
+        out["tension"].append(summary["tension"])
+        out["tension_N_per_m"].append(summary["tension"] * p.kappa_b / p.radius ** 2)
+        out["area_strain"].append(summary["area_strain"])
+        out["gap_um"].append(summary["gap_um"])
+        out["status"].append(summary["status"])
+    return out
+
 # ------------------------------------------------------------ Lesson 4: DLVO screening
 #: Ion valences (cation, anion) of the electrolytes the lesson uses.
 ELECTROLYTES = {"1:1": (1, 1), "2:1": (2, 1), "1:2": (1, 2), "2:2": (2, 2)}
