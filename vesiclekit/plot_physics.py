@@ -98,6 +98,6 @@ def plot_undulation_spectrum(ax, spectra):
     for label, (l, a) in spectra.items():
         ax.loglog(l, a, label=label)
     ax.set_xlabel(r"mode number $l$ (wavelength $\approx 2\pi R_0/l$)")
-    ax.set_ylabel(r"$\langle|u_{lm}|^2\rangle$ (in units of $R_0^2$)")
+    ax.set_ylabel(r"$\langle|u_{lm}|^2\rangle$ (dimensionless, $u = \delta r/R_0$)")
     ax.legend(frameon=False, fontsize=7)
     return ax
