@@ -37,7 +37,7 @@ def test_checks_reject_wrong_answers(capsys):
 
 
 def test_exercise_3_solutions_pass():
-    s = load("ex03_curvature")
+    s = load("ex02_bending")
     assert checks.check_icosphere_orders(*s.icosphere_orders())
     assert checks.check_angle_deficits(s.angle_deficits)
     assert checks.check_prolate_tip_traction(1.5, s.prolate_tip_traction(1.5))
@@ -46,7 +46,7 @@ def test_exercise_3_solutions_pass():
 
 
 def test_exercise_3_checks_reject_wrong_answers(capsys):
-    s = load("ex03_curvature")
+    s = load("ex02_bending")
     assert not checks.check_icosphere_orders(1.0, 2.0)              # first order area
     assert not checks.check_icosphere_orders(-2.0, -2.0)            # slope sign flipped
     # the sum of angles instead of the deficit
@@ -76,3 +76,71 @@ def test_exercise_2_checks_reject_wrong_answers(capsys):
     rigid_um = p.gap_um(rigid_sphere_equilibrium_gap(p.g0, p.psi_ie, p.kappa_ie))
     assert not checks.check_equilibrium_gap(5.0, 214.0, rigid_um)      # the rigid sphere's
     assert "rigid-sphere gap" in capsys.readouterr().out
+
+
+# ------------------------------------------------------------ new exercises of sheets 1-4
+def test_exercise_1_plot_and_run_solutions_pass():
+    s = load("ex01_units")
+    assert checks.check_g0_curve(s.g0_curve)
+    t_final, seconds = s.rest_time_seconds(10.0)
+    assert checks.check_rest_time_seconds(10.0, t_final, seconds)
+
+
+def test_exercise_1_plot_and_run_checks_reject_wrong_answers(capsys):
+    assert not checks.check_g0_curve(lambda r, k: 35 * 9.81 * (r * 1e-6) ** 2 / (k * 4.1e-21))
+    assert not checks.check_g0_curve(lambda r, k: 1 / 0)
+    assert not checks.check_rest_time_seconds(10.0, 30.9, 30.9)         # still in t0
+    assert "units of t0" in capsys.readouterr().out
+    assert not checks.check_rest_time_seconds(10.0, 30.9, 30.9 * 0.58 / 2)   # t0 of 20 um
+
+
+def test_exercise_2_plot_and_run_solutions_pass():
+    s = load("ex02_bending")
+    assert checks.check_rest_aspect(10.0, 214.0, s.rest_aspect(10.0, 214.0))
+    assert checks.check_positive_eigenvalues(*s.positive_eigenvalues(2))
+
+
+def test_exercise_2_plot_and_run_checks_reject_wrong_answers():
+    assert not checks.check_rest_aspect(10.0, 214.0, 1.0)            # still a sphere
+    assert not checks.check_positive_eigenvalues(0, 0)              # "jet is stable"
+    assert not checks.check_positive_eigenvalues(17, 1)             # zero mode counted
+
+
+def test_exercise_3_solutions_pass():
+    s = load("ex03_reservoir")
+    assert checks.check_undulation_spectrum(s.mean_square_amplitude)
+    assert checks.check_released_strain(s.released_strain)
+    assert checks.check_crossover_tension(40.0, 0.2, s.crossover_mN_per_m(40.0, 0.2))
+    assert checks.check_crossover_tension(80.0, 0.5, s.crossover_mN_per_m(80.0, 0.5))
+    assert checks.check_rest_tension(10.0, 214.0, s.rest_tension_N_per_m(10.0, 214.0))
+
+
+def test_exercise_3_checks_reject_wrong_answers(capsys):
+    # forgetting the tension, or the (l-1)(l+2) factor
+    assert not checks.check_undulation_spectrum(lambda l, k, s: 1 / (k * (l - 1) * (l + 2) * l * (l + 1)))
+    assert not checks.check_undulation_spectrum(lambda l, k, s: 1 / (k * (l * (l + 1) + s)))
+    import math
+    assert not checks.check_released_strain(
+        lambda s, k: math.log1p(0.4 * math.pi * s) / (8 * math.pi * k))   # the fitted law
+    assert "Evans-Rawicz log" in capsys.readouterr().out
+    assert not checks.check_crossover_tension(40.0, 0.2, 0.2e3)          # K_A itself
+    assert not checks.check_rest_tension(10.0, 214.0, 72.19)             # reduced tension
+    assert "reduced tension" in capsys.readouterr().out
+
+
+def test_exercise_4_solutions_pass():
+    s = load("ex04_dlvo")
+    assert checks.check_debye_electrolyte(s.debye_nm)
+    assert checks.check_derjaguin_force(s.derjaguin_force)
+    assert checks.check_derjaguin_validity(s.derjaguin_validity())
+    assert checks.check_vdw_ratio(10.0, 100.0, s.vdw_ratio(10.0, 100.0))
+
+
+def test_exercise_4_checks_reject_wrong_answers():
+    s = load("ex04_dlvo")
+    assert not checks.check_debye_electrolyte(lambda c, kind: s.debye_nm(c, "1:1"))   # ignores valence
+    # counts each ion once, not z^2: I = c for every salt
+    assert not checks.check_debye_electrolyte(lambda c, kind: 0.304 / math.sqrt(c * 1e-3))
+    assert not checks.check_derjaguin_force(lambda g, p, k: 2 * math.pi * p / math.cosh(k * g / 2))
+    assert not checks.check_derjaguin_validity(1.0)                  # "kappa R0 >> 1" taken as 1
+    assert not checks.check_vdw_ratio(10.0, 100.0, 1.0)

@@ -31,7 +31,8 @@ def check_g0(radius_um: float, value: float) -> bool:
     """Exercise 1.1: g0 for a vesicle of this radius with the paper's defaults."""
     ref = PhysicalParameters.from_user(radius_um=radius_um).g0
     ratio = float(value) / ref if ref else float("nan")
-    hint = "g0 = drho g R0^4 / kappa_b with kappa_b = 40 kT and R0 in metres"
+    hint = ("g0 compares the vesicle's weight with its bending stiffness: check the units "
+            "(R0 in metres, kappa_b in joules)")
     if _close(ratio, 1e-24, 0.05) or _close(ratio, 1e24, 0.05):
         hint += " (your value is off by 1e24: R0 in um?)"
     return _report(_close(value, ref, 1e-3), f"g0 = {ref:.4g}", hint)
@@ -47,7 +48,8 @@ def check_debye_function(func) -> bool:
     ref = np.array([debye_length(x * 1e-3) * 1e9 for x in c])
     ok = np.allclose(got, ref, rtol=5e-3)
     return _report(ok, "the Debye length falls as 1/sqrt(C): 5.55 nm at 3 mM",
-                   "kappa^2 = 2 e^2 N_A C / (eps0 eps_r kT) with C in mol/m^3 (1 mM = 1 mol/m^3)")
+                   "the screening grows with the number of ions per volume: check the units "
+                   "of C (1 mM = 1 mol/m^3) and that both ion species count")
 
 
 def check_unit_bond_radius(value_um: float) -> bool:
@@ -55,7 +57,7 @@ def check_unit_bond_radius(value_um: float) -> bool:
     p = PhysicalParameters()
     ref = (p.kappa_b / (p.delta_rho * p.gravity)) ** 0.25 * 1e6
     return _report(_close(value_um, ref, 2e-3), f"R0 = {ref:.4g} um: smaller vesicles stay round",
-                   "solve drho g R0^4 = kappa_b for R0")
+                   "at g0 = 1 gravity and bending are equal: invert the group for the radius")
 
 
 def check_tension_inverse(func) -> bool:
@@ -86,8 +88,8 @@ def check_rigid_gap(func) -> bool:
         errs.append(abs(got - ref) / ref)
     ok = max(errs) < 0.02
     return _report(ok, f"within {max(errs):.1%} of the exact force balance",
-                   "the push on a sphere is ~ 2 pi psi (2/kappa) * 2 exp(-kappa g / 2); "
-                   "balance it with the weight 4 pi g0 / 3")
+                   "only the cap nearest the glass feels the short-ranged pressure: integrate "
+                   "it over that cap as a function of the local gap, then balance the weight")
 
 
 def check_settling_speed(height: float, value: float) -> bool:
@@ -139,7 +141,7 @@ def check_equilibrium_gap(radius_um: float, debye_nm: float, gap_um: float) -> b
                    f"rigid sphere's {ref['rigid_gap_um']:.3g} um", hint)
 
 
-# ------------------------------------------------------------------ exercise 3: curvature
+# ------------------------------------------------------------------ exercise 2: bending
 def _icosphere_reference_orders(levels=(1, 2, 3, 4, 5)):
     """Fitted orders of |A - 4 pi| and |V - 4 pi/3| of the flat icosphere against the mean
     edge length (library meshes, flat-triangle area and signed volume)."""
@@ -155,7 +157,7 @@ def _icosphere_reference_orders(levels=(1, 2, 3, 4, 5)):
 
 
 def check_icosphere_orders(area_order: float, volume_order: float) -> bool:
-    """Exercise 3.1: observed convergence orders of the area and the volume of the flat
+    """Exercise 2.1: observed convergence orders of the area and the volume of the flat
     icosphere (levels 1-5) against the mean edge length."""
     ref_a, ref_v = _icosphere_reference_orders()
     try:
@@ -169,7 +171,7 @@ def check_icosphere_orders(area_order: float, volume_order: float) -> bool:
 
 
 def check_angle_deficits(func) -> bool:
-    """Exercise 3.2: a function (vertices, faces) -> per-vertex angle deficit
+    """Exercise 2.2: a function (vertices, faces) -> per-vertex angle deficit
     2 pi - sum of the triangle angles at the vertex; the sum is 4 pi (Gauss-Bonnet)."""
     from .tri.mesh import icosphere, spheroid, peanut
     from .tri.geometry import surface_geometry
@@ -195,14 +197,14 @@ def check_angle_deficits(func) -> bool:
 
 
 def check_prolate_tip_traction(aspect: float, value: float) -> bool:
-    """Exercise 3.3: the exact bending traction q_b = 2(Lap_s H + 2H(H^2 - K)) at the tip of
+    """Exercise 2.3: the exact bending traction q_b = 2(Lap_s H + 2H(H^2 - K)) at the tip of
     an equal-volume spheroid of axis ratio c/a = aspect."""
     from .tri.mesh import spheroid_axes
     from .tri.geometry import spheroid_curvatures
     a, c = spheroid_axes(aspect)
     ref = float(spheroid_curvatures(a, c, np.array([0.0]))["bending"][0])
-    hint = ("at a tip both principal curvatures are c/a^2, so H^2 = K and only "
-            "2 Lap_s H = -8 c (c^2 - a^2)/a^6 remains, with a = aspect^(-1/3), c = aspect^(2/3)")
+    hint = ("at a tip the two principal curvatures are equal: which terms of q_b survive? "
+            "Equal volume fixes a and c from the aspect ratio")
     try:
         if ref != 0 and np.sign(float(value)) == -np.sign(ref):
             hint = "wrong sign: at a prolate tip the membrane pulls the tip in (q_b < 0); " + hint
@@ -213,7 +215,7 @@ def check_prolate_tip_traction(aspect: float, value: float) -> bool:
 
 
 def check_lap_h_orders(meyer_order: float, jet_order: float) -> bool:
-    """Exercise 3.4: fitted orders of the relative L2 error of Lap_s H on the prolate 1.5
+    """Exercise 2.4: fitted orders of the relative L2 error of Lap_s H on the prolate 1.5
     spheroid, levels 2-5, for Meyer's cotangent operator and the default jet fit."""
     from .widgets import curvature_errors
     ref = curvature_errors(1.5, (2, 3, 4, 5), ("meyer", "jet"))["orders"]
@@ -225,6 +227,200 @@ def check_lap_h_orders(meyer_order: float, jet_order: float) -> bool:
     return _report(ok, f"Meyer {rm:.2f} (it diverges), jet {rj:.2f}",
                    "fit log(error) against log(mean edge length); a diverging method has a "
                    "negative order")
+
+
+# --- lessons 1-4 ---
+def _call(func, *args):
+    """Call a student's function; (value, None) or (None, the failure as a hint)."""
+    try:
+        return func(*args), None
+    except Exception as exc:  # a student's function may fail in any way
+        return None, f"your function raised {type(exc).__name__}: {exc}"
+
+
+def check_g0_curve(func) -> bool:
+    """Exercise 1.6: a function (radii_um, kappa_kT) -> g0 at each radius (drho = 35 kg/m^3),
+    the data of a log-log plot of g0 against R0."""
+    radii = np.array([1.0, 3.0, 10.0, 30.0, 50.0])
+    for kappa in (20.0, 40.0, 80.0):
+        got, err = _call(func, radii, kappa)
+        if err:
+            return _report(False, "", err)
+        ref = [PhysicalParameters.from_user(radius_um=r, kappa_kT=kappa).g0 for r in radii]
+        try:
+            ok = np.allclose(np.asarray(got, dtype=float), ref, rtol=1e-3)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            return _report(False, "", f"at kappa_b = {kappa:g} kT your values differ: on a "
+                           "log-log plot g0 is a straight line; which power of R0, and where "
+                           "does kappa_b enter?")
+    return _report(True, "slope 4 on the log-log plot; doubling kappa_b halves g0 at every "
+                   "radius", "")
+
+
+def check_rest_time_seconds(radius_um: float, t_final: float, seconds: float) -> bool:
+    """Exercise 1.7: the time (s) a run of this radius took to come to rest, from its
+    dimensionless ``summary['t_final']``."""
+    t0 = PhysicalParameters.from_user(radius_um=radius_um).t0
+    hint = "the time unit of a run is t0 = mu (1 + lambda) / (drho g R0): which radius?"
+    try:
+        if _close(seconds, t_final, 1e-9):
+            hint = "that is the time in units of t0, not in seconds; " + hint
+    except (TypeError, ValueError):
+        pass
+    return _report(_close(seconds, float(t_final) * t0, 1e-3),
+                   f"{float(t_final):.4g} t0 = {float(t_final) * t0:.4g} s (t0 = {t0:.4g} s "
+                   f"at R0 = {radius_um:g} um)", hint)
+
+
+def check_rest_aspect(radius_um: float, debye_nm: float, ratio: float) -> bool:
+    """Exercise 2.5: height over width of the paper's charged vesicle at rest (a run of the
+    axisymmetric model at resolution 24)."""
+    from .widgets import equilibrium_gap_panel
+    shape = equilibrium_gap_panel(radius_um, debye_nm, resolution=24, show=False)["shape"]
+    ref = float(np.ptp(shape[:, 0]) / (2.0 * shape[:, 1].max()))
+    return _report(_close(ratio, ref, 5e-3), f"height / width = {ref:.4f}: gravity flattens "
+                   "the vesicle against bending",
+                   "run it to rest and take the final meridian (trajectory.shapes[-1]: "
+                   "columns height and distance from the axis); the width is twice the "
+                   "largest distance from the axis")
+
+
+def check_positive_eigenvalues(jet_count: int, jet_cotan_count: int) -> bool:
+    """Exercise 2.6: eigenvalues with positive real part of the jet and the jet-cotan
+    surface Laplacians on the level-2 icosphere."""
+    from .widgets import laplacian_spectrum
+    rj = laplacian_spectrum(2, "jet")["n_positive"]
+    rc = laplacian_spectrum(2, "jet-cotan")["n_positive"]
+    try:
+        ok = int(jet_count) == rj and int(jet_cotan_count) == rc
+    except (TypeError, ValueError):
+        ok = False
+    return _report(ok, f"jet {rj}, jet-cotan {rc}: only the cotangent Laplacian is safe to "
+                   "step in time",
+                   "build the matrix column by column from laplace_beltrami of unit "
+                   "vectors, take np.linalg.eigvals, and count real parts above a small "
+                   "fraction of the largest magnitude (rounding makes the zero mode +-1e-14)")
+
+
+def check_undulation_spectrum(func) -> bool:
+    """Exercise 3.1: a function (l, kappa_kT, Sigma) -> <|u_lm|^2>."""
+    from .widgets import undulation_spectrum
+    for l, kap, sig in ((2, 40.0, 0.0), (10, 40.0, 100.0), (300, 20.0, 1e4), (5, 80.0, -3.0)):
+        got, err = _call(func, l, kap, sig)
+        if err:
+            return _report(False, "", err)
+        if not _close(got, undulation_spectrum(l, kap, sig), 1e-6):
+            return _report(False, "", f"at l = {l}, kappa = {kap:g} kT, Sigma = {sig:g}: each "
+                           "mode gets kT/2 (equipartition); which stiffness does the energy "
+                           "of a mode have?")
+    return _report(True, "each mode holds kT/2: long waves flicker most", "")
+
+
+def check_released_strain(func) -> bool:
+    """Exercise 3.2: a function (Sigma, kappa_kT) -> the strain the tension pulls out of
+    the undulations (no cutoff)."""
+    from .widgets import released_strain
+    for sig, kap in ((1.0, 40.0), (100.0, 40.0), (1e4, 40.0), (1e3, 10.0)):
+        got, err = _call(func, sig, kap)
+        if err:
+            return _report(False, "", err)
+        ref = released_strain(sig, kap)
+        if not _close(got, ref, 2e-3):
+            hint = (f"at Sigma = {sig:g}: subtract the area stored at tension Sigma from the "
+                    "area stored at zero tension, mode by mode, before summing: then the "
+                    "sum converges without a cutoff")
+            try:
+                if _close(got, math.log1p(0.4 * math.pi * sig) / (8 * math.pi * kap), 1e-3):
+                    hint = "that is the Evans-Rawicz log with c = 0.1, not the sum; " + hint
+            except (TypeError, ValueError):
+                pass
+            return _report(False, "", hint)
+    return _report(True, "the released strain grows like ln(Sigma)/(8 pi kbar): the "
+                   "Evans-Rawicz log", "")
+
+
+def check_crossover_tension(kappa_kT: float, K_A: float, sigma_mN_per_m: float) -> bool:
+    """Exercise 3.3: the tension (mN/m) where direct stretching overtakes the undulations,
+    read off a plot of strain against log tension (slopes equal)."""
+    ref = K_A / (8 * math.pi * kappa_kT) * 1e3      # sigma* = K_A kT / (8 pi kappa_b)
+    return _report(_close(sigma_mN_per_m, ref, 0.05), f"sigma* = {ref:.3g} mN/m, whatever "
+                   "the radius", "compare the slopes d alpha / d ln(sigma) of the two terms: "
+                   "where are they equal? Then turn the reduced tension into N/m")
+
+
+def check_rest_tension(radius_um: float, debye_nm: float, tension_N_per_m: float) -> bool:
+    """Exercise 3.4: the membrane tension (N/m) of the paper's charged vesicle at rest,
+    from a run of the axisymmetric model (resolution 24)."""
+    from .widgets import reservoir_runs
+    r = reservoir_runs((radius_um,), debye_nm)
+    ref, red = r["tension_N_per_m"][0], r["tension"][0]
+    hint = "run it to rest, read summary['tension'] and turn it into N/m"
+    try:
+        if _close(tension_N_per_m, red, 1e-3):
+            hint = "that is the reduced tension Sigma = sigma R0^2 / kappa_b; " + hint
+    except (TypeError, ValueError):
+        pass
+    return _report(_close(tension_N_per_m, ref, 0.03),
+                   f"sigma = {ref:.3g} N/m (Sigma = {red:.4g}), far below the crossover", hint)
+
+
+def check_debye_electrolyte(func) -> bool:
+    """Exercise 4.1: a function (salt_mM, electrolyte) -> Debye length (nm) for "1:1" and
+    "2:1" salts."""
+    from .widgets import debye_length_salt
+    for c in (0.002, 1.0, 3.0):
+        for kind in ("1:1", "2:1"):
+            got, err = _call(func, c, kind)
+            if err:
+                return _report(False, "", err)
+            if not _close(got, debye_length_salt(c * 1e-3, kind) * 1e9, 5e-3):
+                return _report(False, "", f"{kind} at {c:g} mM: every ion screens in "
+                               "proportion to its concentration times its valence squared")
+    return _report(True, "a 2:1 salt screens like three times as much 1:1 salt", "")
+
+
+def check_derjaguin_force(func) -> bool:
+    """Exercise 4.2: a function (gap, psi_ie, kappa_ie) -> Derjaguin's force on a unit
+    sphere, 2 pi R0 times the plane-plane energy per area, for p = psi / cosh(kappa h / 2)."""
+    from .widgets import derjaguin_sphere_force
+    for g, psi, kap in ((0.01, 1e4, 46.7), (0.2, 23209.5, 46.73), (0.001, 9e5, 1818.0)):
+        got, err = _call(func, g, psi, kap)
+        if err:
+            return _report(False, "", err)
+        if not _close(got, derjaguin_sphere_force(g, psi, kap), 1e-4):
+            return _report(False, "", "integrate the pressure from the gap to infinity "
+                           "(an antiderivative of 1/cosh exists in closed form), then "
+                           "multiply by 2 pi R0")
+    return _report(True, "F = 2 pi R0 W(g)", "")
+
+
+def _derjaguin_90():
+    from scipy.optimize import brentq
+    from .widgets import derjaguin_ratio
+    return float(brentq(lambda k: derjaguin_ratio(k) - 0.9, 5.0, 500.0, xtol=1e-6))
+
+
+def check_derjaguin_validity(kappa_r0: float) -> bool:
+    """Exercise 4.3: kappa R0 above which the surface-integrated force is within 10% of
+    Derjaguin's (gap of 2 Debye lengths)."""
+    ref = _derjaguin_90()
+    return _report(_close(kappa_r0, ref, 0.03), f"kappa R0 = {ref:.3g}: the paper's vesicle "
+                   "(47) is just past it", "plot the ratio against kappa R0 on a log axis "
+                   "and find where it crosses 0.9 (a root finder on the ratio minus 0.9)")
+
+
+def check_vdw_ratio(radius_um: float, debye_nm: float, ratio: float) -> bool:
+    """Exercise 4.4: |van der Waals| / double-layer pressure (A = 1e-20 J, flat-plate
+    formulas) at the gap where a run of the paper's vesicle comes to rest."""
+    from .widgets import equilibrium_gap_panel, hamaker_pressure, double_layer_pressure
+    gap_m = equilibrium_gap_panel(radius_um, debye_nm, resolution=24, show=False)["gap_um"] * 1e-6
+    p = PhysicalParameters.from_user(radius_um=radius_um, debye_nm=debye_nm)
+    ref = float(abs(hamaker_pressure(gap_m, 1e-20)) / double_layer_pressure(gap_m, p))
+    return _report(_close(ratio, ref, 0.05), f"ratio {ref:.3g} at the run's gap of "
+                   f"{gap_m * 1e6:.3g} um", "run to rest, take the gap in metres, and turn "
+                   "the solvers' dimensionless pressure into Pa with kappa_b / R0^3")
 
 
 __all__ = [n for n in dir() if n.startswith("check_")]

@@ -40,3 +40,21 @@ def rigid_gap(g0, psi_ie, kappa_ie):
     """5. Only the bottom cap feels the pressure: with h = g + r^2/2,
     F = 2 pi psi Int sech(kappa h/2) dh ~ 2 pi psi (2/kappa) 2 exp(-kappa g/2) = 4 pi g0 / 3."""
     return 2 / kappa_ie * math.log(6 * psi_ie / (g0 * kappa_ie))
+
+
+def g0_curve(radii_um, kappa_kT):
+    """6. g0 at each radius for this bending rigidity (the data of the log-log plot)."""
+    import numpy as np
+    r = np.asarray(radii_um, dtype=float) * 1e-6
+    return DRHO * G * r ** 4 / (kappa_kT * KB * T)
+
+
+def rest_time_seconds(radius_um=10.0):
+    """7. Run the paper's charged vesicle to rest and give (t_final in t0, the same in s),
+    t0 = mu (1 + lambda) / (drho g R0) with mu = 1e-3 Pa s, lambda = 1."""
+    import vesiclekit as vk
+    from vesiclekit.widgets import charged_scene
+    summary, _ = vk.simulate(charged_scene(radius_um, 214.0, start_height=1.3), "axi",
+                             resolution=24)
+    t0 = 1e-3 * 2 / (DRHO * G * radius_um * 1e-6)
+    return summary["t_final"], summary["t_final"] * t0

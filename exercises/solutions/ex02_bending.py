@@ -1,4 +1,4 @@
-"""Worked solutions of exercises/03-curvature.md (numpy; the meshes and, in 3.4, the
+"""Worked solutions of exercises/02-bending.md (numpy; the meshes and, in 2.4, the
 estimators under test come from vesiclekit)."""
 import math
 
@@ -16,7 +16,7 @@ def _edges(v, f):
 
 
 def icosphere_orders(levels=(1, 2, 3, 4, 5)):
-    """3.1: area = sum |(x1-x0) x (x2-x0)|/2, volume = sum x0.(x1 x x2)/6; slope of the
+    """2.1: area = sum |(x1-x0) x (x2-x0)|/2, volume = sum x0.(x1 x x2)/6; slope of the
     log-log fit of the errors against the mean edge length."""
     h, ea, ev = [], [], []
     for lv in levels:
@@ -31,7 +31,7 @@ def icosphere_orders(levels=(1, 2, 3, 4, 5)):
 
 
 def angle_deficits(vertices, faces):
-    """3.2: corner angles of every face, accumulated per vertex."""
+    """2.2: corner angles of every face, accumulated per vertex."""
     v, f = np.asarray(vertices, float), np.asarray(faces)
     angles = np.zeros(len(v))
     for k in range(3):                     # loop over the three corners, not over vertices
@@ -43,13 +43,13 @@ def angle_deficits(vertices, faces):
 
 
 def prolate_tip_traction(aspect=1.5):
-    """3.3: at a tip k1 = k2 = c/a^2, so H^2 = K and q_b = 2 Lap_s H = -8 c (c^2 - a^2)/a^6."""
+    """2.3: at a tip k1 = k2 = c/a^2, so H^2 = K and q_b = 2 Lap_s H = -8 c (c^2 - a^2)/a^6."""
     a, c = aspect ** (-1 / 3), aspect ** (2 / 3)
     return -8 * c * (c * c - a * a) / a ** 6
 
 
 def lap_h_orders(aspect=1.5, levels=(2, 3, 4, 5)):
-    """3.4: relative L2 errors of Lap_s H for Meyer and jet, and their fitted orders."""
+    """2.4: relative L2 errors of Lap_s H for Meyer and jet, and their fitted orders."""
     a, c = aspect ** (-1 / 3), aspect ** (2 / 3)
     h, err = [], {"meyer": [], "jet": []}
     for lv in levels:
@@ -71,3 +71,26 @@ if __name__ == "__main__":
     checks.check_angle_deficits(angle_deficits)
     checks.check_prolate_tip_traction(1.5, prolate_tip_traction(1.5))
     checks.check_lap_h_orders(*lap_h_orders())
+
+
+def rest_aspect(radius_um=10.0, debye_nm=214.0):
+    """2.5: height / width of the final meridian of a run to rest."""
+    import vesiclekit as vk
+    from vesiclekit.widgets import charged_scene
+    _, traj = vk.simulate(charged_scene(radius_um, debye_nm, start_height=1.3), "axi",
+                          resolution=24)
+    shape = np.asarray(traj.shapes[-1])
+    return float((shape[:, 0].max() - shape[:, 0].min()) / (2 * shape[:, 1].max()))
+
+
+def positive_eigenvalues(level=2):
+    """2.6: the matrix of each Laplacian from its action on unit vectors; count the
+    eigenvalues with a real part above 1e-8 of the spectral radius."""
+    from vesiclekit.tri import icosphere, surface_geometry
+    counts = []
+    for method in ("jet", "jet-cotan"):
+        g = surface_geometry(icosphere(level), method)
+        L = np.column_stack([g.laplace_beltrami(e) for e in np.eye(g.n)])
+        ev = np.linalg.eigvals(L)
+        counts.append(int(np.sum(ev.real > 1e-8 * np.abs(ev).max())))
+    return tuple(counts)
