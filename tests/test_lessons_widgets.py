@@ -99,3 +99,55 @@ def test_explore_builders_make_widgets():
     assert {c.description for c in g.children if hasattr(c, "description")} >= {"R0 (um)",
                                                                               "Debye (nm)"}
     plt.close("all")
+
+
+# ---------------------------------------------------------------- Lessons 1-4, the physics
+def test_first_variation_of_the_helfrich_energy_is_minus_the_traction():
+    fv = widgets.first_variation(aspect=1.5, level=2, method="jet")
+    assert fv["exact_work"] == pytest.approx(fv["dE_ds"], rel=1e-6)
+    assert fv["mesh_work"] == pytest.approx(fv["dE_ds"], rel=0.05)     # 162 nodes
+    assert widgets.exact_bending_energy("sphere") == pytest.approx(8 * math.pi)
+    assert widgets.exact_bending_energy("spheroid", 1.0) == pytest.approx(8 * math.pi, rel=1e-10)
+    assert widgets.exact_bending_energy("peanut", 0.45) > widgets.exact_bending_energy("spheroid", 1.5)
+
+
+def test_jet_laplacian_has_growing_modes_and_cotangent_none():
+    jet = widgets.laplacian_spectrum(2, "jet")
+    cot = widgets.laplacian_spectrum(2, "jet-cotan")
+    assert jet["n_positive"] > 5 and jet["largest"] > 10
+    assert cot["n_positive"] == 0
+    # both reproduce the smooth spectrum -l(l+1) of the sphere: -2 (l = 1), then -6
+    assert np.allclose(cot["low"][:3], -2.0, atol=0.01)
+    assert cot["low"][3] == pytest.approx(-6.0, rel=0.03)
+
+
+def test_undulation_spectrum_gives_the_evans_rawicz_logarithm():
+    kbar = 40.0
+    a = widgets.released_strain(np.array([1e4, 1e4 * math.e]), kbar)
+    assert a[1] - a[0] == pytest.approx(1 / (8 * math.pi * kbar), rel=2e-3)
+    assert widgets.released_strain(0.0, kbar) == 0.0
+    # the stored area grows like ln(l_max); the released one does not depend on it
+    s1, s2 = (widgets.stored_excess_area(0.0, kbar, L) for L in (1000, 4000))
+    assert (s2 - s1) * 8 * math.pi * kbar == pytest.approx(2 * math.log(4), rel=1e-2)
+    with pytest.raises(ValueError, match="l = 1"):
+        widgets.undulation_spectrum(1)
+
+
+def test_crossover_tension_is_K_A_kT_over_8_pi_kappa_b():
+    t = widgets.strain_tension_curves(kappa_kT=40.0, K_A=0.2, radius_um=10.0)
+    assert t["crossover_N_per_m"] == pytest.approx(0.2 / (8 * math.pi * 40), rel=1e-12)
+    t20 = widgets.strain_tension_curves(kappa_kT=40.0, K_A=0.2, radius_um=20.0)
+    assert t20["crossover_N_per_m"] == pytest.approx(t["crossover_N_per_m"], rel=1e-12)
+
+
+def test_ionic_strength_debye_and_derjaguin_limits():
+    from vesiclekit.physics.electrostatics import debye_length
+    assert widgets.ionic_strength(1e-3, "2:1") == pytest.approx(3e-3)
+    assert widgets.ionic_strength(1e-3, "2:2") == pytest.approx(4e-3)
+    assert widgets.debye_length_salt(1e-3, "2:1") == pytest.approx(debye_length(1e-3) / math.sqrt(3))
+    assert widgets.salt_for_debye(214.0) * 1e6 == pytest.approx(2.02, rel=0.01)
+    r = widgets.derjaguin_ratio(np.array([3.0, 30.0, 3000.0]))
+    assert r[0] < 0.5 < r[1] < r[2] and r[2] == pytest.approx(1.0, abs=2e-3)
+    assert widgets.hamaker_pressure(10e-9) == pytest.approx(-1e-20 / (6 * math.pi * 1e-24))
+    with pytest.raises(ValueError, match="electrolyte"):
+        widgets.ionic_strength(1e-3, "3:1")

@@ -619,12 +619,14 @@ ELECTROLYTES = {"1:1": (1, 1), "2:1": (2, 1), "1:2": (1, 2), "2:2": (2, 2)}
 
 def ionic_strength(salt_molar, electrolyte="1:1"):
     r"""Ionic strength :math:`I = \tfrac12\sum_i c_i z_i^2` (mol/L) of a fully dissociated
-    salt :math:`z_+{:}z_-` at ``salt_molar`` mol/L: each formula unit gives
-    :math:`z_-` cations and :math:`z_+` anions (CaCl2, "2:1": I = 3c)."""
+    salt :math:`z_+{:}z_-` at ``salt_molar`` mol/L, whose neutral formula unit holds
+    :math:`z_-/\gcd` cations and :math:`z_+/\gcd` anions (CaCl2, "2:1": I = 3c; MgSO4,
+    "2:2": I = 4c)."""
     if electrolyte not in ELECTROLYTES:
         raise ValueError(f"electrolyte = {electrolyte!r} is not one of {sorted(ELECTROLYTES)}")
     zp, zm = ELECTROLYTES[electrolyte]
-    return 0.5 * salt_molar * (zm * zp ** 2 + zp * zm ** 2)
+    n_plus, n_minus = zm // math.gcd(zp, zm), zp // math.gcd(zp, zm)   # neutral formula unit
+    return 0.5 * salt_molar * (n_plus * zp ** 2 + n_minus * zm ** 2)
 
 
 def debye_length_salt(salt_molar, electrolyte="1:1", temperature=298.15):
