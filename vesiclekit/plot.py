@@ -117,6 +117,7 @@ def plot_error_bars(ax, errors, title=None):
         ax.bar(x + (k - (len(methods) - 1) / 2) * width,
                [errors[m][q] for q in quantities], width, label=_METHOD_LABELS.get(m, m))
     ax.set_xticks(x, [_QUANTITY_LABELS.get(q, q) for q in quantities])
+    ax.set_xlabel("estimated quantity")
     ax.set_yscale("log")
     ax.set_ylabel("relative L2 error (dimensionless)")
     ax.axhline(0.1, color="k", lw=0.6, ls=":", label="10% error")

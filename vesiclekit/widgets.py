@@ -292,7 +292,7 @@ def curvature_panel(aspect=1.5, level=3, show=True):
     out["n_vertices"] = e["n_vertices"][0]
     if show:
         import matplotlib.pyplot as plt
-        plot.plot_error_bars(None, out, title=f"aspect {aspect:.2f}, level {int(level)} "
+        plot.plot_error_bars(None, out, title=f"spheroid c/a = {aspect:.2f}, level {int(level)} "
                                                f"({out['n_vertices']} nodes)")
         plt.show()
     return out
