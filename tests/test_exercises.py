@@ -119,7 +119,6 @@ def test_exercise_3_checks_reject_wrong_answers(capsys):
     # forgetting the tension, or the (l-1)(l+2) factor
     assert not checks.check_undulation_spectrum(lambda l, k, s: 1 / (k * (l - 1) * (l + 2) * l * (l + 1)))
     assert not checks.check_undulation_spectrum(lambda l, k, s: 1 / (k * (l * (l + 1) + s)))
-    import math
     assert not checks.check_released_strain(
         lambda s, k: math.log1p(0.4 * math.pi * s) / (8 * math.pi * k))   # the fitted law
     assert "Evans-Rawicz log" in capsys.readouterr().out

@@ -51,7 +51,6 @@ def test_every_slider_corner_answers_in_time_without_error(name, capsys):
     controls = {c._kwarg: c for c in w.kwargs_widgets if isinstance(c, ipywidgets.Widget)}
     assert controls, f"{name} has no sliders"
     names = sorted(controls)
-    slowest = 0.0
     for values in itertools.product(*(corners(controls[n]) for n in names)):
         kwargs = dict(w.kwargs)
         kwargs.update(zip(names, values))
@@ -63,7 +62,6 @@ def test_every_slider_corner_answers_in_time_without_error(name, capsys):
         plt.close("all")
         assert elapsed < LIMIT_S, f"{name}{kwargs} took {elapsed:.1f} s"
         assert isinstance(out, dict) and out, f"{name}{kwargs} returned nothing"
-        slowest = max(slowest, elapsed)
     printed = capsys.readouterr().out
     assert "Traceback" not in printed
 

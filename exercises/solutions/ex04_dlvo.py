@@ -1,8 +1,7 @@
-"""Worked solutions of exercises/04-dlvo.md (numpy and scipy; 4.3 uses the library's
+"""Worked solutions of exercises/04-dlvo.md (math and scipy; 4.3 uses the library's
 surface-integrated force, 4.4 a run)."""
 import math
 
-import numpy as np
 
 KB, E, NA, EPS0 = 1.380649e-23, 1.602176634e-19, 6.02214076e23, 8.8541878128e-12
 T, EPS_R = 298.15, 78.5
