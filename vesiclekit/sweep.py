@@ -572,10 +572,10 @@ def _cell(v):
     return str(v)
 
 
-def write_rows(path, rows: list) -> None:
-    """Write rows (sorted by ``index``) as CSV, atomically."""
+def write_csv(path, rows: list) -> None:
+    """Write rows (dicts) as CSV, atomically: one column per key, in the order the keys
+    first appear; None and non-finite floats are empty cells, floats keep every digit."""
     from .dynamics.trajectory import atomic_write_text
-    rows = sorted(rows, key=lambda r: r["index"])
     cols = []
     for r in rows:
         cols += [k for k in r if k not in cols]
@@ -585,6 +585,11 @@ def write_rows(path, rows: list) -> None:
     for r in rows:
         w.writerow([_cell(r.get(c)) for c in cols])
     atomic_write_text(path, buf.getvalue())
+
+
+def write_rows(path, rows: list) -> None:
+    """Write sweep rows (sorted by ``index``) as CSV, atomically (:func:`write_csv`)."""
+    write_csv(path, sorted(rows, key=lambda r: r["index"]))
 
 
 def _previous_row(task):

@@ -12,31 +12,19 @@ and writes into ``out``:
 """
 from __future__ import annotations
 
-import csv
-import io
-import math
 import time
 from dataclasses import asdict
 from pathlib import Path
 
 from ..dynamics.trajectory import atomic_write_text
+from ..sweep import write_csv
 from . import figures as F
 from .claims import all_claims, claims_markdown
 
 
 def write_table(path, rows: list) -> None:
-    """Rows (dicts) as CSV with named columns, atomically."""
-    cols = []
-    for r in rows:
-        cols += [k for k in r if k not in cols]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(cols)
-    for r in rows:
-        w.writerow(["" if r.get(c) is None or (isinstance(r.get(c), float)
-                                               and not math.isfinite(r.get(c)))
-                    else (repr(r[c]) if isinstance(r[c], float) else r[c]) for c in cols])
-    atomic_write_text(path, buf.getvalue())
+    """Rows (dicts) as CSV with named columns, atomically (:func:`vesiclekit.sweep.write_csv`)."""
+    write_csv(path, rows)
 
 
 def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
