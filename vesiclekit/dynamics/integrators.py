@@ -499,15 +499,26 @@ class Rosenbrock34(Rosenbrock2):
                 fi = self._f(rhs, t + self.c[i] * dt, yi)
             r = dt * fi
             if i > 0:
-                r = r + dt * (self.J @ (self.gammas[i, :i] @ k[:i]))
+                r = r + self._jacobian_dt(dt) * (self.J @ (self.gammas[i, :i] @ k[:i]))
             if ft is not None:
                 r = r + self.gamma_sum[i] * dt * dt * ft
-            k[i] = scipy.linalg.lu_solve(self.lu, r, check_finite=False)
+            k[i] = self._solve_w(r)
             check_state_finite(k[i], "stage")
         y1 = y + self.b @ k
         check_state_finite(y1)
-        err = error_norm((self.b - self.b_hat) @ k, y, y1, self.rtol, self.atol)
-        return Trial(y1, err, None)
+        return Trial(y1, self._error((self.b - self.b_hat) @ k, y, y1), None)
+
+    # the three places where a W-method with a structured, reused W differs
+    # (vesiclekit.dynamics.rosenbrock_frozen): which dt multiplies J in the stages,
+    # how W is solved, and what the error is measured against
+    def _jacobian_dt(self, dt):
+        return dt
+
+    def _solve_w(self, r):
+        return scipy.linalg.lu_solve(self.lu, r, check_finite=False)
+
+    def _error(self, dk, y, y1):
+        return error_norm(dk, y, y1, self.rtol, self.atol)
 
 
 _CLASSES = {"rk2": RK2, "rk21": HeunEuler, "rk32": BogackiShampine,

@@ -26,7 +26,7 @@ import numpy as np
 import scipy.linalg
 
 from vesiclekit.dynamics.events import check_state_finite
-from vesiclekit.dynamics.integrators import Rosenbrock34, Trial, error_norm
+from vesiclekit.dynamics.integrators import Rosenbrock34, error_norm
 
 
 class _DenseJacobian:
@@ -94,29 +94,15 @@ class FrozenRosenbrock34(Rosenbrock34):
             self.lu_dt = dt
             self.nlu += 1
 
-    def attempt(self, rhs, t, y, dt, f0=None) -> Trial:
-        f0 = self._f(rhs, t, y) if f0 is None else f0
-        self._prepare(rhs, t, y, dt, f0)
-        s = len(self.b)
-        k = np.zeros((s, y.size))
-        for i in range(s):
-            if i == 0:
-                fi = f0
-            else:
-                yi = y + self.alpha[i, :i] @ k[:i]
-                check_state_finite(yi, "stage")
-                fi = self._f(rhs, t + self.c[i] * dt, yi)
-            r = dt * fi
-            if i > 0:
-                # dt J' = dt_W J: the matrix the reused W was factored with
-                r = r + self.lu_dt * (self.J @ (self.gammas[i, :i] @ k[:i]))
-            k[i] = self.solve(r)
-            check_state_finite(k[i], "stage")
-        y1 = y + self.b @ k
-        check_state_finite(y1)
+    def _jacobian_dt(self, dt):
+        # dt J' = dt_W J: the matrix the reused W was factored with
+        return self.lu_dt
+
+    def _solve_w(self, r):
+        return self.solve(r)
+
+    def _error(self, dk, y, y1):
         # positions: relative to the size of the body (R0 = 1), not to each coordinate,
         # which passes through 0 on every vesicle (scale atol there, 1e-8 R0)
         floor = np.full_like(y, self.length_scale)
-        err = error_norm((self.b - self.b_hat) @ k, floor, np.maximum(np.abs(y), np.abs(y1)),
-                         self.rtol, self.atol)
-        return Trial(y1, err, None)
+        return error_norm(dk, floor, np.maximum(np.abs(y), np.abs(y1)), self.rtol, self.atol)
