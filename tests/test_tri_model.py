@@ -7,6 +7,7 @@ import pytest
 from vesiclekit import exact
 from vesiclekit.dynamics.events import ContactError
 from vesiclekit.errors import ParameterError
+from vesiclekit.physics.energy import membrane_energy
 from vesiclekit.scene import Scene
 from vesiclekit.tri import kernels as K
 from vesiclekit.tri.model import TriModel, initial_mesh
@@ -252,16 +253,60 @@ def test_corrupted_states_raise_step_failure(monkeypatch):
         m.rhs(0.0, y + 1e-9)
 
 
+def test_an_energy_rising_above_the_accepted_states_ends_the_run():
+    """In Stokes flow the energy cannot rise: a state whose energy lies more than
+    MAX_ENERGY_RISE of its scale above the lowest accepted one raises ResolutionLimit (not
+    retried), a falling energy or a rise within the tolerance passes."""
+    m = TriModel(Scene.preset("paper-uncharged"), resolution=2)
+    y = m.initial_state()
+    x = y.reshape(-1, 3)
+    m.check(y)
+    e0 = m._lowest_energy
+    parts = membrane_energy(m.geometry(y), m.terms, m.area0)
+    scale = 8 * np.pi + abs(parts["bending"]) + abs(parts["tension"])
+    weight = m.g0 * m.volume0             # lifting by dz costs g0 V dz
+    small = 0.5 * tri_model.MAX_ENERGY_RISE * scale / weight
+    m.check((x + [0.0, 0.0, small]).ravel())                 # within the tolerance
+    m.check((x - [0.0, 0.0, 0.01]).ravel())                  # down: the energy falls
+    assert m._lowest_energy < e0
+    lift = 2.0 * tri_model.MAX_ENERGY_RISE * scale / weight
+    with pytest.raises(tri_model.ResolutionLimit, match="energy rose.*finer resolution"):
+        m.check((x + [0.0, 0.0, lift]).ravel())
+    assert not issubclass(tri_model.ResolutionLimit, StepFailure)
+
+
+@pytest.mark.slow
+def test_deflated_runaway_is_stopped_at_its_onset():
+    """extreme-deflated at level 2: at t ~ 5.05 (gap 0.9, far from the wall) the energy,
+    falling steadily from 295 to 194, starts to rise, and within 0.14 t0 the mesh spike
+    drives the strain to 3 %, the tension to 2e6 and the velocity to -1440.  The run must
+    end at the onset, with the last good state still physical."""
+    from vesiclekit.dynamics.simulate import simulate
+    summary, traj = simulate(Scene.preset("extreme-deflated"), "3d", resolution=2)
+    assert summary["status"] == "failed"
+    assert "ResolutionLimit" in summary["message"] and "energy rose" in summary["message"]
+    good = summary["last_good_state"]
+    assert abs(good["area_strain"]) < 1e-3 and abs(good["velocity"]) < 1.0
+    assert abs(good["tension"]) < 20.0 and good["energy"] < 200.0
+    assert np.max(traj["max_speed"][1:]) < 1.0
+    assert np.max(np.abs(traj["area_strain"])) < 1e-3
+
+
 def test_a_run_into_a_corrupted_state_ends_failed_with_the_reason(monkeypatch):
     """With the start refusal bypassed, level 2 from a gap of 1e-3 runs into the spike
-    instability; the model's checks stop it as failed (not as a result) with the reason."""
+    instability (strain 6 %, velocity 4e5 by t = 0.056); the energy check stops it at its
+    onset (t = 0.053: energy 236.2 -> 240.3), as failed (not as a result) with the reason,
+    and every state recorded, the last good one included, is physical."""
     from vesiclekit.dynamics.simulate import simulate
     monkeypatch.setattr(tri_model, "resolvable_gap", lambda mesh, *cap: 0.0)
-    summary, _ = simulate(Scene.preset("extreme-near-start"), "3d", resolution=2, t_end=0.2)
+    summary, traj = simulate(Scene.preset("extreme-near-start"), "3d", resolution=2, t_end=0.2)
     assert summary["status"] == "failed"
-    assert "StepFailure" in summary["message"] and "3D" in summary["message"]
+    assert "ResolutionLimit" in summary["message"] and "energy rose" in summary["message"]
     assert summary["ok"] is False and summary["area_strain"] is None   # no result presented
-    assert abs(summary["last_good_state"]["area_strain"]) <= tri_model.LYSIS_STRAIN
+    good = summary["last_good_state"]
+    assert abs(good["area_strain"]) < 1e-2 and abs(good["velocity"]) < 5.0
+    assert np.max(np.abs(traj["area_strain"])) < 1e-2 and np.max(traj["max_speed"]) < 20.0
+    assert np.all(np.diff(traj["energy"]) < 0.02 * 178)
 
 
 def test_a_state_closer_than_the_mesh_resolves_stops_the_run():

@@ -48,10 +48,21 @@ MAX_AREA_JUMP = 2e-3
 MAX_VOLUME_JUMP = 1e-3
 MIN_ANGLE_FRACTION = 0.4
 MAX_EDGE_RATIO_FACTOR = 3.0
+#: Largest rise of the energy (bending + tension work + gravity [+ electrostatic]) above
+#: its lowest value along the run, as a fraction of the energy scale
+#: :math:`8\pi + |E_b| + |W| + |E_{el}|` (units of :math:`\kappa_b`; :math:`8\pi` is the
+#: bending energy of a sphere).  In Stokes flow the energy of conservative forces never
+#: increases; the non-conservative part of the applied electrostatics is second order in
+#: the membrane's tilt from the wall and stays far below this (paper-charged at level 2
+#: rises by at most 7e-3 above its running minimum, against a scale of ~50).  The mesh
+#: spike instability of a deflated vesicle raises it by 0.6 of ~200 in its first step and
+#: by a factor 1000 within 0.03 t0.
+MAX_ENERGY_RISE = 0.02
 
 
 class ResolutionLimit(RuntimeError):
-    """The membrane came closer to the wall than the mesh resolves (:func:`resolvable_gap`).
+    """The mesh no longer resolves the membrane: it came closer to the wall than the mesh
+    resolves (:func:`resolvable_gap`), or its energy rose (the onset of a mesh instability).
 
     Not a step failure: a smaller step cannot help, so the run loop ends the run at once
     (status ``"failed"`` with this message), reporting the last state that was resolved.
@@ -180,6 +191,7 @@ class TriModel:
         self.min_angle = MIN_ANGLE_FRACTION * q0["min_angle_deg"]
         self.max_edge_ratio = MAX_EDGE_RATIO_FACTOR * q0["edge_ratio"]
         self._accepted_area = None    # area of the last state that passed check()
+        self._lowest_energy = None    # lowest energy of the states that passed check()
         # the start's own bottom curvature bounds that of later states in resolvable_gap:
         # a transient nipple under the lowest node is what that check must not react to
         self._bottom_curvature = max(1.0, _bottom_curvature(self.mesh0))
@@ -274,7 +286,9 @@ class TriModel:
         an area jump since the last state that passed (``MAX_AREA_JUMP``), or a collapsed
         mesh (smallest angle below ``MIN_ANGLE_FRACTION`` of the starting mesh's, edge ratio
         above ``MAX_EDGE_RATIO_FACTOR`` times its).  The run loop retries such a step
-        with a smaller dt and stops the run as failed when none passes."""
+        with a smaller dt and stops the run as failed when none passes.  An energy risen
+        above that of the accepted states (``MAX_ENERGY_RISE``, :meth:`_energy_check`)
+        raises :class:`ResolutionLimit`: the run ends at the last accepted state."""
         y = np.asarray(y, dtype=float)
         if not np.all(np.isfinite(y)):
             raise ValueError(f"3D state holds {int(np.count_nonzero(~np.isfinite(y)))} "
@@ -306,7 +320,38 @@ class TriModel:
             raise StepFailure(f"3D mesh collapsed: smallest angle {q['min_angle_deg']:.3g} deg "
                               f"(at least {self.min_angle:.3g}), edge ratio "
                               f"{q['edge_ratio']:.3g} (at most {self.max_edge_ratio:.3g})")
+        energy = self._energy_check(y)
         self._accepted_area = area
+        self._lowest_energy = energy if self._lowest_energy is None else \
+            min(self._lowest_energy, energy)
+
+    def _energy_check(self, y) -> float:
+        r"""Energy of the state ``y``; :class:`ResolutionLimit` when it has risen above the
+        lowest energy of the accepted states by more than ``MAX_ENERGY_RISE`` of the
+        energy scale.
+
+        In Stokes flow :math:`dE/dt = -\int_S f\cdot\dot x\,dA \le 0`
+        (:mod:`vesiclekit.physics.energy`): a rising energy is no physics but the onset of
+        a numerical runaway (a node left behind by its neighbours, whose curvature and the
+        tension's spurious net force on it feed each other).  A smaller step does not
+        cure it, so the run ends at the last accepted state, before the runaway.
+        """
+        parts = membrane_energy(self.geometry(y), self.terms, self.area0)
+        energy = float(parts["total"])
+        if self._lowest_energy is None:
+            return energy
+        scale = 8.0 * math.pi + sum(abs(parts.get(k, 0.0))
+                                    for k in ("bending", "tension", "electrostatic"))
+        rise = energy - self._lowest_energy
+        if rise > MAX_ENERGY_RISE * scale:
+            raise ResolutionLimit(
+                f"3D energy rose by {rise:.3g} kappa_b above its lowest value "
+                f"{self._lowest_energy:.6g} (more than {MAX_ENERGY_RISE:g} of its scale "
+                f"{scale:.3g}): in Stokes flow it cannot rise, so this is the onset of a mesh "
+                f"instability (a spike at a node) that the level-{self.resolution} mesh does "
+                "not resolve; the 3D run stops at the last state before it; use a finer "
+                "resolution")
+        return energy
 
     def extra_saved(self) -> dict:
         return {"faces": np.asarray(self.mesh0.faces)}
