@@ -108,9 +108,8 @@ FULL = {"extreme-deflated": 60.0, "extreme-glass-charge": 60.0, "extreme-heavy-1
         "extreme-light": 2.0, "extreme-long-uncharged": 60.0, "extreme-screened-large": 60.0}
 
 
-KNOWN = {"extreme-deflated": "level 2 from the v = 0.7 spheroid (angles down to 16 deg): at "
-                             "t = 5.2, gap 0.87, the area runs away from -4e-4 to 5 % and the "
-                             "run stops at the lysis check with that state"}
+#: presets whose full level-2 run is known not to end with a result or a clear stop
+KNOWN = {}
 
 
 @pytest.mark.slow
@@ -123,8 +122,12 @@ def test_full_run_ends_with_a_result_or_a_clear_stop(name):
     scene = Scene.preset(name)
     summary, traj = simulate(scene, "3d", resolution=2, t_end=FULL[name])
     if summary["status"] == "failed":
+        # a clear stop: the mesh no longer resolves the membrane (too close to the wall, or
+        # the energy rose: a mesh instability), with the state before it physical
         assert "ResolutionLimit" in summary["message"], summary["message"]
-        assert 0 < summary["gap"] and abs(summary["area_strain"]) < 0.02
+        good = summary["last_good_state"]
+        assert 0 < good["gap"] and abs(good["area_strain"]) < 0.02
+        assert abs(good["velocity"]) < 5.0 and np.max(np.abs(traj["area_strain"])) < 0.02
         return
     assert summary["status"] in ("end_time", "equilibrium"), summary["message"]
     assert abs(summary["area_strain"]) < 0.02 and abs(summary["volume_error"]) < 1e-6

@@ -347,10 +347,11 @@ class TriModel:
             raise ResolutionLimit(
                 f"3D energy rose by {rise:.3g} kappa_b above its lowest value "
                 f"{self._lowest_energy:.6g} (more than {MAX_ENERGY_RISE:g} of its scale "
-                f"{scale:.3g}): in Stokes flow it cannot rise, so this is the onset of a mesh "
-                f"instability (a spike at a node) that the level-{self.resolution} mesh does "
-                "not resolve; the 3D run stops at the last state before it; use a finer "
-                "resolution")
+                f"{scale:.3g}): in Stokes flow it cannot rise, so this is the onset of a "
+                f"numerical instability of the level-{self.resolution} mesh (a node running "
+                "ahead of its neighbours, fed by the tension); the 3D run stops at the last "
+                "state before it. Use a finer resolution or, for an axisymmetric scene, the "
+                "axisymmetric solver")
         return energy
 
     def extra_saved(self) -> dict:
