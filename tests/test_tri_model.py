@@ -285,6 +285,8 @@ def test_deflated_runaway_is_stopped_at_its_onset():
     summary, traj = simulate(Scene.preset("extreme-deflated"), "3d", resolution=2)
     assert summary["status"] == "failed"
     assert "ResolutionLimit" in summary["message"] and "energy rose" in summary["message"]
+    assert "under compression" in summary["message"] and "axisymmetric solver" in \
+        summary["message"]
     good = summary["last_good_state"]
     assert abs(good["area_strain"]) < 1e-3 and abs(good["velocity"]) < 1.0
     assert abs(good["tension"]) < 20.0 and good["energy"] < 200.0

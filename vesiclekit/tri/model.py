@@ -344,14 +344,22 @@ class TriModel:
                                     for k in ("bending", "tension", "electrostatic"))
         rise = energy - self._lowest_energy
         if rise > MAX_ENERGY_RISE * scale:
+            sigma = float(self.terms.tension.tension(float(self._accepted_area), self.area0))
+            # measured on extreme-deflated (v = 0.7, tension -8 before the onset): levels
+            # 2, 3 and 4 stop at t = 5.09, 4.03 and 2.20: refining does not help there
+            advice = ("Use a finer resolution or, for an axisymmetric scene, the "
+                      "axisymmetric solver") if sigma >= 0 else (
+                f"The membrane was under compression (tension {sigma:.3g} kappa_b/R0^2), "
+                "where a finer mesh has not been seen to help (a vesicle of reduced volume "
+                "0.7 stops earlier at levels 3 and 4); for an axisymmetric scene use the "
+                "axisymmetric solver")
             raise ResolutionLimit(
                 f"3D energy rose by {rise:.3g} kappa_b above its lowest value "
                 f"{self._lowest_energy:.6g} (more than {MAX_ENERGY_RISE:g} of its scale "
                 f"{scale:.3g}): in Stokes flow it cannot rise, so this is the onset of a "
                 f"numerical instability of the level-{self.resolution} mesh (a node running "
                 "ahead of its neighbours, fed by the tension); the 3D run stops at the last "
-                "state before it. Use a finer resolution or, for an axisymmetric scene, the "
-                "axisymmetric solver")
+                "state before it. " + advice)
         return energy
 
     def extra_saved(self) -> dict:
