@@ -148,8 +148,22 @@ def test_paper_charged_level_3_equilibrium_matches_explicit():
 
 @pytest.mark.slow
 def test_resume_continues_a_stiff_run(tmp_path):
+    """A stiff 3D run interrupted part-way (Ctrl-C after 60 rhs evaluations) and resumed
+    ends where an uninterrupted run does (a finished run is never resumed)."""
     scene = Scene.preset("paper-charged")
-    s1, _ = simulate(scene, "3d", resolution=2, out=tmp_path, t_end=5.0)
+    model = TriModel(scene, 2)
+    rhs, calls = model.rhs, [0]
+
+    def interrupted_rhs(t, y):
+        calls[0] += 1
+        if calls[0] > 60:
+            raise KeyboardInterrupt
+        return rhs(t, y)
+
+    model.rhs = interrupted_rhs
+    with pytest.raises(KeyboardInterrupt):
+        simulate(scene, "3d", resolution=2, out=tmp_path, t_end=10.0, model=model)
+    assert (tmp_path / "checkpoint.npz").exists() and not (tmp_path / "summary.json").exists()
     s2, _ = simulate(scene, "3d", resolution=2, out=tmp_path, t_end=10.0, resume=True)
     s3, _ = simulate(scene, "3d", resolution=2, t_end=10.0)
     assert s2["resumed"] and s2["status"] == "end_time"
