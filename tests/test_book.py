@@ -150,6 +150,6 @@ def test_the_book_builds_without_a_warning_or_a_broken_link(tmp_path):
     index = book.build(tmp_path / "html", figures=False, log=lambda m: None)
     assert index.exists()
     html = (tmp_path / "html" / "axisymmetric.html").read_text()
-    assert "paper-charged.png" in html and "lessons/02-a-vesicle-falls.html" in html
+    assert "paper-charged.png" in html and "lessons/06-axisymmetric-model.html" in html
     bib = (tmp_path / "html" / "bibliography.html").read_text().replace("\xa0", " ")
     assert "Rey Suárez" in bib and "Bart" in bib

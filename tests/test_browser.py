@@ -1,4 +1,4 @@
-"""Lesson 2 as a class sees it: served by Voila on loopback, driven in headless Chromium.
+"""Lesson 6 as a class sees it: served by Voila on loopback, driven in headless Chromium.
 
 nbval runs a notebook's kernel side only; this test renders the widgets in a real browser,
 drags the radius and Debye-length sliders, presses the run button and checks that the
@@ -25,7 +25,7 @@ from urllib.parse import urlsplit
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-LESSON = ROOT / "notebooks" / "02-a-vesicle-falls.ipynb"
+LESSON = ROOT / "notebooks" / "06-axisymmetric-model.ipynb"
 ARTEFACTS = ROOT / "build" / "browser"
 CHROMIUM = os.environ.get("VESICLEKIT_CHROMIUM", "/usr/bin/chromium")
 LOAD_TIMEOUT_S = 240          # Voila runs the whole lesson before the sliders appear
@@ -57,7 +57,7 @@ def _free_port():
 
 @pytest.fixture(scope="module")
 def voila_url():
-    """Serve Lesson 2 with Voila on 127.0.0.1; yield its URL; stop the server after."""
+    """Serve Lesson 6 with Voila on 127.0.0.1; yield its URL; stop the server after."""
     _requirements()
     port = _free_port()
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))

@@ -1,4 +1,4 @@
-"""Worked solutions of exercises/02-settling.md (runs with vesiclekit, the analysis by hand)."""
+"""Worked solutions of exercises/06-axisymmetric.md (runs with vesiclekit, the analysis by hand)."""
 import numpy as np
 
 import vesiclekit as vk
