@@ -186,11 +186,14 @@ def plot_validation(ax, rows):
         for r in rs:
             ax.loglog(max(r["runtime_s"], 1e-4), max(r["rel_error"], 1e-16),
                       markers.get(r["case"], "x"), color=f"C{k}", ms=7)
-        ax.plot([], [], "o", color=f"C{k}", label=f"{solver} (res {res})")
+        ax.plot([], [], "o", color=f"C{k}", label=solver_label(solver, res))
+    names = {"hr": "free drop (Hadamard-Rybczynski)", "brenner": "rigid sphere (Brenner)",
+             "drop": "held drop (Bart)"}
     for case, m in markers.items():
-        ax.plot([], [], m, color="0.4", label=case)
-    ax.set_xlabel("run time (s)")
-    ax.set_ylabel("relative error")
+        if any(r["case"] == case for r in rows):
+            ax.plot([], [], m, color="0.4", label=names[case])
+    ax.set_xlabel("run time, warm (s)")
+    ax.set_ylabel("relative error (-)")
     ax.legend(frameon=False, fontsize=8)
     return ax
 
@@ -205,9 +208,46 @@ def plot_solver_velocities(ax, table):
     ax.plot(hh, [bart_settling_velocity(x, 1.0) for x in hh], "k--", lw=1,
             label="Bart, drop held spherical")
     for k, key in enumerate(x for x in table if x not in ("heights", "bart")):
-        ax.plot(h, table[key], "os^dv"[k % 5], label=key)
+        solver, _, res = key.partition("-")
+        ax.plot(h, table[key], "os^dv"[k % 5],
+                label=solver_label(solver, int(res) if res else None) + ", at t = 0")
     ax.axhline(8 / 15, color="0.6", lw=0.8, ls=":", label="Hadamard-Rybczynski 8/15")
     ax.set_xlabel(r"centre height $h/R_0$")
     ax.set_ylabel(r"settling speed $U\,t_0/R_0$")
     ax.legend(frameon=False, fontsize=8)
+    return ax
+
+
+# ------------------------------------------------------------------ Lessons 5-8
+def solver_label(solver, resolution):
+    """A reader's name for a solver and its resolution ("3D, level 3 (642 nodes)")."""
+    if solver == "axi":
+        return "axisymmetric" + ("" if resolution is None else f", {resolution} nodes")
+    if resolution is None:
+        return "3D"
+    return f"3D, level {resolution} ({10 * 4 ** int(resolution) + 2} nodes)"
+
+
+def plot_point_force(ax, field, title=None, wall=False):
+    """Streamlines of a point force (:func:`vesiclekit.widgets_solvers.point_force_field`)
+    in the plane y = 0, coloured by speed on a log scale, with the force as an arrow."""
+    ax = _ax(ax)
+    x, z, spd = field["x"], field["z"], field["speed"]
+    strm = ax.streamplot(x, z, field["u"], field["w"], color=np.log10(spd), cmap="viridis",
+                         density=1.2, linewidth=0.8)
+    ax.figure.colorbar(strm.lines, ax=ax, label=r"$\log_{10}$ speed $u\,8\pi\mu R_0/F$")
+    g = field["force"]
+    ax.annotate("", xy=(0.6 * g[0], field["height"] + 0.6 * g[2]), xytext=(0, field["height"]),
+                arrowprops={"arrowstyle": "->", "color": "C3", "lw": 2})
+    ax.plot([], [], color="C3", lw=2, label="point force")
+    if wall:
+        ax.axhline(0, color="k", lw=2, label="wall (no slip)")
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(z[0] if not wall else 0.0, z[-1])
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$x/R_0$")
+    ax.set_ylabel(r"height $z/R_0$")
+    ax.legend(frameon=False, fontsize=8, loc="upper right")
+    if title:
+        ax.set_title(title)
     return ax

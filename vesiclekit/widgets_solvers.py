@@ -1,0 +1,236 @@
+"""Widget callbacks for Lessons 5-8 (Stokes flow near a wall, the axisymmetric model, the 3D
+solver, the paper): plain functions first, widgets second.
+
+As in :mod:`vesiclekit.widgets`, every ``*_panel`` takes keyword arguments, computes with
+the library, draws when ``show`` is true, and returns the numbers it showed; every
+``explore_*`` wraps one panel in ipywidgets sliders (imported only when called).  Runs
+started by a panel are capped by wall-clock time (``max_wall_s``) and say so when capped.
+"""
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+
+from . import plot
+
+
+# ============================================================ Lesson 5: Stokes flow near a wall
+def stokeslet_velocity(points, source, force):
+    r"""Velocity of a point force in free space, in units of :math:`|F|/(8\pi\mu)`.
+
+    .. math:: u(x) = S(r)\cdot g,\qquad S(r) = \frac{I}{r} + \frac{\mathbf r\mathbf r}{r^3},
+              \quad \mathbf r = x - y,
+
+    the same Stokeslet the solvers integrate (``book/architecture.md``).
+
+    Parameters
+    ----------
+    points : (M, 3) array
+        Where to evaluate.
+    source, force : (3,) arrays
+        The point force's position y and its direction g.
+    """
+    x = np.atleast_2d(np.asarray(points, dtype=float))
+    g = np.asarray(force, dtype=float)
+    r = x - np.asarray(source, dtype=float)
+    d = np.linalg.norm(r, axis=1)[:, None]
+    return g / d + r * (r @ g)[:, None] / d ** 3
+
+
+def blake_velocity(points, source, force):
+    r"""Velocity of a point force above a no-slip wall at z = 0 (Blake 1971), in units of
+    :math:`|F|/(8\pi\mu)`: :math:`u(x) = G^B(x, y)\cdot g`, the Stokeslet plus its images.
+
+    Calls the library's Blake tensor (:func:`vesiclekit.tri.kernels.blake_tensor`) once per
+    point: a readable loop for teaching, not a solver.
+    """
+    from .tri.kernels import blake_tensor
+    x = np.atleast_2d(np.asarray(points, dtype=float))
+    y = np.asarray(source, dtype=float)
+    g = np.asarray(force, dtype=float)
+    return np.array([blake_tensor(p, y) @ g for p in x])
+
+
+def point_force_field(height=1.0, angle_deg=0.0, wall=True, n=41, half_width=3.0):
+    """Velocity in the vertical plane y = 0 of a point force at (0, 0, height).
+
+    ``angle_deg`` is the force's angle from the downward vertical toward +x (0: pushing
+    toward the wall, 90: parallel to it).  Returns ``x, z`` (1D grids), ``u, w`` (the
+    in-plane components on the grid, shape (len(z), len(x))) and ``speed``.
+    """
+    a = math.radians(angle_deg)
+    g = np.array([math.sin(a), 0.0, -math.cos(a)])
+    x = np.linspace(-half_width, half_width, n)
+    z = np.linspace(0.0, max(2.5 * height, 3.0), n)[1:] if wall else \
+        np.linspace(height - half_width, height + half_width, n)
+    X, Z = np.meshgrid(x, z)
+    pts = np.column_stack([X.ravel(), np.zeros(X.size), Z.ravel()])
+    # keep the grid off the singular point itself
+    near = np.hypot(pts[:, 0], pts[:, 2] - height) < 1e-9
+    pts[near, 0] += 1e-3
+    vel = (blake_velocity if wall else stokeslet_velocity)(pts, (0.0, 0.0, height), g)
+    u, w = vel[:, 0].reshape(X.shape), vel[:, 2].reshape(X.shape)
+    return {"x": x, "z": z, "u": u, "w": w, "speed": np.hypot(u, w), "height": float(height),
+            "force": g}
+
+
+def wall_decay(height=1.0, distances=(5.0, 10.0, 20.0, 40.0)):
+    """How fast the flow of a point force normal to the wall dies off along the wall.
+
+    Returns the distances, the speed at height ``height`` there with and without the wall,
+    and the fitted decay exponents (minus the slopes of log speed against log distance):
+    1 in free space, close to 4 above the wall at a fixed height (the images cancel the
+    Stokeslet's far field, and the no-slip wall damps what is left).
+    """
+    d = np.asarray(distances, dtype=float)
+    pts = np.column_stack([d, np.zeros_like(d), np.full_like(d, height)])
+    g, y = np.array([0.0, 0.0, -1.0]), (0.0, 0.0, height)
+    free = np.linalg.norm(stokeslet_velocity(pts, y, g), axis=1)
+    blake = np.linalg.norm(blake_velocity(pts, y, g), axis=1)
+    slope = lambda s: float(-np.polyfit(np.log(d), np.log(s), 1)[0])   # noqa: E731
+    return {"distances": d, "free": free, "wall": blake,
+            "free_exponent": slope(free), "wall_exponent": slope(blake)}
+
+
+def point_force_panel(height=1.0, angle_deg=0.0, show=True):
+    """Streamlines of a point force in free space and at ``height`` above a wall.
+
+    Returns ``{"height", "angle_deg", "max_wall_speed"}`` where the last is the largest
+    speed found on the wall itself (zero up to round-off: no slip).
+    """
+    from .tri.kernels import blake_tensor
+    fw = point_force_field(height, angle_deg, wall=True)
+    on_wall = [np.linalg.norm(blake_tensor(np.array([x, 0.0, 0.0]), np.array([0.0, 0.0, height]))
+                              @ fw["force"]) for x in np.linspace(-3, 3, 13)]
+    out = {"height": float(height), "angle_deg": float(angle_deg),
+           "max_wall_speed": float(max(on_wall))}
+    if show:
+        import matplotlib.pyplot as plt
+        ff = point_force_field(height, angle_deg, wall=False)
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+        plot.plot_point_force(axes[0], ff, title="free space (Stokeslet)")
+        plot.plot_point_force(axes[1], fw, title="above a wall (Blake)", wall=True)
+        plt.tight_layout()
+        plt.show()
+        print(f"force at height {height:g}, {angle_deg:g} deg from the downward vertical; "
+              f"largest speed on the wall {out['max_wall_speed']:.1e} (no slip)")
+    return out
+
+
+def explore_point_force():
+    """Sliders for :func:`point_force_panel`: the force's height and direction."""
+    import ipywidgets as w
+    return w.interactive(point_force_panel,
+                         height=w.FloatSlider(value=1.0, min=0.25, max=3.0, step=0.25,
+                                              description="height"),
+                         angle_deg=w.FloatSlider(value=0.0, min=0.0, max=90.0, step=15.0,
+                                                 description="angle (deg)"),
+                         show=w.fixed(True))
+
+
+def naive_single_layer_sphere(level=3):
+    r"""The boundary integral on a sphere with the plain vertex rule, self term dropped.
+
+    For a sphere with traction :math:`f = -z\,n` in free space (viscosity ratio 1) the
+    single layer :math:`u(x_i) = \frac1{4\pi}\sum_{j\ne i} f_j\cdot S(x_i - y_j)\,w_j`
+    should be a uniform translation at the Hadamard-Rybczynski speed 8/15.  Compares this
+    naive sum with the library's (Zinchenko's singularity subtraction,
+    :class:`vesiclekit.tri.solver.TriStokes`).
+
+    Returns
+    -------
+    dict
+        ``n_nodes``, ``naive`` and ``library``: each ``speed`` (the centroid's settling
+        speed, > 0 down), ``spread`` (max - min over the nodes of the normal velocity's
+        departure from a rigid translation, :math:`u\cdot n - U n_z`) and ``rel_error``
+        of the speed against 8/15.
+    """
+    from .tri.validation import sphere_geometry
+    from .tri.solver import TriStokes, centroid_velocity
+    geom = sphere_geometry(int(level))
+    x, n, w = geom.points, geom.normals, geom.weights
+    f = -x[:, 2:3] * n                                   # traction -z n
+    r = x[:, None, :] - x[None, :, :]
+    d = np.linalg.norm(r, axis=2)
+    np.fill_diagonal(d, np.inf)                          # drop the singular self term
+    fr = np.einsum("ijk,jk->ij", r, f)
+    u_naive = (np.einsum("ij,jk->ik", w / d, f) + np.einsum("ij,ijk->ik", fr * w / d ** 3, r))
+    u_naive /= 4 * math.pi
+    u_lib = TriStokes(wall=False).velocity(geom, -geom.height)
+    hr = 8.0 / 15.0
+
+    def summary(u):
+        # the settling speed is the centroid's; the normal velocity of a translating
+        # sphere is U n_z, so its deviation from that measures the error node by node
+        U = float(-centroid_velocity(geom, u)[2])
+        un = np.sum(u * n, axis=1)
+        return {"speed": U, "spread": float(np.ptp(un + U * n[:, 2])),
+                "rel_error": abs(U - hr) / hr}
+    return {"n_nodes": int(len(x)), "naive": summary(u_naive), "library": summary(u_lib)}
+
+
+def warm_validation(cases, solvers, repeat=3, viscosity_ratio=1.0):
+    """Validation records (:func:`vesiclekit.validate.validate`) timed warm.
+
+    Each (case, solver, resolution) is run once untimed (numba compiles or loads its
+    kernels, caches fill), then ``repeat`` times; ``runtime_s`` is the median of those.
+    """
+    from .validate import validate
+    rows = []
+    for solver, res in solvers:
+        for case, height in cases:
+            validate(case, solver, height, viscosity_ratio, res)           # warm-up
+            runs = [validate(case, solver, height, viscosity_ratio, res) for _ in range(repeat)]
+            row = dict(runs[-1])
+            row["runtime_s"] = statistics.median(r["runtime_s"] for r in runs)
+            rows.append(row)
+    return rows
+
+
+def costliest(rows, key):
+    """The record of ``rows`` (validation records) with the largest ``key``, per solver
+    and resolution: ``{(solver, resolution): (case, height, value)}``."""
+    out = {}
+    for r in rows:
+        k = (r["solver"], r["resolution"])
+        if k not in out or r[key] > out[k][2]:
+            out[k] = (r["case"], r["height"], r[key])
+    return out
+
+
+def validation_panel(case="brenner", height=1.5, repeat=1, show=True):
+    """One validation case at one height: the axisymmetric solver and the 3D solver at
+    levels 1-3, relative error and warm run time (one warm-up run, then the median of
+    ``repeat``).
+
+    Returns the records (:func:`warm_validation`).
+    """
+    if case == "hr":
+        height = None
+    rows = warm_validation(((case, height),), (("axi", None), ("3d", 1), ("3d", 2), ("3d", 3)),
+                           repeat=repeat)
+    if show:
+        import matplotlib.pyplot as plt
+        from .widgets import format_validation
+        fig, ax = plt.subplots(figsize=(6, 4))
+        plot.plot_validation(ax, rows)
+        ax.set_title(f"{case}" + ("" if height is None else f" at h/a = {height:g}"))
+        plt.show()
+        print(format_validation(rows))
+    return rows
+
+
+def explore_validation():
+    """Sliders for :func:`validation_panel`: the case and the height of the sphere."""
+    import ipywidgets as w
+    return w.interactive(validation_panel, {"manual": True},
+                         case=w.Dropdown(options=[("drop in free space (HR)", "hr"),
+                                                  ("rigid sphere (Brenner)", "brenner"),
+                                                  ("held drop (Bart)", "drop")],
+                                         value="brenner", description="case"),
+                         height=w.FloatSlider(value=1.5, min=1.1, max=4.0, step=0.1,
+                                              description="h/a"),
+                         repeat=w.fixed(1), show=w.fixed(True))
