@@ -126,7 +126,7 @@ def check_equilibrium_gap(radius_um: float, debye_nm: float, gap_um: float) -> b
     """Exercise 2.3: the equilibrium gap (um) of the paper's charged vesicle with this
     radius and Debye length, from a run of the axisymmetric model."""
     from .widgets import equilibrium_gap_panel
-    ref = equilibrium_gap_panel(radius_um, debye_nm, resolution=24, show=False)
+    ref = equilibrium_gap_panel(radius_um, debye_nm, resolution=24, max_wall_s=120.0, show=False)
     hint = ("run the scene to equilibrium (vk.simulate(scene, 'axi')) and read "
             "summary['gap_um']")
     try:

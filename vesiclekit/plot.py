@@ -73,24 +73,27 @@ def plot_shape(ax, shape, label=None, **kw):
     shape = np.asarray(shape)
     x, s = shape[:, 0], shape[:, 1]
     line, = ax.plot(s, x, label=label, **kw)
-    ax.plot(-s, x, color=line.get_color(), **{k: v for k, v in kw.items() if k != "label"})
-    ax.axhline(0, color="k", lw=1.5)
+    ax.plot(-s, x, color=line.get_color(), **{k: v for k, v in kw.items() if k not in ("label", "color")})
+    named = "glass wall" in ax.get_legend_handles_labels()[1]
+    ax.axhline(0, color="k", lw=1.5, label="glass wall" if label and not named else None)
     ax.set_aspect("equal")
     ax.set_xlabel(r"$r/R_0$")
     ax.set_ylabel(r"$z/R_0$")
     return ax
 
 
-def plot_settling(ax, trajectory, reference=None, label=None):
+def plot_settling(ax, trajectory, reference=None, label=None,
+                  reference_label="Bart, drop held spherical"):
     """Settling velocity against centroid height from a run's trajectory, optionally
-    with a reference curve ``reference(h)`` (for instance Bart's drop)."""
+    with a reference curve ``reference(h)`` (for instance Bart's drop) named
+    ``reference_label`` in the legend."""
     ax = _ax(ax)
     h = np.asarray(trajectory.centroid_height)
     u = -np.asarray(trajectory.velocity)
     ax.plot(h, u, label=label or "simulation")
     if reference is not None:
         hh = np.linspace(max(h.min(), 1.02), h.max(), 200)
-        ax.plot(hh, [reference(x) for x in hh], "k--", lw=1, label="reference")
+        ax.plot(hh, [reference(x) for x in hh], "k--", lw=1, label=reference_label)
     ax.set_xlabel(r"centroid height $h/R_0$")
     ax.set_ylabel(r"settling speed $U\,t_0/R_0$")
     ax.legend(frameon=False)
@@ -250,4 +253,48 @@ def plot_point_force(ax, field, title=None, wall=False):
     ax.legend(frameon=False, fontsize=8, loc="upper right")
     if title:
         ax.set_title(title)
+    return ax
+
+
+def _time_axes(ax, params, t):
+    """Physical time on the bottom axis (s, or min beyond 5 min) and t/t0 on the top."""
+    t = np.asarray(t, dtype=float)
+    t_s = params.time_s(t)
+    scale, unit = (60.0, "min") if t_s.max() > 300 else (1.0, "s")
+    top = ax.secondary_xaxis("top", functions=(lambda x: x * scale / params.t0,
+                                               lambda x: x * params.t0 / scale))
+    top.set_xlabel(rf"time $t/t_0$ ($t_0$ = {params.t0:.3g} s)", fontsize=8)
+    ax.set_xlabel(f"time ({unit})")
+    return t_s / scale
+
+
+def plot_gap_history(ax, trajectory, params, rigid_gap_um=None, label="vesicle"):
+    """The gap (um, log axis) against physical time, with t/t0 on the top axis and the
+    rigid sphere's equilibrium gap for comparison."""
+    ax = _ax(ax)
+    x = _time_axes(ax, params, trajectory.t)
+    from matplotlib.ticker import FormatStrFormatter
+    ax.semilogy(x, params.gap_um(np.asarray(trajectory.gap)), label=label)
+    for fmt in (ax.yaxis.set_major_formatter, ax.yaxis.set_minor_formatter):
+        fmt(FormatStrFormatter("%g"))
+    if rigid_gap_um is not None and np.isfinite(rigid_gap_um):
+        ax.axhline(rigid_gap_um, color="C3", lw=0.8, ls="--", label="rigid sphere at rest")
+    ax.set_ylabel(r"gap ($\mu$m)")
+    ax.legend(frameon=False, fontsize=8)
+    return ax
+
+
+def plot_speed_vs_gap(ax, trajectory, params, label="vesicle"):
+    """Settling speed (um/s, log axis) against the gap to the wall (um, decreasing to the
+    right as the vesicle approaches): how the wall and the charge brake the approach."""
+    ax = _ax(ax)
+    gap = params.gap_um(np.asarray(trajectory.gap))
+    u = -np.asarray(trajectory.velocity) * params.velocity_um_s(1.0)
+    keep = u > 0
+    ax.semilogy(gap[keep], u[keep], label=label)
+    ax.set_xlabel(r"gap ($\mu$m)")
+    ax.set_ylabel(r"settling speed ($\mu$m/s)")
+    if not ax.xaxis_inverted():
+        ax.invert_xaxis()
+    ax.legend(frameon=False, fontsize=8)
     return ax

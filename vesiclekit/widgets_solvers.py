@@ -234,3 +234,87 @@ def explore_validation():
                          height=w.FloatSlider(value=1.5, min=1.1, max=4.0, step=0.1,
                                               description="h/a"),
                          repeat=w.fixed(1), show=w.fixed(True))
+
+
+# ============================================================ Lesson 6: the axisymmetric model
+def velocity_jumps(trajectory, threshold=0.02):
+    """Where a run's recorded settling speed starts to jump from one step to the next.
+
+    Compares the recorded velocity (the Stokes solution at each accepted state) with the
+    difference quotient of the centroid height between states, -(h_{k+1} - h_k)/dt_k,
+    which is what the centroid actually did over the step.
+
+    Returns
+    -------
+    dict
+        ``onset_index``, ``onset_height``, ``onset_time`` (first step where the speed
+        goes up and down again by more than ``threshold`` relative; None if it never does), ``dt_before`` (median step before it),
+        ``dt_after`` (median step after), ``recorded_jump`` and ``quotient_jump`` (largest
+        relative step-to-step change after the onset, of the recorded speed and of the
+        difference quotient), and the arrays ``height``, ``recorded``, ``quotient`` (at the
+        step midpoints).
+    """
+    t = np.asarray(trajectory.t, dtype=float)
+    h = np.asarray(trajectory.centroid_height, dtype=float)
+    u = -np.asarray(trajectory.velocity, dtype=float)
+    du = np.diff(u)
+    jump = np.abs(du) / np.abs(u[1:])
+    # a sawtooth: two consecutive changes of opposite sign, both above the threshold
+    over = np.flatnonzero((du[:-1] * du[1:] < 0) & (jump[:-1] > threshold)
+                          & (jump[1:] > threshold))
+    dq = -np.diff(h) / np.diff(t)
+    out = {"height": h, "recorded": u, "quotient": dq, "quotient_height": 0.5 * (h[1:] + h[:-1]),
+           "onset_index": None, "onset_height": None, "onset_time": None, "dt_before": None,
+           "dt_after": None, "recorded_jump": float(jump.max()) if jump.size else 0.0,
+           "quotient_jump": None}
+    if over.size:
+        i = int(over[0])
+        dt = np.diff(t)
+        qj = np.abs(np.diff(dq[i:])) / np.abs(dq[i + 1:])
+        out.update(onset_index=i, onset_height=float(h[i]), onset_time=float(t[i]),
+                   dt_before=float(np.median(dt[max(0, i - 10):i])) if i else None,
+                   dt_after=float(np.median(dt[i:])), recorded_jump=float(jump[i:].max()),
+                   quotient_jump=float(qj.max()) if qj.size else 0.0)
+    return out
+
+
+def radius_comparison(radii_um=(5.0, 10.0, 20.0), debye_nm=214.0, start_height=3.0,
+                      max_wall_s=60.0):
+    """The paper's charged vesicle at several radii, each run from ``start_height`` (radii)
+    to equilibrium, capped by wall-clock time (``summary["status"] == "capped"``).
+    Returns ``{radius: (summary, trajectory, params)}``."""
+    from .units import PhysicalParameters
+    from .widgets import charged_scene, capped_run
+    out = {}
+    for r in radii_um:
+        s, tr = capped_run(charged_scene(r, debye_nm, start_height=start_height), "axi",
+                           max_wall_s=max_wall_s)
+        out[float(r)] = (s, tr, PhysicalParameters.from_user(radius_um=r, debye_nm=debye_nm))
+    return out
+
+
+class _RemeshLog:
+    """A model that records the centroid height at every remesh that moved the nodes."""
+
+    def __init__(self, model):
+        self._model = model
+        self.heights = []
+
+    def __getattr__(self, name):
+        return getattr(self._model, name)
+
+    def remesh(self, y):
+        new = self._model.remesh(y)
+        if new is not y and not np.array_equal(new, y):
+            self.heights.append(float(self._model.diagnostics(0.0, y)["centroid_height"]))
+        return new
+
+
+def run_logging_remeshes(scene, solver="axi", t_end=None, resolution=None):
+    """:func:`vesiclekit.simulate` that also returns the centroid heights at which the
+    model redistributed its nodes: ``(summary, trajectory, remesh_heights)``."""
+    from .dynamics.models import make_model
+    from .dynamics.simulate import simulate
+    model = _RemeshLog(make_model(solver, scene, resolution))
+    summary, traj = simulate(scene, solver, model=model, t_end=t_end)
+    return summary, traj, model.heights
