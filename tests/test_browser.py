@@ -127,7 +127,7 @@ def _wait_for_run(page, previous_text, timeout_s):
                 f"it shows {_interact_state(page)[0]!r}")
 
 
-def test_lesson2_widgets_in_a_real_browser(voila_url):
+def test_lesson6_widgets_in_a_real_browser(voila_url):
     from playwright.sync_api import sync_playwright
 
     console, page_errors, failed_local = [], [], []
@@ -151,13 +151,14 @@ def test_lesson2_widgets_in_a_real_browser(voila_url):
             button.click()
             before_text, before_src = _wait_for_run(page, "", RUN_TIMEOUT_S)
             interact.scroll_into_view_if_needed()
-            page.screenshot(path=str(ARTEFACTS / "lesson2-before.png"), full_page=False)
+            page.screenshot(path=str(ARTEFACTS / "lesson6-before.png"), full_page=False)
             r0, d0, gap0 = map(float, GAP_LINE.search(before_text).groups())
 
             readouts = interact.locator(".widget-readout")
             r_before, d_before = readouts.nth(0).inner_text(), readouts.nth(1).inner_text()
             _drag(page, radius, -0.35)           # a smaller vesicle
             _drag(page, debye, -0.30)            # a shorter Debye length
+            page.wait_for_timeout(1000)          # the released values reach the kernel
             r_after, d_after = readouts.nth(0).inner_text(), readouts.nth(1).inner_text()
             assert float(r_after) < float(r_before), (r_before, r_after)
             assert float(d_after) < float(d_before), (d_before, d_after)
@@ -165,8 +166,8 @@ def test_lesson2_widgets_in_a_real_browser(voila_url):
             button.click()
             after_text, after_src = _wait_for_run(page, before_text, RUN_TIMEOUT_S)
             interact.scroll_into_view_if_needed()
-            page.screenshot(path=str(ARTEFACTS / "lesson2-after.png"), full_page=False)
-            page.screenshot(path=str(ARTEFACTS / "lesson2-page.png"), full_page=True)
+            page.screenshot(path=str(ARTEFACTS / "lesson6-after.png"), full_page=False)
+            page.screenshot(path=str(ARTEFACTS / "lesson6-page.png"), full_page=True)
             r1, d1, gap1 = map(float, GAP_LINE.search(after_text).groups())
 
             # the run used the slider values, and its printed gap and figure changed

@@ -298,3 +298,44 @@ def plot_speed_vs_gap(ax, trajectory, params, label="vesicle"):
         ax.invert_xaxis()
     ax.legend(frameon=False, fontsize=8)
     return ax
+
+
+def plot_surface_3d(ax, mesh, values=None, label=None, cmap="viridis", wall=True):
+    """A triangulated vesicle in 3D with labelled axes (in R0) and the wall plane z = 0;
+    faces coloured by the mean of a per-vertex ``values`` (colour bar named ``label``)."""
+    v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    surf = ax.plot_trisurf(v[:, 0], v[:, 1], v[:, 2], triangles=f, cmap=cmap,
+                           linewidth=0.1, edgecolor="0.3", antialiased=True)
+    if values is not None:
+        c = np.asarray(values, float)[f].mean(axis=1)
+        surf.set_array(c)
+        surf.set_clim(c.min(), c.max())
+        ax.figure.colorbar(surf, ax=ax, shrink=0.6, label=label)
+    lim = max(np.abs(v[:, :2]).max(), 1.0) * 1.1
+    if wall:
+        xx, yy = np.meshgrid([-lim, lim], [-lim, lim])
+        ax.plot_surface(xx, yy, np.zeros_like(xx), color="0.6", alpha=0.3)
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_zlim(0.0, max(v[:, 2].max(), 2 * lim) if wall else v[:, 2].max())
+    ax.set_box_aspect((1, 1, (ax.get_zlim()[1] - ax.get_zlim()[0]) / (2 * lim)))
+    ax.set_xlabel(r"$x/R_0$")
+    ax.set_ylabel(r"$y/R_0$")
+    ax.set_zlabel(r"height $z/R_0$")
+    return ax
+
+
+def plot_mesh_history(ax, runs, quantity="min_angle_deg"):
+    """A mesh-quality or shape quantity against time for several 3D runs
+    (:func:`vesiclekit.widgets_solvers.run_3d`), ``runs`` = {legend label: run}."""
+    ax = _ax(ax)
+    names = {"min_angle_deg": "smallest triangle angle (deg)",
+             "edge_ratio": "longest / shortest edge (-)",
+             "tilt_deg": "long axis from the vertical (deg)",
+             "centroid_height": r"centroid height $h/R_0$"}
+    for label, run in runs.items():
+        ax.plot(run["t"], run[quantity], label=label)
+    ax.set_xlabel(r"time $t/t_0$")
+    ax.set_ylabel(names[quantity])
+    ax.legend(frameon=False, fontsize=8)
+    return ax

@@ -455,9 +455,12 @@ def explore_equilibrium_gap():
     import ipywidgets as w
     return w.interactive(equilibrium_gap_panel, {"manual": True},
                          radius_um=w.SelectionSlider(options=RADIUS_CHOICES_UM, value=10.0,
-                                                     description="R0 (um)"),
+                                                     description="R0 (um)",
+                                                     continuous_update=False),
                          debye_nm=w.SelectionSlider(options=DEBYE_CHOICES_NM, value=214.0,
-                                                    description="Debye (nm)"),
+                                                    description="Debye (nm)",
+                                                    continuous_update=False),
                          kappa_kT=w.FloatSlider(value=40, min=10, max=100, step=5,
-                                                description="kappa_b (kT)"),
+                                                description="kappa_b (kT)",
+                                                continuous_update=False),
                          resolution=w.fixed(49), max_wall_s=w.fixed(6.0), show=w.fixed(True))

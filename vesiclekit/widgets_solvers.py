@@ -318,3 +318,131 @@ def run_logging_remeshes(scene, solver="axi", t_end=None, resolution=None):
     model = _RemeshLog(make_model(solver, scene, resolution))
     summary, traj = simulate(scene, solver, model=model, t_end=t_end)
     return summary, traj, model.heights
+
+
+# ============================================================ Lesson 7: the 3D solver
+def long_axis_tilt(points):
+    """Angle (degrees) between a shape's long axis and the vertical.
+
+    The long axis is the eigenvector of the largest eigenvalue of the vertices' second
+    moment :math:`\\sum_i (x_i - \\bar x)(x_i - \\bar x)^T`: 0 for a prolate standing on
+    its tip, 90 for one lying flat.
+    """
+    x = np.asarray(points, dtype=float).reshape(-1, 3)
+    x = x - x.mean(axis=0)
+    w, v = np.linalg.eigh(x.T @ x)
+    return float(np.degrees(np.arccos(min(1.0, abs(v[2, -1])))))
+
+
+class _ShapeLog:
+    """A 3D model that records, at every diagnostics call of the run loop, the time, the
+    mesh quality (smallest angle, longest/shortest edge), the long axis's tilt and the
+    centroid height."""
+
+    def __init__(self, model):
+        self._model = model
+        self.rows = []
+
+    def __getattr__(self, name):
+        return getattr(self._model, name)
+
+    def diagnostics(self, t, y):
+        d = self._model.diagnostics(t, y)
+        q = self._model.quality(y)
+        self.rows.append((float(t), q["min_angle_deg"], q["edge_ratio"], long_axis_tilt(y),
+                          float(d["centroid_height"])))
+        return d
+
+
+def run_3d(scene, level=2, t_end=1.0, stabilize=True, max_wall_s=60.0):
+    """A short 3D run (:class:`vesiclekit.tri.model.TriModel`) with a log of the mesh.
+
+    Returns
+    -------
+    dict
+        ``summary``, ``trajectory``, ``mesh`` (the last mesh), ``capped``, and arrays
+        ``t``, ``min_angle_deg``, ``edge_ratio``, ``tilt_deg``, ``centroid_height`` over
+        the run's accepted states.
+    """
+    from .tri.model import TriModel
+    from .widgets import WallClockModel
+    from .dynamics.simulate import simulate
+    base = TriModel(scene, int(level), stabilize=bool(stabilize))
+    log = _ShapeLog(base)
+    summary, traj = simulate(scene, "3d", model=WallClockModel(log, max_wall_s), t_end=t_end)
+    capped = bool(summary["status"] == "failed" and "WallClockExceeded" in
+                  (summary.get("message") or ""))
+    rows = np.array(log.rows) if log.rows else np.zeros((0, 5))
+    # the run loop may evaluate a state more than once: keep each time's last record
+    _, keep = np.unique(rows[::-1, 0], return_index=True)
+    rows = rows[::-1][keep]
+    shape = np.asarray(traj.shapes[-1]).reshape(-1, 3)
+    return {"summary": summary, "trajectory": traj, "capped": capped,
+            "mesh": base.mesh0.with_vertices(shape),
+            "t": rows[:, 0], "min_angle_deg": rows[:, 1], "edge_ratio": rows[:, 2],
+            "tilt_deg": rows[:, 3], "centroid_height": rows[:, 4]}
+
+
+def tilted_scene(tilt_deg=45.0, start_height=1.8, reduced_volume=0.95):
+    """The ``tilted-prolate`` preset with another tilt, start height and reduced volume."""
+    import tomllib
+    from importlib import resources
+    from .scene import Scene, PRESET_PACKAGE
+    data = tomllib.loads(resources.files(PRESET_PACKAGE).joinpath("tilted-prolate.toml")
+                         .read_text())
+    data["name"] = f"tilted-prolate-{tilt_deg:g}deg-h{start_height:g}"
+    data["vesicle"]["tilt_deg"] = float(tilt_deg)
+    data["vesicle"]["reduced_volume"] = float(reduced_volume)
+    data["start"]["height"] = float(start_height)
+    return Scene.from_dict(data)
+
+
+def tilted_panel(tilt_deg=45.0, start_height=1.8, stabilize=True, level=2, t_end=1.0,
+                 max_wall_s=5.0, show=True):
+    """A tilted prolate vesicle (reduced volume 0.95) settling for ``t_end`` near the wall
+    in the 3D model: its long axis's tilt and the mesh quality over time, and the last
+    shape in 3D.  The run is capped at ``max_wall_s`` seconds of wall-clock time.
+
+    Returns ``{"tilt_start", "tilt_end", "turn_rate_deg" (per t0), "min_angle_deg" (at the
+    end), "t_final", "capped", "status"}``.
+    """
+    r = run_3d(tilted_scene(tilt_deg, start_height), level, t_end, stabilize, max_wall_s)
+    t_fin = float(r["t"][-1]) if len(r["t"]) else 0.0
+    out = {"tilt_start": float(r["tilt_deg"][0]), "tilt_end": float(r["tilt_deg"][-1]),
+           "turn_rate_deg": float((r["tilt_deg"][-1] - r["tilt_deg"][0]) / t_fin)
+           if t_fin > 0 else 0.0,
+           "min_angle_deg": float(r["min_angle_deg"][-1]), "t_final": t_fin,
+           "capped": r["capped"], "status": "capped" if r["capped"] else r["summary"]["status"]}
+    if show:
+        import matplotlib.pyplot as plt
+        fig = plt.figure(figsize=(13, 3.8))
+        a1, a2 = fig.add_subplot(1, 3, 1), fig.add_subplot(1, 3, 2)
+        a3 = fig.add_subplot(1, 3, 3, projection="3d")
+        label = "mesh stabilised" if stabilize else "nodes move normally only"
+        plot.plot_mesh_history(a1, {label: r}, "tilt_deg")
+        plot.plot_mesh_history(a2, {label: r}, "min_angle_deg")
+        plot.plot_surface_3d(a3, r["mesh"], values=r["mesh"].vertices[:, 2],
+                             label=r"height $z/R_0$")
+        a3.set_title(f"t = {t_fin:.2f} t0", fontsize=9)
+        plt.tight_layout()
+        plt.show()
+        cap = (f" STOPPED by the {max_wall_s:g} s wall-clock cap at t = {t_fin:.2f} t0 "
+               f"(asked for {t_end:g})." if r["capped"] else "")
+        print(f"tilt {out['tilt_start']:.1f} -> {out['tilt_end']:.1f} deg in t = {t_fin:.2f} t0 "
+              f"({out['turn_rate_deg']:.1f} deg per t0); smallest angle {out['min_angle_deg']:.1f} "
+              f"deg.{cap}")
+    return out
+
+
+def explore_tilted():
+    """Sliders for :func:`tilted_panel` (press the button to run): the starting tilt, the
+    starting height and the mesh stabilisation."""
+    import ipywidgets as w
+    return w.interactive(tilted_panel, {"manual": True},
+                         tilt_deg=w.FloatSlider(value=45, min=0, max=90, step=15,
+                                                description="tilt (deg)"),
+                         start_height=w.FloatSlider(value=1.8, min=1.6, max=3.0, step=0.2,
+                                                    description="start h/R0"),
+                         stabilize=w.Checkbox(value=True, description="stabilise mesh"),
+                         level=w.fixed(2), t_end=w.fixed(1.0), max_wall_s=w.fixed(5.0),
+                         show=w.fixed(True))
