@@ -310,7 +310,7 @@ def plot_surface_3d(ax, mesh, values=None, label=None, cmap="viridis", wall=True
         c = np.asarray(values, float)[f].mean(axis=1)
         surf.set_array(c)
         surf.set_clim(c.min(), c.max())
-        ax.figure.colorbar(surf, ax=ax, shrink=0.6, label=label)
+        ax.figure.colorbar(surf, ax=ax, shrink=0.6, pad=0.15, label=label)
     lim = max(np.abs(v[:, :2]).max(), 1.0) * 1.1
     if wall:
         xx, yy = np.meshgrid([-lim, lim], [-lim, lim])
@@ -322,6 +322,7 @@ def plot_surface_3d(ax, mesh, values=None, label=None, cmap="viridis", wall=True
     ax.set_xlabel(r"$x/R_0$")
     ax.set_ylabel(r"$y/R_0$")
     ax.set_zlabel(r"height $z/R_0$")
+    ax.view_init(elev=12, azim=-90)          # look along y: a tilt in the x-z plane shows
     return ax
 
 
