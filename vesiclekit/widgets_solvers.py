@@ -446,3 +446,141 @@ def explore_tilted():
                          stabilize=w.Checkbox(value=True, description="stabilise mesh"),
                          level=w.fixed(2), t_end=w.fixed(1.0), max_wall_s=w.fixed(5.0),
                          show=w.fixed(True))
+
+
+# ============================================================ Lesson 8: the paper
+def lesson_sweep(radii_um=(5.0, 10.0, 20.0), stiff_radii_um=(10.0, 20.0), stiff_kappa_kT=80.0,
+                 fig5_radius_um=10.0, wall_time_s=20.0) -> dict:
+    """A very small version of the paper's sweep (:func:`vesiclekit.paper.figures.paper_sweep`,
+    same series names, so the paper package's tables and claims read it).
+
+    Fig. 5: one charged vesicle from 7 radii; Fig. 7: ``radii_um`` at 214 nm from 3 radii;
+    Fig. 9: ``stiff_radii_um`` at ``stiff_kappa_kT``.  Each run is capped at
+    ``wall_time_s``.  The 5.5 nm Debye length, the uncharged hour and the fine grids are left
+    to ``python -m vesiclekit paper --quick`` (minutes) and the full command.
+    """
+    from .sweep import load_scene_dict
+    grids = [
+        {"series": ["fig5-charged"], "radius_um": [float(fig5_radius_um)], "debye_nm": [214.0],
+         "start_height": [7.0]},
+        {"series": ["fig7"], "radius_um": [float(r) for r in radii_um], "debye_nm": [214.0],
+         "start_height": [3.0]},
+        {"series": ["fig9"], "radius_um": [float(r) for r in stiff_radii_um],
+         "debye_nm": [214.0], "kappa_kT": [float(stiff_kappa_kT)], "start_height": [3.0]},
+    ]
+    return {"name": "lesson-8", "scene": load_scene_dict("paper-charged"), "solver": "axi",
+            "resolution": None, "wall_time_s": float(wall_time_s), "grids": grids}
+
+
+def run_lesson_sweep(out, **kw):
+    """Run :func:`lesson_sweep` into the folder ``out`` (in this process, resuming what is
+    there) and return its rows."""
+    from .sweep import run_sweep
+    return run_sweep(lesson_sweep(**kw), out=out, workers=1, progress=False, resume=True)
+
+
+def solver_cost_curves(case="brenner", height=1.5, axi_nodes=(12, 16, 24, 32, 48),
+                       levels=(1, 2, 3), repeat=3):
+    """Error against warm run time for both solvers over their resolutions
+    (:func:`warm_validation` records: axisymmetric meridian nodes, 3D icosphere levels)."""
+    cases = ((case, None if case == "hr" else height),)
+    return (warm_validation(cases, [("axi", n) for n in axi_nodes], repeat=repeat)
+            + warm_validation(cases, [("3d", lv) for lv in levels], repeat=repeat))
+
+
+def plot_cost_curves(ax, rows):
+    """Relative error against warm run time, one line per solver through its resolutions,
+    each point annotated with its resolution."""
+    ax = plot._ax(ax)
+    for k, solver in enumerate(("axi", "3d")):
+        rs = [r for r in rows if r["solver"] == solver]
+        if not rs:
+            continue
+        x = [max(r["runtime_s"], 1e-5) for r in rs]
+        y = [max(r["rel_error"], 1e-16) for r in rs]
+        name = "axisymmetric (meridian nodes)" if solver == "axi" else "3D (icosphere level)"
+        ax.loglog(x, y, "o-", color=f"C{k}", label=name)
+        for xi, yi, r in zip(x, y, rs):
+            ax.annotate(str(r["resolution"]), (xi, yi), textcoords="offset points",
+                        xytext=(4, 4), fontsize=7, color=f"C{k}")
+    from matplotlib.ticker import NullFormatter
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("run time, warm (s)")
+    ax.set_ylabel("relative error (-)")
+    ax.legend(frameon=False, fontsize=8)
+    return ax
+
+
+def spim_panel(radius_um=10.0, kappa_kT=40.0, debye_nm=214.0, max_wall_s=6.0, show=True):
+    """The experiment's two image measurements on one simulated equilibrium shape.
+
+    Runs the charged vesicle to equilibrium (:func:`vesiclekit.widgets.equilibrium_gap_panel`,
+    capped by wall-clock time), then applies the light-sheet gap estimate
+    (:func:`vesiclekit.paper.measure.spim_gap`: image centroid minus the apparent radius) and
+    the confocal contour fit (:func:`vesiclekit.paper.measure.fit_contour`, the paper's Eq. 1)
+    to the shape.
+
+    Returns ``{"status", "capped", "true_gap_um", "spim_gap_um", "spim_bias" (relative),
+    "area_strain", "fit_strain", "g0"}``.
+    """
+    from .widgets import equilibrium_gap_panel
+    from .paper.measure import outline, spim_gap, fit_contour
+    eq = equilibrium_gap_panel(radius_um, debye_nm, kappa_kT, max_wall_s=max_wall_s, show=False)
+    mer = outline(eq["shape"], "axi")
+    sp = spim_gap(mer)
+    fit = fit_contour(mer)
+    true_um, spim_um = sp["true_gap"] * radius_um, sp["spim_gap"] * radius_um
+    out = {"status": eq["status"], "capped": eq["capped"], "true_gap_um": true_um,
+           "spim_gap_um": spim_um, "spim_bias": spim_um / true_um - 1.0,
+           "area_strain": eq["area_strain"], "fit_strain": fit["fit_strain"], "g0": eq["g0"]}
+    if show:
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(5, 4.2))
+        z, r = mer.T
+        ax.plot(r, z, color="C0", label="membrane (simulated)")
+        ax.plot(-r, z, color="C0")
+        ax.axhline(0, color="k", lw=1.5, label="glass wall")
+        ax.axhline(sp["centroid"], color="C2", ls=":", label="image centroid")
+        ax.axhline(sp["true_gap"], color="C1", ls="--", label="true gap")
+        ax.axhline(sp["spim_gap"], color="C3", ls="-.", label="light-sheet estimate of the gap")
+        ax.set_aspect("equal")
+        ax.set_xlabel(r"$r/R_0$")
+        ax.set_ylabel(r"height $z/R_0$")
+        ax.legend(frameon=False, fontsize=7, loc="upper right")
+        plt.show()
+        head = (f"STOPPED by the {max_wall_s:g} s wall-clock cap: not an equilibrium. "
+                if eq["capped"] else "")
+        print(f"{head}R0 = {radius_um:g} um, kappa_b = {kappa_kT:g} kT, g0 = {eq['g0']:.3g}: "
+              f"true gap {true_um:.3g} um, light-sheet estimate {spim_um:.3g} um "
+              f"({out['spim_bias']:+.0%}); area strain {eq['area_strain']:.2e}, "
+              f"from the Eq. 1 contour fit {fit['fit_strain']:.2e}")
+    return out
+
+
+def explore_spim():
+    """Sliders for :func:`spim_panel` (press the button to run): radius and bending rigidity
+    at the paper's 214 nm."""
+    import ipywidgets as w
+    from .widgets import RADIUS_CHOICES_UM
+    return w.interactive(spim_panel, {"manual": True},
+                         radius_um=w.SelectionSlider(options=RADIUS_CHOICES_UM, value=10.0,
+                                                     description="R0 (um)",
+                                                     continuous_update=False),
+                         kappa_kT=w.SelectionSlider(options=(10.0, 20.0, 40.0, 80.0, 160.0),
+                                                    value=40.0, description="kappa_b (kT)",
+                                                    continuous_update=False),
+                         debye_nm=w.fixed(214.0), max_wall_s=w.fixed(6.0), show=w.fixed(True))
+
+
+def paper_figure(plot_function, table, path):
+    """Draw one of the paper package's figures (``vesiclekit.paper.figures.plot_fig*``,
+    which write PNG files through a file-only backend) into ``path`` and give the notebook
+    its matplotlib backend back; returns ``path``."""
+    import matplotlib
+    import matplotlib.pyplot as plt
+    backend = matplotlib.get_backend()
+    try:
+        plot_function(table, path)
+    finally:
+        plt.switch_backend(backend)
+    return path
