@@ -228,3 +228,236 @@ def check_lap_h_orders(meyer_order: float, jet_order: float) -> bool:
 
 
 __all__ = [n for n in dir() if n.startswith("check_")]
+
+
+# --- lessons 5-8 ---
+# Reference runs are cached: a check called twice (a right and a wrong answer) pays once.
+from functools import lru_cache as _lru_cache  # noqa: E402
+
+
+def _call(func, *args):
+    """Call a student's function; (value, None) or (None, a hint naming the exception)."""
+    try:
+        return func(*args), None
+    except Exception as exc:  # a student's function may fail in any way
+        return None, f"your function raised {type(exc).__name__}: {exc}"
+
+
+# ------------------------------------------------------------------ exercise 5: Stokes flow
+def check_stokeslet_function(func) -> bool:
+    """Exercise 5.1: a function (x, y, g) -> velocity (3,) of a point force g at y, in units
+    of |F|/(8 pi mu), for one target point x."""
+    from .widgets_solvers import stokeslet_velocity
+    rng = np.random.default_rng(5)
+    worst = 0.0
+    for _ in range(6):
+        x, y, g = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+        got, err = _call(func, x, y, g)
+        if err:
+            return _report(False, "", err)
+        ref = stokeslet_velocity(x[None, :], y, g)[0]
+        try:
+            worst = max(worst, float(np.max(np.abs(np.asarray(got, float) - ref))
+                                     / np.max(np.abs(ref))))
+        except (TypeError, ValueError):
+            return _report(False, "", "return the three components of the velocity")
+    hint = ("the flow of a point force has two parts: one along the force, falling like 1/r, "
+            "and one along the line from the force to the point")
+    if worst > 0.1:
+        hint += f" (largest relative deviation {worst:.2g})"
+    return _report(worst < 1e-8, "your Stokeslet matches the library's to round-off", hint)
+
+
+@_lru_cache(maxsize=8)
+def _wall_exponent(height, distances):
+    from .widgets_solvers import wall_decay
+    return wall_decay(height, distances)["wall_exponent"]
+
+
+def check_wall_decay_exponent(value: float) -> bool:
+    """Exercise 5.2: the exponent n of the speed ~ d^-n of a point force normal to the wall
+    at height 1, along the line z = 1, fitted over distances 20 to 50."""
+    ref = _wall_exponent(1.0, (20.0, 30.0, 40.0, 50.0))
+    hint = ("fit log(speed) against log(distance) over the far points only: the slope is "
+            "-n; in free space n = 1, so the images must cancel more than the 1/r part")
+    try:
+        if abs(float(value) - 1.0) < 0.1:
+            hint = "n = 1 is the free-space Stokeslet: did you include the wall's images? " + hint
+    except (TypeError, ValueError):
+        pass
+    return _report(_close(value, ref, 0.03), f"n = {ref:.2f}: above a wall a point force's "
+                   "flow dies off far faster than in free space", hint)
+
+
+@_lru_cache(maxsize=8)
+def _validation_error(case, height, level):
+    from .validate import validate
+    return validate(case, "3d", height, 1.0, level)["rel_error"]
+
+
+def check_validation_error(case: str, height: float, level: int, value: float) -> bool:
+    """Exercise 5.3: the relative error of the 3D solver at this icosphere level on one
+    validation case (``python -m vesiclekit validate CASE --solver 3d ...``)."""
+    ref = _validation_error(case, None if case == "hr" else float(height), int(level))
+    return _report(_close(value, ref, 0.02), f"relative error {ref:.3g} at level {level}",
+                   "run the validation case with the 3D solver at that level and read "
+                   "rel_error (the --json output has it); a percentage is not a fraction")
+
+
+def check_naive_error(level: int, value: float) -> bool:
+    """Exercise 5.4: relative error against 8/15 of the settling speed from the naive vertex
+    rule (self term dropped) on the icosphere of this level."""
+    from .widgets_solvers import naive_single_layer_sphere
+    ref = naive_single_layer_sphere(int(level))["naive"]["rel_error"]
+    return _report(_close(value, ref, 0.02), f"{ref:.2%}: the missing self term is the "
+                   "nearest and largest contribution, and it falls only like the node spacing",
+                   "drop the i = j term of the sum over nodes, take the centroid speed as the "
+                   "volume flux through the surface weighted by height, and compare with 8/15")
+
+
+# ------------------------------------------------------------------ exercise 6: the axisymmetric model
+@_lru_cache(maxsize=8)
+def _settling_time_s(radius_um, fraction):
+    from .widgets_solvers import radius_comparison
+    s, tr, p = radius_comparison((radius_um,), 214.0, start_height=3.0)[radius_um]
+    gap = np.asarray(tr.gap)
+    t = p.time_s(np.asarray(tr.t))
+    far = np.abs(gap - gap[-1]) > fraction * gap[-1]
+    return float(t[np.flatnonzero(far)[-1] + 1]) if far.any() else 0.0
+
+
+def check_settling_time(radius_um: float, value_s: float) -> bool:
+    """Exercise 6.4: the time (s) after which the gap of the paper's charged vesicle of this
+    radius, started at h = 3, stays within 1% of its final value."""
+    ref = _settling_time_s(float(radius_um), 0.01)
+    return _report(_close(value_s, ref, 0.05), f"{ref:.3g} s for R0 = {radius_um:g} um",
+                   "convert the run's times with the vesicle's own t0 (it depends on R0), and "
+                   "find the last time the gap is further than 1% from its final value")
+
+
+# ------------------------------------------------------------------ exercise 7: the 3D solver
+def check_icosphere_counts(level: int, n_vertices: int, n_faces: int, n_edges: int) -> bool:
+    """Exercise 7.1: vertices, triangles and edges of the icosphere of this level."""
+    from .tri.mesh import icosphere
+    m = icosphere(int(level))
+    ref = (m.n_vertices, m.n_faces, m.n_edges)
+    try:
+        ok = tuple(int(v) for v in (n_vertices, n_faces, n_edges)) == ref
+    except (TypeError, ValueError):
+        ok = False
+    return _report(ok, f"{ref[0]} vertices, {ref[1]} triangles, {ref[2]} edges "
+                   f"(V - E + F = {ref[0] - ref[2] + ref[1]})",
+                   "each split makes four triangles of one; every edge borders two triangles; "
+                   "Euler's V - E + F = 2 gives the vertices")
+
+
+@_lru_cache(maxsize=4)
+def _stabilisation_angles(level, t_end):
+    from .widgets_solvers import run_3d
+    from .scene import Scene
+    sc = Scene.preset("tilted-prolate")
+    return tuple(float(run_3d(sc, level, t_end, stabilize=s)["min_angle_deg"][-1])
+                 for s in (True, False))
+
+
+def check_stabilisation_angles(with_deg: float, without_deg: float) -> bool:
+    """Exercise 7.2: the smallest triangle angle (deg) at t = 1 of the tilted-prolate scene at
+    level 2, with and without mesh stabilisation."""
+    ref_w, ref_wo = _stabilisation_angles(2, 1.0)
+    try:
+        ok = abs(float(with_deg) - ref_w) < 0.5 and abs(float(without_deg) - ref_wo) < 0.5
+        swapped = abs(float(with_deg) - ref_wo) < 0.5 and abs(float(without_deg) - ref_w) < 0.5
+    except (TypeError, ValueError):
+        ok = swapped = False
+    hint = ("build the model yourself (vesiclekit.tri.model.TriModel(scene, 2, stabilize=...)), "
+            "pass it to vk.simulate(..., model=...) and measure the last shape's mesh quality")
+    if swapped:
+        hint = "the two are swapped: which mesh keeps its triangles? " + hint
+    return _report(ok, f"{ref_w:.1f} deg stabilised, {ref_wo:.1f} deg without", hint)
+
+
+@_lru_cache(maxsize=4)
+def _turning_rates(tilts, start_height, t_end):
+    from .widgets_solvers import tilted_panel
+    return {t: tilted_panel(t, start_height, True, 2, t_end, max_wall_s=120.0, show=False)
+            ["turn_rate_deg"] for t in tilts}
+
+
+def check_turning_rates(rates: dict) -> bool:
+    """Exercise 7.3: the mean turning rate (deg per t0) over t = 0.5 of the tilted prolate
+    vesicle started at h = 1.8 with tilts 15, 45 and 75 degrees (a dict tilt -> rate)."""
+    try:
+        got = {float(k): float(v) for k, v in dict(rates).items()}
+    except (TypeError, ValueError):
+        return _report(False, "", "give a dict {15: rate, 45: rate, 75: rate}")
+    ref = _turning_rates((15.0, 45.0, 75.0), 1.8, 0.5)
+    if set(got) != set(ref):
+        return _report(False, "", f"give the rates for the tilts {sorted(ref)}")
+    ok = all(abs(got[t] - ref[t]) <= 0.05 * abs(ref[t]) + 0.05 for t in ref)
+    fastest = max(ref, key=ref.get)
+    return _report(ok, f"rates {', '.join(f'{t:g}: {ref[t]:.2f}' for t in sorted(ref))} deg/t0; "
+                   f"fastest at {fastest:g} deg (no torque at 0 or 90 by symmetry)",
+                   "measure the long axis's tilt at the start and the end of each run (the "
+                   "eigenvector of the largest second moment of the vertices) and divide by the time")
+
+
+# ------------------------------------------------------------------ exercise 8: the paper
+@_lru_cache(maxsize=8)
+def _strain_at(radius_um, kappa_kT):
+    from .widgets import equilibrium_gap_panel
+    return equilibrium_gap_panel(radius_um, 214.0, kappa_kT, max_wall_s=120.0,
+                                 show=False)["area_strain"]
+
+
+def check_strain_ratio(radius_um: float, value: float) -> bool:
+    """Exercise 8.1: the equilibrium area strain at 40 kT over that at 80 kT for the paper's
+    charged vesicle of this radius (214 nm)."""
+    ref = _strain_at(float(radius_um), 40.0) / _strain_at(float(radius_um), 80.0)
+    hint = ("run both equilibria (the lesson's charged scene with kappa_kT = 40 and 80) and "
+            "divide the 40 kT strain by the 80 kT one")
+    try:
+        if abs(float(value) * ref - 1.0) < 0.05:
+            hint = "that is the inverse ratio; " + hint
+    except (TypeError, ValueError):
+        pass
+    return _report(_close(value, ref, 0.02), f"ratio {ref:.3g}: the strain is a sensitive gauge "
+                   "of the bending rigidity", hint)
+
+
+@_lru_cache(maxsize=8)
+def _spim(radius_um):
+    from .widgets_solvers import spim_panel
+    return spim_panel(radius_um, 40.0, max_wall_s=120.0, show=False)["spim_gap_um"]
+
+
+def check_spim_gap(radius_um: float, value_um: float) -> bool:
+    """Exercise 8.2: the light-sheet estimate of the gap (um) of the equilibrium shape of the
+    paper's charged vesicle of this radius: the centroid height of the membrane's outline in
+    the image (the cross-section) minus half its largest width."""
+    ref = _spim(float(radius_um))
+    return _report(_close(value_um, ref, 0.02), f"{ref:.3g} um, far below the true gap",
+                   "the image is a section through the axis: the bright membrane is a curve, "
+                   "so its centroid weights each piece of the outline by its length; the "
+                   "radius is read off the image, not assumed")
+
+
+def check_strain_log_slope(kappa_kT: float, value: float) -> bool:
+    """Exercise 8.3: the slope b of the equilibrium strain a + b ln g0 fitted over runs of
+    the charged vesicle at this bending rigidity (R0 = 5, 10, 20 um, 214 nm)."""
+    from .physics.tension import evans_rawicz_strain
+    # the Evans-Rawicz log term: d(strain)/d ln(Sigma), with the tension ~ g0 at equilibrium
+    s1, s2 = evans_rawicz_strain(1e2, kappa_kT=kappa_kT), evans_rawicz_strain(1e2 * math.e,
+                                                                              kappa_kT=kappa_kT)
+    ref = float(s2 - s1)
+    hint = ("fit the strain against the natural log of g0 (np.polyfit(np.log(g0), strain, 1)); "
+            "the reservoir of thermal undulations gives up area logarithmically in the tension")
+    try:
+        if abs(float(value) / (ref * math.log(10)) - 1.0) < 0.15:
+            hint = "that slope is per decade (log10), not per e-fold; " + hint
+    except (TypeError, ValueError, ZeroDivisionError):
+        pass
+    return _report(_close(value, ref, 0.15), f"about {ref:.3g} per e-fold, the Evans-Rawicz "
+                   "log term 1/(8 pi kappa_b)", hint)
+
+
+__all__ = [n for n in dir() if n.startswith("check_")]

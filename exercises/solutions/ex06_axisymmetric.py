@@ -35,8 +35,31 @@ def equilibrium_gap_um(radius_um=5.0, debye_nm=214.0):
     return summary["gap_um"]
 
 
+def settling_time_s(radius_um=20.0, fraction=0.01, plot=False):
+    """6.4: run from h = 3 to equilibrium; the last time (s) the gap is more than 1% away
+    from its final value, with the vesicle's own time unit t0."""
+    from vesiclekit.units import PhysicalParameters
+    scene = charged_scene(radius_um, 214.0, start_height=3.0)
+    _, traj = vk.simulate(scene, solver="axi")
+    p = PhysicalParameters.from_user(radius_um=radius_um, debye_nm=214.0)
+    t = np.asarray(traj.t) * p.t0
+    gap = np.asarray(traj.gap) * radius_um
+    if plot:
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots()
+        ax.semilogy(t, gap, label=f"R0 = {radius_um:g} um")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("gap (um)")
+        ax.legend()
+        plt.show()
+    far = np.abs(gap - gap[-1]) > fraction * gap[-1]
+    return float(t[np.flatnonzero(far)[-1] + 1])
+
+
 if __name__ == "__main__":
     from vesiclekit import checks
     checks.check_settling_speed(3.0, settling_speed_at(3.0))
     checks.check_lubrication_height(lubrication_height())
     checks.check_equilibrium_gap(5.0, 214.0, equilibrium_gap_um(5.0, 214.0))
+    checks.check_settling_time(20.0, settling_time_s(20.0))
+    checks.check_settling_time(5.0, settling_time_s(5.0))
