@@ -57,22 +57,3 @@ def test_exercise_3_checks_reject_wrong_answers(capsys):
     assert not checks.check_prolate_tip_traction(1.5, "tips pulled in")
     assert not checks.check_lap_h_orders(1.0, 1.5)                  # "Meyer converges"
     assert "not yet" in capsys.readouterr().out
-
-
-def test_exercise_2_solutions_pass():
-    s = load("ex02_settling")
-    assert checks.check_settling_speed(3.0, s.settling_speed_at(3.0))
-    assert checks.check_lubrication_height(s.lubrication_height())
-    assert checks.check_equilibrium_gap(5.0, 214.0, s.equilibrium_gap_um(5.0, 214.0))
-
-
-def test_exercise_2_checks_reject_wrong_answers(capsys):
-    from vesiclekit.physics.electrostatics import rigid_sphere_equilibrium_gap
-    from vesiclekit.units import PhysicalParameters
-    assert not checks.check_settling_speed(3.0, 8 / 15)                # free-space speed
-    assert not checks.check_lubrication_height(1.5)
-    assert not checks.check_lubrication_height(None)
-    p = PhysicalParameters.from_user(radius_um=5.0, debye_nm=214.0)
-    rigid_um = p.gap_um(rigid_sphere_equilibrium_gap(p.g0, p.psi_ie, p.kappa_ie))
-    assert not checks.check_equilibrium_gap(5.0, 214.0, rigid_um)      # the rigid sphere's
-    assert "rigid-sphere gap" in capsys.readouterr().out

@@ -375,14 +375,14 @@ def capped_run(scene, solver="axi", resolution=None, max_wall_s=8.0, t_end=None)
 
 
 def equilibrium_gap_panel(radius_um=10.0, debye_nm=214.0, kappa_kT=40.0, resolution=49,
-                          max_wall_s=6.0, show=True):
+                          max_wall_s=60.0, show=True):
     """Run a charged vesicle of this radius, Debye length and bending rigidity toward the
     wall (axisymmetric solver) and report where it stops.
 
     The run starts close to the wall (centre at 1 + max(0.3, 3 x the rigid-sphere gap)) to
     keep the callback to a few seconds; the equilibrium does not depend on where it starts.
     It is stopped after ``max_wall_s`` seconds of wall-clock time (status ``"capped"``, said
-    on screen).
+    on screen; the widget uses 6 s).
 
     Returns
     -------

@@ -398,10 +398,11 @@ def tilted_scene(tilt_deg=45.0, start_height=1.8, reduced_volume=0.95):
 
 
 def tilted_panel(tilt_deg=45.0, start_height=1.8, stabilize=True, level=2, t_end=1.0,
-                 max_wall_s=5.0, show=True):
+                 max_wall_s=60.0, show=True):
     """A tilted prolate vesicle (reduced volume 0.95) settling for ``t_end`` near the wall
     in the 3D model: its long axis's tilt and the mesh quality over time, and the last
-    shape in 3D.  The run is capped at ``max_wall_s`` seconds of wall-clock time.
+    shape in 3D.  The run is capped at ``max_wall_s`` seconds of wall-clock time (the widget
+    uses 5 s).
 
     Returns ``{"tilt_start", "tilt_end", "turn_rate_deg" (per t0), "min_angle_deg" (at the
     end), "t_final", "capped", "status"}``.
@@ -511,11 +512,11 @@ def plot_cost_curves(ax, rows):
     return ax
 
 
-def spim_panel(radius_um=10.0, kappa_kT=40.0, debye_nm=214.0, max_wall_s=6.0, show=True):
+def spim_panel(radius_um=10.0, kappa_kT=40.0, debye_nm=214.0, max_wall_s=60.0, show=True):
     """The experiment's two image measurements on one simulated equilibrium shape.
 
     Runs the charged vesicle to equilibrium (:func:`vesiclekit.widgets.equilibrium_gap_panel`,
-    capped by wall-clock time), then applies the light-sheet gap estimate
+    capped by ``max_wall_s`` seconds of wall-clock time; the widget uses 6 s), then applies the light-sheet gap estimate
     (:func:`vesiclekit.paper.measure.spim_gap`: image centroid minus the apparent radius) and
     the confocal contour fit (:func:`vesiclekit.paper.measure.fit_contour`, the paper's Eq. 1)
     to the shape.
