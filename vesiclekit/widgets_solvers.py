@@ -451,7 +451,7 @@ def explore_tilted():
 
 # ============================================================ Lesson 8: the paper
 def lesson_sweep(radii_um=(5.0, 10.0, 20.0), stiff_radii_um=(10.0, 20.0), stiff_kappa_kT=80.0,
-                 fig5_radius_um=10.0, wall_time_s=20.0) -> dict:
+                 fig5_radius_um=10.0, wall_time_s=60.0) -> dict:
     """A very small version of the paper's sweep (:func:`vesiclekit.paper.figures.paper_sweep`,
     same series names, so the paper package's tables and claims read it).
 
