@@ -1,4 +1,4 @@
-"""Lesson 2 as a class sees it: served by Voila on loopback, driven in headless Chromium.
+"""Lesson 6 as a class sees it: served by Voila on loopback, driven in headless Chromium.
 
 nbval runs a notebook's kernel side only; this test renders the widgets in a real browser,
 drags the radius and Debye-length sliders, presses the run button and checks that the
@@ -25,7 +25,7 @@ from urllib.parse import urlsplit
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-LESSON = ROOT / "notebooks" / "02-a-vesicle-falls.ipynb"
+LESSON = ROOT / "notebooks" / "06-axisymmetric-model.ipynb"
 ARTEFACTS = ROOT / "build" / "browser"
 CHROMIUM = os.environ.get("VESICLEKIT_CHROMIUM", "/usr/bin/chromium")
 LOAD_TIMEOUT_S = 240          # Voila runs the whole lesson before the sliders appear
@@ -57,7 +57,7 @@ def _free_port():
 
 @pytest.fixture(scope="module")
 def voila_url():
-    """Serve Lesson 2 with Voila on 127.0.0.1; yield its URL; stop the server after."""
+    """Serve Lesson 6 with Voila on 127.0.0.1; yield its URL; stop the server after."""
     _requirements()
     port = _free_port()
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
@@ -127,7 +127,7 @@ def _wait_for_run(page, previous_text, timeout_s):
                 f"it shows {_interact_state(page)[0]!r}")
 
 
-def test_lesson2_widgets_in_a_real_browser(voila_url):
+def test_lesson6_widgets_in_a_real_browser(voila_url):
     from playwright.sync_api import sync_playwright
 
     console, page_errors, failed_local = [], [], []
@@ -151,13 +151,14 @@ def test_lesson2_widgets_in_a_real_browser(voila_url):
             button.click()
             before_text, before_src = _wait_for_run(page, "", RUN_TIMEOUT_S)
             interact.scroll_into_view_if_needed()
-            page.screenshot(path=str(ARTEFACTS / "lesson2-before.png"), full_page=False)
+            page.screenshot(path=str(ARTEFACTS / "lesson6-before.png"), full_page=False)
             r0, d0, gap0 = map(float, GAP_LINE.search(before_text).groups())
 
             readouts = interact.locator(".widget-readout")
             r_before, d_before = readouts.nth(0).inner_text(), readouts.nth(1).inner_text()
             _drag(page, radius, -0.35)           # a smaller vesicle
             _drag(page, debye, -0.30)            # a shorter Debye length
+            page.wait_for_timeout(1000)          # the released values reach the kernel
             r_after, d_after = readouts.nth(0).inner_text(), readouts.nth(1).inner_text()
             assert float(r_after) < float(r_before), (r_before, r_after)
             assert float(d_after) < float(d_before), (d_before, d_after)
@@ -165,8 +166,8 @@ def test_lesson2_widgets_in_a_real_browser(voila_url):
             button.click()
             after_text, after_src = _wait_for_run(page, before_text, RUN_TIMEOUT_S)
             interact.scroll_into_view_if_needed()
-            page.screenshot(path=str(ARTEFACTS / "lesson2-after.png"), full_page=False)
-            page.screenshot(path=str(ARTEFACTS / "lesson2-page.png"), full_page=True)
+            page.screenshot(path=str(ARTEFACTS / "lesson6-after.png"), full_page=False)
+            page.screenshot(path=str(ARTEFACTS / "lesson6-page.png"), full_page=True)
             r1, d1, gap1 = map(float, GAP_LINE.search(after_text).groups())
 
             # the run used the slider values, and its printed gap and figure changed

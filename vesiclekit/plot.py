@@ -73,24 +73,27 @@ def plot_shape(ax, shape, label=None, **kw):
     shape = np.asarray(shape)
     x, s = shape[:, 0], shape[:, 1]
     line, = ax.plot(s, x, label=label, **kw)
-    ax.plot(-s, x, color=line.get_color(), **{k: v for k, v in kw.items() if k != "label"})
-    ax.axhline(0, color="k", lw=1.5)
+    ax.plot(-s, x, color=line.get_color(), **{k: v for k, v in kw.items() if k not in ("label", "color")})
+    named = "glass wall" in ax.get_legend_handles_labels()[1]
+    ax.axhline(0, color="k", lw=1.5, label="glass wall" if label and not named else None)
     ax.set_aspect("equal")
     ax.set_xlabel(r"$r/R_0$")
     ax.set_ylabel(r"$z/R_0$")
     return ax
 
 
-def plot_settling(ax, trajectory, reference=None, label=None):
+def plot_settling(ax, trajectory, reference=None, label=None,
+                  reference_label="Bart, drop held spherical"):
     """Settling velocity against centroid height from a run's trajectory, optionally
-    with a reference curve ``reference(h)`` (for instance Bart's drop)."""
+    with a reference curve ``reference(h)`` (for instance Bart's drop) named
+    ``reference_label`` in the legend."""
     ax = _ax(ax)
     h = np.asarray(trajectory.centroid_height)
     u = -np.asarray(trajectory.velocity)
     ax.plot(h, u, label=label or "simulation")
     if reference is not None:
         hh = np.linspace(max(h.min(), 1.02), h.max(), 200)
-        ax.plot(hh, [reference(x) for x in hh], "k--", lw=1, label="reference")
+        ax.plot(hh, [reference(x) for x in hh], "k--", lw=1, label=reference_label)
     ax.set_xlabel(r"centroid height $h/R_0$")
     ax.set_ylabel(r"settling speed $U\,t_0/R_0$")
     ax.legend(frameon=False)
@@ -191,11 +194,14 @@ def plot_validation(ax, rows):
         for r in rs:
             ax.loglog(max(r["runtime_s"], 1e-4), max(r["rel_error"], 1e-16),
                       markers.get(r["case"], "x"), color=f"C{k}", ms=7)
-        ax.plot([], [], "o", color=f"C{k}", label=f"{solver} (res {res})")
+        ax.plot([], [], "o", color=f"C{k}", label=solver_label(solver, res))
+    names = {"hr": "free drop (Hadamard-Rybczynski)", "brenner": "rigid sphere (Brenner)",
+             "drop": "held drop (Bart)"}
     for case, m in markers.items():
-        ax.plot([], [], m, color="0.4", label=case)
-    ax.set_xlabel("run time (s)")
-    ax.set_ylabel("relative error")
+        if any(r["case"] == case for r in rows):
+            ax.plot([], [], m, color="0.4", label=names[case])
+    ax.set_xlabel("run time, warm (s)")
+    ax.set_ylabel("relative error (-)")
     ax.legend(frameon=False, fontsize=8)
     return ax
 
@@ -210,9 +216,132 @@ def plot_solver_velocities(ax, table):
     ax.plot(hh, [bart_settling_velocity(x, 1.0) for x in hh], "k--", lw=1,
             label="Bart, drop held spherical")
     for k, key in enumerate(x for x in table if x not in ("heights", "bart")):
-        ax.plot(h, table[key], "os^dv"[k % 5], label=key)
+        solver, _, res = key.partition("-")
+        ax.plot(h, table[key], "os^dv"[k % 5],
+                label=solver_label(solver, int(res) if res else None) + ", at t = 0")
     ax.axhline(8 / 15, color="0.6", lw=0.8, ls=":", label="Hadamard-Rybczynski 8/15")
     ax.set_xlabel(r"centre height $h/R_0$")
     ax.set_ylabel(r"settling speed $U\,t_0/R_0$")
+    ax.legend(frameon=False, fontsize=8)
+    return ax
+
+
+# ------------------------------------------------------------------ Lessons 5-8
+def solver_label(solver, resolution):
+    """A reader's name for a solver and its resolution ("3D, level 3 (642 nodes)")."""
+    if solver == "axi":
+        return "axisymmetric" + ("" if resolution is None else f", {resolution} nodes")
+    if resolution is None:
+        return "3D"
+    return f"3D, level {resolution} ({10 * 4 ** int(resolution) + 2} nodes)"
+
+
+def plot_point_force(ax, field, title=None, wall=False):
+    """Streamlines of a point force (:func:`vesiclekit.widgets_solvers.point_force_field`)
+    in the plane y = 0, coloured by speed on a log scale, with the force as an arrow."""
+    ax = _ax(ax)
+    x, z, spd = field["x"], field["z"], field["speed"]
+    strm = ax.streamplot(x, z, field["u"], field["w"], color=np.log10(spd), cmap="viridis",
+                         density=1.2, linewidth=0.8)
+    ax.figure.colorbar(strm.lines, ax=ax, label=r"$\log_{10}$ speed $u\,8\pi\mu R_0/F$")
+    g = field["force"]
+    ax.annotate("", xy=(0.6 * g[0], field["height"] + 0.6 * g[2]), xytext=(0, field["height"]),
+                arrowprops={"arrowstyle": "->", "color": "C3", "lw": 2})
+    ax.plot([], [], color="C3", lw=2, label="point force")
+    if wall:
+        ax.axhline(0, color="k", lw=2, label="wall (no slip)")
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(z[0] if not wall else 0.0, z[-1])
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$x/R_0$")
+    ax.set_ylabel(r"height $z/R_0$")
+    ax.legend(frameon=False, fontsize=8, loc="upper right")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def _time_axes(ax, params, t):
+    """Physical time on the bottom axis (s, or min beyond 5 min) and t/t0 on the top."""
+    t = np.asarray(t, dtype=float)
+    t_s = params.time_s(t)
+    scale, unit = (60.0, "min") if t_s.max() > 300 else (1.0, "s")
+    top = ax.secondary_xaxis("top", functions=(lambda x: x * scale / params.t0,
+                                               lambda x: x * params.t0 / scale))
+    top.set_xlabel(rf"time $t/t_0$ ($t_0$ = {params.t0:.3g} s)", fontsize=8)
+    ax.set_xlabel(f"time ({unit})")
+    return t_s / scale
+
+
+def plot_gap_history(ax, trajectory, params, rigid_gap_um=None, label="vesicle"):
+    """The gap (um, log axis) against physical time, with t/t0 on the top axis and the
+    rigid sphere's equilibrium gap for comparison."""
+    ax = _ax(ax)
+    x = _time_axes(ax, params, trajectory.t)
+    from matplotlib.ticker import FormatStrFormatter
+    ax.semilogy(x, params.gap_um(np.asarray(trajectory.gap)), label=label)
+    for fmt in (ax.yaxis.set_major_formatter, ax.yaxis.set_minor_formatter):
+        fmt(FormatStrFormatter("%g"))
+    if rigid_gap_um is not None and np.isfinite(rigid_gap_um):
+        ax.axhline(rigid_gap_um, color="C3", lw=0.8, ls="--", label="rigid sphere at rest")
+    ax.set_ylabel(r"gap ($\mu$m)")
+    ax.legend(frameon=False, fontsize=8)
+    return ax
+
+
+def plot_speed_vs_gap(ax, trajectory, params, label="vesicle"):
+    """Settling speed (um/s, log axis) against the gap to the wall (um, decreasing to the
+    right as the vesicle approaches): how the wall and the charge brake the approach."""
+    ax = _ax(ax)
+    gap = params.gap_um(np.asarray(trajectory.gap))
+    u = -np.asarray(trajectory.velocity) * params.velocity_um_s(1.0)
+    keep = u > 0
+    ax.semilogy(gap[keep], u[keep], label=label)
+    ax.set_xlabel(r"gap ($\mu$m)")
+    ax.set_ylabel(r"settling speed ($\mu$m/s)")
+    if not ax.xaxis_inverted():
+        ax.invert_xaxis()
+    ax.legend(frameon=False, fontsize=8)
+    return ax
+
+
+def plot_surface_3d(ax, mesh, values=None, label=None, cmap="viridis", wall=True):
+    """A triangulated vesicle in 3D with labelled axes (in R0) and the wall plane z = 0;
+    faces coloured by the mean of a per-vertex ``values`` (colour bar named ``label``)."""
+    v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    surf = ax.plot_trisurf(v[:, 0], v[:, 1], v[:, 2], triangles=f, cmap=cmap,
+                           linewidth=0.1, edgecolor="0.3", antialiased=True)
+    if values is not None:
+        c = np.asarray(values, float)[f].mean(axis=1)
+        surf.set_array(c)
+        surf.set_clim(c.min(), c.max())
+        ax.figure.colorbar(surf, ax=ax, shrink=0.6, pad=0.15, label=label)
+    lim = max(np.abs(v[:, :2]).max(), 1.0) * 1.1
+    if wall:
+        xx, yy = np.meshgrid([-lim, lim], [-lim, lim])
+        ax.plot_surface(xx, yy, np.zeros_like(xx), color="0.6", alpha=0.3)
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_zlim(0.0, max(v[:, 2].max(), 2 * lim) if wall else v[:, 2].max())
+    ax.set_box_aspect((1, 1, (ax.get_zlim()[1] - ax.get_zlim()[0]) / (2 * lim)))
+    ax.set_xlabel(r"$x/R_0$")
+    ax.set_ylabel(r"$y/R_0$")
+    ax.set_zlabel(r"height $z/R_0$")
+    ax.view_init(elev=12, azim=-90)          # look along y: a tilt in the x-z plane shows
+    return ax
+
+
+def plot_mesh_history(ax, runs, quantity="min_angle_deg"):
+    """A mesh-quality or shape quantity against time for several 3D runs
+    (:func:`vesiclekit.widgets_solvers.run_3d`), ``runs`` = {legend label: run}."""
+    ax = _ax(ax)
+    names = {"min_angle_deg": "smallest triangle angle (deg)",
+             "edge_ratio": "longest / shortest edge (-)",
+             "tilt_deg": "long axis from the vertical (deg)",
+             "centroid_height": r"centroid height $h/R_0$"}
+    for label, run in runs.items():
+        ax.plot(run["t"], run[quantity], label=label)
+    ax.set_xlabel(r"time $t/t_0$")
+    ax.set_ylabel(names[quantity])
     ax.legend(frameon=False, fontsize=8)
     return ax
