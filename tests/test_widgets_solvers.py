@@ -101,14 +101,19 @@ def test_velocity_jumps_finds_a_sawtooth_and_not_a_smooth_decay():
     assert j["recorded_jump"] > 0.15
 
 
-def test_the_sawtooth_follows_a_node_redistribution():
+def test_the_recorded_speed_near_the_wall_is_what_the_centroid_does():
+    """Close to the wall the recorded settling speed (the Stokes solution at each state)
+    agrees with the centroid's displacement over each step, and any sawtooth in it follows
+    a node redistribution (the lesson's diagnosis of a stale Jacobian)."""
     import vesiclekit as vk
     scene = vk.Scene.preset("stiff-drop").replace(start_height=1.35)
     _, traj, remeshes = ws.run_logging_remeshes(scene, "axi", t_end=1.0)
     j = ws.velocity_jumps(traj)
-    assert remeshes, "the approach redistributes the meridian nodes"
+    u = j["recorded"]
+    midpoint = 0.5 * (u[1:] + u[:-1])
+    assert np.max(np.abs(midpoint - j["quotient"]) / np.abs(j["quotient"])) < 0.01
     if j["onset_index"] is not None:      # where it starts, a redistribution came just before
-        assert min(abs(h - j["onset_height"]) for h in remeshes) < 0.01
+        assert remeshes and min(abs(h - j["onset_height"]) for h in remeshes) < 0.01
 
 
 # ---------------------------------------------------------------- Lesson 7: the 3D solver
