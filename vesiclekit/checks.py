@@ -7,6 +7,7 @@ library itself, never from a stored answer.
 from __future__ import annotations
 
 import math
+from functools import lru_cache as _lru_cache
 
 import numpy as np
 
@@ -427,16 +428,8 @@ __all__ = [n for n in dir() if n.startswith("check_")]
 
 
 # --- lessons 5-8 ---
-# Reference runs are cached: a check called twice (a right and a wrong answer) pays once.
-from functools import lru_cache as _lru_cache  # noqa: E402
-
-
-def _call(func, *args):
-    """Call a student's function; (value, None) or (None, a hint naming the exception)."""
-    try:
-        return func(*args), None
-    except Exception as exc:  # a student's function may fail in any way
-        return None, f"your function raised {type(exc).__name__}: {exc}"
+# Reference runs are cached (lru_cache): a check called twice (a right and a wrong answer)
+# pays once.
 
 
 # ------------------------------------------------------------------ exercise 5: Stokes flow

@@ -156,16 +156,23 @@ def explore_groups():
                          show=w.fixed(True))
 
 
+def _membrane_sliders():
+    """The bending rigidity, stretching modulus and radius sliders of the tension and
+    reservoir widgets."""
+    import ipywidgets as w
+    return {"kappa_kT": w.FloatSlider(value=40, min=10, max=100, step=1,
+                                      description="κ_b (kT)"),
+            "K_A": w.FloatSlider(value=0.2, min=0.05, max=1.0, step=0.05,
+                                 description="K_A (N/m)"),
+            "radius_um": w.SelectionSlider(options=[1.0, 2.0, 5.0, 10.0, 20.0, 50.0],
+                                           value=10.0, description="R0 (µm)")}
+
+
 def explore_tension():
     """Sliders for :func:`tension_panel`: bending rigidity, stretching modulus, radius."""
     import ipywidgets as w
     return w.interactive(tension_panel,
-                         kappa_kT=w.FloatSlider(value=40, min=10, max=100, step=1,
-                                                description="κ_b (kT)"),
-                         K_A=w.FloatSlider(value=0.2, min=0.05, max=1.0, step=0.05,
-                                           description="K_A (N/m)"),
-                         radius_um=w.SelectionSlider(options=[1.0, 2.0, 5.0, 10.0, 20.0, 50.0],
-                                                     value=10.0, description="R0 (µm)"),
+                         **_membrane_sliders(),
                          c=w.fixed(0.1), show=w.fixed(True))
 
 
@@ -580,12 +587,7 @@ def explore_reservoir(run_point=None):
     """Sliders for :func:`reservoir_panel`: kappa_b (kT), K_A (N/m), R0 (um)."""
     import ipywidgets as w
     return w.interactive(reservoir_panel,
-                         kappa_kT=w.FloatSlider(value=40, min=10, max=100, step=1,
-                                                description="κ_b (kT)"),
-                         K_A=w.FloatSlider(value=0.2, min=0.05, max=1.0, step=0.05,
-                                           description="K_A (N/m)"),
-                         radius_um=w.SelectionSlider(options=[1.0, 2.0, 5.0, 10.0, 20.0, 50.0],
-                                                     value=10.0, description="R0 (µm)"),
+                         **_membrane_sliders(),
                          run_point=w.fixed(run_point), show=w.fixed(True))
 
 
