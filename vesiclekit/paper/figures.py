@@ -212,6 +212,14 @@ def _note(fig, text):
     fig.text(0.01, 0.005, text, fontsize=6.5, color="0.35", ha="left", va="bottom", wrap=True)
 
 
+def _finish(plt, fig, path, note, bottom=0.04):
+    """Every figure's end: the note at the foot, the layout above it, the PNG, closed."""
+    _note(fig, note)
+    fig.tight_layout(rect=(0, bottom, 1, 1))
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
 def plot_fig5(table, path):
     from ..units import PhysicalParameters
     plt = _plt()
@@ -250,10 +258,7 @@ def plot_fig5(table, path):
     sec.set_ylabel("settling speed for R0 = 10 um (um/s)")
     ax.set_title("Fig. 5: settling speed against the gap")
     ax.legend(fontsize=6.5, loc="lower right")
-    _note(fig, NO_DATA)
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _finish(plt, fig, path, NO_DATA)
 
 
 def _mark(ax, xs, ys, ok, color, label):
@@ -286,10 +291,7 @@ def plot_fig7(table, path):
     ax.set_ylabel("equilibrium gap h / R0")
     ax.set_title("Fig. 7: equilibrium gap against g0 (R0 = 1-50 um)")
     ax.legend(fontsize=7)
-    _note(fig, NO_DATA)
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _finish(plt, fig, path, NO_DATA)
 
 
 def plot_fig8(table, path):
@@ -320,10 +322,8 @@ def plot_fig8(table, path):
     ax.set_ylabel("gap to the glass after one hour (um)")
     ax.set_title("Fig. 8: 3 mM salt against no charge, after the experiment's hour")
     ax.legend(fontsize=7)
-    _note(fig, NO_DATA + " Uncharged approaches are drainage-limited and have no equilibrium.")
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _finish(plt, fig, path, NO_DATA + " Uncharged approaches are drainage-limited and have "
+            "no equilibrium.", bottom=0.05)
 
 
 def plot_fig9(table, path, fit_min_g0: float = 1.0):
@@ -352,10 +352,7 @@ def plot_fig9(table, path, fit_min_g0: float = 1.0):
     ax.set_ylabel("equilibrium area strain (A - A0)/A0")
     ax.set_title("Fig. 9: area strain against g0 (Debye length 214 nm)")
     ax.legend(fontsize=6.5, loc="upper left")
-    _note(fig, NO_DATA)
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _finish(plt, fig, path, NO_DATA)
 
 
 def plot_measurement(table, path):
@@ -399,7 +396,5 @@ def plot_measurement(table, path):
     for a in (a1, a2):
         a.xaxis.set_minor_formatter(NullFormatter())
         a.yaxis.set_minor_formatter(NullFormatter())
-    _note(fig, "The measurements applied to simulated equilibrium shapes. " + NO_DATA)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _finish(plt, fig, path, "The measurements applied to simulated equilibrium shapes. " + NO_DATA,
+            bottom=0.05)
