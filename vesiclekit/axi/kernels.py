@@ -62,7 +62,7 @@ GL12_X = 0.5 * (_GL_X + 1.0)
 GL12_W = 0.5 * _GL_W
 
 
-@jit(cache=True)
+@jit
 def azimuth_rule(d2, ss0, ng):
     r"""The azimuthal quadrature shared by the numerical ring kernels.
 
@@ -112,7 +112,7 @@ def azimuth_rule(d2, ss0, ng):
     return npan, ng, 0.0, half_xi
 
 
-@jit(cache=True)
+@jit
 def azimuth_panel(p, h, half_xi):
     r"""Start and length ``lo, L`` of graded panel ``p`` of :func:`azimuth_rule`:
     :math:`[\xi 2^{p-2}, \xi 2^{p-1}]` (the first from 0), the last cut at :math:`\pi`
@@ -126,7 +126,7 @@ def azimuth_panel(p, h, half_xi):
     return lo, hi - lo
 
 
-@jit(cache=True)
+@jit
 def azimuth_node(k, nper, lo, L, h, gx, gw):
     r"""Angle and weight ``phi, w`` of node ``k`` (of ``nper``) of a panel of
     :func:`azimuth_rule`: the trapezoid (``h > 0``) or the graded panel ``lo, L``
@@ -137,7 +137,7 @@ def azimuth_node(k, nper, lo, L, h, gx, gw):
     return lo + L * gx[k], 2.0 * L * gw[k]
 
 
-@jit(cache=True)
+@jit
 def ellip_ket(m, m1):
     r"""Complete elliptic integrals from the AGM, accurate at both ends.
 
@@ -186,7 +186,7 @@ def ellip_ket(m, m1):
     return K, E, T
 
 
-@jit(cache=True)
+@jit
 def ring_free(x0, s0, xh, ds, s):
     r"""Free-space ring Stokeslet :math:`M_{\alpha\beta}` (module docstring).
 
@@ -224,7 +224,7 @@ def ring_free(x0, s0, xh, ds, s):
     return Mxx, Mxs, Msx, Mss
 
 
-@jit(cache=True)
+@jit
 def _blake_image_point(x0, s0, x, s, c, sn):
     r"""Image part of Blake's tensor projected on the meridian directions.
 
@@ -251,7 +251,7 @@ def _blake_image_point(x0, s0, x, s, c, sn):
     return gxx, P * A1, R0 * A2, gss
 
 
-@jit(cache=True)
+@jit
 def ring_image(x0, s0, x, s, gx, gw):
     r"""Wall-image part of the ring Blake kernel, :math:`M^{img}_{\alpha\beta}`.
 
@@ -294,7 +294,7 @@ def ring_image(x0, s0, x, s, gx, gw):
     return s * o0, s * o1, s * o2, s * o3
 
 
-@jit(cache=True)
+@jit
 def ring_image_closed(x0, s0, x, s, gx, gw):
     r"""Wall-image ring kernel in closed form (complete elliptic integrals).
 
@@ -349,7 +349,7 @@ def ring_image_closed(x0, s0, x, s, gx, gw):
 # -----------------------------------------------------------------------------
 # assembly: kernel values times quadrature weights, target by target
 # -----------------------------------------------------------------------------
-@jit(cache=True)
+@jit
 def free_far_kernels(tx, ts, px, ps, pw, panel_of_point, lo, hi):
     r"""Free-space kernels between targets and a shared set of quadrature points.
 
@@ -374,7 +374,7 @@ def free_far_kernels(tx, ts, px, ps, pw, panel_of_point, lo, hi):
     return Kw
 
 
-@jit(cache=True)
+@jit
 def free_local_kernels(tx, ts, dx, dsg, ps, pw):
     r"""Free-space kernels at each target's own (singular) quadrature points.
 
@@ -397,7 +397,7 @@ def free_local_kernels(tx, ts, dx, dsg, ps, pw):
     return Kw
 
 
-@jit(cache=True)
+@jit
 def image_kernels(tx, ts, px, ps, pw, gx, gw):
     r"""Wall-image kernels ``w_p M^img(target i, point p)`` (no singularity)."""
     N = tx.size
@@ -414,7 +414,7 @@ def image_kernels(tx, ts, px, ps, pw, gx, gw):
     return Kw
 
 
-@jit(cache=True)
+@jit
 def cos_sin_series(t, ce, so, tc):
     r"""Evaluate cosine and sine series at points ``t`` by the rotation recurrence.
 
@@ -463,7 +463,7 @@ def cos_sin_series(t, ce, so, tc):
     return ve, vo, de, do
 
 
-@jit(cache=True)
+@jit
 def free_far_apply(tx, ts, px, ps, pw, panel_of_point, lo, hi, fx, fs):
     """Like :func:`free_far_kernels` but applied at once to the density (fx, fs) at the points."""
     N = tx.size
@@ -485,7 +485,7 @@ def free_far_apply(tx, ts, px, ps, pw, panel_of_point, lo, hi, fx, fs):
     return u
 
 
-@jit(cache=True)
+@jit
 def free_local_apply(tx, ts, dx, dsg, ps, pw, fx, fs):
     """Like :func:`free_local_kernels` but applied at once to the density at the local points."""
     N, L = dx.shape
@@ -505,7 +505,7 @@ def free_local_apply(tx, ts, dx, dsg, ps, pw, fx, fs):
     return u
 
 
-@jit(cache=True)
+@jit
 def image_apply(tx, ts, px, ps, pw, gx, gw, fx, fs):
     """Like :func:`image_kernels` but applied at once to the density at the points."""
     N = tx.size
@@ -524,7 +524,7 @@ def image_apply(tx, ts, px, ps, pw, gx, gw, fx, fs):
     return u
 
 
-@jit(cache=True)
+@jit
 def contract(E, C):
     """``E @ C.T`` for a tall matrix ``E`` (M, K) and a few rows ``C`` (F, K), without BLAS
     threads (which fight numba and other processes for the cores)."""
@@ -540,7 +540,7 @@ def contract(E, C):
     return out
 
 
-@jit(cache=True)
+@jit
 def _stresslet_point(x0, s0, dx, dsg, s, nx, ns, c, sn):
     # (u_b . r)(r . n) r_a / r^5 for r = y - x0; a: (axial, radial at target),
     # b: (axial, e_sigma(phi)); differences formed without cancellation
@@ -554,7 +554,7 @@ def _stresslet_point(x0, s0, dx, dsg, s, nx, ns, c, sn):
     return dx * dx * f, W * dx * f, dx * Rr * f, W * Rr * f
 
 
-@jit(cache=True)
+@jit
 def ring_double(x0, s0, dx, dsg, s, nx, ns, gx, gw):
     r"""Ring double-layer kernel :math:`\frac{3}{4\pi}\sigma\int_0^{2\pi}
     (u_\beta\cdot r)(r\cdot n)\,r_\alpha/r^5\,d\phi` (free space), by numerical
@@ -583,7 +583,7 @@ def ring_double(x0, s0, dx, dsg, s, nx, ns, gx, gw):
     return f * o0, f * o1, f * o2, f * o3
 
 
-@jit(cache=True)
+@jit
 def double_kernels(tx, ts, dx, dsg, ps, pnx, pns, pw, skip_lo, skip_hi, pan, gx, gw):
     r"""``w_p K^{DL}(target i, point p)`` for points given per target (``dx`` etc. (N, Q));
     points whose panel index ``pan[i, p]`` is in ``[skip_lo[i], skip_hi[i])`` are skipped."""
@@ -605,7 +605,7 @@ def double_kernels(tx, ts, dx, dsg, ps, pnx, pns, pw, skip_lo, skip_hi, pan, gx,
     return Kw
 
 
-@jit(cache=True)
+@jit
 def _blake_image_velocity(y0, y1, y2, s0, x0, out):
     # image part of Blake's tensor G_ij(y, X0) for a point force at X0 = (s0, 0, x0),
     # i = 0..2, j in (2, 0) stored as out[i, 0] (axial force), out[i, 1] (radial force);
@@ -634,7 +634,7 @@ def _blake_image_velocity(y0, y1, y2, s0, x0, out):
             out[i, jj] = g + 2.0 * h * mj * B
 
 
-@jit(cache=True)
+@jit
 def _blake_image_stress_point(x0, s0, x, s, nx, ns, c, sn, Gc, dG):
     r"""Image-stresslet integrand :math:`-\frac{1}{8\pi}\sum_{ik} e_{\beta,i}T^{img}_{ijk}n_k`
     at one azimuth, :math:`T_{ijk} = -\delta_{ik}P_j + \partial_kG_{ij} + \partial_iG_{kj}`
@@ -678,7 +678,7 @@ def _blake_image_stress_point(x0, s0, x, s, nx, ns, c, sn, Gc, dG):
     return res
 
 
-@jit(cache=True)
+@jit
 def ring_double_image(x0, s0, x, s, nx, ns, gx, gw):
     r"""Wall-image part of the ring double-layer kernel (Blake's stresslet), numerical
     in the azimuth by :func:`azimuth_rule`; includes the factor sigma."""
@@ -700,7 +700,7 @@ def ring_double_image(x0, s0, x, s, nx, ns, gx, gw):
     return out[0], out[1], out[2], out[3]
 
 
-@jit(cache=True)
+@jit
 def double_image_kernels(tx, ts, px, ps, pnx, pns, pw, gx, gw):
     """``w_p K^{DL,img}(target i, point p)`` on a shared set of points."""
     N = tx.size

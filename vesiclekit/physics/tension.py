@@ -58,7 +58,7 @@ FOUR_PI = 4.0 * math.pi
 K_COMPRESSION = 2.0e4
 
 
-@jit(cache=True)
+@jit
 def _strain(sigma, area, kappa_kT, c, K_ext):
     # log1p keeps digits for the tiny tensions of a barely deformed vesicle
     x = c * sigma * area
@@ -67,7 +67,7 @@ def _strain(sigma, area, kappa_kT, c, K_ext):
     return math.log1p(x) / (8.0 * math.pi * kappa_kT) + sigma / K_ext
 
 
-@jit(cache=True)
+@jit
 def _tension(alpha, area, kappa_kT, c, K_ext):
     # Solve g(y) = y/a + expm1(y)/B - alpha = 0 for y = ln(1 + c Sigma A).
     # g is increasing and convex, so Newton started to the right of the root
@@ -88,7 +88,7 @@ def _tension(alpha, area, kappa_kT, c, K_ext):
     return math.expm1(y) / (c * area)
 
 
-@jit(cache=True)
+@jit
 def _membrane_tension(alpha, area, kappa_kT, c, K_ext, K_comp):
     # alpha >= 0: Eq. 6 unchanged; compressed: the area-holding penalty K_c alpha
     if alpha >= 0.0:
@@ -96,7 +96,7 @@ def _membrane_tension(alpha, area, kappa_kT, c, K_ext, K_comp):
     return min(K_ext, K_comp) * alpha
 
 
-@jit(cache=True)
+@jit
 def _membrane_tension_array(alpha, area, kappa_kT, c, K_ext, K_comp):
     out = np.empty_like(alpha)
     for i in range(alpha.size):
@@ -104,7 +104,7 @@ def _membrane_tension_array(alpha, area, kappa_kT, c, K_ext, K_comp):
     return out
 
 
-@jit(cache=True)
+@jit
 def _strain_array(sigma, area, kappa_kT, c, K_ext):
     out = np.empty_like(sigma)
     for i in range(sigma.size):
@@ -112,7 +112,7 @@ def _strain_array(sigma, area, kappa_kT, c, K_ext):
     return out
 
 
-@jit(cache=True)
+@jit
 def _tension_array(alpha, area, kappa_kT, c, K_ext):
     out = np.empty_like(alpha)
     for i in range(alpha.size):

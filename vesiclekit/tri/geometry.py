@@ -67,7 +67,7 @@ METHODS = ("jet", "meyer", "jet-cotan")
 
 
 # ============================================================================ kernels
-@jit(cache=True)
+@jit
 def _face_pass(x, faces, n_vertices):
     """One loop over faces: cotangents, flat areas, and the per-vertex sums.
 
@@ -156,7 +156,7 @@ def _face_pass(x, faces, n_vertices):
     return cot, face_area, mixed, third, angle_sum, nsum, lapx, vol6, mom24
 
 
-@jit(cache=True)
+@jit
 def _cotan_laplacian(faces, cot, mixed, f):
     """Cotangent Laplace-Beltrami of a vertex field ``f``:
     (1 / 2A_i) sum_j (cot a_ij + cot b_ij)(f_j - f_i)."""
@@ -174,7 +174,7 @@ def _cotan_laplacian(faces, cot, mixed, f):
     return out
 
 
-@jit(cache=True)
+@jit
 def _frame(nx, ny, nz):
     """Two unit tangents completing the unit normal (nx, ny, nz) to a right-handed frame."""
     ax = abs(nx)
@@ -197,7 +197,7 @@ def _frame(nx, ny, nz):
     return t1x, t1y, t1z, t2x, t2y, t2z
 
 
-@jit(cache=True)
+@jit
 def _basis(u, v, degree, row, first):
     """Monomials u^p v^q, 1 <= p + q <= degree, in graded order u, v, u^2, uv, v^2, u^3...,
     written to row[first:].  Each degree's monomials are the previous ones times u,
@@ -216,7 +216,7 @@ def _basis(u, v, degree, row, first):
     return k
 
 
-@jit(cache=True)
+@jit
 def _chol_factor(g, ncol, scale):
     """Cholesky factor, in place, of the symmetric positive matrix in the lower triangle of g
     (strictly lower part: L; diagonal: 1 / diag(L)).
@@ -244,7 +244,7 @@ def _chol_factor(g, ncol, scale):
             g[i, j] = s * inv
 
 
-@jit(cache=True)
+@jit
 def _chol_apply(g, scale, r, ncol, coef):
     """Solve (the matrix factored by :func:`_chol_factor`) coef = r; ``r`` is overwritten."""
     for i in range(ncol):
@@ -261,7 +261,7 @@ def _chol_apply(g, scale, r, ncol, coef):
         coef[i] *= scale[i]
 
 
-@jit(cache=True)
+@jit
 def _chol_apply2(g, scale, r1, r2, ncol, c1, c2):
     """:func:`_chol_apply` for two right-hand sides at once (two independent chains)."""
     for i in range(ncol):
@@ -285,14 +285,14 @@ def _chol_apply2(g, scale, r1, r2, ncol, c1, c2):
         c2[i] *= scale[i]
 
 
-@jit(cache=True)
+@jit
 def _chol_solve(g, r, ncol, coef, y):
     """Least-squares normal equations g coef = r (g in the lower triangle, destroyed)."""
     _chol_factor(g, ncol, y)
     _chol_apply(g, y, r, ncol, coef)
 
 
-@jit(cache=True)
+@jit
 def _accumulate(row, b, ncol, g, r):
     """Add one data point to the normal equations: g += row row^T (lower half), r += row b."""
     for c1 in range(ncol):
@@ -302,7 +302,7 @@ def _accumulate(row, b, ncol, g, r):
             g[c1, c2] += rc * row[c2]
 
 
-@jit(cache=True, fastmath={"reassoc", "contract"})
+@jit(fastmath={"reassoc", "contract"})
 def _power_moments(pu, pv, w, m, degree, mom, r):
     """Moments mom[d (d + 1) / 2 + q] = sum_k u_k^(d - q) v_k^q (d <= 2 degree) and the
     right-hand side r[a] = sum_k basis_a(u_k, v_k) w_k of a height fit.
@@ -333,7 +333,7 @@ def _power_moments(pu, pv, w, m, degree, mom, r):
             c += 1
 
 
-@jit(cache=True)
+@jit
 def _gram_index(degree):
     """Table t[a, b] such that basis_a * basis_b is moment t[a, b] of :func:`_power_moments`.
 
@@ -358,7 +358,7 @@ def _gram_index(degree):
     return t
 
 
-@jit(cache=True)
+@jit
 def _inverse_metric(wu, wv, wuu, wuv, wvv):
     r"""Inverse metric of the graph :math:`w(u, v)` at its origin, and :math:`g^{ab}w_{ab}`.
 
@@ -379,7 +379,7 @@ def _inverse_metric(wu, wv, wuu, wuv, wvv):
     return g11, g12, g22, trw
 
 
-@jit(cache=True, parallel=True)
+@jit
 def _jet_surface(x, ptr, idx, n0, degree, passes):
     """Jet fit of the surface height at every vertex (parallel over vertices).
 
@@ -548,7 +548,7 @@ def _jet_surface(x, ptr, idx, n0, degree, passes):
     return normals, H, K, frames, jet, stencil
 
 
-@jit(cache=True, parallel=True)
+@jit
 def _apply_stencil(ptr, idx, stencil, f):
     """(Lap_s f)_i = stencil[i, 0] f_i + sum_k stencil[i, 1 + k] f_{ring_i[k]}."""
     n = f.shape[0]
@@ -562,7 +562,7 @@ def _apply_stencil(ptr, idx, stencil, f):
     return out
 
 
-@jit(cache=True)
+@jit
 def _laplacian_from_fit(coef, h, jet, i):
     """Lap_s f = g^{ab} (f_ab - Gamma^c_ab f_c) at vertex i from the scaled fit coefficients
     (f0, f_u h, f_v h, f_uu h^2/2, f_uv h^2, f_vv h^2/2, ...) and the height jet."""
@@ -578,7 +578,7 @@ def _laplacian_from_fit(coef, h, jet, i):
     return g11 * fuu + 2.0 * g12 * fuv + g22 * fvv - s * trw
 
 
-@jit(cache=True, parallel=True)
+@jit
 def _jet_laplacian(x, ptr, idx, frames, jet, f, degree):
     """Surface Laplacian of a vertex field ``f`` by a local polynomial fit.
 

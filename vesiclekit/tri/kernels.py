@@ -67,7 +67,7 @@ DUFFY_W = 0.5 * _GL_W
 
 
 # ----------------------------------------------------------------------------- free space
-@jit(cache=True, parallel=True)
+@jit
 def stokeslet_normal(points, normals, weights, q):
     r"""Free-space single layer of a normal traction with Zinchenko's subtraction.
 
@@ -109,7 +109,7 @@ def stokeslet_normal(points, normals, weights, q):
     return out
 
 
-@jit(cache=True, parallel=True)
+@jit
 def stokeslet_vector(points, weights, f):
     r"""Free-space single layer of a vector traction, own node left out.
 
@@ -144,7 +144,7 @@ def stokeslet_vector(points, weights, f):
     return out
 
 
-@jit(cache=True, parallel=True)
+@jit
 def stokeslet_self_correction(points, faces, vf_ptr, vf_idx, f, duffy_t, duffy_w):
     r"""Singular correction of the free single layer over the triangles at each node.
 
@@ -220,7 +220,7 @@ def stokeslet_self_correction(points, faces, vf_ptr, vf_idx, f, duffy_t, duffy_w
     return out
 
 
-@jit(cache=True, parallel=True)
+@jit
 def stresslet_double_layer(points, normals, weights, u):
     r"""Free-space double layer with the constant-density subtraction.
 
@@ -265,7 +265,7 @@ def stresslet_double_layer(points, normals, weights, u):
 
 
 # ----------------------------------------------------------------------------- Blake images
-@jit(cache=True)
+@jit
 def _blake_image_apply(x0, x1, x2, y0, y1, y2, g0, g1, g2, out):
     r"""Add the image part of Blake's tensor, :math:`(G^B - S(r))\cdot g`, to ``out``.
 
@@ -304,7 +304,7 @@ def _blake_image_apply(x0, x1, x2, y0, y1, y2, g0, g1, g2, out):
     out[2] += u2
 
 
-@jit(cache=True)
+@jit
 def blake_tensor(x, y):
     """Full Blake tensor ``G^B(x, y)`` (3 x 3, unit normalisation) for tests and teaching.
 
@@ -327,7 +327,7 @@ def blake_tensor(x, y):
     return G
 
 
-@jit(cache=True)
+@jit
 def _nearest_to_image_of(points, i):
     """Index of the node nearest to node ``i``'s mirror image ``(x, y, -z)``."""
     x0, x1, x2 = points[i, 0], points[i, 1], points[i, 2]
@@ -344,7 +344,7 @@ def _nearest_to_image_of(points, i):
     return kbest
 
 
-@jit(cache=True, parallel=True)
+@jit
 def nearest_to_image(points):
     """Index of the node nearest to each node's mirror image ``(x, y, -z)``."""
     n = points.shape[0]
@@ -354,7 +354,7 @@ def nearest_to_image(points):
     return out
 
 
-@jit(cache=True, parallel=True)
+@jit
 def blake_image_normal(points, normals, weights, q, q_ref):
     r"""Image part of the Blake single layer of a normal traction, subtracted.
 
@@ -383,7 +383,7 @@ def blake_image_normal(points, normals, weights, q, q_ref):
     return out
 
 
-@jit(cache=True, parallel=True)
+@jit
 def blake_image_vector(points, weights, f):
     r"""Image part of the Blake single layer of a vector traction (no subtraction).
 
@@ -404,7 +404,7 @@ def blake_image_vector(points, weights, f):
     return out
 
 
-@jit(cache=True)
+@jit
 def _lifted_midpoint(xa, xb, na, nb):
     """Midpoint of a curved edge: chord midpoint + sagitta ``(n_a-n_b).(x_a-x_b)/8`` along
     the mean normal (the normal curvature along the edge estimated from the normals)."""
@@ -416,7 +416,7 @@ def _lifted_midpoint(xa, xb, na, nb):
     return m + sag * nm
 
 
-@jit(cache=True, parallel=True)
+@jit
 def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fvec,
                                 reach, alpha, m_max):
     r"""Upsampled image quadrature on the triangles near each node's image point.
@@ -566,7 +566,7 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
     return out
 
 
-@jit(cache=True, parallel=True)
+@jit
 def blake_single_layer_normal(points, normals, weights, q):
     r"""Free + image single layer of a normal traction in one pass (the model's hot path).
 
@@ -612,7 +612,7 @@ def blake_single_layer_normal(points, normals, weights, q):
 
 
 # ----------------------------------------------------------------------------- Blake stresslet
-@jit(cache=True)
+@jit
 def _image_grad_contract(a0, a1, a2, b0, b1, b2, R0, R1, R2, h, iR2, iR3, iR5, iR7, out):
     r"""Add :math:`C_j(a, b) = \sum_{ik} a_i b_k\, \partial_{k} G^{img}_{ij}` to ``out``.
 
@@ -656,7 +656,7 @@ def _image_grad_contract(a0, a1, a2, b0, b1, b2, R0, R1, R2, h, iR2, iR3, iR5, i
         out[j] += g + 2.0 * h * mj * B
 
 
-@jit(cache=True)
+@jit
 def _blake_image_stresslet_generic(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n2, out):
     r"""Add :math:`u_i\,T^{img}_{ijk}(y, x)\,n_k` (a vector in ``j``) to ``out``, term by term
     (the derivation; the hot path uses the simplified :func:`_blake_image_stresslet_apply`).
@@ -691,7 +691,7 @@ def _blake_image_stresslet_generic(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n
     _image_grad_contract(n0, n1, n2, u0, u1, u2, R0, R1, R2, h, iR2, iR3, iR5, iR7, out)
 
 
-@jit(cache=True)
+@jit
 def _blake_image_stresslet_apply(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n2, out):
     r"""Add :math:`u_i\,T^{img}_{ijk}(y, x)\,n_k` to ``out``, simplified form.
 
@@ -731,7 +731,7 @@ def _blake_image_stresslet_apply(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n2,
     out[2] += (a * R2 - b * (u2 * nR + n2 * uR) - c * R2 - 12.0 * h * p * iR5)
 
 
-@jit(cache=True)
+@jit
 def blake_image_stresslet(x, y, u, nrm):
     """``u . T^img(y, x) . n`` (3,) for one pair, for tests (see
     :func:`_blake_image_stresslet_apply`)."""
@@ -741,7 +741,7 @@ def blake_image_stresslet(x, y, u, nrm):
     return out
 
 
-@jit(cache=True)
+@jit
 def blake_image_stresslet_generic(x, y, u, nrm):
     """The same from the term-by-term derivation (:func:`_blake_image_stresslet_generic`)."""
     out = np.zeros(3)
@@ -750,7 +750,7 @@ def blake_image_stresslet_generic(x, y, u, nrm):
     return out
 
 
-@jit(cache=True, parallel=True)
+@jit
 def blake_image_double_layer(points, normals, weights, u, u_ref):
     r"""Image part of the wall-bounded double layer, with a constant subtracted.
 
@@ -786,7 +786,7 @@ def blake_image_double_layer(points, normals, weights, u, u_ref):
     return out
 
 
-@jit(cache=True, parallel=True)
+@jit
 def blake_double_layer(points, normals, weights, u):
     r"""Free + image double layer of the wall-bounded Green's function in one pass.
 

@@ -31,7 +31,7 @@ from vesiclekit.tri.kernels import _blake_image_apply, _nearest_to_image_of
 INV_4PI = 1.0 / (4.0 * math.pi)
 
 
-@jit(cache=True, parallel=True)
+@jit
 def normal_single_layer_matrix(points, normals, weights, wall):
     """``S`` (N x N) with ``S @ q = n . SL[q n]`` at the nodes (free space, or Blake's
     tensor when ``wall``), the subtractions of the matrix-free kernels included."""

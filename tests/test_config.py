@@ -1,0 +1,60 @@
+"""The compile policy: one plain ``@jit`` everywhere, the choices made in config."""
+import os
+import pathlib
+import re
+import subprocess
+import sys
+
+import pytest
+
+from vesiclekit import config
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+SMALL_CASE = """
+from vesiclekit.scene import Scene
+from vesiclekit.dynamics.models import make_model
+s = Scene.preset('paper-charged')
+for solver, res in (('axi', 17), ('3d', 2)):
+    m = make_model(solver, s, resolution=res)
+    y = m.initial_state()
+    m.rhs(0.0, y)
+    print(solver, repr(m.diagnostics(0.0, y)['velocity']))
+"""
+
+
+def _run(env_extra):
+    env = dict(os.environ, PYTHONPATH=str(ROOT), **env_extra)
+    out = subprocess.run([sys.executable, "-c", SMALL_CASE], env=env, capture_output=True,
+                         text=True, timeout=600, check=True).stdout
+    return {line.split()[0]: float(line.split()[1]) for line in out.splitlines()}
+
+
+def test_the_package_runs_a_small_case_with_compiling_turned_off():
+    """Plain Python (VESICLEKIT_NO_JIT=1) gives the compiled velocities to round-off."""
+    plain = _run({"VESICLEKIT_NO_JIT": "1"})
+    compiled = _run({})
+    assert set(plain) == {"axi", "3d"}
+    for solver in plain:
+        assert plain[solver] < 0  # settling, not a default zero
+        assert plain[solver] == pytest.approx(compiled[solver], rel=1e-10, abs=0)
+
+
+def test_kernels_take_no_per_kernel_compile_policy():
+    """No ``@jit(cache=...)`` or ``@jit(parallel=...)`` in the source: the policy is config's."""
+    offenders = []
+    for path in (ROOT / "vesiclekit").rglob("*.py"):
+        for no, line in enumerate(path.read_text().splitlines(), 1):
+            if re.match(r"\s*@jit\(.*\b(cache|parallel)\s*=", line):
+                offenders.append(f"{path.relative_to(ROOT)}:{no}")
+    assert not offenders, offenders
+
+
+def test_jit_refuses_policy_keywords_and_parallelises_only_prange_kernels():
+    with pytest.raises(TypeError, match="POLICY"):
+        config.jit(cache=False)
+    from vesiclekit.tri import kernels
+    if not config.POLICY.enabled:
+        pytest.skip("compiling is off in this process")
+    assert kernels.stokeslet_normal.targetoptions.get("parallel") == config.POLICY.parallel
+    assert not kernels.blake_tensor.targetoptions.get("parallel", False)
