@@ -376,8 +376,9 @@ def test_equilibrium_detector_needs_a_sustained_quiet_time():
 
 
 def test_contact_error_message():
+    from vesiclekit.errors import VesiclekitError
     err = ContactError(12.3, 0.0, "node 7 at z = 0")
-    assert isinstance(err, RuntimeError)
+    assert isinstance(err, VesiclekitError) and not isinstance(err, RuntimeError)
     assert str(err) == "membrane touches the wall at t = 12.3 (gap 0 R0): node 7 at z = 0"
     assert "crosses" in str(ContactError(1.0, -0.01))
     assert ContactError(gap=-1e-3).at_time(4.0).t == 4.0

@@ -13,6 +13,8 @@ import math
 import re
 import sys
 
+from vesiclekit.errors import VesiclekitError
+
 from ._version import __version__
 
 #: What argparse must read as a (negative) number rather than an option:
@@ -315,7 +317,7 @@ def main(argv=None) -> int:
     try:
         _check_args(args)
         return args.func(args)
-    except (ValueError, OSError, RuntimeError) as exc:
+    except (ValueError, OSError, RuntimeError, VesiclekitError) as exc:
         # RuntimeError covers a contact or an integrator that gives up, OSError a
         # file that cannot be read or written: the message is the story, a
         # traceback would only hide it

@@ -11,8 +11,75 @@ import math
 import numpy as np
 
 
-class ParameterError(ValueError):
+class VesiclekitError(Exception):
+    """The root of every error vesiclekit raises on purpose.
+
+    Three kinds sit below it: a bad input (:class:`ParameterError`, also a
+    ``ValueError``), the membrane reaching the wall (:class:`ContactError`), and
+    the physics failures of a trial step (:class:`StepFailure`, which the
+    stepper retries with a smaller step; :class:`ResolutionLimit`, which no
+    smaller step can help).  Anything else is a programming error and surfaces
+    as a traceback.
+    """
+
+
+class ParameterError(VesiclekitError, ValueError):
     """A parameter is outside its allowed range (a ``ValueError``)."""
+
+
+class ContactError(VesiclekitError):
+    """The membrane touches or crosses the wall ``z = 0``.
+
+    Parameters
+    ----------
+    t : float
+        Time (t0) at which the contact was detected (``nan`` if unknown).
+    gap : float
+        The smallest height of the membrane above the wall (R0); ``<= 0``
+        means touching or crossing.
+    detail : str
+        Optional extra words (which node, what the solver was doing).
+
+    The message reads ``membrane touches the wall at t = 12.3 (gap 0 R0): ...``.
+    """
+
+    def __init__(self, t: float = math.nan, gap: float = 0.0, detail: str = ""):
+        self.t = float(t)
+        self.gap = float(gap)
+        self.detail = str(detail)
+        super().__init__(self._message())
+
+    def _message(self) -> str:
+        verb = "crosses" if self.gap < 0 else "touches"
+        when = f"at t = {self.t:.6g}" if math.isfinite(self.t) else "at an unknown time"
+        msg = f"membrane {verb} the wall {when} (gap {self.gap:.3g} R0)"
+        if self.detail:
+            msg += f": {self.detail}"
+        return msg
+
+    def at_time(self, t: float) -> "ContactError":
+        """Return a copy that carries the time ``t`` (the model's ``check``
+        does not know the time; the run loop fills it in)."""
+        return ContactError(t, self.gap, self.detail)
+
+
+class StepFailure(VesiclekitError):
+    """A trial step produced a non-finite state or a model error.
+
+    Raised inside the integrators; the run loop rejects the step and shrinks
+    ``dt``.  It only becomes a ``"failed"`` status when ``dt`` reaches its
+    floor.
+    """
+
+
+class ResolutionLimit(VesiclekitError):
+    """The mesh no longer resolves the membrane: it came closer to the wall than the mesh
+    resolves (:func:`resolvable_gap`), or its energy rose (the onset of a mesh instability).
+
+    Not a step failure: a smaller step cannot help, so the run loop ends the run at once
+    (status ``"failed"`` with this message), reporting the last state that was resolved.
+    """
+
 
 
 def _fmt(value) -> str:

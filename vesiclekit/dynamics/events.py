@@ -27,52 +27,9 @@ import math
 
 import numpy as np
 
+from vesiclekit.errors import ContactError, StepFailure  # noqa: F401  (re-exported)
+
 STATUSES = ("equilibrium", "end_time", "contact", "failed")
-
-
-class ContactError(RuntimeError):
-    """The membrane touches or crosses the wall ``z = 0``.
-
-    Parameters
-    ----------
-    t : float
-        Time (t0) at which the contact was detected (``nan`` if unknown).
-    gap : float
-        The smallest height of the membrane above the wall (R0); ``<= 0``
-        means touching or crossing.
-    detail : str
-        Optional extra words (which node, what the solver was doing).
-
-    The message reads ``membrane touches the wall at t = 12.3 (gap 0 R0): ...``.
-    """
-
-    def __init__(self, t: float = math.nan, gap: float = 0.0, detail: str = ""):
-        self.t = float(t)
-        self.gap = float(gap)
-        self.detail = str(detail)
-        super().__init__(self._message())
-
-    def _message(self) -> str:
-        verb = "crosses" if self.gap < 0 else "touches"
-        when = f"at t = {self.t:.6g}" if math.isfinite(self.t) else "at an unknown time"
-        msg = f"membrane {verb} the wall {when} (gap {self.gap:.3g} R0)"
-        if self.detail:
-            msg += f": {self.detail}"
-        return msg
-
-    def at_time(self, t: float) -> "ContactError":
-        """Return a copy that carries the time ``t`` (the model's ``check``
-        does not know the time; the run loop fills it in)."""
-        return ContactError(t, self.gap, self.detail)
-
-
-class StepFailure(RuntimeError):
-    """A trial step produced a non-finite state or a model error.
-
-    Raised inside the integrators; the run loop rejects the step and shrinks
-    ``dt``.  It only becomes a ``"failed"`` status when ``dt`` reaches its
-    floor.
-    """
 
 
 def check_state_finite(y: np.ndarray, what: str = "state") -> None:

@@ -89,7 +89,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vesiclekit.errors import check_number
+from vesiclekit.errors import VesiclekitError, check_number
 from vesiclekit.dynamics.events import (ContactError, EquilibriumDetector, StepFailure,
                                         check_state_finite)
 from vesiclekit.dynamics.integrators import (Stepper, choose_integrator, make_integrator)
@@ -622,7 +622,7 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
     def cap_dt():
         try:
             cap = float(dt_limit(stepper.y))
-        except (ValueError, ArithmeticError, RuntimeError):
+        except (ValueError, ArithmeticError, RuntimeError, VesiclekitError):
             return              # keep the previous cap; the error controller still guards
         if math.isfinite(cap) and cap > 0:
             integ.dt_max = cap

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from vesiclekit.dynamics.events import ContactError, StepFailure
+from vesiclekit.errors import ContactError, ResolutionLimit, StepFailure
 from vesiclekit.errors import ParameterError, check_int
 from vesiclekit.physics.energy import membrane_energy
 from vesiclekit.physics.tractions import membrane_traction
@@ -58,15 +58,6 @@ MAX_EDGE_RATIO_FACTOR = 3.0
 #: spike instability of a deflated vesicle raises it by 0.6 of ~200 in its first step and
 #: by a factor 1000 within 0.03 t0.
 MAX_ENERGY_RISE = 0.02
-
-
-class ResolutionLimit(RuntimeError):
-    """The mesh no longer resolves the membrane: it came closer to the wall than the mesh
-    resolves (:func:`resolvable_gap`), or its energy rose (the onset of a mesh instability).
-
-    Not a step failure: a smaller step cannot help, so the run loop ends the run at once
-    (status ``"failed"`` with this message), reporting the last state that was resolved.
-    """
 
 
 def resolvable_gap(mesh, max_curvature: float | None = None) -> float:
