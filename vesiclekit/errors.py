@@ -221,3 +221,10 @@ def check_choice(name: str, value, choices) -> str:
         raise ParameterError(f"{name} = {_fmt(value)} is not one of: "
                              + ", ".join(str(c) for c in choices))
     return value
+
+
+#: What a trial step may raise and still be retried with a smaller step.
+#: (RuntimeWarning: numpy overflow when warnings are errors; MemoryError: a wild
+#: trial shape asking a solver for an absurd quadrature grid.)
+RETRYABLE = (StepFailure, ContactError, ValueError, ArithmeticError,
+             np.linalg.LinAlgError, RuntimeWarning, MemoryError)

@@ -56,6 +56,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from vesiclekit.errors import RETRYABLE
 import scipy.linalg
 
 from vesiclekit.errors import check_choice, check_number
@@ -564,11 +566,7 @@ def choose_integrator(name: str, model=None, n_unknowns: int | None = None) -> s
 # ---------------------------------------------------------------------------
 # driving an integrator
 # ---------------------------------------------------------------------------
-# what a trial step may raise and still be retried with a smaller step
-# (RuntimeWarning: numpy overflow etc. when warnings are turned into errors;
-# MemoryError: a wild trial shape asking a solver for an absurd quadrature grid)
-_RECOVERABLE = (StepFailure, ContactError, ValueError, ArithmeticError,
-                np.linalg.LinAlgError, RuntimeWarning, MemoryError)
+_RECOVERABLE = RETRYABLE  # the retry policy is errors.py's
 
 
 @dataclass
