@@ -28,10 +28,10 @@ def _stress_tensor(x, y):
 
 # ------------------------------------------------------------------ the kernel itself
 def test_image_stresslet_agrees_with_axisymmetric_ring_kernel():
-    # the axi model's ring kernel (complex-step derivatives of its own Blake formula,
-    # numerical azimuth) against the 3D analytic kernel integrated over the ring:
-    # D_3d = (1/4pi) int u.T.n = -2 D_axi (D_axi = -(1/8pi) int u.T.n)
-    A = pytest.importorskip("vesiclekit.axi.kernels")
+    # the axi ring kernel (the same point kernel, vesiclekit.greens, on the azimuth rule
+    # of the ring kernels) against the 3D pair kernel on a fine trapezoid over the ring:
+    # (1/4pi) int u.T.n = -2 D (D = -(1/8pi) int u.T.n, the double layer of both solvers)
+    from vesiclekit.axi import kernels as A
     rng = np.random.default_rng(3)
     M = 400                      # periodic, smooth integrand: trapezoid converges fast
     phi = 2.0 * math.pi * np.arange(M) / M
@@ -103,13 +103,13 @@ def test_image_double_layer_of_rigid_motion_vanishes_second_order():
         hs.append(math.sqrt(4 * math.pi / p.shape[0]))
     rate = np.polyfit(np.log(hs), np.log(errs), 1)[0]
     assert rate > 1.8, (errs, rate)
-    assert errs[1] < 1e-5          # measured 7.0e-6 (the image DL of a generic field ~0.4)
+    assert errs[1] < 5e-6          # measured 3.5e-6 (the image DL of a generic field ~0.2)
 
 
 def test_image_subtraction_helps_near_the_wall():
     # at gap 0.2 the image integrand peaks on the scale of the node spacing; subtracting
     # u at the node nearest the image point (exact in the continuum) cuts the error of a
-    # rigid motion by ~10x (measured at level 3: 1.2e-2 -> 1.2e-3)
+    # rigid motion by ~10x (measured at level 3: 6e-3 -> 6e-4)
     g = sphere_geometry(3, 1.2)
     p = np.ascontiguousarray(g.points)
     u = np.ascontiguousarray(np.array([0.0, 0.0, 1.0]) + np.cross([0.4, -0.3, 0.2], p))
@@ -117,7 +117,7 @@ def test_image_subtraction_helps_near_the_wall():
     sub = K.blake_image_double_layer(p, g.normals, g.weights, u,
                                      np.ascontiguousarray(u[K.nearest_to_image(p)]))
     assert np.abs(sub).max() < 0.2 * np.abs(raw).max()
-    assert np.abs(sub).max() < 2e-3
+    assert np.abs(sub).max() < 1e-3
 
 
 def test_fused_wall_double_layer_equals_separate_kernels():

@@ -7,6 +7,7 @@ import pytest
 from vesiclekit import exact
 from vesiclekit.config import jit, prange
 from vesiclekit.errors import ParameterError
+from vesiclekit.greens import blake_image
 from vesiclekit.tri import kernels as K
 from vesiclekit.tri.solver import (TriStokes, centroid_velocity, drop_drag, rigid_sphere_drag,
                                    split_traction, surface_data)
@@ -59,13 +60,15 @@ def test_hadamard_rybczynski_double_layer(lam):
     assert U == pytest.approx(exact.hadamard_rybczynski(lam), rel=7e-3)
 
 
-def test_double_layer_of_constant_is_minus_identity():
-    # the subtracted kernel returns -u for a constant density ...
+def test_double_layer_of_constant_is_half_of_it():
+    # the subtracted kernel returns u/2 for a constant density (the axisymmetric solver's
+    # normalisation: tests/test_axi_solver.py) ...
     geom = sphere_geometry(3)
     s = surface_data(geom)
     uc = np.tile([0.0, 0.0, 1.0], (len(s.points), 1))
-    assert np.allclose(K.stresslet_double_layer(s.points, s.normals, s.weights, uc), -uc)
-    # ... because (1/4pi) PV int T.n dS = -I: the raw vertex sum tends to -1 with refinement
+    assert np.allclose(K.stresslet_double_layer(s.points, s.normals, s.weights, uc), uc / 2)
+    # ... because -(1/8pi) PV int T.n dS = I/2, i.e. (1/4pi) PV int T.n dS = -I: the raw
+    # vertex sum of the latter tends to -1 with refinement
     errs = []
     for level in (3, 4):
         g = sphere_geometry(level)
@@ -145,14 +148,17 @@ def test_settling_wall_hindrance_far_field():
     assert U / U_free == pytest.approx(1 - 15 / 160, abs=1.5e-3)
 
 
-@jit(cache=True, parallel=True)
+@jit
 def _image_at(x, pts, w, f):
     out = np.zeros((x.shape[0], 3))
     for i in prange(x.shape[0]):
         acc = np.zeros(3)
         for j in range(pts.shape[0]):
-            K._blake_image_apply(x[i, 0], x[i, 1], x[i, 2], pts[j, 0], pts[j, 1], pts[j, 2],
-                                 w[j] * f[j, 0], w[j] * f[j, 1], w[j] * f[j, 2], acc)
+            u0, u1, u2 = blake_image(x[i, 0], x[i, 1], x[i, 2], pts[j, 0], pts[j, 1], pts[j, 2],
+                                     w[j] * f[j, 0], w[j] * f[j, 1], w[j] * f[j, 2])
+            acc[0] += u0
+            acc[1] += u1
+            acc[2] += u2
         out[i] = acc / (4 * math.pi)
     return out
 

@@ -35,16 +35,28 @@ digits; :math:`K \sim \ln(4/k')` there).  The :math:`\sigma\sigma_0(I_{31}-I_{30
 part of :math:`M_{\sigma\sigma}` was reduced analytically to :math:`-2(K-E)/D`
 for the same reason.
 
-Wall images (Blake 1971; book/reference.md, "Exact solutions"): for a point force at height
-:math:`h` above the plane, :math:`G^B = S(r) - S(R) + 2h\,m_j\,\partial_{R_j}
-[hR_i/R^3 - (\delta_{i3}/R + R_iR_3/R^3)]` with :math:`R` from the image point
-and :math:`m = (1,1,-1)`.  The image part is smooth on the membrane (its
-singularity lies below the wall), so its azimuthal integral is done
+Every ring kernel is the azimuthal integral of a point kernel of
+:mod:`vesiclekit.greens`, where each Green's function is written once: the free
+ring Stokeslet above (:func:`ring_free`) and the image ring kernel in closed form
+(:func:`ring_image_closed`) are those integrals done analytically, in elliptic
+integrals; the others (:func:`ring_image`, :func:`ring_double`,
+:func:`ring_double_image`) integrate the point kernels numerically.
+
+Wall images (Blake 1971; book/reference.md, "Exact solutions"): the image part of
+Blake's tensor (:func:`vesiclekit.greens.blake_image`) is smooth on the membrane (its
+singularity lies below the wall), so its azimuthal integral can be done
 numerically: a periodic trapezoid rule whose size follows from the distance
 of the complex singularity, :math:`\cosh\phi^* = 1 + \xi^2/2` with
 :math:`\xi^2 = d_*^2/(\sigma\sigma_0)`, and, when the ring nearly touches the
 image (small gap, :math:`\xi < 2`), Gauss-Legendre panels graded geometrically
-toward :math:`\phi = 0`, where the integrand peaks with width :math:`\xi`.
+toward :math:`\phi = 0`, where the integrand peaks with width :math:`\xi`
+(:func:`azimuth_rule`).  The solver uses the closed form, which costs one AGM
+whatever the gap.
+
+The double layer is the one of both solvers (book/reference.md, "Conventions"):
+:math:`\mathcal D[u](x_0) = -\frac{1}{8\pi}\int u\cdot T(y, x_0)\cdot n\,dS`, with
+:math:`T` the stress at :math:`y` of a point force at :math:`x_0`
+(:func:`vesiclekit.greens.stresslet`, :func:`vesiclekit.greens.blake_image_stresslet`).
 """
 from __future__ import annotations
 
@@ -53,8 +65,10 @@ import math
 import numpy as np
 
 from ..config import jit
+from ..greens import blake_image, blake_image_stresslet, stresslet
 
 PI = math.pi
+INV_8PI = 1.0 / (8.0 * math.pi)
 
 # 12-point Gauss-Legendre on [0, 1] for the graded azimuthal panels
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
@@ -225,38 +239,23 @@ def ring_free(x0, s0, xh, ds, s):
 
 
 @jit
-def _blake_image_point(x0, s0, x, s, c, sn):
-    r"""Image part of Blake's tensor projected on the meridian directions.
-
-    Target :math:`(\sigma_0, 0, x_0)`, source :math:`(\sigma c, \sigma s, x)`,
-    :math:`R = X_0 - Y^*`, :math:`h = x`, :math:`P = R\cdot e_\sigma(\phi) = \sigma_0 c - \sigma`.
-    Written out component by component from
-    :math:`-S(R) + 2h\,m_j\partial_{R_j}[hR_i/R^3 - \delta_{i3}/R - R_iR_3/R^3]`.
-    Returns (xx, x sigma, sigma x, sigma sigma).
+def _blake_image_meridian(x0, s0, x, s, c, sn):
+    r"""Image part of Blake's tensor (:func:`vesiclekit.greens.blake_image`) projected on
+    the meridian directions at one azimuth: target :math:`(\sigma_0, 0, x_0)`, source
+    :math:`(\sigma c, \sigma s, x)`; output axial and radial at the target, force axial
+    and along :math:`e_\sigma(\phi) = (c, s, 0)`.  Returns (xx, x sigma, sigma x, sigma sigma).
     """
-    R0 = s0 - s * c
-    R1 = -s * sn
-    R2 = x0 + x
-    h = x
-    Ri = 1.0 / math.sqrt(R0 * R0 + R1 * R1 + R2 * R2)
-    R3i = Ri * Ri * Ri
-    R5i = R3i * Ri * Ri
-    P = s0 * c - s
-    gxx = -(Ri + R2 * R2 * R3i) - 2.0 * h * (h * R3i - 3.0 * h * R2 * R2 * R5i - R2 * R3i
-                                             + 3.0 * R2 * R2 * R2 * R5i)
-    A1 = -R2 * R3i + 2.0 * h * (R3i - 3.0 * h * R2 * R5i + 3.0 * R2 * R2 * R5i)
-    A2 = -R2 * R3i + 2.0 * h * (R3i + 3.0 * h * R2 * R5i - 3.0 * R2 * R2 * R5i)
-    gss = -(c * Ri + R0 * P * R3i) + 2.0 * h * (h * (c * R3i - 3.0 * R0 * P * R5i)
-                                                - c * R2 * R3i + 3.0 * R0 * R2 * P * R5i)
-    return gxx, P * A1, R0 * A2, gss
+    ux_a, _, uz_a = blake_image(s0, 0.0, x0, s * c, s * sn, x, 0.0, 0.0, 1.0)
+    ux_b, _, uz_b = blake_image(s0, 0.0, x0, s * c, s * sn, x, c, sn, 0.0)
+    return uz_a, uz_b, ux_a, ux_b
 
 
 @jit
 def ring_image(x0, s0, x, s, gx, gw):
-    r"""Wall-image part of the ring Blake kernel, :math:`M^{img}_{\alpha\beta}`.
+    r"""Wall-image part of the ring Blake kernel, :math:`M^{img}_{\alpha\beta}`, numerically.
 
-    Azimuthal integral of the image terms of Blake's tensor, done numerically
-    by :func:`azimuth_rule` (module docstring); the result includes the factor :math:`\sigma`.
+    Azimuthal integral of :func:`vesiclekit.greens.blake_image`, done by
+    :func:`azimuth_rule` (module docstring); the result includes the factor :math:`\sigma`.
 
     Parameters
     ----------
@@ -285,7 +284,7 @@ def ring_image(x0, s0, x, s, gx, gw):
             if h == 0.0:
                 c = math.cos(phi)
                 sn = math.sin(phi)
-            a, b, cc, d = _blake_image_point(x0, s0, x, s, c, sn)
+            a, b, cc, d = _blake_image_meridian(x0, s0, x, s, c, sn)
             o0 += w * a
             o1 += w * b
             o2 += w * cc
@@ -296,12 +295,14 @@ def ring_image(x0, s0, x, s, gx, gw):
 
 @jit
 def ring_image_closed(x0, s0, x, s, gx, gw):
-    r"""Wall-image ring kernel in closed form (complete elliptic integrals).
+    r"""Wall-image ring kernel in closed form: the analytic azimuthal integral of
+    :func:`vesiclekit.greens.blake_image` (complete elliptic integrals).
 
-    The image part of Blake's tensor is :math:`-S(R)` (the free ring Stokeslet
+    The image part of Blake's tensor is :math:`-G(R)` (the free ring Stokeslet
     of the mirrored source ring, axial offset :math:`R_3 = x_0 + x`) plus the
-    doublets :math:`2h\,m_j B_{ij}`, whose azimuthal integrals are, with
-    :math:`I_{nm}` formed at the image distances and :math:`h = x`,
+    doublets :math:`2h\,m_j B_{ij}` (their formula in :mod:`vesiclekit.greens`), whose
+    azimuthal integrals are, with :math:`I_{nm}` formed at the image distances and
+    :math:`h = x`,
 
     .. math::
 
@@ -316,6 +317,8 @@ def ring_image_closed(x0, s0, x, s, gx, gw):
     combinations cancel as :math:`m \to 0` (rings near the axis); there, for
     :math:`m < 0.1`, the azimuthal integrand is so smooth that
     :func:`ring_image`'s trapezoid rule needs only ~5 points, and it is used instead.
+    The two agree to 1e-10 (``tests/test_axi_kernels.py``); near the wall the closed
+    form is about five times faster than the graded azimuthal panels.
     """
     R3 = x0 + x
     ds = s - s0
@@ -347,8 +350,40 @@ def ring_image_closed(x0, s0, x, s, gx, gw):
 
 
 # -----------------------------------------------------------------------------
-# assembly: kernel values times quadrature weights, target by target
+# assembly: kernel values times quadrature weights, target by target.  Each pair
+# is evaluated by one helper, shared by the matrix (``*_kernels``) and the
+# matrix-free (``*_apply``) form of the same sum.
 # -----------------------------------------------------------------------------
+@jit
+def _free_far_pair(tx, ts, px, ps, pw, panel_of_point, lo, hi, i, p):
+    """``w_p M(target i, shared point p)``, zero for the points on the panels
+    ``[lo[i], hi[i])`` (integrated by the target's own singular rule)."""
+    pan = panel_of_point[p]
+    if pan >= lo[i] and pan < hi[i]:
+        return 0.0, 0.0, 0.0, 0.0
+    Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], tx[i] - px[p], ps[p] - ts[i], ps[p])
+    w = pw[p]
+    return w * Mxx, w * Mxs, w * Msx, w * Mss
+
+
+@jit
+def _free_local_pair(tx, ts, dx, dsg, ps, pw, i, l):
+    """``w M(target i, its own local point l)`` from the accurate differences ``dx, dsg``."""
+    w = pw[i, l]
+    if w == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], -dx[i, l], dsg[i, l], ps[i, l])
+    return w * Mxx, w * Mxs, w * Msx, w * Mss
+
+
+@jit
+def _image_pair(tx, ts, px, ps, pw, gx, gw, i, p):
+    """``w_p M^img(target i, point p)`` (closed form, :func:`ring_image_closed`)."""
+    a, b, c, d = ring_image_closed(tx[i], ts[i], px[p], ps[p], gx, gw)
+    w = pw[p]
+    return w * a, w * b, w * c, w * d
+
+
 @jit
 def free_far_kernels(tx, ts, px, ps, pw, panel_of_point, lo, hi):
     r"""Free-space kernels between targets and a shared set of quadrature points.
@@ -362,15 +397,8 @@ def free_far_kernels(tx, ts, px, ps, pw, panel_of_point, lo, hi):
     Kw = np.zeros((N, Q, 4))
     for i in range(N):
         for p in range(Q):
-            pan = panel_of_point[p]
-            if pan >= lo[i] and pan < hi[i]:
-                continue
-            Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], tx[i] - px[p], ps[p] - ts[i], ps[p])
-            w = pw[p]
-            Kw[i, p, 0] = w * Mxx
-            Kw[i, p, 1] = w * Mxs
-            Kw[i, p, 2] = w * Msx
-            Kw[i, p, 3] = w * Mss
+            Kw[i, p, 0], Kw[i, p, 1], Kw[i, p, 2], Kw[i, p, 3] = _free_far_pair(
+                tx, ts, px, ps, pw, panel_of_point, lo, hi, i, p)
     return Kw
 
 
@@ -386,14 +414,8 @@ def free_local_kernels(tx, ts, dx, dsg, ps, pw):
     Kw = np.zeros((N, L, 4))
     for i in range(N):
         for l in range(L):
-            w = pw[i, l]
-            if w == 0.0:
-                continue
-            Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], -dx[i, l], dsg[i, l], ps[i, l])
-            Kw[i, l, 0] = w * Mxx
-            Kw[i, l, 1] = w * Mxs
-            Kw[i, l, 2] = w * Msx
-            Kw[i, l, 3] = w * Mss
+            Kw[i, l, 0], Kw[i, l, 1], Kw[i, l, 2], Kw[i, l, 3] = _free_local_pair(
+                tx, ts, dx, dsg, ps, pw, i, l)
     return Kw
 
 
@@ -405,13 +427,62 @@ def image_kernels(tx, ts, px, ps, pw, gx, gw):
     Kw = np.zeros((N, Q, 4))
     for i in range(N):
         for p in range(Q):
-            a, b, c, d = ring_image_closed(tx[i], ts[i], px[p], ps[p], gx, gw)
-            w = pw[p]
-            Kw[i, p, 0] = w * a
-            Kw[i, p, 1] = w * b
-            Kw[i, p, 2] = w * c
-            Kw[i, p, 3] = w * d
+            Kw[i, p, 0], Kw[i, p, 1], Kw[i, p, 2], Kw[i, p, 3] = _image_pair(
+                tx, ts, px, ps, pw, gx, gw, i, p)
     return Kw
+
+
+@jit
+def free_far_apply(tx, ts, px, ps, pw, panel_of_point, lo, hi, fx, fs):
+    """:func:`free_far_kernels` applied at once to the density (fx, fs) at the points."""
+    N = tx.size
+    Q = px.size
+    u = np.zeros((N, 2))
+    for i in range(N):
+        ux = 0.0
+        us = 0.0
+        for p in range(Q):
+            a, b, c, d = _free_far_pair(tx, ts, px, ps, pw, panel_of_point, lo, hi, i, p)
+            ux += a * fx[p] + b * fs[p]
+            us += c * fx[p] + d * fs[p]
+        u[i, 0] = ux
+        u[i, 1] = us
+    return u
+
+
+@jit
+def free_local_apply(tx, ts, dx, dsg, ps, pw, fx, fs):
+    """:func:`free_local_kernels` applied at once to the density at the local points."""
+    N, L = dx.shape
+    u = np.zeros((N, 2))
+    for i in range(N):
+        ux = 0.0
+        us = 0.0
+        for l in range(L):
+            a, b, c, d = _free_local_pair(tx, ts, dx, dsg, ps, pw, i, l)
+            ux += a * fx[i, l] + b * fs[i, l]
+            us += c * fx[i, l] + d * fs[i, l]
+        u[i, 0] = ux
+        u[i, 1] = us
+    return u
+
+
+@jit
+def image_apply(tx, ts, px, ps, pw, gx, gw, fx, fs):
+    """:func:`image_kernels` applied at once to the density at the points."""
+    N = tx.size
+    Q = px.size
+    u = np.zeros((N, 2))
+    for i in range(N):
+        ux = 0.0
+        us = 0.0
+        for p in range(Q):
+            a, b, c, d = _image_pair(tx, ts, px, ps, pw, gx, gw, i, p)
+            ux += a * fx[p] + b * fs[p]
+            us += c * fx[p] + d * fs[p]
+        u[i, 0] = ux
+        u[i, 1] = us
+    return u
 
 
 @jit
@@ -464,67 +535,6 @@ def cos_sin_series(t, ce, so, tc):
 
 
 @jit
-def free_far_apply(tx, ts, px, ps, pw, panel_of_point, lo, hi, fx, fs):
-    """Like :func:`free_far_kernels` but applied at once to the density (fx, fs) at the points."""
-    N = tx.size
-    Q = px.size
-    u = np.zeros((N, 2))
-    for i in range(N):
-        ux = 0.0
-        us = 0.0
-        for p in range(Q):
-            pan = panel_of_point[p]
-            if pan >= lo[i] and pan < hi[i]:
-                continue
-            Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], tx[i] - px[p], ps[p] - ts[i], ps[p])
-            w = pw[p]
-            ux += w * (Mxx * fx[p] + Mxs * fs[p])
-            us += w * (Msx * fx[p] + Mss * fs[p])
-        u[i, 0] = ux
-        u[i, 1] = us
-    return u
-
-
-@jit
-def free_local_apply(tx, ts, dx, dsg, ps, pw, fx, fs):
-    """Like :func:`free_local_kernels` but applied at once to the density at the local points."""
-    N, L = dx.shape
-    u = np.zeros((N, 2))
-    for i in range(N):
-        ux = 0.0
-        us = 0.0
-        for l in range(L):
-            w = pw[i, l]
-            if w == 0.0:
-                continue
-            Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], -dx[i, l], dsg[i, l], ps[i, l])
-            ux += w * (Mxx * fx[i, l] + Mxs * fs[i, l])
-            us += w * (Msx * fx[i, l] + Mss * fs[i, l])
-        u[i, 0] = ux
-        u[i, 1] = us
-    return u
-
-
-@jit
-def image_apply(tx, ts, px, ps, pw, gx, gw, fx, fs):
-    """Like :func:`image_kernels` but applied at once to the density at the points."""
-    N = tx.size
-    Q = px.size
-    u = np.zeros((N, 2))
-    for i in range(N):
-        ux = 0.0
-        us = 0.0
-        for p in range(Q):
-            a, b, c, d = ring_image_closed(tx[i], ts[i], px[p], ps[p], gx, gw)
-            w = pw[p]
-            ux += w * (a * fx[p] + b * fs[p])
-            us += w * (c * fx[p] + d * fs[p])
-        u[i, 0] = ux
-        u[i, 1] = us
-    return u
-
-
-@jit
 def contract(E, C):
     """``E @ C.T`` for a tall matrix ``E`` (M, K) and a few rows ``C`` (F, K), without BLAS
     threads (which fight numba and other processes for the cores)."""
@@ -540,26 +550,38 @@ def contract(E, C):
     return out
 
 
+# -----------------------------------------------------------------------------
+# the double layer: the stresslets of vesiclekit.greens over the azimuth
+# -----------------------------------------------------------------------------
 @jit
-def _stresslet_point(x0, s0, dx, dsg, s, nx, ns, c, sn):
-    # (u_b . r)(r . n) r_a / r^5 for r = y - x0; a: (axial, radial at target),
-    # b: (axial, e_sigma(phi)); differences formed without cancellation
-    one_minus_c = 2.0 * math.sin(0.5 * math.atan2(sn, c)) ** 2
-    W = dsg + s0 * one_minus_c                 # sigma - sigma0 cos(phi)
-    Rr = s * c - s0                            # radial component at the target
-    r2 = dx * dx + dsg * dsg + 2.0 * s * s0 * one_minus_c
-    rn = nx * dx + ns * W
-    r5 = r2 * r2 * math.sqrt(r2)
-    f = rn / r5
-    return dx * dx * f, W * dx * f, dx * Rr * f, W * Rr * f
+def _stresslet_meridian(s0, dx, dsg, s, nx, ns, phi):
+    r"""Free stresslet :func:`vesiclekit.greens.stresslet` at one azimuth, projected on the
+    meridian directions: :math:`u\cdot T(y - x_0)\cdot n` for the density along
+    :math:`e_x` and :math:`e_\sigma(\phi)` (``b``), output axial and radial at the target.
+
+    ``r = y - x_0`` is taken in the source's frame :math:`(e_\sigma(\phi), e_\phi(\phi), e_x)`,
+    :math:`r = (\sigma - \sigma_0\cos\phi,\ \sigma_0\sin\phi,\ \hat x)` with
+    :math:`\sigma - \sigma_0\cos\phi = (\sigma - \sigma_0) + 2\sigma_0\sin^2(\phi/2)`, so that
+    no component loses digits near the self point.  Returns (xx, x sigma, sigma x, sigma sigma).
+    """
+    c = math.cos(phi)
+    sn = math.sin(phi)
+    sh = math.sin(0.5 * phi)
+    W = dsg + 2.0 * s0 * sh * sh
+    R1 = s0 * sn
+    a0, a1, a2 = stresslet(W, R1, dx, 0.0, 0.0, 1.0, ns, 0.0, nx)
+    b0, b1, b2 = stresslet(W, R1, dx, 1.0, 0.0, 0.0, ns, 0.0, nx)
+    # the radial direction at the target is e_x = cos(phi) e_sigma - sin(phi) e_phi
+    return a2, b2, c * a0 - sn * a1, c * b0 - sn * b1
 
 
 @jit
 def ring_double(x0, s0, dx, dsg, s, nx, ns, gx, gw):
-    r"""Ring double-layer kernel :math:`\frac{3}{4\pi}\sigma\int_0^{2\pi}
-    (u_\beta\cdot r)(r\cdot n)\,r_\alpha/r^5\,d\phi` (free space), by numerical
-    azimuthal integration by :func:`azimuth_rule`, the point placement of :func:`ring_image`
-    (the integrand peaks at :math:`\phi = 0` with width :math:`d/\sqrt{\sigma\sigma_0}`).
+    r"""Ring double-layer kernel (free space),
+    :math:`-\frac{1}{8\pi}\sigma\int_0^{2\pi} u_\beta\cdot T(y - x_0)\cdot n\,d\phi
+    = \frac{3}{4\pi}\sigma\int_0^{2\pi}(u_\beta\cdot r)(r\cdot n)\,r_\alpha/r^5\,d\phi`,
+    :math:`r = y - x_0`, by numerical azimuthal integration (:func:`azimuth_rule`; the
+    integrand peaks at :math:`\phi = 0` with width :math:`d/\sqrt{\sigma\sigma_0}`).
 
     ``dx = x - x0`` and ``dsg = sigma - sigma0`` at the source, ``(nx, ns)`` its normal.
     """
@@ -573,13 +595,12 @@ def ring_double(x0, s0, dx, dsg, s, nx, ns, gx, gw):
         lo, L = azimuth_panel(p, h, half_xi)
         for k in range(nper):
             phi, w = azimuth_node(k, nper, lo, L, h, gx, gw)
-            a, b, cc, d = _stresslet_point(x0, s0, dx, dsg, s, nx, ns, math.cos(phi),
-                                           math.sin(phi))
+            a, b, cc, d = _stresslet_meridian(s0, dx, dsg, s, nx, ns, phi)
             o0 += w * a
             o1 += w * b
             o2 += w * cc
             o3 += w * d
-    f = 3.0 / (4.0 * PI) * s
+    f = -INV_8PI * s
     return f * o0, f * o1, f * o2, f * o3
 
 
@@ -606,98 +627,44 @@ def double_kernels(tx, ts, dx, dsg, ps, pnx, pns, pw, skip_lo, skip_hi, pan, gx,
 
 
 @jit
-def _blake_image_velocity(y0, y1, y2, s0, x0, out):
-    # image part of Blake's tensor G_ij(y, X0) for a point force at X0 = (s0, 0, x0),
-    # i = 0..2, j in (2, 0) stored as out[i, 0] (axial force), out[i, 1] (radial force);
-    # complex y so that derivatives can be taken by the complex step
-    h = x0
-    R0 = y0 - s0
-    R1 = y1
-    R2 = y2 + h
-    R2s = R0 * R0 + R1 * R1 + R2 * R2
-    Rn = np.sqrt(R2s)
-    R3 = Rn * R2s
-    R5 = R3 * R2s
-    Rv = (R0, R1, R2)
-    for i in range(3):
-        Ri = Rv[i]
-        for jj in range(2):
-            j = 2 if jj == 0 else 0
-            dij = 1.0 if i == j else 0.0
-            di3 = 1.0 if i == 2 else 0.0
-            d3j = 1.0 if j == 2 else 0.0
-            mj = -1.0 if j == 2 else 1.0
-            Rj = Rv[j]
-            g = -(dij / Rn + Ri * Rj / R3)
-            B = (h * (dij / R3 - 3.0 * Ri * Rj / R5) + di3 * Rj / R3
-                 - (dij * R2 + Ri * d3j) / R3 + 3.0 * Ri * R2 * Rj / R5)
-            out[i, jj] = g + 2.0 * h * mj * B
-
-
-@jit
-def _blake_image_stress_point(x0, s0, x, s, nx, ns, c, sn, Gc, dG):
-    r"""Image-stresslet integrand :math:`-\frac{1}{8\pi}\sum_{ik} e_{\beta,i}T^{img}_{ijk}n_k`
-    at one azimuth, :math:`T_{ijk} = -\delta_{ik}P_j + \partial_kG_{ij} + \partial_iG_{kj}`
-    (field point y on the ring, point force at the target), derivatives by the complex step."""
-    y = (s * c, s * sn, x)
-    hstep = 1e-30
-    for k in range(3):
-        y0 = complex(y[0], hstep if k == 0 else 0.0)
-        y1 = complex(y[1], hstep if k == 1 else 0.0)
-        y2 = complex(y[2], hstep if k == 2 else 0.0)
-        _blake_image_velocity(y0, y1, y2, s0, x0, Gc)
-        for i in range(3):
-            for jj in range(2):
-                dG[k, i, jj] = Gc[i, jj].imag / hstep
-    # image pressure P_j = -2R_j/R^3 - 4h m_j (delta_3j/R^3 - 3R_3R_j/R^5)
-    h = x0
-    R0 = y[0] - s0
-    R1 = y[1]
-    R2 = y[2] + h
-    R2s = R0 * R0 + R1 * R1 + R2 * R2
-    R3 = R2s * math.sqrt(R2s)
-    R5 = R3 * R2s
-    P_ax = -2.0 * R2 / R3 + 4.0 * h * (1.0 / R3 - 3.0 * R2 * R2 / R5)
-    P_rad = -2.0 * R0 / R3 - 4.0 * h * (-3.0 * R2 * R0 / R5)
-    n = (ns * c, ns * sn, nx)
-    eb0 = (0.0, 0.0, 1.0)
-    eb1 = (c, sn, 0.0)
-    res = np.zeros(4)
-    for jj in range(2):
-        Pj = P_ax if jj == 0 else P_rad
-        for b in range(2):
-            e = eb0 if b == 0 else eb1
-            acc = 0.0
-            for i in range(3):
-                for k in range(3):
-                    T = dG[k, i, jj] + dG[i, k, jj]
-                    if i == k:
-                        T -= Pj
-                    acc += e[i] * T * n[k]
-            res[jj * 2 + b] = -acc / (8.0 * PI)
-    return res
+def _image_stresslet_meridian(x0, s0, x, s, nx, ns, c, sn):
+    r"""Image stresslet :func:`vesiclekit.greens.blake_image_stresslet` at one azimuth:
+    field point on the source ring :math:`(\sigma c, \sigma s, x)`, point force at the
+    target :math:`(\sigma_0, 0, x_0)`, contracted with the density along :math:`e_x` and
+    :math:`e_\sigma(\phi)` and the normal; output axial and radial at the target.
+    Returns (xx, x sigma, sigma x, sigma sigma)."""
+    y0 = s * c
+    y1 = s * sn
+    n0 = ns * c
+    n1 = ns * sn
+    a0, _, a2 = blake_image_stresslet(y0, y1, x, s0, 0.0, x0, 0.0, 0.0, 1.0, n0, n1, nx)
+    b0, _, b2 = blake_image_stresslet(y0, y1, x, s0, 0.0, x0, c, sn, 0.0, n0, n1, nx)
+    return a2, b2, a0, b0
 
 
 @jit
 def ring_double_image(x0, s0, x, s, nx, ns, gx, gw):
-    r"""Wall-image part of the ring double-layer kernel (Blake's stresslet), numerical
-    in the azimuth by :func:`azimuth_rule`; includes the factor sigma."""
-    out = np.zeros(4)
-    Gc = np.zeros((3, 2), dtype=np.complex128)
-    dG = np.zeros((3, 3, 2))
+    r"""Wall-image part of the ring double-layer kernel,
+    :math:`-\frac{1}{8\pi}\sigma\int_0^{2\pi} u_\beta\cdot T^{img}\cdot n\,d\phi`, numerical in
+    the azimuth by :func:`azimuth_rule`."""
+    o0 = 0.0
+    o1 = 0.0
+    o2 = 0.0
+    o3 = 0.0
     dst2 = (x0 + x) * (x0 + x) + (s0 - s) * (s0 - s)
     npan, nper, h, half_xi = azimuth_rule(dst2, s * s0, gx.size)
     for p in range(npan):
         lo, L = azimuth_panel(p, h, half_xi)
         for k in range(nper):
             phi, w = azimuth_node(k, nper, lo, L, h, gx, gw)
-            r = _blake_image_stress_point(x0, s0, x, s, nx, ns, math.cos(phi),
-                                          math.sin(phi), Gc, dG)
-            for a in range(4):
-                out[a] += w * r[a]
-    for a in range(4):
-        out[a] *= s
-    return out[0], out[1], out[2], out[3]
+            a, b, cc, d = _image_stresslet_meridian(x0, s0, x, s, nx, ns, math.cos(phi),
+                                                    math.sin(phi))
+            o0 += w * a
+            o1 += w * b
+            o2 += w * cc
+            o3 += w * d
+    f = -INV_8PI * s
+    return f * o0, f * o1, f * o2, f * o3
 
 
 @jit

@@ -338,19 +338,19 @@ class AxiStokes:
         return self._second_kind(geom, u0)
 
     def double_layer_matrix(self, geom: Meridian) -> np.ndarray:
-        r"""The double layer :math:`\mathcal D[u]_j = -\frac{1}{8\pi}\int u_iT_{ijk}n_k\,dS`,
-        shape (N, 2, N, 2); in free space :math:`T = -6rrr/r^5`, i.e.
-        :math:`\frac{3}{4\pi}\int (u\cdot r)(r\cdot n)\,r/r^5\,dS` (:math:`r = y - x_0`);
-        with the wall, plus the stress of Blake's image system,
-        :math:`T^{img}_{ijk} = -\delta_{ik}P_j + \partial_kG^{img}_{ij} + \partial_iG^{img}_{kj}`,
-        :math:`P_j = -2R_j/R^3 - 4h\,m_j(\delta_{3j}/R^3 - 3R_3R_j/R^5)` (checked against
-        the Stokes equations in the tests; derivatives by the complex step).
+        r"""The double layer of both solvers (book/reference.md, "Conventions"),
+        :math:`\mathcal D[u]_j = -\frac{1}{8\pi}\int u_iT_{ijk}n_k\,dS`, shape (N, 2, N, 2),
+        with :math:`\mathcal D[e] = e/2` on the surface for a constant field.
+
+        :math:`T` is the stress at the source of a point force at the target: in free
+        space :math:`T = -6rrr/r^5` (:math:`r = y - x_0`), i.e.
+        :math:`\frac{3}{4\pi}\int (u\cdot r)(r\cdot n)\,r/r^5\,dS`; with the wall, plus the
+        stress of Blake's image system (both point kernels from :mod:`vesiclekit.greens`).
 
         On a smooth surface the 3D kernel is :math:`O(1/r)`, so its ring version is
         log-singular like the single layer and the same quadrature (shared
         panels plus each target's graded rule) integrates it directly; the
         azimuthal integral is numerical (:func:`~vesiclekit.axi.kernels.ring_double`).
-        With this normalisation :math:`\mathcal D[e] = e/2` for a constant field.
         """
         N = geom.N
         S = geom._S
@@ -440,16 +440,6 @@ def image_apply_call(geom, solver, pl, ce, so, shared=None):
 def image_kernels_call(tx, ts, px, ps, pw):
     """Evaluate the wall-image kernels (a separate function so tests can watch it)."""
     return kernels.image_kernels(tx, ts, px, ps, pw, kernels.GL12_X, kernels.GL12_W)
-
-
-def _apply(Kw, F):
-    K4 = Kw.reshape(Kw.shape[0], Kw.shape[1], 2, 2)
-    return np.einsum("ipab,pb->ia", K4, F)
-
-
-def _apply_local(Kl, F):
-    K4 = Kl.reshape(Kl.shape[0], Kl.shape[1], 2, 2)
-    return np.einsum("ilab,ilb->ia", K4, F)
 
 
 def _unknown_index(N):

@@ -1,17 +1,29 @@
-r"""Stokeslet, Blake-image and stresslet kernels on triangulated surfaces (numba).
+r"""Stokeslet, Blake-image and stresslet sums on triangulated surfaces (numba).
 
-Everything is in the "unit-g0" normalisation shared by all vesiclekit solvers
-(``book/architecture.md``): for a traction ``f`` (force per area the membrane exerts
-on the fluid) the single layer is
+The point kernels come from :mod:`vesiclekit.greens` (each Green's function is
+written there once); this module sums them over the nodes of a closed triangle
+mesh, in the unit-:math:`g_0` normalisation (book/reference.md, "Conventions"):
+for a traction ``f`` (force per area the membrane exerts on the fluid) the single
+layer is
 
 .. math::
 
-    u(x_i) = \frac{1}{4\pi} \sum_j f_j \cdot G(x_i, y_j)\, w_j ,\qquad
-    G = \frac{I}{r} + \frac{\mathbf r \mathbf r}{r^3}\;(+\ \text{Blake images}),
+    u(x_i) = \frac{1}{4\pi} \sum_j G(x_i, y_j)\cdot f_j\, w_j ,\qquad
+    G = \frac{I}{r} + \frac{\mathbf r \mathbf r}{r^3}\;(+\ \text{Blake's images}),
 
 the trapezoidal vertex rule with the 1/3-area weights ``w_j`` of
-:func:`vesiclekit.tri.geometry.surface_geometry`.  The kernels are applied
-matrix-free (never stored), parallel over the targets with ``prange``.
+:func:`vesiclekit.tri.geometry.surface_geometry`.  The double layer is the one of
+both solvers (book/reference.md, "Conventions"),
+
+.. math::
+
+    \mathcal D[u](x) = -\frac{1}{8\pi}\,\mathrm{PV}\!\int_S u(y)\cdot T(y, x)\cdot n(y)\, dS(y),
+    \qquad \mathcal D[c] = \tfrac12 c \text{ on the surface},
+
+:math:`T(y, x)` the stress at ``y`` of a point force at ``x``
+(:func:`vesiclekit.greens.stresslet`, plus :func:`vesiclekit.greens.blake_image_stresslet`
+with the wall).  The kernels are applied matrix-free (never stored), parallel over
+the targets with ``prange``.
 
 Singularities
 -------------
@@ -34,18 +46,9 @@ Singularities
   ``m x m`` sub-triangles, ``m ~ 4 L / d`` (``L`` the triangle size, ``d`` the
   distance to the image point), and adds the difference.
 
-Blake's tensor (wall z = 0, source y at height h = y_3, image y* = (y1, y2, -y3),
-X = x - y*, s = diag(1, 1, -1)) in the unit normalisation is
-
-.. math::
-
-    G^B_{ij} g_j = S(r) g - S(X) g - 2 h x_3\, PD(X) (s g)
-        - \frac{2h}{|X|^3}\big(X (s g)_3 - e_3\, X\cdot (s g)\big),
-
-with :math:`S(X) = I/|X| + XX/|X|^3` and :math:`PD(X) = I/|X|^3 - 3XX/|X|^5`
-(Blake 1971; Pozrikidis 1992 sec. 2.5, rearranged using
-:math:`2h^2 - 2h X_3 = -2 h x_3`).  The tests check that it vanishes on the
-wall, is solenoidal and obeys :math:`G_{ij}(x, y) = G_{ji}(y, x)`.
+The separate (unfused) image sums and the dense Blake tensor, used by the tests,
+the exercises and the widgets, live in :mod:`vesiclekit.tri.reference_kernels` and
+are re-exported here.
 
 No function here is compiled until it is called: a scene without a wall never
 compiles the image kernels.
@@ -57,8 +60,12 @@ import math
 import numpy as np
 
 from vesiclekit.config import jit, prange
+from vesiclekit.greens import blake_image, stokeslet, stresslet
+# (the one-pair wrapper of the same name is re-exported below from reference_kernels)
+from vesiclekit.greens import blake_image_stresslet as _image_stresslet
 
 INV_4PI = 1.0 / (4.0 * math.pi)
+INV_8PI = 1.0 / (8.0 * math.pi)
 
 # 8-point Gauss-Legendre rule on [0, 1] for the angular variable of the Duffy map
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
@@ -73,9 +80,7 @@ def stokeslet_normal(points, normals, weights, q):
 
     .. math::
 
-        u_i = \frac{1}{4\pi}\sum_{j \ne i} (q_j - q_i)
-              \Big[\frac{n_j}{r} + \frac{\mathbf r (\mathbf r\cdot n_j)}{r^3}\Big] w_j,
-        \qquad \mathbf r = x_i - y_j .
+        u_i = \frac{1}{4\pi}\sum_{j \ne i} (q_j - q_i)\, G(x_i - y_j)\cdot n_j\, w_j .
 
     The term ``j = i`` vanishes (its bounded integrand is multiplied by
     ``q_i - q_i``).  Returns an (N, 3) array.
@@ -93,16 +98,12 @@ def stokeslet_normal(points, normals, weights, q):
         for j in range(n):
             if j == i:
                 continue
-            r0 = xi0 - points[j, 0]
-            r1 = xi1 - points[j, 1]
-            r2 = xi2 - points[j, 2]
-            r2s = r0 * r0 + r1 * r1 + r2 * r2
-            ir = 1.0 / math.sqrt(r2s)
-            c = (q[j] - qi) * weights[j] * ir
-            rn = (r0 * normals[j, 0] + r1 * normals[j, 1] + r2 * normals[j, 2]) * ir * ir
-            s0 += c * (normals[j, 0] + r0 * rn)
-            s1 += c * (normals[j, 1] + r1 * rn)
-            s2 += c * (normals[j, 2] + r2 * rn)
+            c = (q[j] - qi) * weights[j]
+            u0, u1, u2 = stokeslet(xi0 - points[j, 0], xi1 - points[j, 1], xi2 - points[j, 2],
+                                   normals[j, 0], normals[j, 1], normals[j, 2])
+            s0 += c * u0
+            s1 += c * u1
+            s2 += c * u2
         out[i, 0] = s0 * INV_4PI
         out[i, 1] = s1 * INV_4PI
         out[i, 2] = s2 * INV_4PI
@@ -113,10 +114,7 @@ def stokeslet_normal(points, normals, weights, q):
 def stokeslet_vector(points, weights, f):
     r"""Free-space single layer of a vector traction, own node left out.
 
-    .. math::
-
-        u_i = \frac{1}{4\pi}\sum_{j \ne i}
-              \Big[\frac{f_j}{r} + \frac{\mathbf r (\mathbf r\cdot f_j)}{r^3}\Big] w_j .
+    .. math:: u_i = \frac{1}{4\pi}\sum_{j \ne i} G(x_i - y_j)\cdot f_j\, w_j .
 
     Add :func:`stokeslet_self_correction` for the triangles around node ``i``.
     """
@@ -129,15 +127,12 @@ def stokeslet_vector(points, weights, f):
         for j in range(n):
             if j == i:
                 continue
-            r0 = points[i, 0] - points[j, 0]
-            r1 = points[i, 1] - points[j, 1]
-            r2 = points[i, 2] - points[j, 2]
-            ir = 1.0 / math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-            c = weights[j] * ir
-            rf = (r0 * f[j, 0] + r1 * f[j, 1] + r2 * f[j, 2]) * ir * ir
-            s0 += c * (f[j, 0] + r0 * rf)
-            s1 += c * (f[j, 1] + r1 * rf)
-            s2 += c * (f[j, 2] + r2 * rf)
+            w = weights[j]
+            u0, u1, u2 = stokeslet(points[i, 0] - points[j, 0], points[i, 1] - points[j, 1],
+                                   points[i, 2] - points[j, 2], f[j, 0], f[j, 1], f[j, 2])
+            s0 += w * u0
+            s1 += w * u1
+            s2 += w * u2
         out[i, 0] = s0 * INV_4PI
         out[i, 1] = s1 * INV_4PI
         out[i, 2] = s2 * INV_4PI
@@ -149,16 +144,12 @@ def stokeslet_self_correction(points, faces, vf_ptr, vf_idx, f, duffy_t, duffy_w
     r"""Singular correction of the free single layer over the triangles at each node.
 
     For every triangle ``T = (i, j, k)`` touching node ``i`` the vertex-rule terms
-    ``(A_T/3) f_j . G(x_i, x_j)`` (``j != i``) are replaced by the integral over the
+    ``(A_T/3) G(x_i - x_j) . f_j`` (``j != i``) are replaced by the integral over the
     flat triangle with the linearly interpolated traction.  The Duffy map
     ``y = x_i + s (d_j + t (d_k - d_j))`` (``d = x - x_i``) has Jacobian
-    ``2 A_T s`` and ``r = s |d(t)|``, so the integrand
-
-    .. math::
-
-        2A_T \Big[\frac{f(s,t)}{|d|} + \frac{d\,(d\cdot f(s,t))}{|d|^3}\Big]
-
-    is smooth; it is linear in ``s`` (integrated exactly) and Gauss-Legendre in ``t``.
+    ``2 A_T s`` and ``r = s |d(t)|``; the Stokeslet is homogeneous of degree -1, so the
+    integrand :math:`2A_T\, G(d(t))\cdot f(s, t)` is smooth; it is linear in ``s``
+    (integrated exactly) and Gauss-Legendre in ``t``.
     Returns the (N, 3) correction, already divided by ``4 pi``.
     """
     n = points.shape[0]
@@ -191,29 +182,23 @@ def stokeslet_self_correction(points, faces, vf_ptr, vf_idx, f, duffy_t, duffy_w
             # int_0^1 f ds = 0.5 f_i + 0.5 * ((1-t) f_j + t f_k)
             for m in range(nt):
                 t = duffy_t[m]
-                d0 = dj[0] + t * (dk[0] - dj[0])
-                d1 = dj[1] + t * (dk[1] - dj[1])
-                d2 = dj[2] + t * (dk[2] - dj[2])
-                idd = 1.0 / math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
                 g0 = 0.5 * f[i, 0] + 0.5 * ((1.0 - t) * f[j, 0] + t * f[k, 0])
                 g1 = 0.5 * f[i, 1] + 0.5 * ((1.0 - t) * f[j, 1] + t * f[k, 1])
                 g2 = 0.5 * f[i, 2] + 0.5 * ((1.0 - t) * f[j, 2] + t * f[k, 2])
-                dg = (d0 * g0 + d1 * g1 + d2 * g2) * idd * idd
-                c_ = 2.0 * area * duffy_w[m] * idd
-                acc[0] += c_ * (g0 + d0 * dg)
-                acc[1] += c_ * (g1 + d1 * dg)
-                acc[2] += c_ * (g2 + d2 * dg)
+                u0, u1, u2 = stokeslet(dj[0] + t * (dk[0] - dj[0]), dj[1] + t * (dk[1] - dj[1]),
+                                       dj[2] + t * (dk[2] - dj[2]), g0, g1, g2)
+                c_ = 2.0 * area * duffy_w[m]
+                acc[0] += c_ * u0
+                acc[1] += c_ * u1
+                acc[2] += c_ * u2
             # minus the vertex rule of this triangle (node i itself carries nothing)
             for v in (j, k):
-                r0 = points[i, 0] - points[v, 0]
-                r1 = points[i, 1] - points[v, 1]
-                r2 = points[i, 2] - points[v, 2]
-                ir = 1.0 / math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-                rf = (r0 * f[v, 0] + r1 * f[v, 1] + r2 * f[v, 2]) * ir * ir
-                w = area / 3.0 * ir
-                acc[0] -= w * (f[v, 0] + r0 * rf)
-                acc[1] -= w * (f[v, 1] + r1 * rf)
-                acc[2] -= w * (f[v, 2] + r2 * rf)
+                u0, u1, u2 = stokeslet(points[i, 0] - points[v, 0], points[i, 1] - points[v, 1],
+                                       points[i, 2] - points[v, 2], f[v, 0], f[v, 1], f[v, 2])
+                w = area / 3.0
+                acc[0] -= w * u0
+                acc[1] -= w * u1
+                acc[2] -= w * u2
         out[i, 0] = acc[0] * INV_4PI
         out[i, 1] = acc[1] * INV_4PI
         out[i, 2] = acc[2] * INV_4PI
@@ -222,109 +207,54 @@ def stokeslet_self_correction(points, faces, vf_ptr, vf_idx, f, duffy_t, duffy_w
 
 @jit
 def stresslet_double_layer(points, normals, weights, u):
-    r"""Free-space double layer with the constant-density subtraction.
+    r"""Free-space double layer :math:`\mathcal D[u]` with the constant-density subtraction.
 
     .. math::
 
-        D[u]_i = \frac{6}{4\pi}\sum_{j\ne i}
-            \frac{\mathbf r\cdot(u_j - u_i)\;(\mathbf r\cdot n_j)}{r^5}\,\mathbf r\, w_j
-            \;-\; u_i ,\qquad \mathbf r = x_i - y_j ,
+        \mathcal D[u]_i = \frac{u_i}{2} - \frac{1}{8\pi}\sum_{j\ne i}
+            (u_j - u_i)\cdot T(y_j - x_i)\cdot n_j\, w_j ,\qquad
+        T(\hat x) = -\frac{6\,\hat x\hat x\hat x}{|\hat x|^5},
 
-    i.e. :math:`\frac{1}{4\pi}\mathrm{PV}\!\int u(y)\cdot T(y - x)\cdot n(y)\, dS`
-    with :math:`T(\hat x) = -6\hat x\hat x\hat x/|\hat x|^5` (Pozrikidis 1992,
-    Eq. 5.3.x), using :math:`\frac{1}{4\pi}\mathrm{PV}\!\int T\cdot n\, dS = -I`
-    on the surface (checked in the tests).  The drop equation is
-    :math:`u = \mathrm{SL}[f] + \frac{1-\lambda}{1+\lambda} D[u]`.
+    i.e. :math:`-\frac{1}{8\pi}\mathrm{PV}\!\int u(y)\cdot T(y - x)\cdot n(y)\, dS`,
+    using :math:`-\frac{1}{8\pi}\mathrm{PV}\!\int T\cdot n\, dS = \frac12 I` on the
+    surface (checked in the tests).  The drop equation is
+    :math:`u = \mathrm{SL}[f] + 2\tilde\kappa\,\mathcal D[u]`,
+    :math:`\tilde\kappa = (\lambda-1)/(\lambda+1)`.
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
     for i in prange(n):
+        xi0 = points[i, 0]
+        xi1 = points[i, 1]
+        xi2 = points[i, 2]
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         for j in range(n):
             if j == i:
                 continue
-            r0 = points[i, 0] - points[j, 0]
-            r1 = points[i, 1] - points[j, 1]
-            r2 = points[i, 2] - points[j, 2]
-            r2s = r0 * r0 + r1 * r1 + r2 * r2
-            ir2 = 1.0 / r2s
-            ir5 = ir2 * ir2 / math.sqrt(r2s)
-            ru = (r0 * (u[j, 0] - u[i, 0]) + r1 * (u[j, 1] - u[i, 1])
-                  + r2 * (u[j, 2] - u[i, 2]))
-            rn = r0 * normals[j, 0] + r1 * normals[j, 1] + r2 * normals[j, 2]
-            c = 6.0 * ru * rn * ir5 * weights[j]
-            s0 += c * r0
-            s1 += c * r1
-            s2 += c * r2
-        out[i, 0] = s0 * INV_4PI - u[i, 0]
-        out[i, 1] = s1 * INV_4PI - u[i, 1]
-        out[i, 2] = s2 * INV_4PI - u[i, 2]
+            w = weights[j]
+            t0, t1, t2 = stresslet(points[j, 0] - xi0, points[j, 1] - xi1, points[j, 2] - xi2,
+                                   u[j, 0] - u[i, 0], u[j, 1] - u[i, 1], u[j, 2] - u[i, 2],
+                                   normals[j, 0], normals[j, 1], normals[j, 2])
+            s0 += w * t0
+            s1 += w * t1
+            s2 += w * t2
+        out[i, 0] = 0.5 * u[i, 0] - s0 * INV_8PI
+        out[i, 1] = 0.5 * u[i, 1] - s1 * INV_8PI
+        out[i, 2] = 0.5 * u[i, 2] - s2 * INV_8PI
     return out
 
 
 # ----------------------------------------------------------------------------- Blake images
 @jit
-def _blake_image_apply(x0, x1, x2, y0, y1, y2, g0, g1, g2, out):
-    r"""Add the image part of Blake's tensor, :math:`(G^B - S(r))\cdot g`, to ``out``.
-
-    Source ``y`` (height ``h = y2``), target ``x``, ``X = x - y*``.
-    """
-    h = y2
-    X0 = x0 - y0
-    X1 = x1 - y1
-    X2 = x2 + y2
-    R2 = X0 * X0 + X1 * X1 + X2 * X2
-    iR = 1.0 / math.sqrt(R2)
-    iR2 = iR * iR
-    iR3 = iR * iR2
-    # -S(X) g
-    Xg = X0 * g0 + X1 * g1 + X2 * g2
-    a = Xg * iR3
-    u0 = -(g0 * iR + X0 * a)
-    u1 = -(g1 * iR + X1 * a)
-    u2 = -(g2 * iR + X2 * a)
-    # s g = (g0, g1, -g2)
-    sg2 = -g2
-    Xsg = X0 * g0 + X1 * g1 + X2 * sg2
-    # -2 h x3 PD(X) (s g),   PD = I/R^3 - 3 X X / R^5
-    c = -2.0 * h * x2
-    b = 3.0 * Xsg * iR2
-    u0 += c * iR3 * (g0 - X0 * b)
-    u1 += c * iR3 * (g1 - X1 * b)
-    u2 += c * iR3 * (sg2 - X2 * b)
-    # -2 h (X (sg)_3 - e3 X.(sg)) / R^3
-    d = -2.0 * h * iR3
-    u0 += d * X0 * sg2
-    u1 += d * X1 * sg2
-    u2 += d * (X2 * sg2 - Xsg)
-    out[0] += u0
-    out[1] += u1
-    out[2] += u2
-
-
-@jit
-def blake_tensor(x, y):
-    """Full Blake tensor ``G^B(x, y)`` (3 x 3, unit normalisation) for tests and teaching.
-
-    ``u_i = G[i, j] g_j`` is the velocity at ``x`` of a point force ``g`` at ``y``.
-    """
-    G = np.zeros((3, 3))
-    r0 = x[0] - y[0]
-    r1 = x[1] - y[1]
-    r2 = x[2] - y[2]
-    r = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-    rv = (r0, r1, r2)
-    tmp = np.zeros(3)
-    for j in range(3):
-        g = np.zeros(3)
-        g[j] = 1.0
-        tmp[:] = 0.0
-        _blake_image_apply(x[0], x[1], x[2], y[0], y[1], y[2], g[0], g[1], g[2], tmp)
-        for i in range(3):
-            G[i, j] = tmp[i] + (1.0 if i == j else 0.0) / r + rv[i] * rv[j] / r ** 3
-    return G
+def _add_blake_image(acc, x0, x1, x2, y0, y1, y2, g0, g1, g2):
+    """Add the image velocity :func:`vesiclekit.greens.blake_image` (field ``x``, pole ``y``,
+    force ``g``) to ``acc``."""
+    u0, u1, u2 = blake_image(x0, x1, x2, y0, y1, y2, g0, g1, g2)
+    acc[0] += u0
+    acc[1] += u1
+    acc[2] += u2
 
 
 @jit
@@ -355,39 +285,10 @@ def nearest_to_image(points):
 
 
 @jit
-def blake_image_normal(points, normals, weights, q, q_ref):
-    r"""Image part of the Blake single layer of a normal traction, subtracted.
-
-    .. math::
-
-        u_i = \frac{1}{4\pi}\sum_j (q_j - c_i)\, (G^B - S)(x_i, y_j)\cdot n_j\, w_j ,
-
-    with ``c_i = q_ref[i]`` (``q`` at the node nearest the image point of ``x_i``);
-    exact in the continuum because the image part alone also integrates ``n`` to zero.
-    """
-    n = points.shape[0]
-    out = np.zeros((n, 3))
-    for i in prange(n):
-        acc = np.zeros(3)
-        ci = q_ref[i]
-        for j in range(n):
-            c = (q[j] - ci) * weights[j]
-            if c == 0.0:
-                continue
-            _blake_image_apply(points[i, 0], points[i, 1], points[i, 2],
-                               points[j, 0], points[j, 1], points[j, 2],
-                               c * normals[j, 0], c * normals[j, 1], c * normals[j, 2], acc)
-        out[i, 0] = acc[0] * INV_4PI
-        out[i, 1] = acc[1] * INV_4PI
-        out[i, 2] = acc[2] * INV_4PI
-    return out
-
-
-@jit
 def blake_image_vector(points, weights, f):
     r"""Image part of the Blake single layer of a vector traction (no subtraction).
 
-    .. math:: u_i = \frac{1}{4\pi}\sum_j (G^B - S)(x_i, y_j)\cdot f_j\, w_j .
+    .. math:: u_i = \frac{1}{4\pi}\sum_j G^{img}(x_i, y_j)\cdot f_j\, w_j .
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
@@ -395,9 +296,9 @@ def blake_image_vector(points, weights, f):
         acc = np.zeros(3)
         for j in range(n):
             w = weights[j]
-            _blake_image_apply(points[i, 0], points[i, 1], points[i, 2],
-                               points[j, 0], points[j, 1], points[j, 2],
-                               w * f[j, 0], w * f[j, 1], w * f[j, 2], acc)
+            _add_blake_image(acc, points[i, 0], points[i, 1], points[i, 2],
+                             points[j, 0], points[j, 1], points[j, 2],
+                             w * f[j, 0], w * f[j, 1], w * f[j, 2])
         out[i, 0] = acc[0] * INV_4PI
         out[i, 1] = acc[1] * INV_4PI
         out[i, 2] = acc[2] * INV_4PI
@@ -482,12 +383,12 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
             gc = (q[c] - ci) * normals[c] + fvec[c]
             # vertex rule share (flat 1/3-area weights), subtracted
             wv = -area / 3.0
-            _blake_image_apply(xi0, xi1, xi2, points[a, 0], points[a, 1], points[a, 2],
-                               wv * ga[0], wv * ga[1], wv * ga[2], acc)
-            _blake_image_apply(xi0, xi1, xi2, points[b, 0], points[b, 1], points[b, 2],
-                               wv * gb[0], wv * gb[1], wv * gb[2], acc)
-            _blake_image_apply(xi0, xi1, xi2, points[c, 0], points[c, 1], points[c, 2],
-                               wv * gc[0], wv * gc[1], wv * gc[2], acc)
+            _add_blake_image(acc, xi0, xi1, xi2, points[a, 0], points[a, 1], points[a, 2],
+                               wv * ga[0], wv * ga[1], wv * ga[2])
+            _add_blake_image(acc, xi0, xi1, xi2, points[b, 0], points[b, 1], points[b, 2],
+                               wv * gb[0], wv * gb[1], wv * gb[2])
+            _add_blake_image(acc, xi0, xi1, xi2, points[c, 0], points[c, 1], points[c, 2],
+                               wv * gc[0], wv * gc[1], wv * gc[2])
             # curved (6-node quadratic) patch: edge midpoints lifted by the sagitta
             # (n_a - n_b).(x_a - x_b)/8 along the mean normal (exact to O(L^4) on a sphere)
             mab = _lifted_midpoint(points[a], points[b], normals[a], normals[b])
@@ -559,7 +460,7 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
                             g0 = wq * (w_ * ga[0] + u_ * gb[0] + v_ * gc[0])
                             g1 = wq * (w_ * ga[1] + u_ * gb[1] + v_ * gc[1])
                             g2 = wq * (w_ * ga[2] + u_ * gb[2] + v_ * gc[2])
-                            _blake_image_apply(xi0, xi1, xi2, y[0], y[1], y[2], g0, g1, g2, acc)
+                            _add_blake_image(acc, xi0, xi1, xi2, y[0], y[1], y[2], g0, g1, g2)
         out[i, 0] = acc[0] * INV_4PI
         out[i, 1] = acc[1] * INV_4PI
         out[i, 2] = acc[2] * INV_4PI
@@ -570,7 +471,8 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
 def blake_single_layer_normal(points, normals, weights, q):
     r"""Free + image single layer of a normal traction in one pass (the model's hot path).
 
-    Same sums as :func:`stokeslet_normal` + :func:`blake_image_normal` with
+    Same sums as :func:`stokeslet_normal` +
+    :func:`~vesiclekit.tri.reference_kernels.blake_image_normal` with
     ``q_ref = q[nearest_to_image(points)]``: for each target the nearest node to its
     image point is found first, then one loop over the sources accumulates both parts,
     sharing the loads.
@@ -584,7 +486,6 @@ def blake_single_layer_normal(points, normals, weights, q):
         kbest = _nearest_to_image_of(points, i)
         qi = q[i]
         ci = q[kbest]
-        acc = np.zeros(3)
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
@@ -593,207 +494,45 @@ def blake_single_layer_normal(points, normals, weights, q):
             n1 = normals[j, 1]
             n2 = normals[j, 2]
             if j != i:
-                r0 = xi0 - points[j, 0]
-                r1 = xi1 - points[j, 1]
-                r2 = xi2 - points[j, 2]
-                ir = 1.0 / math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-                c = (q[j] - qi) * weights[j] * ir
-                rn = (r0 * n0 + r1 * n1 + r2 * n2) * ir * ir
-                s0 += c * (n0 + r0 * rn)
-                s1 += c * (n1 + r1 * rn)
-                s2 += c * (n2 + r2 * rn)
+                c = (q[j] - qi) * weights[j]
+                u0, u1, u2 = stokeslet(xi0 - points[j, 0], xi1 - points[j, 1],
+                                       xi2 - points[j, 2], n0, n1, n2)
+                s0 += c * u0
+                s1 += c * u1
+                s2 += c * u2
             c2 = (q[j] - ci) * weights[j]
-            _blake_image_apply(xi0, xi1, xi2, points[j, 0], points[j, 1], points[j, 2],
-                               c2 * n0, c2 * n1, c2 * n2, acc)
-        out[i, 0] = (s0 + acc[0]) * INV_4PI
-        out[i, 1] = (s1 + acc[1]) * INV_4PI
-        out[i, 2] = (s2 + acc[2]) * INV_4PI
+            u0, u1, u2 = blake_image(xi0, xi1, xi2, points[j, 0], points[j, 1], points[j, 2],
+                                     c2 * n0, c2 * n1, c2 * n2)
+            s0 += u0
+            s1 += u1
+            s2 += u2
+        out[i, 0] = s0 * INV_4PI
+        out[i, 1] = s1 * INV_4PI
+        out[i, 2] = s2 * INV_4PI
     return out
 
 
-# ----------------------------------------------------------------------------- Blake stresslet
-@jit
-def _image_grad_contract(a0, a1, a2, b0, b1, b2, R0, R1, R2, h, iR2, iR3, iR5, iR7, out):
-    r"""Add :math:`C_j(a, b) = \sum_{ik} a_i b_k\, \partial_{k} G^{img}_{ij}` to ``out``.
-
-    ``G^img_ij(y, x)`` is the image part of Blake's tensor seen from the field point
-    ``y`` for a point force at ``x`` (height ``h``), written with ``R = y - x^*``
-    (Blake 1971, as in :mod:`vesiclekit.axi.kernels`):
-
-    .. math::
-
-        G^{img}_{ij} = -\Big(\frac{\delta_{ij}}{R} + \frac{R_iR_j}{R^3}\Big)
-            + 2h\,m_j\Big[h\Big(\frac{\delta_{ij}}{R^3} - \frac{3R_iR_j}{R^5}\Big)
-            + \frac{\delta_{i3}R_j - \delta_{ij}R_3 - R_i\delta_{3j}}{R^3}
-            + \frac{3R_iR_3R_j}{R^5}\Big],\qquad m = (1, 1, -1),
-
-    differentiated analytically in ``y`` (``h`` fixed).
-    """
-    aR = a0 * R0 + a1 * R1 + a2 * R2
-    bR = b0 * R0 + b1 * R1 + b2 * R2
-    ab = a0 * b0 + a1 * b1 + a2 * b2
-    Rv = (R0, R1, R2)
-    av = (a0, a1, a2)
-    bv = (b0, b1, b2)
-    for j in range(3):
-        Rj = Rv[j]
-        aj = av[j]
-        bj = bv[j]
-        d3j = 1.0 if j == 2 else 0.0
-        mj = -1.0 if j == 2 else 1.0
-        # -S(R): derivative of -(delta_ij/R + R_i R_j/R^3)
-        g = aj * bR * iR3 - (ab * Rj + aR * bj) * iR3 + 3.0 * aR * bR * Rj * iR5
-        # h PD(R)
-        B = h * (-3.0 * aj * bR * iR5 - 3.0 * (ab * Rj + aR * bj) * iR5
-                 + 15.0 * aR * bR * Rj * iR7)
-        # delta_i3 R_j / R^3
-        B += a2 * (bj * iR3 - 3.0 * Rj * bR * iR5)
-        # -(delta_ij R_3 + R_i delta_3j) / R^3
-        B -= (aj * b2 + ab * d3j) * iR3 - 3.0 * (aj * R2 + aR * d3j) * bR * iR5
-        # 3 R_i R_3 R_j / R^5
-        B += 3.0 * ((ab * R2 * Rj + aR * b2 * Rj + aR * R2 * bj) * iR5
-                    - 5.0 * aR * R2 * bR * Rj * iR7)
-        out[j] += g + 2.0 * h * mj * B
-
-
-@jit
-def _blake_image_stresslet_generic(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n2, out):
-    r"""Add :math:`u_i\,T^{img}_{ijk}(y, x)\,n_k` (a vector in ``j``) to ``out``, term by term
-    (the derivation; the hot path uses the simplified :func:`_blake_image_stresslet_apply`).
-
-    :math:`T_{ijk} = -\delta_{ik}P_j + \partial_kG_{ij} + \partial_iG_{kj}` is the
-    stress at the field point ``y`` of a unit point force ``e_j`` at the target ``x``
-    (unit normalisation: stress = T g / (8 pi)), image part only, with the image
-    pressure :math:`P_j = -2R_j/R^3 - 4h\,m_j(\delta_{3j}/R^3 - 3R_3R_j/R^5)`,
-    ``R = y - x^*``, ``h = x_3``.  Hence
-    :math:`u\cdot T\cdot n = -(u\cdot n)P + C(u, n) + C(n, u)`
-    (:func:`_image_grad_contract`).  Regular for ``x, y`` above the wall.
-    """
-    h = x2
-    R0 = y0 - x0
-    R1 = y1 - x1
-    R2 = y2 + x2
-    R2s = R0 * R0 + R1 * R1 + R2 * R2
-    iR2 = 1.0 / R2s
-    iR = math.sqrt(iR2)
-    iR3 = iR * iR2
-    iR5 = iR3 * iR2
-    iR7 = iR5 * iR2
-    un = u0 * n0 + u1 * n1 + u2 * n2
-    # -(u.n) P_j
-    P0 = -2.0 * R0 * iR3 - 4.0 * h * (-3.0 * R2 * R0 * iR5)
-    P1 = -2.0 * R1 * iR3 - 4.0 * h * (-3.0 * R2 * R1 * iR5)
-    P2 = -2.0 * R2 * iR3 + 4.0 * h * (iR3 - 3.0 * R2 * R2 * iR5)
-    out[0] -= un * P0
-    out[1] -= un * P1
-    out[2] -= un * P2
-    _image_grad_contract(u0, u1, u2, n0, n1, n2, R0, R1, R2, h, iR2, iR3, iR5, iR7, out)
-    _image_grad_contract(n0, n1, n2, u0, u1, u2, R0, R1, R2, h, iR2, iR3, iR5, iR7, out)
-
-
-@jit
-def _blake_image_stresslet_apply(x0, x1, x2, y0, y1, y2, u0, u1, u2, n0, n1, n2, out):
-    r"""Add :math:`u_i\,T^{img}_{ijk}(y, x)\,n_k` to ``out``, simplified form.
-
-    Summing the terms of :func:`_blake_image_stresslet_generic` (the 1/R^3 terms and
-    those in :math:`u_3 n\cdot R + n_3 u\cdot R` cancel), with ``R = y - x^*``,
-    ``h = x_3``, :math:`p = (u\cdot R)(n\cdot R)`,
-    :math:`Q = u\,(n\cdot R) + n\,(u\cdot R)`, :math:`m = (1, 1, -1)`:
-
-    .. math::
-
-        u\cdot T^{img}\cdot n = \frac{6pR}{R^5}
-            + 2h\,m\circ\Big[\frac{6y_3\,(Q + (u\cdot n)R)}{R^5}
-                              - \frac{30\,y_3\,p\,R}{R^7}
-                              - \frac{6\,(u\cdot n)\,R_3 R}{R^5}\Big]
-            - \frac{12\,h\,p}{R^5}\,e_3 ,
-
-    (the first term is minus the free stresslet of the image point; ``m o`` multiplies
-    componentwise).  The tests check it against the generic form.
-    """
-    h = x2
-    R0 = y0 - x0
-    R1 = y1 - x1
-    R2 = y2 + x2
-    R2s = R0 * R0 + R1 * R1 + R2 * R2
-    iR2 = 1.0 / R2s
-    iR5 = iR2 * iR2 * math.sqrt(iR2)
-    iR7 = iR5 * iR2
-    uR = u0 * R0 + u1 * R1 + u2 * R2
-    nR = n0 * R0 + n1 * R1 + n2 * R2
-    un = u0 * n0 + u1 * n1 + u2 * n2
-    p = uR * nR
-    a = 6.0 * p * iR5
-    b = 2.0 * h * (6.0 * y2 * iR5)
-    c = 2.0 * h * (un * (6.0 * y2 - 6.0 * R2) * iR5 - 30.0 * y2 * p * iR7)
-    out[0] += a * R0 + b * (u0 * nR + n0 * uR) + c * R0
-    out[1] += a * R1 + b * (u1 * nR + n1 * uR) + c * R1
-    out[2] += (a * R2 - b * (u2 * nR + n2 * uR) - c * R2 - 12.0 * h * p * iR5)
-
-
-@jit
-def blake_image_stresslet(x, y, u, nrm):
-    """``u . T^img(y, x) . n`` (3,) for one pair, for tests (see
-    :func:`_blake_image_stresslet_apply`)."""
-    out = np.zeros(3)
-    _blake_image_stresslet_apply(x[0], x[1], x[2], y[0], y[1], y[2], u[0], u[1], u[2],
-                                 nrm[0], nrm[1], nrm[2], out)
-    return out
-
-
-@jit
-def blake_image_stresslet_generic(x, y, u, nrm):
-    """The same from the term-by-term derivation (:func:`_blake_image_stresslet_generic`)."""
-    out = np.zeros(3)
-    _blake_image_stresslet_generic(x[0], x[1], x[2], y[0], y[1], y[2], u[0], u[1], u[2],
-                                   nrm[0], nrm[1], nrm[2], out)
-    return out
-
-
-@jit
-def blake_image_double_layer(points, normals, weights, u, u_ref):
-    r"""Image part of the wall-bounded double layer, with a constant subtracted.
-
-    .. math::
-
-        D^{img}[u]_i = \frac{1}{4\pi}\sum_j (u_j - c_i)\cdot T^{img}(y_j, x_i)\cdot n_j\, w_j ,
-
-    the Blake-image completion of :func:`stresslet_double_layer` (same
-    normalisation: the full wall double layer is the free one plus this).  The image
-    stress is regular inside the closed surface (its singularity lies below the wall)
-    and divergence-free, so :math:`\int_S c\cdot T^{img}\cdot n\, dS = 0` for any
-    constant ``c`` (indeed for any rigid-body motion); ``c_i = u_ref[i]`` (``u`` at
-    the node nearest the image point of ``x_i``, where the integrand peaks) changes
-    nothing in the continuum and reduces the quadrature error near the wall.
-    """
-    n = points.shape[0]
-    out = np.zeros((n, 3))
-    for i in prange(n):
-        acc = np.zeros(3)
-        c0 = u_ref[i, 0]
-        c1 = u_ref[i, 1]
-        c2 = u_ref[i, 2]
-        for j in range(n):
-            w = weights[j]
-            _blake_image_stresslet_apply(points[i, 0], points[i, 1], points[i, 2],
-                                         points[j, 0], points[j, 1], points[j, 2],
-                                         w * (u[j, 0] - c0), w * (u[j, 1] - c1),
-                                         w * (u[j, 2] - c2),
-                                         normals[j, 0], normals[j, 1], normals[j, 2], acc)
-        out[i, 0] = acc[0] * INV_4PI
-        out[i, 1] = acc[1] * INV_4PI
-        out[i, 2] = acc[2] * INV_4PI
-    return out
-
-
+# ----------------------------------------------------------------------------- Blake double layer
 @jit
 def blake_double_layer(points, normals, weights, u):
-    r"""Free + image double layer of the wall-bounded Green's function in one pass.
+    r"""Double layer of the wall-bounded Green's function, free + image in one pass.
 
-    Same sums as :func:`stresslet_double_layer` +
-    :func:`blake_image_double_layer` with ``u_ref = u[nearest_to_image(points)]``:
-    per target the node nearest its image point is found first, then one loop over
-    the sources accumulates both parts, sharing the loads.
+    .. math::
+
+        \mathcal D[u]_i = \frac{u_i}{2} - \frac{1}{8\pi}\sum_{j} w_j\Big[
+            (u_j - u_i)\cdot T(y_j - x_i)\cdot n_j\,[j \ne i]
+            + (u_j - c_i)\cdot T^{img}(y_j, x_i)\cdot n_j\Big],
+
+    the free part of :func:`stresslet_double_layer` plus the stress of Blake's image
+    system (:func:`vesiclekit.greens.blake_image_stresslet`, the stress at the source
+    ``y_j`` of a point force at the target ``x_i``).  The image stress is regular inside
+    the closed surface (its singularity lies below the wall) and divergence-free, so
+    :math:`\int_S c\cdot T^{img}\cdot n\, dS = 0` for any constant ``c`` (indeed for
+    any rigid-body motion); ``c_i`` is ``u`` at the node nearest the image point of
+    ``x_i`` (where the integrand peaks): it changes nothing in the continuum and
+    reduces the quadrature error near the wall.  Same sums as
+    :func:`stresslet_double_layer` +
+    :func:`~vesiclekit.tri.reference_kernels.blake_image_double_layer`.
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
@@ -808,7 +547,6 @@ def blake_double_layer(points, normals, weights, u):
         c0 = u[kbest, 0]
         c1 = u[kbest, 1]
         c2 = u[kbest, 2]
-        acc = np.zeros(3)
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
@@ -818,23 +556,26 @@ def blake_double_layer(points, normals, weights, u):
             n1 = normals[j, 1]
             n2 = normals[j, 2]
             if j != i:
-                r0 = xi0 - points[j, 0]
-                r1 = xi1 - points[j, 1]
-                r2 = xi2 - points[j, 2]
-                r2s = r0 * r0 + r1 * r1 + r2 * r2
-                ir2 = 1.0 / r2s
-                ir5 = ir2 * ir2 / math.sqrt(r2s)
-                ru = r0 * (u[j, 0] - ui0) + r1 * (u[j, 1] - ui1) + r2 * (u[j, 2] - ui2)
-                rn = r0 * n0 + r1 * n1 + r2 * n2
-                c = 6.0 * ru * rn * ir5 * w
-                s0 += c * r0
-                s1 += c * r1
-                s2 += c * r2
-            _blake_image_stresslet_apply(xi0, xi1, xi2, points[j, 0], points[j, 1],
-                                         points[j, 2], w * (u[j, 0] - c0),
-                                         w * (u[j, 1] - c1), w * (u[j, 2] - c2),
-                                         n0, n1, n2, acc)
-        out[i, 0] = (s0 + acc[0]) * INV_4PI - ui0
-        out[i, 1] = (s1 + acc[1]) * INV_4PI - ui1
-        out[i, 2] = (s2 + acc[2]) * INV_4PI - ui2
+                t0, t1, t2 = stresslet(points[j, 0] - xi0, points[j, 1] - xi1,
+                                       points[j, 2] - xi2, u[j, 0] - ui0, u[j, 1] - ui1,
+                                       u[j, 2] - ui2, n0, n1, n2)
+                s0 += w * t0
+                s1 += w * t1
+                s2 += w * t2
+            t0, t1, t2 = _image_stresslet(points[j, 0], points[j, 1], points[j, 2],
+                                          xi0, xi1, xi2, w * (u[j, 0] - c0),
+                                          w * (u[j, 1] - c1), w * (u[j, 2] - c2),
+                                          n0, n1, n2)
+            s0 += t0
+            s1 += t1
+            s2 += t2
+        out[i, 0] = 0.5 * ui0 - s0 * INV_8PI
+        out[i, 1] = 0.5 * ui1 - s1 * INV_8PI
+        out[i, 2] = 0.5 * ui2 - s2 * INV_8PI
     return out
+
+
+# the reference kernels (tests, exercises, widgets) keep their old import path
+from vesiclekit.tri.reference_kernels import (blake_image_double_layer,  # noqa: E402,F401
+                                              blake_image_normal, blake_image_stresslet,
+                                              blake_image_stresslet_generic, blake_tensor)

@@ -15,7 +15,8 @@ with, from Zinchenko's subtraction (free part: :math:`q_j - q_i`; image part:
     S_{ij} = \frac{w_j}{4\pi}\, n_i\cdot G(x_i, x_j)\, n_j\ (j \ne i),\qquad
     S_{ii} = -\sum_{j\ne i} S_{ij},
 
-plus the same construction for the image part of Blake's tensor.  ``S`` is
+plus the same construction for the image part of Blake's tensor (both point kernels
+from :mod:`vesiclekit.greens`).  ``S`` is
 exactly the matrix the matrix-free kernel applies (tested), formed once per
 Jacobian refresh: :math:`N^2` kernel evaluations.
 """
@@ -26,7 +27,8 @@ import math
 import numpy as np
 
 from vesiclekit.config import jit, prange
-from vesiclekit.tri.kernels import _blake_image_apply, _nearest_to_image_of
+from vesiclekit.greens import blake_image, stokeslet
+from vesiclekit.tri.kernels import _nearest_to_image_of
 
 INV_4PI = 1.0 / (4.0 * math.pi)
 
@@ -37,7 +39,6 @@ def normal_single_layer_matrix(points, normals, weights, wall):
     tensor when ``wall``), the subtractions of the matrix-free kernels included."""
     n = points.shape[0]
     S = np.zeros((n, n))
-    acc = np.zeros((n, 3))
     for i in prange(n):
         xi0 = points[i, 0]
         xi1 = points[i, 1]
@@ -56,22 +57,15 @@ def normal_single_layer_matrix(points, normals, weights, wall):
             n2 = normals[j, 2]
             s = 0.0
             if j != i:
-                r0 = xi0 - points[j, 0]
-                r1 = xi1 - points[j, 1]
-                r2 = xi2 - points[j, 2]
-                ir = 1.0 / math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-                nin = ni0 * n0 + ni1 * n1 + ni2 * n2
-                rni = (r0 * ni0 + r1 * ni1 + r2 * ni2) * ir
-                rnj = (r0 * n0 + r1 * n1 + r2 * n2) * ir
-                s = weights[j] * ir * (nin + rni * rnj) * INV_4PI
+                u0, u1, u2 = stokeslet(xi0 - points[j, 0], xi1 - points[j, 1],
+                                       xi2 - points[j, 2], n0, n1, n2)
+                s = weights[j] * (ni0 * u0 + ni1 * u1 + ni2 * u2) * INV_4PI
                 diag -= s
             if wall:
-                acc[i, 0] = 0.0
-                acc[i, 1] = 0.0
-                acc[i, 2] = 0.0
-                _blake_image_apply(xi0, xi1, xi2, points[j, 0], points[j, 1], points[j, 2],
-                                   weights[j] * n0, weights[j] * n1, weights[j] * n2, acc[i])
-                g = (ni0 * acc[i, 0] + ni1 * acc[i, 1] + ni2 * acc[i, 2]) * INV_4PI
+                w = weights[j]
+                u0, u1, u2 = blake_image(xi0, xi1, xi2, points[j, 0], points[j, 1], points[j, 2],
+                                         w * n0, w * n1, w * n2)
+                g = (ni0 * u0 + ni1 * u1 + ni2 * u2) * INV_4PI
                 s += g
                 image_sum += g
             S[i, j] += s

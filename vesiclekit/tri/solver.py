@@ -1,27 +1,28 @@
 r"""The 3D boundary integral solver: tractions on a triangle mesh -> node velocities.
 
-Unit-g0 normalisation (``book/architecture.md``).  For viscosity ratio
+Unit-g0 normalisation (book/reference.md, "Conventions").  For viscosity ratio
 :math:`\lambda = 1` the velocity is the single layer
 
-.. math:: u(x) = \frac{1}{4\pi}\int_S f(y)\cdot G(x, y)\, dS(y),
+.. math:: u(x) = \frac{1}{4\pi}\int_S G(x, y)\cdot f(y)\, dS(y),
 
 with ``G`` the free-space Stokeslet, plus Blake's images when there is a wall.
-For :math:`\lambda \ne 1` (with or without the wall) the second-kind equation
+For :math:`\lambda \ne 1` (with or without the wall) the second-kind equation of
+both solvers
 
 .. math::
 
-    u(x) = \frac{1}{4\pi}\int_S f\cdot G\, dS
-           + \frac{1-\lambda}{1+\lambda}\, D[u](x),\qquad
-    D[u] = \frac{1}{4\pi}\mathrm{PV}\!\int_S u\cdot T\cdot n\, dS,
+    u(x) = \frac{1}{4\pi}\int_S G\cdot f\, dS + 2\tilde\kappa\, \mathcal D[u](x),\qquad
+    \mathcal D[u] = -\frac{1}{8\pi}\mathrm{PV}\!\int_S u\cdot T\cdot n\, dS,\qquad
+    \tilde\kappa = \frac{\lambda-1}{\lambda+1},
 
-(Pozrikidis 1992, ch. 5; in the time unit :math:`t_0 = \mu(1+\lambda)/(\Delta\rho g R_0)`)
-is solved by GMRES; its eigenvalues lie in :math:`(-1, 1]` times
-:math:`(1-\lambda)/(1+\lambda)`, so a handful of iterations suffice for moderate
-:math:`\lambda` (no Wielandt deflation needed; the spectrum only approaches 1 for
-:math:`\lambda \to 0` or :math:`\infty`).  With the wall the double layer
-is that of Blake's Green's function: the free stresslet plus the stress of the
-image system (:func:`kernels.blake_image_double_layer`), regular on a surface
-above the wall.
+(Pozrikidis 1992, ch. 5; :math:`\mathcal D[c] = c/2` on the surface; in the time unit
+:math:`t_0 = \mu(1+\lambda)/(\Delta\rho g R_0)`) is solved by GMRES; the eigenvalues of
+:math:`2\mathcal D` lie in :math:`[-1, 1)`, so those of the operator
+:math:`2\tilde\kappa\mathcal D` in :math:`|\tilde\kappa|` times that and a handful of
+iterations suffice for moderate :math:`\lambda` (no Wielandt deflation needed; the spectrum
+only approaches 1 for :math:`\lambda \to 0` or :math:`\infty`).  With the wall the double
+layer is that of Blake's Green's function: the free stresslet plus the stress of the image
+system (:func:`kernels.blake_double_layer`), regular on a surface above the wall.
 
 Validation problems: a rigid sphere translating normal to the wall (first-kind
 equation for the traction vector, GMRES), a spherical drop held spherical
@@ -35,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse.linalg import LinearOperator, gmres
 
-from vesiclekit.errors import ParameterError, check_number
+from vesiclekit.errors import ParameterError, StepFailure, check_number
 from vesiclekit.tri import kernels as K
 
 
@@ -129,7 +130,7 @@ class TriStokes:
         self.wall = bool(wall)
         self.viscosity_ratio = check_number("viscosity_ratio", viscosity_ratio, gt=0)
         self.double_layer = self.viscosity_ratio != 1.0
-        self.kappa = (1.0 - self.viscosity_ratio) / (1.0 + self.viscosity_ratio)
+        self.kappa_tilde = (self.viscosity_ratio - 1.0) / (self.viscosity_ratio + 1.0)
         self.near_wall = bool(near_wall)
         self.reach = float(reach)
         self.alpha = float(alpha)
@@ -173,11 +174,10 @@ class TriStokes:
         r"""The double layer ``D`` as a function ``u (N, 3) -> D[u] (N, 3)``.
 
         Free space: :func:`kernels.stresslet_double_layer` (constant-density
-        subtraction, :math:`D[c] = -c`).  With the wall, plus Blake's image stresslet
-        (:func:`kernels.blake_image_double_layer`), regular on a surface above the wall,
-        with ``u`` at the node nearest each image point subtracted (the image double
-        layer of any rigid-body motion vanishes); both in one pass,
-        :func:`kernels.blake_double_layer`.
+        subtraction, :math:`D[c] = c/2`).  With the wall, plus Blake's image stresslet,
+        regular on a surface above the wall, with ``u`` at the node nearest each image
+        point subtracted (the image double layer of any rigid-body motion vanishes);
+        both in one pass, :func:`kernels.blake_double_layer`.
         """
         if not self.wall:
             return lambda u: K.stresslet_double_layer(s.points, s.normals, s.weights, u)
@@ -186,20 +186,23 @@ class TriStokes:
                                  "a wall every node must be above z = 0")
 
         def dl(u):
-            # one fused pass (== stresslet_double_layer + blake_image_double_layer)
+            # one fused pass (== stresslet_double_layer + reference blake_image_double_layer)
             return K.blake_double_layer(s.points, s.normals, s.weights, u)
         return dl
 
     def solve_second_kind(self, s: SurfaceData, rhs: np.ndarray) -> np.ndarray:
-        r"""Solve :math:`u - \frac{1-\lambda}{1+\lambda} D[u] = \mathrm{rhs}` by GMRES
-        (``D`` with Blake's image stresslet when there is a wall)."""
+        r"""Solve :math:`u - 2\tilde\kappa\,\mathcal D[u] = \mathrm{rhs}` by GMRES
+        (``D`` with Blake's image stresslet when there is a wall).
+
+        Raises :class:`~vesiclekit.errors.StepFailure` when GMRES does not converge (a
+        shape the stepper should retry with a smaller step)."""
         n = s.points.shape[0]
-        kap = self.kappa
+        two_kt = 2.0 * self.kappa_tilde
         dl = self.double_layer_operator(s)
 
         def mv(x):
             u = np.ascontiguousarray(x.reshape(n, 3))
-            return (u - kap * dl(u)).ravel()
+            return (u - two_kt * dl(u)).ravel()
         op = LinearOperator((3 * n, 3 * n), matvec=mv, dtype=float)
         count = [0]
 
@@ -209,8 +212,8 @@ class TriStokes:
         x, info = gmres(op, b, x0=b.copy(), rtol=self.tol, atol=0.0, restart=60,
                         maxiter=20, callback=cb, callback_type="pr_norm")
         if info != 0:
-            raise RuntimeError(f"double-layer GMRES did not converge (info {info}) for "
-                               f"viscosity_ratio = {self.viscosity_ratio:g}")
+            raise StepFailure(f"double-layer GMRES did not converge (info {info}) for "
+                              f"viscosity_ratio = {self.viscosity_ratio:g}")
         self.last_iterations = count[0]
         return x.reshape(n, 3)
 
@@ -242,7 +245,7 @@ def _gmres(op_fun, b, tol, maxiter=200):
     op = LinearOperator((nn, nn), matvec=op_fun, dtype=float)
     x, info = gmres(op, b, rtol=tol, atol=0.0, restart=120, maxiter=maxiter)
     if info != 0:
-        raise RuntimeError(f"GMRES did not converge (info {info})")
+        raise StepFailure(f"GMRES did not converge (info {info})")
     return x
 
 

@@ -1,0 +1,192 @@
+r"""Reference kernels of the 3D solver: what the tests, the exercises and the widgets
+compare the hot kernels with (numba).
+
+* :func:`blake_tensor`: the dense 3 x 3 Blake tensor of one pair (teaching, tests);
+* :func:`blake_image_normal`, :func:`blake_image_double_layer`: the image parts of the
+  single and double layer as separate sums, which the fused kernels of
+  :mod:`vesiclekit.tri.kernels` must reproduce;
+* :func:`blake_image_stresslet`: the image stresslet of one pair, and
+  :func:`blake_image_stresslet_generic`, the same assembled term by term from its
+  definition :math:`T_{ijk} = -\delta_{ik}P_j + \partial_kG_{ij} + \partial_iG_{kj}`
+  (the pressure from :mod:`vesiclekit.greens`, the velocity gradient written out), a
+  check of the simplified form the solver uses.
+
+None of these is on a solver's path; the solvers import :mod:`vesiclekit.tri.kernels`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vesiclekit.config import jit, prange
+from vesiclekit.greens import blake_image, blake_image_pressure
+from vesiclekit.greens import blake_image_stresslet as _image_stresslet
+from vesiclekit.greens import stokeslet
+
+INV_4PI = 1.0 / (4.0 * math.pi)
+INV_8PI = 1.0 / (8.0 * math.pi)
+
+
+@jit
+def blake_tensor(x, y):
+    """Full Blake tensor ``G^B(x, y)`` (3 x 3, unit normalisation) for tests and teaching.
+
+    ``u_i = G[i, j] g_j`` is the velocity (times 4 pi) at ``x`` of a point force ``g`` at
+    ``y``: :func:`vesiclekit.greens.stokeslet` plus :func:`vesiclekit.greens.blake_image`.
+    """
+    G = np.zeros((3, 3))
+    for j in range(3):
+        g0 = 1.0 if j == 0 else 0.0
+        g1 = 1.0 if j == 1 else 0.0
+        g2 = 1.0 if j == 2 else 0.0
+        u0, u1, u2 = stokeslet(x[0] - y[0], x[1] - y[1], x[2] - y[2], g0, g1, g2)
+        v0, v1, v2 = blake_image(x[0], x[1], x[2], y[0], y[1], y[2], g0, g1, g2)
+        G[0, j] = u0 + v0
+        G[1, j] = u1 + v1
+        G[2, j] = u2 + v2
+    return G
+
+
+@jit
+def blake_image_normal(points, normals, weights, q, q_ref):
+    r"""Image part of the Blake single layer of a normal traction, subtracted.
+
+    .. math::
+
+        u_i = \frac{1}{4\pi}\sum_j (q_j - c_i)\, G^{img}(x_i, y_j)\cdot n_j\, w_j ,
+
+    with ``c_i = q_ref[i]`` (``q`` at the node nearest the image point of ``x_i``);
+    exact in the continuum because the image part alone also integrates ``n`` to zero.
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        ci = q_ref[i]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(n):
+            c = (q[j] - ci) * weights[j]
+            if c == 0.0:
+                continue
+            u0, u1, u2 = blake_image(points[i, 0], points[i, 1], points[i, 2],
+                                     points[j, 0], points[j, 1], points[j, 2],
+                                     c * normals[j, 0], c * normals[j, 1], c * normals[j, 2])
+            s0 += u0
+            s1 += u1
+            s2 += u2
+        out[i, 0] = s0 * INV_4PI
+        out[i, 1] = s1 * INV_4PI
+        out[i, 2] = s2 * INV_4PI
+    return out
+
+
+@jit
+def blake_image_double_layer(points, normals, weights, u, u_ref):
+    r"""Image part of the wall-bounded double layer, with a constant subtracted.
+
+    .. math::
+
+        \mathcal D^{img}[u]_i = -\frac{1}{8\pi}\sum_j (u_j - c_i)\cdot
+            T^{img}(y_j, x_i)\cdot n_j\, w_j ,
+
+    ``c_i = u_ref[i]`` (see :func:`vesiclekit.tri.kernels.blake_double_layer`, which
+    adds this to the free part in one pass).
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        c0 = u_ref[i, 0]
+        c1 = u_ref[i, 1]
+        c2 = u_ref[i, 2]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(n):
+            w = weights[j]
+            t0, t1, t2 = _image_stresslet(points[j, 0], points[j, 1], points[j, 2],
+                                          points[i, 0], points[i, 1], points[i, 2],
+                                          w * (u[j, 0] - c0), w * (u[j, 1] - c1),
+                                          w * (u[j, 2] - c2),
+                                          normals[j, 0], normals[j, 1], normals[j, 2])
+            s0 += t0
+            s1 += t1
+            s2 += t2
+        out[i, 0] = -s0 * INV_8PI
+        out[i, 1] = -s1 * INV_8PI
+        out[i, 2] = -s2 * INV_8PI
+    return out
+
+
+@jit
+def blake_image_stresslet(x, y, u, nrm):
+    r"""``u . T^img(y, x) . n`` (3,) for one pair: the stress at the field point ``y`` of a
+    unit point force at ``x`` (the double layer's target), contracted with ``u`` and ``n``
+    (:func:`vesiclekit.greens.blake_image_stresslet`)."""
+    out = np.zeros(3)
+    t0, t1, t2 = _image_stresslet(y[0], y[1], y[2], x[0], x[1], x[2], u[0], u[1], u[2],
+                                  nrm[0], nrm[1], nrm[2])
+    out[0] = t0
+    out[1] = t1
+    out[2] = t2
+    return out
+
+
+@jit
+def _image_grad_contract(a0, a1, a2, b0, b1, b2, R0, R1, R2, h, iR2, iR3, iR5, iR7, out):
+    r"""Add :math:`C_j(a, b) = \sum_{ik} a_i b_k\, \partial_{k} G^{img}_{ij}` to ``out``:
+    the field-point gradient of the image velocity (formula in :mod:`vesiclekit.greens`),
+    written out term by term, ``R`` from the image pole, ``h`` the pole's height."""
+    aR = a0 * R0 + a1 * R1 + a2 * R2
+    bR = b0 * R0 + b1 * R1 + b2 * R2
+    ab = a0 * b0 + a1 * b1 + a2 * b2
+    Rv = (R0, R1, R2)
+    av = (a0, a1, a2)
+    bv = (b0, b1, b2)
+    for j in range(3):
+        Rj = Rv[j]
+        aj = av[j]
+        bj = bv[j]
+        d3j = 1.0 if j == 2 else 0.0
+        mj = -1.0 if j == 2 else 1.0
+        # -S(R): derivative of -(delta_ij/R + R_i R_j/R^3)
+        g = aj * bR * iR3 - (ab * Rj + aR * bj) * iR3 + 3.0 * aR * bR * Rj * iR5
+        # h PD(R)
+        B = h * (-3.0 * aj * bR * iR5 - 3.0 * (ab * Rj + aR * bj) * iR5
+                 + 15.0 * aR * bR * Rj * iR7)
+        # delta_i3 R_j / R^3
+        B += a2 * (bj * iR3 - 3.0 * Rj * bR * iR5)
+        # -(delta_ij R_3 + R_i delta_3j) / R^3
+        B -= (aj * b2 + ab * d3j) * iR3 - 3.0 * (aj * R2 + aR * d3j) * bR * iR5
+        # 3 R_i R_3 R_j / R^5
+        B += 3.0 * ((ab * R2 * Rj + aR * b2 * Rj + aR * R2 * bj) * iR5
+                    - 5.0 * aR * R2 * bR * Rj * iR7)
+        out[j] += g + 2.0 * h * mj * B
+
+
+@jit
+def blake_image_stresslet_generic(x, y, u, nrm):
+    r"""The same as :func:`blake_image_stresslet`, term by term from the definition:
+    :math:`u\cdot T\cdot n = -(u\cdot n)P + C(u, n) + C(n, u)`, with the image pressure
+    :func:`vesiclekit.greens.blake_image_pressure` and :func:`_image_grad_contract`."""
+    out = np.zeros(3)
+    h = x[2]
+    R0 = y[0] - x[0]
+    R1 = y[1] - x[1]
+    R2 = y[2] + x[2]
+    iR2 = 1.0 / (R0 * R0 + R1 * R1 + R2 * R2)
+    iR = math.sqrt(iR2)
+    iR3 = iR * iR2
+    iR5 = iR3 * iR2
+    iR7 = iR5 * iR2
+    un = u[0] * nrm[0] + u[1] * nrm[1] + u[2] * nrm[2]
+    for j in range(3):
+        out[j] -= un * blake_image_pressure(y[0], y[1], y[2], x[0], x[1], x[2],
+                                            1.0 if j == 0 else 0.0, 1.0 if j == 1 else 0.0,
+                                            1.0 if j == 2 else 0.0)
+    _image_grad_contract(u[0], u[1], u[2], nrm[0], nrm[1], nrm[2], R0, R1, R2, h,
+                         iR2, iR3, iR5, iR7, out)
+    _image_grad_contract(nrm[0], nrm[1], nrm[2], u[0], u[1], u[2], R0, R1, R2, h,
+                         iR2, iR3, iR5, iR7, out)
+    return out
