@@ -24,7 +24,7 @@ from vesiclekit.tri.model import TriModel
 from vesiclekit.tri.solver import surface_data
 
 
-@jit(cache=True, parallel=True)
+@jit
 def reference_blake_single_layer(points, normals, weights, q):
     """u_i = (1/4pi) sum_{j != i} q_j G^B(x_i, y_j) n_j w_j, the plain way: every tensor
     entry from the textbook formula (Pozrikidis 1992, sec. 2.5), no algebraic reuse,

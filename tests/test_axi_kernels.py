@@ -6,6 +6,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.special import ellipe, ellipk, ellipkm1
 
+from vesiclekit import greens
 from vesiclekit.axi import kernels
 
 
@@ -151,19 +152,13 @@ def test_ring_double_layer_against_quadrature(cfg):
 
 
 def test_blake_image_pressure_satisfies_stokes():
-    """Lap G_ij = d_i P_j and div G = 0 for the image system (finite differences), the
-    pressure used by the image stresslet."""
+    """Lap G_ij = d_i P_j and div G = 0 for the image system (finite differences): the
+    pressure of vesiclekit.greens against the velocity written out above."""
     X0 = np.array([0.1, 0.4, 0.5])
     y = np.array([0.3, -0.2, 0.8])
 
     def P(yy):
-        h = X0[2]
-        R = yy - np.array([X0[0], X0[1], -h])
-        Rn = np.sqrt(R @ R)
-        m = np.array([1, 1, -1.0])
-        return np.array([-2 * R[j] / Rn**3 - 4 * h * m[j] * (float(j == 2) / Rn**3
-                                                            - 3 * R[2] * R[j] / Rn**5)
-                         for j in range(3)])
+        return np.array([greens.blake_image_pressure(*yy, *X0, *np.eye(3)[j]) for j in range(3)])
     e = 1e-3
     lap = np.zeros((3, 3))
     grad = np.zeros((3, 3))
