@@ -355,35 +355,26 @@ def ring_image_closed(x0, s0, x, s, gx, gw):
 # matrix-free (``*_apply``) form of the same sum.
 # -----------------------------------------------------------------------------
 @jit
-def _free_far_pair(tx, ts, px, ps, pw, panel_of_point, lo, hi, i, p):
-    """``w_p M(target i, shared point p)``, zero for the points on the panels
-    ``[lo[i], hi[i])`` (integrated by the target's own singular rule)."""
-    pan = panel_of_point[p]
-    if pan >= lo[i] and pan < hi[i]:
-        return 0.0, 0.0, 0.0, 0.0
-    Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], tx[i] - px[p], ps[p] - ts[i], ps[p])
-    w = pw[p]
-    return w * Mxx, w * Mxs, w * Msx, w * Mss
+def _far_ring(tx, ts, px, ps, i, p):
+    """:func:`ring_free` between target ``i`` and shared point ``p``."""
+    return ring_free(tx[i], ts[i], tx[i] - px[p], ps[p] - ts[i], ps[p])
 
 
 @jit
-def _free_local_pair(tx, ts, dx, dsg, ps, pw, i, l):
-    """``w M(target i, its own local point l)`` from the accurate differences ``dx, dsg``."""
-    w = pw[i, l]
-    if w == 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    Mxx, Mxs, Msx, Mss = ring_free(tx[i], ts[i], -dx[i, l], dsg[i, l], ps[i, l])
-    return w * Mxx, w * Mxs, w * Msx, w * Mss
+def _local_ring(tx, ts, dx, dsg, ps, i, l):
+    """:func:`ring_free` between target ``i`` and its own local point ``l``, from the
+    accurate differences ``dx, dsg``."""
+    return ring_free(tx[i], ts[i], -dx[i, l], dsg[i, l], ps[i, l])
 
 
 @jit
-def _image_pair(tx, ts, px, ps, pw, gx, gw, i, p):
-    """``w_p M^img(target i, point p)`` (closed form, :func:`ring_image_closed`)."""
-    a, b, c, d = ring_image_closed(tx[i], ts[i], px[p], ps[p], gx, gw)
-    w = pw[p]
-    return w * a, w * b, w * c, w * d
+def _image_ring(tx, ts, px, ps, gx, gw, i, p):
+    """:func:`ring_image_closed` between target ``i`` and point ``p``."""
+    return ring_image_closed(tx[i], ts[i], px[p], ps[p], gx, gw)
 
 
+# (the pair helpers return the bare kernel values and the loops apply skip and weight:
+# folding those into the helpers halved the speed of the far sums)
 @jit
 def free_far_kernels(tx, ts, px, ps, pw, panel_of_point, lo, hi):
     r"""Free-space kernels between targets and a shared set of quadrature points.
@@ -397,8 +388,15 @@ def free_far_kernels(tx, ts, px, ps, pw, panel_of_point, lo, hi):
     Kw = np.zeros((N, Q, 4))
     for i in range(N):
         for p in range(Q):
-            Kw[i, p, 0], Kw[i, p, 1], Kw[i, p, 2], Kw[i, p, 3] = _free_far_pair(
-                tx, ts, px, ps, pw, panel_of_point, lo, hi, i, p)
+            pan = panel_of_point[p]
+            if pan >= lo[i] and pan < hi[i]:
+                continue
+            Mxx, Mxs, Msx, Mss = _far_ring(tx, ts, px, ps, i, p)
+            w = pw[p]
+            Kw[i, p, 0] = w * Mxx
+            Kw[i, p, 1] = w * Mxs
+            Kw[i, p, 2] = w * Msx
+            Kw[i, p, 3] = w * Mss
     return Kw
 
 
@@ -414,8 +412,14 @@ def free_local_kernels(tx, ts, dx, dsg, ps, pw):
     Kw = np.zeros((N, L, 4))
     for i in range(N):
         for l in range(L):
-            Kw[i, l, 0], Kw[i, l, 1], Kw[i, l, 2], Kw[i, l, 3] = _free_local_pair(
-                tx, ts, dx, dsg, ps, pw, i, l)
+            w = pw[i, l]
+            if w == 0.0:
+                continue
+            Mxx, Mxs, Msx, Mss = _local_ring(tx, ts, dx, dsg, ps, i, l)
+            Kw[i, l, 0] = w * Mxx
+            Kw[i, l, 1] = w * Mxs
+            Kw[i, l, 2] = w * Msx
+            Kw[i, l, 3] = w * Mss
     return Kw
 
 
@@ -427,8 +431,12 @@ def image_kernels(tx, ts, px, ps, pw, gx, gw):
     Kw = np.zeros((N, Q, 4))
     for i in range(N):
         for p in range(Q):
-            Kw[i, p, 0], Kw[i, p, 1], Kw[i, p, 2], Kw[i, p, 3] = _image_pair(
-                tx, ts, px, ps, pw, gx, gw, i, p)
+            a, b, c, d = _image_ring(tx, ts, px, ps, gx, gw, i, p)
+            w = pw[p]
+            Kw[i, p, 0] = w * a
+            Kw[i, p, 1] = w * b
+            Kw[i, p, 2] = w * c
+            Kw[i, p, 3] = w * d
     return Kw
 
 
@@ -442,9 +450,13 @@ def free_far_apply(tx, ts, px, ps, pw, panel_of_point, lo, hi, fx, fs):
         ux = 0.0
         us = 0.0
         for p in range(Q):
-            a, b, c, d = _free_far_pair(tx, ts, px, ps, pw, panel_of_point, lo, hi, i, p)
-            ux += a * fx[p] + b * fs[p]
-            us += c * fx[p] + d * fs[p]
+            pan = panel_of_point[p]
+            if pan >= lo[i] and pan < hi[i]:
+                continue
+            Mxx, Mxs, Msx, Mss = _far_ring(tx, ts, px, ps, i, p)
+            w = pw[p]
+            ux += w * (Mxx * fx[p] + Mxs * fs[p])
+            us += w * (Msx * fx[p] + Mss * fs[p])
         u[i, 0] = ux
         u[i, 1] = us
     return u
@@ -459,9 +471,12 @@ def free_local_apply(tx, ts, dx, dsg, ps, pw, fx, fs):
         ux = 0.0
         us = 0.0
         for l in range(L):
-            a, b, c, d = _free_local_pair(tx, ts, dx, dsg, ps, pw, i, l)
-            ux += a * fx[i, l] + b * fs[i, l]
-            us += c * fx[i, l] + d * fs[i, l]
+            w = pw[i, l]
+            if w == 0.0:
+                continue
+            Mxx, Mxs, Msx, Mss = _local_ring(tx, ts, dx, dsg, ps, i, l)
+            ux += w * (Mxx * fx[i, l] + Mxs * fs[i, l])
+            us += w * (Msx * fx[i, l] + Mss * fs[i, l])
         u[i, 0] = ux
         u[i, 1] = us
     return u
@@ -477,9 +492,10 @@ def image_apply(tx, ts, px, ps, pw, gx, gw, fx, fs):
         ux = 0.0
         us = 0.0
         for p in range(Q):
-            a, b, c, d = _image_pair(tx, ts, px, ps, pw, gx, gw, i, p)
-            ux += a * fx[p] + b * fs[p]
-            us += c * fx[p] + d * fs[p]
+            a, b, c, d = _image_ring(tx, ts, px, ps, gx, gw, i, p)
+            w = pw[p]
+            ux += w * (a * fx[p] + b * fs[p])
+            us += w * (c * fx[p] + d * fs[p])
         u[i, 0] = ux
         u[i, 1] = us
     return u
