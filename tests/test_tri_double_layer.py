@@ -103,13 +103,13 @@ def test_image_double_layer_of_rigid_motion_vanishes_second_order():
         hs.append(math.sqrt(4 * math.pi / p.shape[0]))
     rate = np.polyfit(np.log(hs), np.log(errs), 1)[0]
     assert rate > 1.8, (errs, rate)
-    assert errs[1] < 5e-6          # measured 3.5e-6 (the image DL of a generic field ~0.2)
+    assert errs[1] < 5e-6          # measured 3.5e-6
 
 
 def test_image_subtraction_helps_near_the_wall():
     # at gap 0.2 the image integrand peaks on the scale of the node spacing; subtracting
     # u at the node nearest the image point (exact in the continuum) cuts the error of a
-    # rigid motion by ~10x (measured at level 3: 6e-3 -> 6e-4)
+    # rigid motion by ~16x (measured at level 3: 5.8e-3 -> 3.5e-4)
     g = sphere_geometry(3, 1.2)
     p = np.ascontiguousarray(g.points)
     u = np.ascontiguousarray(np.array([0.0, 0.0, 1.0]) + np.cross([0.4, -0.3, 0.2], p))
