@@ -228,3 +228,13 @@ def test_fused_wall_kernel_equals_separate_kernels():
         K.blake_image_normal(s.points, s.normals, s.weights, q, q[K.nearest_to_image(s.points)])
     fused = K.blake_single_layer_normal(s.points, s.normals, s.weights, q)
     assert np.allclose(fused, sep, rtol=1e-12, atol=1e-13)
+
+
+def test_double_layer_gmres_that_does_not_converge_is_a_step_failure():
+    # a tolerance below round-off cannot be met: the stepper's retryable failure, not a
+    # RuntimeError (which would be a bug)
+    from vesiclekit.errors import RETRYABLE, StepFailure
+    geom = sphere_geometry(2)
+    with pytest.raises(StepFailure, match="did not converge"):
+        TriStokes(wall=False, viscosity_ratio=3.0, tol=1e-30).velocity(geom, -geom.height)
+    assert issubclass(StepFailure, RETRYABLE) and not issubclass(StepFailure, RuntimeError)
