@@ -62,7 +62,7 @@ def test_tension_below_the_bound_is_rejected():
         evans_rawicz_tension(0.01, area=-1)
 
 
-@jit(cache=True)
+@jit
 def _compiled_caller(alpha):
     return _tension(alpha, 4 * math.pi, 40.0, 0.1, 1.2e8)
 
@@ -123,7 +123,7 @@ def test_compression_parameter_is_checked():
         membrane_tension(-0.1, K_comp=0.0)
 
 
-@jit(cache=True)
+@jit
 def _compiled_membrane(alpha):
     return _membrane_tension(alpha, 4 * math.pi, 40.0, 0.1, 1.2e8, 2.0e4)
 

@@ -62,6 +62,10 @@ import tomllib
 
 from .errors import (ParameterError, check_bool, check_choice, check_int, check_number,
                      check_string, _fmt, _kind)
+from .physics.forces import FORCES, Bending, Electrostatics, Gravity, SceneContext, Tension
+from .physics.forces.base import only as _only, value as _value
+from .physics.forces.electrostatics import MODES as ELECTROSTATIC_MODES
+from .physics.forces.tension import MODELS as TENSION_MODELS
 from .physics.tension import EvansRawicz, ConstantTension
 from .shapes import spheroid_axes, vertical_half_extent
 from .units import PhysicalParameters, USER_RANGES
@@ -84,17 +88,13 @@ RANGES = {
     "vesicle.tilt_deg": dict(ge=-180.0, le=180.0, unit="degrees"),
     "fluid.viscosity_ratio": dict(ge=USER_RANGES["viscosity_ratio"][0],
                                   le=USER_RANGES["viscosity_ratio"][1]),
-    "electrostatics.kappa_ie": dict(ge=1e-4, le=1e8),
-    "electrostatics.psi_ie": dict(ge=0.0, le=1e20),
-    "tension.c": dict(gt=0.0, le=100.0),
-    "tension.K_ext": dict(ge=1e-3, le=1e17),
-    "tension.Sigma": dict(ge=-1e15, le=1e15),
     "start.height": dict(ge=-1e3, le=1e3, unit="R0"),
 }
+# ... and those of each force's table (electrostatics.kappa_ie, tension.c, ...)
+for _force in FORCES.values():
+    RANGES.update(_force.ranges)
 
 SHAPES = ("sphere", "prolate", "oblate")
-TENSION_MODELS = ("evans-rawicz", "constant")
-ELECTROSTATIC_MODES = ("normal", "vertical")
 
 #: Resolutions each solver accepts: axi meridian nodes, 3d icosphere level.
 RESOLUTION_RANGES = {"axi": (9, 1000), "3d": (1, 5)}
@@ -173,32 +173,45 @@ class Numerics:
 
 
 @dataclass(frozen=True)
-class Electrostatics:
-    r"""The dimensionless Derjaguin pressure :math:`\psi_{ie}/\cosh(\kappa_{ie}h/2)`.
-
-    ``mode`` is "normal" (apply the normal projection :math:`p\,n_z\,n`, as the
-    authors' code) or "vertical" (:math:`p\hat z`, paper Eq. 12).
-    """
-    psi_ie: float
-    kappa_ie: float
-    mode: str = "normal"
-
-    def __post_init__(self):
-        object.__setattr__(self, "psi_ie", check_range("electrostatics.psi_ie", self.psi_ie))
-        object.__setattr__(self, "kappa_ie",
-                           check_range("electrostatics.kappa_ie", self.kappa_ie))
-        check_choice("electrostatics.mode", self.mode, ELECTROSTATIC_MODES)
-
-
-@dataclass(frozen=True)
 class Terms:
-    """The physics a scene contains, decided once and handed to solvers and tractions."""
+    """The physics a scene contains, decided once and handed to solvers and tractions.
+
+    ``electrostatics``, ``tension`` (the law) and ``bending`` are the forces the
+    paper has; ``extra_forces`` holds the other force plug-ins the scene asks for
+    (:data:`vesiclekit.physics.forces.FORCES`, such as van der Waals).  :attr:`forces`
+    lists them all as plug-ins, in the order their tractions are summed.
+    """
     g0: float
     wall: bool
     viscosity_ratio: float
     electrostatics: Electrostatics | None
     tension: EvansRawicz | ConstantTension
     bending: bool = True
+    extra_forces: tuple = ()
+
+    @property
+    def forces(self) -> tuple:
+        """Every force present, as plug-ins: bending, tension, gravity, electrostatics,
+        then the extra ones."""
+        out = [Bending()] if self.bending else []
+        out += [Tension(self.tension), Gravity(self.g0)]
+        if self.electrostatics is not None:
+            out.append(self.electrostatics)
+        return tuple(out) + tuple(self.extra_forces)
+
+    def force(self, name: str):
+        """The force plug-in called ``name`` (a key of ``FORCES``), or None if absent."""
+        return next((f for f in self.forces if f.name == name), None)
+
+    def stiffness(self, geom, k: float) -> float:
+        """Sum of the forces' normal stiffnesses at wavenumber ``k`` (for step limits)."""
+        return float(sum(f.stiffness(geom, k) for f in self.forces))
+
+    @property
+    def contact_gap(self) -> float:
+        """The gap (R0) at which the membrane counts as adhered: the largest of the
+        forces' (0.0 when no force defines one: only touching the wall is contact)."""
+        return float(max((f.contact_gap for f in self.forces), default=0.0))
 
     @property
     def double_layer(self) -> bool:
@@ -211,11 +224,12 @@ class Terms:
         out = ["gravity"]
         if self.bending:
             out.append("bending")
-        out.append(f"tension ({self.tension.name})")
+        out.append(Tension(self.tension).label)
         if self.wall:
             out.append("wall")
         if self.electrostatics is not None:
             out.append("electrostatics")
+        out += [f.label for f in self.extra_forces]
         if self.double_layer:
             out.append("double layer")
         return tuple(out)
@@ -243,6 +257,8 @@ class Scene:
     tilt_deg: float = 0.0
     numerics: Numerics = field(default_factory=Numerics)
     physical: PhysicalParameters | None = None
+    #: further force plug-ins (:data:`vesiclekit.physics.forces.FORCES`), one per name
+    extra_forces: tuple = ()
 
     def __post_init__(self):
         check_string("name", self.name)
@@ -256,15 +272,15 @@ class Scene:
         check_choice("vesicle.shape", self.shape, SHAPES)
         if self.reduced_volume < 1 and self.shape == "sphere":
             object.__setattr__(self, "shape", "prolate")
-        if isinstance(self.tension, EvansRawicz):
-            check_range("tension.c", self.tension.c)
-            check_range("tension.K_ext", self.tension.K_ext)
-            check_range("vesicle.kappa_kT", self.tension.kappa_kT)
-        elif isinstance(self.tension, ConstantTension):
-            check_range("tension.Sigma", self.tension.Sigma)
-        else:
-            raise ParameterError(f"tension = {_fmt(self.tension)} is {_kind(self.tension)}: "
-                                 "must be an EvansRawicz or a ConstantTension")
+        Tension.check(self.tension, check_range)
+        object.__setattr__(self, "extra_forces", tuple(self.extra_forces))
+        extra = [cls for cls in FORCES.values() if cls.scene_field is None and cls.table]
+        seen = set()
+        for force in self.extra_forces:
+            if not isinstance(force, tuple(extra)) or force.name in seen:
+                raise ParameterError(f"extra_forces holds {_fmt(force)}: must be at most one "
+                                     "each of " + ", ".join(c.__name__ for c in extra))
+            seen.add(force.name)
         for attr, cls in (("electrostatics", Electrostatics), ("numerics", Numerics),
                           ("physical", PhysicalParameters)):
             value = getattr(self, attr)
@@ -280,9 +296,12 @@ class Scene:
                     + (f", for vesicle.reduced_volume = {self.reduced_volume:g} "
                        f"({self.shape}) and vesicle.tilt_deg = {self.tilt_deg:g})"
                        if self.reduced_volume < 1 else ")"))
-        if self.electrostatics is not None and not self.wall:
-            raise ParameterError("electrostatics needs a wall: set [wall] present = true "
-                                 "or remove [electrostatics]")
+        if not self.wall:
+            for force in ((self.electrostatics,) if self.electrostatics else ()) \
+                    + self.extra_forces:
+                if force.needs_wall:
+                    raise ParameterError(f"{force.name} needs a wall: set [wall] present = "
+                                         f"true or remove [{force.name}]")
 
     # --- what the solvers use --------------------------------------------------
     @property
@@ -307,7 +326,14 @@ class Scene:
     def terms(self) -> Terms:
         """The physics present in this scene, decided once."""
         return Terms(g0=self.g0, wall=self.wall, viscosity_ratio=self.viscosity_ratio,
-                     electrostatics=self.electrostatics, tension=self.tension)
+                     electrostatics=self.electrostatics, tension=self.tension,
+                     extra_forces=self.extra_forces)
+
+    def force_value(self, cls):
+        """What the scene stores for the force class ``cls`` (its law or plug-in), or None."""
+        if cls.scene_field is not None:
+            return getattr(self, cls.scene_field)
+        return next((f for f in self.extra_forces if isinstance(f, cls)), None)
 
     def replace(self, **changes) -> "Scene":
         """A copy with some fields changed (``numerics`` may be a dict of changes)."""
@@ -322,21 +348,17 @@ class Scene:
         ves = {"g0": self.g0, "kappa_kT": self.kappa_kT,
                "reduced_volume": self.reduced_volume, "shape": self.shape,
                "tilt_deg": self.tilt_deg}
-        if isinstance(self.tension, EvansRawicz):
-            ten = {"model": "evans-rawicz", "c": self.tension.c, "K_ext": self.tension.K_ext}
-        else:
-            ten = {"model": "constant", "Sigma": self.tension.Sigma}
         out = {"name": self.name, "description": self.description, "vesicle": ves,
                "fluid": {"viscosity_ratio": self.viscosity_ratio},
-               "wall": {"present": self.wall}, "tension": ten,
+               "wall": {"present": self.wall},
                "start": {"height": self.start_height},
                "numerics": {f.name: getattr(self.numerics, f.name)
                             for f in fields(Numerics)
                             if getattr(self.numerics, f.name) is not None}}
-        if self.electrostatics is not None:
-            out["electrostatics"] = {"kappa_ie": self.electrostatics.kappa_ie,
-                                     "psi_ie": self.electrostatics.psi_ie,
-                                     "mode": self.electrostatics.mode}
+        for cls in FORCES.values():  # each force writes its own table
+            stored = self.force_value(cls) if cls.table else None
+            if stored is not None:
+                out[cls.name] = cls.to_table(stored)
         if self.physical is not None:
             out["physical"] = self.physical.as_dict()
         return out
@@ -364,7 +386,7 @@ class Scene:
 
     # --- construction -----------------------------------------------------------
     @classmethod
-    def from_dict(cls, data: dict, name: str | None = None) -> "Scene":
+    def from_dict(cls_, data: dict, name: str | None = None) -> "Scene":
         """Build a scene from the TOML layout described in the module docstring.
 
         Every key that is present is checked, also one the chosen model does not
@@ -380,9 +402,7 @@ class Scene:
         data.pop("physical", None)  # written by to_dict for the record only
         _only(data, None, ("name", "description") + tuple(TABLES))
         t = {key: _table(data, key) for key in TABLES}
-        ves, fluid, wall, ten, start = (t[k] for k in ("vesicle", "fluid", "wall", "tension",
-                                                       "start"))
-        elec = t["electrostatics"] if "electrostatics" in data else None
+        ves, fluid, wall, start = (t[k] for k in ("vesicle", "fluid", "wall", "start"))
         for key in ("vesicle", "wall", "start", "numerics"):
             _only(t[key], key, TABLES[key])
         if "radius_um" in ves and "g0" in ves:
@@ -399,12 +419,11 @@ class Scene:
                                  "scene: give vesicle.radius_um instead of vesicle.g0")
         _only(fluid, "fluid", TABLES["fluid"] if physical_scene else ("viscosity_ratio",),
               kind)
-        _only(ten, "tension", TABLES["tension"] if physical_scene else
-              ("model", "c", "K_ext", "Sigma"), kind)
-        if elec is not None:
-            _only(elec, "electrostatics",
-                  ("debye_nm", "salt_mM", "sigma_glass_mC", "mode") if physical_scene else
-                  ("kappa_ie", "psi_ie", "mode"), kind)
+        # the force tables the scene has (a required one, the tension, even when absent)
+        forces = {cls: t[cls.name] for cls in FORCES.values()
+                  if cls.table and (cls.required or cls.name in data)}
+        for cls, table in forces.items():
+            _only(table, cls.name, cls.keys(physical_scene), kind)
 
         # every value present is checked here, in the order of the layout
         name = check_string("name", data.get("name", name or "scene"))
@@ -416,64 +435,41 @@ class Scene:
         tilt_deg = _value(ves, "vesicle.tilt_deg", 0.0, check_range)
         lam = _value(fluid, "fluid.viscosity_ratio", 1.0, check_range)
         has_wall = _value(wall, "wall.present", True, check_bool)
-        model = _value(ten, "tension.model", "evans-rawicz",
-                       lambda n, v: check_choice(n, v, TENSION_MODELS))
-        c = _value(ten, "tension.c", 0.1, check_range)
-        K_ext = _value(ten, "tension.K_ext", None, check_range)
-        Sigma = _value(ten, "tension.Sigma", 0.0, check_range)
         if "height" not in start:
             raise ParameterError("start.height is missing: the centre's height above the "
                                  "wall, in R0")
         height = check_range("start.height", start["height"])
-        mode = "normal" if elec is None else _value(
-            elec, "electrostatics.mode", "normal",
-            lambda n, v: check_choice(n, v, ELECTROSTATIC_MODES))
         numerics = Numerics(**{k: v for k, v in t["numerics"].items()})
 
+        context = SceneContext(physical_scene, kind, kappa_kT)
         physical = None
-        es = None
         if physical_scene:
             user = {key: _value(table, f"{tname}.{key}", None, _check_user)
-                    for tname, table, keys in (
-                        ("vesicle", ves, ("radius_um",)),
-                        ("fluid", fluid, ("delta_rho", "viscosity")),
-                        ("tension", ten, ("K_A",)),
-                        ("electrostatics", elec or {}, ("debye_nm", "salt_mM",
-                                                        "sigma_glass_mC")))
+                    for tname, table, keys in (("vesicle", ves, ("radius_um",)),
+                                               ("fluid", fluid, ("delta_rho", "viscosity")))
                     for key in keys}
-            if user["debye_nm"] is not None and user["salt_mM"] is not None:
-                raise ParameterError("electrostatics.debye_nm and electrostatics.salt_mM are "
-                                     "both given: give one of them")
-            if user["K_A"] is not None and K_ext is not None:
-                raise ParameterError("tension.K_A and tension.K_ext are both given: give "
-                                     "one of them (K_ext = K_A R0^2/kappa_b)")
+            for cls, table in forces.items():  # SI inputs of the forces (K_A, debye_nm, ...)
+                user.update(cls.physical_inputs(table, context))
+            charged = user.pop("charged", False)
             physical = PhysicalParameters.from_user(
-                kappa_kT=kappa_kT, viscosity_ratio=lam, charged=elec is not None, **user)
+                kappa_kT=kappa_kT, viscosity_ratio=lam, charged=charged, **user)
             g0 = physical.g0
-            if K_ext is None:
-                K_ext = physical.K_ext
-            if elec is not None:
-                es = Electrostatics(physical.psi_ie, physical.kappa_ie, mode)
+            context = replace(context, physical=physical)
         else:
             g0 = check_range("vesicle.g0", ves["g0"])
-            if K_ext is None:
-                K_ext = 1.2e8
-            if elec is not None:
-                for key in ("kappa_ie", "psi_ie"):
-                    if key not in elec:
-                        raise ParameterError(f"electrostatics.{key} is missing: a "
-                                             "dimensionless scene gives kappa_ie and psi_ie")
-                es = Electrostatics(check_range("electrostatics.psi_ie", elec["psi_ie"]),
-                                    check_range("electrostatics.kappa_ie", elec["kappa_ie"]),
-                                    mode)
-        if model == "constant":
-            tension = ConstantTension(Sigma)
-        else:
-            tension = EvansRawicz(kappa_kT=kappa_kT, c=c, K_ext=K_ext)
-        return cls(name=name, g0=g0, start_height=height, description=description,
-                   kappa_kT=kappa_kT, viscosity_ratio=lam, wall=has_wall, electrostatics=es,
-                   tension=tension, reduced_volume=reduced_volume, shape=shape,
-                   tilt_deg=tilt_deg, numerics=numerics, physical=physical)
+        stored = {"tension": None, "electrostatics": None}
+        extra = []
+        for cls, table in forces.items():
+            value = cls.from_table(table, context)
+            if cls.scene_field is not None:
+                stored[cls.scene_field] = value
+            elif value is not None:
+                extra.append(value)
+        return cls_(name=name, g0=g0, start_height=height, description=description,
+                    kappa_kT=kappa_kT, viscosity_ratio=lam, wall=has_wall,
+                    reduced_volume=reduced_volume, shape=shape, tilt_deg=tilt_deg,
+                    numerics=numerics, physical=physical, extra_forces=tuple(extra),
+                    **stored)
 
     @classmethod
     def from_toml(cls, path) -> "Scene":
@@ -571,14 +567,15 @@ def preset_names() -> list:
     return sorted(f.name[:-5] for f in files if f.name.endswith(".toml"))
 
 
-#: The tables of the TOML layout and the keys each may hold (``fluid``,
-#: ``tension`` and ``electrostatics`` allow fewer in a dimensionless scene).
+#: The tables of the TOML layout and the keys each may hold (``fluid`` and the
+#: force tables allow fewer in a dimensionless scene); the force tables (``tension``,
+#: ``electrostatics``, ...) and their keys come from the force registry.
 TABLES = {
     "vesicle": ("radius_um", "g0", "kappa_kT", "reduced_volume", "shape", "tilt_deg"),
     "fluid": ("delta_rho", "viscosity", "viscosity_ratio"),
     "wall": ("present",),
-    "electrostatics": ("debye_nm", "salt_mM", "sigma_glass_mC", "kappa_ie", "psi_ie", "mode"),
-    "tension": ("model", "c", "K_A", "K_ext", "Sigma"),
+    **{cls.name: tuple(dict.fromkeys(cls.keys(True) + cls.keys(False)))
+       for cls in FORCES.values() if cls.table},
     "start": ("height",),
     "numerics": tuple(f.name for f in fields(Numerics)),
 }
@@ -590,20 +587,6 @@ def _table(data, key):
         raise ParameterError(f"{key} = {_fmt(value)} is {_kind(value)}: [{key}] must be a "
                              f"table with the keys {', '.join(TABLES[key])}")
     return value
-
-
-def _only(table, name, allowed, kind=None):
-    unknown = [k for k in table if k not in allowed]
-    if unknown:
-        where = f"in [{name}]" if name else "at the top of the scene"
-        note = f" in {kind}" if kind else ""
-        raise ParameterError(f"unknown key(s) {', '.join(_fmt(k) for k in unknown)} {where}: "
-                             f"allowed are {', '.join(allowed)}{note}")
-
-
-def _value(table, dotted, default, check):
-    key = dotted.rsplit(".", 1)[1]
-    return check(dotted, table[key]) if key in table else default
 
 
 def _check_user(dotted, value):

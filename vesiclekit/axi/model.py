@@ -547,20 +547,19 @@ class AxiModel:
 
     # -- helpers for the integrators -------------------------------------------------------
     def stable_dt(self, y) -> float:
-        r"""An explicit step that the bending mode at the finest spacing tolerates.
+        r"""An explicit step that the stiffest mode at the finest spacing tolerates.
 
-        A normal traction :math:`2k^4\delta/g_0` with the plane-Stokeslet
-        mobility :math:`1/(2k)` relaxes at the rate :math:`k^3/g_0`;
-        :math:`k = \pi/\Delta s_{min}`.
+        A normal traction of stiffness :math:`S(k)` (``terms.stiffness``: bending
+        :math:`k^4`, plus the wall forces) with the flat-membrane Stokes mobility
+        :math:`1/(2k)` relaxes at the rate :math:`r = S/(2k g_0)`;
+        :math:`k = \pi/\Delta s_{min}` and :math:`\Delta t = 1/(4r)`, an eighth of
+        RK2's real-axis limit.
         """
         g = self.geometry(y)
         ds = float(np.min(np.diff(g.arclength)))
         k = math.pi / ds
-        rate = k**3 / self.g0
-        es = self.terms.electrostatics
-        if es is not None:
-            rate += 0.25 * es.psi_ie * es.kappa_ie / (self.g0 * k)
-        return 0.5 / rate
+        rate = self.terms.stiffness(g, k) / (2.0 * k * self.g0)
+        return 0.25 / rate
 
     def jacobian(self, t, y) -> np.ndarray:
         r"""Frozen-mobility Jacobian :math:`R\,\mathcal S\,\partial f/\partial y` (module docstring)."""

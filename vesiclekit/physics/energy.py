@@ -91,7 +91,7 @@ def electrostatic_energy(height, normal_z, weights, psi_ie: float, kappa_ie: flo
 
 
 def membrane_energy(geom, terms, area0: float) -> dict:
-    r"""Each energy of the scene's terms on one geometry, and their sum.
+    r"""Each energy of the scene's forces on one geometry, and their sum.
 
     Parameters
     ----------
@@ -105,19 +105,20 @@ def membrane_energy(geom, terms, area0: float) -> dict:
     Returns
     -------
     dict
-        ``bending``, ``tension``, ``gravity`` and, in a charged scene,
-        ``electrostatic`` (:math:`\int_V p\,dV`), all in units of :math:`\kappa_b`;
-        ``total``, the sum of those present; ``conservative``, True when every applied
-        traction is the exact gradient of ``total`` (no electrostatics).
+        One entry per force that has an energy, keyed by its ``part`` name:
+        ``bending`` (0.0 when bending is off), ``tension``, ``gravity`` and, when the
+        scene has them, ``electrostatic`` (:math:`\int_V p\,dV`) and ``van_der_waals``,
+        all in units of :math:`\kappa_b`; ``total``, the sum of those present;
+        ``conservative``, True when every applied traction is the exact gradient of
+        ``total`` (no electrostatics, no van der Waals).
     """
-    out = {"bending": bending_energy(geom.H, geom.weights) if getattr(terms, "bending", True)
-           else 0.0,
-           "tension": float(terms.tension.energy(geom.area, area0)),
-           "gravity": gravitational_energy(geom.volume, geom.centroid, geom.up, terms.g0)}
-    es = terms.electrostatics
-    if es is not None:
-        out["electrostatic"] = electrostatic_energy(geom.height, geom.normal_z, geom.weights,
-                                                    es.psi_ie, es.kappa_ie)
+    out = {"bending": 0.0}
+    conservative = True
+    for force in terms.forces:
+        e = force.energy(geom, area0)
+        if e is not None:
+            out[force.part] = float(e)
+        conservative = conservative and force.conservative
     out["total"] = float(sum(out.values()))
-    out["conservative"] = es is None
+    out["conservative"] = conservative
     return out

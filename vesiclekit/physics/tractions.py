@@ -106,46 +106,37 @@ def membrane_traction(geom, terms, area0: float, parts: bool = False) -> Tractio
     geom : geometry
         Provides ``H, K, lap_H, normals, height, normal_z, up, area, centroid``.
     terms : vesiclekit.scene.Terms
-        What the scene contains: ``g0``, ``tension`` (a model with
-        ``tension(area, area0)``), ``electrostatics`` (None, or ``psi_ie``,
-        ``kappa_ie`` and ``mode``), ``bending`` (bool).
+        What the scene contains: ``terms.forces``, the force plug-ins
+        (:mod:`vesiclekit.physics.forces`) in the order of the sum, and
+        ``terms.tension``, the law :math:`\Sigma(A)` reported in ``Traction.sigma``.
     area0 : float
         Reference area for the strain :math:`\alpha = (A - A_0)/A_0`.
     parts : bool
-        Also return each term separately in ``Traction.parts``.
+        Also return each force's normal traction in ``Traction.parts``, keyed by its
+        ``part`` name (``bending``, ``tension``, ``gravity``, ``electrostatic``, ...).
 
     Notes
     -----
-    Electrostatics (paper Eq. 12) is the vertical pressure
-    :math:`p(h)\hat z`.  With ``mode = "normal"`` (the default, as in the
-    authors' code) only its normal projection :math:`p\, n_z\, n` is applied; it
-    equals :math:`p\hat z` where the membrane faces the wall and keeps the whole
-    traction normal, which the 3D singularity subtraction needs.  With
-    ``mode = "vertical"`` the full :math:`p\hat z` goes to ``Traction.vector``.
-    When ``terms.electrostatics`` is None the pressure is never evaluated.
+    Each force gives a normal traction :math:`q` (applied as :math:`q\,n`; the 3D
+    singularity subtraction needs this part) and optionally a non-normal vector.
+    Electrostatics (paper Eq. 12) is the vertical pressure :math:`p(h)\hat z`.  With
+    ``mode = "normal"`` (the default, as in the authors' code) only its normal
+    projection :math:`p\, n_z\, n` is applied; it equals :math:`p\hat z` where the
+    membrane faces the wall and keeps the whole traction normal.  With
+    ``mode = "vertical"`` the full :math:`p\hat z` goes to ``Traction.vector``.  A
+    force the scene does not ask for is never evaluated.
     """
-    H = geom.H
+    from .forces.base import normal_part
     sigma = float(terms.tension.tension(geom.area, area0))
-    q_bend = bending_traction(H, geom.K, geom.lap_H) if getattr(terms, "bending", True) \
-        else np.zeros_like(H)
-    q_ten = tension_traction(H, sigma)
-    zc = float(np.dot(geom.centroid, geom.up))
-    q_grav = gravity_traction(geom.height, terms.g0, zc)
-    q = q_bend + q_ten + q_grav
+    q = np.zeros_like(np.asarray(geom.H, dtype=float))
     vector = None
     split = {}
-    if parts:
-        split = {"bending": q_bend, "tension": q_ten, "gravity": q_grav}
-    es = terms.electrostatics
-    if es is not None:
-        p = electrostatic_pressure(geom.height, es.psi_ie, es.kappa_ie)
-        if es.mode == "vertical":
-            vector = p[:, None] * np.asarray(geom.up)[None, :]
-            if parts:
-                split["electrostatic"] = p * geom.normal_z
-        else:
-            q_el = p * geom.normal_z
-            q = q + q_el
-            if parts:
-                split["electrostatic"] = q_el
+    for force in terms.forces:
+        qf, vf = force.traction(geom, area0)
+        if qf is not None:
+            q = q + qf
+        if vf is not None:
+            vector = vf if vector is None else vector + vf
+        if parts:
+            split[force.part] = normal_part(qf, vf, geom.normals)
     return Traction(q, vector, sigma, split)

@@ -1,0 +1,113 @@
+r"""The screened double-layer repulsion between membrane and glass as a force plug-in.
+
+The dimensionless Derjaguin pressure :math:`p = \psi_{ie}/\cosh(\kappa_{ie}h/2)`
+(paper Eq. 12, :func:`vesiclekit.physics.electrostatics.derjaguin_pressure`), pushing
+the membrane away from the wall.  Table ``[electrostatics]``: a physical scene gives
+``debye_nm`` or ``salt_mM`` and ``sigma_glass_mC`` (the groups follow from
+:class:`vesiclekit.units.PhysicalParameters`), a dimensionless one ``kappa_ie`` and
+``psi_ie``; both may give ``mode``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import ParameterError, check_choice, check_number
+from ..electrostatics import derjaguin_pressure
+from ..energy import electrostatic_energy
+from .base import ForceBase, ranged, value
+
+MODES = ("normal", "vertical")
+
+RANGES = {
+    "electrostatics.kappa_ie": dict(ge=1e-4, le=1e8),
+    "electrostatics.psi_ie": dict(ge=0.0, le=1e20),
+}
+
+
+@dataclass(frozen=True)
+class Electrostatics(ForceBase):
+    r"""The dimensionless Derjaguin pressure :math:`\psi_{ie}/\cosh(\kappa_{ie}h/2)`.
+
+    ``mode`` is "normal" (apply the normal projection :math:`p\,n_z\,n`, as the
+    authors' code) or "vertical" (:math:`p\hat z`, paper Eq. 12).  Energy
+    :math:`\int_V p\,dV` (:func:`vesiclekit.physics.energy.electrostatic_energy`),
+    of which neither mode is the exact gradient.
+    """
+    psi_ie: float
+    kappa_ie: float
+    mode: str = "normal"
+
+    name = "electrostatics"
+    part = "electrostatic"
+    label = "electrostatics"
+    table = True
+    conservative = False
+    needs_wall = True
+    scene_field = "electrostatics"
+    ranges = RANGES
+
+    def __post_init__(self):
+        check = ranged(RANGES)
+        object.__setattr__(self, "psi_ie", check("electrostatics.psi_ie", self.psi_ie))
+        object.__setattr__(self, "kappa_ie", check("electrostatics.kappa_ie", self.kappa_ie))
+        check_choice("electrostatics.mode", self.mode, MODES)
+
+    def pressure(self, gap):
+        """The Derjaguin pressure at the local height ``gap`` (R0)."""
+        return derjaguin_pressure(gap, self.psi_ie, self.kappa_ie)
+
+    def traction(self, geom, area0):
+        p = self.pressure(geom.height)
+        if self.mode == "vertical":
+            return None, p[:, None] * np.asarray(geom.up)[None, :]
+        return p * geom.normal_z, None
+
+    def energy(self, geom, area0):
+        return electrostatic_energy(geom.height, geom.normal_z, geom.weights,
+                                    self.psi_ie, self.kappa_ie)
+
+    def stiffness(self, geom, k):
+        r""":math:`\psi_{ie}\kappa_{ie}/4`, the largest :math:`|dp/dh|` at any gap
+        (:math:`\sinh x/\cosh^2 x \le 1/2`)."""
+        return 0.25 * self.psi_ie * self.kappa_ie
+
+    # --- the [electrostatics] table --------------------------------------------------------
+    @classmethod
+    def keys(cls, physical: bool) -> tuple:
+        return ("debye_nm", "salt_mM", "sigma_glass_mC", "mode") if physical else \
+            ("kappa_ie", "psi_ie", "mode")
+
+    @classmethod
+    def physical_inputs(cls, table, context) -> dict:
+        from ...units import USER_RANGES
+
+        def user(dotted, v):
+            lo, hi, unit, _ = USER_RANGES[dotted.rsplit(".", 1)[1]]
+            return check_number(dotted, v, ge=lo, le=hi, unit=unit)
+        out = {key: value(table, f"electrostatics.{key}", None, user)
+               for key in ("debye_nm", "salt_mM", "sigma_glass_mC")}
+        if out["debye_nm"] is not None and out["salt_mM"] is not None:
+            raise ParameterError("electrostatics.debye_nm and electrostatics.salt_mM are "
+                                 "both given: give one of them")
+        out["charged"] = True
+        return out
+
+    @classmethod
+    def from_table(cls, table, context):
+        mode = value(table, "electrostatics.mode", "normal",
+                     lambda n, v: check_choice(n, v, MODES))
+        if context.physical is not None:
+            return cls(context.physical.psi_ie, context.physical.kappa_ie, mode)
+        for key in ("kappa_ie", "psi_ie"):
+            if key not in table:
+                raise ParameterError(f"electrostatics.{key} is missing: a "
+                                     "dimensionless scene gives kappa_ie and psi_ie")
+        check = ranged(RANGES)
+        return cls(check("electrostatics.psi_ie", table["psi_ie"]),
+                   check("electrostatics.kappa_ie", table["kappa_ie"]), mode)
+
+    @classmethod
+    def to_table(cls, es) -> dict:
+        return {"kappa_ie": es.kappa_ie, "psi_ie": es.psi_ie, "mode": es.mode}
