@@ -291,10 +291,12 @@ class AxiModel:
                              "the meridian nodes must be finite")
         p = y.reshape(self.N, 2)
         j = int(np.argmin(p[:, 0]))
-        if self.terms.wall and p[j, 0] <= 0:
+        if self.terms.wall and p[j, 0] <= getattr(self.terms, "contact_gap", 0.0):
             # a node through the wall is a contact, whatever else is wrong with the shape
             raise ContactError(gap=float(p[j, 0]), detail=f"meridian node {j} of {self.N} at "
-                               f"sigma = {p[j, 1]:.3g} R0 reached the wall z = 0")
+                               f"sigma = {p[j, 1]:.3g} R0 " + ("reached the wall z = 0"
+                               if p[j, 0] <= 0 else "came within the adhesion gap of the wall "
+                               "(terms.contact_gap)"))
         g = self.geometry(y)
         problem = self.shape_problem(g)
         if problem:

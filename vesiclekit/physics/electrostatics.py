@@ -74,7 +74,8 @@ def derjaguin_pressure(gap, psi_ie: float, kappa_ie: float):
     gap : float or array
         Local height of the membrane above the wall, in R0.
     psi_ie, kappa_ie : float
-        Strength and inverse range of the pressure (:class:`vesiclekit.units.Groups`).
+        Strength and inverse range of the pressure, the groups :math:`\psi_{ie}` and
+        :math:`\kappa_{ie}` (:attr:`vesiclekit.units.PhysicalParameters.psi_ie`, ``.kappa_ie``).
     """
     x = 0.5 * kappa_ie * np.abs(np.asarray(gap, dtype=float))
     e = np.exp(-x)

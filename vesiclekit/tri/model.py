@@ -300,7 +300,7 @@ class TriModel:
         mesh = self.mesh0.with_vertices(y.reshape(-1, 3))
         if self.terms.wall:
             z = y.reshape(-1, 3)[:, 2]
-            if z.min() <= 0.0:
+            if z.min() <= getattr(self.terms, "contact_gap", 0.0):
                 raise ContactError(gap=float(z.min()),
                                    detail=f"node {int(np.argmin(z))} of {z.size} (3D model)")
             g_min = resolvable_gap(mesh, self._bottom_curvature)
