@@ -56,10 +56,74 @@ def test_gravity_net_force_is_the_weight():
         assert net_force(g, t) == pytest.approx(-7.0 * 4 / 3 * math.pi * a * b * b, rel=1e-12)
 
 
-def test_uniform_tension_and_bending_exert_no_net_force():
-    g = spheroid_geometry(1.3, 0.9)
+def egg_geometry(a=0.25, b=0.1, h=3.0, n=96):
+    """The top-bottom asymmetric surface of revolution r = 1 + a cos t + b cos^2 t, with
+    the exact H, K and lap_H of :func:`vesiclekit.tri.geometry.revolution_curvatures`."""
+    from vesiclekit.tri.geometry import revolution_curvatures
+
+    def meridian(t):
+        r = 1 + a * np.cos(t) + b * np.cos(t) ** 2
+        return r * np.sin(t), r * np.cos(t)
+    u, w = np.polynomial.legendre.leggauss(n)
+    t = 0.5 * math.pi * (u + 1)
+    w = 0.5 * math.pi * w
+    c, s = np.cos(t), np.sin(t)
+    r = 1 + a * c + b * c * c
+    r_t = -(a + 2 * b * c) * s
+    rho, z = r * s, r * c
+    rho_t, z_t = r_t * s + r * c, r_t * c - r * s
+    speed = np.hypot(rho_t, z_t)
+    n_vec = np.stack([rho_t, -z_t], axis=1) / speed[:, None]   # (n_z, n_rho), outward
+    k = revolution_curvatures(meridian, t)
+    weights = 2 * math.pi * rho * speed * w
+    geom = SimpleNamespace(normals=n_vec, H=k["H"], K=k["K"], lap_H=k["lap_H"], height=h + z,
+                           normal_z=n_vec[:, 0], up=np.array([1.0, 0.0]), weights=weights)
+    geom.area = weights.sum()
+    geom.volume = -math.pi * np.sum(rho**2 * z_t * w)
+    geom.centroid = np.array([-math.pi * np.sum((h + z) * rho**2 * z_t * w) / geom.volume, 0.0])
+    return geom
+
+
+def test_bending_and_tension_exert_no_net_force_on_an_egg():
+    """A closed membrane cannot push itself: the net force of the bending and of a
+    uniform tension vanish on any shape.  On a top-bottom asymmetric egg this needs the
+    right lap_H: with its sign flipped or dropped the bending force is 1.6 % and 38 % of
+    Int |q_b| dA."""
+    g = egg_geometry()
+    for sign, lo, hi in ((1, 0, 1e-10), (-1, 1e-2, 1.0), (0, 0.1, 1.0)):
+        q = tr.bending_traction(g.H, g.K, sign * g.lap_H)
+        ratio = abs(np.dot(q * g.normal_z, g.weights)) / np.dot(np.abs(q), g.weights)
+        assert lo <= ratio < hi, (sign, ratio)
     t = tr.membrane_traction(g, terms(g0=1e-300, tension=ConstantTension(4.0)), g.area)
-    assert abs(net_force(g, t)) < 1e-10
+    assert abs(net_force(g, t)) < 1e-10 * np.dot(np.abs(t.normal), g.weights)
+    # and gravity's is the weight, whatever the shape
+    t = tr.membrane_traction(g, terms(g0=7.0), g.area)
+    assert net_force(g, t) == pytest.approx(-7.0 * g.volume, rel=1e-10)
+
+
+def test_bending_exerts_no_net_force_or_torque_on_a_lopsided_mesh():
+    """The same in 3D on a shape with no symmetry at all (level-3 mesh, discrete
+    curvatures): force and torque vanish to the discretisation error, 10-20 times below
+    what a flipped lap_H gives."""
+    from vesiclekit.tri.geometry import surface_geometry
+    from vesiclekit.tri.mesh import icosphere
+    s = icosphere(3)
+    x, y, z = s.vertices.T
+    v = np.stack([1.2 * x + 0.15 * z * z + 0.1 * y * z, 0.9 * y + 0.1 * x * y + 0.12 * z * z,
+                  0.8 * z + 0.2 * x * z + 0.15 * x * y], axis=1)
+    v[:, 2] += 3.0
+    g = surface_geometry(s.with_vertices(v), "jet-cotan")
+    arm = g.points - g.centroid
+    out = {}
+    for sign in (1, -1):
+        q = tr.bending_traction(g.H, g.K, sign * g.lap_H)
+        f = q[:, None] * g.normals
+        scale = np.dot(np.abs(q), g.weights)
+        out[sign] = (np.linalg.norm(f.T @ g.weights) / scale,
+                     np.linalg.norm(np.cross(arm, f).T @ g.weights) / scale)
+    (F, T), (F_wrong, T_wrong) = out[1], out[-1]
+    assert F < 5e-3 and T < 1.5e-3, out          # 7e-4 and 3e-4 measured
+    assert F_wrong > 10 * F and T_wrong > 10 * T, out
 
 
 def test_electrostatic_modes_agree_for_a_close_flat_bottom():
