@@ -70,6 +70,7 @@ PLAUSIBLE = {
     "rtol": [1e-5], "atol": [1e-8], "dt": [0.01], "equilibrium_velocity": [1e-5],
     "equilibrium_time": [5.0], "save_every": [0.5], "max_steps": [1000],
     "equilibrium_force": [1e-4, 0.5],
+    "hamaker_J": [1e-20, 0.0], "hamaker": [0.06, 0.0],
 }
 
 

@@ -31,6 +31,8 @@ TOML layout (every table but ``[vesicle]`` and ``[start]`` is optional)::
     debye_nm = 214.0   # or salt_mM; dimensionless: kappa_ie and psi_ie
     sigma_glass_mC = 0.2
     mode = "normal"    # or "vertical", see physics.tractions
+    [van_der_waals]    # leave out for no attraction to the glass (as the paper)
+    hamaker_J = 1.0e-20  # J; dimensionless scenes give hamaker = A/kappa_b
     [tension]
     model = "evans-rawicz"   # or "constant" with Sigma
     c = 0.1
@@ -44,8 +46,11 @@ Every key present is checked, also one the chosen model ignores: numbers must
 be TOML numbers (not strings, not booleans) inside the ranges of
 :data:`RANGES` and :data:`vesiclekit.units.USER_RANGES`, booleans real
 ``true``/``false``, tables tables; unknown keys are refused with the allowed
-ones.  A dimensionless scene takes ``K_ext``, ``kappa_ie`` and ``psi_ie``; a
-physical one ``K_A``, ``debye_nm`` or ``salt_mM`` and ``sigma_glass_mC``.
+ones.  A dimensionless scene takes ``K_ext``, ``kappa_ie``, ``psi_ie`` and
+``hamaker``; a physical one ``K_A``, ``debye_nm`` or ``salt_mM``, ``sigma_glass_mC``
+and ``hamaker_J``.  The force tables (``tension``, ``electrostatics``,
+``van_der_waals``) and their keys come from the force registry
+:data:`vesiclekit.physics.forces.FORCES`: each force reads and writes its own table.
 
 :meth:`Scene.load` reads an argument ending in ``.toml`` as a file, a preset
 name as the preset (a file or folder of that name does not shadow it; write
@@ -93,6 +98,7 @@ RANGES = {
 # ... and those of each force's table (electrostatics.kappa_ie, tension.c, ...)
 for _force in FORCES.values():
     RANGES.update(_force.ranges)
+del _force
 
 SHAPES = ("sphere", "prolate", "oblate")
 

@@ -51,7 +51,12 @@ a Lyapunov function of the dynamics).  Units of :math:`\kappa_b`, with
   ``conservative`` flag is False: its total energy decreases only up to the power of
   those differences.
 
-Only the names both geometries provide are used: ``H, weights, area, volume,
+* Van der Waals (:mod:`vesiclekit.physics.forces.van_der_waals`): the same
+  construction with :math:`W(h) = -\tilde A/(12\pi h^2)`, applied as the normal
+  projection too, so not conservative either.
+
+Each force plug-in (:mod:`vesiclekit.physics.forces`) gives its own term;
+:func:`membrane_energy` sums them.  Only the names both geometries provide are used: ``H, weights, area, volume,
 centroid, height, normal_z, up``.
 """
 from __future__ import annotations
