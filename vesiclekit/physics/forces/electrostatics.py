@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import ParameterError, check_choice, check_number
-from ..electrostatics import derjaguin_pressure
+from .. import tractions
 from ..energy import electrostatic_energy
 from .base import ForceBase, ranged, value
 
@@ -56,7 +56,8 @@ class Electrostatics(ForceBase):
 
     def pressure(self, gap):
         """The Derjaguin pressure at the local height ``gap`` (R0)."""
-        return derjaguin_pressure(gap, self.psi_ie, self.kappa_ie)
+        # looked up at call time: tests watch tractions.electrostatic_pressure
+        return tractions.electrostatic_pressure(gap, self.psi_ie, self.kappa_ie)
 
     def traction(self, geom, area0):
         p = self.pressure(geom.height)
