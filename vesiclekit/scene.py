@@ -380,6 +380,7 @@ class Scene:
             bits.append(f"kappa_ie={self.electrostatics.kappa_ie:.4g}")
         else:
             bits.append("uncharged")
+        bits += [f.label for f in self.extra_forces]
         if not self.wall:
             bits.append("no wall")
         if self.viscosity_ratio != 1:

@@ -9,7 +9,13 @@ velocity :math:`R_0/t_0 = \Delta\rho\, g R_0^2/(\mu(1+\lambda))`.  The groups ar
 * :math:`\kappa_{ie} = R_0/\lambda_D` (vesicle size in Debye lengths),
 * :math:`\psi_{ie} = R_0^2\kappa_{ie}|\sigma_{glass}| k_BT/(2\pi e\,\kappa_b)` (electrostatic
   pressure at contact, in units of :math:`f_0`),
-* :math:`K_{ext} = K_A R_0^2/\kappa_b` (direct stretching, ~1e8).
+* :math:`K_{ext} = K_A R_0^2/\kappa_b` (direct stretching, ~1e8),
+* and, for a scene with the van der Waals attraction, :math:`\tilde A = A/\kappa_b` (the
+  Hamaker constant in units of the bending rigidity, 0.061 for 1e-20 J at 40 kT;
+  :mod:`vesiclekit.physics.forces.van_der_waals`).
+
+Each force plug-in turns its own physical inputs into groups from these scales
+(:attr:`PhysicalParameters.kappa_b` and the radius); :mod:`vesiclekit.physics.forces`.
 """
 from __future__ import annotations
 
