@@ -160,7 +160,10 @@ def test_screened_vesicle_adheres_axi():
     assert "adhesion gap" in out["message"]
 
 
+@pytest.mark.slow
 def test_screened_vesicle_adheres_3d():
+    """The same on the level-2 mesh: the adhesion gap (0.020) lies above the 0.003 it
+    resolves, so the run ends as a contact, not at the resolution limit (25-50 s)."""
     s = Scene.preset("screened-van-der-waals").replace(start_height=1.1)
     out = _run(s, "3d", 2, 200.0)
     assert out["status"] == "contact", out
