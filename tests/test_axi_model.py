@@ -6,7 +6,7 @@ import pytest
 
 from vesiclekit import exact
 from vesiclekit.axi.model import AxiModel
-from vesiclekit.dynamics.events import ContactError
+from vesiclekit.errors import ContactError, StepFailure
 from vesiclekit.scene import Scene
 from vesiclekit.shapes import reduced_volume
 
@@ -85,7 +85,7 @@ def test_correct_restores_the_volume(stiff):
 
 def test_correct_refuses_a_volume_drift_no_step_makes(stiff):
     """One step's quadrature drift is ~1e-10; a 0.3% drift is a corrupted state."""
-    from vesiclekit.dynamics.events import StepFailure
+
     y = stiff.initial_state()
     y[0::2] = 1.001 * (y[0::2] - 6.0) + 6.0
     with pytest.raises(StepFailure, match="volume drifted"):
@@ -122,7 +122,7 @@ def test_check_contact_and_nan(stiff):
         stiff.check(y)
     y = stiff.initial_state().copy()
     y[5] = np.nan
-    with pytest.raises(ValueError, match="state"):
+    with pytest.raises(StepFailure, match="non-finite"):  # a trial state: retried
         stiff.check(y)
     stiff.check(stiff.initial_state())
 
@@ -193,7 +193,7 @@ def test_a_dip_of_the_interpolant_between_clear_nodes_is_not_a_contact():
     curve dip through the wall between two others.  The nodes do not resolve that dip:
     it is refused as unresolved (StepFailure, retried with a smaller step), never
     reported as a contact.  A node through the wall is a contact."""
-    from vesiclekit.dynamics.events import StepFailure
+
     m = AxiModel(Scene.preset("paper-charged").replace(start_height=1.0017), resolution=33)
     y = m.initial_state().reshape(-1, 2).copy()
     y[2, 0] += 0.02

@@ -5,6 +5,7 @@ toward the wall with U(g) = (8/15) m(g) (-1 + A exp(-kappa g)): its
 equilibrium gap is ln(A)/kappa, and without repulsion or lubrication it
 reaches the wall at t = g0 / (8/15) exactly.
 """
+import dataclasses
 import json
 import math
 from dataclasses import replace
@@ -13,7 +14,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from vesiclekit.dynamics import models as models_mod
+from vesiclekit import solvers
 from vesiclekit.dynamics.events import ContactError, EquilibriumDetector
 from vesiclekit.dynamics.models import SettlingToy, make_model
 from vesiclekit.dynamics.simulate import simulate
@@ -358,8 +359,13 @@ def test_make_model_errors(monkeypatch):
     scene = toy_scene()
     with pytest.raises(ValueError, match="axi, 3d"):
         make_model("bem", scene, None)
-    monkeypatch.setitem(models_mod.SOLVERS, "axi", ("vesiclekit.axi.not_there", "AxiModel"))
+    monkeypatch.setitem(solvers.SOLVERS, "axi", dataclasses.replace(
+        solvers.SOLVERS["axi"], model="vesiclekit.axi.not_there:AxiModel"))
     with pytest.raises(ValueError, match="not available"):
+        make_model("axi", scene, None)
+    monkeypatch.setitem(solvers.SOLVERS, "axi", dataclasses.replace(
+        solvers.SOLVERS["axi"], model="vesiclekit.axi.model:NoSuchModel"))
+    with pytest.raises(ValueError, match="no class NoSuchModel"):
         make_model("axi", scene, None)
 
 
@@ -396,7 +402,7 @@ def test_command_line_run_writes_and_refuses_to_overwrite(tmp_path, monkeypatch,
     """`python -m vesiclekit run SCENE --solver axi --out DIR --json` end to end, with
     the toy standing in for the axisymmetric model."""
     from vesiclekit.cli import main
-    monkeypatch.setitem(models_mod.SOLVERS, "axi", (__name__, "ToyAxi"))
+    monkeypatch.setitem(solvers.SOLVERS, "axi", dataclasses.replace(solvers.SOLVERS["axi"], model=f"{__name__}:ToyAxi"))
     out = tmp_path / "cli"
     rc = main(["run", "stiff-drop", "--solver", "axi", "--out", str(out), "--json",
                "--resolution", "12"])

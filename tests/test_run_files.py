@@ -5,6 +5,7 @@ model (:class:`vesiclekit.dynamics.models.SettlingToy`, milliseconds per run);
 the exit statuses of the command line (1 for a failed run, 2 for bad input, 143
 after SIGTERM) are checked on the real program and the axisymmetric solver.
 """
+import dataclasses
 import hashlib
 import importlib
 import json
@@ -21,7 +22,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from vesiclekit.dynamics import models as models_mod
+from vesiclekit import solvers
 from vesiclekit.dynamics.models import SettlingToy
 from vesiclekit.dynamics.simulate import (LOCK, RunLock, run_digest, run_identity, simulate)
 from vesiclekit.dynamics.trajectory import Trajectory
@@ -418,7 +419,7 @@ class ToyToTheWall(SettlingToy):
 
 def test_cli_infinite_end_time_and_toml_inf(tmp_path, monkeypatch, capsys):
     from vesiclekit.cli import main
-    monkeypatch.setitem(models_mod.SOLVERS, "axi", (__name__, "ToyAxi"))
+    monkeypatch.setitem(solvers.SOLVERS, "axi", dataclasses.replace(solvers.SOLVERS["axi"], model=f"{__name__}:ToyAxi"))
     rc = main(["run", "paper-charged", "--t-end", "inf", "--json", "--quiet"])
     s = json.loads(capsys.readouterr().out)
     assert rc == 0 and s["status"] == "equilibrium" and s["steps"] > 10
@@ -433,7 +434,7 @@ def test_cli_infinite_end_time_and_toml_inf(tmp_path, monkeypatch, capsys):
 
 def test_cli_contact_is_a_result_said_on_stderr(monkeypatch, capsys):
     from vesiclekit.cli import main
-    monkeypatch.setitem(models_mod.SOLVERS, "axi", (__name__, "ToyToTheWall"))
+    monkeypatch.setitem(solvers.SOLVERS, "axi", dataclasses.replace(solvers.SOLVERS["axi"], model=f"{__name__}:ToyToTheWall"))
     rc = main(["run", "paper-uncharged", "--json", "--quiet"])
     captured = capsys.readouterr()
     s = json.loads(captured.out)

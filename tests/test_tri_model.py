@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from vesiclekit import exact
-from vesiclekit.dynamics.events import ContactError
+from vesiclekit.errors import ContactError, StepFailure
 from vesiclekit.errors import ParameterError
 from vesiclekit.physics.energy import membrane_energy
 from vesiclekit.scene import Scene
@@ -86,7 +86,7 @@ def test_check_contact_and_nan():
         m.check(bad.ravel())
     y2 = y.copy()
     y2[5] = np.nan
-    with pytest.raises(ValueError, match="non-finite"):
+    with pytest.raises(StepFailure, match="non-finite"):  # a trial state: retried
         m.check(y2)
     assert m.extra_saved()["faces"].shape == (320, 3)
     assert m.shape(y).shape == (162, 3)
@@ -244,7 +244,7 @@ def test_corrupted_states_raise_step_failure(monkeypatch):
     with pytest.raises(StepFailure, match="mesh collapsed"):
         m.check(bad.ravel())
     # a volume jump that correct() would have to hide
-    with pytest.raises(StepFailure, match="volume jumped"):
+    with pytest.raises(StepFailure, match="volume drifted"):
         m.correct((c + 1.01 * (x - c)).ravel())
     assert np.array_equal(m.correct(y), y)
     # a Stokes solve that returns garbage

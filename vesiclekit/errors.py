@@ -64,11 +64,13 @@ class ContactError(VesiclekitError):
 
 
 class StepFailure(VesiclekitError):
-    """A trial step produced a non-finite state or a model error.
+    """A trial step produced a state the physics cannot accept.
 
-    Raised inside the integrators; the run loop rejects the step and shrinks
-    ``dt``.  It only becomes a ``"failed"`` status when ``dt`` reaches its
-    floor.
+    A non-finite state, a shape the model refuses (corrupted mesh, lysis, a
+    remesh or volume correction that cannot be trusted), a solver that did not
+    converge on it.  Raised by the models and the integrators; the stepper
+    rejects the step and shrinks ``dt``.  It only becomes a ``"failed"`` status
+    when ``dt`` reaches its floor.
     """
 
 
@@ -223,8 +225,13 @@ def check_choice(name: str, value, choices) -> str:
     return value
 
 
-#: What a trial step may raise and still be retried with a smaller step.
-#: (RuntimeWarning: numpy overflow when warnings are errors; MemoryError: a wild
-#: trial shape asking a solver for an absurd quadrature grid.)
-RETRYABLE = (StepFailure, ContactError, ValueError, ArithmeticError,
-             np.linalg.LinAlgError, RuntimeWarning, MemoryError)
+#: What a trial step may raise and still be retried with a smaller step: the physics
+#: failures the stepper knows.  :class:`StepFailure` (a model refusing a trial state, a
+#: solver that did not converge on it), :class:`ContactError` (a trial stage through the
+#: wall: a smaller step may stay clear of it), and the floating-point failures of a wild
+#: trial shape (``FloatingPointError`` and, where numpy warnings are errors,
+#: ``RuntimeWarning``; a singular matrix, ``LinAlgError``).  Nothing else: a
+#: ``TypeError``, an ``IndexError`` or a plain ``ValueError`` is a programming error and
+#: surfaces as a traceback instead of being retried into a "failed" run.
+RETRYABLE = (StepFailure, ContactError, FloatingPointError, RuntimeWarning,
+             np.linalg.LinAlgError)

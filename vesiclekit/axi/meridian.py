@@ -50,7 +50,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..errors import (ParameterError, check_choice, check_finite_array, check_int,
+from ..errors import (ParameterError, StepFailure, check_choice, check_finite_array, check_int,
                       check_number)
 
 
@@ -132,8 +132,11 @@ def _node_derivs_odd(coef, S, p):
     return sign * ((S["Csin"] if sine else S["CosS"]) @ (coef * S["ks"]**p))
 
 
-class RedistributionError(ArithmeticError):
-    """A node redistribution that cannot be trusted (not converged, nodes out of order)."""
+class RedistributionError(StepFailure):
+    """A node redistribution that cannot be trusted (not converged, nodes out of order).
+
+    A :class:`~vesiclekit.errors.StepFailure`: between steps it rejects the trial
+    step, and the stepper retries with a smaller one."""
 
 
 def invert_increasing(F, dF, target, lo, hi, guess, tol, what="F", maxiter=200):
@@ -212,8 +215,9 @@ class Meridian:
     Attributes
     ----------
     points, normals, H, K, lap_H, kappa_s, kappa_phi, height, normal_z, up,
-    weights, area, volume, centroid, min_height, t, ds_dt (= s'), arclength
-    (cumulative s(t_j)), length, resolution_error.
+    weights, area, volume, centroid, min_height, n (= N, the number of nodes),
+    degree (= N - 1, of the series), t, ds_dt (= s'), arclength (cumulative
+    s(t_j)), length, resolution_error (:class:`vesiclekit.protocols.Geometry`).
     """
 
     def __init__(self, points, filter_order: int | None = None):
@@ -228,15 +232,18 @@ class Meridian:
         p[0, 1] = 0.0
         p[-1, 1] = 0.0
         self.N = N
-        self.n = N - 1
+        #: number of nodes (the rows of ``points``), as for every geometry
+        self.n = N
+        #: degree of the cosine series of x, ``N - 1`` (the highest wavenumber)
+        self.degree = N - 1
         S = spectral_matrices(N)
         self._S = S
         self.t = S["t"]
         a = S["Aeven"] @ p[:, 0]
         b = S["Aodd"] @ p[:, 1]
         if filter_order is not None:
-            a = a * np.exp(-36.0 * (S["kc"] / self.n) ** filter_order)
-            b = b * np.exp(-36.0 * (S["ks"] / self.n) ** filter_order)
+            a = a * np.exp(-36.0 * (S["kc"] / self.degree) ** filter_order)
+            b = b * np.exp(-36.0 * (S["ks"] / self.degree) ** filter_order)
         self.coef_x = a
         self.coef_sigma = b
         x = S["Ccos"] @ a
@@ -340,7 +347,7 @@ class Meridian:
 
     def _refine_min(self, i, with_t=False):
         lo = self.t[max(i - 1, 0)]
-        hi = self.t[min(i + 1, self.n)]
+        hi = self.t[min(i + 1, self.degree)]
         tt = np.linspace(lo, hi, 41)
         xx = eval_even(self.coef_x, tt)
         j = int(np.argmin(xx))
@@ -367,7 +374,7 @@ class Meridian:
         to about this accuracy, so heights, and a gap, smaller than it are not
         resolved.
         """
-        k0 = (2 * self.n) // 3
+        k0 = (2 * self.degree) // 3
         return float(np.abs(self.coef_x[k0:]).sum() + np.abs(self.coef_sigma[k0 - 1:]).sum())
 
     @property

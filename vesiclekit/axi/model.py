@@ -49,7 +49,7 @@ Checks (``check``)
     interpolation error (:attr:`~vesiclekit.axi.meridian.Meridian.resolution_error`)
     is below 1e-2 and below a quarter of the smallest node height near the
     wall, and the area strain is below 5% (lysis).  Otherwise
-    :class:`~vesiclekit.dynamics.events.StepFailure`: the run loop retries
+    :class:`~vesiclekit.errors.StepFailure`: the run loop retries
     with a smaller step and, if none helps, stops as failed with the reason.
     A contact is reported only where the nodes resolve it; a dip of the
     curve through the wall between nodes that stand clear of it is an
@@ -75,14 +75,15 @@ import warnings
 
 import numpy as np
 
-from ..errors import ParameterError, check_finite_array, check_int
-from ..physics.energy import membrane_energy
+from ..dynamics.base import MembraneModel
+from ..errors import ContactError, ParameterError, StepFailure, check_int
 from ..physics.tractions import membrane_traction
-from .meridian import Meridian, spectral_matrices
+from ..solvers import SOLVERS
+from .meridian import Meridian, RedistributionError, spectral_matrices
 from .solver import AxiStokes
 
-#: meridian nodes when neither the caller nor the scene gives a resolution
-DEFAULT_RESOLUTION = 49
+#: meridian nodes when neither the caller nor the scene gives a resolution (the registry's)
+DEFAULT_RESOLUTION = SOLVERS["axi"].default_resolution
 #: fewest meridian nodes the model accepts at all
 MIN_RESOLUTION = 9
 #: fewest nodes for a settled shape (a flattened bottom, the spectral tail small)
@@ -107,8 +108,14 @@ def minimum_resolution(scene) -> int:
     return need
 
 
-class AxiModel:
+class AxiModel(MembraneModel):
     r"""A vesicle on the axis normal to the wall, for :mod:`vesiclekit.dynamics`.
+
+    What both geometries share (the evaluation, the mean-free normal velocity, the
+    volume correction, the contact test, the diagnostics) is
+    :class:`~vesiclekit.dynamics.base.MembraneModel`'s; this class adds the meridian,
+    its tangential node motion, the redistribution of the nodes and the checks of a
+    resolved curve.
 
     Parameters
     ----------
@@ -116,31 +123,43 @@ class AxiModel:
         Must have ``tilt_deg = 0`` (the axisymmetric model keeps the axis vertical).
     resolution : int or None
         Number of meridian nodes (None: ``DEFAULT_RESOLUTION``).
+    solver : AxiStokes, optional
+        A ready Stokes solver (its quadrature options then win over the ones below).
+    panel_nodes, q_panel, q_local, grading, image_ratio
+        Quadrature controls of :class:`~vesiclekit.axi.solver.AxiStokes` (its
+        defaults); a scene sets them in ``[solver.axi]``.
     """
 
+    label = "axi"
+    dim = 2
+    height_axis = 0
+    #: a drift this small is the round-off of the quadrature: left alone
+    volume_rtol = 1e-12
+    #: largest relative volume drift of one step that ``correct`` accepts
+    max_volume_drift = 1e-4
 
-    def __init__(self, scene, resolution: int | None = None, solver: AxiStokes | None = None):
+    def __init__(self, scene, resolution: int | None = None, solver: AxiStokes | None = None,
+                 *, panel_nodes: float = 4.0, q_panel: int = 10, q_local: int = 24,
+                 grading: int = 4, image_ratio: float = 1.0):
         if getattr(scene, "tilt_deg", 0.0):
             raise ParameterError(f"tilt_deg = {scene.tilt_deg:g} is not allowed with the axi "
                                  "solver: must be 0 (use --solver 3d for tilted vesicles)")
-        self.scene = scene
-        self.terms = scene.terms()
+        super().__init__(scene)
         # None means the default; 0 is a bad value, not a request for the default
         N = DEFAULT_RESOLUTION if resolution is None else \
             check_int("resolution", resolution, ge=MIN_RESOLUTION)
         self.N = N
         self.resolution = N
-        self.g0 = float(self.terms.g0)
         self.solver = solver if solver is not None else AxiStokes(
-            wall=self.terms.wall, viscosity_ratio=self.terms.viscosity_ratio)
+            wall=self.terms.wall, viscosity_ratio=self.terms.viscosity_ratio,
+            panel_nodes=panel_nodes, q_panel=q_panel, q_local=q_local, grading=grading,
+            image_ratio=image_ratio)
         #: largest extra node density at the wall: clustering takes nodes from the top
         #: of the vesicle, and beyond about 3 the rest of the shape is under-resolved
         self.max_cluster = 3.0
         #: largest relative change of area or volume a remesh may make (it only moves
         #: nodes along the curve, so anything larger is a corrupted redistribution)
         self.remesh_tolerance = 1e-4
-        #: largest relative volume drift of one step that ``correct`` accepts
-        self.volume_drift_tolerance = 1e-4
         #: largest |area strain| of a trusted state (lipid membranes rupture at 3-5%)
         self.max_area_strain = 0.05
         #: node spacings across the lateral scale sqrt(2 gap) of a thin film, and the
@@ -161,45 +180,30 @@ class AxiModel:
         a, b = scene.axes
         geom = Meridian.spheroid(N, a, b, scene.start_height)
         geom = self._redistributed(geom)
+        # the starting shape (sphere, or the spheroid of the scene's reduced volume and
+        # area 4 pi, axis vertical); A0 and V0 are those of the redistributed curve
         self._y0 = geom.points.ravel().copy()
         self.area0 = geom.area
         self.volume0 = geom.volume
-        self._cache_key = None
-        self._cache = None
-        self.nrhs = 0
         self.tangential_rate = 1.0
 
-    # -- protocol ----------------------------------------------------------------------
-    def initial_state(self) -> np.ndarray:
-        """Meridian nodes of the starting shape (sphere, or the spheroid of the
-        scene's reduced volume and area 4 pi, axis vertical), flattened."""
-        return self._y0.copy()
-
+    # -- the geometry ----------------------------------------------------------------
     def geometry(self, y) -> Meridian:
         """The :class:`Meridian` of a state."""
         return Meridian(np.asarray(y, dtype=float).reshape(self.N, 2))
 
-    def _evaluate(self, y):
-        key = np.asarray(y, dtype=float).tobytes()
-        if key == self._cache_key:
-            return self._cache
-        g = self.geometry(y)
+    def before_solve(self, g: Meridian) -> None:
         if self.terms.wall and g.min_height <= 0:
             # a trial stage that dips into the wall: the run loop rejects it and shrinks dt
             self._wall_contact(g, "a trial state of the axi model crossed the wall")
-        tr = membrane_traction(g, self.terms, self.area0).scaled(1.0 / self.g0)
-        u = self.solver.velocity(g, tr)
-        un = np.sum(u * g.normals, axis=1)
-        un_mean = g.integrate(un) / g.area
-        V = self._node_velocity(g, un - un_mean)
-        out = (g, tr, u, un, V)
-        self._cache_key, self._cache = key, out
-        return out
+
+    def min_spacing(self, y) -> float:
+        """Smallest arclength between neighbouring nodes."""
+        return float(np.min(np.diff(self.geometry(y).arclength)))
 
     def _tangential_matrix(self, g):
         r"""Matrix ``B`` with ``v_t = B u_n`` (the arclength-preserving tangential field)."""
         S = g._S
-        n = g.n
         k = S["kc"][1:]
         # v_t(t_j) = sum_{k>=1} c_k sin(k t_j)/k, c = Aeven @ ((Lambda - kappa_s u_n) s')
         Sint = np.sin(np.outer(g.t, k)) / k          # (N, n)
@@ -225,7 +229,7 @@ class AxiModel:
         distribution (set by :meth:`remesh`) is left alone.
         """
         S = g._S
-        n = g.n
+        n = g.degree
         k = S["kc"]
         c = S["Aeven"] @ np.log(g.ds_dt)
         hp = c * (1.0 - np.exp(-(2.0 * k / n) ** 8))
@@ -236,65 +240,29 @@ class AxiModel:
         a[0] = 0.0  # the constant C: v_t vanishes at both poles
         return S["Sint"] @ a[1:]
 
-    def _node_velocity(self, g, un):
+    def node_velocity(self, g, un):
+        """Normal velocity ``un`` along the normals plus the arclength-keeping tangential
+        field (module docstring); the poles stay on the axis."""
         vt = self._tangential_matrix(g) @ un + self._restoring_tangential(g)
         tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
         V = un[:, None] * g.normals + vt[:, None] * tau
         V[0, 1] = V[-1, 1] = 0.0
         return V
 
-    def rhs(self, t, y) -> np.ndarray:
-        """Node velocities: normal velocity (mean-free) plus the tangential field."""
-        self.nrhs += 1
-        return self._evaluate(y)[4].ravel().copy()
+    def centroid_velocity(self, ev) -> float:
+        r"""Vertical centroid velocity :math:`\int (x - x_c)\, u_n\,dS / V`."""
+        g = ev.geometry
+        return g.integrate((g.height - g.centroid[0]) * ev.un) / g.volume
 
-    def diagnostics(self, t, y) -> dict:
-        r"""centroid_height, velocity, gap, area_strain, tension, reduced_volume,
-        volume_error, energy and force_balance.
+    def node_name(self, y, j: int) -> str:
+        p = np.asarray(y, dtype=float).reshape(self.N, 2)
+        return f"meridian node {j} of {self.N} at sigma = {p[j, 1]:.3g} R0"
 
-        ``force_balance`` is the net vertical membrane force over the weight,
-        :math:`\int f\cdot\hat z\,dS / (g_0 V)`, from the traction the Stokes
-        solve used.  Gravity integrates to :math:`-g_0 V`, bending and tension
-        to zero on the closed surface, so it is ``lift/weight - 1``: zero at a
-        true equilibrium, where a resting vesicle feels no drag.
-        """
-        g, tr, u, un, V = self._evaluate(y)
-        xc = g.centroid[0]
-        vel = g.integrate((g.height - xc) * un) / g.volume
-        # tr is f/g0 already: its vertical integral over V is F_z/(g0 V).  The normal part
-        # enters less its mean (the same force: a uniform pressure exerts none), as in 3D
-        q = tr.normal - g.integrate(tr.normal) / g.area
-        fz = g.integrate(q * g.normal_z)
-        if tr.vector is not None:
-            fz += g.integrate(tr.vector @ g.up)
-        weight = g.integrate((g.height - xc) * g.normal_z)  # V, by the same rule
-        return {"centroid_height": float(xc), "velocity": float(vel),
-                "gap": float(g.min_height), "area_strain": float((g.area - self.area0) / self.area0),
-                "tension": float(tr.sigma), "reduced_volume": float(g.reduced_volume),
-                "volume_error": float((g.volume - self.volume0) / self.volume0),
-                "energy": membrane_energy(g, self.terms, self.area0)["total"],
-                "force_balance": float(fz / weight)}
-
-    def shape(self, y) -> np.ndarray:
-        """The meridian (N, 2): columns x (height), sigma (distance from the axis)."""
-        return np.asarray(y, dtype=float).reshape(self.N, 2).copy()
-
-    def check(self, y) -> None:
-        """Raise on NaN (ValueError), a corrupted shape (StepFailure, see
-        :meth:`shape_problem`) or when the membrane touches/crosses the wall
-        (ContactError)."""
-        from vesiclekit.dynamics.events import ContactError, StepFailure
-        y = np.asarray(y, dtype=float)
-        if not np.all(np.isfinite(y)):
-            bad = int(np.count_nonzero(~np.isfinite(y)))
-            raise ValueError(f"AxiModel state holds {bad} non-finite value(s) (NaN or inf): "
-                             "the meridian nodes must be finite")
-        p = y.reshape(self.N, 2)
-        j = int(np.argmin(p[:, 0]))
-        if self.terms.wall and p[j, 0] <= 0:
-            # a node through the wall is a contact, whatever else is wrong with the shape
-            raise ContactError(gap=float(p[j, 0]), detail=f"meridian node {j} of {self.N} at "
-                               f"sigma = {p[j, 1]:.3g} R0 reached the wall z = 0")
+    def check_state(self, y) -> None:
+        """A corrupted shape (:meth:`shape_problem`) or an unresolved film raises
+        StepFailure; a resolved curve through the wall ContactError
+        (:meth:`_wall_contact`).  The nodes are finite and clear of the wall here
+        (:meth:`MembraneModel.check`)."""
         g = self.geometry(y)
         problem = self.shape_problem(g)
         if problem:
@@ -309,23 +277,23 @@ class AxiModel:
         known to about :attr:`Meridian.resolution_error`.  A node at or below
         :math:`z = 0`, or a curve that dips through the wall while it is
         resolved (error below a quarter of the smallest node height), is a
-        contact (:class:`~vesiclekit.dynamics.events.ContactError`).  A dip
+        contact (:class:`~vesiclekit.errors.ContactError`).  A dip
         between nodes that all stand clear of the wall by more than four times
         that error is an artefact of the interpolant, not a contact: it raises
-        :class:`~vesiclekit.dynamics.events.StepFailure` (the step is retried,
+        :class:`~vesiclekit.errors.StepFailure` (the step is retried,
         and if no step avoids it the run stops as failed, asking for more nodes).
         """
-        from vesiclekit.dynamics.events import ContactError, StepFailure
         x = g.points[:, 0]
         j = int(np.argmin(x))
         node_gap = float(x[j])
         where = f"meridian node {j} of {self.N} at sigma = {g.points[j, 1]:.3g} R0"
-        if node_gap <= 0:
+        limit = self.contact_gap
+        if node_gap <= limit:
             raise ContactError(gap=node_gap, detail=detail or f"{where} reached the wall z = 0")
         gap = g.min_height
-        if gap > 0 and self.resolved(g):
+        if gap > limit and self.resolved(g):
             return
-        if gap <= 0 and self.resolved(g):
+        if gap <= limit and self.resolved(g):
             raise ContactError(gap=gap, detail=detail or f"the membrane near {where} "
                                "reached the wall z = 0")
         raise StepFailure(
@@ -368,7 +336,7 @@ class AxiModel:
         if gap > 1.0:
             return (0.0,), (1.0,)
         gap = max(gap, 0.0)
-        spacing = g.length / g.n
+        spacing = g.length / g.degree
         cs, ws = [], []
         zones = [(2.0 * gap, 8.0)]
         if self.kappa_ie is not None:
@@ -416,7 +384,7 @@ class AxiModel:
         if not self.terms.wall:
             return None
         gap = max(g.min_height, 0.0)
-        spacing = g.length / g.n
+        spacing = g.length / g.degree
         h = math.sqrt(2.0 * gap) / self.film_nodes
         c = spacing / max(h, 1e-300) - (1.0 + 2.0 * self.max_cluster)
         if not c > 0:
@@ -430,11 +398,9 @@ class AxiModel:
         the area and the volume to the interpolation error; one that does not
         converge, puts nodes out of order or changes either by more than
         ``remesh_tolerance`` (relative) would corrupt the shape, and raises
-        :class:`~vesiclekit.dynamics.events.StepFailure` (the run loop rejects the
+        :class:`~vesiclekit.errors.StepFailure` (the run loop rejects the
         trial step and retries with a smaller one).
         """
-        from vesiclekit.dynamics.events import StepFailure
-        from .meridian import RedistributionError
         g = self.geometry(y)
         try:
             new = self._redistributed(g)
@@ -477,22 +443,14 @@ class AxiModel:
                 return trial
         return new
 
-    def correct(self, y) -> np.ndarray:
-        r"""Restore the volume by a uniform normal displacement :math:`(V_0 - V)/A`.
+    def restore_volume(self, g: Meridian) -> np.ndarray:
+        r"""Restore the volume by a uniform normal displacement :math:`(V_0 - V)/A`,
+        repeated (up to 3 passes) until it is exact to round-off, the poles kept on
+        the axis.
 
-        The drift it removes is the quadrature error of one step; a drift above
-        ``volume_drift_tolerance``, a displacement comparable to the gap, or a
-        correction that does not converge means the state is not trustworthy:
-        :class:`~vesiclekit.dynamics.events.StepFailure`.
+        A correction that does not converge, or a displacement comparable to the gap,
+        means the state is not trustworthy: :class:`~vesiclekit.errors.StepFailure`.
         """
-        from vesiclekit.dynamics.events import StepFailure
-        g = self.geometry(y)
-        err = (g.volume - self.volume0) / self.volume0
-        if abs(err) <= 1e-12:
-            return y
-        if not abs(err) <= self.volume_drift_tolerance:
-            raise StepFailure(f"axi volume drifted by {err:.3g} in one step (tolerance "
-                              f"{self.volume_drift_tolerance:g}): the step is not trusted")
         gap0 = g.min_height
         p = g.points.copy()
         moved = 0.0
@@ -511,7 +469,7 @@ class AxiModel:
         if self.terms.wall and not abs(moved) < 0.1 * max(gap0, 0.0):
             raise StepFailure(f"axi volume correction moves the membrane by {moved:.3g} R0, "
                               f"not small against the gap {gap0:.3g} R0")
-        return p.ravel().copy()
+        return p
 
     def shape_problem(self, g: Meridian) -> str:
         """What makes a meridian unphysical or corrupted ('' if nothing).

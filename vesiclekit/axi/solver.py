@@ -105,7 +105,7 @@ def quadrature_plan(N: int, panel_nodes: float = 4.0, q_panel: int = 10, q_local
 def _coefficients(geom: Meridian, f):
     """Cosine/sine coefficient arrays (length n+1) of the geometry and the density."""
     S = geom._S
-    n = geom.n
+    n = geom.degree
     k = S["kc"]
     a = geom.coef_x
     b = np.zeros(n + 1)
@@ -199,7 +199,7 @@ class AxiStokes:
         :math:`n\min_j\delta_j \ge` ``image_node_margin`` (30: about 1e-13).
         """
         delta = 2.0 * geom.points[:, 0] / geom.ds_dt
-        return bool(geom.n * delta.min() >= self.image_node_margin)
+        return bool(geom.degree * delta.min() >= self.image_node_margin)
 
     def needs_image_refinement(self, geom, pl, xf, spf) -> bool:
         """Whether any shared panel is too long for the image integrand (see :meth:`image_grid`).
@@ -259,7 +259,7 @@ class AxiStokes:
         and the arclength rate ``s' = |(x', sigma')|`` there.
         """
         ti, wi = self.image_grid(geom, pl)
-        kk = np.arange(geom.n + 1, dtype=float)
+        kk = np.arange(geom.degree + 1, dtype=float)
         Ec = np.cos(np.outer(ti, kk))
         Es = np.sin(np.outer(ti, kk))
         ve = Ec @ ce.T

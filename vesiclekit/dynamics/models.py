@@ -1,97 +1,71 @@
 """Which model a solver name means, imported only when asked for.
 
-A *model* is what the run loop drives (the protocol is in ``book/architecture.md``
-and repeated here):
-
-``initial_state() -> y0``
-    1D float array (node positions, flattened).
-``rhs(t, y) -> dy/dt``
-    node velocities from the Stokes solver (the g0 scaling inside).
-``diagnostics(t, y) -> dict``
-    ``centroid_height``, ``velocity`` (vertical centroid velocity), ``gap``,
-    ``area_strain``, ``tension``, ``reduced_volume``, ``volume_error`` and,
-    optionally, ``energy`` (the total energy, kappa_b) and ``force_balance``
-    (the net vertical membrane force over the weight, ``F_z/(g0 V)``, which the
-    equilibrium test needs to be zero); both are recorded as NaN when a model
-    leaves them out.  A non-finite value of any other one ends the run as
-    failed.
-``remesh(y) -> y``, ``correct(y) -> y``
-    node redistribution and volume correction between accepted steps.
-``shape(y)``
-    what the trajectory saves at saved times ((N, 2) meridian or (N, 3) vertices).
-``check(y)``
-    raises :class:`~vesiclekit.dynamics.events.ContactError` when the membrane
-    touches or crosses the wall, ``ValueError`` on NaN.
-``extra_saved() -> dict``
-    arrays saved once (mesh faces ...).
-
-Optional, used when present: ``jacobian(t, y)`` (for ``ros2``), ``stable_dt(y)``
-(the fixed step of ``rk2`` when ``numerics.dt`` is not given),
-``node_speed(f) -> (N,)`` (node speeds from a rhs vector; default: rows of
-``f`` reshaped like ``shape(y)``), ``preferred_integrator`` (what ``"auto"``
-picks), ``resolution`` (the resolution actually used).
+A *model* is what the run loop drives: :class:`vesiclekit.protocols.Model` says what
+it must provide (``initial_state``, ``rhs``, ``diagnostics``, ``remesh``,
+``correct``, ``shape``, ``check``, ``extra_saved``) and
+:class:`vesiclekit.protocols.ModelHooks` what the run loop uses when it is there
+(``jacobian``, ``stable_dt``, ``dt_limit``, ``node_speed``, ``preferred_integrator``,
+``resolution``).  Both solvers' models are subclasses of
+:class:`vesiclekit.dynamics.base.MembraneModel`; which class a solver name means is
+the registry's (:data:`vesiclekit.solvers.SOLVERS`).  :class:`SettlingToy` below is a
+model written from the protocol alone, for tests and teaching.
 """
 from __future__ import annotations
 
-import importlib
 import math
 
 import numpy as np
 
-#: solver name -> (module, class)
-SOLVERS = {
-    "axi": ("vesiclekit.axi.model", "AxiModel"),
-    "3d": ("vesiclekit.tri.model", "TriModel"),
-}
+from vesiclekit import solvers as _registry
+from vesiclekit.errors import ContactError, ParameterError, StepFailure
+from vesiclekit.protocols import MODEL_METHODS, Model
 
-REQUIRED = ("initial_state", "rhs", "diagnostics", "shape", "check")
+#: solver name -> the registry's entry (:class:`vesiclekit.solvers.Solver`)
+SOLVERS = _registry.SOLVERS
 
 
 def model_class(solver: str):
-    """The model class for ``solver`` ("axi" or "3d"), imported lazily."""
-    if solver not in SOLVERS:
-        raise ValueError(f"solver = {solver!r} is not one of: " + ", ".join(SOLVERS))
-    module_name, class_name = SOLVERS[solver]
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise ValueError(f"solver {solver!r} is not available: {module_name} could not be "
-                         f"imported ({type(exc).__name__}: {exc})") from exc
-    cls = getattr(module, class_name, None)
-    if cls is None:
-        raise ValueError(f"solver {solver!r} is not available: {module_name} has no "
-                         f"class {class_name} yet")
-    return cls
+    """The model class for ``solver`` (a name of :data:`vesiclekit.solvers.SOLVERS`),
+    imported lazily."""
+    return _registry.model_class(solver)
 
 
-def make_model(solver: str, scene, resolution: int | None = None):
+def make_model(solver: str, scene, resolution: int | None = None, **options):
     """Build the model that ``solver`` uses for ``scene``.
 
     Parameters
     ----------
     solver : {"axi", "3d"}
         ``"axi"`` -> :class:`vesiclekit.axi.model.AxiModel` (meridian nodes),
-        ``"3d"`` -> :class:`vesiclekit.tri.model.TriModel` (icosphere level).
+        ``"3d"`` -> :class:`vesiclekit.tri.model.TriModel` (icosphere level); the
+        registry :data:`vesiclekit.solvers.SOLVERS` says which class.
     scene : Scene
     resolution : int or None
         None: ``scene.numerics.resolution``, and if that is None too the
         solver's default.
+    **options
+        Keyword options of the model constructor (:func:`vesiclekit.solvers.options`),
+        over the ones of the scene's ``[solver.<name>]`` table.
 
     Raises
     ------
-    ValueError
-        unknown solver (the message lists the choices), or a model that is not
-        available (not built yet, or failing to import).
+    ParameterError
+        unknown solver (the message lists the choices), a model that is not
+        available (failing to import), an option the model does not have (named).
     """
-    cls = model_class(solver)
+    entry = _registry.get(solver)
+    cls = entry.model_class()
     if resolution is None:
         numerics = getattr(scene, "numerics", None)
         resolution = getattr(numerics, "resolution", None)
-    model = cls(scene, resolution=resolution)
-    missing = [m for m in REQUIRED if not callable(getattr(model, m, None))]
-    if missing:
-        raise ValueError(f"solver {solver!r}: {cls.__name__} lacks the model method(s) "
-                         + ", ".join(missing))
+    table = getattr(scene, "solver", None) or {}
+    given = {**_registry.check_options(solver, table.get(solver, {})),
+             **_registry.check_options(solver, options, where="option")}
+    model = cls(scene, resolution=resolution, **given)
+    if not isinstance(model, Model):
+        missing = [m for m in MODEL_METHODS if not callable(getattr(model, m, None))]
+        raise ParameterError(f"solver {solver!r}: {cls.__name__} lacks the model method(s) "
+                             + ", ".join(missing))
     return model
 
 
@@ -193,9 +167,8 @@ class SettlingToy:
         return y.reshape(-1, 2).copy()
 
     def check(self, y):
-        from vesiclekit.dynamics.events import ContactError
         if not np.all(np.isfinite(y)):
-            raise ValueError("toy state holds NaN")
+            raise StepFailure("toy state holds NaN")
         gap = float(y.reshape(-1, 2)[:, 0].min())
         if gap <= 0:
             raise ContactError(gap=gap, detail="the toy ring reached z = 0")

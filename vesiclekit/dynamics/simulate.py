@@ -14,10 +14,14 @@ non-finite, cross the wall or fail one of the model's checks):
 3. events (:mod:`vesiclekit.dynamics.events`): equilibrium, end time (an
    infinite ``t_end`` runs on to equilibrium, ``max_steps`` or a failure),
    ``max_steps``; a :class:`ContactError` that no smaller step avoids ends the
-   run with status ``"contact"``; anything else that cannot be stepped past
-   ends it with ``"failed"`` and the reason;
+   run with status ``"contact"``; a physics failure that cannot be stepped past
+   (:class:`~vesiclekit.errors.StepFailure`, :class:`~vesiclekit.errors.ResolutionLimit`,
+   any :class:`~vesiclekit.errors.VesiclekitError`) ends it with ``"failed"`` and the
+   reason.  Any other exception is a programming error: it propagates as a
+   traceback, after the checkpoint (with ``out``) has saved the good states;
 4. progress on stderr (time, height, gap, dt; at most twice a second);
-5. for an explicit adaptive integrator and a model with ``dt_limit(y)``:
+5. for an explicit adaptive integrator and a model with ``dt_limit(y)``
+   (:class:`vesiclekit.protocols.ModelHooks`):
    ``dt_max = model.dt_limit(y)`` at the start and every :data:`DT_LIMIT_EVERY`
    steps, so that the step controller cannot park the step on the stability
    boundary, where a stiff mode neither grows nor decays (book/time-stepping.md);
@@ -89,7 +93,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vesiclekit.errors import VesiclekitError, check_number
+from vesiclekit.errors import RETRYABLE, VesiclekitError, check_number
 from vesiclekit.dynamics.events import (ContactError, EquilibriumDetector, StepFailure,
                                         check_state_finite)
 from vesiclekit.dynamics.integrators import (Stepper, choose_integrator, make_integrator)
@@ -469,8 +473,8 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         Overrides ``scene.numerics.t_end`` (t0; ``inf``: until equilibrium,
         ``max_steps`` or a failure).
     model : object, optional
-        A ready model (implementing the protocol of
-        :mod:`vesiclekit.dynamics.models`) instead of building one.
+        A ready model (implementing :class:`vesiclekit.protocols.Model`) instead of
+        building one.
     integrator : str, optional
         Overrides ``scene.numerics.integrator``.
     checkpoint_every : float
@@ -497,6 +501,11 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
     KeyboardInterrupt
         Ctrl-C, or :class:`Terminated` on SIGTERM, after the checkpoint is
         written.
+    Exception
+        any exception that is not a :class:`~vesiclekit.errors.VesiclekitError`
+        (a bug in a model or an integrator: ``TypeError``, ``IndexError``, ...),
+        as it is, after the checkpoint is written (with ``out``); it is never
+        retried, nor turned into a ``"failed"`` summary.
     """
     t_end = check_number("t_end", scene.numerics.t_end if t_end is None else t_end, gt=0,
                          allow_inf=True)
@@ -622,7 +631,7 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
     def cap_dt():
         try:
             cap = float(dt_limit(stepper.y))
-        except (ValueError, ArithmeticError, RuntimeError, VesiclekitError):
+        except RETRYABLE + (VesiclekitError,):
             return              # keep the previous cap; the error controller still guards
         if math.isfinite(cap) and cap > 0:
             integ.dt_max = cap
@@ -723,9 +732,19 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
             save_checkpoint()
         prog.done()
         raise
-    except Exception as exc:  # a failed run reports why, and keeps what it had
+    except VesiclekitError as exc:
+        # a physics failure no smaller step avoids (StepFailure), a mesh that no longer
+        # resolves the membrane (ResolutionLimit): the run reports why, keeps what it had
         status = "failed"
         message = f"{type(exc).__name__}: {exc}"
+    except Exception:
+        # anything else is a bug (TypeError, IndexError, a plain ValueError): it is not a
+        # result and surfaces as a traceback, after the checkpoint keeps the good states
+        if out is not None:
+            with contextlib.suppress(OSError):
+                save_checkpoint()
+        prog.done()
+        raise
     prog.done()
     if status == "end_time" and message is None:
         message = detector.why_not()  # e.g. slow, but the film is still draining

@@ -13,6 +13,9 @@ A :class:`Trajectory` holds
   ``force_balance`` (the net vertical membrane force over the weight,
   ``F_z/(g0 V)``: zero at rest, see :mod:`vesiclekit.dynamics.events`; NaN
   where the model does not give it);
+* the further numeric diagnostics a model gives (the 3D mesh quality
+  ``min_angle_deg`` and ``edge_ratio``), as series of their own, NaN where a
+  state lacks them (:attr:`Trajectory.model_series` lists them);
 * shapes at saved times: ``shapes`` (n_saved, N, d) with ``shape_times``
   (axi: the meridian (x, sigma); 3D: the vertices).  If the node count changes
   during a run the array is padded with NaN and ``shape_sizes`` says how many
@@ -45,7 +48,8 @@ DIAGNOSTICS = ("centroid_height", "velocity", "gap", "area_strain", "tension",
 #: Diagnostics a model may leave out (recorded as NaN; a NaN there does not fail a run).
 OPTIONAL_DIAGNOSTICS = ("energy", "force_balance")
 
-_RESERVED = set(SERIES) | {"shapes", "shape_times", "shape_sizes", "meta", "extra_keys"}
+_RESERVED = set(SERIES) | {"shapes", "shape_times", "shape_sizes", "meta", "extra_keys",
+                           "series_keys"}
 
 
 def _umask() -> int:
@@ -149,6 +153,7 @@ class Trajectory:
     def __init__(self, meta: dict | None = None):
         self.meta = dict(meta or {})
         self._series = {k: [] for k in SERIES}
+        self.model_series = []   # the model's further diagnostics, in order of appearance
         self._shapes = []
         self._shape_times = []
         self.extra = {}
@@ -164,6 +169,18 @@ class Trajectory:
             s[k].append(np.nan if v is None else float(v))
         s["max_speed"].append(float(max_speed))
         s["dt"].append(float(dt))
+        n = len(s["t"])
+        for k, v in diagnostics.items():
+            if k in DIAGNOSTICS or k in _RESERVED or k in self.extra or \
+                    isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
+                continue
+            if k not in s:
+                s[k] = [np.nan] * (n - 1)
+                self.model_series.append(k)
+            s[k].append(float(v))
+        for k in self.model_series:
+            if len(s[k]) < n:
+                s[k].append(np.nan)
 
     def add_shape(self, t: float, shape) -> None:
         """Save a shape (axi meridian (N, 2) or 3D vertices (N, 3)) at time ``t``."""
@@ -199,7 +216,8 @@ class Trajectory:
             raise AttributeError(key) from None
 
     def keys(self):
-        return list(SERIES) + ["shapes", "shape_times"] + list(self.extra)
+        return list(SERIES) + list(self.model_series) + ["shapes", "shape_times"] + \
+            list(self.extra)
 
     @property
     def shape_times(self) -> np.ndarray:
@@ -229,7 +247,8 @@ class Trajectory:
     # -- files -----------------------------------------------------------
     def to_arrays(self) -> dict:
         """Everything as a dict of arrays (what :meth:`save` writes)."""
-        out = {k: self[k] for k in SERIES}
+        out = {k: self[k] for k in SERIES + tuple(self.model_series)}
+        out["series_keys"] = np.array(json.dumps(self.model_series))
         out["shapes"] = self.shapes
         out["shape_times"] = self.shape_times
         out["shape_sizes"] = self.shape_sizes
@@ -255,7 +274,11 @@ class Trajectory:
             if k in data:
                 traj._series[k] = [float(v) for v in np.asarray(data[k]).ravel()]
         n = len(traj._series["t"])
-        for k in SERIES:  # older files may lack a series: pad with nan
+        for k in (json.loads(str(data["series_keys"])) if "series_keys" in data else []):
+            if k in data and k not in _RESERVED:
+                traj._series[k] = [float(v) for v in np.asarray(data[k]).ravel()]
+                traj.model_series.append(k)
+        for k in SERIES + tuple(traj.model_series):  # older files may lack one: pad with nan
             if len(traj._series[k]) != n:
                 traj._series[k] = [float("nan")] * n
         shapes = np.asarray(data["shapes"]) if "shapes" in data else np.zeros((0, 0, 0))

@@ -683,7 +683,18 @@ class SurfaceGeometry:
 
     @property
     def n(self) -> int:
+        """Number of nodes (vertices), the rows of ``points``."""
         return self.points.shape[0]
+
+    # -- the rest of vesiclekit.protocols.Geometry (what the meridian also has) --------
+    def integrate(self, f) -> float:
+        """Surface integral of a vertex field by the vertex rule, ``sum_i f_i weights_i``."""
+        return float(np.dot(self.weights, f))
+
+    @property
+    def reduced_volume(self) -> float:
+        """Reduced volume 6 sqrt(pi) V / A^(3/2) (1 for a sphere)."""
+        return 6.0 * math.sqrt(math.pi) * float(self.volume) / float(self.area) ** 1.5
 
     def laplace_beltrami(self, f) -> np.ndarray:
         """Surface Laplacian of a vertex field ``f`` (N,) by the operator used for ``lap_H``.

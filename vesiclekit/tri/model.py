@@ -12,8 +12,13 @@ State: the flattened vertex positions ``y = x.ravel()`` (N x 3).  Each evaluatio
    volume flux (the continuum flux is zero) and :math:`V` is Zinchenko's passive
    tangential stabilisation (:mod:`vesiclekit.tri.stabilize`).
 
-``correct`` restores the initial volume (a uniform normal shift
-:math:`\delta = (V_0 - V)/A`) when it drifts by more than 1e-7.  The scene is
+The evaluation, the mean-free normal velocity, ``correct`` (it restores the initial
+volume by a uniform normal shift :math:`\delta = (V_0 - V)/A` when it drifts by more
+than 1e-7), the contact test and the diagnostics are
+:class:`vesiclekit.dynamics.base.MembraneModel`'s; this module adds the mesh, the
+tangential stabilisation, the checks of a resolved mesh, the mesh quality (recorded as
+the diagnostics ``min_angle_deg`` and ``edge_ratio``) and the step limits of the stiff
+3D membrane.  The scene is
 honoured exactly: no wall -> free-space kernels only (Blake's are never
 compiled), no charge -> no electrostatics, :math:`\lambda = 1` -> no double
 layer.
@@ -24,17 +29,19 @@ import math
 
 import numpy as np
 
-from vesiclekit.errors import ContactError, ResolutionLimit, StepFailure
-from vesiclekit.errors import ParameterError, check_int
+from vesiclekit.dynamics.base import MembraneModel
+from vesiclekit.errors import ContactError, ResolutionLimit, StepFailure  # noqa: F401
+from vesiclekit.errors import ParameterError, check_bool, check_choice, check_int, check_number
 from vesiclekit.physics.energy import membrane_energy
-from vesiclekit.physics.tractions import membrane_traction
 from vesiclekit.shapes import rotation_about_x
+from vesiclekit.solvers import SOLVERS
 from vesiclekit.tri.geometry import surface_geometry
 from vesiclekit.tri.mesh import TriMesh, icosphere
 from vesiclekit.tri.solver import TriStokes, centroid_velocity
 from vesiclekit.tri.stabilize import PassiveStabilizer
 
-DEFAULT_RESOLUTION = 3
+#: icosphere level when neither the caller nor the scene gives a resolution (the registry's)
+DEFAULT_RESOLUTION = SOLVERS["3d"].default_resolution
 #: Coarsest icosphere level: level 1 (42 nodes) has too few 2-ring neighbours for the
 #: quartic jet fit of n, H, K to resolve anything but a sphere.
 MIN_RESOLUTION = 2
@@ -117,7 +124,7 @@ def initial_mesh(scene, level: int) -> TriMesh:
     return sphere.with_vertices(v)
 
 
-class TriModel:
+class TriModel(MembraneModel):
     """The model protocol of ``vesiclekit.dynamics`` for a triangulated vesicle.
 
     Parameters
@@ -138,13 +145,25 @@ class TriModel:
         against +0.24%; book/three-d-solver.md).
     stabilize : bool
         Add Zinchenko's passive tangential velocities.
+    near_wall, reach, alpha, m_max, tol
+        Options of :class:`~vesiclekit.tri.solver.TriStokes` (its defaults): the
+        upsampled image quadrature near the wall and the GMRES tolerance.
+
+    Every option can be set from a scene's ``[solver.3d]`` table.
     """
 
+    label = "3D"
+    dim = 3
+    height_axis = 2
     preferred_integrator = "ros34s"   # stiff: vesiclekit.dynamics.rosenbrock_frozen
+    #: the vertex rule conserves the volume less exactly than the spectral meridian
+    volume_rtol = 1e-7
+    max_volume_drift = MAX_VOLUME_JUMP
 
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
-                 stabilize: bool = True):
-        self.scene = scene
+                 stabilize: bool = True, near_wall: bool = True, reach: float = 3.0,
+                 alpha: float = 4.0, m_max: int = 24, tol: float = 1e-9):
+        super().__init__(scene)
         self.resolution = DEFAULT_RESOLUTION if resolution is None else \
             check_int("resolution", resolution, le=5)
         if self.resolution < MIN_RESOLUTION:
@@ -152,11 +171,15 @@ class TriModel:
                 f"resolution = {self.resolution} is out of range for the 3D solver: must be "
                 f">= {MIN_RESOLUTION} (icosphere levels 0-1, 12 and 42 nodes, are too coarse "
                 "for the 2-ring jet fit of the curvatures; level 3, 642 nodes, is the paper's)")
-        self.terms = scene.terms()
-        self.g0 = float(self.terms.g0)
+        from vesiclekit.tri.geometry import METHODS
+        self.geometry_method = check_choice("geometry_method", geometry_method, METHODS)
         self.solver = TriStokes(wall=self.terms.wall,
-                                viscosity_ratio=self.terms.viscosity_ratio)
-        self.geometry_method = geometry_method
+                                viscosity_ratio=self.terms.viscosity_ratio,
+                                near_wall=check_bool("near_wall", near_wall),
+                                reach=check_number("reach", reach, gt=0, le=100),
+                                alpha=check_number("alpha", alpha, gt=0, le=100),
+                                m_max=check_int("m_max", m_max, ge=1, le=256),
+                                tol=check_number("tol", tol, gt=0, lt=1))
         self.mesh0 = initial_mesh(scene, self.resolution)
         if self.terms.wall and self.mesh0.vertices[:, 2].min() <= 0:
             raise ParameterError(f"start.height = {scene.start_height:g}: the starting mesh "
@@ -170,15 +193,10 @@ class TriModel:
                     f"the {g_min:.2g} R0 this mesh resolves (the lubrication film under the "
                     "lowest node must span about 0.3 of an edge); start higher or use a "
                     "finer resolution (each level divides the smallest gap by 4)")
-        g = self.geometry(self.mesh0.vertices.ravel())
-        self.area0 = float(g.area)
-        self.volume0 = float(g.volume)
+        self.set_reference(self.mesh0.vertices.ravel())
         self.stabilizer = PassiveStabilizer(self.mesh0.edges) if stabilize else None
-        self.n_rhs = 0
-        self._cache = None          # (y, geometry, traction, velocity, dydt)
         self._stiff_vector = None   # warm start of the power iteration (stiffest_rate)
-        self.worst_quality = self.quality(self.mesh0.vertices.ravel())
-        q0 = dict(self.worst_quality)
+        q0 = self.quality(self.mesh0.vertices.ravel())
         self.min_angle = MIN_ANGLE_FRACTION * q0["min_angle_deg"]
         self.max_edge_ratio = MAX_EDGE_RATIO_FACTOR * q0["edge_ratio"]
         self._accepted_area = None    # area of the last state that passed check()
@@ -186,6 +204,11 @@ class TriModel:
         # the start's own bottom curvature bounds that of later states in resolvable_gap:
         # a transient nipple under the lowest node is what that check must not react to
         self._bottom_curvature = max(1.0, _bottom_curvature(self.mesh0))
+
+    @property
+    def n_rhs(self) -> int:
+        """Evaluations computed (rhs calls that missed the cache)."""
+        return self.n_evaluations
 
     # ------------------------------------------------------------------ pieces
     def geometry(self, y):
@@ -198,111 +221,50 @@ class TriModel:
         q = self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)).quality()
         return {"min_angle_deg": q["min_angle_deg"], "edge_ratio": q["edge_ratio"]}
 
-    def _evaluate(self, y):
-        y = np.asarray(y, dtype=float)
-        c = self._cache
-        if c is not None and c[0].shape == y.shape and np.array_equal(c[0], y):
-            return c
-        geom = self.geometry(y)
-        traction = membrane_traction(geom, self.terms, self.area0).scaled(1.0 / self.g0)
-        u = self.solver.velocity(geom, traction)
-        if not np.all(np.isfinite(u)):
-            raise StepFailure(f"3D Stokes solve returned {int(np.count_nonzero(~np.isfinite(u)))}"
-                              " non-finite velocity component(s)")
-        un = np.einsum("ij,ij->i", u, geom.normals)
-        un = un - np.dot(un, geom.weights) / geom.area        # no discrete volume flux
-        dx = un[:, None] * geom.normals
+    def node_velocity(self, g, un):
+        """``un n`` plus Zinchenko's passive tangential velocities."""
+        dx = un[:, None] * g.normals
         if self.stabilizer is not None:
-            dx = dx + self.stabilizer.tangential_velocity(geom.points, geom.normals, un)
-        self.n_rhs += 1
-        self._cache = (y.copy(), geom, traction, u, dx.ravel(), np.abs(un))
-        return self._cache
+            dx = dx + self.stabilizer.tangential_velocity(g.points, g.normals, un)
+        return dx
 
-    # ------------------------------------------------------------------ protocol
-    def initial_state(self) -> np.ndarray:
-        return self.mesh0.vertices.ravel().copy()
+    def centroid_velocity(self, ev) -> float:
+        # from the node motion (volume flux removed), not the raw fluid velocity: the
+        # discrete flux would show up as a spurious centroid drift of ~1e-4 at equilibrium
+        return float(centroid_velocity(ev.geometry, ev.dydt.reshape(-1, 3))[2])
 
-    def rhs(self, t, y) -> np.ndarray:
-        """Node velocities ``(u.n) n + V`` (flattened)."""
-        return self._evaluate(y)[4].copy()
+    def extra_diagnostics(self, y, ev) -> dict:
+        """The mesh quality: ``min_angle_deg`` and ``edge_ratio`` (:meth:`quality`)."""
+        return self.quality(y)
+
+    def min_spacing(self, y) -> float:
+        """Shortest edge of the mesh."""
+        return float(self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)).edge_lengths().min())
 
     def node_speed(self, f) -> np.ndarray:
         """Physical node speeds ``|u.n|`` for the equilibrium test: the tangential
         stabilisation velocities only redistribute nodes and never stop exactly."""
         c = self._cache
         f = np.asarray(f, dtype=float).ravel()
-        if c is not None and c[4].shape == f.shape and np.array_equal(c[4], f):
-            return c[5]
+        if c is not None and c.dydt.shape == f.shape and np.array_equal(c.dydt, f):
+            return np.abs(c.un - c.un_mean)
         return np.linalg.norm(f.reshape(-1, 3), axis=1)
 
-    def diagnostics(self, t, y) -> dict:
-        _, geom, traction, u, dx, _ = self._evaluate(y)
-        # from the node motion (volume flux removed), not the raw fluid velocity: the
-        # discrete flux would show up as a spurious centroid drift of ~1e-4 at equilibrium
-        vc = centroid_velocity(geom, dx.reshape(-1, 3))
-        q = self.quality(y)
-        for k, worst in (("min_angle_deg", min), ("edge_ratio", max)):
-            self.worst_quality[k] = worst(self.worst_quality[k], q[k])
-        A, V = float(geom.area), float(geom.volume)
-        # net vertical membrane force over the weight, F_z/(g0 V) (traction is f/g0), zero
-        # at rest.  The normal part enters less its mean: the same force (a uniform pressure
-        # exerts none), without the vertex quadrature's defect sum_i w_i n_i != 0 (~1e-3 A
-        # at level 2), which times the large tension pressure would read as a 2 % imbalance.
-        # V as the same rule integrates the gravity traction: a vesicle held up by nothing
-        # reads -1, not -1.016
-        w = geom.weights
-        qn = traction.normal - np.dot(traction.normal, w) / np.sum(w)
-        fz = float(np.dot(qn * geom.normal_z, w))
-        if traction.vector is not None:
-            fz += float(np.dot(traction.vector @ geom.up, w))
-        weight = float(np.dot((geom.height - geom.centroid[2]) * geom.normal_z, w))
-        return {"centroid_height": float(geom.centroid[2]), "velocity": float(vc[2]),
-                "gap": float(geom.min_height), "area_strain": (A - self.area0) / self.area0,
-                "tension": float(traction.sigma),
-                "reduced_volume": 6.0 * math.sqrt(math.pi) * V / A ** 1.5,
-                "volume_error": (V - self.volume0) / self.volume0,
-                "energy": membrane_energy(geom, self.terms, self.area0)["total"],
-                "force_balance": fz / weight, **q}
-
-    def remesh(self, y):
-        return y
-
-    def correct(self, y):
-        """Restore the initial volume by a uniform normal shift when it drifts > 1e-7."""
-        geom = self.geometry(y)
-        dv = self.volume0 - float(geom.volume)
-        if abs(dv) <= 1e-7 * self.volume0:
-            return y
-        if abs(dv) > MAX_VOLUME_JUMP * self.volume0:
-            # the mean-free normal velocity conserves the volume to the quadrature error
-            raise StepFailure(f"3D volume jumped by {-dv / self.volume0:.3g} (relative) in one "
-                              f"step: more than {MAX_VOLUME_JUMP:g}, the state is corrupted")
-        x = geom.points + (dv / geom.area) * geom.normals
-        return x.ravel()
-
-    def shape(self, y) -> np.ndarray:
-        return np.asarray(y, dtype=float).reshape(-1, 3).copy()
-
-    def check(self, y) -> None:
-        """Raise ValueError on NaN, ContactError when a node reaches the wall,
-        :class:`ResolutionLimit` when it comes closer than :func:`resolvable_gap`, and
-        StepFailure on a corrupted state: an area strain beyond lysis (``LYSIS_STRAIN``),
-        an area jump since the last state that passed (``MAX_AREA_JUMP``), or a collapsed
-        mesh (smallest angle below ``MIN_ANGLE_FRACTION`` of the starting mesh's, edge ratio
-        above ``MAX_EDGE_RATIO_FACTOR`` times its).  The run loop retries such a step
-        with a smaller dt and stops the run as failed when none passes.  An energy risen
-        above that of the accepted states (``MAX_ENERGY_RISE``, :meth:`_energy_check`)
-        raises :class:`ResolutionLimit`: the run ends at the last accepted state."""
-        y = np.asarray(y, dtype=float)
-        if not np.all(np.isfinite(y)):
-            raise ValueError(f"3D state holds {int(np.count_nonzero(~np.isfinite(y)))} "
-                             "non-finite coordinate(s)")
+    def check_state(self, y) -> None:
+        """:class:`ResolutionLimit` when a node comes closer to the wall than
+        :func:`resolvable_gap`, and StepFailure on a corrupted state: an area strain beyond
+        lysis (``LYSIS_STRAIN``), an area jump since the last state that passed
+        (``MAX_AREA_JUMP``), or a collapsed mesh (smallest angle below
+        ``MIN_ANGLE_FRACTION`` of the starting mesh's, edge ratio above
+        ``MAX_EDGE_RATIO_FACTOR`` times its).  The run loop retries such a step with a
+        smaller dt and stops the run as failed when none passes.  An energy risen above
+        that of the accepted states (``MAX_ENERGY_RISE``, :meth:`_energy_check`) raises
+        :class:`ResolutionLimit`: the run ends at the last accepted state.  (Non-finite
+        nodes and the contact with the wall are :meth:`MembraneModel.check`'s, before
+        these.)"""
         mesh = self.mesh0.with_vertices(y.reshape(-1, 3))
         if self.terms.wall:
             z = y.reshape(-1, 3)[:, 2]
-            if z.min() <= 0.0:
-                raise ContactError(gap=float(z.min()),
-                                   detail=f"node {int(np.argmin(z))} of {z.size} (3D model)")
             g_min = resolvable_gap(mesh, self._bottom_curvature)
             if z.min() < g_min:
                 raise ResolutionLimit(
@@ -399,7 +361,7 @@ class TriModel:
                 w = (self._evaluate(y + eps * v)[4] - f0) / eps
                 lam_new = float(np.linalg.norm(w))
                 if not math.isfinite(lam_new) or lam_new == 0.0:
-                    raise ValueError("stiffest_rate: the linearised rhs is not finite/zero")
+                    raise StepFailure("stiffest_rate: the linearised rhs is not finite/zero")
                 v = w / lam_new
                 if it >= 2 and abs(lam_new - lam) <= rtol * lam_new:
                     lam = lam_new
@@ -427,14 +389,6 @@ class TriModel:
         whose real-axis stability limits are z = -2.51 and -3.31.
         """
         return safety * 2.0 / self.stiffest_rate(y)
-
-    def stable_dt(self, y) -> float:
-        r"""Fixed RK2 step: the bending relaxation time of the shortest edge,
-        :math:`\Delta t = 0.5\, g_0\, (\ell_{min}/\pi)^3` (bending tractions scale
-        like :math:`k^4`, the Stokes mobility like :math:`1/k`, and tractions are
-        divided by :math:`g_0`)."""
-        lmin = float(self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)).edge_lengths().min())
-        return 0.5 * self.g0 * (lmin / math.pi) ** 3
 
     # ------------------------------------------------------------------ stiff integrator
     def jacobian(self, t, y):

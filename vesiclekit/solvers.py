@@ -1,0 +1,149 @@
+"""The registry of solvers: one entry per membrane geometry, read by everything else.
+
+Each entry says, for one solver name (``"axi"``, ``"3d"``), which model class the run
+loop drives (imported only when asked for), which module computes its validation
+cases and which cases it has, its default resolution and the range it accepts, and a
+label for tables and plots.  The run loop (:func:`vesiclekit.dynamics.models.make_model`),
+``vesiclekit validate``, the command line, the sweeps, the scene checks and the widgets
+read this table instead of keeping their own lists.
+
+Adding a solver geometry is one entry here plus its package: a model class that
+implements :class:`vesiclekit.protocols.Model` (most easily as a subclass of
+:class:`vesiclekit.dynamics.base.MembraneModel`), on a geometry that implements
+:class:`vesiclekit.protocols.Geometry`, and a validation module with
+``compute(case, height, viscosity_ratio, resolution) -> float``.
+
+Options of a model constructor
+------------------------------
+The keyword-only parameters of a model class's ``__init__`` (beyond ``scene`` and
+``resolution``) are its *options*: ``geometry_method`` of the 3D model, the
+quadrature controls of either Stokes solver, and so on.  A scene sets them in its
+``[solver.<name>]`` table (:class:`vesiclekit.scene.Scene`, ``solver``), and
+:func:`options` lists them with their defaults.
+"""
+from __future__ import annotations
+
+import importlib
+import inspect
+from dataclasses import dataclass
+
+from vesiclekit.errors import ParameterError, check_choice
+
+
+@dataclass(frozen=True)
+class Solver:
+    """One registered solver.
+
+    Attributes
+    ----------
+    name : str
+        What ``--solver`` takes.
+    label : str
+        Words for tables and plot legends.
+    model : str
+        ``"module:Class"`` of the model the run loop drives.
+    validation : str
+        Module with ``compute(case, height, viscosity_ratio, resolution) -> float``.
+    cases : tuple of str
+        Validation cases the module computes (:mod:`vesiclekit.validate`).
+    default_resolution : int
+        Resolution when neither the caller nor the scene gives one (for runs and for
+        the validation cases alike).
+    resolution_range : (int, int)
+        Resolutions a scene or the command line may ask for (the model may refuse
+        some of them for a given scene, with the reason).
+    resolution_what : str
+        What the resolution counts, for messages.
+    """
+
+    name: str
+    label: str
+    model: str
+    validation: str
+    cases: tuple
+    default_resolution: int
+    resolution_range: tuple
+    resolution_what: str
+
+    def model_class(self):
+        """The model class, imported now (a ParameterError if it cannot be)."""
+        module_name, class_name = self.model.split(":")
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError as exc:
+            raise ParameterError(f"solver {self.name!r} is not available: {module_name} could "
+                                 f"not be imported ({type(exc).__name__}: {exc})") from exc
+        cls = getattr(module, class_name, None)
+        if cls is None:
+            raise ParameterError(f"solver {self.name!r} is not available: {module_name} has "
+                                 f"no class {class_name}")
+        return cls
+
+    def validation_module(self):
+        """The module that computes the validation cases."""
+        try:
+            return importlib.import_module(self.validation)
+        except ImportError as exc:
+            raise ParameterError(f"solver {self.name!r} has no usable validation module "
+                                 f"{self.validation} ({type(exc).__name__}: {exc})") from exc
+
+
+#: solver name -> :class:`Solver`
+SOLVERS = {
+    "axi": Solver(name="axi", label="axisymmetric", model="vesiclekit.axi.model:AxiModel",
+                  validation="vesiclekit.axi.validation", cases=("hr", "brenner", "drop"),
+                  default_resolution=49, resolution_range=(9, 1000),
+                  resolution_what="meridian nodes"),
+    "3d": Solver(name="3d", label="3D", model="vesiclekit.tri.model:TriModel",
+                 validation="vesiclekit.tri.validation", cases=("hr", "brenner", "drop"),
+                 default_resolution=3, resolution_range=(1, 5),
+                 resolution_what="icosphere level"),
+}
+
+#: the solver names, in the order of :data:`SOLVERS` (what ``--solver`` offers)
+NAMES = tuple(SOLVERS)
+
+
+def get(name: str) -> Solver:
+    """The entry of ``name``; a ParameterError listing the solvers otherwise."""
+    check_choice("solver", name, NAMES)
+    return SOLVERS[name]
+
+
+def model_class(name: str):
+    """The model class of solver ``name``, imported lazily."""
+    return get(name).model_class()
+
+
+def default_resolution(name: str) -> int:
+    """The resolution solver ``name`` uses when none is given."""
+    return get(name).default_resolution
+
+
+def options(name: str) -> dict:
+    """The options of solver ``name``'s model constructor: ``{option: default}``.
+
+    They are the keyword-only parameters of its ``__init__``: what a scene's
+    ``[solver.<name>]`` table may set.
+    """
+    sig = inspect.signature(model_class(name).__init__)
+    return {p.name: p.default for p in sig.parameters.values()
+            if p.kind is inspect.Parameter.KEYWORD_ONLY}
+
+
+def check_options(name: str, given, where: str | None = None) -> dict:
+    """Check the option names in ``given`` against :func:`options`; return them as a dict.
+
+    Raises a ParameterError naming the first unknown key (as ``solver.<name>.<key>``,
+    or ``where.<key>``) and the options the constructor accepts.  The values are
+    checked by the constructor itself.
+    """
+    where = where or f"solver.{name}"
+    given = dict(given or {})
+    allowed = options(name)
+    for key in given:
+        if key not in allowed:
+            raise ParameterError(
+                f"{where}.{key} is not an option of the {get(name).label} solver "
+                f"({name!r}): allowed are " + (", ".join(allowed) or "none"))
+    return given
