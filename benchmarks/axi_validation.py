@@ -58,7 +58,7 @@ def main(quick: bool = False):
         m.rhs(0.0, y)
         best = float("inf")
         for _ in range(5):
-            m._cache_key = None
+            m._cache = None
             t0 = time.process_time()
             m.rhs(0.0, y)
             best = min(best, time.process_time() - t0)

@@ -1,8 +1,11 @@
 """The command line: parse, call the library, print text or JSON.
 
 Every subcommand is a thin wrapper.  Bad input (a ValueError from the library,
-an unknown preset, a malformed TOML file, an unreadable file) becomes one line
-on stderr and exit status 2, never a traceback.  Negative numbers, also in
+an unknown preset, a malformed TOML file, an unreadable file, any
+:class:`~vesiclekit.errors.VesiclekitError`) becomes one line on stderr and exit
+status 2, never a traceback; anything else is a bug and keeps its traceback.  The
+solver names, their resolutions and validation cases come from
+:data:`vesiclekit.solvers.SOLVERS`.  Negative numbers, also in
 exponent form (``--strain -1e-3``), are values, not options.
 """
 from __future__ import annotations
@@ -14,6 +17,7 @@ import re
 import sys
 
 from vesiclekit.errors import VesiclekitError
+from vesiclekit.solvers import NAMES as SOLVER_NAMES, SOLVERS
 
 from ._version import __version__
 
@@ -212,6 +216,12 @@ def cmd_run(args):
     return _run_outcome(summary)
 
 
+#: ``--resolution`` for every registered solver: "axi: meridian nodes (9-1000, default 49); ..."
+_RESOLUTION_HELP = "; ".join(
+    f"{name}: {e.resolution_what} ({e.resolution_range[0]}-{e.resolution_range[1]}, "
+    f"default {e.default_resolution})" for name, e in SOLVERS.items())
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m vesiclekit",
                 description="Sedimentation of charged lipid vesicles toward a charged wall.")
@@ -256,10 +266,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "ending in .toml is a file; a preset name is the preset even if a file or "
                    "folder of that name exists here (write ./NAME for the file); any other "
                    "existing file is read as TOML; a folder is never a scene")
-    r.add_argument("--solver", choices=("axi", "3d"), default="axi")
+    r.add_argument("--solver", choices=SOLVER_NAMES, default="axi")
     r.add_argument("--out", default=None, help="folder for summary.json, trajectory.npz")
     r.add_argument("--resolution", type=int, default=None,
-                   help="axi: meridian nodes (9-1000); 3d: icosphere level (1-5)")
+                   help=_RESOLUTION_HELP)
     r.add_argument("--t-end", type=float, default=None, help="end time in t0 (inf: until "
                    "equilibrium)")
     r.add_argument("--integrator", default=None,
@@ -272,13 +282,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_run)
 
     v = sub.add_parser("validate", help="compare a solver with an exact solution")
-    v.add_argument("case", choices=("hr", "brenner", "drop"))
-    v.add_argument("--solver", choices=("axi", "3d"), default="axi")
+    v.add_argument("case", choices=tuple(dict.fromkeys(
+        c for entry in SOLVERS.values() for c in entry.cases)))
+    v.add_argument("--solver", choices=SOLVER_NAMES, default="axi")
     v.add_argument("--height", type=float, default=None,
                    help="centre height over radius (brenner, drop)")
     v.add_argument("--viscosity-ratio", type=float, default=1.0)
     v.add_argument("--resolution", type=int, default=None,
-                   help="axi: meridian nodes (9-1000); 3d: icosphere level (1-5)")
+                   help=_RESOLUTION_HELP)
     v.add_argument("--repeat", type=int, default=1,
                    help="report the fastest of N runs (1-1000)")
     v.add_argument("--json", action="store_true")
@@ -317,10 +328,11 @@ def main(argv=None) -> int:
     try:
         _check_args(args)
         return args.func(args)
-    except (ValueError, OSError, RuntimeError, VesiclekitError) as exc:
-        # RuntimeError covers a contact or an integrator that gives up, OSError a
-        # file that cannot be read or written: the message is the story, a
-        # traceback would only hide it
+    except (ValueError, OSError, VesiclekitError) as exc:
+        # user errors: bad input (ParameterError, a ValueError), a file that cannot be
+        # read or written (OSError), a run the library stops on purpose (every
+        # VesiclekitError).  The message is the story, a traceback would only hide it.
+        # Anything else is a bug in vesiclekit and keeps its traceback.
         sys.stderr.write(f"vesiclekit: error: {_one_line(exc)}\n")
         return 2
     except KeyboardInterrupt:

@@ -39,6 +39,8 @@ TOML layout (every table but ``[vesicle]`` and ``[start]`` is optional)::
     height = 7.0       # centre height above the wall, in R0
     [numerics]
     t_end = 2000.0     # inf runs until equilibrium
+    [solver.3d]        # options of one solver's model (vesiclekit.solvers.options)
+    geometry_method = "meyer"
 
 Every key present is checked, also one the chosen model ignores: numbers must
 be TOML numbers (not strings, not booleans) inside the ranges of
@@ -64,6 +66,7 @@ from .errors import (ParameterError, check_bool, check_choice, check_int, check_
                      check_string, _fmt, _kind)
 from .physics.tension import EvansRawicz, ConstantTension
 from .shapes import spheroid_axes, vertical_half_extent
+from .solvers import SOLVERS as _SOLVERS
 from .units import PhysicalParameters, USER_RANGES
 
 PRESET_PACKAGE = "vesiclekit.presets"
@@ -96,9 +99,9 @@ SHAPES = ("sphere", "prolate", "oblate")
 TENSION_MODELS = ("evans-rawicz", "constant")
 ELECTROSTATIC_MODES = ("normal", "vertical")
 
-#: Resolutions each solver accepts: axi meridian nodes, 3d icosphere level.
-RESOLUTION_RANGES = {"axi": (9, 1000), "3d": (1, 5)}
-RESOLUTION_WHAT = {"axi": "meridian nodes", "3d": "icosphere level"}
+#: Resolutions each solver accepts: axi meridian nodes, 3d icosphere level (the registry's).
+RESOLUTION_RANGES = {name: e.resolution_range for name, e in _SOLVERS.items()}
+RESOLUTION_WHAT = {name: e.resolution_what for name, e in _SOLVERS.items()}
 
 
 def check_range(name: str, value) -> float:
@@ -242,6 +245,9 @@ class Scene:
     shape: str = "sphere"
     tilt_deg: float = 0.0
     numerics: Numerics = field(default_factory=Numerics)
+    #: options of the solvers' model constructors, ``{solver name: {option: value}}``
+    #: (the ``[solver.<name>]`` tables; :func:`vesiclekit.solvers.options`)
+    solver: Mapping = field(default_factory=dict, hash=False)
     physical: PhysicalParameters | None = None
 
     def __post_init__(self):
@@ -280,6 +286,7 @@ class Scene:
                     + (f", for vesicle.reduced_volume = {self.reduced_volume:g} "
                        f"({self.shape}) and vesicle.tilt_deg = {self.tilt_deg:g})"
                        if self.reduced_volume < 1 else ")"))
+        object.__setattr__(self, "solver", check_solver_table(self.solver))
         if self.electrostatics is not None and not self.wall:
             raise ParameterError("electrostatics needs a wall: set [wall] present = true "
                                  "or remove [electrostatics]")
@@ -337,6 +344,8 @@ class Scene:
             out["electrostatics"] = {"kappa_ie": self.electrostatics.kappa_ie,
                                      "psi_ie": self.electrostatics.psi_ie,
                                      "mode": self.electrostatics.mode}
+        if self.solver:
+            out["solver"] = {name: dict(opts) for name, opts in self.solver.items()}
         if self.physical is not None:
             out["physical"] = self.physical.as_dict()
         return out
@@ -378,7 +387,7 @@ class Scene:
                                  f"with the tables {', '.join(TABLES)}")
         data = dict(data)
         data.pop("physical", None)  # written by to_dict for the record only
-        _only(data, None, ("name", "description") + tuple(TABLES))
+        _only(data, None, ("name", "description") + tuple(TABLES) + ("solver",))
         t = {key: _table(data, key) for key in TABLES}
         ves, fluid, wall, ten, start = (t[k] for k in ("vesicle", "fluid", "wall", "tension",
                                                        "start"))
@@ -429,6 +438,7 @@ class Scene:
             elec, "electrostatics.mode", "normal",
             lambda n, v: check_choice(n, v, ELECTROSTATIC_MODES))
         numerics = Numerics(**{k: v for k, v in t["numerics"].items()})
+        solver_options = check_solver_table(data.get("solver", {}))
 
         physical = None
         es = None
@@ -473,7 +483,8 @@ class Scene:
         return cls(name=name, g0=g0, start_height=height, description=description,
                    kappa_kT=kappa_kT, viscosity_ratio=lam, wall=has_wall, electrostatics=es,
                    tension=tension, reduced_volume=reduced_volume, shape=shape,
-                   tilt_deg=tilt_deg, numerics=numerics, physical=physical)
+                   tilt_deg=tilt_deg, numerics=numerics, solver=solver_options,
+                   physical=physical)
 
     @classmethod
     def from_toml(cls, path) -> "Scene":
@@ -582,6 +593,27 @@ TABLES = {
     "start": ("height",),
     "numerics": tuple(f.name for f in fields(Numerics)),
 }
+
+
+def check_solver_table(table) -> dict:
+    """Check a ``[solver]`` table: ``{solver name: {option: value}}``, each option one of
+    the keyword options of that solver's model constructor
+    (:func:`vesiclekit.solvers.options`); a ParameterError names the key otherwise.
+    Returns it as plain dicts (the values are checked by the constructor)."""
+    if not isinstance(table, Mapping):
+        raise ParameterError(f"solver = {_fmt(table)} is {_kind(table)}: [solver] must be a "
+                             f"table of solver tables ({', '.join(_SOLVERS)})")
+    out = {}
+    for name, opts in table.items():
+        if name not in _SOLVERS:
+            raise ParameterError(f"unknown key(s) {_fmt(name)} in [solver]: allowed are "
+                                 f"the solvers {', '.join(_SOLVERS)}")
+        if not isinstance(opts, Mapping):
+            raise ParameterError(f"solver.{name} = {_fmt(opts)} is {_kind(opts)}: "
+                                 f"[solver.{name}] must be a table of that solver's options")
+        from .solvers import check_options
+        out[name] = check_options(name, opts)
+    return out
 
 
 def _table(data, key):

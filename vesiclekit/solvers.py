@@ -135,15 +135,15 @@ def check_options(name: str, given, where: str | None = None) -> dict:
     """Check the option names in ``given`` against :func:`options`; return them as a dict.
 
     Raises a ParameterError naming the first unknown key (as ``solver.<name>.<key>``,
-    or ``where.<key>``) and the options the constructor accepts.  The values are
+    ``where.<key>``, or the bare key when ``where`` is "") and the options the constructor accepts.  The values are
     checked by the constructor itself.
     """
-    where = where or f"solver.{name}"
+    where = f"solver.{name}." if where is None else (f"{where}." if where else "")
     given = dict(given or {})
     allowed = options(name)
     for key in given:
         if key not in allowed:
             raise ParameterError(
-                f"{where}.{key} is not an option of the {get(name).label} solver "
+                f"{where}{key} is not an option of the {get(name).label} solver "
                 f"({name!r}): allowed are " + (", ".join(allowed) or "none"))
     return given

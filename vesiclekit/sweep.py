@@ -66,7 +66,8 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from .errors import ParameterError, check_choice, check_int, check_number
+from .errors import ParameterError, VesiclekitError, check_choice, check_int, check_number
+from .solvers import NAMES as SOLVER_NAMES
 
 #: Grid keys a sweep understands.
 GRID_KEYS = ("series", "radius_um", "g0", "debye_nm", "salt_mM", "charged", "kappa_kT",
@@ -105,7 +106,7 @@ class Sweep:
     t_end: float | None = None
 
     def __post_init__(self):
-        check_choice("solver", self.solver, ("axi", "3d"))
+        check_choice("solver", self.solver, SOLVER_NAMES)
         if self.resolution is not None:
             check_int("resolution", self.resolution, ge=0)
         check_number("wall_time_s", self.wall_time_s, gt=0, unit="s")
@@ -242,8 +243,11 @@ def point_scene_dict(base: dict, point: dict) -> dict:
 
 # --- one run ------------------------------------------------------------------------
 
-class WallTimeExceeded(Exception):
-    """A run passed its wall-time cap (caught by the run loop: the run keeps its state)."""
+class WallTimeExceeded(VesiclekitError):
+    """A run passed its wall-time cap (caught by the run loop: the run keeps its state).
+
+    A :class:`~vesiclekit.errors.VesiclekitError` that is no step failure: the run loop
+    ends the run at once (not retried) and reports the last good state."""
 
 
 class _HardTimeout(BaseException):
@@ -381,7 +385,11 @@ def run_task(task: dict) -> dict:
     except _HardTimeout as exc:
         row = _input_columns(task, scene)
         row.update(status="timeout", message=str(exc))
-    except Exception as exc:  # a bad point is an error row, never a crashed sweep
+    except Exception as exc:
+        # Broad on purpose, per point: a point whose scene cannot be built, or whose run
+        # raises (even a bug: simulate lets those through, after its checkpoint), becomes
+        # an error row with the exception's type and message, so that the other points'
+        # finished rows are never lost with it.  The row says "error", never a result.
         row = _input_columns(task, scene)
         row.update(status="error", message=f"{type(exc).__name__}: {exc}".splitlines()[0])
     finally:
@@ -528,7 +536,7 @@ def make_tasks(sweep: Sweep, out=None) -> list:
     for i, point in enumerate(sweep.points()):
         run = f"{i:04d}-{_slug(point)}"
         solver = point.get("solver", sweep.solver)
-        check_choice("solver", solver, ("axi", "3d"))
+        check_choice("solver", solver, SOLVER_NAMES)
         task = {"index": i, "run": run, "point": point,
                 "scene": point_scene_dict(sweep.base, point), "solver": solver,
                 "resolution": point.get("resolution", sweep.resolution),

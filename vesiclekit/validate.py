@@ -2,9 +2,10 @@
 
 ``validate(case, solver, height, viscosity_ratio, resolution)`` runs one case on
 one solver and returns the JSON-ready dictionary printed by
-``python -m vesiclekit validate``.  Each solver package provides
-``vesiclekit.<axi|tri>.validation.compute(case, height, viscosity_ratio,
-resolution) -> float``; this module knows the references and does the timing.
+``python -m vesiclekit validate``.  Each registered solver
+(:data:`vesiclekit.solvers.SOLVERS`) names a validation module with
+``compute(case, height, viscosity_ratio, resolution) -> float`` and the cases it
+computes; this module knows the references and does the timing.
 
 Cases
 -----
@@ -18,14 +19,14 @@ drop
 """
 from __future__ import annotations
 
-import importlib
 import time
 
 from . import exact
+from . import solvers as _registry
 from .errors import check_choice, check_number, check_int, ParameterError
 
-CASES = ("hr", "brenner", "drop")
-SOLVERS = {"axi": "vesiclekit.axi.validation", "3d": "vesiclekit.tri.validation"}
+#: every validation case of a registered solver (in the order they are first listed)
+CASES = tuple(dict.fromkeys(c for entry in _registry.SOLVERS.values() for c in entry.cases))
 
 
 def reference(case: str, height: float | None, viscosity_ratio: float = 1.0) -> float:
@@ -40,12 +41,7 @@ def reference(case: str, height: float | None, viscosity_ratio: float = 1.0) -> 
 
 def solver_module(solver: str):
     """The validation module of a solver, with a clear error if it is not there."""
-    check_choice("solver", solver, tuple(SOLVERS))
-    try:
-        return importlib.import_module(SOLVERS[solver])
-    except ModuleNotFoundError as exc:
-        raise ParameterError(f"solver {solver!r} has no validation module yet "
-                             f"({exc.name})") from None
+    return _registry.get(solver).validation_module()
 
 
 def validate(case: str, solver: str = "axi", height: float | None = None,
@@ -73,6 +69,10 @@ def validate(case: str, solver: str = "axi", height: float | None = None,
     reference, rel_error, runtime_s.
     """
     check_choice("case", case, CASES)
+    entry = _registry.get(solver)
+    if case not in entry.cases:
+        raise ParameterError(f"case = {case!r} is not a validation case of the {entry.label} "
+                             f"solver ({solver!r}): its cases are " + ", ".join(entry.cases))
     lam = check_number("viscosity_ratio", viscosity_ratio, gt=0)
     repeat = check_int("repeat", repeat, ge=1)
     if case == "hr":
@@ -99,8 +99,7 @@ def validate(case: str, solver: str = "axi", height: float | None = None,
         "solver": solver,
         "height": height,
         "viscosity_ratio": lam,
-        "resolution": resolution if resolution is not None
-        else getattr(module, "DEFAULT_RESOLUTION", None),
+        "resolution": resolution if resolution is not None else entry.default_resolution,
         "value": value,
         "reference": ref,
         "rel_error": abs(value - ref) / abs(ref),

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from .errors import VesiclekitError
 from .units import PhysicalParameters
 from .physics.electrostatics import rigid_sphere_equilibrium_gap
 from . import plot
@@ -882,8 +883,9 @@ def charged_scene(radius_um=10.0, debye_nm=214.0, start_height=None, base="paper
     return Scene.from_dict(data)
 
 
-class WallClockExceeded(RuntimeError):
-    """A widget's run reached its wall-clock cap (the run loop keeps what it had)."""
+class WallClockExceeded(VesiclekitError):
+    """A widget's run reached its wall-clock cap (the run loop keeps what it had: a
+    VesiclekitError ends the run at once, with the last good state)."""
 
 
 class WallClockModel:

@@ -493,13 +493,14 @@ def plot_cost_curves(ax, rows):
     """Relative error against warm run time, one line per solver through its resolutions,
     each point annotated with its resolution."""
     ax = plot._ax(ax)
-    for k, solver in enumerate(("axi", "3d")):
+    from .solvers import SOLVERS
+    for k, (solver, entry) in enumerate(SOLVERS.items()):
         rs = [r for r in rows if r["solver"] == solver]
         if not rs:
             continue
         x = [max(r["runtime_s"], 1e-5) for r in rs]
         y = [max(r["rel_error"], 1e-16) for r in rs]
-        name = "axisymmetric (meridian nodes)" if solver == "axi" else "3D (icosphere level)"
+        name = f"{entry.label} ({entry.resolution_what})"
         ax.loglog(x, y, "o-", color=f"C{k}", label=name)
         for xi, yi, r in zip(x, y, rs):
             ax.annotate(str(r["resolution"]), (xi, yi), textcoords="offset points",

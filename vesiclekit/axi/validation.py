@@ -13,13 +13,15 @@ Measured errors: ``python benchmarks/axi_validation.py``.
 from __future__ import annotations
 
 from ..errors import check_choice, check_int, check_number
+from ..solvers import SOLVERS
 from .meridian import Meridian
 from .solver import AxiStokes, drop_drag, rigid_sphere_drag, settling_velocity
 
-#: meridian nodes used when no resolution is given
-DEFAULT_RESOLUTION = 48
+#: meridian nodes used when no resolution is given (the registry's, as for runs)
+DEFAULT_RESOLUTION = SOLVERS["axi"].default_resolution
 
-CASES = ("hr", "brenner", "drop")
+#: the cases computed here (the registry's list)
+CASES = SOLVERS["axi"].cases
 
 
 def compute(case: str, height: float | None = None, viscosity_ratio: float = 1.0,

@@ -60,7 +60,7 @@ def make_model(solver: str, scene, resolution: int | None = None, **options):
         resolution = getattr(numerics, "resolution", None)
     table = getattr(scene, "solver", None) or {}
     given = {**_registry.check_options(solver, table.get(solver, {})),
-             **_registry.check_options(solver, options, where="option")}
+             **_registry.check_options(solver, options, where="")}
     model = cls(scene, resolution=resolution, **given)
     if not isinstance(model, Model):
         missing = [m for m in MODEL_METHODS if not callable(getattr(model, m, None))]

@@ -18,12 +18,15 @@ r"""Validation cases of the 3D solver, called by :func:`vesiclekit.validate.vali
 from __future__ import annotations
 
 from vesiclekit.errors import ParameterError, check_choice, check_int, check_number
+from vesiclekit.solvers import SOLVERS
 from vesiclekit.tri.geometry import surface_geometry
 from vesiclekit.tri.mesh import icosphere
 from vesiclekit.tri.solver import TriStokes, centroid_velocity, drop_drag, rigid_sphere_drag
 
-DEFAULT_RESOLUTION = 3
-CASES = ("hr", "brenner", "drop")
+#: icosphere level used when no resolution is given (the registry's, as for runs)
+DEFAULT_RESOLUTION = SOLVERS["3d"].default_resolution
+#: the cases computed here (the registry's list)
+CASES = SOLVERS["3d"].cases
 
 
 def sphere_geometry(level: int, height: float = 0.0):
