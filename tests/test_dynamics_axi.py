@@ -5,12 +5,9 @@ import numpy as np
 import pytest
 
 from vesiclekit.exact import bart_settling_velocity
+from vesiclekit.dynamics.simulate import run_scene, simulate
+from vesiclekit.dynamics.trajectory import Trajectory
 from vesiclekit.scene import Scene
-
-pytest.importorskip("vesiclekit.axi.model")
-
-from vesiclekit.dynamics.simulate import run_scene, simulate  # noqa: E402
-from vesiclekit.dynamics.trajectory import Trajectory  # noqa: E402
 
 
 def scene_with(name, **numerics):

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from vesiclekit import solvers
-from vesiclekit.dynamics.events import ContactError, EquilibriumDetector
+from vesiclekit.dynamics.events import ContactError, EquilibriumDetector, StepFailure
 from vesiclekit.dynamics.models import SettlingToy, make_model
 from vesiclekit.dynamics.simulate import simulate
 from vesiclekit.dynamics.trajectory import SERIES, Trajectory
@@ -546,3 +546,83 @@ def test_averaged_test_averages_the_force_too():
         assert any(hits) is expected
         if expected:
             assert det.how == "averaged"
+
+
+class _Buggy(SettlingToy):
+    """A toy whose rhs has a bug from its ``bug_at``-th call on: it raises ``error``."""
+
+    bug_at = 150
+    error = TypeError
+
+    def __init__(self, **kw):
+        super().__init__(**{**dict(height=4.0, n=24, repulsion=50.0, kappa=20.0,
+                                   stiffness=1e3, perturbation=0.05), **kw})
+        self.calls = 0
+
+    def rhs(self, t, y):
+        self.calls += 1
+        if self.calls >= self.bug_at:
+            raise self.error("unsupported operand type(s) for +: 'float' and 'str' (a bug)")
+        return super().rhs(t, y)
+
+
+@pytest.mark.parametrize("error", [TypeError, IndexError, ValueError])
+def test_a_bug_in_the_model_surfaces_and_the_good_states_are_kept(tmp_path, error):
+    """A programming error is not a step failure: simulate raises it at once (no retry,
+    no 'failed' summary), after the checkpoint has saved the good states."""
+    out = tmp_path / "bug"
+    model = _Buggy()
+    model.error = error
+    with pytest.raises(error, match="a bug"):
+        simulate(toy_scene(), model=model, out=out)
+    assert model.calls == model.bug_at          # raised once, never retried
+    assert not (out / "summary.json").exists()  # no summary: the run has no result
+    assert not (out / "run.lock").exists()
+    kept = Trajectory.load(out / "checkpoint.npz")
+    assert len(kept) > 1 and kept.t[-1] > 0 and np.all(np.isfinite(kept.gap))
+    # once fixed, the run continues from the kept states
+    s, traj = simulate(toy_scene(), model=charged_toy(), out=out, resume=True)
+    assert s["resumed"] and s["status"] == "equilibrium"
+    np.testing.assert_array_equal(traj.t[:len(kept)], kept.t)
+
+
+def test_a_bug_surfaces_without_an_output_folder_too():
+    with pytest.raises(TypeError, match="a bug"):
+        simulate(toy_scene(), model=_Buggy())
+
+
+class _Flaky(SettlingToy):
+    """A toy whose trial states below ``fail_below`` are refused with a StepFailure (a
+    physics failure of a trial step, as a solver that does not converge there)."""
+
+    def __init__(self, fail_below, **kw):
+        super().__init__(**kw)
+        self.fail_below = fail_below
+        self.failures = 0
+
+    def rhs(self, t, y):
+        if float(y.reshape(-1, 2)[:, 0].min()) < self.fail_below:
+            self.failures += 1
+            raise StepFailure("the solver did not converge on this trial state")
+        return super().rhs(t, y)
+
+
+def test_a_step_failure_is_retried_with_a_smaller_step():
+    """The same story as NaN trial states: the StepFailure of an overshooting trial is
+    retried, and the run reaches the right equilibrium."""
+    model = _Flaky(0.15, height=3.0, n=8, repulsion=50, kappa=20, lubrication=None)
+    summary, traj = simulate(toy_scene(dt=1.0, equilibrium_time=1.0), model=model,
+                             integrator="rk32")
+    assert summary["status"] == "equilibrium", summary
+    assert model.failures > 0 and summary["nfail"] > 0
+    assert summary["gap"] == pytest.approx(model.equilibrium_gap, abs=1e-5)
+
+
+def test_retryable_is_the_physics_failures_only():
+    from vesiclekit.errors import RETRYABLE, ResolutionLimit
+    for exc in (StepFailure("x"), ContactError(), FloatingPointError(),
+                np.linalg.LinAlgError()):
+        assert isinstance(exc, RETRYABLE)
+    for exc in (TypeError(), IndexError(), ValueError(), KeyError(), AttributeError(),
+                RuntimeError(), MemoryError(), ResolutionLimit("x")):
+        assert not isinstance(exc, RETRYABLE)

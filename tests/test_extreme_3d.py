@@ -61,7 +61,10 @@ def test_short_run_is_a_result(name):
     summary, traj, energy, model = short_run(name)
     sane(summary, traj)
     assert summary["velocity"] < 0                       # settling
-    assert model.worst_quality["min_angle_deg"] > 0.9 * model.quality(model.initial_state())["min_angle_deg"]
+    # the mesh quality is recorded along the run: the smallest angle stays near the start's
+    assert set(traj.model_series) >= {"min_angle_deg", "edge_ratio"}
+    assert np.all(np.isfinite(traj["min_angle_deg"]))
+    assert traj["min_angle_deg"].min() > 0.9 * model.quality(model.initial_state())["min_angle_deg"]
     es = model.terms.electrostatics
     if es is None or es.kappa_ie * summary["gap"] > 40:
         # nothing but conservative forces act (the pressure is below e^-20): E decreases

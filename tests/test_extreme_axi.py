@@ -12,13 +12,10 @@ import warnings
 import numpy as np
 import pytest
 
+from vesiclekit.axi.model import AxiModel
+from vesiclekit.dynamics.simulate import simulate
 from vesiclekit.scene import Scene, preset_names
-
-pytest.importorskip("vesiclekit.axi.model")
-
-from vesiclekit.axi.model import AxiModel  # noqa: E402
-from vesiclekit.dynamics.simulate import simulate  # noqa: E402
-from vesiclekit.physics.tractions import membrane_traction  # noqa: E402
+from vesiclekit.physics.tractions import membrane_traction
 
 #: lysis: a lipid membrane ruptures at an area strain of a few percent
 MAX_STRAIN = 0.05

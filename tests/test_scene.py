@@ -3,6 +3,7 @@ import math
 
 import pytest
 
+from vesiclekit.errors import ParameterError
 from vesiclekit.scene import Scene, preset_names
 from vesiclekit.exact import hadamard_rybczynski
 
@@ -287,3 +288,33 @@ def test_extreme_presets_load_and_are_valid():
     for name in names:
         s = Scene.preset(name)
         assert s.description.startswith("Extreme") and math.isfinite(s.g0)
+
+
+# ---------------------------------------------------------------- the [solver] table
+def test_solver_table_round_trip_and_toml(tmp_path):
+    path = tmp_path / "opts.toml"
+    path.write_text('name = "opts"\n[vesicle]\ng0 = 20.0\n[start]\nheight = 3.0\n'
+                    '[solver.3d]\ngeometry_method = "meyer"\ntol = 1e-8\n'
+                    '[solver.axi]\nq_local = 30\n')
+    s = Scene.from_toml(path)
+    assert s.solver == {"3d": {"geometry_method": "meyer", "tol": 1e-8},
+                        "axi": {"q_local": 30}}
+    assert Scene.from_dict(s.to_dict()) == s
+    hash(s)                                     # a scene stays hashable
+    # no table: nothing written, the digest of every existing scene is unchanged
+    plain = Scene.preset("paper-charged")
+    assert plain.solver == {} and "solver" not in plain.to_dict()
+
+
+@pytest.mark.parametrize("table, words", [
+    ({"bem": {}}, "'bem' in \\[solver\\]: allowed are the solvers axi, 3d"),
+    ({"3d": {"geometry": "meyer"}}, "solver.3d.geometry is not an option of the 3D solver"),
+    ({"axi": {"geometry_method": "meyer"}}, "solver.axi.geometry_method is not an option"),
+    ({"axi": 3}, "solver.axi = 3 is a number"),
+    (5, "solver = 5 is a number"),
+])
+def test_solver_table_refuses_what_the_model_does_not_take(table, words):
+    d = Scene.preset("paper-charged").to_dict()
+    d["solver"] = table
+    with pytest.raises(ParameterError, match=words):
+        Scene.from_dict(d)

@@ -158,7 +158,7 @@ def test_3d_force_balance_ignores_a_uniform_pressure(monkeypatch):
     but which the vertex quadrature does not integrate to zero on a deformed mesh
     (sum_i w_i n_i != 0) -- does not change it.  (On the level-2 equilibrium the raw
     quadrature reads -0.023 for this reason; the diagnostic reads ~0.)"""
-    import vesiclekit.tri.model as tri_model
+    import vesiclekit.dynamics.base as model_base   # where both models take the traction
     from vesiclekit.physics.tractions import Traction
     m = TriModel(Scene.preset("paper-charged"), resolution=2)
     assert m.diagnostics(0.0, m.initial_state())["force_balance"] == pytest.approx(-1.0,
@@ -169,12 +169,12 @@ def test_3d_force_balance_ignores_a_uniform_pressure(monkeypatch):
     g = m.geometry(y)
     assert abs(np.dot(g.normals[:, 2], g.weights)) > 1e-4 * g.area  # the defect is there
     before = m.diagnostics(0.0, y)["force_balance"]
-    plain = tri_model.membrane_traction
+    plain = model_base.membrane_traction
 
     def with_pressure(*args, **kw):
         t = plain(*args, **kw)
         return Traction(t.normal + 50.0 * m.g0, t.vector, t.sigma, t.parts)
-    monkeypatch.setattr(tri_model, "membrane_traction", with_pressure)
+    monkeypatch.setattr(model_base, "membrane_traction", with_pressure)
     m._cache = None
     assert m.diagnostics(0.0, y)["force_balance"] == pytest.approx(before, abs=1e-10)
 

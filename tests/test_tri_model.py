@@ -158,7 +158,7 @@ def test_stabilizer_keeps_edges_and_is_tangential():
 def test_agrees_with_axisymmetric_settling(h):
     # the same scene in both models: the settling velocity of the spherical vesicle
     # (measured: 0.47% at level 3, 0.12% at level 4, the 3D quadrature error)
-    axi = pytest.importorskip("vesiclekit.axi.model")
+    import vesiclekit.axi.model as axi
     sc = Scene.preset("paper-uncharged").replace(start_height=h)
     a = axi.AxiModel(sc)
     va = a.diagnostics(0.0, a.initial_state())["velocity"]
@@ -174,7 +174,7 @@ def test_agrees_with_axisymmetric_settling(h):
 def test_short_run_agrees_with_axisymmetric():
     # a heavy charged vesicle (g0 = 500) from h = 1.5 for 3 t0, both models: centroid height,
     # gap and area strain within 3%
-    axi = pytest.importorskip("vesiclekit.axi.model")
+    import vesiclekit.axi.model as axi
     from vesiclekit.dynamics.simulate import simulate
     sc = Scene.preset("paper-charged").replace(g0=500.0, start_height=1.5,
                                                numerics={"t_end": 3.0})
