@@ -202,3 +202,35 @@ def test_integrator_option_reaches_the_run(capsys):
                           "--integrator", "ros2", "--json", "--quiet"], capsys)
     summary = json.loads(out)
     assert rc == 0 and summary["integrator"] == "ros2" and summary["status"] == "end_time"
+
+
+def test_user_errors_exit_2_and_bugs_keep_their_traceback(tmp_path, monkeypatch, capsys):
+    """A scene with an option the model does not take is a user error (one line, exit 2);
+    a bug inside the library is not dressed up as one."""
+    from vesiclekit.cli import main
+    scene = tmp_path / "opts.toml"
+    scene.write_text('name = "opts"\n[vesicle]\ng0 = 20.0\n[start]\nheight = 3.0\n'
+                     '[solver.axi]\ngeometry_method = "meyer"\n')
+    assert main(["run", str(scene), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "solver.axi.geometry_method is not an option" in err
+    import importlib
+    sim = importlib.import_module("vesiclekit.dynamics.simulate")
+
+    def buggy(*args, **kw):
+        raise TypeError("unsupported operand (a bug)")
+    monkeypatch.setattr(sim, "run_scene", buggy)
+    with pytest.raises(TypeError, match="a bug"):
+        main(["run", "paper-charged", "--quiet"])
+
+
+def test_solver_choices_and_resolution_help_come_from_the_registry(capsys):
+    from vesiclekit import solvers
+    from vesiclekit.cli import main
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    for name, entry in solvers.SOLVERS.items():
+        assert name in out
+        assert f"{entry.resolution_what} ({entry.resolution_range[0]}-" in out
+    assert "default 49" in out
