@@ -401,8 +401,8 @@ class AxiModel(MembraneModel):
         :class:`~vesiclekit.errors.StepFailure` (the run loop rejects the
         trial step and retries with a smaller one).
         """
-        g = self.geometry(y)
         try:
+            g = self.geometry(y)
             new = self._redistributed(g)
         except (RedistributionError, ParameterError) as exc:
             raise StepFailure(f"axi remesh failed: {exc}") from None

@@ -46,6 +46,7 @@ The protocol the run loop drives is :class:`vesiclekit.protocols.Model`.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 from typing import NamedTuple
 
@@ -181,15 +182,30 @@ class MembraneModel:
         if c is not None and c.y.shape == y.shape and np.array_equal(c.y, y):
             return c
         y = self.finite_state(y, "trial state")
-        try:
+        with self.trial("evaluation"):
             ev = self._compute(y)
+        self._cache = ev
+        return ev
+
+    @contextlib.contextmanager
+    def trial(self, what: str):
+        """Turn the failures that belong to a (trial) state into a StepFailure.
+
+        Inside, a :class:`~vesiclekit.errors.ParameterError` (the geometry or the solver
+        refusing the shape: a degenerate curve, an inverted mesh), a ``RuntimeError``
+        (an iterative solve that did not converge) or a ``MemoryError`` (a wild shape
+        asking for an absurd quadrature grid) means that the state cannot be used: the
+        stepper rejects it and retries with a smaller step.  ``NotImplementedError``
+        and ``RecursionError`` (RuntimeErrors too) are bugs and pass, as does
+        everything else.
+        """
+        try:
+            yield
         except (NotImplementedError, RecursionError):
             raise
         except (ParameterError, RuntimeError, MemoryError) as exc:
-            raise StepFailure(f"{self.label} evaluation failed on a trial state "
+            raise StepFailure(f"{self.label} {what} failed on a trial state "
                               f"({type(exc).__name__}: {exc})") from exc
-        self._cache = ev
-        return ev
 
     # the old name, kept for the code that reads the cache directly
     _evaluate = evaluate
@@ -273,15 +289,16 @@ class MembraneModel:
         conserves the volume to the quadrature error) means the state is not
         trustworthy: :class:`~vesiclekit.errors.StepFailure`.
         """
-        g = self.geometry(y)
-        err = (float(g.volume) - self.volume0) / self.volume0
-        if abs(err) <= self.volume_rtol:
-            return y
-        if not abs(err) <= self.max_volume_drift:
-            raise StepFailure(f"{self.label} volume drifted by {err:.3g} (relative) in one "
-                              f"step, more than {self.max_volume_drift:g}: the state is not "
-                              "trusted")
-        return np.asarray(self.restore_volume(g), dtype=float).ravel().copy()
+        with self.trial("volume correction"):
+            g = self.geometry(y)
+            err = (float(g.volume) - self.volume0) / self.volume0
+            if abs(err) <= self.volume_rtol:
+                return y
+            if not abs(err) <= self.max_volume_drift:
+                raise StepFailure(f"{self.label} volume drifted by {err:.3g} (relative) in "
+                                  f"one step, more than {self.max_volume_drift:g}: the state "
+                                  "is not trusted")
+            return np.asarray(self.restore_volume(g), dtype=float).ravel().copy()
 
     def restore_volume(self, g) -> np.ndarray:
         r"""Nodes displaced uniformly along the normals by :math:`(V_0 - V)/A`."""
@@ -300,7 +317,8 @@ class MembraneModel:
                 what = "reached the wall z = 0" if limit <= 0 else \
                     f"came within the contact gap {limit:.3g} R0 of the wall"
                 raise ContactError(gap=gap, detail=f"{self.node_name(y, j)} {what}")
-        self.check_state(y)
+        with self.trial("check"):
+            self.check_state(y)
 
     def node_name(self, y, j: int) -> str:
         """Words for node ``j`` in a message."""

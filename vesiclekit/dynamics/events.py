@@ -16,10 +16,18 @@ A run ends with exactly one *status*:
     step avoids it: the model's ``check`` raised :class:`ContactError`.  A
     physical outcome: the result is the last good state, just above the wall;
 ``"failed"``
-    something else went wrong (NaN in the state, a step size that shrank to
-    nothing, a state the model refuses, ``max_steps`` reached).  No result:
-    the summary has ``ok = false``, null result fields, the reason in
-    ``message`` and the last *good* state apart, under ``last_good_state``.
+    a physics failure no smaller step avoids (NaN in the state, a step size
+    that shrank to nothing, a state the model refuses: a
+    :class:`~vesiclekit.errors.StepFailure`; a mesh that no longer resolves the
+    membrane: :class:`~vesiclekit.errors.ResolutionLimit`), or ``max_steps``
+    reached.  No result: the summary has ``ok = false``, null result fields,
+    the reason in ``message`` and the last *good* state apart, under
+    ``last_good_state``.
+
+Any other exception (a ``TypeError``, an ``IndexError``: a bug) ends no run with a
+status: it propagates from :func:`~vesiclekit.dynamics.simulate.simulate` as a
+traceback, after the checkpoint has kept the good states.  The exceptions
+themselves live in :mod:`vesiclekit.errors` (re-exported here).
 """
 from __future__ import annotations
 
