@@ -314,8 +314,8 @@ def _prepare_folder(out: Path) -> bool:
 def _finished_status(out: Path):
     try:
         return json.loads((out / SUMMARY).read_text()).get("status")
-    except Exception:  # an unreadable summary is still a finished run's
-        return None
+    except (OSError, ValueError, AttributeError):  # unreadable, not JSON, not a table:
+        return None                                  # still a finished run's
 
 
 def load_checkpoint(path):
@@ -340,7 +340,7 @@ def load_checkpoint(path):
         traj = Trajectory.from_arrays(data)
         if not len(traj) or traj.last("t") != t:
             raise ValueError("its time series does not end at its state")
-    except Exception as exc:
+    except Exception as exc:  # a damaged file can fail in any way: one message, no traceback
         from vesiclekit.dynamics.trajectory import _reason
         raise ValueError(f"{path} is not a valid checkpoint file ({_reason(exc)})"
                          f"{_START_OVER}") from None
