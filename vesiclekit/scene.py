@@ -41,6 +41,8 @@ TOML layout (every table but ``[vesicle]`` and ``[start]`` is optional)::
     height = 7.0       # centre height above the wall, in R0
     [numerics]
     t_end = 2000.0     # inf runs until equilibrium
+    [solver.3d]        # options of one solver's model (vesiclekit.solvers.options)
+    geometry_method = "meyer"
 
 Every key present is checked, also one the chosen model ignores: numbers must
 be TOML numbers (not strings, not booleans) inside the ranges of
@@ -73,6 +75,7 @@ from .physics.forces.electrostatics import MODES as ELECTROSTATIC_MODES
 from .physics.forces.tension import MODELS as TENSION_MODELS
 from .physics.tension import EvansRawicz, ConstantTension
 from .shapes import spheroid_axes, vertical_half_extent
+from .solvers import SOLVERS as _SOLVERS
 from .units import PhysicalParameters, USER_RANGES
 
 PRESET_PACKAGE = "vesiclekit.presets"
@@ -102,9 +105,9 @@ del _force
 
 SHAPES = ("sphere", "prolate", "oblate")
 
-#: Resolutions each solver accepts: axi meridian nodes, 3d icosphere level.
-RESOLUTION_RANGES = {"axi": (9, 1000), "3d": (1, 5)}
-RESOLUTION_WHAT = {"axi": "meridian nodes", "3d": "icosphere level"}
+#: Resolutions each solver accepts: axi meridian nodes, 3d icosphere level (the registry's).
+RESOLUTION_RANGES = {name: e.resolution_range for name, e in _SOLVERS.items()}
+RESOLUTION_WHAT = {name: e.resolution_what for name, e in _SOLVERS.items()}
 
 
 def check_range(name: str, value) -> float:
@@ -262,6 +265,9 @@ class Scene:
     shape: str = "sphere"
     tilt_deg: float = 0.0
     numerics: Numerics = field(default_factory=Numerics)
+    #: options of the solvers' model constructors, ``{solver name: {option: value}}``
+    #: (the ``[solver.<name>]`` tables; :func:`vesiclekit.solvers.options`)
+    solver: Mapping = field(default_factory=dict, hash=False)
     physical: PhysicalParameters | None = None
     #: further force plug-ins (:data:`vesiclekit.physics.forces.FORCES`), one per name
     extra_forces: tuple = ()
@@ -302,6 +308,7 @@ class Scene:
                     + (f", for vesicle.reduced_volume = {self.reduced_volume:g} "
                        f"({self.shape}) and vesicle.tilt_deg = {self.tilt_deg:g})"
                        if self.reduced_volume < 1 else ")"))
+        object.__setattr__(self, "solver", check_solver_table(self.solver))
         if not self.wall:
             for force in ((self.electrostatics,) if self.electrostatics else ()) \
                     + self.extra_forces:
@@ -365,6 +372,8 @@ class Scene:
             stored = self.force_value(cls) if cls.table else None
             if stored is not None:
                 out[cls.name] = cls.to_table(stored)
+        if self.solver:
+            out["solver"] = {name: dict(opts) for name, opts in self.solver.items()}
         if self.physical is not None:
             out["physical"] = self.physical.as_dict()
         return out
@@ -407,7 +416,7 @@ class Scene:
                                  f"with the tables {', '.join(TABLES)}")
         data = dict(data)
         data.pop("physical", None)  # written by to_dict for the record only
-        _only(data, None, ("name", "description") + tuple(TABLES))
+        _only(data, None, ("name", "description") + tuple(TABLES) + ("solver",))
         t = {key: _table(data, key) for key in TABLES}
         ves, fluid, wall, start = (t[k] for k in ("vesicle", "fluid", "wall", "start"))
         for key in ("vesicle", "wall", "start", "numerics"):
@@ -447,6 +456,7 @@ class Scene:
                                  "wall, in R0")
         height = check_range("start.height", start["height"])
         numerics = Numerics(**{k: v for k, v in t["numerics"].items()})
+        solver_options = check_solver_table(data.get("solver", {}))
 
         context = SceneContext(physical_scene, kind, kappa_kT)
         physical = None
@@ -475,7 +485,8 @@ class Scene:
         return cls_(name=name, g0=g0, start_height=height, description=description,
                     kappa_kT=kappa_kT, viscosity_ratio=lam, wall=has_wall,
                     reduced_volume=reduced_volume, shape=shape, tilt_deg=tilt_deg,
-                    numerics=numerics, physical=physical, extra_forces=tuple(extra),
+                    numerics=numerics, solver=solver_options, physical=physical,
+                    extra_forces=tuple(extra),
                     **stored)
 
     @classmethod
@@ -586,6 +597,27 @@ TABLES = {
     "start": ("height",),
     "numerics": tuple(f.name for f in fields(Numerics)),
 }
+
+
+def check_solver_table(table) -> dict:
+    """Check a ``[solver]`` table: ``{solver name: {option: value}}``, each option one of
+    the keyword options of that solver's model constructor
+    (:func:`vesiclekit.solvers.options`); a ParameterError names the key otherwise.
+    Returns it as plain dicts (the values are checked by the constructor)."""
+    if not isinstance(table, Mapping):
+        raise ParameterError(f"solver = {_fmt(table)} is {_kind(table)}: [solver] must be a "
+                             f"table of solver tables ({', '.join(_SOLVERS)})")
+    out = {}
+    for name, opts in table.items():
+        if name not in _SOLVERS:
+            raise ParameterError(f"unknown key(s) {_fmt(name)} in [solver]: allowed are "
+                                 f"the solvers {', '.join(_SOLVERS)}")
+        if not isinstance(opts, Mapping):
+            raise ParameterError(f"solver.{name} = {_fmt(opts)} is {_kind(opts)}: "
+                                 f"[solver.{name}] must be a table of that solver's options")
+        from .solvers import check_options
+        out[name] = check_options(name, opts)
+    return out
 
 
 def _table(data, key):
