@@ -278,7 +278,8 @@ def best_time(fn, repeat=25):
 
 def timing(level=4):
     import numba
-    from vesiclekit.tri.geometry import _apply_stencil, _face_pass, _jet_surface
+    from vesiclekit.tri.geometry_kernels import face_pass
+    from vesiclekit.tri.jet_kernels import apply_stencil, jet_surface
     mesh = spheroid(level, 1.5)
     mesh.ring(2)
     print(f"## Speed: geometry + bending traction, level {level} "
@@ -303,18 +304,18 @@ def timing(level=4):
                   f"| {tb / t_ref:.2f} |")
         # parts of the default
         x = mesh.vertices
-        out = _face_pass(x, mesh.faces, mesh.n_vertices)
+        out = face_pass(x, mesh.faces, mesh.n_vertices)
         n0 = out[5] / np.linalg.norm(out[5], axis=1, keepdims=True)
         p, i = mesh.ring(2)
-        tb, _, cb = best_time(lambda: _face_pass(x, mesh.faces, mesh.n_vertices))
+        tb, _, cb = best_time(lambda: face_pass(x, mesh.faces, mesh.n_vertices))
         print(f"| - face pass (areas, cotangents, normals, volume) | {nt} | {tb * 1e3:.2f} | "
               f"| {cb * 1e3:.2f} | |")
-        tb, _, cb = best_time(lambda: _jet_surface(x, p, i, n0, 4, 1))
+        tb, _, cb = best_time(lambda: jet_surface(x, p, i, n0, 4, 1))
         print(f"| - quartic height fits (n, H, K, Laplacian stencil) | {nt} | {tb * 1e3:.2f} | "
               f"| {cb * 1e3:.2f} | |")
-        st = _jet_surface(x, p, i, n0, 4, 1)[5]
-        H = _jet_surface(x, p, i, n0, 4, 1)[1]
-        tb, _, cb = best_time(lambda: _apply_stencil(p, i, st, H))
+        st = jet_surface(x, p, i, n0, 4, 1)[5]
+        H = jet_surface(x, p, i, n0, 4, 1)[1]
+        tb, _, cb = best_time(lambda: apply_stencil(p, i, st, H))
         print(f"| - Lap_s H = stencil applied to H | {nt} | {tb * 1e3:.2f} | | {cb * 1e3:.2f} | |")
     numba.set_num_threads(nmax)
     print()
