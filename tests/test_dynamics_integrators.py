@@ -4,9 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from vesiclekit.dynamics.events import ContactError, StepFailure
-from vesiclekit.dynamics.integrators import (INTEGRATORS, Rosenbrock2, Rosenbrock34, Stepper,
-                                             choose_integrator, fixed_steps, integrate,
+from vesiclekit.errors import ContactError, StepFailure
+from vesiclekit.dynamics.integrators import (INTEGRATORS, MODEL_INTEGRATORS, REGISTRY,
+                                             Integrator, Rosenbrock2, Rosenbrock34, Stepper,
+                                             Trial, choose_integrator, fixed_steps, integrate,
                                              make_integrator)
 
 
@@ -215,3 +216,47 @@ def test_auto_choice_and_bad_names():
         make_integrator("rk2")
     with pytest.raises(ValueError, match="rtol"):
         make_integrator("rk32", rtol=-1)
+
+
+# ------------------------------------------------------------------ the registry
+class ForwardEuler(Integrator):
+    """A test integrator: explicit Euler with an embedded nothing (fixed step)."""
+
+    name, order, error_order, adaptive = "euler", 1, 0, False
+
+    def attempt(self, rhs, t, y, dt, f0=None):
+        f = self._f(rhs, t, y) if f0 is None else f0
+        return Trial(y + dt * f, 0.0, None)
+
+
+def test_registry_reads_what_each_integrator_needs_from_its_class():
+    assert set(REGISTRY) == set(INTEGRATORS) | set(MODEL_INTEGRATORS)
+    for name, cls in REGISTRY.items():
+        assert cls.name == name and issubclass(cls, Integrator)
+        assert cls.uses_jacobian or not cls.needs_jacobian   # needing one means using one
+    assert MODEL_INTEGRATORS == ("ros34s",)
+    assert {n for n, c in REGISTRY.items() if c.uses_jacobian} == {"ros2", "ros34", "ros34s"}
+
+    class Model:
+        def jacobian(self, t, y):
+            return -np.eye(y.size)
+    m = Model()
+    assert make_integrator("ros34", model=m).jac == m.jacobian       # the model's, not FD
+    assert make_integrator("ros34", model=object()).jac is None      # none: finite differences
+    assert make_integrator("ros34s", model=m).jac == m.jacobian
+    with pytest.raises(ValueError, match="jacobian"):
+        make_integrator("ros34s", model=object())
+    assert not hasattr(make_integrator("rk32", model=m), "jac")      # explicit: no Jacobian
+
+
+def test_one_registry_line_adds_an_integrator(monkeypatch):
+    from vesiclekit.dynamics.integrators import registry
+    line = {"euler": f"{__name__}:ForwardEuler"}
+    monkeypatch.setattr(registry, "REGISTRY", {**REGISTRY, **registry._load(line)})
+    integ = registry.make_integrator("euler", dt=0.01)
+    y = fixed_steps(integ, lambda t, y: -y, 0.0, [1.0], 1.0, 100)
+    assert y[0] == pytest.approx(0.99 ** 100, rel=1e-12)             # (1 - dt)^n, by hand
+    with pytest.raises(ValueError, match="fixed-step"):
+        registry.make_integrator("euler")
+    with pytest.raises(ImportError, match="calls itself"):
+        registry._load({"heun": f"{__name__}:ForwardEuler"})

@@ -1,8 +1,11 @@
 """One time-stepping layer for both solvers (axisymmetric and 3D).
 
 - :mod:`~vesiclekit.dynamics.integrators`: RK2 (the paper's), adaptive
-  embedded Runge-Kutta pairs, the stiff Rosenbrock-W ``ros2``, and the
+  embedded Runge-Kutta pairs, the stiff Rosenbrock-W methods ``ros2`` and
+  ``ros34`` (the axisymmetric default), one registry of them, and the
   :class:`Stepper` that drives them robustly;
+- :mod:`~vesiclekit.dynamics.rosenbrock_frozen`: ``ros34s``, ROS34PW2 with the
+  3D model's structured Jacobian (the 3D default);
 - :mod:`~vesiclekit.dynamics.events`: contact, equilibrium, failure;
 - :mod:`~vesiclekit.dynamics.simulate`: the run loop (:func:`run_scene`,
   :func:`simulate`), checkpoints and resume;

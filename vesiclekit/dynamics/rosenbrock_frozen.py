@@ -3,7 +3,7 @@ r"""ROS34PW2 with a structured, frozen Jacobian: stiff steps for the 3D model.
 The 3D membrane is stiff through bending (explicit steps :math:`\Delta t \sim h^3`
 in the node spacing ``h``), tension and the electrostatic pressure, all acting through
 the single-layer operator.  This integrator is the Rosenbrock-W method ROS34PW2
-(:class:`vesiclekit.dynamics.integrators.Rosenbrock34`: order 3, embedded order 2,
+(:class:`vesiclekit.dynamics.integrators.rosenbrock.Rosenbrock34`: order 3, embedded order 2,
 L-stable) with two changes that make it affordable for thousands of nodes:
 
 * the Jacobian is whatever the model's ``jacobian(t, y)`` returns, used only through
@@ -18,7 +18,9 @@ L-stable) with two changes that make it affordable for thousands of nodes:
   exact Jacobian.
 
 Error control, rejections, refreshing the Jacobian after failures or
-``jac_max_age`` accepted steps: as :class:`~vesiclekit.dynamics.integrators.Rosenbrock2`.
+``jac_max_age`` accepted steps: as
+:class:`~vesiclekit.dynamics.integrators.rosenbrock.Rosenbrock2`.  Registered as
+``ros34s`` in :data:`vesiclekit.dynamics.integrators.registry.REGISTERED`.
 """
 from __future__ import annotations
 
@@ -26,7 +28,8 @@ import numpy as np
 import scipy.linalg
 
 from vesiclekit.dynamics.events import check_state_finite
-from vesiclekit.dynamics.integrators import Rosenbrock34, error_norm
+from vesiclekit.dynamics.integrators.base import error_norm
+from vesiclekit.dynamics.integrators.rosenbrock import Rosenbrock34
 
 
 class _DenseJacobian:
@@ -64,6 +67,7 @@ class FrozenRosenbrock34(Rosenbrock34):
     """
 
     name = "ros34s"
+    needs_jacobian = True
 
     def __init__(self, jac=None, jac_max_age: int = 20, refactor_band=(0.6, 1.25),
                  length_scale: float = 1.0, **kw):

@@ -563,10 +563,8 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
     dt_fixed = numerics.dt
     if name == "rk2" and dt_fixed is None and hasattr(model, "stable_dt"):
         dt_fixed = float(model.stable_dt(y))
-    kw = {}
-    if name in ("ros2", "ros34", "ros34s") and callable(getattr(model, "jacobian", None)):
-        kw["jac"] = model.jacobian
-    integ = make_integrator(name, rtol=numerics.rtol, atol=numerics.atol, dt=dt_fixed, **kw)
+    integ = make_integrator(name, rtol=numerics.rtol, atol=numerics.atol, dt=dt_fixed,
+                            model=model)
 
     identity = run_identity(scene, solver, res_used, name, y.size)
     digest = run_digest(identity)

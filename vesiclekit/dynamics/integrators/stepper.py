@@ -1,0 +1,182 @@
+"""Driving an integrator: accepted steps, rejections, hooks, and the give-up rule.
+
+:class:`Stepper` works with any :class:`~vesiclekit.dynamics.integrators.base.Integrator`.
+It retries a trial step with a smaller ``dt`` on the physics failures listed in
+:data:`vesiclekit.errors.RETRYABLE` (a stage through the wall, a non-finite
+state, a model check) and on an error estimate above tolerance; anything else
+is a programming error and propagates.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vesiclekit.dynamics.events import check_state_finite
+from vesiclekit.dynamics.integrators.base import Integrator
+from vesiclekit.errors import RETRYABLE, ContactError, StepFailure
+
+__all__ = ["StepInfo", "Stepper", "integrate", "fixed_steps"]
+
+
+@dataclass
+class StepInfo:
+    """What :meth:`Stepper.advance` reports about one accepted step."""
+
+    t: float
+    dt: float
+    error: float
+    rejected: int
+    remeshed: bool
+
+
+@dataclass
+class Stepper:
+    r"""Advance a state with one integrator, robustly.
+
+    Each :meth:`advance` makes one *accepted* step.  A trial step is rejected,
+    and ``dt`` shrunk, when its error norm exceeds 1, when it produces a
+    non-finite state, or when ``rhs`` or ``check`` raise (NaN, a stage or the
+    new state crossing the wall: :class:`ContactError`).  Only when ``dt``
+    falls below ``dt_min`` does the stepper give up: with the last
+    :class:`ContactError` (a real contact) or with :class:`StepFailure`.
+    Between accepted steps ``y <- correct(remesh(y))``.
+
+    Parameters
+    ----------
+    integrator : Integrator
+    rhs : callable ``rhs(t, y)``
+    t, y : float, array
+        Initial time and state (the state is checked first).
+    remesh, correct, check : callable or None
+        The model's hooks.
+    dt : float or None
+        First step (None: the integrator decides).
+    dt_min_rel : float
+        Give up when ``dt < dt_min_rel * max(1, |t|)``.
+    max_rejects : int
+        Consecutive rejections allowed within one step.
+    """
+
+    integrator: Integrator
+    rhs: object
+    t: float
+    y: np.ndarray
+    remesh: object = None
+    correct: object = None
+    check: object = None
+    dt: float | None = None
+    dt_min_rel: float = 1e-12
+    max_rejects: int = 80
+    f: np.ndarray | None = field(default=None, repr=False)
+    steps: int = 0
+
+    def __post_init__(self):
+        self.y = np.array(self.y, dtype=float).ravel()
+        check_state_finite(self.y, "initial state")
+
+    def current_f(self) -> np.ndarray:
+        """rhs at the current state (cached between steps when still valid)."""
+        if self.f is None:
+            self.f = self.integrator._f(self.rhs, self.t, self.y)
+        return self.f
+
+    def advance(self, t_stop: float = math.inf) -> StepInfo:
+        """Make one accepted step, not beyond ``t_stop``; return its :class:`StepInfo`.
+
+        Raises
+        ------
+        ContactError
+            every trial step down to ``dt_min`` touched or crossed the wall.
+        StepFailure
+            no acceptable step down to ``dt_min`` for any other reason.
+        """
+        integ = self.integrator
+        if self.dt is None:
+            self.dt = integ.initial_dt(self.rhs, self.t, self.y, self.current_f())
+        dt = self.dt
+        if self.t + 1.01 * dt >= t_stop:  # land exactly on t_stop, no sliver step
+            dt = t_stop - self.t
+        dt_min = self.dt_min_rel * max(1.0, abs(self.t))
+        last = None
+        rejected = 0
+        accepted = None
+        while dt >= dt_min and rejected <= self.max_rejects:
+            try:
+                trial = integ.attempt(self.rhs, self.t, self.y, dt, f0=self.current_f())
+                if integ.adaptive and not trial.error <= 1.0:
+                    last = None
+                    rejected += 1
+                    integ.nreject += 1
+                    dt = integ.next_dt(dt, trial.error, accepted=False)
+                    continue
+                y = trial.y
+                changed = False
+                for hook in (self.remesh, self.correct):
+                    if hook is not None:
+                        y2 = np.asarray(hook(y), dtype=float).ravel()
+                        if y2 is not y and not np.array_equal(y2, y):
+                            changed = True
+                            y = y2
+                if changed:
+                    check_state_finite(y, "state after remesh/correct")
+                if self.check is not None:
+                    self.check(y)
+                accepted = (trial, y, changed)
+                break
+            except RETRYABLE as exc:
+                # NaN, a model error, or a stage/state through the wall: smaller step
+                last = exc
+                rejected += 1
+                integ.nreject += 1
+                integ.nfail += 1
+                integ.on_failure()
+                dt *= 0.25
+        if accepted is None:
+            if isinstance(last, ContactError):
+                raise last.at_time(self.t) if not math.isfinite(last.t) else last
+            why = (f"{type(last).__name__}: {last}" if last is not None
+                   else "the error estimate stays above tolerance")
+            raise StepFailure(f"step size fell to {dt:.3g} at t = {self.t:.6g} after "
+                              f"{rejected} rejected trial steps; last problem: {why}")
+        trial, y, changed = accepted
+        integ.naccept += 1
+        self.steps += 1
+        self.t = self.t + dt
+        self.f = None if changed else trial.f
+        if y.size != self.y.size:
+            integ.invalidate()
+        self.y = y
+        self.dt = integ.next_dt(dt, trial.error, accepted=True)
+        return StepInfo(self.t, dt, trial.error, rejected, changed)
+
+
+def integrate(integrator: Integrator, rhs, t0: float, y0, t1: float, *, remesh=None,
+              correct=None, check=None, dt: float | None = None, max_steps: int = 10**7):
+    """Integrate from ``t0`` to ``t1`` with :class:`Stepper`; return ``(t, y)`` arrays
+    at the accepted steps (``t`` includes ``t0``)."""
+    st = Stepper(integrator, rhs, t0, y0, remesh=remesh, correct=correct, check=check,
+                 dt=dt if dt is not None else integrator.dt)
+    ts, ys = [st.t], [st.y.copy()]
+    while st.t < t1 - 1e-14 * max(1.0, abs(t1)):
+        if st.steps >= max_steps:
+            raise StepFailure(f"max_steps = {max_steps} reached at t = {st.t:.6g}")
+        st.advance(t1)
+        ts.append(st.t)
+        ys.append(st.y.copy())
+    return np.array(ts), np.array(ys)
+
+
+def fixed_steps(integrator: Integrator, rhs, t0: float, y0, t1: float, n: int) -> np.ndarray:
+    """``n`` equal steps of any integrator (error control off); returns the final state.
+
+    Used to measure the order of convergence of each method.
+    """
+    y = np.array(y0, dtype=float)
+    dt = (t1 - t0) / n
+    f = None
+    for i in range(n):
+        trial = integrator.attempt(rhs, t0 + i * dt, y, dt, f0=f)
+        y, f = trial.y, trial.f
+    return y
