@@ -31,7 +31,7 @@ def test_image_stresslet_agrees_with_axisymmetric_ring_kernel():
     # the axi model's ring kernel (complex-step derivatives of its own Blake formula,
     # numerical azimuth) against the 3D analytic kernel integrated over the ring:
     # D_3d = (1/4pi) int u.T.n = -2 D_axi (D_axi = -(1/8pi) int u.T.n)
-    A = pytest.importorskip("vesiclekit.axi.kernels")
+    import vesiclekit.axi.kernels as A
     rng = np.random.default_rng(3)
     M = 400                      # periodic, smooth integrand: trapezoid converges fast
     phi = 2.0 * math.pi * np.arange(M) / M
@@ -163,7 +163,7 @@ def test_settling_agrees_with_axisymmetric_model(lam):
     # the spherical vesicle under gravity near the wall (it may deform: not Bart's
     # held drop): 3D against the axi model's wall double layer, second order.
     # measured lambda = 3: -1.7% (level 2), -0.43% (level 3); lambda = 0.2: -2.5%, -0.65%
-    axi = pytest.importorskip("vesiclekit.axi.model")
+    import vesiclekit.axi.model as axi
     sc = Scene.preset("paper-uncharged").replace(start_height=2.0, viscosity_ratio=lam)
     a = axi.AxiModel(sc)
     va = a.diagnostics(0.0, a.initial_state())["velocity"]
