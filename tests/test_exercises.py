@@ -3,6 +3,7 @@ import importlib.util
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vesiclekit import checks
@@ -124,3 +125,48 @@ def test_exercise_4_checks_reject_wrong_answers():
     assert not checks.check_derjaguin_force(lambda g, p, k: 2 * math.pi * p / math.cosh(k * g / 2))
     assert not checks.check_derjaguin_validity(1.0)                  # "kappa R0 >> 1" taken as 1
     assert not checks.check_vdw_ratio(10.0, 100.0, 1.0)
+
+
+# ------------------------------------------- the run checks measure against a hand calculation
+def _sphere_meridian(centre, n=24, radius=1.0):
+    """Nodes of a circle of this radius from the bottom pole to the top: (height, sigma)."""
+    th = np.linspace(0.0, math.pi, n)
+    return np.column_stack([centre - radius * np.cos(th), radius * np.sin(th)])
+
+
+def test_force_balance_gap_of_a_sphere_is_the_rigid_sphere_gap():
+    # the spline rule of the check against the library's closed-form sphere force
+    from vesiclekit.physics.electrostatics import rigid_sphere_equilibrium_gap
+    g0, psi, kappa = 1.3, 2901.0, 23.4
+    rigid = rigid_sphere_equilibrium_gap(g0, psi, kappa)
+    for start in (0.2, rigid, 1.5):       # where the sphere sits does not matter
+        gap = checks._force_balance_gap(_sphere_meridian(1.0 + start), g0, psi, kappa)
+        assert gap == pytest.approx(rigid, rel=1e-4)
+    # a pressure twice as strong holds the sphere (2/kappa) ln 2 higher: far beyond 2%
+    gap2 = checks._force_balance_gap(_sphere_meridian(1.0 + rigid), g0, 2 * psi, kappa)
+    assert gap2 - rigid == pytest.approx(2 * math.log(2) / kappa, rel=1e-3)
+    assert not checks._close(rigid, gap2, 0.02)
+
+
+def test_shape_tension_is_eq6_of_the_shape_area():
+    from vesiclekit.physics.tension import evans_rawicz_tension
+    for alpha in (1e-3, 4.5e-3):
+        shape = _sphere_meridian(2.0, radius=math.sqrt(1 + alpha))   # area 4 pi (1 + alpha)
+        ref = evans_rawicz_tension(alpha, 4 * math.pi * (1 + alpha), 40.0, 0.1, 1.2e8)
+        # 24 nodes: the spline area is off by ~6e-6, which Eq. 6 turns into ~0.6% of Sigma
+        assert checks._shape_tension(shape, 40.0, 0.1, 1.2e8) == pytest.approx(ref, rel=1e-2)
+    # a strain 1e-3 larger: the tension grows by about e, the check would reject it
+    lo = checks._shape_tension(_sphere_meridian(2.0, radius=math.sqrt(1.0045)), 40.0, 0.1, 1.2e8)
+    hi = checks._shape_tension(_sphere_meridian(2.0, radius=math.sqrt(1.0055)), 40.0, 0.1, 1.2e8)
+    assert hi / lo == pytest.approx(math.exp(8 * math.pi * 40 * 1e-3), rel=0.05)
+
+
+def test_run_checks_reject_answers_off_by_a_few_percent(capsys):
+    s3, s6 = load("ex03_reservoir"), load("ex06_axisymmetric")
+    sigma = s3.rest_tension_N_per_m(10.0, 214.0)
+    assert checks.check_rest_tension(10.0, 214.0, sigma)
+    assert not checks.check_rest_tension(10.0, 214.0, 1.05 * sigma)
+    gap = s6.equilibrium_gap_um(5.0, 214.0)
+    assert checks.check_equilibrium_gap(5.0, 214.0, gap)
+    assert not checks.check_equilibrium_gap(5.0, 214.0, 1.03 * gap)
+    assert "not yet" in capsys.readouterr().out

@@ -125,21 +125,90 @@ def check_lubrication_height(value: float) -> bool:
                    "root finder (scipy.optimize.brentq) between 1.0001 and 3")
 
 
-def check_equilibrium_gap(radius_um: float, debye_nm: float, gap_um: float) -> bool:
-    """Exercise 2.3: the equilibrium gap (um) of the paper's charged vesicle with this
-    radius and Debye length, from a run of the axisymmetric model."""
+def _meridian_quadrature(shape, n_gauss: int = 16):
+    """Gauss-Legendre points on the smooth closed curve through a meridian's nodes.
+
+    ``shape`` (N, 2) holds the nodes from pole to pole, columns height x and distance
+    from the axis sigma.  Mirrored to sigma < 0 the meridian is a closed curve, odd in
+    sigma, interpolated by periodic cubic splines in the node index t.  Returns x, sigma,
+    dx/dt, dsigma/dt and the weights of a rule for integrals over t from pole to pole.
+    """
+    from scipy.interpolate import CubicSpline
+    x, s = np.asarray(shape, dtype=float).T
+    X = np.concatenate([x, x[-2:0:-1], x[:1]])
+    S = np.concatenate([s, -s[-2:0:-1], s[:1]])
+    t = np.arange(X.size, dtype=float)
+    cx = CubicSpline(t, X, bc_type="periodic")
+    cs = CubicSpline(t, S, bc_type="periodic")
+    u, w = np.polynomial.legendre.leggauss(n_gauss)
+    tq = (np.arange(x.size - 1)[:, None] + 0.5 * (u + 1.0)[None, :]).ravel()
+    wq = np.tile(0.5 * w, x.size - 1)
+    return cx(tq), cs(tq), cx(tq, 1), cs(tq, 1), wq
+
+
+def _force_balance_gap(shape, g0: float, psi_ie: float, kappa_ie: float) -> float:
+    r"""The gap (R0) at which this shape, moved rigidly up or down, carries its weight on
+    the double-layer pressure: an independent reference for a run at rest.
+
+    At rest nothing flows, so the net force on the vesicle vanishes: bending and tension
+    integrate to zero over a closed surface and the wall's lift balances the weight,
+
+    .. math:: 2\pi\int p(x)\,n_x^2\,\sigma\,ds = g_0 V,\qquad
+              p(h) = \frac{\psi_{ie}}{\cosh(\kappa_{ie}h/2)}
+
+    (paper Eq. 12, applied as the normal projection :math:`p\,n_x\mathbf n` of the
+    vertical pressure, x the height).  Integrated here on the spline through the nodes,
+    independently of the model's quadrature; the shift that balances the two is found by
+    a bracketing root finder.  Returns NaN when no shift does.
+    """
+    from scipy.optimize import brentq
+    x, s, dx, ds, w = _meridian_quadrature(shape)
+    speed = np.hypot(dx, ds)
+    weight = g0 * math.pi * abs(float(np.sum(w * s * s * dx)))
+
+    def surplus(shift):
+        e = np.exp(-0.5 * kappa_ie * np.abs(x + shift))
+        p = 2.0 * psi_ie * e / (1.0 + e * e)          # psi / cosh, without overflow
+        return 2.0 * math.pi * float(np.sum(w * p * np.abs(s) * ds * ds / speed)) - weight
+
+    gap = float(np.min(np.asarray(shape, dtype=float)[:, 0]))
+    lo, hi = -0.999 * gap, 2.0
+    if not surplus(lo) > 0.0 > surplus(hi):
+        return float("nan")
+    return gap + brentq(surplus, lo, hi, xtol=1e-12, rtol=1e-12)
+
+
+@_lru_cache(maxsize=8)
+def _equilibrium_run(radius_um: float, debye_nm: float):
     from .widgets import equilibrium_gap_panel
-    ref = equilibrium_gap_panel(radius_um, debye_nm, resolution=24, max_wall_s=120.0, show=False)
+    return equilibrium_gap_panel(radius_um, debye_nm, resolution=24, max_wall_s=120.0,
+                                 show=False)
+
+
+def check_equilibrium_gap(radius_um: float, debye_nm: float, gap_um: float) -> bool:
+    """Exercise 6.3: the equilibrium gap (um) of the paper's charged vesicle with this
+    radius and Debye length.
+
+    The reference is not the run's own gap: it is the gap at which the rest shape of a
+    run of the axisymmetric model carries its weight on the double-layer pressure
+    (:func:`_force_balance_gap`), a force balance computed here by hand.
+    """
+    from .widgets import charged_scene
+    run = _equilibrium_run(float(radius_um), float(debye_nm))
+    terms = charged_scene(radius_um, debye_nm).terms()
+    es = terms.electrostatics
+    ref = _force_balance_gap(run["shape"], terms.g0, es.psi_ie, es.kappa_ie) * radius_um
+    rigid = run["rigid_gap_um"]
     hint = ("run the scene to equilibrium (vk.simulate(scene, 'axi')) and read "
             "summary['gap_um']")
     try:
-        if abs(float(gap_um) / ref["rigid_gap_um"] - 1.0) < 0.01:
+        if abs(float(gap_um) / rigid - 1.0) < 0.01:
             hint = "that is the rigid-sphere gap: the vesicle deforms; " + hint
     except (TypeError, ValueError, ZeroDivisionError):
         pass
-    return _report(_close(gap_um, ref["gap_um"], 0.02),
-                   f"gap {ref['gap_um']:.3g} um, {ref['gap_um'] / ref['rigid_gap_um']:.2f} x the "
-                   f"rigid sphere's {ref['rigid_gap_um']:.3g} um", hint)
+    return _report(_close(gap_um, ref, 0.02),
+                   f"gap {ref:.3g} um, where the rest shape's lift equals its weight; "
+                   f"{ref / rigid:.2f} x the rigid sphere's {rigid:.3g} um", hint)
 
 
 # ------------------------------------------------------------------ exercise 2: bending
@@ -351,20 +420,61 @@ def check_crossover_tension(kappa_kT: float, K_A: float, sigma_mN_per_m: float) 
                    "where are they equal? Then turn the reduced tension into N/m")
 
 
+def _evans_rawicz_sigma(alpha: float, area: float, kappa_kT: float, c: float,
+                        K_ext: float) -> float:
+    """Paper Eq. 6, alpha = ln(1 + c Sigma A)/(8 pi kbar) + Sigma/K_ext, solved for Sigma
+    by a bracketing root finder (written out here, apart from the library's solver)."""
+    from scipy.optimize import brentq
+
+    def excess(sigma):
+        return math.log1p(c * sigma * area) / (8.0 * math.pi * kappa_kT) + sigma / K_ext - alpha
+
+    lo, hi = -(1.0 - 1e-12) / (c * area), 1.0
+    while excess(hi) < 0.0:
+        hi *= 2.0
+    return brentq(excess, lo, hi, xtol=1e-14, rtol=1e-14)
+
+
+def _shape_tension(shape, kappa_kT: float, c: float, K_ext: float) -> float:
+    """Reduced tension of a meridian from its area alone: A by the spline rule of
+    :func:`_meridian_quadrature`, strain against the unit sphere's 4 pi, Eq. 6 inverted."""
+    x, s, dx, ds, w = _meridian_quadrature(shape)
+    area = 2.0 * math.pi * float(np.sum(w * np.abs(s) * np.hypot(dx, ds)))
+    return _evans_rawicz_sigma(area / (4.0 * math.pi) - 1.0, area, kappa_kT, c, K_ext)
+
+
+@_lru_cache(maxsize=8)
+def _rest_run(radius_um: float, debye_nm: float):
+    from .dynamics.simulate import simulate
+    from .widgets import charged_scene
+    scene = charged_scene(radius_um, debye_nm, start_height=1.3)
+    summary, traj = simulate(scene, "axi", resolution=24)
+    return scene, summary, np.asarray(traj.shapes[-1])
+
+
 def check_rest_tension(radius_um: float, debye_nm: float, tension_N_per_m: float) -> bool:
-    """Exercise 3.4: the membrane tension (N/m) of the paper's charged vesicle at rest,
-    from a run of the axisymmetric model (resolution 24)."""
-    from .widgets import reservoir_runs
-    r = reservoir_runs((radius_um,), debye_nm)
-    ref, red = r["tension_N_per_m"][0], r["tension"][0]
+    """Exercise 3.4: the membrane tension (N/m) of the paper's charged vesicle at rest.
+
+    The reference is not the run's own tension: it is the Evans-Rawicz tension of the
+    area of the rest shape of a run of the axisymmetric model (resolution 24), the area
+    integrated, Eq. 6 inverted and the units turned into N/m here by hand
+    (:func:`_shape_tension`).
+    """
+    from .physics.constants import BOLTZMANN
+    scene, _, shape = _rest_run(float(radius_um), float(debye_nm))
+    law = scene.terms().tension
+    red = _shape_tension(shape, law.kappa_kT, law.c, law.K_ext)
+    # sigma = Sigma kappa_b / R0^2, kappa_b = kbar k_B T
+    ref = red * law.kappa_kT * BOLTZMANN * scene.physical.temperature / (radius_um * 1e-6) ** 2
     hint = "run it to rest, read summary['tension'] and turn it into N/m"
     try:
-        if _close(tension_N_per_m, red, 1e-3):
+        if _close(tension_N_per_m, red, 0.03):
             hint = "that is the reduced tension Sigma = sigma R0^2 / kappa_b; " + hint
     except (TypeError, ValueError):
         pass
     return _report(_close(tension_N_per_m, ref, 0.03),
-                   f"sigma = {ref:.3g} N/m (Sigma = {red:.4g}), far below the crossover", hint)
+                   f"sigma = {ref:.3g} N/m (Sigma = {red:.4g}, from the area of the rest "
+                   f"shape), far below the crossover", hint)
 
 
 def check_debye_electrolyte(func) -> bool:

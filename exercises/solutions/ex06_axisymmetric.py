@@ -29,7 +29,7 @@ def lubrication_height(tol=0.10):
 
 
 def equilibrium_gap_um(radius_um=5.0, debye_nm=214.0):
-    """2.3: run the charged vesicle to equilibrium and read the final gap (um)."""
+    """6.3: run the charged vesicle to equilibrium and read the final gap (um)."""
     scene = charged_scene(radius_um, debye_nm, start_height=2.0)
     summary, _ = vk.simulate(scene, solver="axi")
     return summary["gap_um"]
