@@ -28,11 +28,13 @@ import time
 from dataclasses import replace
 from types import SimpleNamespace
 
+from vesiclekit.dynamics.integrators import INTEGRATORS, REGISTRY
 from vesiclekit.dynamics.models import SettlingToy
 from vesiclekit.dynamics.simulate import simulate
 from vesiclekit.scene import Numerics
 
-ALL = ("rk21", "rk32", "rk54", "ros2", "ros34")
+#: every adaptive integrator that runs on any rhs (rk21, rk32, rk54, ros2, ros34)
+ALL = tuple(n for n in INTEGRATORS if REGISTRY[n].adaptive)
 
 
 def row(label, integ, s, err):
