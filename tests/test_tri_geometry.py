@@ -382,3 +382,12 @@ def test_meyer_laplacian_diverges_to_level_five():
     e = errors("1.5", [3, 4, 5], method="meyer")
     assert order(e["h"], e["bending"]) < -0.7     # the error roughly doubles per level
     assert order(e["h"], e["H"]) > 1.0
+
+
+def test_moved_names_stay_importable_from_tri_geometry():
+    # the references and kernels live in their own modules; tri.geometry re-exports them
+    from vesiclekit.tri import geometry, geometry_kernels, jet_kernels, reference_shapes
+    for name in ("spheroid_curvatures", "jittered_spheroid", "revolution_curvatures"):
+        assert getattr(geometry, name) is getattr(reference_shapes, name)
+    assert geometry.face_pass is geometry_kernels.face_pass
+    assert geometry.jet_surface is jet_kernels.jet_surface
