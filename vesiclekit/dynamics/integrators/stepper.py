@@ -1,10 +1,10 @@
 """Driving an integrator: accepted steps, rejections, hooks, and the give-up rule.
 
 :class:`Stepper` works with any :class:`~vesiclekit.dynamics.integrators.base.Integrator`.
-It retries a trial step with a smaller ``dt`` on the physics failures listed in
-:data:`vesiclekit.errors.RETRYABLE` (a stage through the wall, a non-finite
-state, a model check) and on an error estimate above tolerance; anything else
-is a programming error and propagates.
+It retries a trial step with a smaller ``dt`` on an error estimate above
+tolerance and on the failures listed in :data:`vesiclekit.errors.RETRYABLE` (a
+stage through the wall, a non-finite state, a failed model check, a singular
+linear system); any other exception propagates.
 """
 from __future__ import annotations
 
