@@ -288,14 +288,15 @@ class AxiModel(MembraneModel):
         node_gap = float(x[j])
         where = f"meridian node {j} of {self.N} at sigma = {g.points[j, 1]:.3g} R0"
         limit = self.contact_gap
+        reached = "reached the wall z = 0" if limit <= 0 else \
+            f"came within the adhesion gap {limit:.3g} R0 of the wall (terms.contact_gap)"
         if node_gap <= limit:
-            raise ContactError(gap=node_gap, detail=detail or f"{where} reached the wall z = 0")
+            raise ContactError(gap=node_gap, detail=detail or f"{where} {reached}")
         gap = g.min_height
         if gap > limit and self.resolved(g):
             return
         if gap <= limit and self.resolved(g):
-            raise ContactError(gap=gap, detail=detail or f"the membrane near {where} "
-                               "reached the wall z = 0")
+            raise ContactError(gap=gap, detail=detail or f"the membrane near {where} {reached}")
         raise StepFailure(
             f"the film at the wall is not resolved by {self.N} meridian nodes: the nodes stand "
             f"{node_gap:.3g} R0 above the wall but the curve between them is only known to "
