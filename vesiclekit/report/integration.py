@@ -66,10 +66,17 @@ def time_to_gap(t, gap, target: float = GAP_TARGET) -> float:
     return float(c[-1])
 
 
-def run(solver: str, resolution, integrator: str, tol: float, scene=None) -> dict:
-    """One run of ``paper-charged``; ``tol`` is the rtol (``rk2``: the fixed step as a
+_RUNS = {}
+
+
+def run(solver: str, resolution, integrator: str, tol: float) -> dict:
+    """One run (remembered for the process: the cross-check reuses the runs at the
+    scene's tolerance) of ``paper-charged``; ``tol`` is the rtol (``rk2``: the fixed step as a
     multiple of the model's ``stable_dt``). Returns the gap, t_0.5, wall time and counts."""
-    scene = scene or Scene.preset(SCENE)
+    key = (solver, resolution, integrator, tol)
+    if key in _RUNS:
+        return _RUNS[key]
+    scene = Scene.preset(SCENE)
     if integrator == "rk2":
         model = make_model(solver, scene, resolution)
         dt = tol * float(model.stable_dt(model.initial_state()))
@@ -80,12 +87,13 @@ def run(solver: str, resolution, integrator: str, tol: float, scene=None) -> dic
     s, tr = simulate(scene, solver, resolution=resolution, integrator=integrator)
     wall = time.perf_counter() - t0
     ok = s["status"] == "equilibrium"
-    return {"status": s["status"], "gap": s["gap"] if ok else math.nan,
+    out = _RUNS[key] = {"status": s["status"], "gap": s["gap"] if ok else math.nan,
             "strain": s["area_strain"] if ok else math.nan,
             "t_half": time_to_gap(tr.t, tr.gap), "wall_s": wall, "steps": s["steps"],
             "nfev": s.get("nfev", 0), "resolution": s["resolution"],
             "t_final": s["t_final"], "dt_median": float(np.median(tr.dt[1:])) if len(tr) > 1
             else math.nan}
+    return out
 
 
 def measure(quick: bool = False, log=print) -> list:
