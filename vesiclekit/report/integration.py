@@ -36,8 +36,8 @@ GAP_TARGET = 0.5
 def settings(quick: bool) -> list:
     """``(model name, solver, resolution, integrator, tolerances, reference rtol)``."""
     if quick:
-        return [("axi", "axi", None, "ros34", (1e-4, 1e-6), 1e-8),
-                ("axi", "axi", None, "ros2", (1e-4,), 1e-8),
+        return [("axi", "axi", None, "ros34", (1e-5, 1e-7), 1e-9),
+                ("axi", "axi", None, "ros2", (1e-4,), 1e-9),
                 ("3D L2", "3d", 2, "ros34s", (1e-5,), 1e-7),
                 ("3D L2", "3d", 2, "rk21", (1e-4,), 1e-7)]
     return [("axi", "axi", None, "ros34", (1e-3, 1e-4, 1e-5, 1e-6, 1e-7), 1e-10),

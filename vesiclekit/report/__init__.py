@@ -1,0 +1,137 @@
+"""Error against run time: one reproducible report of what every result costs.
+
+``python -m vesiclekit report [--out DIR] [--quick]`` (or :func:`build`) measures five
+sections and writes, into ``DIR``, ``report.md``, one CSV per section
+(``stokes.csv``, ``geometry.csv``, ``integration.csv``, ``cross-check.csv``,
+``stability.csv``) and the PNG diagrams ``report.md`` shows:
+
+* :mod:`~vesiclekit.report.stokes`: Stokes solves against exact solutions;
+* :mod:`~vesiclekit.report.geometry`: the 3D discrete curvature against analytic values;
+* :mod:`~vesiclekit.report.integration`: time stepping against a converged reference;
+* :mod:`~vesiclekit.report.crosscheck`: 3D against axisymmetric on the same scene;
+* :mod:`~vesiclekit.report.stability`: the explicit step limit against node spacing.
+
+At the top of ``report.md``, for each quantity, the cheapest measured setting that
+reaches an error of 1%, 0.1% and 0.01%. Every row of the CSVs records the machine
+(cores, numba threads, numba and numpy versions, load average) and timings are warm
+(:mod:`~vesiclekit.report.machine`). ``--quick`` is the short form (3D to icosphere
+level 3, fewer tolerances and shapes); the README's results table and the book's
+figures come from it (:mod:`~vesiclekit.report.readme`).
+"""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from . import crosscheck, geometry, integration, stability, stokes, writer
+from .machine import machine
+
+#: name -> module, in the order they run (the cross-check reuses integration's runs)
+SECTIONS = {"stokes": stokes, "geometry": geometry, "integration": integration,
+            "cross-check": crosscheck, "stability": stability}
+
+TITLES = {"stokes": "Stokes solves against exact solutions",
+          "geometry": "Discrete geometry against analytic curvatures",
+          "integration": "Time integration against a converged reference",
+          "cross-check": "3D against axisymmetric",
+          "stability": "Explicit stability against node spacing and g0"}
+
+
+def measure(name: str, quick: bool = False, log=print) -> list:
+    """The rows of one section, each stamped with the machine it ran on."""
+    if name not in SECTIONS:
+        from vesiclekit.errors import ParameterError
+        raise ParameterError(f"section = {name!r} is not a report section: choose one of "
+                             + ", ".join(SECTIONS))
+    rows = SECTIONS[name].measure(quick=quick, log=log)
+    where = machine()
+    for r in rows:
+        r.update(where)
+    return rows
+
+
+def figures_of(name: str, quick: bool = False) -> list:
+    mod = SECTIONS[name]
+    try:
+        return mod.figures(quick)
+    except TypeError:
+        return mod.figures()
+
+
+def write_section(name: str, rows, out: Path, quick: bool = False) -> list:
+    """The CSV and PNGs of one section; returns the PNG file names."""
+    out = Path(out)
+    writer.write_csv(rows, out / f"{name}.csv")
+    if name == "stability":
+        writer.stability_figure(rows, stability.fitted_scaling(rows), out / "stability.png")
+        return ["stability.png"]
+    names = []
+    for fname, title, quantities in figures_of(name, quick):
+        writer.figure(rows, quantities, title, out / fname)
+        names.append(fname)
+    return names
+
+
+def build(out="report", quick: bool = False, sections=None, log=print) -> dict:
+    """Measure the sections and write the report into ``out`` (created).
+
+    Returns ``{"rows": {section: rows}, "seconds": {section: s}, "total_s": s,
+    "out": Path}``.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(SECTIONS) if sections is None else list(sections)
+    for n in names:
+        if n not in SECTIONS:
+            from vesiclekit.errors import ParameterError
+            raise ParameterError(f"section = {n!r} is not a report section: choose from "
+                                 + ", ".join(SECTIONS))
+    t_start = time.perf_counter()
+    rows, seconds, pngs = {}, {}, {}
+    for n in names:
+        t0 = time.perf_counter()
+        log(f"report: {n} ...")
+        rows[n] = measure(n, quick, log)
+        seconds[n] = time.perf_counter() - t0
+        pngs[n] = write_section(n, rows[n], out, quick)
+        log(f"report: {n} done in {seconds[n]:.0f} s")
+    total = time.perf_counter() - t_start
+    (out / "report.md").write_text(markdown(rows, seconds, pngs, quick, total))
+    (out / "timing.json").write_text(json.dumps(
+        {"quick": quick, "total_s": round(total, 1),
+         "sections_s": {k: round(v, 1) for k, v in seconds.items()}, **machine()}, indent=1)
+        + "\n")
+    return {"rows": rows, "seconds": seconds, "total_s": total, "out": out}
+
+
+def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float) -> str:
+    m = machine()
+    all_rows = [r for n in rows for r in rows[n]]
+    cmd = "python -m vesiclekit report" + (" --quick" if quick else "")
+    lines = [f"# Error against run time{' (quick)' if quick else ''}", "",
+             f"`{cmd}`: {total:.0f} s of wall time on {m['cores']} cores, "
+             f"{m['numba_threads']} numba threads, numba {m['numba']}, numpy {m['numpy']} "
+             f"(load average {m['load']} at the end; every CSV row records its own). "
+             "Timings are warm (compiled first, then the median of three repeats for calls "
+             "under 0.3 s). On a shared machine they are upper bounds.", "",
+             "## The cheapest setting reaching each error", "",
+             writer.cheapest_table(all_rows), ""]
+    for n, rs in rows.items():
+        mod = SECTIONS[n]
+        lines += [f"## {TITLES[n]}", "", (mod.__doc__ or "").strip().split("\n\n")[0]
+                  .replace("\n", " "), "",
+                  f"Data: `{n}.csv`; measured in {seconds[n]:.0f} s.", ""]
+        lines += [f"![{n}]({p})" for p in pngs[n]] + [""]
+        if n == "stability":
+            sc = stability.fitted_scaling(rs)
+            if sc:
+                lines += [f"Measured exponents: dt ~ ds^{sc.get('spacing_exponent', float('nan')):.2f}"
+                          f" (predicted 3), dt ~ g0^{sc.get('g0_exponent', float('nan')):.2f} "
+                          f"(predicted 1); C = {sc['C']:.3g}.", ""]
+            lines += [writer.rows_table(rs, ("g0", "spacing", "dt")).replace("| error | wall_s ", "")
+                      .replace("|---|---|---|---|---|---|---|---|", "|---|---|---|---|---|---|"),
+                      ""]
+            continue
+        lines += [writer.rows_table(rs), ""]
+    return "\n".join(lines)

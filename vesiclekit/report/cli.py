@@ -1,0 +1,41 @@
+"""``python -m vesiclekit report [--out DIR] [--quick] [--section NAME] [--readme FILE]``."""
+from __future__ import annotations
+
+import sys
+
+
+def cmd_report(args) -> int:
+    from . import SECTIONS, build
+    from .readme import check_readme, update_readme
+    sections = None
+    if args.section:
+        bad = [s for s in args.section if s not in SECTIONS]
+        if bad:
+            raise ValueError(f"--section {bad[0]!r} is not a report section: choose from "
+                             + ", ".join(SECTIONS))
+        sections = args.section
+    if args.readme:
+        check_readme(args.readme)        # before minutes of measuring, not after
+    log = (lambda msg: None) if args.quiet else \
+        (lambda msg: print(msg, file=sys.stderr, flush=True))
+    res = build(args.out, quick=args.quick, sections=sections, log=log)
+    if args.readme:
+        update_readme(args.readme, args.out)
+    print(f"{res['out'] / 'report.md'} ({res['total_s']:.0f} s)")
+    return 0
+
+
+def add_parser(sub) -> None:
+    """The ``report`` subcommand (``sub``: the CLI's subparsers)."""
+    r = sub.add_parser("report", help="error against run time of every result: report.md, "
+                       "CSVs and work-precision diagrams")
+    r.add_argument("--out", default="report", help="folder for report.md, CSVs, PNGs (report)")
+    r.add_argument("--quick", action="store_true",
+                   help="the short form (about 3 minutes on 2 cores; the full one 30-45)")
+    r.add_argument("--section", action="append", default=None, metavar="NAME",
+                   help="only this section (repeatable): stokes, geometry, integration, "
+                   "cross-check, stability")
+    r.add_argument("--readme", default=None, metavar="FILE",
+                   help="also rewrite the generated results table in FILE (README.md)")
+    r.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    r.set_defaults(func=cmd_report)

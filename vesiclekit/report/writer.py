@@ -1,0 +1,199 @@
+"""The report's files: one CSV per section, PNG work-precision diagrams, ``report.md``.
+
+A work-precision diagram has the error on a log axis against the wall time on a log
+axis, one curve per method, each point labelled with its resolution (or tolerance);
+the dotted lines are the targets of the table of cheapest settings.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+#: the error targets of the table of cheapest settings
+TARGETS = (1e-2, 1e-3, 1e-4)
+FIRST = ("section", "quantity", "method", "setting", "label", "error", "wall_s", "repeats")
+MACHINE = ("cores", "numba_threads", "numba", "numpy", "load")
+
+
+# ------------------------------------------------------------------------------ CSV
+def write_csv(rows, path) -> None:
+    """Rows as CSV: the common columns first, then the section's own, then the machine."""
+    extra = sorted({k for r in rows for k in r} - set(FIRST) - set(MACHINE))
+    cols = list(FIRST) + extra + list(MACHINE)
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: _fmt_cell(r.get(k, "")) for k in cols})
+
+
+def _fmt_cell(v):
+    if isinstance(v, float):
+        return "nan" if not math.isfinite(v) else repr(v)
+    return v
+
+
+def read_csv(path) -> list:
+    """Rows of a CSV written by :func:`write_csv`, numbers as numbers."""
+    with open(path, newline="") as fh:
+        return [{k: _parse(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+
+
+def _parse(v: str):
+    for kind in (int, float):
+        try:
+            return kind(v)
+        except ValueError:
+            pass
+    return v
+
+
+# ------------------------------------------------------------------------------ cheapest
+def cheapest(rows, targets=TARGETS) -> list:
+    """For each quantity, the fastest measured setting whose error is within each target.
+
+    Returns dicts ``{section, quantity, <target>: row or None}`` in the rows' order.
+    """
+    out, seen = [], {}
+    for r in rows:
+        if not (math.isfinite(r["error"]) and math.isfinite(r["wall_s"])):
+            continue
+        key = (r["section"], r["quantity"])
+        if key not in seen:
+            seen[key] = {"section": r["section"], "quantity": r["quantity"]}
+            out.append(seen[key])
+        entry = seen[key]
+        for t in targets:
+            best = entry.get(t)
+            if r["error"] <= t and (best is None or r["wall_s"] < best["wall_s"]):
+                entry[t] = r
+    for entry in out:
+        for t in targets:
+            entry.setdefault(t, None)
+    return out
+
+
+def fmt_time(s: float) -> str:
+    """Seconds as a short human string: 3.2 ms, 0.41 s, 12 s."""
+    if not math.isfinite(s):
+        return "-"
+    if s < 1.0:
+        return f"{s * 1e3:.2g} ms" if s < 0.1 else f"{s:.2f} s"
+    return f"{s:.3g} s"
+
+
+def cheapest_table(rows, targets=TARGETS) -> str:
+    """The markdown table of :func:`cheapest`."""
+    head = "| section | quantity | " + " | ".join(f"error <= {t:g}" for t in targets) + " |"
+    lines = [head, "|---|---|" + "---|" * len(targets)]
+    for e in cheapest(rows, targets):
+        cells = []
+        for t in targets:
+            r = e[t]
+            cells.append("not reached" if r is None else
+                         f"{r['method']} {r['label']} ({fmt_time(r['wall_s'])})")
+        lines.append(f"| {e['section']} | {e['quantity']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------------ figures
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def work_precision(ax, rows, quantity: str, floor: float = 1e-16) -> None:
+    """One panel: error against wall time of ``quantity``, a curve per method."""
+    sel = [r for r in rows if r["quantity"] == quantity and math.isfinite(r["wall_s"])]
+    methods = list(dict.fromkeys(r["method"] for r in sel))
+    for i, m in enumerate(methods):
+        pts = sorted((r for r in sel if r["method"] == m), key=lambda r: r["wall_s"])
+        pts = [r for r in pts if math.isfinite(r["error"])]
+        if not pts:
+            continue
+        x = [r["wall_s"] for r in pts]
+        y = [max(r["error"], floor) for r in pts]
+        line, = ax.loglog(x, y, "o-", ms=3.5, lw=1.2, label=m, color=f"C{i}")
+        for r, xi, yi in zip(pts, x, y):
+            ax.annotate(r["label"], (xi, yi), textcoords="offset points", xytext=(3, 3),
+                        fontsize=6.5, color=line.get_color())
+    for t in TARGETS:
+        ax.axhline(t, color="0.75", lw=0.6, ls=":")
+    ax.set_title(quantity, fontsize=8)
+    ax.set_xlabel("wall time (s)", fontsize=7)
+    ax.set_ylabel("error", fontsize=7)
+    ax.tick_params(labelsize=6.5)
+    if methods:
+        ax.legend(fontsize=6, frameon=False)
+
+
+def figure(rows, quantities, title: str, path, ncols: int = 3) -> Path:
+    """A grid of :func:`work_precision` panels written as a PNG."""
+    plt = _plt()
+    n = len(quantities)
+    ncols = min(ncols, n)
+    nrows = math.ceil(n / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.3 * ncols, 2.7 * nrows), squeeze=False)
+    for ax, q in zip(axes.flat, quantities):
+        work_precision(ax, rows, q)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=72)
+    plt.close(fig)
+    return Path(path)
+
+
+def stability_figure(rows, scaling: dict, path) -> Path:
+    """Largest stable rk2 step (measured) and the stiff integrator's accepted step against
+    the node spacing, with the predicted :math:`C g_0 \\Delta s^3` drawn dashed."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.2, 3.8))
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    for i, m in enumerate(methods):
+        pts = sorted((r for r in rows if r["method"] == m), key=lambda r: r["spacing"])
+        x = np.array([r["spacing"] for r in pts])
+        y = np.array([r["dt"] for r in pts])
+        stiff = pts[0]["quantity"].startswith("stiff")
+        ax.loglog(x, y, "s--" if stiff else "o-", ms=4, lw=1, color=f"C{i}",
+                  label=m + (" (accepted)" if stiff else " (largest stable)"))
+        for r, xi, yi in zip(pts, x, y):
+            ax.annotate(r["label"], (xi, yi), textcoords="offset points", xytext=(3, -8),
+                        fontsize=6.5, color=f"C{i}")
+        if not stiff and "C" in scaling:
+            xs = np.geomspace(x.min(), x.max(), 20)
+            ax.loglog(xs, scaling["C"] * pts[0]["g0"] * xs ** 3, ":", color=f"C{i}", lw=1)
+    ax.plot([], [], "k:", lw=1, label=r"predicted $C\,g_0\,\Delta s^3$")
+    ax.set_xlabel(r"node spacing $\Delta s$ ($R_0$)", fontsize=8)
+    ax.set_ylabel(r"time step $\Delta t$ ($t_0$)", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.legend(fontsize=6, frameon=False, loc="best")
+    ax.set_title("Explicit stability limit and stiff steps", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=72)
+    plt.close(fig)
+    return Path(path)
+
+
+# ------------------------------------------------------------------------------ markdown
+def rows_table(rows, extra=()) -> str:
+    cols = ["quantity", "method", "label", "error", "wall_s"] + list(extra)
+    lines = ["| " + " | ".join(c.replace("label", "setting") for c in cols) + " |",
+             "|" + "---|" * len(cols)]
+    for r in rows:
+        cells = []
+        for c in cols:
+            v = r.get(c, "")
+            if c == "wall_s":
+                v = fmt_time(v)
+            elif isinstance(v, float):
+                v = f"{v:.3g}" if math.isfinite(v) else "-"
+            cells.append(str(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
