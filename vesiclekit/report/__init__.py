@@ -21,6 +21,7 @@ figures come from it (:mod:`~vesiclekit.report.readme`).
 from __future__ import annotations
 
 import json
+import re
 import time
 from pathlib import Path
 
@@ -109,7 +110,10 @@ def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float) -
     m = machine()
     all_rows = [r for n in rows for r in rows[n]]
     cmd = "python -m vesiclekit report" + (" --quick" if quick else "")
-    lines = [f"# Error against run time{' (quick)' if quick else ''}", "",
+    # orphan: the book shows the folder's diagrams from its own chapter; this page is
+    # built too (when the folder is book/_report) but needs no place in the contents
+    lines = ["---", "orphan: true", "---", "",
+             f"# Error against run time{' (quick)' if quick else ''}", "",
              f"`{cmd}`: {total:.0f} s of wall time on {m['cores']} cores, "
              f"{m['numba_threads']} numba threads, numba {m['numba']}, numpy {m['numpy']} "
              f"(load average {m['load']} at the end; every CSV row records its own). "
@@ -119,8 +123,9 @@ def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float) -
              writer.cheapest_table(all_rows), ""]
     for n, rs in rows.items():
         mod = SECTIONS[n]
-        lines += [f"## {TITLES[n]}", "", (mod.__doc__ or "").strip().split("\n\n")[0]
-                  .replace("\n", " "), "",
+        intro = (mod.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
+        intro = re.sub(r":math:`([^`]*)`", r"$\1$", intro)
+        lines += [f"## {TITLES[n]}", "", intro, "",
                   f"Data: `{n}.csv`; measured in {seconds[n]:.0f} s.", ""]
         lines += [f"![{n}]({p})" for p in pngs[n]] + [""]
         if n == "stability":

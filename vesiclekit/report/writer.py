@@ -167,7 +167,7 @@ def stability_figure(rows, scaling: dict, path) -> Path:
             ax.annotate(r["label"], (xi, yi), textcoords="offset points", xytext=(3, -8),
                         fontsize=6.5, color=f"C{i}")
         if not stiff and "C" in scaling:
-            xs = np.geomspace(x.min(), x.max(), 20)
+            xs = np.geomspace(min(r["spacing"] for r in rows), max(r["spacing"] for r in rows), 20)
             ax.loglog(xs, scaling["C"] * pts[0]["g0"] * xs ** 3, ":", color=f"C{i}", lw=1)
     ax.plot([], [], "k:", lw=1, label=r"predicted $C\,g_0\,\Delta s^3$")
     ax.set_xlabel(r"node spacing $\Delta s$ ($R_0$)", fontsize=8)

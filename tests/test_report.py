@@ -1,0 +1,137 @@
+"""The error-against-run-time report: its key figures stay within their stated bounds,
+its files are what the book and the README show, and its command fails cleanly.
+
+The default run measures the fast sections (Stokes solves and discrete geometry, about
+half a minute); the whole quick report (about 3 minutes) runs under ``-m slow``.
+"""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from vesiclekit import report
+from vesiclekit.report import bounds, readme, stability, writer
+
+ROOT = Path(__file__).resolve().parent.parent
+BOOK_REPORT = ROOT / "book" / "_report"
+
+
+@pytest.fixture(scope="module")
+def fast(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    return report.build(out, quick=True, sections=["stokes", "geometry"], log=lambda m: None)
+
+
+def test_fast_sections_stay_within_their_bounds(fast):
+    rows = [r for rs in fast["rows"].values() for r in rs]
+    assert bounds.check(rows, sections=("stokes", "geometry")) == []
+    # every bound of these sections found its row: a renamed quantity would fail above
+    assert len([b for b in bounds.BOUNDS if b[0] in ("stokes", "geometry")]) >= 15
+
+
+def test_axisymmetric_converges_spectrally_and_3d_like_the_area_per_node(fast):
+    rows = fast["rows"]["stokes"]
+
+    def err(q, m, s):
+        return next(r["error"] for r in rows if r["quantity"] == q and r["method"] == m
+                    and r["setting"] == s)
+    # near contact the meridian needs nodes: orders of magnitude from 17 to 48
+    assert err("brenner h=1.1", "axisymmetric", 17) > 1e3 * err("brenner h=1.1", "axisymmetric", 48)
+    # 3D, level 2 -> 3 halves the spacing: the error falls by about 4 (h^2), at least 2.5
+    for q in ("hr", "brenner h=2", "drop lambda=3 h=2"):
+        assert err(q, "3D", 2) / err(q, "3D", 3) > 2.5, q
+
+
+def test_rows_record_the_machine_and_warm_timings(fast):
+    for r in fast["rows"]["stokes"]:
+        assert r["cores"] >= 1 and r["numba_threads"] >= 1 and r["numba"] and r["numpy"]
+        assert r["wall_s"] > 0 and r["repeats"] in (1, 3)
+    # short calls are repeated (the median of three)
+    assert any(r["repeats"] == 3 for r in fast["rows"]["stokes"])
+
+
+def test_files_round_trip_and_the_diagrams_are_small(fast):
+    out = fast["out"]
+    rows = writer.read_csv(out / "stokes.csv")
+    assert len(rows) == len(fast["rows"]["stokes"])
+    a, b = rows[0], fast["rows"]["stokes"][0]
+    assert a["quantity"] == b["quantity"] and math.isclose(a["error"], b["error"])
+    for png in out.glob("*.png"):
+        assert 5_000 < png.stat().st_size < 150_000, png.name
+    md = (out / "report.md").read_text()
+    assert "## The cheapest setting reaching each error" in md
+    assert "![stokes](stokes-brenner.png)" in md
+
+
+def test_cheapest_picks_the_fastest_row_within_each_target():
+    rows = [writer_row("q", "a", 1, 5e-3, 2.0), writer_row("q", "b", 2, 5e-3, 1.0),
+            writer_row("q", "a", 3, 5e-5, 3.0)]
+    (e,) = writer.cheapest(rows)
+    assert e[1e-2]["method"] == "b" and e[1e-3]["setting"] == 3 and e[1e-4]["setting"] == 3
+    rows.append(writer_row("q", "c", 4, 2e-3, 0.5))
+    (e,) = writer.cheapest(rows, targets=(1e-2, 1e-6))
+    assert e[1e-2]["method"] == "c" and e[1e-6] is None
+    assert "not reached" in writer.cheapest_table(rows, targets=(1e-6,))
+
+
+def writer_row(q, m, s, e, t):
+    return {"section": "x", "quantity": q, "method": m, "setting": s, "label": str(s),
+            "error": e, "wall_s": t}
+
+
+def test_bounds_catch_a_figure_that_drifts(fast):
+    rows = [dict(r) for rs in fast["rows"].values() for r in rs]
+    for r in rows:
+        if r["quantity"] == "brenner h=1.5" and r["method"] == "axisymmetric" and r["setting"] == 48:
+            r["error"] = 3e-8
+    msgs = bounds.check(rows, sections=("stokes",))
+    assert len(msgs) == 1 and "brenner h=1.5" in msgs[0]
+
+
+def test_stability_measures_the_h3_and_g0_scaling():
+    # three points on the axi model: enough to see dt ~ ds^3 and dt ~ g0 (a few seconds)
+    pts = [stability.largest_stable_step("axi", n, g0) for n, g0 in
+           ((17, None), (33, None), (33, 200.0))]
+    rows = [{"quantity": "rk2 stable step", "method": "axi rk2", "setting": n, **p}
+            for n, p in zip((17, 33, 33), pts)]
+    sc = stability.fitted_scaling(rows)
+    assert 2.6 < sc["spacing_exponent"] < 3.4
+    assert 0.9 < sc["g0_exponent"] < 1.1
+    for p in pts:            # the bracket is tight, and the model's own rule is safe
+        assert p["dt_hi"] / p["dt_lo"] < 1.15 and p["predicted"] < p["dt"]
+
+
+def test_readme_table_is_generated_from_the_book_csvs():
+    assert (BOOK_REPORT / "stokes.csv").exists(), "run the generator (book/error-and-cost.md)"
+    text = (ROOT / "README.md").read_text()
+    _, m = readme.check_readme(ROOT / "README.md")
+    assert m.group(1).strip() == readme.results_table(BOOK_REPORT).strip(), \
+        "README's results table is not what book/_report gives: regenerate it"
+    rows = [r for p in BOOK_REPORT.glob("*.csv") for r in writer.read_csv(p)]
+    assert bounds.check(rows) == [], "book/_report breaks a stated bound"
+    assert "report-table: begin" in text
+
+
+def test_cli_bad_options_exit_2_with_one_line(tmp_path):
+    for argv in (["--section", "nope"], ["--bogus"], ["--readme", str(tmp_path / "none.md")]):
+        p = subprocess.run([sys.executable, "-m", "vesiclekit", "report", "--out",
+                            str(tmp_path / "r"), *argv], capture_output=True, text=True,
+                           cwd=ROOT, timeout=120)
+        assert p.returncode == 2, argv
+        assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+    assert not (tmp_path / "r").exists()          # refused before anything is measured
+
+
+@pytest.mark.slow
+def test_quick_report_stays_within_its_bounds_and_time(tmp_path):
+    res = report.build(tmp_path, quick=True, log=lambda m: None)
+    rows = [r for rs in res["rows"].values() for r in rs]
+    assert bounds.check(rows) == []
+    for name in report.SECTIONS:
+        assert (tmp_path / f"{name}.csv").exists()
+    # the target is 3 minutes on 2 idle cores; a shared machine gets twice that
+    assert res["total_s"] < 360

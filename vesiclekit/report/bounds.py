@@ -1,0 +1,70 @@
+"""The key figures of the report and the bounds they must stay within.
+
+Each bound is ``(section, quantity, method, setting, low, high)``: the error of that
+row lies in ``[low, high]`` (a low bound says a method must stay *bad*: the paper's
+Meyer bending traction does not converge). :func:`check` returns what is out of
+bounds, or missing; the tests run it on the quick report.
+"""
+from __future__ import annotations
+
+import math
+
+#: (section, quantity, method, setting, low, high)
+BOUNDS = [
+    ("stokes", "brenner h=1.5", "axisymmetric", 48, 0.0, 1e-8),
+    ("stokes", "brenner h=1.1", "axisymmetric", 48, 0.0, 1e-7),
+    ("stokes", "drop lambda=1 h=1.1", "axisymmetric", 48, 0.0, 1e-7),
+    ("stokes", "drop lambda=3 h=2", "axisymmetric", 48, 0.0, 1e-8),
+    ("stokes", "hr", "axisymmetric", 48, 0.0, 1e-9),
+    ("stokes", "hr", "3D", 3, 0.0, 1e-2),
+    ("stokes", "brenner h=1.5", "3D", 3, 0.0, 1e-2),
+    ("stokes", "brenner h=2", "3D", 3, 0.0, 1e-2),
+    ("stokes", "brenner h=5", "3D", 3, 0.0, 1e-2),
+    ("stokes", "drop lambda=1 h=1.5", "3D", 3, 0.0, 1e-2),
+    ("stokes", "drop lambda=3 h=2", "3D", 3, 0.0, 1e-2),
+    ("geometry", "bending spheroid 1.5", "jet", 4, 0.0, 1.5e-2),
+    ("geometry", "bending spheroid 1.5", "jet-cotan", 4, 0.0, 2.5e-2),
+    ("geometry", "bending peanut 0.45", "jet", 4, 0.0, 3e-2),
+    ("geometry", "bending spheroid 1.5", "meyer", 4, 0.5, math.inf),
+    ("geometry", "H jittered 1.5", "jet", 4, 0.0, 1e-3),
+    ("integration", "equilibrium gap", "axi ros34", 1e-5, 0.0, 1e-5),
+    ("integration", "equilibrium gap", "3D L2 ros34s", 1e-5, 0.0, 1e-4),
+    ("integration", "equilibrium gap", "3D L2 rk21", 1e-4, 0.0, 1e-4),
+    ("cross-check", "velocity h=3", "3D", 3, 0.0, 1e-2),
+    ("cross-check", "velocity h=1.5", "3D", 3, 0.0, 1e-2),
+    ("cross-check", "equilibrium gap", "3D ros34s", 2, 0.0, 1e-3),
+]
+
+#: bounds on the stability section's fitted exponents (name, low, high)
+SCALING_BOUNDS = [("spacing_exponent", 2.7, 3.3), ("g0_exponent", 0.9, 1.1)]
+
+
+def _same(a, b) -> bool:
+    try:
+        return math.isclose(float(a), float(b), rel_tol=1e-9)
+    except (TypeError, ValueError):
+        return str(a) == str(b)
+
+
+def check(rows, sections=None) -> list:
+    """Messages for each bound the rows break (``sections``: only bounds of these)."""
+    problems = []
+    for sec, q, m, setting, lo, hi in BOUNDS:
+        if sections is not None and sec not in sections:
+            continue
+        hit = [r for r in rows if r["section"] == sec and r["quantity"] == q
+               and r["method"] == m and _same(r["setting"], setting)]
+        if not hit:
+            problems.append(f"{sec}: {q}, {m} {setting}: no such row")
+            continue
+        e = hit[0]["error"]
+        if not lo <= e <= hi:
+            problems.append(f"{sec}: {q}, {m} {setting}: error {e:.3g} outside [{lo:g}, {hi:g}]")
+    if sections is None or "stability" in sections:
+        from .stability import fitted_scaling
+        sc = fitted_scaling([r for r in rows if r["section"] == "stability"])
+        for name, lo, hi in SCALING_BOUNDS:
+            v = sc.get(name, math.nan)
+            if not lo <= v <= hi:
+                problems.append(f"stability: {name} {v:.3g} outside [{lo:g}, {hi:g}]")
+    return problems
