@@ -28,6 +28,9 @@ from pathlib import Path
 from . import crosscheck, geometry, integration, stability, stokes, writer
 from .machine import machine
 
+#: where the book's copy of the quick report lives (its CSVs and PNGs are committed)
+BOOK_DIR = Path(__file__).resolve().parents[2] / "book" / "_report"
+
 #: name -> module, in the order they run (the cross-check reuses integration's runs)
 SECTIONS = {"stokes": stokes, "geometry": geometry, "integration": integration,
             "cross-check": crosscheck, "stability": stability}
@@ -99,6 +102,9 @@ def build(out="report", quick: bool = False, sections=None, log=print) -> dict:
         log(f"report: {n} done in {seconds[n]:.0f} s")
     total = time.perf_counter() - t_start
     (out / "report.md").write_text(markdown(rows, seconds, pngs, quick, total))
+    # the table alone, for pages that include it (.txt: not a page of its own in the book)
+    all_rows = [r for n in rows for r in rows[n]]
+    (out / "cheapest.txt").write_text(writer.cheapest_table(all_rows) + "\n")
     (out / "timing.json").write_text(json.dumps(
         {"quick": quick, "total_s": round(total, 1),
          "sections_s": {k: round(v, 1) for k, v in seconds.items()}, **machine()}, indent=1)

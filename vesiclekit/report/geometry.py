@@ -61,8 +61,10 @@ def relative_l2(value, exact, weights) -> float:
     return float(np.sqrt(np.sum((value - exact) ** 2 * weights) / np.sum(exact ** 2 * weights)))
 
 
-def measure(quick: bool = False, log=print) -> list:
-    shapes, levels = settings(quick)
+def measure(quick: bool = False, log=print, *, shapes=None, levels=None) -> list:
+    """The rows of the section; ``shapes`` and ``levels`` restrict it, for a lesson."""
+    s0, l0 = settings(quick)
+    shapes, levels = shapes or s0, levels or l0
     mesh, _ = test_shape(shapes[0], levels[0])
     for method in METHODS:                                   # compile, untimed
         surface_geometry(mesh, method).bending()

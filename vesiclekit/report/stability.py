@@ -130,16 +130,17 @@ def _row(kind, solver, res, r, method):
     return out
 
 
-def measure(quick: bool = False, log=print) -> list:
+def measure(quick: bool = False, log=print, *, points=None) -> list:
+    """The rows of the section; ``points`` (as :func:`settings` returns) restricts it."""
     rows = []
-    pts = settings(quick)
+    pts = points or settings(quick)
     for solver, res, g0 in pts["measured"]:
         r = largest_stable_step(solver, res, g0)
         rows.append(_row("rk2 stable", solver, res, r,
                          f"{'axi' if solver == 'axi' else '3D'} rk2, g0={r['g0']:.3g}"))
         log(f"  stability: {solver} {res} g0 {r['g0']:.3g}: dt {r['dt']:.3g} "
             f"(model's rule {r['predicted']:.3g}), spacing {r['spacing']:.3g}")
-    for solver, res, _ in pts["stiff"]:
+    for solver, res, _ in pts.get("stiff", ()):
         r = stiff_step(solver, res)
         rows.append(_row("stiff accepted", solver, res, r,
                          f"{'axi' if solver == 'axi' else '3D'} {r.pop('integrator')}"))

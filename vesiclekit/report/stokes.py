@@ -45,10 +45,14 @@ def cases(level: int | None = None):
     return out
 
 
-def measure(quick: bool = False, log=print) -> list:
-    """The rows of the section (see the module docstring)."""
+def measure(quick: bool = False, log=print, *, resolutions=None, quantities=None) -> list:
+    """The rows of the section (see the module docstring).
+
+    ``resolutions`` (``{"axi": nodes, "3d": levels}``) and ``quantities`` (names as in
+    :func:`cases`) restrict it, for a lesson.
+    """
     rows = []
-    for solver, resolutions in settings(quick).items():
+    for solver, resolutions in (resolutions or settings(quick)).items():
         # compile (or load) every kernel the cases use, untimed
         for case, h, lam, _ in cases():
             if h in (None, 2.0):
@@ -57,6 +61,8 @@ def measure(quick: bool = False, log=print) -> list:
         method = "axisymmetric" if solver == "axi" else "3D"
         for res in resolutions:
             for case, h, lam, quantity in cases(res if solver == "3d" else None):
+                if quantities is not None and quantity not in quantities:
+                    continue
                 r, wall, n = timed(lambda: validate(case, solver, height=h, viscosity_ratio=lam,
                                                     resolution=res))
                 label = f"{res}" if solver == "axi" else f"L{res}"

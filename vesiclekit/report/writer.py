@@ -151,10 +151,19 @@ def figure(rows, quantities, title: str, path, ncols: int = 3) -> Path:
 
 
 def stability_figure(rows, scaling: dict, path) -> Path:
-    """Largest stable rk2 step (measured) and the stiff integrator's accepted step against
-    the node spacing, with the predicted :math:`C g_0 \\Delta s^3` drawn dashed."""
+    """:func:`plot_stability` as a PNG."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5.2, 3.8))
+    plot_stability(ax, rows, scaling)
+    fig.tight_layout()
+    fig.savefig(path, dpi=72)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_stability(ax, rows, scaling: dict) -> None:
+    """Largest stable rk2 step (measured) and the stiff integrator's accepted step against
+    the node spacing, with the predicted :math:`C g_0 \\Delta s^3` dotted."""
     methods = list(dict.fromkeys(r["method"] for r in rows))
     for i, m in enumerate(methods):
         pts = sorted((r for r in rows if r["method"] == m), key=lambda r: r["spacing"])
@@ -175,10 +184,6 @@ def stability_figure(rows, scaling: dict, path) -> Path:
     ax.tick_params(labelsize=7)
     ax.legend(fontsize=6, frameon=False, loc="best")
     ax.set_title("Explicit stability limit and stiff steps", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=72)
-    plt.close(fig)
-    return Path(path)
 
 
 # ------------------------------------------------------------------------------ markdown
