@@ -92,7 +92,7 @@ def results_table(folder) -> str:
         for m in ("3D L2 ros34s", "3D L2 rk21"):
             r = min((x for x in gap if x["method"] == m), key=lambda x: x["wall_s"], default=None)
             if r:
-                cells.append(f"`{m.split()[-1]}` rtol {r['setting']:g}: {r['steps']} steps, "
+                cells.append(f"`{m.split()[-1]}` rtol {r['label']}: {r['steps']} steps, "
                              f"{_t(r)}, gap error {_e(r)}")
         if cells:
             lines.append("| 3D `paper-charged` at level 2 to equilibrium, stiff against "
