@@ -15,6 +15,8 @@ import numpy as np
 #: the error targets of the table of cheapest settings
 TARGETS = (1e-2, 1e-3, 1e-4)
 FIRST = ("section", "quantity", "method", "setting", "label", "error", "wall_s", "repeats")
+#: columns read back as text even when they look like numbers (a label "1e-5", "17")
+TEXT = ("section", "quantity", "method", "label", "numba", "numpy", "status")
 MACHINE = ("cores", "numba_threads", "numba", "numpy", "load")
 
 
@@ -39,7 +41,8 @@ def _fmt_cell(v):
 def read_csv(path) -> list:
     """Rows of a CSV written by :func:`write_csv`, numbers as numbers."""
     with open(path, newline="") as fh:
-        return [{k: _parse(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+        return [{k: v if k in TEXT else _parse(v) for k, v in r.items()}
+                for r in csv.DictReader(fh)]
 
 
 def _parse(v: str):
