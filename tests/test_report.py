@@ -111,7 +111,7 @@ def writer_row(q, m, s, e, t):
 def test_bounds_catch_a_figure_that_drifts(fast):
     rows = [dict(r) for rs in fast["rows"].values() for r in rs]
     for r in rows:
-        if r["quantity"] == "brenner h=1.5" and r["method"] == "axisymmetric" and r["setting"] == 48:
+        if (r["quantity"], r["method"], r["setting"]) == ("brenner h=1.5", "axisymmetric", 48):
             r["error"] = 3e-8
     msgs = bounds.check(rows, sections=("stokes",))
     assert len(msgs) == 1 and "brenner h=1.5" in msgs[0]

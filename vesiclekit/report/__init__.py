@@ -21,6 +21,7 @@ figures come from it (:mod:`~vesiclekit.report.readme`).
 from __future__ import annotations
 
 import json
+import math
 import re
 import time
 from pathlib import Path
@@ -137,12 +138,11 @@ def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float) -
         if n == "stability":
             sc = stability.fitted_scaling(rs)
             if sc:
-                lines += [f"Measured exponents: dt ~ ds^{sc.get('spacing_exponent', float('nan')):.2f}"
-                          f" (predicted 3), dt ~ g0^{sc.get('g0_exponent', float('nan')):.2f} "
+                p, q = sc.get("spacing_exponent", math.nan), sc.get("g0_exponent", math.nan)
+                lines += [f"Measured exponents: dt ~ ds^{p:.2f} (predicted 3), dt ~ g0^{q:.2f} "
                           f"(predicted 1); C = {sc['C']:.3g}.", ""]
-            lines += [writer.rows_table(rs, ("g0", "spacing", "dt")).replace("| error | wall_s ", "")
-                      .replace("|---|---|---|---|---|---|---|---|", "|---|---|---|---|---|---|"),
-                      ""]
+            cols = ("quantity", "method", "label", "g0", "spacing", "dt")
+            lines += [writer.rows_table(rs, cols=cols), ""]
             continue
         lines += [writer.rows_table(rs), ""]
     return "\n".join(lines)

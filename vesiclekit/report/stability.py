@@ -63,7 +63,8 @@ def node_spacing(solver: str, model, y) -> float:
 
 def _zigzag(solver: str, y: np.ndarray, amplitude: float) -> np.ndarray:
     y = np.array(y, dtype=float)
-    if solver == "axi":           # nodes (height, radius): move the heights, the poles stay on the axis
+    if solver == "axi":
+        # nodes (height, radius): move the heights only, so the poles stay on the axis
         nodes = y.reshape(-1, 2)
         nodes[:, 0] += amplitude * (-1.0) ** np.arange(len(nodes))
     else:                          # vertices: radial, random signs (seeded)

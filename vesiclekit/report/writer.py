@@ -190,8 +190,8 @@ def plot_stability(ax, rows, scaling: dict) -> None:
 
 
 # ------------------------------------------------------------------------------ markdown
-def rows_table(rows, extra=()) -> str:
-    cols = ["quantity", "method", "label", "error", "wall_s"] + list(extra)
+def rows_table(rows, cols=("quantity", "method", "label", "error", "wall_s")) -> str:
+    """The rows as a markdown table of these columns ("label" is headed "setting")."""
     lines = ["| " + " | ".join(c.replace("label", "setting") for c in cols) + " |",
              "|" + "---|" * len(cols)]
     for r in rows:
