@@ -86,8 +86,8 @@ def results_table(folder) -> str:
         a = _pick(gap, method="axi ros34", setting=1e-5)
         if a:
             lines.append(f"| axi `paper-charged`, h = 7 to equilibrium, `ros34` at rtol 1e-5 | "
-                         f"{a['steps']} steps, {_t(a)}; gap {a['value']:.7f} R0, its "
-                         f"time-stepping error {_e(a)} | " + cmd.format("integration") + " |")
+                         f"{a['steps']} steps, {_t(a)}; gap {a['value']:.7f} R0 (its "
+                         f"time-stepping error {_e(a)}), area strain {a['strain']:.2e} | " + cmd.format("integration") + " |")
         cells = []
         for m in ("3D L2 ros34s", "3D L2 rk21"):
             r = min((x for x in gap if x["method"] == m), key=lambda x: x["wall_s"], default=None)
