@@ -100,6 +100,9 @@ def build(out="report", quick: bool = False, sections=None, log=print) -> dict:
         rows[n] = measure(n, quick, log)
         seconds[n] = time.perf_counter() - t0
         pngs[n] = write_section(n, rows[n], out, quick)
+        # after each section, so that a report stopped later keeps what it finished
+        (out / "report.md").write_text(markdown(rows, seconds, pngs, quick,
+                                                time.perf_counter() - t_start))
         log(f"report: {n} done in {seconds[n]:.0f} s")
     total = time.perf_counter() - t_start
     (out / "report.md").write_text(markdown(rows, seconds, pngs, quick, total))

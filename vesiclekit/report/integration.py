@@ -89,7 +89,8 @@ def run(solver: str, resolution, integrator: str, tol: float) -> dict:
     ok = s["status"] == "equilibrium"
     out = _RUNS[key] = {"status": s["status"], "gap": s["gap"] if ok else math.nan,
             "strain": s["area_strain"] if ok else math.nan,
-            "t_half": time_to_gap(tr.t, tr.gap), "wall_s": wall, "steps": s["steps"],
+            # a failed run presents no result, not even the part before it failed
+            "t_half": time_to_gap(tr.t, tr.gap) if ok else math.nan, "wall_s": wall, "steps": s["steps"],
             "nfev": s.get("nfev", 0), "resolution": s["resolution"],
             "t_final": s["t_final"], "dt_median": float(np.median(tr.dt[1:])) if len(tr) > 1
             else math.nan}
