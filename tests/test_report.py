@@ -74,9 +74,9 @@ def test_axisymmetric_converges_spectrally_and_3d_like_the_area_per_node(fast):
 def test_rows_record_the_machine_and_warm_timings(fast):
     for r in fast["rows"]["stokes"]:
         assert r["cores"] >= 1 and r["numba_threads"] >= 1 and r["numba"] and r["numpy"]
-        assert r["wall_s"] > 0 and r["repeats"] in (1, 3)
+        assert r["wall_s"] > 0 and r["repeats"] in (1, 3, 7)
     # short calls are repeated (the median of three)
-    assert any(r["repeats"] == 3 for r in fast["rows"]["stokes"])
+    assert any(r["repeats"] > 1 for r in fast["rows"]["stokes"])
 
 
 def test_files_round_trip_and_the_diagrams_are_small(fast):

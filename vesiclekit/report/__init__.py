@@ -128,7 +128,8 @@ def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float) -
              f"{m['numba_threads']} numba threads, numba {m['numba']}, numpy {m['numpy']} "
              f"(load average {m['load']} at the end; every CSV row records its own). "
              "Timings are warm (compiled first, then the median of three repeats for calls "
-             "under 0.3 s). On a shared machine they are upper bounds.", "",
+             "under 0.3 s, of seven under 20 ms). On a shared machine they are upper bounds.",
+             "",
              "## The cheapest setting reaching each error", "",
              writer.cheapest_table(all_rows), ""]
     for n, rs in rows.items():

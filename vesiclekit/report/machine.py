@@ -28,9 +28,10 @@ def machine() -> dict:
             "numba": numba.__version__, "numpy": np.__version__, "load": load}
 
 
-def timed(fn, *, short: float = 0.3, repeats: int = 3):
+def timed(fn, *, short: float = 0.3, repeats: int = 3, tiny: float = 0.02):
     """``(value, wall_s, n)``: ``fn()`` run once, and ``repeats`` times in all (median
-    wall time) when the first call took less than ``short`` seconds.
+    wall time) when the first call took less than ``short`` seconds (seven times when
+    it took less than ``tiny``: a few milliseconds are the most easily disturbed).
 
     Call it only after the code ``fn`` runs has been compiled (one untimed call of the
     cheapest setting): then the first call is already warm, and a long call is not
@@ -40,7 +41,7 @@ def timed(fn, *, short: float = 0.3, repeats: int = 3):
     value = fn()
     times = [time.perf_counter() - t0]
     if times[0] < short:
-        for _ in range(repeats - 1):
+        for _ in range((7 if times[0] < tiny else repeats) - 1):
             t0 = time.perf_counter()
             fn()
             times.append(time.perf_counter() - t0)

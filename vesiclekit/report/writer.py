@@ -115,8 +115,8 @@ def work_precision(ax, rows, quantity: str, floor: float = 1e-16) -> None:
     sel = [r for r in rows if r["quantity"] == quantity and math.isfinite(r["wall_s"])]
     methods = list(dict.fromkeys(r["method"] for r in sel))
     for i, m in enumerate(methods):
-        pts = sorted((r for r in sel if r["method"] == m), key=lambda r: r["wall_s"])
-        pts = [r for r in pts if math.isfinite(r["error"])]
+        # in the order measured: coarse to fine, so the curve follows the refinement
+        pts = [r for r in sel if r["method"] == m and math.isfinite(r["error"])]
         if not pts:
             continue
         x = [r["wall_s"] for r in pts]
