@@ -36,11 +36,9 @@ def equilibrium(solver: str, resolution) -> dict:
     """The run of ``paper-charged`` to equilibrium at the scene's tolerance (shared with
     the time-integration section when it made the same run)."""
     integ = "ros34s" if solver == "3d" else "ros34"
-    r = integration.run(solver, resolution, integ, Scene.preset(SCENE).numerics.rtol)
-    if r["status"] != "equilibrium":
-        raise RuntimeError(f"{solver} resolution {resolution}: the run of {SCENE} ended "
-                           f"{r['status']}, not at equilibrium")
-    return r
+    # a run that ends elsewhere than at equilibrium has NaN gap and strain: its rows say
+    # so (status) and the diagrams and tables leave them out
+    return integration.run(solver, resolution, integ, Scene.preset(SCENE).numerics.rtol)
 
 
 def measure(quick: bool = False, log=print) -> list:
@@ -61,7 +59,7 @@ def measure(quick: bool = False, log=print) -> list:
         for key, name in (("gap", "equilibrium gap"), ("strain", "equilibrium strain")):
             rows.append(row(SECTION, name, "3D ros34s", level, f"L{level}",
                             abs(s[key] / ref[key] - 1), s["wall_s"], value=s[key],
-                            reference=ref[key], steps=s["steps"]))
+                            reference=ref[key], steps=s["steps"], status=s["status"]))
         log(f"  cross-check: equilibrium at level {level}: gap {s['gap']:.7f} "
             f"(axi {ref['gap']:.7f}), {s['wall_s']:.1f} s")
     return rows
