@@ -117,7 +117,7 @@ def measure(quick: bool = False, log=print) -> list:
             label = f"dt={tol:g}x" if integ == "rk2" else f"{tol:.0e}".replace("e-0", "e-")
             common = dict(status=r["status"], steps=r["steps"], nfev=r["nfev"],
                           strain=r["strain"], resolution=r["resolution"],
-                          dt_median=r["dt_median"], reference_tol=ref_tol)
+                          dt_median=r["dt_median"], reference_tol=ref_tol, family=model_name)
             method = f"{model_name} {integ}"
             rows.append(row(SECTION, "equilibrium gap", method, tol, label,
                             abs(r["gap"] / ref["gap"] - 1), r["wall_s"], value=r["gap"],

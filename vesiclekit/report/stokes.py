@@ -67,7 +67,7 @@ def measure(quick: bool = False, log=print, *, resolutions=None, quantities=None
                                                     resolution=res))
                 label = f"{res}" if solver == "axi" else f"L{res}"
                 rows.append(row(SECTION, quantity, method, res, label, r["rel_error"], wall, n,
-                                value=r["value"], reference=r["reference"]))
+                                value=r["value"], reference=r["reference"], family=method))
             log(f"  stokes: {method} {res} done")
     return rows
 

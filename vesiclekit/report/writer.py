@@ -16,7 +16,7 @@ import numpy as np
 TARGETS = (1e-2, 1e-3, 1e-4)
 FIRST = ("section", "quantity", "method", "setting", "label", "error", "wall_s", "repeats")
 #: columns read back as text even when they look like numbers (a label "1e-5", "17")
-TEXT = ("section", "quantity", "method", "label", "numba", "numpy", "status")
+TEXT = ("section", "quantity", "method", "family", "label", "numba", "numpy", "status")
 MACHINE = ("cores", "numba_threads", "numba", "numpy", "load")
 
 
@@ -58,15 +58,18 @@ def _parse(v: str):
 def cheapest(rows, targets=TARGETS) -> list:
     """For each quantity, the fastest measured setting whose error is within each target.
 
-    Returns dicts ``{section, quantity, <target>: row or None}`` in the rows' order.
+    Rows with a ``family`` (the solver, or the model of a time integrator) are compared
+    within their family only, so that the table gives the price on each solver.
+    Returns dicts ``{section, quantity, family, <target>: row or None}`` in the rows' order.
     """
     out, seen = [], {}
     for r in rows:
         if not (math.isfinite(r["error"]) and math.isfinite(r["wall_s"])):
             continue
-        key = (r["section"], r["quantity"])
+        family = r.get("family") or ""
+        key = (r["section"], r["quantity"], family)
         if key not in seen:
-            seen[key] = {"section": r["section"], "quantity": r["quantity"]}
+            seen[key] = {"section": r["section"], "quantity": r["quantity"], "family": family}
             out.append(seen[key])
         entry = seen[key]
         for t in targets:
@@ -76,7 +79,11 @@ def cheapest(rows, targets=TARGETS) -> list:
     for entry in out:
         for t in targets:
             entry.setdefault(t, None)
-    return out
+    # each quantity's families together, quantities in the order first measured
+    first = {}
+    for e in out:
+        first.setdefault((e["section"], e["quantity"]), len(first))
+    return sorted(out, key=lambda e: first[(e["section"], e["quantity"])])
 
 
 def fmt_time(s: float) -> str:
@@ -98,7 +105,8 @@ def cheapest_table(rows, targets=TARGETS) -> str:
             r = e[t]
             cells.append("not reached" if r is None else
                          f"{r['method']} {r['label']} ({fmt_time(r['wall_s'])})")
-        lines.append(f"| {e['section']} | {e['quantity']} | " + " | ".join(cells) + " |")
+        what = e["quantity"] + (f" ({e['family']})" if e["family"] else "")
+        lines.append(f"| {e['section']} | {what} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
