@@ -53,12 +53,17 @@ def scene(g0=None):
     return s if g0 is None else s.replace(g0=float(g0))
 
 
-def node_spacing(solver: str, model, y) -> float:
+def node_spacing(solver: str, model, y, resolution=None) -> float:
     """Smallest node spacing of the starting shape (axi: along the meridian; 3D: the
-    shortest edge of the icosphere)."""
+    shortest edge of the icosphere of ``resolution``, the model's default if None)."""
     if solver == "axi":
-        return float(np.min(np.diff(model.geometry(y).arclength)))
-    return float(icosphere(model.resolution).edge_lengths().min())
+        try:
+            return float(np.min(np.diff(model.geometry(y).arclength)))
+        except AttributeError:   # a geometry without arclength: the chords between nodes
+            nodes = np.asarray(y, dtype=float).reshape(-1, 2)
+            return float(np.min(np.linalg.norm(np.diff(nodes, axis=0), axis=1)))
+    level = resolution if resolution is not None else getattr(model, "resolution", 3)
+    return float(icosphere(level).edge_lengths().min())
 
 
 def _zigzag(solver: str, y: np.ndarray, amplitude: float) -> np.ndarray:
@@ -109,7 +114,7 @@ def largest_stable_step(solver: str, resolution, g0=None) -> dict:
         mid = math.sqrt(lo * hi)
         lo, hi = (mid, hi) if is_stable(model, y0, mid, ref_speed) else (lo, mid)
     return {"dt": math.sqrt(lo * hi), "dt_lo": lo, "dt_hi": hi, "predicted": predicted,
-            "spacing": node_spacing(solver, model, y), "g0": sc.g0}
+            "spacing": node_spacing(solver, model, y, resolution), "g0": sc.g0}
 
 
 def stiff_step(solver: str, resolution) -> dict:
@@ -119,7 +124,7 @@ def stiff_step(solver: str, resolution) -> dict:
     s, tr = simulate(sc, solver, resolution=resolution, integrator=integ, t_end=5.0)
     model = make_model(solver, sc, resolution)
     return {"dt": float(np.median(tr.dt[1:])), "spacing":
-            node_spacing(solver, model, model.initial_state()), "g0": sc.g0,
+            node_spacing(solver, model, model.initial_state(), resolution), "g0": sc.g0,
             "integrator": integ, "steps": s["steps"]}
 
 
