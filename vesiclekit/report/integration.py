@@ -34,14 +34,19 @@ GAP_TARGET = 0.5
 
 
 def settings(quick: bool) -> list:
-    """``(model name, solver, resolution, integrator, tolerances, reference rtol)``."""
+    """``(model name, solver, resolution, integrator, tolerances, reference rtol)``.
+
+    Left out because they do not reach a result: ``ros2`` at rtol 1e-3 on the
+    axisymmetric model (it reaches the end time, 2000 t0, without settling) and
+    ``ros34s`` at 1e-3 on the 3D model (it fails, 363 steps).
+    """
     if quick:
         return [("axi", "axi", None, "ros34", (1e-5, 1e-7), 1e-9),
                 ("axi", "axi", None, "ros2", (1e-4,), 1e-9),
                 ("3D L2", "3d", 2, "ros34s", (1e-5,), 1e-7),
                 ("3D L2", "3d", 2, "rk21", (1e-4,), 1e-7)]
     return [("axi", "axi", None, "ros34", (1e-3, 1e-4, 1e-5, 1e-6, 1e-7), 1e-10),
-            ("axi", "axi", None, "ros2", (1e-3, 1e-4, 1e-5), 1e-10),
+            ("axi", "axi", None, "ros2", (1e-4, 1e-5, 1e-6), 1e-10),
             ("3D L2", "3d", 2, "ros34s", (1e-4, 1e-5, 1e-6), 1e-9),
             ("3D L2", "3d", 2, "rk21", (1e-3, 1e-4, 1e-5), 1e-9),
             ("3D L2", "3d", 2, "rk32", (1e-3, 1e-4, 1e-5), 1e-9),
