@@ -21,8 +21,7 @@ BOOK_REPORT = ROOT / "book" / "_report"
 
 
 #: the Stokes cases the bounds and the tests below read (a subset of the quick report's)
-STOKES_CASES = ("hr", "brenner h=1.1", "brenner h=1.5", "brenner h=2", "brenner h=5",
-                "drop lambda=1 h=1.1", "drop lambda=1 h=1.5", "drop lambda=3 h=2")
+STOKES_CASES = tuple(b[1] for b in bounds.BOUNDS if b[0] == "stokes")
 
 
 @pytest.fixture(scope="module")

@@ -16,12 +16,10 @@ BOUNDS = [
     ("stokes", "drop lambda=1 h=1.1", "axisymmetric", 48, 0.0, 1e-7),
     ("stokes", "drop lambda=3 h=2", "axisymmetric", 48, 0.0, 1e-8),
     ("stokes", "hr", "axisymmetric", 48, 0.0, 1e-9),
+    # the 3D solver at level 3 (642 nodes): every case within 1% from h/a = 1.5 on
     ("stokes", "hr", "3D", 3, 0.0, 1e-2),
-    ("stokes", "brenner h=1.5", "3D", 3, 0.0, 1e-2),
-    ("stokes", "brenner h=2", "3D", 3, 0.0, 1e-2),
-    ("stokes", "brenner h=5", "3D", 3, 0.0, 1e-2),
-    ("stokes", "drop lambda=1 h=1.5", "3D", 3, 0.0, 1e-2),
-    ("stokes", "drop lambda=3 h=2", "3D", 3, 0.0, 1e-2),
+] + [("stokes", f"{case} h={h:g}", "3D", 3, 0.0, 1e-2)
+     for case in ("brenner", "drop lambda=1", "drop lambda=3") for h in (1.5, 2.0, 5.0)] + [
     ("geometry", "bending spheroid 1.5", "jet", 4, 0.0, 1.5e-2),
     ("geometry", "bending spheroid 1.5", "jet-cotan", 4, 0.0, 2.5e-2),
     ("geometry", "bending peanut 0.45", "jet", 4, 0.0, 3e-2),
