@@ -93,6 +93,7 @@ def build(out="report", quick: bool = False, sections=None, log=print) -> dict:
             raise ParameterError(f"section = {n!r} is not a report section: choose from "
                                  + ", ".join(SECTIONS))
     t_start = time.perf_counter()
+    integration._RUNS.clear()      # runs are shared within one report, not across reports
     rows, seconds, pngs = {}, {}, {}
     for n in names:
         t0 = time.perf_counter()
