@@ -117,8 +117,30 @@ def build(out="report", quick: bool = False, sections=None, log=print) -> dict:
     return {"rows": rows, "seconds": seconds, "total_s": total, "out": out}
 
 
-def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float) -> str:
-    m = machine()
+def render(out) -> dict:
+    """Rewrite ``report.md``, the table of cheapest settings and the diagrams in ``out``
+    from its CSVs and ``timing.json``, measuring nothing (after a change of the writer)."""
+    out = Path(out)
+    try:
+        timing = json.loads((out / "timing.json").read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{out} holds no report to render (timing.json: {exc})") from None
+    rows = {n: writer.read_csv(out / f"{n}.csv") for n in SECTIONS if (out / f"{n}.csv").exists()}
+    quick = bool(timing.get("quick"))
+    pngs = {n: write_section(n, rs, out, quick) for n, rs in rows.items()}
+    seconds = {n: timing.get("sections_s", {}).get(n, math.nan) for n in rows}
+    where = {k: timing.get(k) for k in writer.MACHINE}
+    total = timing.get("total_s", math.nan)
+    (out / "report.md").write_text(markdown(rows, seconds, pngs, quick, total, where))
+    all_rows = [r for n in rows for r in rows[n]]
+    (out / "cheapest.txt").write_text(writer.cheapest_table(all_rows) + "\n")
+    return {"rows": rows, "seconds": seconds, "total_s": total, "out": out}
+
+
+def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float,
+             where: dict | None = None) -> str:
+    """The text of ``report.md`` (``where``: the machine, default this one now)."""
+    m = where or machine()
     all_rows = [r for n in rows for r in rows[n]]
     cmd = "python -m vesiclekit report" + (" --quick" if quick else "")
     # orphan: the book shows the folder's diagrams from its own chapter; this page is

@@ -1,4 +1,5 @@
-"""``python -m vesiclekit report [--out DIR] [--quick] [--section NAME] [--readme FILE]``."""
+"""``python -m vesiclekit report [--out DIR] [--quick] [--section NAME] [--readme FILE]
+[--from-csv]``."""
 from __future__ import annotations
 
 import sys
@@ -18,7 +19,11 @@ def cmd_report(args) -> int:
         check_readme(args.readme)        # before minutes of measuring, not after
     log = (lambda msg: None) if args.quiet else \
         (lambda msg: print(msg, file=sys.stderr, flush=True))
-    res = build(args.out, quick=args.quick, sections=sections, log=log)
+    if args.from_csv:
+        from . import render
+        res = render(args.out)
+    else:
+        res = build(args.out, quick=args.quick, sections=sections, log=log)
     if args.readme:
         update_readme(args.readme, args.out)
     print(f"{res['out'] / 'report.md'} ({res['total_s']:.0f} s)")
@@ -37,5 +42,8 @@ def add_parser(sub) -> None:
                    "cross-check, stability")
     r.add_argument("--readme", default=None, metavar="FILE",
                    help="also rewrite the generated results table in FILE (README.md)")
+    r.add_argument("--from-csv", action="store_true",
+                   help="measure nothing: rewrite report.md and the diagrams in --out from "
+                   "its CSVs")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
     r.set_defaults(func=cmd_report)

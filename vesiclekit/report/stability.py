@@ -154,25 +154,25 @@ def measure(quick: bool = False, log=print, *, points=None) -> list:
 
 
 def fitted_scaling(rows) -> dict:
-    """Exponents of the measured rk2 step: against the spacing at the scene's g0 (axi),
-    against g0 at the finest spacing measured at three g0; and C of dt = C g0 ds^3."""
-    meas = [r for r in rows if r["quantity"] == "rk2 stable step" and r["method"].startswith("axi")]
+    r"""Exponents of the measured rk2 step on the axisymmetric model, by least squares on
+    all its points at once, :math:`\log\Delta t = p\log\Delta s + q\log g_0 + c`
+    (``spacing_exponent`` p, ``g0_exponent`` q; each only when its variable takes two
+    values or more), and C of :math:`\Delta t = C g_0\Delta s^3` (geometric mean)."""
+    meas = [r for r in rows if r["quantity"] == "rk2 stable step"
+            and str(r["method"]).startswith("axi")]
     if not meas:
         return {}
-    g_scene = scene().g0
-    same = [r for r in meas if math.isclose(r["g0"], g_scene)]
+    ds = np.log([r["spacing"] for r in meas])
+    g0 = np.log([r["g0"] for r in meas])
+    dt = np.log([r["dt"] for r in meas])
+    columns, names = [np.ones_like(dt)], []
+    for name, x in (("spacing_exponent", ds), ("g0_exponent", g0)):
+        if np.ptp(x) > 1e-9:
+            columns.append(x)
+            names.append(name)
     out = {}
-    if len(same) >= 2:
-        out["spacing_exponent"] = float(np.polyfit(np.log([r["spacing"] for r in same]),
-                                                   np.log([r["dt"] for r in same]), 1)[0])
-    by_res = {}
-    for r in meas:
-        by_res.setdefault(r["setting"], []).append(r)
-    multi = [v for v in by_res.values() if len({x["g0"] for x in v}) >= 2]
-    if multi:
-        v = max(multi, key=len)
-        out["g0_exponent"] = float(np.polyfit(np.log([r["g0"] for r in v]),
-                                              np.log([r["dt"] for r in v]), 1)[0])
-    out["C"] = float(np.exp(np.mean([math.log(r["dt"] / (r["g0"] * r["spacing"] ** 3))
-                                     for r in meas])))
+    if names and len(meas) >= len(columns):
+        coef = np.linalg.lstsq(np.column_stack(columns), dt, rcond=None)[0]
+        out.update({n: float(c) for n, c in zip(names, coef[1:])})
+    out["C"] = float(np.exp(np.mean(dt - g0 - 3.0 * ds)))
     return out
