@@ -164,7 +164,7 @@ def test_quick_report_stays_within_its_bounds_and_time(tmp_path):
 def test_the_book_page_is_what_its_csvs_render(tmp_path):
     import shutil
     shutil.copytree(BOOK_REPORT, tmp_path / "r")
-    report.render(tmp_path / "r")
+    report.render(tmp_path / "r", figures=False)
     for name in ("report.md", "cheapest.txt"):
         assert (tmp_path / "r" / name).read_text() == (BOOK_REPORT / name).read_text(), \
             f"book/_report/{name} is not what its CSVs give: python -m vesiclekit report " \

@@ -117,9 +117,10 @@ def build(out="report", quick: bool = False, sections=None, log=print) -> dict:
     return {"rows": rows, "seconds": seconds, "total_s": total, "out": out}
 
 
-def render(out) -> dict:
-    """Rewrite ``report.md``, the table of cheapest settings and the diagrams in ``out``
-    from its CSVs and ``timing.json``, measuring nothing (after a change of the writer)."""
+def render(out, figures: bool = True) -> dict:
+    """Rewrite ``report.md``, the table of cheapest settings and (``figures``) the diagrams
+    in ``out`` from its CSVs and ``timing.json``, measuring nothing (after a change of the
+    writer)."""
     out = Path(out)
     try:
         timing = json.loads((out / "timing.json").read_text())
@@ -127,7 +128,11 @@ def render(out) -> dict:
         raise ValueError(f"{out} holds no report to render (timing.json: {exc})") from None
     rows = {n: writer.read_csv(out / f"{n}.csv") for n in SECTIONS if (out / f"{n}.csv").exists()}
     quick = bool(timing.get("quick"))
-    pngs = {n: write_section(n, rs, out, quick) for n, rs in rows.items()}
+    if figures:
+        pngs = {n: write_section(n, rs, out, quick) for n, rs in rows.items()}
+    else:
+        pngs = {n: ["stability.png"] if n == "stability" else
+                [f[0] for f in figures_of(n, quick)] for n in rows}
     seconds = {n: timing.get("sections_s", {}).get(n, math.nan) for n in rows}
     where = {k: timing.get(k) for k in writer.MACHINE}
     total = timing.get("total_s", math.nan)
