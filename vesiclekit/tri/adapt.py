@@ -1,0 +1,757 @@
+r"""Graded surface meshes for the 3D model: a target edge length and the operations that reach it.
+
+Under a vesicle resting on a charged wall the membrane comes within a few Debye lengths
+of the glass over a patch much smaller than the vesicle; the paper's uniform icosphere
+puts one or two nodes there.  This module builds meshes whose edges shrink in that
+film and stay coarse elsewhere, and keeps them so while the membrane moves.
+
+**The target edge length** (:class:`FilmSizing`) follows the axisymmetric clustering
+(:meth:`vesiclekit.axi.model.AxiModel.cluster_parameters`).  For a gap :math:`g` and a
+Derjaguin decay :math:`1/\kappa_{ie}` the electrostatic layer is
+:math:`w_e = \sqrt{2(g + 6/\kappa_{ie})}` wide and the lubrication film
+:math:`w_l = \sqrt{2g}`; the film wants :math:`h_f = \min(w_e/12,\ w_l/8)`, clipped to
+``[min_edge, max_edge]``.  A node at height :math:`\Delta = z - z_{min}` above the lowest
+point of the membrane is at the lateral distance :math:`r = \sqrt{2\Delta}` on a unit
+sphere (larger on a flattened bottom, where the whole flat part counts as film); the
+target is
+
+.. math:: h(\mathbf x) = \min\big(h_{max},\ h_f + \gamma\,\max(0,\ r - w)\big),
+          \qquad w = \max(w_e, w_l),
+
+a film of width :math:`w` at :math:`h_f`, then a linear growth of slope :math:`\gamma`
+(``grading``): neighbouring edges differ by a factor of about :math:`1 + \gamma`.
+
+**The operations** (:func:`adapt_mesh`, after Botsch and Kobbelt's isotropic remeshing,
+with a sizing field): split edges longer than :math:`\tfrac43 h`, collapse edges shorter
+than :math:`\tfrac45 h`, flip edges toward valence 6, and relax the nodes tangentially,
+each followed by a projection on the smooth surface when one is given.  Every operation
+is done only if its result keeps the mesh a closed, consistently oriented 2-manifold and
+keeps the bounds (:class:`Bounds`): no angle below ``min_angle_deg`` that was not already
+smaller, every valence in ``[min_valence, max_valence]``.
+
+**During a run** the node count stays fixed (the time stepper, checkpoints and
+trajectories hold one state size): :func:`relax_nodes` moves the nodes along the surface
+toward the current film's target, keeping the connectivity.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vesiclekit.errors import ParameterError, check_int, check_number
+
+__all__ = ["Bounds", "FilmSizing", "Spheroid", "adapt_mesh", "relax_nodes", "graded_mesh",
+           "manifold_problems", "mesh_statistics", "angles_deg", "curved_area_volume",
+           "edge_length_ratio"]
+
+
+# ============================================================================ bounds, sizing
+@dataclass(frozen=True)
+class Bounds:
+    """Quality bounds every remeshing operation keeps.
+
+    Attributes
+    ----------
+    min_angle_deg : float
+        No operation makes a triangle with a smaller angle (an angle that was already
+        smaller is not made worse).
+    min_valence, max_valence : int
+        Number of edges at a node after every operation.
+    """
+    min_angle_deg: float = 25.0
+    min_valence: int = 4
+    max_valence: int = 8
+
+    def __post_init__(self):
+        check_number("min_angle_deg", self.min_angle_deg, ge=0, le=50)
+        check_int("min_valence", self.min_valence, ge=3, le=6)
+        check_int("max_valence", self.max_valence, ge=6, le=12)
+
+
+class FilmSizing:
+    r"""Target edge length :math:`h(\mathbf x)` for a membrane near the wall (module text).
+
+    Parameters
+    ----------
+    gap : float >= 0
+        Gap :math:`g` the film is built for (R0).
+    kappa_ie : float or None
+        Derjaguin inverse decay length (units 1/R0); None: no electrostatic layer.
+    max_edge : float > 0
+        Edge length away from the film (R0).
+    min_edge : float > 0
+        Smallest target edge (R0).
+    grading : float > 0
+        Growth of the target per unit lateral distance outside the film.
+    """
+
+    def __init__(self, gap: float, kappa_ie: float | None, max_edge: float,
+                 min_edge: float = 2e-3, grading: float = 0.25):
+        self.gap = check_number("gap", gap, ge=0, le=1e3)
+        self.kappa_ie = None if kappa_ie is None else check_number("kappa_ie", kappa_ie,
+                                                                     gt=0)
+        self.max_edge = check_number("max_edge", max_edge, gt=0, le=2)
+        self.min_edge = check_number("min_edge", min_edge, gt=0, le=self.max_edge)
+        self.grading = check_number("grading", grading, gt=0, le=10)
+        g = self.gap
+        w_l = math.sqrt(2.0 * g)
+        h = w_l / 8.0
+        w = w_l
+        if self.kappa_ie is not None:
+            w_e = math.sqrt(2.0 * (g + 6.0 / self.kappa_ie))
+            h = min(h, w_e / 12.0) if g > 0 else w_e / 12.0
+            w = max(w, w_e)
+        self.film_edge = float(np.clip(h, self.min_edge, self.max_edge))
+        self.film_width = w
+
+    def __call__(self, points) -> np.ndarray:
+        """Target edge length at ``points`` (N, 3): uses their lowest height as the film."""
+        z = np.asarray(points, dtype=float)[:, 2]
+        r = np.sqrt(2.0 * np.maximum(z - z.min(), 0.0))
+        h = self.film_edge + self.grading * np.maximum(r - self.film_width, 0.0)
+        return np.minimum(h, self.max_edge)
+
+    def nodes_estimate(self, area: float = 4.0 * math.pi) -> float:
+        """Rough node count of a mesh that follows this target on a unit sphere."""
+        r = np.linspace(0.0, 2.0, 4001)
+        h = np.minimum(self.film_edge + self.grading * np.maximum(r - self.film_width, 0),
+                       self.max_edge)
+        # a node per equilateral pair of triangles: area sqrt(3)/2 h^2
+        dr = r[1] - r[0]
+        ring = 2 * math.pi * r * dr / (math.sqrt(3) / 2 * h * h)
+        inside = 2 * math.pi * r * dr
+        covered = np.cumsum(inside)
+        keep = covered <= area
+        return float(ring[keep].sum())
+
+
+# ============================================================================ smooth surface
+class Spheroid:
+    r"""A spheroid, its closest-point projection and its outward normals.
+
+    Semi-axis ``a`` along the body axis, ``b`` across it; the body axis is the z axis
+    turned by ``rotation`` (3 x 3, body -> world), centre ``center``.
+    """
+
+    def __init__(self, a: float, b: float, center=(0.0, 0.0, 0.0), rotation=None):
+        self.a = check_number("a", a, gt=0)
+        self.b = check_number("b", b, gt=0)
+        self.center = np.asarray(center, dtype=float).reshape(3)
+        self.rotation = np.eye(3) if rotation is None else np.asarray(rotation, float)
+
+    def _body(self, x):
+        return (np.asarray(x, dtype=float) - self.center) @ self.rotation
+
+    def parameter(self, x):
+        """Polar angle ``t`` (from the body axis) of the closest points and the azimuth."""
+        p = self._body(x)
+        rho = np.hypot(p[:, 0], p[:, 1])
+        z = p[:, 2]
+        a, b = self.a, self.b
+        t = np.arctan2(rho / b, z / a)
+        # Newton on (P(t) - q) . P'(t) = 0 with P = (b sin t, a cos t)
+        for _ in range(30):
+            s, c = np.sin(t), np.cos(t)
+            f = (b * s - rho) * b * c - (a * c - z) * a * s
+            df = (b * b - a * a) * (c * c - s * s) + rho * b * s + z * a * c
+            step = f / np.where(np.abs(df) > 1e-300, df, 1e-300)
+            t = np.clip(t - step, 0.0, math.pi)
+            if np.max(np.abs(step)) < 1e-15:
+                break
+        return t, np.arctan2(p[:, 1], p[:, 0])
+
+    def project(self, x):
+        """Closest points on the spheroid (N, 3)."""
+        t, phi = self.parameter(x)
+        rho = self.b * np.sin(t)
+        body = np.stack([rho * np.cos(phi), rho * np.sin(phi), self.a * np.cos(t)], axis=1)
+        return body @ self.rotation.T + self.center
+
+    def normals(self, x):
+        """Outward unit normals at (projected) points."""
+        p = self._body(x)
+        n = p / np.array([self.b ** 2, self.b ** 2, self.a ** 2])
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        return n @ self.rotation.T
+
+    def area_volume(self):
+        """Exact area and volume."""
+        a, b = self.a, self.b
+        V = 4.0 / 3.0 * math.pi * b * b * a
+        if abs(a - b) < 1e-12 * b:
+            return 4.0 * math.pi * b * b, V
+        if a > b:   # prolate
+            e = math.sqrt(1 - b * b / (a * a))
+            A = 2 * math.pi * b * b * (1 + a / (b * e) * math.asin(e))
+        else:
+            e = math.sqrt(1 - a * a / (b * b))
+            A = 2 * math.pi * b * b * (1 + (1 - e * e) / e * math.atanh(e))
+        return A, V
+
+
+# ============================================================================ measures
+def angles_deg(x, faces) -> np.ndarray:
+    """The three corner angles (degrees) of each face, (M, 3)."""
+    p = x[faces]
+    out = np.empty(faces.shape)
+    for k in range(3):
+        u = p[:, (k + 1) % 3] - p[:, k]
+        v = p[:, (k + 2) % 3] - p[:, k]
+        c = np.einsum("ij,ij->i", u, v) / (np.linalg.norm(u, axis=1)
+                                           * np.linalg.norm(v, axis=1))
+        out[:, k] = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+    return out
+
+
+def _edges(faces):
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), 1)
+    return np.unique(e, axis=0)
+
+
+def manifold_problems(x, faces) -> list:
+    """What keeps ``(x, faces)`` from being a closed, consistently oriented 2-manifold
+    of genus 0 with outward faces (empty list: none).
+
+    Checked: every directed edge once and its reverse once (each edge in exactly two
+    faces, with opposite orientations), every vertex used and its faces one fan (a
+    disk), Euler characteristic V - E + F = 2, positive signed volume.
+    """
+    faces = np.asarray(faces)
+    n = len(x)
+    problems = []
+    d = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    key = d[:, 0] * n + d[:, 1]
+    if np.unique(key).size != key.size:
+        problems.append("a directed edge appears twice (orientation or non-manifold)")
+    rev = set((d[:, 1] * n + d[:, 0]).tolist())
+    if not set(key.tolist()) == rev:
+        problems.append("an edge has no opposite half-edge (open or inconsistent)")
+    used = np.zeros(n, bool)
+    used[faces.ravel()] = True
+    if not used.all():
+        problems.append(f"{int((~used).sum())} unused vertices")
+    E = len(_edges(faces))
+    chi = n - E + len(faces)
+    if chi != 2:
+        problems.append(f"Euler characteristic {chi} != 2")
+    # each vertex's faces form one fan: walking the next-edge map returns after all
+    nxt = {}
+    for f in faces.tolist():
+        for k in range(3):
+            nxt.setdefault(f[k], {})[f[(k + 1) % 3]] = f[(k + 2) % 3]
+    for v, m in nxt.items():
+        start = next(iter(m))
+        w, steps = start, 0
+        while True:
+            w = m.get(w)
+            steps += 1
+            if w is None or w == start or steps > len(m):
+                break
+        if w != start or steps != len(m):
+            problems.append(f"vertex {v} is not a disk (its faces are not one fan)")
+            break
+    p = x[faces]
+    vol = np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0
+    if not vol > 0:
+        problems.append("signed volume is not positive (faces oriented inward)")
+    return problems
+
+
+def mesh_statistics(x, faces) -> dict:
+    """Node count, smallest angle (deg), smallest and largest edge, valence range."""
+    e = _edges(np.asarray(faces))
+    L = np.linalg.norm(x[e[:, 1]] - x[e[:, 0]], axis=1)
+    val = np.bincount(e.ravel(), minlength=len(x))
+    return {"n_nodes": int(len(x)), "min_angle_deg": float(angles_deg(x, faces).min()),
+            "min_edge": float(L.min()), "max_edge": float(L.max()),
+            "min_valence": int(val.min()), "max_valence": int(val.max())}
+
+
+def edge_length_ratio(x, faces, sizing) -> np.ndarray:
+    """Length of each edge over the target at its midpoint."""
+    e = _edges(np.asarray(faces))
+    L = np.linalg.norm(x[e[:, 1]] - x[e[:, 0]], axis=1)
+    h = sizing(x)
+    return L / (0.5 * (h[e[:, 0]] + h[e[:, 1]]))
+
+
+def curved_area_volume(x, faces, project) -> tuple:
+    r"""Area and volume of the piecewise-quadratic surface through the nodes and the
+    edge midpoints projected on the smooth surface (6-node triangles, 7-point rule).
+
+    Unlike the flat-facet values, these converge like :math:`h^4`, so two different
+    meshes of one smooth surface agree to far below the flat-facet error
+    (:math:`\sim h^2`): the measure by which a remeshing is seen not to change the shape.
+    """
+    faces = np.asarray(faces)
+    p = x[faces]
+    mids = project(0.5 * (np.concatenate([p[:, 0], p[:, 1], p[:, 2]])
+                          + np.concatenate([p[:, 1], p[:, 2], p[:, 0]])))
+    m = len(faces)
+    m01, m12, m20 = mids[:m], mids[m:2 * m], mids[2 * m:]
+    # 7-point Dunavant rule (degree 5) on the reference triangle
+    r = np.array([[1 / 3, 1 / 3], [0.059715871789770, 0.470142064105115],
+                  [0.470142064105115, 0.059715871789770], [0.470142064105115, 0.470142064105115],
+                  [0.797426985353087, 0.101286507323456], [0.101286507323456, 0.797426985353087],
+                  [0.101286507323456, 0.101286507323456]])
+    w = np.array([0.225, 0.132394152788506, 0.132394152788506, 0.132394152788506,
+                  0.125939180544827, 0.125939180544827, 0.125939180544827]) / 2.0
+    A = V = 0.0
+    P = [p[:, 0], p[:, 1], p[:, 2], m01, m12, m20]
+    for (s, t), wk in zip(r, w):
+        u = 1 - s - t
+        N = [u * (2 * u - 1), s * (2 * s - 1), t * (2 * t - 1), 4 * u * s, 4 * s * t, 4 * t * u]
+        Ns = [-(4 * u - 1), 4 * s - 1, 0.0, 4 * (u - s), 4 * t, -4 * t]
+        Nt = [-(4 * u - 1), 0.0, 4 * t - 1, -4 * s, 4 * s, 4 * (u - t)]
+        X = sum(Nk * Pk for Nk, Pk in zip(N, P))
+        Xs = sum(Nk * Pk for Nk, Pk in zip(Ns, P))
+        Xt = sum(Nk * Pk for Nk, Pk in zip(Nt, P))
+        c = np.cross(Xs, Xt)
+        A += wk * np.linalg.norm(c, axis=1).sum()
+        V += wk * np.einsum("ij,ij->", X, c) / 3.0
+    return float(A), float(V)
+
+
+# ============================================================================ the remesher
+class _Work:
+    """Mutable mesh for the remeshing passes: positions and faces as Python lists."""
+
+    def __init__(self, x, faces, project, sizing, bounds):
+        self.x = [np.array(p, dtype=float) for p in np.asarray(x)]
+        self.faces = [list(map(int, f)) for f in np.asarray(faces)]
+        self.project = project
+        self.sizing = sizing
+        self.bounds = bounds
+        self.alive = [True] * len(self.faces)
+        self.build()
+
+    # -- connectivity ----------------------------------------------------
+    def build(self):
+        """Half-edge map (i, j) -> face, the one-ring of every vertex, the targets."""
+        faces = [f for f, a in zip(self.faces, self.alive) if a]
+        self.faces = faces
+        self.alive = [True] * len(faces)
+        self.he = {}
+        self.nb = [set() for _ in self.x]
+        for k, f in enumerate(faces):
+            for i in range(3):
+                a, b = f[i], f[(i + 1) % 3]
+                self.he[(a, b)] = k
+                self.nb[a].add(b)
+                self.nb[b].add(a)
+        X = np.array(self.x)
+        self.h = self.sizing(X)
+        self.X = X
+
+    def opposite(self, k, a, b):
+        f = self.faces[k]
+        return next(v for v in f if v != a and v != b)
+
+    def target(self, a, b):
+        return 0.5 * (self.h[a] + self.h[b])
+
+    def length(self, a, b):
+        return float(np.linalg.norm(self.x[a] - self.x[b]))
+
+    # -- checks ---------------------------------------------------------
+    @staticmethod
+    def _tri_min_angle(p0, p1, p2):
+        best = 180.0
+        for a, b, c in ((p0, p1, p2), (p1, p2, p0), (p2, p0, p1)):
+            u, v = b - a, c - a
+            nu, nv = np.linalg.norm(u), np.linalg.norm(v)
+            if nu == 0 or nv == 0:
+                return 0.0
+            best = min(best, math.degrees(math.acos(max(-1.0, min(1.0, u @ v / (nu * nv))))))
+        return best
+
+    def _ok(self, new_tris, old_tris, pos):
+        """New triangles keep the angle bound (or the old worst angle) and do not fold
+        against the old ones."""
+        old_min = min(self._tri_min_angle(*[pos(v) for v in t]) for t in old_tris)
+        bound = min(self.bounds.min_angle_deg, old_min)
+        nsum = np.zeros(3)
+        for t in old_tris:
+            p = [pos(v) for v in t]
+            nsum += np.cross(p[1] - p[0], p[2] - p[0])
+        for t in new_tris:
+            p = [pos(v) for v in t]
+            if self._tri_min_angle(*p) < bound - 1e-9:
+                return False
+            nrm = np.cross(p[1] - p[0], p[2] - p[0])
+            if nrm @ nsum <= 0.3 * np.linalg.norm(nrm) * np.linalg.norm(nsum):
+                return False
+        return True
+
+    # -- split ------------------------------------------------------------
+    def split_pass(self) -> int:
+        cand = []
+        for (a, b), k in self.he.items():
+            if a < b:
+                L = self.length(a, b)
+                if L > 4.0 / 3.0 * self.target(a, b):
+                    cand.append((-L / self.target(a, b), a, b))
+        cand.sort()
+        locked = set()
+        done = 0
+        for _, a, b in cand:
+            k1, k2 = self.he[(a, b)], self.he[(b, a)]
+            if k1 in locked or k2 in locked:
+                continue
+            c, d = self.opposite(k1, a, b), self.opposite(k2, b, a)
+            if len(self.nb[c]) + 1 > self.bounds.max_valence or \
+                    len(self.nb[d]) + 1 > self.bounds.max_valence:
+                continue
+            m = self.project((0.5 * (self.x[a] + self.x[b]))[None])[0]
+            pos = lambda v, m=m: m if v == -1 else self.x[v]
+            new = [(a, -1, c), (-1, b, c), (b, -1, d), (-1, a, d)]
+            if not self._ok(new, [(a, b, c), (b, a, d)], pos):
+                continue
+            mi = len(self.x)
+            self.x.append(m)
+            self.nb.append({a, b, c, d})
+            self.nb[a].discard(b)
+            self.nb[b].discard(a)
+            for v in (a, b, c, d):
+                self.nb[v].add(mi)
+            self.faces[k1] = [a, mi, c]
+            self.faces[k2] = [b, mi, d]
+            self.faces.append([mi, b, c])
+            self.faces.append([mi, a, d])
+            self.alive += [True, True]
+            locked.update((k1, k2, len(self.faces) - 1, len(self.faces) - 2))
+            done += 1
+        self.build()
+        return done
+
+    # -- collapse -----------------------------------------------------------
+    def collapse_pass(self) -> int:
+        cand = []
+        for (a, b), k in self.he.items():
+            if a < b:
+                L = self.length(a, b)
+                if L < 0.8 * self.target(a, b):
+                    cand.append((L / self.target(a, b), a, b))
+        cand.sort()
+        vf = [[] for _ in self.x]
+        for k, f in enumerate(self.faces):
+            for v in f:
+                vf[v].append(k)
+        touched = set()
+        removed = set()
+        done = 0
+        bnd = self.bounds
+        for _, a, b in cand:
+            if a in touched or b in touched or a in removed or b in removed:
+                continue
+            k1, k2 = self.he.get((a, b)), self.he.get((b, a))
+            if k1 is None or k2 is None:
+                continue
+            c, d = self.opposite(k1, a, b), self.opposite(k2, b, a)
+            common = self.nb[a] & self.nb[b]
+            if common != {c, d} or len(self.x) - len(removed) <= 6:
+                continue
+            if len(self.nb[c]) - 1 < bnd.min_valence or len(self.nb[d]) - 1 < bnd.min_valence:
+                continue
+            if len(self.nb[a]) + len(self.nb[b]) - 4 > bnd.max_valence:
+                continue
+            ring = (self.nb[a] | self.nb[b]) - {a, b}
+            if any(v in touched for v in ring):
+                continue
+            m = self.project((0.5 * (self.x[a] + self.x[b]))[None])[0]
+            # no new edge longer than the split threshold (it would be split back)
+            if any(np.linalg.norm(m - self.x[v]) > 4.0 / 3.0 * 0.5 * (self.h[v] + self.target(a, b))
+                   for v in ring):
+                continue
+            old = [tuple(self.faces[k]) for k in set(vf[a]) | set(vf[b])]
+            new = [tuple(a if v == b else v for v in t) for t in old if not (a in t and b in t)]
+            if not self._collapse_ok(new, old, m, a):
+                continue
+            for k in set(vf[b]):
+                f = self.faces[k]
+                if a in f:
+                    self.alive[k] = False
+                else:
+                    self.faces[k] = [a if v == b else v for v in f]
+            self.x[a] = m
+            removed.add(b)
+            touched.update(ring | {a})
+            done += 1
+        if done:
+            self._compact(removed)
+        self.build()
+        return done
+
+    def _collapse_ok(self, new, old, m, a):
+        pos_old = lambda v: self.x[v]
+        pos_new = lambda v: m if v == a else self.x[v]
+        old_min = min(self._tri_min_angle(*[pos_old(v) for v in t]) for t in old)
+        bound = min(self.bounds.min_angle_deg, old_min)
+        # no fold: each new face's normal near the surface normal
+        for t in new:
+            p = [pos_new(v) for v in t]
+            if self._tri_min_angle(*p) < bound - 1e-9:
+                return False
+            nrm = np.cross(p[1] - p[0], p[2] - p[0])
+            ref = self.project_normal(np.mean(p, axis=0))
+            if nrm @ ref <= 0.5 * np.linalg.norm(nrm):
+                return False
+        return True
+
+    def project_normal(self, p):
+        q = np.asarray(p, dtype=float)[None]
+        fn = getattr(self.project, "normals", None)
+        if fn is not None:
+            return fn(q)[0]
+        # no smooth surface: the mesh's own normal near p (nearest vertex)
+        k = int(np.argmin(np.linalg.norm(self.X - q, axis=1)))
+        return self._vertex_normal(k)
+
+    def _vertex_normal(self, k):
+        n = np.zeros(3)
+        for v in self.nb[k]:
+            f = self.he.get((k, v))
+            if f is not None:
+                p = [self.x[i] for i in self.faces[f]]
+                n += np.cross(p[1] - p[0], p[2] - p[0])
+        return n / np.linalg.norm(n)
+
+    def _compact(self, removed):
+        keep = [i for i in range(len(self.x)) if i not in removed]
+        new_index = {old: new for new, old in enumerate(keep)}
+        self.x = [self.x[i] for i in keep]
+        self.faces = [[new_index[v] for v in f] for f, al in zip(self.faces, self.alive) if al]
+        self.alive = [True] * len(self.faces)
+
+    # -- flip ---------------------------------------------------------------
+    def flip_pass(self) -> int:
+        done = 0
+        bnd = self.bounds
+        locked = set()
+        for (a, b), k1 in list(self.he.items()):
+            if a > b or k1 in locked:
+                continue
+            k2 = self.he[(b, a)]
+            if k2 in locked:
+                continue
+            c, d = self.opposite(k1, a, b), self.opposite(k2, b, a)
+            if c == d or d in self.nb[c]:
+                continue
+            va, vb, vc, vd = (len(self.nb[v]) for v in (a, b, c, d))
+            if va - 1 < bnd.min_valence or vb - 1 < bnd.min_valence or \
+                    vc + 1 > bnd.max_valence or vd + 1 > bnd.max_valence:
+                continue
+            before = (va - 6) ** 2 + (vb - 6) ** 2 + (vc - 6) ** 2 + (vd - 6) ** 2
+            after = (va - 7) ** 2 + (vb - 7) ** 2 + (vc - 5) ** 2 + (vd - 5) ** 2
+            old = [(a, b, c), (b, a, d)]
+            new = [(a, d, c), (d, b, c)]
+            pos = lambda v: self.x[v]
+            old_min = min(self._tri_min_angle(*[pos(v) for v in t]) for t in old)
+            new_min = min(self._tri_min_angle(*[pos(v) for v in t]) for t in new)
+            better = after < before and new_min >= min(bnd.min_angle_deg, old_min)
+            better = better or (after == before and new_min > old_min + 1.0)
+            if not better or not self._ok(new, old, pos):
+                continue
+            self.faces[k1] = [a, d, c]
+            self.faces[k2] = [d, b, c]
+            self.nb[a].discard(b)
+            self.nb[b].discard(a)
+            self.nb[c].add(d)
+            self.nb[d].add(c)
+            del self.he[(a, b)], self.he[(b, a)]
+            self.he.update({(a, d): k1, (d, c): k1, (c, a): k1,
+                            (d, b): k2, (b, c): k2, (c, d): k2})
+            locked.update((k1, k2))
+            done += 1
+        self.build()
+        return done
+
+    # -- tangential relaxation --------------------------------------------
+    def smooth_pass(self, step: float = 0.3) -> float:
+        X = np.array(self.x)
+        F = np.array(self.faces)
+        new = relaxed_positions(X, F, self.h, step, self.bounds,
+                                normals=getattr(self.project, "normals", None))
+        if self.project is not None:
+            new = self.project(new)
+        moved = float(np.max(np.linalg.norm(new - X, axis=1)))
+        self.x = [p for p in new]
+        self.build()
+        return moved
+
+
+def _vertex_normals(X, F):
+    fn = np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
+    n = np.zeros_like(X)
+    for k in range(3):
+        np.add.at(n, F[:, k], fn)
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def relaxed_positions(X, F, h, step, bounds: Bounds, normals=None, normal_of=None):
+    r"""One sweep of tangential relaxation toward the target lengths ``h`` (per node).
+
+    Each edge acts as a spring of rest length :math:`h_{ij} = (h_i + h_j)/2`: node
+    :math:`i` moves by ``step`` times the tangential part of
+    :math:`\frac{1}{n_i}\sum_j (1 - h_{ij}/\ell_{ij})\,(\mathbf x_j - \mathbf x_i)`
+    (a longer edge pulls, a shorter one pushes).  A node whose move would make an angle
+    of its triangles smaller than the bound (and smaller than it is) stays.
+    """
+    e = _edges(F)
+    d = X[e[:, 1]] - X[e[:, 0]]
+    L = np.linalg.norm(d, axis=1)
+    he = 0.5 * (h[e[:, 0]] + h[e[:, 1]])
+    f = (1.0 - he / L)[:, None] * d
+    disp = np.zeros_like(X)
+    np.add.at(disp, e[:, 0], f)
+    np.add.at(disp, e[:, 1], -f)
+    cnt = np.bincount(e.ravel(), minlength=len(X))[:, None]
+    disp /= cnt
+    n = normals(X) if normals is not None else (normal_of if normal_of is not None
+                                                 else _vertex_normals(X, F))
+    disp -= np.einsum("ij,ij->i", disp, n)[:, None] * n
+    # never more than a fifth of the shortest edge at the node
+    lmin = np.full(len(X), np.inf)
+    np.minimum.at(lmin, e[:, 0], L)
+    np.minimum.at(lmin, e[:, 1], L)
+    disp *= step
+    size = np.linalg.norm(disp, axis=1)
+    scale = np.minimum(1.0, 0.2 * lmin / np.maximum(size, 1e-300))
+    disp *= scale[:, None]
+    new = X + disp
+    # keep the angle bound: undo the moves of nodes whose faces get worse than allowed
+    a_old = angles_deg(X, F).min(axis=1)
+    for _ in range(5):
+        a_new = angles_deg(new, F).min(axis=1)
+        bad = a_new < np.minimum(bounds.min_angle_deg, a_old) - 1e-9
+        fnew = np.cross(new[F[:, 1]] - new[F[:, 0]], new[F[:, 2]] - new[F[:, 0]])
+        fold = np.einsum("ij,ij->i", fnew, np.cross(X[F[:, 1]] - X[F[:, 0]],
+                                                    X[F[:, 2]] - X[F[:, 0]])) <= 0
+        bad |= fold
+        if not bad.any():
+            break
+        nodes = np.unique(F[bad].ravel())
+        new[nodes] = X[nodes]
+    return new
+
+
+def adapt_mesh(x, faces, sizing, project=None, bounds: Bounds | None = None,
+               iterations: int = 12, smooth_sweeps: int = 3, check_every: bool = False):
+    r"""Remesh ``(x, faces)`` toward the target edge length ``sizing(points)``.
+
+    Parameters
+    ----------
+    x, faces : arrays (N, 3), (M, 3)
+        A closed, outward-oriented mesh.
+    sizing : callable ``points (N, 3) -> (N,)``
+        Target edge length at the nodes (e.g. :class:`FilmSizing`).
+    project : callable ``points -> points`` or None
+        Closest points on the smooth surface (e.g. :meth:`Spheroid.project`; an object
+        with ``project`` and ``normals`` methods also gives the normals).  None keeps new
+        nodes at the edge midpoints.
+    bounds : Bounds
+    iterations : int
+        Rounds of split, collapse, flip and relaxation.
+    check_every : bool
+        Check the manifold after every pass (for tests; raises ``AssertionError``).
+
+    Returns
+    -------
+    x, faces : the new mesh; ``info`` dict with the operation counts.
+    """
+    bounds = bounds or Bounds()
+    iterations = check_int("iterations", iterations, ge=0, le=100)
+    proj = project
+    if project is not None and hasattr(project, "project"):
+        proj = _Projector(project)
+    elif project is None:
+        proj = _Identity()
+    w = _Work(x, faces, proj, sizing, bounds)
+    info = {"split": 0, "collapse": 0, "flip": 0}
+
+    def check(label):
+        if check_every:
+            X, F = np.array(w.x), np.array(w.faces)
+            bad = manifold_problems(X, F)
+            st = mesh_statistics(X, F)
+            if bad or st["min_valence"] < bounds.min_valence or \
+                    st["max_valence"] > bounds.max_valence:
+                raise AssertionError(f"after {label}: {bad} {st}")
+    for it in range(iterations):
+        s = w.split_pass()
+        check("split")
+        c = w.collapse_pass()
+        check("collapse")
+        f = w.flip_pass()
+        check("flip")
+        for _ in range(smooth_sweeps):
+            w.smooth_pass()
+        check("smooth")
+        info["split"] += s
+        info["collapse"] += c
+        info["flip"] += f
+        if s == 0 and c == 0 and f == 0 and it > 2:
+            break
+    # a last relaxation at fixed connectivity
+    for _ in range(2 * smooth_sweeps):
+        w.smooth_pass()
+    check("smooth")
+    return np.array(w.x), np.array(w.faces, dtype=np.int64), info
+
+
+class _Projector:
+    def __init__(self, surface):
+        self.surface = surface
+        self.normals = lambda p: surface.normals(surface.project(p))
+
+    def __call__(self, p):
+        return self.surface.project(p)
+
+
+class _Identity:
+    def __call__(self, p):
+        return np.asarray(p, dtype=float)
+
+
+def graded_mesh(surface: Spheroid, sizing, level: int, bounds: Bounds | None = None,
+                iterations: int = 12):
+    """A mesh of ``surface`` graded by ``sizing``, from the icosphere of ``level``.
+
+    Returns ``TriMesh``.
+    """
+    from vesiclekit.tri.mesh import TriMesh, icosphere
+    s = icosphere(level)
+    x0 = surface.project(s.vertices * np.array([surface.b, surface.b, surface.a])
+                         @ surface.rotation.T + surface.center)
+    x, f, _ = adapt_mesh(x0, s.faces, sizing, surface, bounds, iterations)
+    return TriMesh(x, f)
+
+
+def relax_nodes(x, faces, sizing, geom_normals, H, bounds: Bounds | None = None,
+                sweeps: int = 3, step: float = 0.3):
+    r"""Move the nodes of a mesh at fixed connectivity toward ``sizing``, along the surface.
+
+    The tangential move :math:`\mathbf d` of a node leaves the tangent plane's distance
+    to the surface, :math:`\tfrac12\kappa_d|\mathbf d|^2`; it is put back by the mean
+    curvature :math:`H` (exact on a sphere; the error is
+    :math:`\tfrac12|\kappa_d - H||\mathbf d|^2`, second order in a move that is a
+    fraction of an edge).
+    """
+    bounds = bounds or Bounds()
+    X = np.asarray(x, dtype=float).copy()
+    F = np.asarray(faces)
+    h = sizing(X)
+    # the target only sets the wanted ratios: scale it to the mesh's own node count
+    e = _edges(F)
+    L = np.linalg.norm(X[e[:, 1]] - X[e[:, 0]], axis=1)
+    he = 0.5 * (h[e[:, 0]] + h[e[:, 1]])
+    h = h * float(np.exp(np.mean(np.log(L / he))))
+    new = X
+    for _ in range(sweeps):
+        new = relaxed_positions(new, F, h, step, bounds, normal_of=geom_normals)
+    d = new - X
+    d -= np.einsum("ij,ij->i", d, geom_normals)[:, None] * geom_normals
+    new = X + d - 0.5 * (H * np.einsum("ij,ij->i", d, d))[:, None] * geom_normals
+    return new
