@@ -755,3 +755,143 @@ def relax_nodes(x, faces, sizing, geom_normals, H, bounds: Bounds | None = None,
     d -= np.einsum("ij,ij->i", d, geom_normals)[:, None] * geom_normals
     new = X + d - 0.5 * (H * np.einsum("ij,ij->i", d, d))[:, None] * geom_normals
     return new
+
+
+# ============================================================================ the model's use
+#: Film gap the starting mesh is built for when the scene has no electrostatics (R0):
+#: lubrication alone never stops the vesicle, so no equilibrium gap can be predicted.
+DEFAULT_FILM_GAP = 0.02
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """How the 3D model refines its mesh under the vesicle (the ``[solver]`` options).
+
+    Attributes
+    ----------
+    film_gap : float or None
+        Gap the starting mesh is built for (R0); None: the rigid-sphere equilibrium gap of
+        the scene's electrostatics (:func:`vesiclekit.physics.electrostatics.
+        rigid_sphere_equilibrium_gap`), or ``DEFAULT_FILM_GAP`` without them.
+    min_edge : float
+        Smallest target edge (R0).
+    grading : float
+        Growth of the target edge with the lateral distance outside the film.
+    min_angle_deg, min_valence, max_valence :
+        The :class:`Bounds` of the remeshing.
+    max_nodes : int
+        Largest node count allowed for the graded starting mesh.
+    relax : bool
+        Move the nodes toward the current film's target between steps.
+    """
+    film_gap: float | None = None
+    min_edge: float = 2e-3
+    grading: float = 0.25
+    min_angle_deg: float = 25.0
+    min_valence: int = 4
+    max_valence: int = 8
+    max_nodes: int = 5000
+    relax: bool = True
+
+    def __post_init__(self):
+        if self.film_gap is not None:
+            check_number("solver.film_gap", self.film_gap, gt=0, le=1)
+        check_number("solver.min_edge", self.min_edge, gt=0, le=0.5)
+        check_number("solver.grading", self.grading, gt=0.02, le=10)
+        check_int("solver.max_nodes", self.max_nodes, ge=100, le=50000)
+
+    @property
+    def bounds(self) -> Bounds:
+        return Bounds(self.min_angle_deg, self.min_valence, self.max_valence)
+
+    def design_gap(self, terms) -> float:
+        """The gap the starting mesh is built for."""
+        if self.film_gap is not None:
+            return float(self.film_gap)
+        es = terms.electrostatics
+        if es is None:
+            return DEFAULT_FILM_GAP
+        from vesiclekit.physics.electrostatics import rigid_sphere_equilibrium_gap
+        try:
+            return float(rigid_sphere_equilibrium_gap(terms.g0, es.psi_ie, es.kappa_ie,
+                                                      es.mode))
+        except ValueError:      # too heavy or too light for a rigid sphere to balance
+            return DEFAULT_FILM_GAP
+
+    def sizing(self, terms, max_edge: float, gap: float | None = None) -> FilmSizing:
+        """The target for a film at ``gap`` (default: the design gap)."""
+        es = terms.electrostatics
+        g = self.design_gap(terms) if gap is None else gap
+        return FilmSizing(g, None if es is None else es.kappa_ie, max_edge,
+                          min(self.min_edge, max_edge), self.grading)
+
+
+def scene_surface(scene) -> Spheroid:
+    """The smooth starting surface of a scene: sphere, or its spheroid (tilted, raised)."""
+    from vesiclekit.shapes import rotation_about_x
+    if scene.reduced_volume < 1.0:
+        a, b = scene.axes
+        rot = rotation_about_x(scene.tilt_deg)
+    else:
+        a = b = 1.0
+        rot = np.eye(3)
+    return Spheroid(a, b, center=(0.0, 0.0, scene.start_height), rotation=rot)
+
+
+def refined_initial_mesh(scene, level: int, refinement: Refinement, terms):
+    """The graded starting mesh of a 3D run: the icosphere of ``level`` sets the coarse
+    edge, the film target (:meth:`Refinement.sizing`) the fine one, under the vesicle.
+
+    Raises
+    ------
+    ParameterError
+        The graded mesh would have more than ``refinement.max_nodes`` nodes.
+    """
+    from vesiclekit.tri.mesh import icosphere
+    coarse = float(icosphere(level).edge_lengths().mean())
+    sizing = refinement.sizing(terms, coarse)
+    surface = scene_surface(scene)
+    # the film sits under the lowest point of the starting surface; its estimate first
+    est = sizing.nodes_estimate()
+    if est > 1.3 * refinement.max_nodes:
+        raise ParameterError(
+            f"solver.min_edge = {refinement.min_edge:g} R0 (film edge {sizing.film_edge:.3g} R0) "
+            f"would need about {est:.0f} nodes, more than solver.max_nodes = "
+            f"{refinement.max_nodes}: raise min_edge or max_nodes")
+    mesh = graded_mesh(surface, sizing, level, refinement.bounds)
+    if mesh.n_vertices > refinement.max_nodes:
+        raise ParameterError(
+            f"the graded mesh has {mesh.n_vertices} nodes, more than solver.max_nodes = "
+            f"{refinement.max_nodes}: raise solver.min_edge ({refinement.min_edge:g}) or "
+            "solver.max_nodes")
+    return mesh, sizing
+
+
+#: The nodes are moved toward the film's target when more than 2 % of the edges are off
+#: it by more than this factor (the graded starting mesh has 98 % within 1.25).
+FOLLOW_FACTOR = 1.4
+
+
+def follow_film(model, y):
+    r"""Between steps of a refined 3D run: the state with its nodes moved along the
+    membrane toward the target of the current film (:func:`relax_nodes`), or ``y``
+    itself when the mesh still follows it.
+
+    The film is the current gap, no wider than the one the starting mesh was built for
+    (far from the wall the refined patch stays under the vesicle, where the film will
+    form).  The node count and the connectivity stay; the volume the move changes is
+    restored by the model's ``correct``, which the run loop calls next.
+    """
+    x = np.asarray(y, dtype=float).reshape(-1, 3)
+    faces = model.mesh0.faces
+    gap = float(x[:, 2].min())
+    sizing = model.refinement.sizing(model.terms, model.sizing.max_edge,
+                                     gap=min(max(gap, 0.0), model.sizing.gap))
+    r = edge_length_ratio(x, faces, sizing)
+    r = r / math.exp(float(np.mean(np.log(r))))
+    if np.quantile(np.abs(np.log(r)), 0.98) < math.log(FOLLOW_FACTOR):
+        return y
+    geom = model.geometry(y)
+    new = relax_nodes(x, faces, sizing, geom.normals, geom.H, model.refinement.bounds,
+                      sweeps=2)
+    return new.ravel()

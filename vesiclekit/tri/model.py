@@ -138,13 +138,32 @@ class TriModel:
         against +0.24%; book/three-d-solver.md).
     stabilize : bool
         Add Zinchenko's passive tangential velocities.
+    refine : bool or None
+        Start from a mesh graded toward the film under the vesicle
+        (:mod:`vesiclekit.tri.adapt`); ``resolution`` then sets the coarse edge.  None:
+        refine when the scene has a wall and ``resolution`` is None (the default mesh
+        of a run); an explicit ``resolution`` alone keeps the uniform icosphere.
+    film_gap, min_edge, grading, max_nodes, relax_mesh, min_angle_deg :
+        The refinement's options (:class:`vesiclekit.tri.adapt.Refinement`).
     """
 
     preferred_integrator = "ros34s"   # stiff: vesiclekit.dynamics.rosenbrock_frozen
 
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
-                 stabilize: bool = True):
+                 stabilize: bool = True,
+                 refine: bool | None = None, film_gap: float | None = None,
+                 min_edge: float = 2e-3, grading: float = 0.25, max_nodes: int = 5000,
+                 relax_mesh: bool = True, min_angle_deg: float = 25.0):
         self.scene = scene
+        # -- mesh refinement under the vesicle (vesiclekit.tri.adapt)
+        if refine is None:
+            refine = bool(scene.terms().wall) and resolution is None
+        self.refinement = None
+        if refine:
+            from vesiclekit.tri.adapt import Refinement
+            self.refinement = Refinement(film_gap=film_gap, min_edge=min_edge,
+                                         grading=grading, max_nodes=max_nodes,
+                                         relax=relax_mesh, min_angle_deg=min_angle_deg)
         self.resolution = DEFAULT_RESOLUTION if resolution is None else \
             check_int("resolution", resolution, le=5)
         if self.resolution < MIN_RESOLUTION:
@@ -158,6 +177,10 @@ class TriModel:
                                 viscosity_ratio=self.terms.viscosity_ratio)
         self.geometry_method = geometry_method
         self.mesh0 = initial_mesh(scene, self.resolution)
+        if self.refinement is not None:   # graded under the vesicle (vesiclekit.tri.adapt)
+            from vesiclekit.tri.adapt import refined_initial_mesh
+            self.mesh0, self.sizing = refined_initial_mesh(scene, self.resolution,
+                                                           self.refinement, self.terms)
         if self.terms.wall and self.mesh0.vertices[:, 2].min() <= 0:
             raise ParameterError(f"start.height = {scene.start_height:g}: the starting mesh "
                                  "crosses the wall")
@@ -194,9 +217,11 @@ class TriModel:
                                 self.geometry_method)
 
     def quality(self, y) -> dict:
-        """Mesh quality of the state: minimum angle (deg) and edge-length ratio max/min."""
+        """Mesh quality of the state: minimum angle (deg), edge-length ratio max/min,
+        smallest edge (R0) and node count."""
         q = self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)).quality()
-        return {"min_angle_deg": q["min_angle_deg"], "edge_ratio": q["edge_ratio"]}
+        return {"min_angle_deg": q["min_angle_deg"], "edge_ratio": q["edge_ratio"],
+                "min_edge": q["min_edge"], "n_nodes": self.mesh0.n_vertices}
 
     def _evaluate(self, y):
         y = np.asarray(y, dtype=float)
@@ -265,7 +290,12 @@ class TriModel:
                 "force_balance": fz / weight, **q}
 
     def remesh(self, y):
-        return y
+        """With refinement: nodes moved along the surface toward the current film's
+        target edge (:func:`vesiclekit.tri.adapt.follow_film`), connectivity kept."""
+        if self.refinement is None or not self.refinement.relax:
+            return y
+        from vesiclekit.tri.adapt import follow_film
+        return follow_film(self, y)
 
     def correct(self, y):
         """Restore the initial volume by a uniform normal shift when it drifts > 1e-7."""
