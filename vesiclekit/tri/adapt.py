@@ -61,7 +61,7 @@ class Bounds:
         Number of edges at a node after every operation.
     """
     min_angle_deg: float = 25.0
-    min_valence: int = 4
+    min_valence: int = 5
     max_valence: int = 8
 
     def __post_init__(self):
@@ -315,6 +315,12 @@ def curved_area_volume(x, faces, project) -> tuple:
 
 
 # ============================================================================ the remesher
+def _cross(u, v):
+    """Cross product of two 3-vectors (plain floats: numpy's is slow for one pair)."""
+    return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
+                     u[0] * v[1] - u[1] * v[0]])
+
+
 class _Work:
     """Mutable mesh for the remeshing passes: positions and faces as Python lists."""
 
@@ -353,19 +359,30 @@ class _Work:
         return 0.5 * (self.h[a] + self.h[b])
 
     def length(self, a, b):
-        return float(np.linalg.norm(self.x[a] - self.x[b]))
+        d = self.x[a] - self.x[b]
+        return math.sqrt(float(d @ d))
 
     # -- checks ---------------------------------------------------------
     @staticmethod
     def _tri_min_angle(p0, p1, p2):
-        best = 180.0
-        for a, b, c in ((p0, p1, p2), (p1, p2, p0), (p2, p0, p1)):
-            u, v = b - a, c - a
-            nu, nv = np.linalg.norm(u), np.linalg.norm(v)
-            if nu == 0 or nv == 0:
-                return 0.0
-            best = min(best, math.degrees(math.acos(max(-1.0, min(1.0, u @ v / (nu * nv))))))
-        return best
+        """Smallest angle (deg) of a triangle, by the law of cosines on plain floats."""
+        ax, ay, az = float(p0[0]), float(p0[1]), float(p0[2])
+        bx, by, bz = float(p1[0]), float(p1[1]), float(p1[2])
+        cx, cy, cz = float(p2[0]), float(p2[1]), float(p2[2])
+        a2 = (bx - cx) ** 2 + (by - cy) ** 2 + (bz - cz) ** 2
+        b2 = (ax - cx) ** 2 + (ay - cy) ** 2 + (az - cz) ** 2
+        c2 = (ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2
+        if a2 == 0.0 or b2 == 0.0 or c2 == 0.0:
+            return 0.0
+        # the smallest angle is opposite the shortest side
+        if a2 <= b2 and a2 <= c2:
+            s2, u2, v2 = a2, b2, c2
+        elif b2 <= c2:
+            s2, u2, v2 = b2, a2, c2
+        else:
+            s2, u2, v2 = c2, a2, b2
+        cosv = (u2 + v2 - s2) / (2.0 * math.sqrt(u2 * v2))
+        return math.degrees(math.acos(max(-1.0, min(1.0, cosv))))
 
     def _ok(self, new_tris, old_tris, pos):
         """New triangles keep the angle bound (or the old worst angle) and do not fold
@@ -375,13 +392,13 @@ class _Work:
         nsum = np.zeros(3)
         for t in old_tris:
             p = [pos(v) for v in t]
-            nsum += np.cross(p[1] - p[0], p[2] - p[0])
+            nsum += _cross(p[1] - p[0], p[2] - p[0])
         for t in new_tris:
             p = [pos(v) for v in t]
             if self._tri_min_angle(*p) < bound - 1e-9:
                 return False
-            nrm = np.cross(p[1] - p[0], p[2] - p[0])
-            if nrm @ nsum <= 0.3 * np.linalg.norm(nrm) * np.linalg.norm(nsum):
+            nrm = _cross(p[1] - p[0], p[2] - p[0])
+            if nrm @ nsum <= 0.3 * math.sqrt(float((nrm @ nrm) * (nsum @ nsum))):
                 return False
         return True
 
@@ -427,13 +444,21 @@ class _Work:
         return done
 
     # -- collapse -----------------------------------------------------------
-    def collapse_pass(self) -> int:
+    def collapse_pass(self, repair: bool = False) -> int:
+        """Collapse edges shorter than 4/5 of the target into their projected midpoint;
+        ``repair``: collapse each node of valence below ``min_valence`` (a split's new
+        node that no flip raised) into a neighbour, at that neighbour's position."""
         cand = []
-        for (a, b), k in self.he.items():
-            if a < b:
-                L = self.length(a, b)
-                if L < 0.8 * self.target(a, b):
-                    cand.append((L / self.target(a, b), a, b))
+        if repair:
+            for v in range(len(self.x)):
+                if len(self.nb[v]) < self.bounds.min_valence:
+                    cand += [(self.length(v, w), w, v) for w in self.nb[v]]
+        else:
+            for (a, b), k in self.he.items():
+                if a < b:
+                    L = self.length(a, b)
+                    if L < 0.8 * self.target(a, b):
+                        cand.append((L / self.target(a, b), a, b))
         cand.sort()
         vf = [[] for _ in self.x]
         for k, f in enumerate(self.faces):
@@ -460,9 +485,12 @@ class _Work:
             ring = (self.nb[a] | self.nb[b]) - {a, b}
             if any(v in touched for v in ring):
                 continue
-            m = self.project((0.5 * (self.x[a] + self.x[b]))[None])[0]
+            if repair:
+                m = self.x[a]
+            else:
+                m = self.project((0.5 * (self.x[a] + self.x[b]))[None])[0]
             # no new edge longer than the split threshold (it would be split back)
-            if any(np.linalg.norm(m - self.x[v]) > 4.0 / 3.0 * 0.5 * (self.h[v] + self.target(a, b))
+            if not repair and any(np.linalg.norm(m - self.x[v]) > 4.0 / 3.0 * 0.5 * (self.h[v] + self.target(a, b))
                    for v in ring):
                 continue
             old = [tuple(self.faces[k]) for k in set(vf[a]) | set(vf[b])]
@@ -494,9 +522,9 @@ class _Work:
             p = [pos_new(v) for v in t]
             if self._tri_min_angle(*p) < bound - 1e-9:
                 return False
-            nrm = np.cross(p[1] - p[0], p[2] - p[0])
+            nrm = _cross(p[1] - p[0], p[2] - p[0])
             ref = self.project_normal(np.mean(p, axis=0))
-            if nrm @ ref <= 0.5 * np.linalg.norm(nrm):
+            if nrm @ ref <= 0.5 * math.sqrt(float(nrm @ nrm)):
                 return False
         return True
 
@@ -545,6 +573,8 @@ class _Work:
                 continue
             before = (va - 6) ** 2 + (vb - 6) ** 2 + (vc - 6) ** 2 + (vd - 6) ** 2
             after = (va - 7) ** 2 + (vb - 7) ** 2 + (vc - 5) ** 2 + (vd - 5) ** 2
+            if after > before:
+                continue
             old = [(a, b, c), (b, a, d)]
             new = [(a, d, c), (d, b, c)]
             pos = lambda v: self.x[v]
@@ -578,7 +608,8 @@ class _Work:
             new = self.project(new)
         moved = float(np.max(np.linalg.norm(new - X, axis=1)))
         self.x = [p for p in new]
-        self.build()
+        self.X = new
+        self.h = self.sizing(new)      # the connectivity is unchanged
         return moved
 
 
@@ -676,7 +707,10 @@ def adapt_mesh(x, faces, sizing, project=None, bounds: Bounds | None = None,
             X, F = np.array(w.x), np.array(w.faces)
             bad = manifold_problems(X, F)
             st = mesh_statistics(X, F)
-            if bad or st["min_valence"] < bounds.min_valence or \
+            low = bounds.min_valence if label in ("repair", "smooth") else 4
+            if label == "smooth" and min(len(n) for n in w.nb) < bounds.min_valence:
+                low = 4
+            if bad or st["min_valence"] < low or \
                     st["max_valence"] > bounds.max_valence:
                 raise AssertionError(f"after {label}: {bad} {st}")
     for it in range(iterations):
@@ -694,6 +728,13 @@ def adapt_mesh(x, faces, sizing, project=None, bounds: Bounds | None = None,
         info["flip"] += f
         if s == 0 and c == 0 and f == 0 and it > 2:
             break
+    # nodes of too low a valence left by splits (a split's new node has valence 4)
+    for _ in range(5):
+        if min(len(n) for n in w.nb) >= bounds.min_valence:
+            break
+        w.collapse_pass(repair=True)
+        w.flip_pass()
+    check("repair")
     # a last relaxation at fixed connectivity
     for _ in range(2 * smooth_sweeps):
         w.smooth_pass()
@@ -788,7 +829,7 @@ class Refinement:
     min_edge: float = 2e-3
     grading: float = 0.25
     min_angle_deg: float = 25.0
-    min_valence: int = 4
+    min_valence: int = 5
     max_valence: int = 8
     max_nodes: int = 5000
     relax: bool = True
@@ -895,3 +936,73 @@ def follow_film(model, y):
     new = relax_nodes(x, faces, sizing, geom.normals, geom.H, model.refinement.bounds,
                       sweeps=2)
     return new.ravel()
+
+
+# ============================================================================ mobility on graded meshes
+#: The self term of the subtracted single layer, :math:`d_i/\sqrt{w_i}`, on the uniform
+#: icosphere (0.305-0.328 at level 3): a mesh-scale normal traction at node i moves it
+#: outward by about this times :math:`\sqrt{w_i}\,q_i`.
+SELF_MOBILITY = 0.3
+
+
+def mobility_correction(points, normals, weights, neighbours):
+    r"""Local correction that keeps the discrete mobility positive on a graded mesh.
+
+    The subtracted single layer (Zinchenko's) gives node i the self term
+    :math:`d_i = -\frac1{4\pi}\sum_{j\ne i}\mathbf n_i\cdot\mathbf G_{ij}\mathbf n_j w_j`,
+    which on a uniform mesh is the positive :math:`\approx 0.3\sqrt{w_i}` of the missing
+    cell.  On a graded mesh the vertex rule of that near-singular sum is biased by the
+    coarser side and :math:`d_i` can turn negative: a mesh-scale ripple of the normal
+    traction then moves the membrane the wrong way, and with the stiff bending it grows
+    at rates of :math:`10^6/t_0` (measured at 1700 nodes, film edge 0.011).  The
+    correction adds :math:`\alpha_i(q_i - \bar q_i)\,\mathbf n_i` to the velocity, with
+    :math:`\bar q_i` the mean over the one-ring and
+    :math:`\alpha_i = \max(0,\ 0.3\sqrt{w_i} - d_i)`: zero for a uniform traction (the
+    single layer of a pressure stays zero), of order :math:`\alpha h^2\nabla_s^2 q` for
+    a smooth one, and it restores the self term of the ripples.
+
+    Returns
+    -------
+    alpha : (N,)
+    mean : scipy.sparse matrix (N, N), the one-ring average.
+    """
+    import scipy.sparse as sp
+    from vesiclekit.tri.mobility_kernels import normal_single_layer_matrix
+    p = np.ascontiguousarray(points, dtype=float)
+    S = normal_single_layer_matrix(p, np.ascontiguousarray(normals, dtype=float),
+                                   np.ascontiguousarray(weights, dtype=float), False)
+    d = np.diag(S).copy()
+    alpha = np.maximum(0.0, SELF_MOBILITY * np.sqrt(weights) - d)
+    ptr, idx = neighbours
+    n = len(ptr) - 1
+    cnt = np.diff(ptr)
+    rows = np.repeat(np.arange(n), cnt)
+    mean = sp.csr_matrix((1.0 / cnt[rows], (rows, idx)), shape=(n, n))
+    return alpha, mean
+
+
+def corrected_normal_velocity(alpha, mean, q):
+    """The correction's normal velocities :math:`\\alpha_i(q_i - \\bar q_i)`."""
+    q = np.asarray(q, dtype=float)
+    return alpha * (q - mean @ q)
+
+
+def correct_jacobian(model, J, y):
+    r"""Add the mobility correction to the frozen-mobility Jacobian ``J`` of ``model``:
+    :math:`A \mathrel{+}= P\,C L_q` (:math:`C = \mathrm{diag}(\alpha)(I - M)`), and the
+    rigid-motion part :math:`E` adjusted so that :math:`JQ` stays the model's exact
+    response (which already holds the correction)."""
+    from vesiclekit.tri.implicit import traction_linearisation
+    alpha, mean = model._mobility_fix
+    geom = model.geometry(y)
+    L, u, v = traction_linearisation(model, np.asarray(y, dtype=float).ravel(), geom)
+    w = np.asarray(geom.weights)
+    import scipy.sparse as sp
+    C = sp.diags(alpha) @ (sp.identity(len(alpha), format="csr") - mean)
+    dA = (C @ L).toarray() + (C @ u) @ v.T
+    dA -= np.outer(np.ones(len(alpha)), (w @ dA) / w.sum())
+    if J.Q is not None:
+        dJQ = np.column_stack([J.lift(dA @ J.normal_part(q)) for q in J.Q.T])
+        J.E = J.E - dJQ
+    J.A = np.ascontiguousarray(J.A + dA)
+    return J

@@ -193,7 +193,12 @@ class TriModel:
                     f"the {g_min:.2g} R0 this mesh resolves (the lubrication film under the "
                     "lowest node must span about 0.3 of an edge); start higher or use a "
                     "finer resolution (each level divides the smallest gap by 4)")
+        self._mobility_fix = None
         g = self.geometry(self.mesh0.vertices.ravel())
+        if self.refinement is not None:   # the self term of the graded mesh's mobility
+            from vesiclekit.tri.adapt import mobility_correction
+            self._mobility_fix = mobility_correction(g.points, g.normals, g.weights,
+                                                     (self.mesh0.vv_ptr, self.mesh0.vv_idx))
         self.area0 = float(g.area)
         self.volume0 = float(g.volume)
         self.stabilizer = PassiveStabilizer(self.mesh0.edges) if stabilize else None
@@ -231,6 +236,10 @@ class TriModel:
         geom = self.geometry(y)
         traction = membrane_traction(geom, self.terms, self.area0).scaled(1.0 / self.g0)
         u = self.solver.velocity(geom, traction)
+        if self._mobility_fix is not None:   # graded mesh: vesiclekit.tri.adapt
+            from vesiclekit.tri.adapt import corrected_normal_velocity
+            u = u + corrected_normal_velocity(*self._mobility_fix,
+                                              traction.normal)[:, None] * geom.normals
         if not np.all(np.isfinite(u)):
             raise StepFailure(f"3D Stokes solve returned {int(np.count_nonzero(~np.isfinite(u)))}"
                               " non-finite velocity component(s)")
@@ -475,7 +484,11 @@ class TriModel:
         ``y``.  One N x N kernel matrix (~0.05 s at 642 nodes); dense only when asked
         (``np.asarray``), its shifted systems are N x N."""
         from vesiclekit.tri.implicit import normal_linearisation
-        return normal_linearisation(self, np.asarray(y, dtype=float).ravel())
+        J = normal_linearisation(self, np.asarray(y, dtype=float).ravel())
+        if self._mobility_fix is not None:   # graded mesh: vesiclekit.tri.adapt
+            from vesiclekit.tri.adapt import correct_jacobian
+            J = correct_jacobian(self, J, y)
+        return J
 
     def _colouring(self):
         """Node colouring for the coloured finite differences of the traction (fixed mesh
