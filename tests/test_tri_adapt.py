@@ -1,0 +1,201 @@
+"""Graded 3D meshes (vesiclekit.tri.adapt): the remesher, the target field, the geometry and
+the mobility on graded meshes, and the refined 3D model."""
+import math
+
+import numpy as np
+import pytest
+
+from vesiclekit.errors import ParameterError
+from vesiclekit.tri import adapt as ad
+from vesiclekit.tri.geometry import spheroid_curvatures, surface_geometry
+from vesiclekit.tri.mesh import TriMesh, ellipsoid, icosphere
+
+A_PRO, B_PRO = 1.2, 1.2 ** -0.5        # prolate spheroid of unit volume, axis z
+
+
+@pytest.fixture(scope="module")
+def graded_sphere():
+    """A level-2 sphere refined toward a film at its bottom, checked after every pass."""
+    sph = ad.Spheroid(1.0, 1.0)
+    siz = ad.FilmSizing(0.02, None, max_edge=0.3, grading=0.25)
+    s = icosphere(2)
+    x, f, info = ad.adapt_mesh(s.vertices, s.faces, siz, sph, check_every=True)
+    return x, f, siz, info
+
+
+def test_remesher_keeps_a_closed_oriented_manifold_and_the_bounds(graded_sphere):
+    x, f, siz, info = graded_sphere
+    assert info["split"] > 100 and info["collapse"] > 0 and info["flip"] > 100
+    assert ad.manifold_problems(x, f) == []
+    mesh = TriMesh(x, f)                       # its own checks: closed, outward
+    assert mesh.is_closed and mesh.euler_characteristic == 2
+    st = ad.mesh_statistics(x, f)
+    b = ad.Bounds()
+    # the icosphere starts above the angle bound, so every later angle is above it too
+    assert st["min_angle_deg"] >= b.min_angle_deg
+    assert b.min_valence <= st["min_valence"] and st["max_valence"] <= b.max_valence
+    # nodes on the sphere
+    assert np.allclose(np.linalg.norm(x, axis=1), 1.0, atol=1e-12)
+
+
+def test_manifold_check_finds_broken_meshes():
+    s = icosphere(1)
+    x, f = s.vertices, s.faces.copy()
+    assert ad.manifold_problems(x, f) == []
+    flipped = f.copy()
+    flipped[0] = flipped[0][::-1]
+    assert ad.manifold_problems(x, flipped)
+    assert ad.manifold_problems(x, f[1:])               # a hole
+    assert ad.manifold_problems(x, f[:, ::-1])          # inward
+
+
+def test_target_edge_length_is_reached(graded_sphere):
+    x, f, siz, _ = graded_sphere
+    r = ad.edge_length_ratio(x, f, siz)
+    # every edge within a factor 1.7 of its target, 95 % within 1.3
+    assert r.min() > 1 / 1.7 and r.max() < 1.7
+    lo, hi = np.quantile(r, [0.025, 0.975])
+    assert lo > 1 / 1.3 and hi < 1.3
+    # the film really is fine and the top coarse
+    e = TriMesh(x, f).edges
+    L = np.linalg.norm(x[e[:, 1]] - x[e[:, 0]], axis=1)
+    zmid = 0.5 * (x[e[:, 0], 2] + x[e[:, 1], 2])
+    assert L[zmid < -0.999].mean() < 1.3 * siz.film_edge
+    assert L[zmid > 0.5].mean() > 0.8 * siz.max_edge
+
+
+def test_film_sizing_follows_the_axisymmetric_clustering():
+    kappa = 1.0 / 5.5e-4
+    siz = ad.FilmSizing(0.0095, kappa, max_edge=0.15, min_edge=1e-4)
+    w_e = math.sqrt(2 * (0.0095 + 6 / kappa))
+    assert siz.film_edge == pytest.approx(min(w_e / 12, math.sqrt(2 * 0.0095) / 8))
+    assert siz.film_width == pytest.approx(w_e)
+    z = np.linspace(-1, 1, 201)
+    p = np.column_stack([np.sqrt(1 - z ** 2), 0 * z, z])
+    h = siz(p)
+    assert h[0] == pytest.approx(siz.film_edge) and h[-1] == pytest.approx(0.15)
+    assert np.all(np.diff(h) >= 0)                      # grows away from the wall
+    assert ad.FilmSizing(0.0095, kappa, 0.15, min_edge=0.02).film_edge == 0.02
+    with pytest.raises(ParameterError, match="grading"):
+        ad.FilmSizing(0.01, None, 0.15, grading=-1)
+
+
+def test_spheroid_projection_is_the_closest_point():
+    sur = ad.Spheroid(A_PRO, B_PRO, center=(0.1, -0.2, 3.0))
+    rng = np.random.default_rng(3)
+    q = sur.center + rng.normal(size=(200, 3))
+    p = sur.project(q)
+    body = p - sur.center
+    assert np.allclose((body[:, 0] ** 2 + body[:, 1] ** 2) / B_PRO ** 2
+                       + body[:, 2] ** 2 / A_PRO ** 2, 1.0, atol=1e-12)
+    # q - p is along the normal at p
+    n = sur.normals(p)
+    d = q - p
+    tang = d - np.einsum("ij,ij->i", d, n)[:, None] * n
+    assert np.max(np.linalg.norm(tang, axis=1)) < 1e-10
+
+
+def test_refining_and_coarsening_back_keeps_area_and_volume():
+    """Compared: the area and volume of the piecewise-quadratic surface through the nodes
+    and the projected edge midpoints (converges like h^4, unlike the flat facets)."""
+    sur = ad.Spheroid(A_PRO, B_PRO)
+    s = icosphere(3)
+    x0 = sur.project(s.vertices * [B_PRO, B_PRO, A_PRO])
+    coarse = float(np.mean(TriMesh(x0, s.faces).edge_lengths()))
+    fine = ad.FilmSizing(0.02, None, max_edge=coarse, grading=0.25)
+    x1, f1, _ = ad.adapt_mesh(x0, s.faces, fine, sur)
+    assert len(x1) > 1.3 * len(x0)
+    x2, f2, _ = ad.adapt_mesh(x1, f1, lambda p: np.full(len(p), coarse), sur)
+    assert abs(len(x2) - len(x0)) < 0.2 * len(x0)
+    A_ex, V_ex = sur.area_volume()
+    A0, V0 = ad.curved_area_volume(x0, s.faces, sur.project)
+    A2, V2 = ad.curved_area_volume(x2, f2, sur.project)
+    assert abs(A2 - A0) / A0 < 1e-4 and abs(V2 - V0) / V0 < 1e-4
+    assert abs(A0 - A_ex) / A_ex < 1e-4 and abs(V0 - V_ex) / V_ex < 1e-4
+    # the flat facets alone would differ by far more: the measure matters
+    fa = TriMesh(x2, f2).face_areas().sum()
+    assert abs(fa - A_ex) / A_ex > 1e-4
+
+
+def test_relaxation_at_fixed_connectivity_moves_toward_the_target(graded_sphere):
+    """A mesh graded for a film at gap 0.02 relaxed toward the film at gap 0.04 (wider):
+    the edges come closer to the new target, the nodes stay on the sphere and the angles
+    above the bound (measured: spread of log(L/h) 0.241 -> 0.208 in 20 calls)."""
+    x, f, _, _ = graded_sphere
+    new = ad.FilmSizing(0.04, None, max_edge=0.3, grading=0.25)
+
+    def spread(p):
+        return float(np.std(np.log(ad.edge_length_ratio(p, f, new))))
+    y = x
+    for _ in range(20):
+        y = ad.relax_nodes(y, f, new, y / np.linalg.norm(y, axis=1, keepdims=True),
+                           np.ones(len(y)), sweeps=2)
+    assert spread(y) < 0.92 * spread(x)
+    # the curvature term keeps the nodes on the sphere (second order in the move)
+    assert np.max(np.abs(np.linalg.norm(y, axis=1) - 1.0)) < 1e-6
+    assert ad.mesh_statistics(y, f)["min_angle_deg"] >= 25.0 - 1e-9
+
+
+def _bending_errors(mesh, film_width, method="jet-cotan"):
+    g = surface_geometry(mesh, method)
+    t, _ = ad.Spheroid(A_PRO, B_PRO).parameter(mesh.vertices)
+    e = np.abs(g.bending() - spheroid_curvatures(B_PRO, A_PRO, t)["bending"])
+    z = mesh.vertices[:, 2]
+    film = np.sqrt(2 * (z - z.min())) < film_width
+    return e[film], e[~film]
+
+
+def test_bending_force_on_a_graded_spheroid():
+    """In the film the graded mesh (edge 0.040) is as accurate as a uniform mesh of
+    about twice that spacing, and far more than the coarse mesh it was made from;
+    outside within a factor 2 of the uniform coarse mesh (measured: film rms 0.047
+    against 0.042 at level 4 (0.068) and 0.011 at level 5 (0.034); 0.185 at level 3)."""
+    sur = ad.Spheroid(A_PRO, B_PRO)
+    s = icosphere(3)
+    siz = ad.FilmSizing(0.05, None, max_edge=0.15, grading=0.25)
+    x, f, _ = ad.adapt_mesh(sur.project(s.vertices * [B_PRO, B_PRO, A_PRO]), s.faces, siz,
+                            sur)
+    film_g, out_g = _bending_errors(TriMesh(x, f), siz.film_width)
+    film_3, out_3 = _bending_errors(ellipsoid(3, B_PRO, B_PRO, A_PRO), siz.film_width)
+    film_4, _ = _bending_errors(ellipsoid(4, B_PRO, B_PRO, A_PRO), siz.film_width)
+    rms = lambda e: float(np.sqrt(np.mean(e ** 2)))
+    assert rms(film_g) < 0.4 * rms(film_3)
+    assert rms(film_g) < 1.5 * rms(film_4)
+    assert out_g.max() < 2.0 * out_3.max()
+
+
+def test_mobility_correction_makes_the_graded_single_layer_positive():
+    from vesiclekit.tri.mobility_kernels import normal_single_layer_matrix
+    s = icosphere(2)
+    x, f, _ = ad.adapt_mesh(s.vertices, s.faces,
+                            ad.FilmSizing(0.05, None, max_edge=0.3, grading=0.25),
+                            ad.Spheroid(1.0, 1.0))
+    m = TriMesh(x, f)
+    g = surface_geometry(m, "jet-cotan")
+    S = normal_single_layer_matrix(g.points, g.normals, g.weights, False)
+    assert np.diag(S).min() < 0                 # the defect: negative self terms
+    alpha, mean = ad.mobility_correction(g.points, g.normals, g.weights,
+                                         (m.vv_ptr, m.vv_idx))
+    C = np.diag(alpha) @ (np.eye(len(alpha)) - mean.toarray())
+    assert np.linalg.eigvals(S).real.min() < -1e-6
+    assert np.linalg.eigvals(S + C).real.min() > -1e-9
+    # a uniform pressure still moves nothing
+    assert np.allclose(ad.corrected_normal_velocity(alpha, mean, np.full(len(x), 7.0)), 0)
+
+
+def test_refined_model_options_and_statistics():
+    from vesiclekit.scene import Scene
+    from vesiclekit.tri.model import TriModel
+    scene = Scene.preset("paper-charged")
+    assert TriModel(scene, 2).refinement is None          # explicit level: uniform
+    with pytest.raises(ParameterError, match="solver.grading"):
+        TriModel(scene, 2, refine=True, grading=-1.0)
+    m = TriModel(scene, 2, refine=True, film_gap=0.5, grading=0.5)
+    assert m.refinement is not None and m.mesh0.n_vertices > 162
+    assert ad.manifold_problems(m.mesh0.vertices, m.mesh0.faces) == []
+    d = m.diagnostics(0.0, m.initial_state())
+    assert d["n_nodes"] == m.mesh0.n_vertices
+    assert d["min_edge"] < 0.8 * float(icosphere(2).edge_lengths().mean())
+    assert d["min_angle_deg"] >= 25.0
+    y = m.initial_state()
+    assert m.remesh(y) is y                               # the start follows the film
