@@ -199,3 +199,29 @@ def test_refined_model_options_and_statistics():
     assert d["min_angle_deg"] >= 25.0
     y = m.initial_state()
     assert m.remesh(y) is y                               # the start follows the film
+
+
+def test_run_meshes_are_written_for_paraview(tmp_path):
+    from vesiclekit.dynamics.trajectory import Trajectory
+    from vesiclekit.tri.export import _main, write_run_meshes
+    s = icosphere(2)
+    tr = Trajectory({"scene": "test", "solver": "3d"})
+    tr.set_extra({"faces": s.faces})
+    for t in (0.0, 1.5):
+        tr.record(t, {"gap": 1.0})
+        tr.add_shape(t, s.vertices * (1 + t) + [0, 0, 3])
+    tr.save(tmp_path / "trajectory.npz")
+    stats = write_run_meshes(tmp_path)
+    assert [r["t"] for r in stats] == [0.0, 1.5]
+    assert stats[1]["min_edge"] == pytest.approx(2.5 * s.edge_lengths().min())
+    assert stats[0]["n_nodes"] == 162
+    text = (tmp_path / "meshes" / "mesh_0001.vtk").read_text().split("\n")
+    assert "DATASET UNSTRUCTURED_GRID" in text and "POINTS 162 double" in text
+    assert "CELLS 320 1280" in text and "CELL_TYPES 320" in text
+    pvd = (tmp_path / "meshes" / "membrane.pvd").read_text()
+    assert 'timestep="1.5"' in pvd and "mesh_0001.vtk" in pvd
+    # an axisymmetric trajectory has no mesh: one line, exit 2
+    tr2 = Trajectory({"scene": "x", "solver": "axi"})
+    tr2.record(0.0, {"gap": 1.0})
+    tr2.save(tmp_path / "axi.npz")
+    assert _main([str(tmp_path / "axi.npz")]) == 2

@@ -1,9 +1,15 @@
 """Write triangle meshes to files that common 3D viewers open (ParaView, MeshLab, Blender).
 
-Two formats, both written by this module: PLY (Stanford polygon format, ASCII or
+Three formats, all written by this module: PLY (Stanford polygon format, ASCII or
 binary little-endian, with optional per-vertex scalar fields such as H or the
-bending traction, which ParaView and MeshLab colour by) and Wavefront OBJ
-(positions and faces only, 1-based indices).
+bending traction, which ParaView and MeshLab colour by), Wavefront OBJ
+(positions and faces only, 1-based indices) and legacy VTK (``.vtk``, an unstructured
+grid of triangles, which ParaView and meshio read, with per-vertex scalars).
+:func:`write_run_meshes` writes the membrane of a 3D run at each saved time as ``.vtk``
+files, a ParaView collection (``.pvd``, the time series) and a table of mesh statistics
+(node count, smallest angle, smallest edge)::
+
+    python -m vesiclekit.tri.export RUN_DIR      # -> RUN_DIR/meshes/
 """
 from __future__ import annotations
 
@@ -11,7 +17,7 @@ import numpy as np
 
 from vesiclekit.errors import ParameterError
 
-__all__ = ["write_ply", "write_obj", "read_ply"]
+__all__ = ["write_ply", "write_obj", "read_ply", "write_vtk", "write_run_meshes"]
 
 
 def _vertex_fields(mesh, vertex_data):
@@ -112,3 +118,104 @@ def read_ply(path):
     mesh = TriMesh(cols[:, :3], faces)
     extra = {name: cols[:, k].copy() for k, name in enumerate(props) if k >= 3}
     return mesh, extra
+
+
+def write_vtk(path, mesh, vertex_data: dict | None = None, title: str = "vesiclekit membrane"):
+    """Write ``mesh`` as a legacy ASCII VTK file: an unstructured grid of triangles
+    (``POINTS``, ``CELLS``, ``CELL_TYPES`` 5) with ``POINT_DATA`` scalars, which ParaView,
+    VisIt and meshio read."""
+    fields = _vertex_fields(mesh, vertex_data)
+    with open(path, "w") as fh:
+        fh.write(f"# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET UNSTRUCTURED_GRID\n")
+        fh.write(f"POINTS {mesh.n_vertices} double\n")
+        np.savetxt(fh, mesh.vertices, fmt="%.17g")
+        fh.write(f"CELLS {mesh.n_faces} {4 * mesh.n_faces}\n")
+        np.savetxt(fh, np.column_stack([np.full(mesh.n_faces, 3), mesh.faces]), fmt="%d")
+        fh.write(f"CELL_TYPES {mesh.n_faces}\n")      # 5: VTK_TRIANGLE
+        np.savetxt(fh, np.full(mesh.n_faces, 5), fmt="%d")
+        if fields:
+            fh.write(f"POINT_DATA {mesh.n_vertices}\n")
+            for name, a in fields.items():
+                fh.write(f"SCALARS {name} double 1\nLOOKUP_TABLE default\n")
+                np.savetxt(fh, a, fmt="%.17g")
+
+
+def write_run_meshes(run, out=None) -> list:
+    """The membrane of a 3D run at its saved times, for ParaView or meshio.
+
+    Parameters
+    ----------
+    run : path
+        A run folder (holding ``trajectory.npz``) or the trajectory file itself.
+    out : path, optional
+        Folder for the files (default ``meshes/`` beside the trajectory).
+
+    Writes ``mesh_0000.vtk``, ... (vertices, faces, and the height above the wall as a
+    scalar), ``membrane.pvd`` (the collection, with the times) and
+    ``mesh_statistics.csv`` (time, node count, smallest angle, smallest and largest edge,
+    edge ratio).  Returns the statistics, one dict per saved time.
+
+    Raises
+    ------
+    ValueError
+        The trajectory holds no 3D mesh (no ``faces``).
+    """
+    from pathlib import Path
+
+    from vesiclekit.dynamics.trajectory import Trajectory
+    from vesiclekit.tri.mesh import TriMesh
+    run = Path(run)
+    path = run / "trajectory.npz" if run.is_dir() else run
+    traj = Trajectory.load(path)
+    if "faces" not in traj.extra:
+        raise ParameterError(f"{path} holds no 3D mesh (no faces): write_run_meshes needs "
+                             "a run of the 3D solver")
+    faces = np.asarray(traj.extra["faces"], dtype=np.int64)
+    out = Path(out) if out is not None else path.parent / "meshes"
+    out.mkdir(parents=True, exist_ok=True)
+    shapes, times, sizes = traj.shapes, traj.shape_times, traj.shape_sizes
+    stats, entries = [], []
+    for k, (t, x) in enumerate(zip(times, shapes)):
+        x = x[:sizes[k]]
+        mesh = TriMesh(x, faces)
+        q = mesh.quality()
+        name = f"mesh_{k:04d}.vtk"
+        write_vtk(out / name, mesh, {"height": x[:, 2]}, title=f"vesiclekit membrane t = {t:.9g}")
+        stats.append({"t": float(t), "n_nodes": mesh.n_vertices,
+                      "min_angle_deg": q["min_angle_deg"], "min_edge": q["min_edge"],
+                      "max_edge": float(mesh.edge_lengths().max()),
+                      "edge_ratio": q["edge_ratio"]})
+        entries.append(f'    <DataSet timestep="{t:.9g}" group="" part="0" file="{name}"/>')
+    (out / "membrane.pvd").write_text(
+        '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+        + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n")
+    keys = ["t", "n_nodes", "min_angle_deg", "min_edge", "max_edge", "edge_ratio"]
+    with open(out / "mesh_statistics.csv", "w") as fh:
+        fh.write(",".join(keys) + "\n")
+        for row in stats:
+            fh.write(",".join(f"{row[k]:.9g}" for k in keys) + "\n")
+    return stats
+
+
+def _main(argv=None) -> int:
+    import argparse
+    import sys
+    ap = argparse.ArgumentParser(prog="python -m vesiclekit.tri.export",
+                                 description="write the membrane of a 3D run at its saved "
+                                             "times as VTK files (ParaView, meshio)")
+    ap.add_argument("run", help="run folder or trajectory.npz")
+    ap.add_argument("--out", default=None, help="output folder (default RUN/meshes)")
+    a = ap.parse_args(argv)
+    try:
+        stats = write_run_meshes(a.run, a.out)
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    last = stats[-1] if stats else {}
+    print(f"{len(stats)} meshes written; last: " + ", ".join(f"{k} {v:.6g}"
+                                                                for k, v in last.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(_main())
