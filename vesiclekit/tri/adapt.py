@@ -58,7 +58,10 @@ class Bounds:
         No operation makes a triangle with a smaller angle (an angle that was already
         smaller is not made worse).
     min_valence, max_valence : int
-        Number of edges at a node after every operation.
+        Number of edges at a node after every operation, except the new node of a split
+        (valence 4), which the flips raise and a last pass collapses if they do not:
+        the quartic jet fits need valence 5 (a valence-4 node has a 2-ring of 13 points
+        for 14 coefficients).
     """
     min_angle_deg: float = 25.0
     min_valence: int = 5
@@ -925,6 +928,8 @@ def refined_initial_mesh(scene, level: int, refinement: Refinement, terms):
 #: The nodes are moved toward the film's target when more than 2 % of the edges are off
 #: it by more than this factor (the graded starting mesh has 98 % within 1.25).
 FOLLOW_FACTOR = 1.4
+#: ... and look at most once in this many steps.
+FOLLOW_EVERY = 10
 
 
 def follow_film(model, y):
@@ -937,6 +942,12 @@ def follow_film(model, y):
     form).  The node count and the connectivity stay; the volume the move changes is
     restored by the model's ``correct``, which the run loop calls next.
     """
+    # at most once in FOLLOW_EVERY calls: a film that widens faster than a fixed node
+    # count can follow would otherwise be chased at every step (measured on
+    # paper-screened: every step from t = 9 on, each forcing a new evaluation)
+    model._follow_calls = getattr(model, "_follow_calls", 0) + 1
+    if model._follow_calls % FOLLOW_EVERY:
+        return y
     x = np.asarray(y, dtype=float).reshape(-1, 3)
     faces = model.mesh0.faces
     gap = float(x[:, 2].min())
