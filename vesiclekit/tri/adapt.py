@@ -964,10 +964,11 @@ def follow_film(model, y):
 
 
 # ============================================================================ mobility on graded meshes
-#: The self term of the subtracted single layer, :math:`d_i/\sqrt{w_i}`, on the uniform
-#: icosphere (0.305-0.328 at level 3): a mesh-scale normal traction at node i moves it
-#: outward by about this times :math:`\sqrt{w_i}\,q_i`.
-SELF_MOBILITY = 0.3
+#: Smallest self term of the subtracted single layer, :math:`d_i/\sqrt{w_i}`, left alone:
+#: on the uniform icosphere it is 0.305-0.328 (level 3) and on the gently graded mesh of
+#: paper-charged at least 0.265, where nothing is corrected; at the strongly graded film
+#: of paper-screened it falls below 0 at some nodes.
+SELF_MOBILITY = 0.25
 
 
 def mobility_correction(points, normals, weights, neighbours):
@@ -982,7 +983,8 @@ def mobility_correction(points, normals, weights, neighbours):
     at rates of :math:`10^6/t_0` (measured at 1700 nodes, film edge 0.011).  The
     correction adds :math:`\alpha_i(q_i - \bar q_i)\,\mathbf n_i` to the velocity, with
     :math:`\bar q_i` the mean over the one-ring and
-    :math:`\alpha_i = \max(0,\ 0.3\sqrt{w_i} - d_i)`: zero for a uniform traction (the
+    :math:`\alpha_i = \max(0,\ 0.25\sqrt{w_i} - d_i)` (``SELF_MOBILITY``): zero for a
+    uniform traction (the
     single layer of a pressure stays zero), of order :math:`\alpha h^2\nabla_s^2 q` for
     a smooth one, and it restores the self term of the ripples.
 
