@@ -91,8 +91,8 @@ def part_wall():
         ref = rows[-1][1]
         print(f"gap {gap}: reference = the finest graded mesh ({ref[2]} nodes)")
         for label, (un, uc, n) in rows:
-            print(f"  {label:12s} {n:6d} nodes  u_n(lowest) = {un:+.6e} ({(un - ref[0]) / abs(ref[0]):+.2e})"
-                  f"  U_c = {uc:+.6e} ({(uc - ref[1]) / abs(ref[1]):+.2e})")
+            print(f"  {label:12s} {n:6d} nodes  u_n(lowest) = {un:+.6e} "
+                  f"({(un - ref[0]) / abs(ref[0]):+.2e})  U_c = {uc:+.6e} ({(uc - ref[1]) / abs(ref[1]):+.2e})")
 
 
 if __name__ == "__main__":

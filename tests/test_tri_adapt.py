@@ -145,6 +145,7 @@ def _bending_errors(mesh, film_width, method="jet-cotan"):
     return e[film], e[~film]
 
 
+@pytest.mark.slow
 def test_bending_force_on_a_graded_spheroid():
     """In the film the graded mesh (edge 0.040) is as accurate as a uniform mesh of
     about twice that spacing, and far more than the coarse mesh it was made from;

@@ -493,8 +493,9 @@ class _Work:
             else:
                 m = self.project((0.5 * (self.x[a] + self.x[b]))[None])[0]
             # no new edge longer than the split threshold (it would be split back)
-            if not repair and any(np.linalg.norm(m - self.x[v]) > 4.0 / 3.0 * 0.5 * (self.h[v] + self.target(a, b))
-                   for v in ring):
+            h_ab = self.target(a, b)
+            if not repair and any(np.linalg.norm(m - self.x[v]) > 2.0 / 3.0 * (self.h[v] + h_ab)
+                                  for v in ring):
                 continue
             old = [tuple(self.faces[k]) for k in set(vf[a]) | set(vf[b])]
             new = [tuple(a if v == b else v for v in t) for t in old if not (a in t and b in t)]
@@ -963,7 +964,7 @@ def follow_film(model, y):
     return new.ravel()
 
 
-# ============================================================================ mobility on graded meshes
+# ============================================================================ graded mobility
 #: Smallest self term of the subtracted single layer, :math:`d_i/\sqrt{w_i}`, left alone:
 #: on the uniform icosphere it is 0.305-0.328 (level 3) and on the gently graded mesh of
 #: paper-charged at least 0.265, where nothing is corrected; at the strongly graded film
