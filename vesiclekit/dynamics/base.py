@@ -214,7 +214,7 @@ class MembraneModel:
         g = self.geometry(y)
         self.before_solve(g)
         traction = membrane_traction(g, self.terms, self.area0).scaled(1.0 / self.g0)
-        u = self.solver.velocity(g, traction)
+        u = self.fluid_velocity(g, traction)
         if not np.all(np.isfinite(u)):
             raise StepFailure(f"{self.label} Stokes solve returned "
                               f"{int(np.count_nonzero(~np.isfinite(u)))} non-finite velocity "
@@ -224,6 +224,10 @@ class MembraneModel:
         dydt = np.asarray(self.node_velocity(g, un - un_mean), dtype=float).ravel()
         self.n_evaluations += 1
         return Evaluation(y.copy(), g, traction, u, dydt, un, un_mean)
+
+    def fluid_velocity(self, g, traction) -> np.ndarray:
+        """The membrane velocity of the Stokes solve (a model may correct it)."""
+        return self.solver.velocity(g, traction)
 
     # -- the protocol ----------------------------------------------------------------------------
     def initial_state(self) -> np.ndarray:

@@ -149,6 +149,14 @@ class TriModel(MembraneModel):
         Options of :class:`~vesiclekit.tri.solver.TriStokes` (its defaults): the
         upsampled image quadrature near the wall and the GMRES tolerance.
 
+    refine : bool or None
+        Start from a mesh graded toward the film under the vesicle
+        (:mod:`vesiclekit.tri.adapt`); ``resolution`` then sets the coarse edge.  Off by default:
+        on the scenes measured so far it does not yet beat the uniform mesh
+        (book/adaptive-3d.md).
+    film_gap, min_edge, grading, max_nodes, relax_mesh, min_angle_deg :
+        The refinement's options (:class:`vesiclekit.tri.adapt.Refinement`).
+
     Every option can be set from a scene's ``[solver.3d]`` table.
     """
 
@@ -162,8 +170,18 @@ class TriModel(MembraneModel):
 
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
                  stabilize: bool = True, near_wall: bool = True, reach: float = 3.0,
-                 alpha: float = 4.0, m_max: int = 24, tol: float = 1e-9):
+                 alpha: float = 4.0, m_max: int = 24, tol: float = 1e-9,
+                 refine: bool = False, film_gap: float | None = None,
+                 min_edge: float = 2e-3, grading: float = 0.25, max_nodes: int = 5000,
+                 relax_mesh: bool = True, min_angle_deg: float = 25.0):
         super().__init__(scene)
+        # -- mesh refinement under the vesicle (vesiclekit.tri.adapt), opt-in
+        self.refinement = None
+        if check_bool("refine", refine):
+            from vesiclekit.tri.adapt import Refinement
+            self.refinement = Refinement(film_gap=film_gap, min_edge=min_edge,
+                                         grading=grading, max_nodes=max_nodes,
+                                         relax=relax_mesh, min_angle_deg=min_angle_deg)
         self.resolution = DEFAULT_RESOLUTION if resolution is None else \
             check_int("resolution", resolution, le=5)
         if self.resolution < MIN_RESOLUTION:
@@ -181,6 +199,10 @@ class TriModel(MembraneModel):
                                 m_max=check_int("m_max", m_max, ge=1, le=256),
                                 tol=check_number("tol", tol, gt=0, lt=1))
         self.mesh0 = initial_mesh(scene, self.resolution)
+        if self.refinement is not None:   # graded under the vesicle (vesiclekit.tri.adapt)
+            from vesiclekit.tri.adapt import refined_initial_mesh
+            self.mesh0, self.sizing = refined_initial_mesh(scene, self.resolution,
+                                                           self.refinement, self.terms)
         if self.terms.wall and self.mesh0.vertices[:, 2].min() <= 0:
             raise ParameterError(f"start.height = {scene.start_height:g}: the starting mesh "
                                  "crosses the wall")
@@ -193,6 +215,12 @@ class TriModel(MembraneModel):
                     f"the {g_min:.2g} R0 this mesh resolves (the lubrication film under the "
                     "lowest node must span about 0.3 of an edge); start higher or use a "
                     "finer resolution (each level divides the smallest gap by 4)")
+        self._mobility_fix = None
+        if self.refinement is not None:   # the self term of the graded mesh's mobility
+            from vesiclekit.tri.adapt import mobility_correction
+            g = self.geometry(self.mesh0.vertices.ravel())
+            self._mobility_fix = mobility_correction(g.points, g.normals, g.weights,
+                                                     (self.mesh0.vv_ptr, self.mesh0.vv_idx))
         self.set_reference(self.mesh0.vertices.ravel())
         self.stabilizer = PassiveStabilizer(self.mesh0.edges) if stabilize else None
         self._stiff_vector = None   # warm start of the power iteration (stiffest_rate)
@@ -217,9 +245,21 @@ class TriModel(MembraneModel):
                                 self.geometry_method)
 
     def quality(self, y) -> dict:
-        """Mesh quality of the state: minimum angle (deg) and edge-length ratio max/min."""
+        """Mesh quality of the state: minimum angle (deg), edge-length ratio max/min,
+        smallest edge (R0) and node count."""
         q = self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)).quality()
-        return {"min_angle_deg": q["min_angle_deg"], "edge_ratio": q["edge_ratio"]}
+        return {"min_angle_deg": q["min_angle_deg"], "edge_ratio": q["edge_ratio"],
+                "min_edge": q["min_edge"], "n_nodes": self.mesh0.n_vertices}
+
+    def fluid_velocity(self, g, traction):
+        """The Stokes velocity, with the graded mesh's self-term correction
+        (:func:`vesiclekit.tri.adapt.corrected_normal_velocity`) when refined."""
+        u = self.solver.velocity(g, traction)
+        if self._mobility_fix is not None:
+            from vesiclekit.tri.adapt import corrected_normal_velocity
+            u = u + corrected_normal_velocity(*self._mobility_fix,
+                                              traction.normal)[:, None] * g.normals
+        return u
 
     def node_velocity(self, g, un):
         """``un n`` plus Zinchenko's passive tangential velocities."""
@@ -249,6 +289,14 @@ class TriModel(MembraneModel):
         if c is not None and c.dydt.shape == f.shape and np.array_equal(c.dydt, f):
             return np.abs(c.un - c.un_mean)
         return np.linalg.norm(f.reshape(-1, 3), axis=1)
+
+    def remesh(self, y):
+        """With refinement: nodes moved along the surface toward the current film's
+        target edge (:func:`vesiclekit.tri.adapt.follow_film`), connectivity kept."""
+        if self.refinement is None or not self.refinement.relax:
+            return y
+        from vesiclekit.tri.adapt import follow_film
+        return follow_film(self, y)
 
     def check_state(self, y) -> None:
         """:class:`ResolutionLimit` when a node comes closer to the wall than
@@ -399,7 +447,11 @@ class TriModel(MembraneModel):
         ``y``.  One N x N kernel matrix (~0.05 s at 642 nodes); dense only when asked
         (``np.asarray``), its shifted systems are N x N."""
         from vesiclekit.tri.implicit import normal_linearisation
-        return normal_linearisation(self, np.asarray(y, dtype=float).ravel())
+        J = normal_linearisation(self, np.asarray(y, dtype=float).ravel())
+        if self._mobility_fix is not None:   # graded mesh: vesiclekit.tri.adapt
+            from vesiclekit.tri.adapt import correct_jacobian
+            J = correct_jacobian(self, J, y)
+        return J
 
     def _colouring(self):
         """Node colouring for the coloured finite differences of the traction (fixed mesh
