@@ -289,7 +289,7 @@ class AxiModel(MembraneModel):
         where = f"meridian node {j} of {self.N} at sigma = {g.points[j, 1]:.3g} R0"
         limit = self.contact_gap
         reached = "reached the wall z = 0" if limit <= 0 else \
-            f"came within the adhesion gap {limit:.3g} R0 of the wall (terms.contact_gap)"
+            f"came within the adhesion gap {limit:.3g} R0 of the wall (the contact gap of the forces)"
         if node_gap <= limit:
             raise ContactError(gap=node_gap, detail=detail or f"{where} {reached}")
         gap = g.min_height

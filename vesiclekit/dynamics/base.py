@@ -319,7 +319,7 @@ class MembraneModel:
             limit = self.contact_gap
             if gap <= limit:
                 what = "reached the wall z = 0" if limit <= 0 else \
-                    f"came within the adhesion gap {limit:.3g} R0 of the wall (terms.contact_gap)"
+                    f"came within the adhesion gap {limit:.3g} R0 of the wall (the contact gap of the forces)"
                 raise ContactError(gap=gap, detail=f"{self.node_name(y, j)} {what}")
         with self.trial("check"):
             self.check_state(y)
