@@ -1,0 +1,105 @@
+r"""Three quadrature corrections to the 3D membrane traction, each converging to zero.
+
+The 3D model integrates every traction with the vertex rule on the flat triangles,
+:math:`\int_S f\,dS \approx \sum_i w_i f_i` (:mod:`vesiclekit.tri.geometry`).  Three
+errors of that rule set the model's accuracy where it matters most:
+
+Gravity (the settling speed far from the wall)
+    :math:`q_g = -g_0 (z - z_c)` integrates to the weight :math:`-g_0 V\hat z` on the
+    smooth surface, but the flat weights fall short by the triangles' area deficit:
+    the discrete weight of the level-3 icosphere is 0.48% light (1.9% at level 2,
+    0.12% at level 4), and a drop settles that much too slowly.  Weighting each node
+    by its share of the *curved* surface (:func:`vesiclekit.tri.film_quadrature.curved_cell_areas`),
+    :math:`q_{g,i} \to q_{g,i}\, w'_i/w_i`, makes it :math:`O(\ell^4)` (1.4e-5 at
+    level 3).
+Net force of the elastic tractions (the speed of a stiff vesicle)
+    bending and tension exert no net force on a closed surface, but the discrete
+    bending traction does: on ``stiff-drop`` at level 3 it grows along the run to
+    2% of the weight (the vesicle's own weight is only :math:`g_0 = 0.05` of the
+    bending scale, so a small defect of the bending operator is a large force).
+    The correction removes the net force with the least change of the nodal
+    normal traction: :math:`q_i \to q_i - \mathbf n_i\cdot\boldsymbol\lambda`,
+    :math:`\left(\sum_i w_i\mathbf n_i\mathbf n_i^T\right)\boldsymbol\lambda =
+    \sum_i w_i q_i\mathbf n_i`.
+The film pressure (the equilibrium gap)
+    :func:`vesiclekit.tri.film_quadrature.electrostatic_normal_traction`.
+
+:func:`corrected_traction` applies all three to a
+:class:`vesiclekit.physics.tractions.Traction` computed with ``parts=True``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from vesiclekit.errors import ParameterError
+from vesiclekit.tri.film_quadrature import curved_cell_areas, electrostatic_normal_traction
+
+#: the corrections :func:`corrected_traction` knows
+CORRECTIONS = ("gravity", "net_force", "film")
+
+
+def remove_net_force(q, normals, weights) -> np.ndarray:
+    r"""``q`` less the normal field :math:`\mathbf n_i\cdot\boldsymbol\lambda` that
+    carries its net force, so that :math:`\sum_i w_i q_i \mathbf n_i = 0`."""
+    q = np.asarray(q, dtype=float)
+    n = np.asarray(normals, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    F = n.T @ (w * q)
+    M = (n * w[:, None]).T @ n
+    lam = np.linalg.solve(M, F)
+    return q - n @ lam
+
+
+def weight_consistent_gravity(q_gravity, geom) -> np.ndarray:
+    r"""The gravity traction weighted by the curved cell areas, :math:`q_{g,i} w'_i/w_i`."""
+    w_curved = curved_cell_areas(geom.points, geom.normals, geom.mesh.faces)
+    return np.asarray(q_gravity, dtype=float) * (w_curved / geom.weights)
+
+
+def corrected_traction(traction, geom, terms, corrections=CORRECTIONS):
+    r"""A :class:`~vesiclekit.physics.tractions.Traction` with the module's corrections.
+
+    Parameters
+    ----------
+    traction : Traction
+        From :func:`vesiclekit.physics.tractions.membrane_traction` with
+        ``parts=True`` and *unscaled* (before the division by :math:`g_0`).
+    geom : vesiclekit.tri.geometry.SurfaceGeometry
+    terms : vesiclekit.scene.Terms
+        For the electrostatics (``psi_ie``, ``kappa_ie``, ``mode``).
+    corrections : iterable of str
+        Any of :data:`CORRECTIONS`.
+
+    Returns
+    -------
+    Traction with ``normal`` the corrected sum and ``parts`` the corrected terms.
+    """
+    from vesiclekit.physics.tractions import Traction
+    corrections = tuple(corrections)
+    unknown = set(corrections) - set(CORRECTIONS)
+    if unknown:
+        raise ParameterError(f"corrections = {sorted(unknown)}: allowed are {list(CORRECTIONS)}")
+    old = traction.parts
+    parts = dict(old)
+    if not parts:
+        raise ParameterError("corrected_traction needs the traction's parts "
+                             "(membrane_traction(..., parts=True))")
+    if "gravity" in corrections and "gravity" in parts:
+        parts["gravity"] = weight_consistent_gravity(parts["gravity"], geom)
+    if "net_force" in corrections:
+        elastic = [k for k in ("bending", "tension") if k in parts]
+        total = sum(parts[k] for k in elastic)
+        fixed = remove_net_force(total, geom.normals, geom.weights)
+        # the correction is carried by the bending part (tension is uniform but for H)
+        parts["bending"] = parts.get("bending", 0.0) + (fixed - total)
+    es = getattr(terms, "electrostatics", None)
+    if "film" in corrections and es is not None and es.mode == "normal" \
+            and "electrostatic" in parts:
+        parts["electrostatic"] = electrostatic_normal_traction(geom, es.psi_ie, es.kappa_ie)
+    # traction.normal is the sum of the parts (but a vertical electrostatic pressure,
+    # which is in traction.vector): add each part's change
+    q = np.array(traction.normal, dtype=float, copy=True)
+    for k, v in parts.items():
+        if v is not old[k]:
+            q += v - old[k]
+    return Traction(np.asarray(q, dtype=float), traction.vector, traction.sigma, parts)
