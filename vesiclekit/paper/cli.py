@@ -14,6 +14,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--scheduler", default=None, help="Dask scheduler address: run there")
     p.add_argument("--no-resume", action="store_true",
                    help="run every point again (default: reuse finished runs in OUT/sweep)")
+    p.add_argument("--only", choices=("fig8",), default=None,
+                   help="run one figure's sweep alone (fig8: its hour-long runs)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", action="store_true", help="print the claims as JSON")
     p.set_defaults(func=cmd_paper)
@@ -43,7 +45,7 @@ def cmd_paper(args) -> int:
     from .run import run_paper
     res = run_paper(args.out, solver=args.solver, quick=args.quick, workers=args.workers,
                     scheduler=args.scheduler, progress=not (args.quiet or args.json),
-                    resume=not args.no_resume)
+                    resume=not args.no_resume, only=args.only)
     if args.json:
         print(json.dumps({"out": res["out"], "wall_s": res["wall_s"], "counts": res["counts"],
                           "claims": [{"name": c.name, "verdict": c.verdict, "ours": c.ours,

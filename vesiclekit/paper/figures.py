@@ -1,15 +1,15 @@
 """The paper's simulated figures, regenerated over its parameter range.
 
-All runs are one sweep (:mod:`vesiclekit.sweep`) with a ``series`` tag per
-figure, so they share one pool of workers (local processes or a Dask cluster)
-and resume together.  The series:
+The runs are two sweeps (:mod:`vesiclekit.sweep`) with a ``series`` tag per
+figure; each runs on local processes or a Dask cluster and resumes.  The series:
 
 * ``fig5-charged`` / ``fig5-uncharged``: settling from 7 radii (R0 = 5, 10,
   20 um, Debye length 214 nm; and an uncharged R0 = 10 um vesicle for one hour);
 * ``fig7``: equilibrium over radii 1-50 um for Debye lengths 214 nm and 5.5 nm;
 * ``fig9``: the same at 214 nm for stiffer membranes (2x and 4x 40 kT);
 * ``fig8-salt`` / ``fig8-uncharged``: 3 mM salt against no charge, the gap
-  after the experiment's one hour.
+  after the experiment's one hour (a sweep of its own, :func:`fig8_sweep`, whose
+  runs have a larger wall-time budget: an uncharged film drains all hour).
 
 The paper's figures carry no data in its text: what is compared is the
 simulated content, and the numbers and claims the text states
@@ -39,18 +39,33 @@ def _radii(lo, hi, n):
     return [float(f"{r:.3g}") for r in np.geomspace(lo, hi, n)]
 
 
+#: wall-time cap (s) on each run of the Fig. 8 sweep: the uncharged films drain for the
+#: whole hour with steps of ~1 t0 (6400 steps, ~700 cpu-s at R0 = 10 um on a loaded
+#: 2-core machine), so they get a budget of their own
+FIG8_WALL_S = 5400.0
+#: the same in ``--quick`` (R0 = 1 um only: its hour is 618 t0)
+FIG8_WALL_S_QUICK = 150.0
+
+
+def _fig8_radii(quick: bool) -> list:
+    # largest first: the longest runs start first on the workers
+    return [1.0] if quick else sorted(_radii(1, 50, 6), reverse=True)
+
+
 def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
-    """The sweep (sweep file layout) behind every figure; ``quick`` is a coarse grid."""
+    """The sweep (sweep file layout) behind Figs. 5, 7 and 9; ``quick`` is a coarse grid.
+
+    Fig. 8 is a sweep of its own (:func:`fig8_sweep`), with a larger wall-time cap.
+    """
     from ..sweep import load_scene_dict
     check_choice("solver", solver, ("axi", "3d"))
     if quick:
         # the default meridian (49 nodes): a coarser one saves little per step and
         # needs many more steps to settle a tiny-Debye film
-        r5, r7, r9, r8 = [5.0, 10.0], [1.0, 5.0, 10.0, 30.0], [10.0, 30.0], [10.0]
+        r5, r7, r9 = [5.0, 10.0], [1.0, 5.0, 10.0, 30.0], [10.0, 30.0]
         resolution, cap = (None if solver == "axi" else 2), 20.0
     else:
-        r5, r7, r9, r8 = [2.0, 5.0, 10.0, 20.0, 50.0], _radii(1, 50, 10), _radii(1, 50, 10), \
-            _radii(1, 50, 6)
+        r5, r7, r9 = [2.0, 5.0, 10.0, 20.0, 50.0], _radii(1, 50, 10), _radii(1, 50, 10)
         resolution, cap = None, 90.0
     hour = 3600.0
     grids = [
@@ -60,13 +75,37 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
         {"series": ["fig7"], "radius_um": r7, "debye_nm": [214.0, 5.5], "start_height": [3.0]},
         {"series": ["fig9"], "radius_um": r9, "debye_nm": [214.0], "kappa_kT": [80.0, 160.0],
          "start_height": [3.0]},
-        {"series": ["fig8-salt"], "radius_um": r8, "salt_mM": [3.0], "start_height": [7.0],
-         "t_end_s": [hour]},
-        {"series": ["fig8-uncharged"], "radius_um": r8, "charged": [False],
-         "start_height": [7.0], "t_end_s": [hour]},
     ]
     return {"name": "paper-quick" if quick else "paper", "scene": load_scene_dict("paper-charged"),
             "solver": solver, "resolution": resolution, "wall_time_s": cap, "grids": grids}
+
+
+def fig8_sweep(solver: str = "axi", quick: bool = False) -> dict:
+    """The Fig. 8 sweep: 3 mM salt against no charge, each run to one hour of physical time.
+
+    Its own wall-time cap (:data:`FIG8_WALL_S`): an uncharged film drains for the whole
+    hour, and the hour is 618 t0 at R0 = 1 um but 30 900 t0 at 50 um (t0 is inversely
+    proportional to R0).  ``quick`` keeps one radius, R0 = 1 um.
+    """
+    from ..sweep import load_scene_dict
+    check_choice("solver", solver, ("axi", "3d"))
+    r8 = _fig8_radii(quick)
+    hour = 3600.0
+    grids = [
+        {"series": ["fig8-uncharged"], "radius_um": r8, "charged": [False],
+         "start_height": [7.0], "t_end_s": [hour]},
+        {"series": ["fig8-salt"], "radius_um": r8, "salt_mM": [3.0], "start_height": [7.0],
+         "t_end_s": [hour]},
+    ]
+    return {"name": "paper-fig8-quick" if quick else "paper-fig8",
+            "scene": load_scene_dict("paper-charged"), "solver": solver,
+            "resolution": None if (solver == "axi" or not quick) else 2,
+            "wall_time_s": FIG8_WALL_S_QUICK if quick else FIG8_WALL_S, "grids": grids}
+
+
+def paper_sweeps(solver: str = "axi", quick: bool = False) -> dict:
+    """Every sweep of ``python -m vesiclekit paper``, by the folder it runs in."""
+    return {"sweep": paper_sweep(solver, quick), "sweep-fig8": fig8_sweep(solver, quick)}
 
 
 # --- tables ------------------------------------------------------------------------------

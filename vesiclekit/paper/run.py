@@ -7,8 +7,11 @@ and writes into ``out``:
 * ``fig5.csv fig5_reference.csv fig7.csv fig8.csv fig9.csv measurement.csv``
   (one row per point, named columns);
 * ``claims.md`` (and ``claims.csv``);
-* ``sweep/`` (the sweep's ``results.csv`` and each run's folder; a re-run
-  resumes from it).
+* ``sweep/`` and ``sweep-fig8/`` (each sweep's ``results.csv`` and each run's
+  folder; a re-run resumes from them).
+
+``only="fig8"`` runs the Fig. 8 sweep alone and writes ``fig8.png`` and
+``fig8.csv`` (the other outputs need the main sweep).
 """
 from __future__ import annotations
 
@@ -29,20 +32,36 @@ def write_table(path, rows: list) -> None:
 
 def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
               workers: int | None = None, scheduler=None, progress=True,
-              resume: bool = True) -> dict:
+              resume: bool = True, only: str | None = None) -> dict:
     """Run the paper's sweep and write figures, tables and ``claims.md`` into ``out``.
 
     Returns a dict with the rows, the claims and the file names written.
     """
     from ..sweep import run_sweep
+    from ..errors import check_choice
+    if only is not None:
+        check_choice("only", only, ("fig8",))
     wall0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sweep_dir = out / "sweep"
-    rows = run_sweep(F.paper_sweep(solver, quick), out=sweep_dir, workers=workers,
-                     scheduler=scheduler, progress=progress, resume=resume)
+    rows = []
+    for folder, sweep in F.paper_sweeps(solver, quick).items():
+        if only == "fig8" and folder != "sweep-fig8":
+            continue
+        # Figs. 5, 7, 9 and the measurements read trajectories from sweep/; Fig. 8 only rows
+        rows += run_sweep(sweep, out=out / folder, workers=workers, scheduler=scheduler,
+                          progress=progress, resume=resume)
     sweep_s = time.perf_counter() - wall0
-    files = {}
+    counts = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    if only == "fig8":
+        t8 = F.fig8_table(rows)
+        write_table(out / "fig8.csv", t8)
+        F.plot_fig8(t8, out / "fig8.png")
+        return {"rows": rows, "claims": [], "files": ["fig8.csv", "fig8.png"], "out": str(out),
+                "wall_s": time.perf_counter() - wall0, "counts": counts}
 
     t5 = F.fig5_table(rows, sweep_dir)
     write_table(out / "fig5.csv", t5)
@@ -64,9 +83,6 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     F.plot_measurement(tm, out / "measurement.png")
 
     claims = all_claims(rows, sweep_dir, solver)
-    counts = {}
-    for r in rows:
-        counts[r["status"]] = counts.get(r["status"], 0) + 1
     header = (f"Solver `{solver}`, {'quick (coarse) grid' if quick else 'full grid'}: "
               f"{len(rows)} runs (" + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
               + f"); sweep wall time {sweep_s:.0f} s. Runs that did not reach their intended "

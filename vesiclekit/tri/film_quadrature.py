@@ -176,8 +176,8 @@ def cell_averaged(points, normals, faces, weights, values, func, *, reach: float
     return out
 
 
-def electrostatic_normal_traction(geom, psi_ie: float, kappa_ie: float, *, m: int = 6,
-                                  cutoff: float = 1e-12, vertical: bool = True) -> np.ndarray:
+def electrostatic_normal_traction(geom, psi_ie: float, kappa_ie: float, *, m: int = 4,
+                                  cutoff: float = 1e-6, vertical: bool = True) -> np.ndarray:
     r"""Cell-averaged normal electrostatic traction :math:`\overline{p(h)\,n_z}` at the nodes.
 
     The ``mode = "normal"`` traction is :math:`p(h)\,n_z\,\mathbf n`; this returns the
@@ -193,7 +193,7 @@ def electrostatic_normal_traction(geom, psi_ie: float, kappa_ie: float, *, m: in
     psi_ie, kappa_ie : float
         The pressure's strength and inverse range (:class:`vesiclekit.scene.Electrostatics`).
     m : int
-        Sub-divisions per triangle edge (6: 108 samples per triangle).
+        Sub-divisions per triangle edge (4: 48 samples per triangle; 8 changes the push on a sphere by 1e-7).
     cutoff : float
         Triangles whose lowest corner feels less than this fraction of the contact
         pressure keep the vertex value.
