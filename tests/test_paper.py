@@ -210,3 +210,22 @@ def test_paper_quick_writes_every_output(tmp_path):
     assert head[:7] == ["g0", "radius_um", "debye_nm", "gap", "gap_um", "area_strain", "status"]
     text = (tmp_path / "claims.md").read_text()
     assert "carry no data" in text and "authors_code_h2.5" in text
+
+
+def test_fig8_is_a_sweep_of_its_own_with_the_hour_for_every_radius():
+    from vesiclekit.sweep import Sweep
+    main, fig8 = F.paper_sweeps("axi").values()
+    assert not any(str(g["series"][0]).startswith("fig8") for g in main["grids"])
+    sw = Sweep.from_dict(fig8)
+    pts = sw.points()
+    series = {p["series"] for p in pts}
+    assert series == {"fig8-salt", "fig8-uncharged"}
+    assert all(p["t_end_s"] == 3600.0 for p in pts)
+    radii = sorted({p["radius_um"] for p in pts})
+    assert radii[0] == 1.0 and radii[-1] == 50.0 and len(radii) == 6
+    # an uncharged film drains all hour: its runs get far more than the others' 90 s
+    assert sw.wall_time_s >= 20 * main["wall_time_s"]
+    quick = Sweep.from_dict(F.fig8_sweep("axi", quick=True))
+    assert {p["radius_um"] for p in quick.points()} == {1.0}
+    with pytest.raises(ValueError, match="solver"):
+        F.fig8_sweep("2d")

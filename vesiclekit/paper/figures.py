@@ -48,8 +48,7 @@ FIG8_WALL_S_QUICK = 150.0
 
 
 def _fig8_radii(quick: bool) -> list:
-    # largest first: the longest runs start first on the workers
-    return [1.0] if quick else sorted(_radii(1, 50, 6), reverse=True)
+    return [1.0] if quick else _radii(1, 50, 6)
 
 
 def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
@@ -89,14 +88,15 @@ def fig8_sweep(solver: str = "axi", quick: bool = False) -> dict:
     """
     from ..sweep import load_scene_dict
     check_choice("solver", solver, ("axi", "3d"))
-    r8 = _fig8_radii(quick)
     hour = 3600.0
-    grids = [
-        {"series": ["fig8-uncharged"], "radius_um": r8, "charged": [False],
-         "start_height": [7.0], "t_end_s": [hour]},
-        {"series": ["fig8-salt"], "radius_um": r8, "salt_mM": [3.0], "start_height": [7.0],
-         "t_end_s": [hour]},
-    ]
+    # one grid per radius, smallest first: the short hours (618 t0 at 1 um) finish first,
+    # and the charged and uncharged runs of one radius come out together
+    grids = []
+    for r in _fig8_radii(quick):
+        grids += [{"series": ["fig8-uncharged"], "radius_um": [r], "charged": [False],
+                   "start_height": [7.0], "t_end_s": [hour]},
+                  {"series": ["fig8-salt"], "radius_um": [r], "salt_mM": [3.0],
+                   "start_height": [7.0], "t_end_s": [hour]}]
     return {"name": "paper-fig8-quick" if quick else "paper-fig8",
             "scene": load_scene_dict("paper-charged"), "solver": solver,
             "resolution": None if (solver == "axi" or not quick) else 2,

@@ -20,7 +20,9 @@ Net force of the elastic tractions (the speed of a stiff vesicle)
     The correction removes the net force with the least change of the nodal
     normal traction: :math:`q_i \to q_i - \mathbf n_i\cdot\boldsymbol\lambda`,
     :math:`\left(\sum_i w_i\mathbf n_i\mathbf n_i^T\right)\boldsymbol\lambda =
-    \sum_i w_i q_i\mathbf n_i`.
+    \sum_i w_i (q_i - \bar q)\mathbf n_i`, with :math:`\bar q` the mean of ``q``
+    (a uniform pressure moves nothing, and :math:`\sum_i w_i\mathbf n_i \ne 0` is the
+    vertex rule's defect, not a force).
 The film pressure (the equilibrium gap)
     :func:`vesiclekit.tri.film_quadrature.electrostatic_normal_traction`.
 
@@ -40,12 +42,18 @@ CORRECTIONS = ("gravity", "net_force", "film")
 
 def remove_net_force(q, normals, weights) -> np.ndarray:
     r"""``q`` less the normal field :math:`\mathbf n_i\cdot\boldsymbol\lambda` that
-    carries its net force, so that :math:`\sum_i w_i q_i \mathbf n_i = 0`."""
+    carries its net force, so that :math:`\sum_i w_i (q_i - \bar q)\mathbf n_i = 0`,
+    :math:`\bar q` the mean of ``q``."""
     q = np.asarray(q, dtype=float)
     n = np.asarray(normals, dtype=float)
     w = np.asarray(weights, dtype=float)
-    F = n.T @ (w * q)
-    M = (n * w[:, None]).T @ n
+    # less its mean: a uniform pressure moves nothing (the solver's subtraction), and
+    # sum_i w_i n_i != 0 is the vertex rule's defect, not a force to remove (the tension
+    # 2 sigma H is nearly uniform and large)
+    F = n.T @ (w * (q - np.dot(w, q) / np.sum(w)))
+    # the correction n.lambda enters less its own mean too
+    centred = n - (w @ n) / np.sum(w)
+    M = (n * w[:, None]).T @ centred
     lam = np.linalg.solve(M, F)
     return q - n @ lam
 
