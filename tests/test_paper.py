@@ -226,6 +226,6 @@ def test_fig8_is_a_sweep_of_its_own_with_the_hour_for_every_radius():
     # an uncharged film drains all hour: its runs get far more than the others' 90 s
     assert sw.wall_time_s >= 20 * main["wall_time_s"]
     quick = Sweep.from_dict(F.fig8_sweep("axi", quick=True))
-    assert {p["radius_um"] for p in quick.points()} == {1.0}
+    assert {p["radius_um"] for p in quick.points()} == {10.0}
     with pytest.raises(ValueError, match="solver"):
         F.fig8_sweep("2d")

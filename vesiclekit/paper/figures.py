@@ -39,16 +39,17 @@ def _radii(lo, hi, n):
     return [float(f"{r:.3g}") for r in np.geomspace(lo, hi, n)]
 
 
-#: wall-time cap (s) on each run of the Fig. 8 sweep: the uncharged films drain for the
-#: whole hour with steps of ~1 t0 (6400 steps, ~700 cpu-s at R0 = 10 um on a loaded
-#: 2-core machine), so they get a budget of their own
+#: wall-time cap (s) on each run of the Fig. 8 sweep: an uncharged film drains for the
+#: whole hour with steps of about 1 t0 (R0 = 10 um: 6411 steps, 1509 s of wall time and
+#: 698 s of cpu on a loaded 2-core machine), so these runs get a budget of their own
 FIG8_WALL_S = 5400.0
-#: the same in ``--quick`` (R0 = 1 um only: its hour is 618 t0)
-FIG8_WALL_S_QUICK = 150.0
+#: the same in ``--quick``: R0 = 10 um only, the charged run at rest and the uncharged
+#: film where the budget leaves it (marked, with the physical time it reached)
+FIG8_WALL_S_QUICK = 60.0
 
 
 def _fig8_radii(quick: bool) -> list:
-    return [1.0] if quick else _radii(1, 50, 6)
+    return [10.0] if quick else _radii(1, 50, 6)
 
 
 def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
@@ -84,7 +85,9 @@ def fig8_sweep(solver: str = "axi", quick: bool = False) -> dict:
 
     Its own wall-time cap (:data:`FIG8_WALL_S`): an uncharged film drains for the whole
     hour, and the hour is 618 t0 at R0 = 1 um but 30 900 t0 at 50 um (t0 is inversely
-    proportional to R0).  ``quick`` keeps one radius, R0 = 1 um.
+    proportional to R0).  ``quick`` keeps one radius, R0 = 10 um, with a 60 s budget:
+    the charged vesicle comes to rest, the uncharged film is shown where the budget
+    leaves it (minutes of physical time), not after the hour.
     """
     from ..sweep import load_scene_dict
     check_choice("solver", solver, ("axi", "3d"))
@@ -362,7 +365,9 @@ def plot_fig8(table, path):
     ax.set_title("Fig. 8: 3 mM salt against no charge, after the experiment's hour")
     ax.legend(fontsize=7)
     _finish(plt, fig, path, NO_DATA + " Uncharged approaches are drainage-limited and have "
-            "no equilibrium.", bottom=0.05)
+            "no equilibrium; light uncharged vesicles (R0 of 1-2 um) drain their film below "
+            "0.2 nm within two minutes, below molecular size, where the continuum film and "
+            "the solver end.", bottom=0.06)
 
 
 def plot_fig9(table, path, fit_min_g0: float = 1.0):
