@@ -45,7 +45,7 @@ def _radii(lo, hi, n):
 FIG8_WALL_S = 5400.0
 #: the same in ``--quick``: R0 = 10 um only, the charged run at rest and the uncharged
 #: film where the budget leaves it (marked, with the physical time it reached)
-FIG8_WALL_S_QUICK = 60.0
+FIG8_WALL_S_QUICK = 30.0
 
 
 def _fig8_radii(quick: bool) -> list:
@@ -85,7 +85,7 @@ def fig8_sweep(solver: str = "axi", quick: bool = False) -> dict:
 
     Its own wall-time cap (:data:`FIG8_WALL_S`): an uncharged film drains for the whole
     hour, and the hour is 618 t0 at R0 = 1 um but 30 900 t0 at 50 um (t0 is inversely
-    proportional to R0).  ``quick`` keeps one radius, R0 = 10 um, with a 60 s budget:
+    proportional to R0).  ``quick`` keeps one radius, R0 = 10 um, with a 30 s budget:
     the charged vesicle comes to rest, the uncharged film is shown where the budget
     leaves it (minutes of physical time), not after the hour.
     """
