@@ -103,6 +103,8 @@ def main(argv=None):
                 print(f"{level:5d} {'+'.join(c) or 'none':24s} {s['status']:12s} "
                       f"{s['steps']:5d} {wall:7.1f} {cpu:6.1f} {gap:10.7f} "
                       f"{gap / AXI_GAP - 1:+10.2e}", flush=True)
+                if s["status"] != "equilibrium":
+                    print(f"      {s.get('message')}", flush=True)
     return 0
 
 
