@@ -36,9 +36,10 @@ drop for h in [1.5, 5]: 1.48% as the model is, 0.33% with ``gravity`` and ``net_
 axisymmetric 0.2437092: as the model is +2.6e-5, +4.5e-4, -9.8e-4 (relative) at levels 2,
 3, 4 -- not monotone, the vertex rule's film error depending on where the nodes sit; with
 all three corrections -1.74e-3 and -5.3e-4 at levels 2 and 3 (film alone -3.4e-3 and
--6.0e-4), converging like :math:`\ell^2` from below.  At level 4 the corrected runs stop
-at t = 13.6 on the mesh-quality check (edge ratio 3.58 reaching its bound), before
-equilibrium.
+-6.0e-4), converging like :math:`\ell^2` from below.  At level 4 the run with the film
+correction alone stops at t = 13.6 on the mesh-quality check (edge ratio 3.58 reaching its
+bound), and the run with all three also failed before equilibrium (after 120 steps): not
+yet understood.
 """
 from __future__ import annotations
 
