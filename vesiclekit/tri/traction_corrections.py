@@ -1,0 +1,125 @@
+r"""Three quadrature corrections to the 3D membrane traction, each converging to zero.
+
+The 3D model integrates every traction with the vertex rule on the flat triangles,
+:math:`\int_S f\,dS \approx \sum_i w_i f_i` (:mod:`vesiclekit.tri.geometry`).  Three
+errors of that rule set the model's accuracy where it matters most:
+
+Gravity (the settling speed far from the wall)
+    :math:`q_g = -g_0 (z - z_c)` integrates to the weight :math:`-g_0 V\hat z` on the
+    smooth surface, but the flat weights fall short by the triangles' area deficit:
+    the discrete weight of the level-3 icosphere is 0.48% light (1.9% at level 2,
+    0.12% at level 4), and a drop settles that much too slowly.  Weighting each node
+    by its share of the *curved* surface (:func:`vesiclekit.tri.film_quadrature.curved_cell_areas`),
+    :math:`q_{g,i} \to q_{g,i}\, w'_i/w_i`, makes it :math:`O(\ell^4)` (1.4e-5 at
+    level 3).
+Net force of the elastic tractions (the speed of a stiff vesicle)
+    bending and tension exert no net force on a closed surface, but the discrete
+    bending traction does: on ``stiff-drop`` at level 3 it grows along the run to
+    2% of the weight (the vesicle's own weight is only :math:`g_0 = 0.05` of the
+    bending scale, so a small defect of the bending operator is a large force).
+    The correction removes the net force with the least change of the nodal
+    normal traction: :math:`q_i \to q_i - \mathbf n_i\cdot\boldsymbol\lambda`,
+    :math:`\left(\sum_i w_i\mathbf n_i\mathbf n_i^T\right)\boldsymbol\lambda =
+    \sum_i w_i (q_i - \bar q)\mathbf n_i`, with :math:`\bar q` the mean of ``q``
+    (a uniform pressure moves nothing, and :math:`\sum_i w_i\mathbf n_i \ne 0` is the
+    vertex rule's defect, not a force).
+The film pressure (the equilibrium gap)
+    :func:`vesiclekit.tri.film_quadrature.electrostatic_normal_traction`.
+
+:func:`corrected_traction` applies all three to a
+:class:`vesiclekit.physics.tractions.Traction` computed with ``parts=True``.
+
+Measured (``benchmarks/tri_traction_corrections.py``, the model's traction replaced for the
+run): ``stiff-drop`` at level 3, largest deviation of the centroid velocity from Bart's
+drop for h in [1.5, 5]: 1.48% as the model is, 0.33% with ``gravity`` and ``net_force``
+(the axisymmetric model: 0.06%).  ``paper-charged``, equilibrium gap against the
+axisymmetric 0.2437092: as the model is +2.6e-5, +4.5e-4, -9.8e-4 (relative) at levels 2,
+3, 4 -- not monotone, the vertex rule's film error depending on where the nodes sit; with
+all three corrections -1.74e-3 and -5.3e-4 at levels 2 and 3 (film alone -3.4e-3 and
+-6.0e-4), converging like :math:`\ell^2` from below.  At level 4 the run with the film
+correction alone stops at t = 13.6 on the mesh-quality check (edge ratio 3.58 reaching its
+bound), and the run with all three also failed before equilibrium (after 120 steps): not
+yet understood.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from vesiclekit.errors import ParameterError
+from vesiclekit.tri.film_quadrature import curved_cell_areas, electrostatic_normal_traction
+
+#: the corrections :func:`corrected_traction` knows
+CORRECTIONS = ("gravity", "net_force", "film")
+
+
+def remove_net_force(q, normals, weights) -> np.ndarray:
+    r"""``q`` less the normal field :math:`\mathbf n_i\cdot\boldsymbol\lambda` that
+    carries its net force, so that :math:`\sum_i w_i (q_i - \bar q)\mathbf n_i = 0`,
+    :math:`\bar q` the mean of ``q``."""
+    q = np.asarray(q, dtype=float)
+    n = np.asarray(normals, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    # less its mean: a uniform pressure moves nothing (the solver's subtraction), and
+    # sum_i w_i n_i != 0 is the vertex rule's defect, not a force to remove (the tension
+    # 2 sigma H is nearly uniform and large)
+    F = n.T @ (w * (q - np.dot(w, q) / np.sum(w)))
+    # the correction n.lambda enters less its own mean too
+    centred = n - (w @ n) / np.sum(w)
+    M = (n * w[:, None]).T @ centred
+    lam = np.linalg.solve(M, F)
+    return q - n @ lam
+
+
+def weight_consistent_gravity(q_gravity, geom) -> np.ndarray:
+    r"""The gravity traction weighted by the curved cell areas, :math:`q_{g,i} w'_i/w_i`."""
+    w_curved = curved_cell_areas(geom.points, geom.normals, geom.mesh.faces)
+    return np.asarray(q_gravity, dtype=float) * (w_curved / geom.weights)
+
+
+def corrected_traction(traction, geom, terms, corrections=CORRECTIONS):
+    r"""A :class:`~vesiclekit.physics.tractions.Traction` with the module's corrections.
+
+    Parameters
+    ----------
+    traction : Traction
+        From :func:`vesiclekit.physics.tractions.membrane_traction` with
+        ``parts=True`` and *unscaled* (before the division by :math:`g_0`).
+    geom : vesiclekit.tri.geometry.SurfaceGeometry
+    terms : vesiclekit.scene.Terms
+        For the electrostatics (``psi_ie``, ``kappa_ie``, ``mode``).
+    corrections : iterable of str
+        Any of :data:`CORRECTIONS`.
+
+    Returns
+    -------
+    Traction with ``normal`` the corrected sum and ``parts`` the corrected terms.
+    """
+    from vesiclekit.physics.tractions import Traction
+    corrections = tuple(corrections)
+    unknown = set(corrections) - set(CORRECTIONS)
+    if unknown:
+        raise ParameterError(f"corrections = {sorted(unknown)}: allowed are {list(CORRECTIONS)}")
+    old = traction.parts
+    parts = dict(old)
+    if not parts:
+        raise ParameterError("corrected_traction needs the traction's parts "
+                             "(membrane_traction(..., parts=True))")
+    if "gravity" in corrections and "gravity" in parts:
+        parts["gravity"] = weight_consistent_gravity(parts["gravity"], geom)
+    if "net_force" in corrections:
+        elastic = [k for k in ("bending", "tension") if k in parts]
+        total = sum(parts[k] for k in elastic)
+        fixed = remove_net_force(total, geom.normals, geom.weights)
+        # the correction is carried by the bending part (tension is uniform but for H)
+        parts["bending"] = parts.get("bending", 0.0) + (fixed - total)
+    es = getattr(terms, "electrostatics", None)
+    if "film" in corrections and es is not None and es.mode == "normal" \
+            and "electrostatic" in parts:
+        parts["electrostatic"] = electrostatic_normal_traction(geom, es.psi_ie, es.kappa_ie)
+    # traction.normal is the sum of the parts (but a vertical electrostatic pressure,
+    # which is in traction.vector): add each part's change
+    q = np.array(traction.normal, dtype=float, copy=True)
+    for k, v in parts.items():
+        if v is not old[k]:
+            q += v - old[k]
+    return Traction(np.asarray(q, dtype=float), traction.vector, traction.sigma, parts)
