@@ -3,11 +3,13 @@ from __future__ import annotations
 
 import json
 
+from vesiclekit.solvers import SOLVERS
+
 
 def add_parsers(sub) -> None:
     """Register the ``paper`` and ``fit`` subcommands on the CLI's subparsers."""
     p = sub.add_parser("paper", help="regenerate the paper's figures, tables and claims")
-    p.add_argument("--solver", choices=("axi", "3d"), default="axi")
+    p.add_argument("--solver", choices=tuple(SOLVERS), default="axi")
     p.add_argument("--out", default="paper-results", help="folder (default paper-results)")
     p.add_argument("--quick", action="store_true", help="a coarse grid (minutes)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default 2)")
@@ -32,7 +34,7 @@ def add_parsers(sub) -> None:
     g.add_argument("--uncharged", action="store_true", help="no electrostatics")
     f.add_argument("--kappa-grid", default="10,20,40,80,160,320",
                    help="forward runs' kappa_b in kT, comma-separated")
-    f.add_argument("--solver", choices=("axi", "3d"), default="axi")
+    f.add_argument("--solver", choices=tuple(SOLVERS), default="axi")
     f.add_argument("--resolution", type=int, default=25)
     f.add_argument("--out", default=None, help="keep the forward sweep in this folder")
     f.add_argument("--workers", type=int, default=None)

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import check_choice
+from ..solvers import SOLVERS
 
 #: Rows at these statuses are results; any other status is marked in the figures.
 RESULT_STATUS = {"fig5-charged": ("equilibrium",), "fig5-uncharged": ("end_time",),
@@ -58,7 +59,7 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
     Fig. 8 is a sweep of its own (:func:`fig8_sweep`), with a larger wall-time cap.
     """
     from ..sweep import load_scene_dict
-    check_choice("solver", solver, ("axi", "3d"))
+    check_choice("solver", solver, tuple(SOLVERS))
     if quick:
         # the default meridian (49 nodes): a coarser one saves little per step and
         # needs many more steps to settle a tiny-Debye film
@@ -90,7 +91,7 @@ def fig8_sweep(solver: str = "axi", quick: bool = False) -> dict:
     leaves it (minutes of physical time), not after the hour.
     """
     from ..sweep import load_scene_dict
-    check_choice("solver", solver, ("axi", "3d"))
+    check_choice("solver", solver, tuple(SOLVERS))
     hour = 3600.0
     # one grid per radius, smallest first: the short hours (618 t0 at 1 um) finish first,
     # and the charged and uncharged runs of one radius come out together
