@@ -325,3 +325,23 @@ def test_a_state_closer_than_the_mesh_resolves_stops_the_run():
     flat = down.copy()
     flat[:, 2] = np.where(flat[:, 2] < 0.1, 0.002 + 0.2 * (flat[:, 2] - 0.002), flat[:, 2])
     assert tri_model.resolvable_gap(m.mesh0.with_vertices(flat)) < 0.002
+
+
+@pytest.mark.parametrize("height", [5.0, 6.0])
+def test_traction_corrections_bring_the_stiff_drop_onto_bart(height):
+    """Far enough from the wall that a tensionless start barely deforms, the sphere settles
+    like Bart's lambda = 1 drop.  The vertex rule makes gravity light by the flat triangles'
+    area deficit (~0.45 % at level 3); the weight-consistent gravity removes it (to below
+    0.1 %).  Unknown corrections are refused."""
+    from vesiclekit.exact import bart_settling_velocity
+    exact = bart_settling_velocity(height)
+    errors = {}
+    for corr in ((), ("gravity", "net_force")):
+        m = TriModel(Scene.preset("stiff-drop").replace(start_height=height), 3,
+                     corrections=corr)
+        v = m.diagnostics(0.0, m.initial_state())["velocity"]
+        errors[corr] = abs(-v / exact - 1.0)
+    assert errors[()] > 3e-3                     # the vertex rule's defect is visible
+    assert errors[("gravity", "net_force")] < 1e-3
+    with pytest.raises(ParameterError, match="corrections"):
+        TriModel(Scene.preset("stiff-drop"), 2, corrections=("gravity", "smoothing"))

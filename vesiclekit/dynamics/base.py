@@ -213,7 +213,7 @@ class MembraneModel:
     def _compute(self, y) -> Evaluation:
         g = self.geometry(y)
         self.before_solve(g)
-        traction = membrane_traction(g, self.terms, self.area0).scaled(1.0 / self.g0)
+        traction = self.traction(g).scaled(1.0 / self.g0)
         u = self.fluid_velocity(g, traction)
         if not np.all(np.isfinite(u)):
             raise StepFailure(f"{self.label} Stokes solve returned "
@@ -224,6 +224,11 @@ class MembraneModel:
         dydt = np.asarray(self.node_velocity(g, un - un_mean), dtype=float).ravel()
         self.n_evaluations += 1
         return Evaluation(y.copy(), g, traction, u, dydt, un, un_mean)
+
+    def traction(self, g):
+        """The membrane traction :math:`\mathbf f` on ``g`` (before the :math:`1/g_0`), the sum
+        of the scene's forces (:func:`vesiclekit.physics.tractions.membrane_traction`)."""
+        return membrane_traction(g, self.terms, self.area0)
 
     def fluid_velocity(self, g, traction) -> np.ndarray:
         """The membrane velocity of the Stokes solve (a model may correct it)."""

@@ -149,7 +149,13 @@ class TriModel(MembraneModel):
         Options of :class:`~vesiclekit.tri.solver.TriStokes` (its defaults): the
         upsampled image quadrature near the wall and the GMRES tolerance.
 
-    refine : bool or None
+    corrections : sequence of {"gravity", "net_force", "film"}
+        Quadrature corrections of the traction on the flat-triangle mesh
+        (:mod:`vesiclekit.tri.traction_corrections`): gravity weighted by the curved cell
+        areas, the spurious net force of the discrete bending and tension removed, the
+        electrostatic pressure averaged over each node's curved patch.  Empty (the
+        default) reproduces the paper's vertex rule.
+    refine : bool
         Start from a mesh graded toward the film under the vesicle
         (:mod:`vesiclekit.tri.adapt`); ``resolution`` then sets the coarse edge.  Off by default:
         on the scenes measured so far it does not yet beat the uniform mesh
@@ -171,10 +177,18 @@ class TriModel(MembraneModel):
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
                  stabilize: bool = True, near_wall: bool = True, reach: float = 3.0,
                  alpha: float = 4.0, m_max: int = 24, tol: float = 1e-9,
-                 refine: bool = False, film_gap: float | None = None,
+                 corrections=(), refine: bool = False, film_gap: float | None = None,
                  min_edge: float = 2e-3, grading: float = 0.25, max_nodes: int = 5000,
                  relax_mesh: bool = True, min_angle_deg: float = 25.0):
         super().__init__(scene)
+        from vesiclekit.tri.traction_corrections import CORRECTIONS
+        if isinstance(corrections, str):
+            corrections = (corrections,)
+        if not isinstance(corrections, (list, tuple)):
+            raise ParameterError(f"corrections = {corrections!r} is not a list: give some of "
+                                 f"{list(CORRECTIONS)} (or none)")
+        self.corrections = tuple(check_choice("corrections", c, CORRECTIONS)
+                                 for c in corrections)
         # -- mesh refinement under the vesicle (vesiclekit.tri.adapt), opt-in
         self.refinement = None
         if check_bool("refine", refine):
@@ -250,6 +264,16 @@ class TriModel(MembraneModel):
         q = self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)).quality()
         return {"min_angle_deg": q["min_angle_deg"], "edge_ratio": q["edge_ratio"],
                 "min_edge": q["min_edge"], "n_nodes": self.mesh0.n_vertices}
+
+    def traction(self, g):
+        """The forces' traction, with the quadrature corrections the model was asked for
+        (:func:`vesiclekit.tri.traction_corrections.corrected_traction`)."""
+        if not self.corrections:
+            return super().traction(g)
+        from vesiclekit.physics.tractions import membrane_traction
+        from vesiclekit.tri.traction_corrections import corrected_traction
+        return corrected_traction(membrane_traction(g, self.terms, self.area0, parts=True),
+                                  g, self.terms, self.corrections)
 
     def fluid_velocity(self, g, traction):
         """The Stokes velocity, with the graded mesh's self-term correction
