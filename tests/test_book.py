@@ -70,6 +70,14 @@ def test_every_citation_is_in_the_bibliography_and_the_sources_are_there():
                 assert key.strip() in keys, f"{chapter.name} cites unknown {key!r}"
 
 
+#: what a pointer to a file outside the repository looks like: an absolute path into the
+#: machine's folders, a climb out of the repository to a sibling folder, or an upper-case
+#: sheet name such as the ones beside the repository (README.md is the project's own)
+OUTSIDE = re.compile(r"(?<![\w.])/(?:work|home|root|tmp|mnt)/\w"
+                     r"|\.\./+(?:\.\./+)*(?:shared|paper)\b"
+                     r"|\b(?!README\.md)[A-Z]{4,}\.md\b")
+
+
 def test_chapters_link_each_lesson_and_exercise_and_nothing_outside_the_repository():
     text = "\n".join(c.read_text() for c in CHAPTERS)
     for lesson in (ROOT / "notebooks").glob("*.ipynb"):
@@ -78,7 +86,7 @@ def test_chapters_link_each_lesson_and_exercise_and_nothing_outside_the_reposito
         assert f"<exercises/{sheet.stem}>" in text, f"no chapter links {sheet.name}"
     for chapter in CHAPTERS:
         body = chapter.read_text()
-        assert "REFERENCE.md" not in body and "/work/" not in body, chapter.name
+        assert not OUTSIDE.search(body), (chapter.name, OUTSIDE.search(body).group(0))
         assert not re.search(r"(^|[\s(])I (derived|measured|found|think)\b", body), chapter.name
         # formulas belong in maths, not in indented code blocks
         assert not re.search(r"\n\n {4}\S[^\n]*=", body), chapter.name
@@ -94,7 +102,7 @@ def test_the_code_cites_the_reference_chapter_and_nothing_outside_the_repository
     cited = 0
     for path in files + [ROOT / "README.md"]:
         text = path.read_text()
-        assert "REFERENCE.md" not in text and "/shared/" not in text, path.name
+        assert not OUTSIDE.search(text), (path.name, OUTSIDE.search(text).group(0))
         for where in re.findall(r'book/reference\.md[,:]\s*((?:"[^"]+"(?:\s*and\s*)?)+)', text):
             for title in re.findall(r'"([^"]+)"', where):
                 assert any(h == title or h.startswith(title + " (") for h in headings), \
