@@ -3,6 +3,7 @@ geometries, and the energy of an uncharged run never grows."""
 import math
 
 import numpy as np
+from recorders import record_energy
 import pytest
 
 from vesiclekit.axi.meridian import Meridian
@@ -155,14 +156,7 @@ def _energies_of_a_run(solver, resolution, t_end, start_height):
     from vesiclekit.dynamics.simulate import simulate
     scene = Scene.preset("paper-uncharged").replace(start_height=start_height)
     model = make_model(solver, scene, resolution)
-    seen = []
-    plain = model.diagnostics
-
-    def diagnostics(t, y):
-        d = plain(t, y)
-        seen.append(d["energy"])
-        return d
-    model.diagnostics = diagnostics
+    seen = record_energy(model)
     summary, _ = simulate(scene, solver, model=model, t_end=t_end)
     assert summary["status"] == "end_time"
     return np.array(seen), scene.numerics.rtol

@@ -8,6 +8,7 @@ are marked slow.
 import math
 
 import numpy as np
+from recorders import record_energy
 import pytest
 
 from vesiclekit.errors import ParameterError
@@ -39,14 +40,7 @@ def short_run(name):
     if name not in _RUNS:
         scene = Scene.preset(name)
         model = make_model("3d", scene, 2)
-        energy = []
-        plain = model.diagnostics
-
-        def diagnostics(t, y):
-            d = plain(t, y)
-            energy.append(d["energy"])
-            return d
-        model.diagnostics = diagnostics
+        energy = record_energy(model)
         summary, traj = simulate(scene, "3d", model=model, t_end=SHORT.get(name, 0.3))
         _RUNS[name] = (summary, traj, np.array(energy), model)
     return _RUNS[name]

@@ -288,8 +288,7 @@ class AxiModel(MembraneModel):
         node_gap = float(x[j])
         where = f"meridian node {j} of {self.N} at sigma = {g.points[j, 1]:.3g} R0"
         limit = self.contact_gap
-        reached = "reached the wall z = 0" if limit <= 0 else \
-            f"came within the adhesion gap {limit:.3g} R0 of the wall (the contact gap of the forces)"
+        reached = self.contact_words()
         if node_gap <= limit:
             raise ContactError(gap=node_gap, detail=detail or f"{where} {reached}")
         gap = g.min_height

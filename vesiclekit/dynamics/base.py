@@ -323,11 +323,18 @@ class MembraneModel:
             gap = float(z[j])
             limit = self.contact_gap
             if gap <= limit:
-                what = "reached the wall z = 0" if limit <= 0 else \
-                    f"came within the adhesion gap {limit:.3g} R0 of the wall (the contact gap of the forces)"
-                raise ContactError(gap=gap, detail=f"{self.node_name(y, j)} {what}")
+                raise ContactError(gap=gap,
+                                   detail=f"{self.node_name(y, j)} {self.contact_words()}")
         with self.trial("check"):
             self.check_state(y)
+
+    def contact_words(self) -> str:
+        """How a contact reads: the wall itself, or the forces' adhesion gap."""
+        limit = self.contact_gap
+        if limit <= 0:
+            return "reached the wall z = 0"
+        return (f"came within the adhesion gap {limit:.3g} R0 of the wall "
+                "(the contact gap of the forces)")
 
     def node_name(self, y, j: int) -> str:
         """Words for node ``j`` in a message."""
