@@ -12,15 +12,25 @@ neighbour distances,
 .. math::
 
     F(V) = \sum_{\text{edges } ij} \Big(\frac{1}{|x_{ij}|}\frac{d|x_{ij}|}{dt}\Big)^2
-         + \epsilon \sum_i \frac{|V_i|^2}{\bar\ell^2}
+         + \epsilon \sum_i \frac{|V_i|^2}{R_g^2}
          = \sum_{ij} \Big(\frac{x_{ij}\cdot(\dot x_i - \dot x_j)}{|x_{ij}|^2}\Big)^2 + \dots,
 
 the relative rate of change of each edge (ZRD's functional, with the edge
 weighting :math:`1/|x_{ij}|^2`) plus a tiny Tikhonov term that removes the null
 space of length-preserving tangential motions (rigid rotations of a surface of
-revolution).  With :math:`V_i = T_i \tau_i` (:math:`T_i` an orthonormal tangent
-basis, :math:`\tau_i \in \mathbb R^2`) this is the linear least-squares problem
-:math:`\min |A\tau + c|^2 + \epsilon|\tau|^2/\bar\ell^2`, solved through its
+revolution).  :math:`R_g^2` is the mean squared distance of the nodes from their
+centroid, the size of the surface.  The scale matters: the tangential part of a
+rigid translation, which the nodes must follow as the vesicle settles, is a smooth
+field whose edge terms are :math:`\sim|V|^2/R^2` per edge, so a Tikhonov term
+scaled by :math:`1/\bar\ell^2` (the edge length) would damp it by
+:math:`\sim\epsilon R^2/\bar\ell^2`, a fraction growing four-fold per icosphere
+level: with :math:`\epsilon = 10^{-3}` the nodes would follow 97% of the
+translation at level 3 and 89% at level 4, and lag behind the membrane by 0.6
+:math:`R_0` over a descent of 6 :math:`R_0` -- enough to stretch the level-4 mesh
+to the collapse check.  Scaled by :math:`1/R_g^2` the damping is
+:math:`\sim\epsilon` at every level.  With :math:`V_i = T_i \tau_i` (:math:`T_i`
+an orthonormal tangent basis, :math:`\tau_i \in \mathbb R^2`) this is the linear
+least-squares problem :math:`\min |A\tau + c|^2 + \epsilon|\tau|^2/R_g^2`, solved through its
 normal equations by Jacobi-preconditioned conjugate gradients (scipy.sparse,
 matrix-free in :math:`A^TA`), warm started from the previous call.
 """
@@ -96,8 +106,9 @@ class PassiveStabilizer:
         vals = np.concatenate([ai, aj], axis=1).ravel()
         A = sp.csr_matrix((vals, self._indices, self._indptr), shape=(E, 2 * N))
         At = A.T.tocsr()
-        ell2 = float(np.mean(l2))
-        eps = self.epsilon / ell2
+        # the surface's size, not the edge length: see the module docstring
+        size2 = float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1)))
+        eps = self.epsilon / size2
         diag = np.bincount(self._indices, weights=vals * vals, minlength=2 * N) + eps
         M = LinearOperator((2 * N, 2 * N), matvec=lambda x: At @ (A @ x) + eps * x,
                            dtype=float)
