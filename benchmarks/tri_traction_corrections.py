@@ -13,15 +13,13 @@ force of the elastic tractions).
 ``charged``: ``paper-charged`` to equilibrium; the gap against the axisymmetric
 model's 0.2437092 (49-node meridian, which 65 and 97 nodes confirm).
 
-Each case runs once with the model as it is and once with the corrections, which are
-put in by replacing ``vesiclekit.tri.model.membrane_traction`` for the run (the model
-itself is not changed): the hook the model needs is the one line in
-:func:`corrected_membrane_traction`.  Wall times are upper bounds on a shared machine.
+Each case runs once with the paper's vertex rule (``corrections = []``) and once with
+the corrections (``TriModel(..., corrections=...)``, the scene's ``[solver.3d]
+corrections``).  Wall times are upper bounds on a shared machine.
 """
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
 import time
 
@@ -30,40 +28,18 @@ import numpy as np
 import vesiclekit.tri.model as tri_model
 from vesiclekit.dynamics.simulate import simulate
 from vesiclekit.exact import bart_settling_velocity
-from vesiclekit.physics.tractions import membrane_traction
 from vesiclekit.scene import Scene
-from vesiclekit.tri.traction_corrections import CORRECTIONS, corrected_traction
+from vesiclekit.tri.traction_corrections import CORRECTIONS
 
 AXI_GAP = 0.2437092
 
 
-def corrected_membrane_traction(corrections):
-    """``membrane_traction`` with the corrections: the model's hook, as a function."""
-    def traction(geom, terms, area0, parts=False):
-        return corrected_traction(membrane_traction(geom, terms, area0, parts=True), geom,
-                                  terms, corrections)
-    return traction
-
-
-@contextlib.contextmanager
-def patched(corrections):
-    if not corrections:
-        yield
-        return
-    tri_model.membrane_traction = corrected_membrane_traction(corrections)
-    try:
-        yield
-    finally:
-        tri_model.membrane_traction = membrane_traction
-
-
 def run(scene_name, level, corrections, t_end=None):
     scene = Scene.preset(scene_name)
-    with patched(corrections):
-        model = tri_model.TriModel(scene, level)
-        w0, c0 = time.perf_counter(), time.process_time()
-        s, tr = simulate(scene, "3d", model=model, t_end=t_end)
-        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    model = tri_model.TriModel(scene, level, corrections=corrections)
+    w0, c0 = time.perf_counter(), time.process_time()
+    s, tr = simulate(scene, "3d", model=model, t_end=t_end)
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
     return s, tr, wall, cpu
 
 

@@ -106,16 +106,21 @@ def curved_patch_samples(points, normals, faces, m: int = 6):
                   _lifted_midpoints(points[a], points[b], normals[a], normals[b]),
                   _lifted_midpoints(points[b], points[c], normals[b], normals[c]),
                   _lifted_midpoints(points[c], points[a], normals[c], normals[a])], axis=1)
-    y = np.einsum("sk,tkd->tsd", N, X)
-    tu = np.einsum("sk,tkd->tsd", Nu, X)
-    tv = np.einsum("sk,tkd->tsd", Nv, X)
-    cr = np.cross(tu, tv)
-    jac = np.linalg.norm(cr, axis=2)
-    n = cr / jac[..., None]
+    # sum_k N[s, k] X[t, k, d] coordinate by coordinate, (T, 6) @ (6, S): contiguous
+    # (T, S) arrays (einsum over (T, S, 3) is ~10x slower)
+    y = [X[:, :, d] @ N.T for d in range(3)]
+    tu = [X[:, :, d] @ Nu.T for d in range(3)]
+    tv = [X[:, :, d] @ Nv.T for d in range(3)]
+    cr = [tu[1] * tv[2] - tu[2] * tv[1],
+          tu[2] * tv[0] - tu[0] * tv[2],
+          tu[0] * tv[1] - tu[1] * tv[0]]
+    jac = np.sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2])
     # faces are oriented outward; guard against a mesh that is not
     mean_n = normals[a] + normals[b] + normals[c]
-    flip = np.einsum("tsd,td->ts", n, mean_n) < 0
-    n[flip] *= -1.0
+    sign = np.where(cr[0] * mean_n[:, :1] + cr[1] * mean_n[:, 1:2]
+                    + cr[2] * mean_n[:, 2:] < 0, -1.0, 1.0) / jac
+    n = np.stack([cr[0] * sign, cr[1] * sign, cr[2] * sign], axis=-1)
+    y = np.stack(y, axis=-1)
     hats = np.stack([t, u, v], axis=1)
     return y, n, jac * ws[None, :], hats
 
@@ -170,8 +175,9 @@ def cell_averaged(points, normals, faces, weights, values, func, *, reach: float
         vals = np.asarray(interpolate, dtype=float)[f]
         q = func(y, n, np.einsum("sk,tk->ts", hats, vals))
     acc = np.zeros(points.shape[0])
+    qw_hats = (q * w) @ hats                     # (T, 3): each corner's share
     for k in range(3):
-        np.add.at(acc, f[:, k], np.einsum("ts,s->t", q * w, hats[:, k]))
+        acc += np.bincount(f[:, k], weights=qw_hats[:, k], minlength=acc.size)
     out[touched] = acc[touched] / np.asarray(weights, dtype=float)[touched]
     return out
 
@@ -232,6 +238,7 @@ def curved_cell_areas(points, normals, faces, m: int = 2) -> np.ndarray:
     faces = np.asarray(faces)
     _, _, w, hats = curved_patch_samples(points, np.asarray(normals, dtype=float), faces, m)
     out = np.zeros(points.shape[0])
+    share = w @ hats                             # (T, 3): each corner's share
     for k in range(3):
-        np.add.at(out, faces[:, k], w @ hats[:, k])
+        out += np.bincount(faces[:, k], weights=share[:, k], minlength=out.size)
     return out
