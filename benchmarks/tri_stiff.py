@@ -24,10 +24,15 @@ from dataclasses import replace
 
 import numpy as np
 
+from vesiclekit.dynamics.models import make_model
 from vesiclekit.dynamics.simulate import simulate
 from vesiclekit.exact import bart_settling_velocity
 from vesiclekit.scene import Scene
-from vesiclekit.tri.model import TriModel
+
+
+#: the axisymmetric model's equilibrium gap of paper-charged
+#: (``python -m vesiclekit run paper-charged --solver axi --json``)
+AXI_GAP = 0.2437092
 
 
 def _scene(name):
@@ -54,11 +59,13 @@ QUICK = [
 ]
 
 
-def run(scene_name, level, integrator, t_end, max_steps):
+def run(scene_name, level, integrator, t_end, max_steps, corrections=None):
     scene = _scene(scene_name)
     if max_steps is not None:
         scene = replace(scene, numerics=replace(scene.numerics, max_steps=max_steps))
-    model = TriModel(scene, level)
+    # the scene's [solver.3d] table as a user's run has it, unless overridden
+    options = {} if corrections is None else {"corrections": corrections}
+    model = make_model("3d", scene, level, **options)
     wall0, cpu0 = time.perf_counter(), time.process_time()
     s, tr = simulate(scene, "3d", model=model, integrator=integrator, t_end=t_end)
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
@@ -72,11 +79,17 @@ def run(scene_name, level, integrator, t_end, max_steps):
             result = f"max|U/U_Bart-1| {np.max(np.abs(u[sel] / ub - 1)):.2e} (h {h.min():.2f}-6)"
         else:
             result = f"h reached {h.min():.3f} (none in [1.5, 5])"
+    elif s.get("gap") is None:   # failed: the last good state, and why
+        good = s.get("last_good_state") or {}
+        result = f"failed at t = {good.get('t', math.nan):.3g}: {s.get('message')}"
     else:
         result = f"gap {s['gap']:.7f}"
-        if scene_name != "paper-charged":
+        if scene_name == "paper-charged":
+            result += f" ({s['gap'] / AXI_GAP - 1:+.2e} vs axi)"
+        else:
             result += f", lowest {lowest:.4f}, finite {finite}"
-    return {"status": s["status"], "steps": s["steps"], "t": s["t_final"],
+    t_last = s.get("t_final") or (s.get("last_good_state") or {}).get("t", math.nan)
+    return {"status": s["status"], "steps": s["steps"], "t": t_last,
             "rhs": model.n_rhs, "njev": s.get("njev", 0), "nlu": s.get("nlu", 0),
             "wall": wall, "cpu": cpu, "result": result}
 
@@ -88,6 +101,9 @@ def main(argv=None):
     p.add_argument("--explicit-max-steps", type=int, default=None,
                    help="override the cap on the explicit runs")
     p.add_argument("--no-explicit", action="store_true")
+    p.add_argument("--corrections", nargs="*", default=None,
+                   help="the model's traction corrections for every case (none given: "
+                        "the vertex rule); default: each scene's own")
     a = p.parse_args(argv)
     cases = QUICK if a.quick else FULL
     if a.only:
@@ -103,7 +119,7 @@ def main(argv=None):
         rows = {}
         for integ in (("ros34s",) if a.no_explicit else ("rk21", "ros34s")):
             mx = (a.explicit_max_steps or cap) if integ == "rk21" else None
-            r = rows[integ] = run(scene, level, integ, t_end, mx)
+            r = rows[integ] = run(scene, level, integ, t_end, mx, a.corrections)
             print(f"{label:18s} {integ:7s} {r['status']:12s} {r['steps']:6d} {r['t']:7.3g} "
                   f"{r['rhs']:7d} {r['njev']:4d} {r['nlu']:4d} {0:6d} {r['wall']:7.1f} "
                   f"{r['cpu']:7.1f}  {r['result']}", flush=True)

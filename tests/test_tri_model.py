@@ -154,6 +154,25 @@ def test_stabilizer_keeps_edges_and_is_tangential():
     assert np.allclose(np.einsum("nkj,nj->nk", T, g.normals), 0, atol=1e-12)
 
 
+@pytest.mark.parametrize("level", [2, 4])
+def test_stabilizer_lets_the_nodes_follow_a_translation_at_every_level(level):
+    """The tangential part of a rigid translation changes no edge: the stabilised nodes
+    must follow it, whatever the node spacing.  A Tikhonov term scaled by the edge length
+    damped it by ~eps R^2/l^2 (nodes followed 99.2 %, 97.1 % and 89.5 % of it at levels
+    2, 3 and 4), so that a settling level-4 mesh lagged behind its membrane and stretched
+    until the mesh check stopped the run; scaled by the surface's size, 99.93 % at every
+    level."""
+    mesh = icosphere(level)
+    g = surface_geometry(mesh)
+    U = np.array([0.0, 0.0, -1.0])
+    un = g.normals @ U
+    exact_tangential = U[None, :] - un[:, None] * g.normals
+    V = PassiveStabilizer(mesh.edges).tangential_velocity(g.points, g.normals, un)
+    followed = np.sum(V * exact_tangential) / np.sum(exact_tangential ** 2)
+    assert followed == pytest.approx(1.0, abs=2e-3)
+    assert np.linalg.norm(V - exact_tangential, axis=1).max() < 2e-3
+
+
 @pytest.mark.parametrize("h", [3.0, 2.0, 1.5])
 def test_agrees_with_axisymmetric_settling(h):
     # the same scene in both models: the settling velocity of the spherical vesicle
