@@ -175,16 +175,21 @@ def test_stabilizer_lets_the_nodes_follow_a_translation_at_every_level(level):
 
 @pytest.mark.parametrize("h", [3.0, 2.0, 1.5])
 def test_agrees_with_axisymmetric_settling(h):
-    # the same scene in both models: the settling velocity of the spherical vesicle
-    # (measured: 0.47% at level 3, 0.12% at level 4, the 3D quadrature error)
+    # the same scene in both models: the settling velocity of the spherical vesicle.
+    # With the default traction corrections (gravity weighted by the curved cell areas)
+    # the level-3 model agrees to 5e-5..9e-5; the paper's vertex rule is 0.47 % slow at
+    # level 3 (0.12 % at level 4), gravity's area deficit, the same error as in
+    # free-space Hadamard-Rybczynski, so it cancels in the ratio
     import vesiclekit.axi.model as axi
     sc = Scene.preset("paper-uncharged").replace(start_height=h)
     a = axi.AxiModel(sc)
     va = a.diagnostics(0.0, a.initial_state())["velocity"]
     t = TriModel(sc, resolution=3)
     vt = t.diagnostics(0.0, t.initial_state())["velocity"]
-    assert vt == pytest.approx(va, rel=0.01)
-    # the 3D error is the level-3 quadrature error of free-space HR: it cancels in the ratio
+    assert vt == pytest.approx(va, rel=2e-4)
+    t = TriModel(sc, resolution=3, corrections=[])
+    vt = t.diagnostics(0.0, t.initial_state())["velocity"]
+    assert vt == pytest.approx(va, rel=0.01) and abs(vt / va - 1) > 3e-3
     hr3 = 0.5308170279415153 / (8 / 15)
     assert vt / hr3 == pytest.approx(va, rel=1.5e-3)
 

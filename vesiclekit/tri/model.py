@@ -39,6 +39,7 @@ from vesiclekit.tri.geometry import surface_geometry
 from vesiclekit.tri.mesh import TriMesh, icosphere
 from vesiclekit.tri.solver import TriStokes, centroid_velocity
 from vesiclekit.tri.stabilize import PassiveStabilizer
+from vesiclekit.tri.traction_corrections import CORRECTIONS
 
 #: icosphere level when neither the caller nor the scene gives a resolution (the registry's)
 DEFAULT_RESOLUTION = SOLVERS["3d"].default_resolution
@@ -153,8 +154,11 @@ class TriModel(MembraneModel):
         Quadrature corrections of the traction on the flat-triangle mesh
         (:mod:`vesiclekit.tri.traction_corrections`): gravity weighted by the curved cell
         areas, the spurious net force of the discrete bending and tension removed, the
-        electrostatic pressure averaged over each node's curved patch.  Empty (the
-        default) reproduces the paper's vertex rule.
+        electrostatic pressure averaged over each node's curved patch.  Default: all
+        three (with them paper-charged's equilibrium gap converges steadily, -1.8e-3,
+        -3.7e-4 and -9.4e-5 from the axisymmetric one at levels 2, 3 and 4, and
+        stiff-drop settles on Bart's drop); empty reproduces the paper's vertex rule
+        (the ``authors-code`` scene sets that).
     refine : bool
         Start from a mesh graded toward the film under the vesicle
         (:mod:`vesiclekit.tri.adapt`); ``resolution`` then sets the coarse edge.  Off by default:
@@ -177,11 +181,10 @@ class TriModel(MembraneModel):
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
                  stabilize: bool = True, near_wall: bool = True, reach: float = 3.0,
                  alpha: float = 4.0, m_max: int = 24, tol: float = 1e-9,
-                 corrections=(), refine: bool = False, film_gap: float | None = None,
+                 corrections=CORRECTIONS, refine: bool = False, film_gap: float | None = None,
                  min_edge: float = 2e-3, grading: float = 0.25, max_nodes: int = 5000,
                  relax_mesh: bool = True, min_angle_deg: float = 25.0):
         super().__init__(scene)
-        from vesiclekit.tri.traction_corrections import CORRECTIONS
         if isinstance(corrections, str):
             corrections = (corrections,)
         if not isinstance(corrections, (list, tuple)):
