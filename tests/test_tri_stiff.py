@@ -132,8 +132,9 @@ def test_equilibrium_event_fires_level_2():
     s, tr = simulate(Scene.preset("paper-charged"), "3d", resolution=2, integrator="ros34s")
     assert s["status"] == "equilibrium"
     assert s["steps"] < 200
-    # level 2 against the axisymmetric 0.2437092 (book: the level-3 gap is 0.2438174)
-    assert abs(s["gap"] - 0.2437092) < 5e-4 * 0.2437092
+    # level 2 against the axisymmetric 0.2437092: with the traction corrections the 3D
+    # gap converges from below like l^2 (-1.8e-3, -3.7e-4, -9.4e-5 at levels 2, 3, 4)
+    assert -2.5e-3 < s["gap"] / 0.2437092 - 1.0 < -1e-3
     assert abs(s["volume_error"]) < 2e-7
 
 

@@ -273,10 +273,28 @@ class TriModel(MembraneModel):
         (:func:`vesiclekit.tri.traction_corrections.corrected_traction`)."""
         if not self.corrections:
             return super().traction(g)
-        from vesiclekit.physics.tractions import membrane_traction
+        import vesiclekit.dynamics.base as model_base   # the base's own traction function
         from vesiclekit.tri.traction_corrections import corrected_traction
-        return corrected_traction(membrane_traction(g, self.terms, self.area0, parts=True),
+        return corrected_traction(model_base.membrane_traction(g, self.terms, self.area0,
+                                                               parts=True),
                                   g, self.terms, self.corrections)
+
+    def diagnostics(self, t, y) -> dict:
+        r"""The base's diagnostics, with ``force_balance`` over the weight gravity exerts:
+        with the ``gravity`` correction the weight is :math:`\sum_i w'_i (z_i - z_c)
+        n_{z,i}` with the curved cell areas :math:`w'_i`
+        (:func:`vesiclekit.tri.traction_corrections.weight_consistent_gravity`), so that
+        a vesicle held up by nothing still reads -1 (with the flat weights it would read
+        -1 less the area deficit, -0.5 % at level 3)."""
+        out = super().diagnostics(t, y)
+        if "gravity" in self.corrections and "force_balance" in out:
+            from vesiclekit.tri.traction_corrections import weight_consistent_gravity
+            g = self.evaluate(y).geometry
+            dz = (g.height - float(np.dot(g.centroid, g.up))) * g.normal_z
+            flat = g.integrate(dz)
+            curved = g.integrate(weight_consistent_gravity(dz, g))
+            out["force_balance"] = float(out["force_balance"] * flat / curved)
+        return out
 
     def fluid_velocity(self, g, traction):
         """The Stokes velocity, with the graded mesh's self-term correction
