@@ -1,4 +1,4 @@
-"""Explicit (rk21) against the stiff 3D integrator (ros34s), side by side, in one run.
+"""Explicit (rk21) against the stiff 3D integrator (auto: ros34s), side by side, in one run.
 
 Usage::
 
@@ -89,7 +89,8 @@ def run(scene_name, level, integrator, t_end, max_steps, corrections=None):
         else:
             result += f", lowest {lowest:.4f}, finite {finite}"
     t_last = s.get("t_final") or (s.get("last_good_state") or {}).get("t", math.nan)
-    return {"status": s["status"], "steps": s["steps"], "t": t_last,
+    return {"integrator": s.get("integrator", integrator),
+            "status": s["status"], "steps": s["steps"], "t": t_last,
             "rhs": model.n_rhs, "njev": s.get("njev", 0), "nlu": s.get("nlu", 0),
             "wall": wall, "cpu": cpu, "result": result}
 
@@ -117,14 +118,15 @@ def main(argv=None):
     print("-" * len(head))
     for label, scene, level, t_end, cap in cases:
         rows = {}
-        for integ in (("ros34s",) if a.no_explicit else ("rk21", "ros34s")):
+        # the stiff row asks for "auto", which must resolve to ros34s for the 3D model
+        for integ in (("auto",) if a.no_explicit else ("rk21", "auto")):
             mx = (a.explicit_max_steps or cap) if integ == "rk21" else None
             r = rows[integ] = run(scene, level, integ, t_end, mx, a.corrections)
-            print(f"{label:18s} {integ:7s} {r['status']:12s} {r['steps']:6d} {r['t']:7.3g} "
-                  f"{r['rhs']:7d} {r['njev']:4d} {r['nlu']:4d} {0:6d} {r['wall']:7.1f} "
+            print(f"{label:18s} {r['integrator']:7s} {r['status']:12s} {r['steps']:6d} "
+                  f"{r['t']:7.3g} {r['rhs']:7d} {r['njev']:4d} {r['nlu']:4d} {0:6d} {r['wall']:7.1f} "
                   f"{r['cpu']:7.1f}  {r['result']}", flush=True)
         if len(rows) == 2:
-            e, n = rows["rk21"], rows["ros34s"]
+            e, n = rows["rk21"], rows["auto"]
             print(f"{'':18s} ratio explicit/new: wall {e['wall'] / n['wall']:.1f}x, cpu "
                   f"{e['cpu'] / n['cpu']:.1f}x, steps {e['steps'] / n['steps']:.1f}x"
                   + ("" if e["status"] == n["status"] else
