@@ -29,17 +29,16 @@ The film pressure (the equilibrium gap)
 :func:`corrected_traction` applies all three to a
 :class:`vesiclekit.physics.tractions.Traction` computed with ``parts=True``.
 
-Measured (``benchmarks/tri_traction_corrections.py``, the model's traction replaced for the
-run): ``stiff-drop`` at level 3, largest deviation of the centroid velocity from Bart's
-drop for h in [1.5, 5]: 1.48% as the model is, 0.33% with ``gravity`` and ``net_force``
-(the axisymmetric model: 0.06%).  ``paper-charged``, equilibrium gap against the
-axisymmetric 0.2437092: as the model is +2.6e-5, +4.5e-4, -9.8e-4 (relative) at levels 2,
-3, 4 -- not monotone, the vertex rule's film error depending on where the nodes sit; with
-all three corrections -1.74e-3 and -5.3e-4 at levels 2 and 3 (film alone -3.4e-3 and
--6.0e-4), converging like :math:`\ell^2` from below.  At level 4 the run with the film
-correction alone stops at t = 13.6 on the mesh-quality check (edge ratio 3.58 reaching its
-bound), and the run with all three also failed before equilibrium (after 120 steps): not
-yet understood.
+The 3D model applies all three by default (``TriModel(corrections=...)``, the scene's
+``[solver.3d] corrections``; ``[]`` is the paper's vertex rule).  Measured
+(``benchmarks/tri_traction_corrections.py``, ``benchmarks/tri_stiff.py``):
+``paper-charged``, equilibrium gap against the axisymmetric 0.2437092: with the
+corrections -1.79e-3, -3.7e-4 and -9.4e-5 (relative) at levels 2, 3 and 4, converging
+like :math:`\ell^2` from below; with the vertex rule +8.0e-4, +6.7e-4 and +2.0e-4.
+``stiff-drop`` at level 3, largest deviation of the centroid velocity from Bart's
+drop for h in [1.5, 5]: 0.054% with the corrections, 0.46% with the vertex rule.
+The first-step settling velocity of ``paper-uncharged`` at level 3 agrees with the
+axisymmetric model's to 5e-5..9e-5 (0.47% slow with the vertex rule).
 """
 from __future__ import annotations
 
