@@ -351,6 +351,24 @@ def test_a_state_closer_than_the_mesh_resolves_stops_the_run():
     assert tri_model.resolvable_gap(m.mesh0.with_vertices(flat)) < 0.002
 
 
+def test_corrections_are_the_default_and_the_authors_scene_uses_the_vertex_rule():
+    """The 3D model corrects the traction's quadrature by default; the authors-code scene
+    (``[solver.3d] corrections = []``) keeps the authors' vertex rule, so its first-step
+    velocity stays within 0.1 % of their code's 0.3398 at h = 2.5 (642 nodes), while the
+    corrected model moves onto the axisymmetric 0.34166."""
+    from vesiclekit.dynamics.models import make_model
+    from vesiclekit.tri.traction_corrections import CORRECTIONS
+    assert TriModel(Scene.preset("stiff-drop"), 2).corrections == CORRECTIONS
+    scene = Scene.preset("authors-code")
+    authors = make_model("3d", scene, 3)
+    assert authors.corrections == ()
+    v = -authors.diagnostics(0.0, authors.initial_state())["velocity"]
+    assert v == pytest.approx(0.3398, rel=1e-3)
+    corrected = make_model("3d", scene, 3, corrections=list(CORRECTIONS))
+    v = -corrected.diagnostics(0.0, corrected.initial_state())["velocity"]
+    assert v == pytest.approx(0.34166, rel=1e-3)
+
+
 @pytest.mark.parametrize("height", [5.0, 6.0])
 def test_traction_corrections_bring_the_stiff_drop_onto_bart(height):
     """Far enough from the wall that a tensionless start barely deforms, the sphere settles
