@@ -144,7 +144,10 @@ def test_paper_charged_level_3_equilibrium_matches_explicit():
     assert s["integrator"] == "ros34s"
     assert s["status"] == "equilibrium"
     assert s["steps"] <= 400
-    assert abs(s["gap"] - 0.2438174) < 1e-4 * 0.2438174
+    # the explicit rk21's level-3 gap (benchmarks/tri_stiff.py: 2333 steps), and, with the
+    # traction corrections, 3.6e-4 below the axisymmetric 0.2437092 (1.8e-3 at level 2)
+    assert abs(s["gap"] - 0.2436213) < 1e-4 * 0.2436213
+    assert -6e-4 < s["gap"] / 0.2437092 - 1.0 < -2e-4
 
 
 @pytest.mark.slow
