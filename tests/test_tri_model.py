@@ -154,18 +154,42 @@ def test_stabilizer_keeps_edges_and_is_tangential():
     assert np.allclose(np.einsum("nkj,nj->nk", T, g.normals), 0, atol=1e-12)
 
 
+@pytest.mark.parametrize("level", [2, 4])
+def test_stabilizer_lets_the_nodes_follow_a_translation_at_every_level(level):
+    """The tangential part of a rigid translation changes no edge: the stabilised nodes
+    must follow it, whatever the node spacing.  A Tikhonov term scaled by the edge length
+    damped it by ~eps R^2/l^2 (nodes followed 99.2 %, 97.1 % and 89.5 % of it at levels
+    2, 3 and 4), so that a settling level-4 mesh lagged behind its membrane and stretched
+    until the mesh check stopped the run; scaled by the surface's size, 99.93 % at every
+    level."""
+    mesh = icosphere(level)
+    g = surface_geometry(mesh)
+    U = np.array([0.0, 0.0, -1.0])
+    un = g.normals @ U
+    exact_tangential = U[None, :] - un[:, None] * g.normals
+    V = PassiveStabilizer(mesh.edges).tangential_velocity(g.points, g.normals, un)
+    followed = np.sum(V * exact_tangential) / np.sum(exact_tangential ** 2)
+    assert followed == pytest.approx(1.0, abs=2e-3)
+    assert np.linalg.norm(V - exact_tangential, axis=1).max() < 2e-3
+
+
 @pytest.mark.parametrize("h", [3.0, 2.0, 1.5])
 def test_agrees_with_axisymmetric_settling(h):
-    # the same scene in both models: the settling velocity of the spherical vesicle
-    # (measured: 0.47% at level 3, 0.12% at level 4, the 3D quadrature error)
+    # the same scene in both models: the settling velocity of the spherical vesicle.
+    # With the default traction corrections (gravity weighted by the curved cell areas)
+    # the level-3 model agrees to 5e-5..9e-5; the paper's vertex rule is 0.47 % slow at
+    # level 3 (0.12 % at level 4), gravity's area deficit, the same error as in
+    # free-space Hadamard-Rybczynski, so it cancels in the ratio
     import vesiclekit.axi.model as axi
     sc = Scene.preset("paper-uncharged").replace(start_height=h)
     a = axi.AxiModel(sc)
     va = a.diagnostics(0.0, a.initial_state())["velocity"]
     t = TriModel(sc, resolution=3)
     vt = t.diagnostics(0.0, t.initial_state())["velocity"]
-    assert vt == pytest.approx(va, rel=0.01)
-    # the 3D error is the level-3 quadrature error of free-space HR: it cancels in the ratio
+    assert vt == pytest.approx(va, rel=2e-4)
+    t = TriModel(sc, resolution=3, corrections=[])
+    vt = t.diagnostics(0.0, t.initial_state())["velocity"]
+    assert vt == pytest.approx(va, rel=0.01) and abs(vt / va - 1) > 3e-3
     hr3 = 0.5308170279415153 / (8 / 15)
     assert vt / hr3 == pytest.approx(va, rel=1.5e-3)
 
@@ -325,6 +349,24 @@ def test_a_state_closer_than_the_mesh_resolves_stops_the_run():
     flat = down.copy()
     flat[:, 2] = np.where(flat[:, 2] < 0.1, 0.002 + 0.2 * (flat[:, 2] - 0.002), flat[:, 2])
     assert tri_model.resolvable_gap(m.mesh0.with_vertices(flat)) < 0.002
+
+
+def test_corrections_are_the_default_and_the_authors_scene_uses_the_vertex_rule():
+    """The 3D model corrects the traction's quadrature by default; the authors-code scene
+    (``[solver.3d] corrections = []``) keeps the authors' vertex rule, so its first-step
+    velocity stays within 0.1 % of their code's 0.3398 at h = 2.5 (642 nodes), while the
+    corrected model moves onto the axisymmetric 0.34166."""
+    from vesiclekit.dynamics.models import make_model
+    from vesiclekit.tri.traction_corrections import CORRECTIONS
+    assert TriModel(Scene.preset("stiff-drop"), 2).corrections == CORRECTIONS
+    scene = Scene.preset("authors-code")
+    authors = make_model("3d", scene, 3)
+    assert authors.corrections == ()
+    v = -authors.diagnostics(0.0, authors.initial_state())["velocity"]
+    assert v == pytest.approx(0.3398, rel=1e-3)
+    corrected = make_model("3d", scene, 3, corrections=list(CORRECTIONS))
+    v = -corrected.diagnostics(0.0, corrected.initial_state())["velocity"]
+    assert v == pytest.approx(0.34166, rel=1e-3)
 
 
 @pytest.mark.parametrize("height", [5.0, 6.0])
