@@ -93,6 +93,19 @@ def test_chapters_link_each_lesson_and_exercise_and_nothing_outside_the_reposito
 
 
 
+def test_generated_tables_of_the_chapters_are_well_formed_and_registered():
+    """Each ``<!-- report:NAME begin -->`` of a chapter has its end marker and names a table
+    of :data:`vesiclekit.report.blocks.BLOCKS`, and a chapter holding one is in the list
+    the report rewrites (tests/test_report.py checks their contents)."""
+    from vesiclekit.report import blocks
+    for chapter in CHAPTERS:
+        text = chapter.read_text()
+        spans = blocks.find(text)                 # ValueError on a broken marker
+        assert text.count("<!-- report:") == 2 * len(spans), chapter.name
+        if spans:
+            assert chapter.resolve() in [c.resolve() for c in blocks.CHAPTERS], chapter.name
+
+
 def test_the_code_cites_the_reference_chapter_and_nothing_outside_the_repository():
     """Docstrings, comments, benchmarks and tests point at sections of book/reference.md
     by their titles; every title they name exists, and no file outside is cited."""

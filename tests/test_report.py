@@ -14,10 +14,11 @@ from pathlib import Path
 import pytest
 
 from vesiclekit import report
-from vesiclekit.report import bounds, readme, stability, writer
+from vesiclekit.report import blocks, bounds, readme, stability, writer
 
 ROOT = Path(__file__).resolve().parent.parent
-BOOK_REPORT = ROOT / "book" / "_report"
+BOOK = ROOT / "book"
+BOOK_REPORT = BOOK / "_report"
 
 
 #: the Stokes cases the bounds and the tests below read (a subset of the quick report's)
@@ -30,7 +31,7 @@ def fast(tmp_path_factory):
     to files as the report writes them."""
     out = tmp_path_factory.mktemp("report")
     rows = {"stokes": _stamp(report.stokes.measure(
-                resolutions={"axi": (17, 48), "3d": (2, 3)}, quantities=STOKES_CASES,
+                resolutions={"axi": (17, bounds.AXI), "3d": (2, 3)}, quantities=STOKES_CASES,
                 log=lambda m: None)),
             "geometry": _stamp(report.geometry.measure(
                 shapes=("spheroid 1.5", "peanut 0.45", "jittered 1.5"), levels=(2, 3, 4),
@@ -61,8 +62,9 @@ def test_axisymmetric_converges_spectrally_and_3d_like_the_area_per_node(fast):
     def err(q, m, s):
         return next(r["error"] for r in rows if r["quantity"] == q and r["method"] == m
                     and r["setting"] == s)
-    # near contact the meridian needs nodes: orders of magnitude from 17 to 48
-    assert err("brenner h=1.1", "axisymmetric", 17) > 1e3 * err("brenner h=1.1", "axisymmetric", 48)
+    # near contact the meridian needs nodes: orders of magnitude from 17 to the default 49
+    assert err("brenner h=1.1", "axisymmetric", 17) > 1e3 * err("brenner h=1.1", "axisymmetric",
+                                                                 bounds.AXI)
     # 3D, level 2 -> 3 halves the spacing: the drops' error falls by about 4 (second
     # order), the rigid sphere's by about 2 (its lubrication traction is under-resolved)
     for q in ("hr", "drop lambda=3 h=2"):
@@ -110,7 +112,8 @@ def writer_row(q, m, s, e, t):
 def test_bounds_catch_a_figure_that_drifts(fast):
     rows = [dict(r) for rs in fast["rows"].values() for r in rs]
     for r in rows:
-        if (r["quantity"], r["method"], r["setting"]) == ("brenner h=1.5", "axisymmetric", 48):
+        if (r["quantity"], r["method"], r["setting"]) == ("brenner h=1.5", "axisymmetric",
+                                                           bounds.AXI):
             r["error"] = 3e-8
     msgs = bounds.check(rows, sections=("stokes",))
     assert len(msgs) == 1 and "brenner h=1.5" in msgs[0]
@@ -129,15 +132,59 @@ def test_stability_measures_the_h3_and_g0_scaling():
         assert p["dt_hi"] / p["dt_lo"] < 1.15 and p["predicted"] < p["dt"]
 
 
-def test_readme_table_is_generated_from_the_book_csvs():
+def test_the_report_reads_its_default_resolutions_from_the_solver_registry(monkeypatch):
+    from vesiclekit import solvers
+    from vesiclekit.report import runs
+    assert bounds.AXI == solvers.default_resolution("axi")
+    assert solvers.default_resolution("axi") in report.stokes.settings(True)["axi"]
+    assert solvers.default_resolution("3d") in report.stokes.settings(True)["3d"]
+    # a new default is measured, not a hard-coded count
+    monkeypatch.setitem(solvers.SOLVERS, "axi",
+                        __import__("dataclasses").replace(solvers.SOLVERS["axi"],
+                                                          default_resolution=41))
+    assert 41 in report.stokes.settings(True)["axi"]
+    assert 41 in runs.settings(True)["equilibrium"] and 41 in runs.settings(False)["bart"]
+    assert ("axi", 41, None) in stability.settings(True)["measured"]
+
+
+def test_generated_tables_are_what_the_book_csvs_give():
     assert (BOOK_REPORT / "stokes.csv").exists(), "run the generator (book/error-and-cost.md)"
-    text = (ROOT / "README.md").read_text()
-    _, m = readme.check_readme(ROOT / "README.md")
-    assert m.group(1).strip() == readme.results_table(BOOK_REPORT).strip(), \
-        "README's results table is not what book/_report gives: regenerate it"
+    found = []
+    for path in blocks.FILES:
+        assert blocks.stale(path) == [], \
+            f"{path.name}: generated tables not what book/_report gives: python -m vesiclekit " \
+            "report --quick --out book/_report --readme README.md --book (or --from-csv)"
+        found += list(blocks.find(path.read_text()))
+    # every table is placed exactly once: removing one from its page fails too
+    assert sorted(found) == sorted(blocks.BLOCKS)
+    _, spans = readme.check_readme(ROOT / "README.md")
+    assert "readme-results" in spans
     rows = [r for p in BOOK_REPORT.glob("*.csv") for r in writer.read_csv(p)]
     assert bounds.check(rows) == [], "book/_report breaks a stated bound"
-    assert "report-table: begin" in text
+    # the cross-check runs each model as a user does: "auto", the model's own choice
+    from vesiclekit.tri.model import TriModel
+    eq = [r for r in rows if r["section"] == "cross-check" and r["quantity"] == "equilibrium gap"]
+    assert eq and all(r["integrator"] == TriModel.preferred_integrator for r in eq)
+
+
+def test_a_hand_edited_or_stale_table_is_caught_and_rewritten(tmp_path):
+    page = tmp_path / "page.md"
+    good = (BOOK / "three-d-solver.md").read_text()
+    start, body, end = blocks.find(good)["tri-stokes"]
+    digit = next(i for i in range(body, end) if good[i].isdigit() and good[i] != "0")
+    edited = good[:digit] + str((int(good[digit]) + 1) % 10) + good[digit + 1:]
+    page.write_text(edited)
+    assert blocks.stale(page) == ["tri-stokes"]
+    assert blocks.update([page]) == [page] and page.read_text() == good
+    # CSVs that changed (a new report) leave the committed table stale
+    other = tmp_path / "other"
+    other.mkdir()
+    rows = writer.read_csv(BOOK_REPORT / "full" / "stokes.csv")
+    next(r for r in rows if r["method"] == "3D" and r["quantity"] == "hr")["error"] *= 2.0
+    writer.write_csv(rows, other / "stokes.csv")
+    assert "tri-stokes" in blocks.stale(page, sources={**blocks.SOURCES, "full": other})
+    with pytest.raises(ValueError, match="no '<!-- report:readme-results end -->'"):
+        blocks.find("<!-- report:readme-results begin -->\n| a |\n")
 
 
 def test_cli_bad_options_exit_2_with_one_line(tmp_path):

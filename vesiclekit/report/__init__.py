@@ -1,14 +1,16 @@
 """Error against run time: one reproducible report of what every result costs.
 
-``python -m vesiclekit report [--out DIR] [--quick]`` (or :func:`build`) measures five
+``python -m vesiclekit report [--out DIR] [--quick]`` (or :func:`build`) measures six
 sections and writes, into ``DIR``, ``report.md``, one CSV per section
 (``stokes.csv``, ``geometry.csv``, ``integration.csv``, ``cross-check.csv``,
-``stability.csv``) and the PNG diagrams ``report.md`` shows:
+``runs.csv``, ``stability.csv``) and the PNG diagrams ``report.md`` shows:
 
 * :mod:`~vesiclekit.report.stokes`: Stokes solves against exact solutions;
 * :mod:`~vesiclekit.report.geometry`: the 3D discrete curvature against analytic values;
 * :mod:`~vesiclekit.report.integration`: time stepping against a converged reference;
 * :mod:`~vesiclekit.report.crosscheck`: 3D against axisymmetric on the same scene;
+* :mod:`~vesiclekit.report.runs`: axisymmetric runs against their resolution and known
+  answers, and the cost of one evaluation;
 * :mod:`~vesiclekit.report.stability`: the explicit step limit against node spacing.
 
 At the top of ``report.md``, for each quantity, the cheapest measured setting that
@@ -26,7 +28,7 @@ import re
 import time
 from pathlib import Path
 
-from . import crosscheck, geometry, integration, stability, stokes, writer
+from . import crosscheck, geometry, integration, runs, stability, stokes, writer
 from .machine import machine
 
 #: where the book's copy of the quick report lives (its CSVs and PNGs are committed)
@@ -34,12 +36,13 @@ BOOK_DIR = Path(__file__).resolve().parents[2] / "book" / "_report"
 
 #: name -> module, in the order they run (the cross-check reuses integration's runs)
 SECTIONS = {"stokes": stokes, "geometry": geometry, "integration": integration,
-            "cross-check": crosscheck, "stability": stability}
+            "cross-check": crosscheck, "runs": runs, "stability": stability}
 
 TITLES = {"stokes": "Stokes solves against exact solutions",
           "geometry": "Discrete geometry against analytic curvatures",
           "integration": "Time integration against a converged reference",
           "cross-check": "3D against axisymmetric",
+          "runs": "Axisymmetric runs against resolution and known answers",
           "stability": "Explicit stability against node spacing and g0"}
 
 

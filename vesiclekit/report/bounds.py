@@ -1,7 +1,7 @@
 """The key figures of the report and the bounds they must stay within.
 
-Each bound is ``(section, quantity, method, setting, low, high)``: the error of that
-row lies in ``[low, high]`` (a low bound says a method must stay *bad*: the paper's
+Each bound is ``(section, quantity, method, setting, low, high)`` (``method`` None: any
+method): the error of that row lies in ``[low, high]`` (a low bound says a method must stay *bad*: the paper's
 Meyer bending traction does not converge). :func:`check` returns what is out of
 bounds, or missing; the tests run it on the quick report.
 """
@@ -9,13 +9,18 @@ from __future__ import annotations
 
 import math
 
+from vesiclekit.solvers import default_resolution
+
+#: the axisymmetric solver's default meridian nodes, at which its bounds are stated
+AXI = default_resolution("axi")
+
 #: (section, quantity, method, setting, low, high)
 BOUNDS = [
-    ("stokes", "brenner h=1.5", "axisymmetric", 48, 0.0, 1e-8),
-    ("stokes", "brenner h=1.1", "axisymmetric", 48, 0.0, 1e-7),
-    ("stokes", "drop lambda=1 h=1.1", "axisymmetric", 48, 0.0, 1e-7),
-    ("stokes", "drop lambda=3 h=2", "axisymmetric", 48, 0.0, 1e-8),
-    ("stokes", "hr", "axisymmetric", 48, 0.0, 1e-9),
+    ("stokes", "brenner h=1.5", "axisymmetric", AXI, 0.0, 1e-8),
+    ("stokes", "brenner h=1.1", "axisymmetric", AXI, 0.0, 1e-7),
+    ("stokes", "drop lambda=1 h=1.1", "axisymmetric", AXI, 0.0, 1e-7),
+    ("stokes", "drop lambda=3 h=2", "axisymmetric", AXI, 0.0, 1e-8),
+    ("stokes", "hr", "axisymmetric", AXI, 0.0, 1e-9),
     # the 3D solver at level 3 (642 nodes): every case within 1% from h/a = 1.5 on
     ("stokes", "hr", "3D", 3, 0.0, 1e-2),
 ] + [("stokes", f"{case} h={h:g}", "3D", 3, 0.0, 1e-2)
@@ -30,7 +35,10 @@ BOUNDS = [
     ("integration", "equilibrium gap", "3D L2 rk21", 1e-4, 0.0, 1e-4),
     ("cross-check", "velocity h=3", "3D", 3, 0.0, 1e-2),
     ("cross-check", "velocity h=1.5", "3D", 3, 0.0, 1e-2),
-    ("cross-check", "equilibrium gap", "3D ros34s", 2, 0.0, 1e-3),
+    # the 3D run as "auto" runs it, whichever integrator that picks
+    ("cross-check", "equilibrium gap", None, 2, 0.0, 1e-3),
+    ("runs", "equilibrium gap against nodes", "axi", AXI, 0.0, 1e-6),
+    ("runs", "stiff-drop against Bart", "axi", AXI, 0.0, 2e-3),
 ]
 
 #: bounds on the stability section's fitted exponents (name, low, high)
@@ -51,7 +59,7 @@ def check(rows, sections=None) -> list:
         if sections is not None and sec not in sections:
             continue
         hit = [r for r in rows if r["section"] == sec and r["quantity"] == q
-               and r["method"] == m and _same(r["setting"], setting)]
+               and (m is None or r["method"] == m) and _same(r["setting"], setting)]
         if not hit:
             problems.append(f"{sec}: {q}, {m} {setting}: no such row")
             continue

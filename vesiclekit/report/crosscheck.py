@@ -4,9 +4,11 @@ The scene is ``paper-charged``. The axisymmetric model at its default resolution
 the reference (its own error, measured by the Stokes section, is below
 :math:`10^{-8}`). Quantities: the settling velocity of the starting sphere with its
 centre at :math:`h` = 3, 2 and 1.5 (one Stokes solve of the model's right-hand side),
-and the equilibrium gap and area strain at the end of a run (3D: the stiff
-``ros34s``). Error: :math:`|v_{3D}/v_{axi} - 1|`; wall time: building the model and
-one solve (velocities) or the whole run (equilibrium).
+and the equilibrium gap, area strain and tension at the end of a run, each model run
+as a user runs it, with ``integrator = "auto"`` (the model's own choice: the stiff
+``ros34s`` in 3D, ``ros34`` axisymmetric) at the scene's tolerance. Error:
+:math:`|v_{3D}/v_{axi} - 1|`; wall time: building the model and one solve
+(velocities) or the whole run (equilibrium).
 """
 from __future__ import annotations
 
@@ -33,12 +35,11 @@ def settling_velocity(solver: str, resolution, height: float) -> float:
 
 
 def equilibrium(solver: str, resolution) -> dict:
-    """The run of ``paper-charged`` to equilibrium at the scene's tolerance (shared with
-    the time-integration section when it made the same run)."""
-    integ = "ros34s" if solver == "3d" else "ros34"
+    """The run of ``paper-charged`` to equilibrium with ``integrator = "auto"`` at the
+    scene's tolerance."""
     # a run that ends elsewhere than at equilibrium has NaN gap and strain: its rows say
     # so (status) and the diagrams and tables leave them out
-    return integration.run(solver, resolution, integ, Scene.preset(SCENE).numerics.rtol)
+    return integration.run(solver, resolution, "auto", Scene.preset(SCENE).numerics.rtol)
 
 
 def measure(quick: bool = False, log=print) -> list:
@@ -56,10 +57,13 @@ def measure(quick: bool = False, log=print) -> list:
     ref = equilibrium("axi", None)
     for level in eq_levels:
         s = equilibrium("3d", level)
-        for key, name in (("gap", "equilibrium gap"), ("strain", "equilibrium strain")):
-            rows.append(row(SECTION, name, "3D ros34s", level, f"L{level}",
+        for key, name in (("gap", "equilibrium gap"), ("strain", "equilibrium strain"),
+                          ("tension", "equilibrium tension")):
+            rows.append(row(SECTION, name, f"3D {s['integrator']}", level, f"L{level}",
                             abs(s[key] / ref[key] - 1), s["wall_s"], value=s[key],
-                            reference=ref[key], steps=s["steps"], status=s["status"]))
+                            reference=ref[key], steps=s["steps"], status=s["status"],
+                            integrator=s["integrator"], reference_integrator=ref["integrator"],
+                            reference_resolution=ref["resolution"]))
         log(f"  cross-check: equilibrium at level {level}: gap {s['gap']:.7f} "
             f"(axi {ref['gap']:.7f}), {s['wall_s']:.1f} s")
     return rows
@@ -67,4 +71,5 @@ def measure(quick: bool = False, log=print) -> list:
 
 def figures(quick: bool = False) -> list:
     return [("cross-check.png", "3D against axisymmetric, paper-charged",
-             [f"velocity h={h:g}" for h in HEIGHTS] + ["equilibrium gap", "equilibrium strain"])]
+             [f"velocity h={h:g}" for h in HEIGHTS]
+             + ["equilibrium gap", "equilibrium strain", "equilibrium tension"])]

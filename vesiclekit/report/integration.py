@@ -22,9 +22,11 @@ import time
 
 import numpy as np
 
+from vesiclekit.dynamics.integrators import choose_integrator
 from vesiclekit.dynamics.models import make_model
 from vesiclekit.dynamics.simulate import simulate
 from vesiclekit.scene import Scene
+from vesiclekit.solvers import default_resolution
 
 from .machine import row
 
@@ -74,26 +76,36 @@ def time_to_gap(t, gap, target: float = GAP_TARGET) -> float:
 _RUNS = {}
 
 
-def run(solver: str, resolution, integrator: str, tol: float) -> dict:
+def run(solver: str, resolution, integrator: str, tol: float, scene_name: str = SCENE) -> dict:
     """One run (remembered for the process: the cross-check reuses the runs at the
-    scene's tolerance) of ``paper-charged``; ``tol`` is the rtol (``rk2``: the fixed step as a
-    multiple of the model's ``stable_dt``). Returns the gap, t_0.5, wall time and counts."""
-    key = (solver, resolution, integrator, tol)
+    scene's tolerance) of ``scene_name`` (``paper-charged``); ``tol`` is the rtol (``rk2``:
+    the fixed step as a multiple of the model's ``stable_dt``). Returns the gap, area
+    strain, tension, t_0.5, wall time, counts and the integrator that ran (``"auto"``
+    resolved by the model)."""
+    if resolution is None:          # one run, whether the default is named or not
+        resolution = default_resolution(solver)
+    scene = Scene.preset(scene_name)
+    t0 = time.perf_counter()
+    model = make_model(solver, scene, resolution)
+    # "auto" resolved as the run loop resolves it, so a run asked for by name and one
+    # asked for as "auto" are one run
+    integrator = choose_integrator(integrator, model, model.initial_state().size)
+    key = (scene_name, solver, resolution, integrator, tol)
     if key in _RUNS:
         return _RUNS[key]
-    scene = Scene.preset(SCENE)
     if integrator == "rk2":
-        model = make_model(solver, scene, resolution)
         dt = tol * float(model.stable_dt(model.initial_state()))
         scene = scene.replace(numerics={"dt": dt})
     else:
         scene = scene.replace(numerics={"rtol": tol, "atol": min(1e-8, tol * 1e-3)})
-    t0 = time.perf_counter()
-    s, tr = simulate(scene, solver, resolution=resolution, integrator=integrator)
+    s, tr = simulate(scene, solver, resolution=resolution, integrator=integrator, model=model)
     wall = time.perf_counter() - t0
     ok = s["status"] == "equilibrium"
     out = _RUNS[key] = {"status": s["status"], "gap": s["gap"] if ok else math.nan,
             "strain": s["area_strain"] if ok else math.nan,
+            "tension": s.get("tension", math.nan) if ok else math.nan,
+            "centroid": s.get("centroid_height", math.nan) if ok else math.nan,
+            "integrator": s.get("integrator", integrator),
             # a failed run presents no result, not even the part before it failed
             "t_half": time_to_gap(tr.t, tr.gap) if ok else math.nan, "wall_s": wall, "steps": s["steps"],
             "nfev": s.get("nfev", 0), "resolution": s["resolution"],

@@ -27,6 +27,7 @@ from vesiclekit.dynamics.models import make_model
 from vesiclekit.dynamics.simulate import simulate
 from vesiclekit.errors import VesiclekitError
 from vesiclekit.scene import Scene
+from vesiclekit.solvers import default_resolution
 from vesiclekit.tri.mesh import icosphere
 
 SECTION = "stability"
@@ -37,15 +38,17 @@ BISECTIONS = 5
 
 def settings(quick: bool) -> dict:
     """Points ``(solver, resolution, g0 or None for the scene's)`` of each series."""
+    n0 = default_resolution("axi")          # each series holds the default resolution
     if quick:
-        axi = [("axi", n, None) for n in (17, 25, 33, 49)]
+        axi = [("axi", n, None) for n in sorted({17, 25, 33, n0})]
         axi += [("axi", 25, g0) for g0 in (2.0, 200.0)]
-        return {"measured": axi, "stiff": [("axi", n, None) for n in (17, 33, 49)]}
-    axi = [("axi", n, g0) for g0 in (None, 2.0, 200.0) for n in (17, 25, 33, 49, 65)]
-    tri = [("3d", lv, None) for lv in (2, 3)]
+        return {"measured": axi, "stiff": [("axi", n, None) for n in sorted({17, 33, n0})]}
+    nodes = sorted({17, 25, 33, n0, 65})
+    levels = sorted({2, default_resolution("3d")})
+    axi = [("axi", n, g0) for g0 in (None, 2.0, 200.0) for n in nodes]
+    tri = [("3d", lv, None) for lv in levels]
     return {"measured": axi + tri,
-            "stiff": [("axi", n, None) for n in (17, 25, 33, 49, 65)]
-            + [("3d", lv, None) for lv in (2, 3)]}
+            "stiff": [("axi", n, None) for n in nodes] + [("3d", lv, None) for lv in levels]}
 
 
 def scene(g0=None):

@@ -10,6 +10,7 @@ levels. Error: :math:`|v/v_{exact} - 1|`.
 """
 from __future__ import annotations
 
+from vesiclekit.solvers import default_resolution
 from vesiclekit.validate import validate
 
 from .machine import row, timed
@@ -21,9 +22,11 @@ LAMBDA = 3.0
 
 
 def settings(quick: bool) -> dict:
-    """Resolutions per solver: meridian nodes (axi) and icosphere levels (3d)."""
-    return {"axi": (17, 25, 33, 48, 65),
-            "3d": (2, 3) if quick else (2, 3, 4, 5)}
+    """Resolutions per solver: meridian nodes (axi) and icosphere levels (3d), each
+    list holding the solver's default resolution (:mod:`vesiclekit.solvers`)."""
+    axi = sorted({17, 25, 33, default_resolution("axi"), 65})
+    tri = sorted({2, 3, default_resolution("3d")} | (set() if quick else {4, 5}))
+    return {"axi": tuple(axi), "3d": tuple(tri)}
 
 
 def cases(level: int | None = None):

@@ -16,7 +16,8 @@ import numpy as np
 TARGETS = (1e-2, 1e-3, 1e-4)
 FIRST = ("section", "quantity", "method", "setting", "label", "error", "wall_s", "repeats")
 #: columns read back as text even when they look like numbers (a label "1e-5", "17")
-TEXT = ("section", "quantity", "method", "family", "label", "numba", "numpy", "status")
+TEXT = ("section", "quantity", "method", "family", "label", "numba", "numpy", "status",
+        "integrator", "reference_integrator")
 MACHINE = ("cores", "numba_threads", "numba", "numpy", "load")
 
 
