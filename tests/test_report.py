@@ -147,6 +147,16 @@ def test_the_report_reads_its_default_resolutions_from_the_solver_registry(monke
     assert ("axi", 41, None) in stability.settings(True)["measured"]
 
 
+def test_runs_section_compares_the_stiff_drop_with_bart_and_times_a_fresh_evaluation():
+    from vesiclekit.report import runs
+    b = runs.bart_deviation(33)                # a few seconds
+    assert b["status"] != "failed" and b["compared"] >= 10
+    assert 0 < b["error"] < 2e-3
+    wall, repeats, unknowns, nodes = runs.evaluation_time("axi", 33)
+    # a model that remembered its last state would answer in microseconds
+    assert nodes == 33 and unknowns == 66 and wall > 1e-4 and repeats >= 3
+
+
 def test_generated_tables_are_what_the_book_csvs_give():
     assert (BOOK_REPORT / "stokes.csv").exists(), "run the generator (book/error-and-cost.md)"
     found = []

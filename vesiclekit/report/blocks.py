@@ -152,6 +152,15 @@ def axi_equilibrium(d) -> str:
                   "tension", "steps", "wall time"], body)
 
 
+def axi_rest(d) -> str:
+    """Equilibrium gap against g0, and the undeformed sphere's."""
+    rows = sorted((r for r in d.get("runs", ()) if r["quantity"] == "rest against g0"),
+                  key=lambda r: r["g0"])
+    body = [[f"{r['g0']:.4g}", f"{r['value']:.4f}", f"{r['reference']:.4f}",
+             f"{100 * r['excess']:.2g} %"] for r in rows]
+    return table(["$g_0$ (paper-charged electrostatics)", "gap", "rigid sphere", "excess"], body)
+
+
 def axi_screened(d) -> str:
     """``paper-screened`` at the default and a finer resolution (full report)."""
     rows = [r for r in d.get("runs", ()) if r["quantity"] == "paper-screened against nodes"]
@@ -263,6 +272,7 @@ BLOCKS = {
     "readme-full": ("full", None, readme_full),
     "axi-stokes": ("quick", "stokes", axi_stokes),
     "axi-equilibrium": ("quick", "runs", axi_equilibrium),
+    "axi-rest": ("quick", "runs", axi_rest),
     "axi-screened": ("full", "runs", axi_screened),
     "tri-stokes": ("full", "stokes", tri_stokes),
     "tri-vs-axi": ("full", "cross-check", tri_vs_axi),

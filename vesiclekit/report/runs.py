@@ -16,6 +16,11 @@ Each run is made as a user makes it (``integrator = "auto"``, the scene's tolera
 * ``paper-screened against nodes`` (full report only, half a minute a run): the thin
   film of ``paper-screened`` (Debye length 5.5 nm) at the default and a finer
   resolution; the error is that of the gap against the finer run.
+* ``rest against g0``: ``paper-charged`` with a smaller :math:`g_0` (a stiffer or
+  lighter vesicle, the same electrostatics, started at :math:`h = 2`) and as it is, at
+  the default resolution: its equilibrium gap against the gap at which an undeformed
+  sphere would rest (``rigid_sphere_equilibrium_gap``); a physics result, not an error,
+  so the diagrams leave it out (``excess`` is :math:`g/g_{rigid} - 1`).
 * ``one evaluation``: the wall time of one evaluation of the model's right-hand side
   (traction, Stokes solve, node velocities) at the starting shape of ``paper-charged``;
   an ``rk2`` step costs two. It has no error; the diagrams leave it out.
@@ -98,6 +103,32 @@ def bart_deviation(nodes: int) -> dict:
             "integrator": s["integrator"]}
 
 
+#: the g0 of the stiffer vesicles of ``rest against g0`` (the scene's own is added)
+REST_G0 = (0.5, 2.0)
+
+
+def rest_against_g0(g0, nodes: int) -> dict:
+    """Equilibrium of ``paper-charged`` at ``g0`` (None: the scene's, from h = 7; else
+    from h = 2) and the rigid sphere's gap."""
+    import time
+    from vesiclekit.physics.electrostatics import rigid_sphere_equilibrium_gap
+    scene = Scene.preset("paper-charged")
+    if g0 is not None:
+        scene = scene.replace(g0=float(g0), physical=None, start_height=2.0)
+    es = scene.electrostatics
+    if g0 is None:                        # the run the other parts of the report made
+        s = _run("paper-charged", nodes)
+    else:
+        t0 = time.perf_counter()
+        s, _ = simulate(scene, "axi", resolution=nodes)
+        s = dict(s, gap=s["gap"] if s["status"] == "equilibrium" else math.nan,
+                 wall_s=time.perf_counter() - t0)
+    rigid = rigid_sphere_equilibrium_gap(scene.g0, es.psi_ie, es.kappa_ie)
+    return {"g0": float(scene.g0), "value": s["gap"], "reference": rigid,
+            "excess": s["gap"] / rigid - 1, "wall_s": s["wall_s"], "steps": s["steps"],
+            "status": s["status"], "integrator": s["integrator"]}
+
+
 def evaluation_time(solver: str, resolution: int) -> tuple:
     """``(wall_s, repeats, unknowns, nodes)`` of one right-hand side of ``paper-charged``."""
     model = make_model(solver, Scene.preset("paper-charged"), resolution)
@@ -131,6 +162,12 @@ def measure(quick: bool = False, log=print) -> list:
     if st["screened"]:
         rows += against_finest("paper-screened against nodes", "paper-screened",
                                st["screened"], log)
+    for g0 in REST_G0 + (None,):
+        r = rest_against_g0(g0, n0)
+        rows.append(row(SECTION, "rest against g0", "axi", r["g0"], f"g0={r['g0']:.3g}",
+                        math.nan, r.pop("wall_s"), nodes=n0, **r))
+        log(f"  runs: rest at g0 = {r['g0']:.3g}: gap {r['value']:.4f} (rigid sphere "
+            f"{r['reference']:.4f})")
     for solver, resolutions in st["evaluation"].items():
         for res in resolutions:
             wall, n, unknowns, nodes = evaluation_time(solver, res)
