@@ -101,7 +101,8 @@ def test_generated_tables_of_the_chapters_are_well_formed_and_registered():
     for chapter in CHAPTERS:
         text = chapter.read_text()
         spans = blocks.find(text)                 # ValueError on a broken marker
-        assert text.count("<!-- report:") == 2 * len(spans), chapter.name
+        markers = re.findall(r"^<!-- report:", text, re.M)
+        assert len(markers) == 2 * len(spans), chapter.name
         if spans:
             assert chapter.resolve() in [c.resolve() for c in blocks.CHAPTERS], chapter.name
 

@@ -258,8 +258,8 @@ def geometry_jittered(d) -> str:
             cells = []
             for m in ("meyer", "jet"):
                 for f in ("H", "bending"):
-                    cells.append(_g(pick(rows, quantity=f"{f} {shape}", method=m,
-                                         setting=lv)["error"]))
+                    r = pick(rows, quantity=f"{f} {shape}", method=m, setting=lv)
+                    cells.append("" if r is None else _g(r["error"]))
             r = pick(rows, quantity=f"H {shape}", setting=lv)
             body.append([jitter, lv, f"{r['min_angle']:.1f}°"] + cells)
     return table(["jitter / edge", "level", "min angle", "Meyer $H$", "Meyer $q_b$",
@@ -300,8 +300,9 @@ def generate(name: str, sources=None) -> str:
 
 
 def find(text: str) -> dict:
-    """``{name: (start, end)}`` of the generated parts of ``text`` (the span between the
-    markers); ValueError for an unknown name, a missing end or a repeated block."""
+    """``{name: (start, body, end)}`` of the generated blocks of ``text``: where the begin
+    marker starts, where the generated text after it starts, and where the end marker
+    starts; ValueError for an unknown name, a missing end or a repeated block."""
     out = {}
     for m in BEGIN.finditer(text):
         name = m.group(1)

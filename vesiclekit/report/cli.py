@@ -46,7 +46,7 @@ def add_parser(sub) -> None:
                        "CSVs and work-precision diagrams")
     r.add_argument("--out", default="report", help="folder for report.md, CSVs, PNGs (report)")
     r.add_argument("--quick", action="store_true",
-                   help="the short form (about 3 minutes on 2 cores; the full one 30-45)")
+                   help="the short form (about 3 minutes on 2 cores; the full one 15-45)")
     r.add_argument("--section", action="append", default=None, metavar="NAME",
                    help="only this section (repeatable): stokes, geometry, integration, "
                    "cross-check, runs, stability")
