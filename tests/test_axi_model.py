@@ -252,8 +252,11 @@ def test_film_cluster_only_for_films_thinner_than_the_gaussian_zones_resolve():
     m = AxiModel(Scene.preset("paper-charged"))
     assert m.film_cluster(Meridian.sphere(49, 1.2437)) is None
     assert m.film_cluster(Meridian.sphere(49, 1.02)) is None
-    c, w = m.film_cluster(Meridian.sphere(49, 1.001))
-    h = math.sqrt(2e-3) / 16
+    g = Meridian.sphere(49, 1.001)
+    c, w = m.film_cluster(g)
+    # sized for the gap on the clustering ladder (within 5% of 1e-3)
+    assert m.clustering_gap(g) == pytest.approx(1e-3, rel=0.05)
+    h = math.sqrt(2 * m.clustering_gap(g)) / 16
     assert w == pytest.approx(4 * h, rel=1e-9)
     assert 1 + c + 2 * m.max_cluster == pytest.approx(np.pi / 48 / h, rel=1e-6)
     free = AxiModel(Scene.preset("paper-uncharged").replace(wall=False))

@@ -166,6 +166,12 @@ class AxiModel(MembraneModel):
         #: core width of its graded cluster in those spacings (:meth:`film_cluster`)
         self.film_nodes = 16.0
         self.film_grading = 4.0
+        #: node redistributions made by :meth:`remesh` (the stepper drops its Jacobian
+        #: when this moves: the unknowns then stand for other points of the curve)
+        self.remesh_count = 0
+        #: ratio of the geometric ladder the clustering gap is rounded to
+        #: (:meth:`clustering_gap`); 1 follows the gap exactly
+        self.gap_ladder = 1.1
         #: a gap is resolved when the curve's interpolation error is below this
         #: fraction of the smallest node height
         self.resolution_margin = 0.25
@@ -318,6 +324,27 @@ class AxiModel(MembraneModel):
                 "area0": np.array(self.area0), "volume0": np.array(self.volume0)}
 
     # -- remeshing and volume ------------------------------------------------------------
+    def clustering_gap(self, g: Meridian) -> float:
+        r"""The gap the node clustering is sized for: the curve's smallest height
+        :math:`g` rounded, in :math:`\log g`, to the nearest rung of the geometric
+        ladder :math:`r^k` (:math:`r` = ``gap_ladder``, 1.1; :math:`k` integer).
+
+        A redistribution moves the nodes along the curve, and with them the
+        minimum of the spectral curve through them by a small fraction of the
+        gap; a clustering that followed :math:`g` exactly would then ask for a
+        slightly different distribution again, and a draining film would spend
+        a large share of its steps in such remesh bursts.  On the ladder the
+        wanted distribution only changes when the gap has moved by about
+        :math:`r^{1/2}` (5%): the nodes are redistributed once per rung.  The
+        clustering widths scale as :math:`\sqrt g`, so a rung changes them by
+        at most 2.4%, well inside the margins of the spacings they aim at.
+        """
+        gap = max(g.min_height, 0.0)
+        r = float(self.gap_ladder)
+        if not (gap > 0.0 and r > 1.0):
+            return gap
+        return float(r ** round(math.log(gap) / math.log(r)))
+
     def cluster_parameters(self, g: Meridian):
         r"""Wanted node clustering ``(clusters, widths)`` for the current shape.
 
@@ -328,14 +355,14 @@ class AxiModel(MembraneModel):
         wall), with about 8; each extra density is capped at ``max_cluster`` (3)
         and each width clipped to [2.5 node spacings, 1] (a narrower density
         would make the new parametrisation itself unresolved).  Without electrostatics only the film
-        term.  No wall or a gap above 1: equal arclength.
+        term.  No wall or a gap above 1: equal arclength.  :math:`g` is the
+        :meth:`clustering_gap` (the smallest height on a geometric ladder).
         """
         if not self.terms.wall:
             return (0.0,), (1.0,)
-        gap = g.min_height
-        if gap > 1.0:
+        if g.min_height > 1.0:
             return (0.0,), (1.0,)
-        gap = max(gap, 0.0)
+        gap = self.clustering_gap(g)
         spacing = g.length / g.degree
         cs, ws = [], []
         zones = [(2.0 * gap, 8.0)]
@@ -383,7 +410,7 @@ class AxiModel(MembraneModel):
         """
         if not self.terms.wall:
             return None
-        gap = max(g.min_height, 0.0)
+        gap = self.clustering_gap(g)
         spacing = g.length / g.degree
         h = math.sqrt(2.0 * gap) / self.film_nodes
         c = spacing / max(h, 1e-300) - (1.0 + 2.0 * self.max_cluster)
@@ -427,6 +454,7 @@ class AxiModel(MembraneModel):
             # the wanted distribution resolves this shape worse than the current nodes
             # do: keep them (the remesh is tried again after the next step)
             return y
+        self.remesh_count += 1
         return new.points.ravel().copy()
 
     def _redistributed(self, g: Meridian) -> Meridian:

@@ -43,6 +43,16 @@ class Stepper:
     :class:`ContactError` (a real contact) or with :class:`StepFailure`.
     Between accepted steps ``y <- correct(remesh(y))``.
 
+    A remesh that redistributes the nodes changes what each unknown means, so
+    a Jacobian kept from before it belongs to other coordinates.  A model says
+    so through a ``remesh_count`` attribute (the owner of the ``remesh`` hook,
+    or ``remesh_count`` given here as a callable): when the count moves during
+    an accepted step the integrator's Jacobian is dropped
+    (:meth:`~vesiclekit.dynamics.integrators.base.Integrator.invalidate`), as on
+    a change of the state size.  Small node motions that keep the meaning of
+    the unknowns (a volume correction, a relaxation toward the film) leave the
+    count alone.
+
     Parameters
     ----------
     integrator : Integrator
@@ -57,6 +67,10 @@ class Stepper:
         Give up when ``dt < dt_min_rel * max(1, |t|)``.
     max_rejects : int
         Consecutive rejections allowed within one step.
+    remesh_count : callable or None
+        ``remesh_count() -> int``, the number of node redistributions so far
+        (default: the ``remesh_count`` attribute of the ``remesh`` hook's model,
+        when it has one).
     """
 
     integrator: Integrator
@@ -71,10 +85,18 @@ class Stepper:
     max_rejects: int = 80
     f: np.ndarray | None = field(default=None, repr=False)
     steps: int = 0
+    remesh_count: object = None
 
     def __post_init__(self):
         self.y = np.array(self.y, dtype=float).ravel()
         check_state_finite(self.y, "initial state")
+        if self.remesh_count is None:
+            owner = getattr(self.remesh, "__self__", None)
+            if isinstance(getattr(owner, "remesh_count", None), int):
+                self.remesh_count = lambda: owner.remesh_count
+
+    def _remeshes(self) -> int:
+        return 0 if self.remesh_count is None else int(self.remesh_count())
 
     def current_f(self) -> np.ndarray:
         """rhs at the current state (cached between steps when still valid)."""
@@ -113,17 +135,19 @@ class Stepper:
                     continue
                 y = trial.y
                 changed = False
+                count = self._remeshes()
                 for hook in (self.remesh, self.correct):
                     if hook is not None:
                         y2 = np.asarray(hook(y), dtype=float).ravel()
                         if y2 is not y and not np.array_equal(y2, y):
                             changed = True
                             y = y2
+                redistributed = self._remeshes() != count
                 if changed:
                     check_state_finite(y, "state after remesh/correct")
                 if self.check is not None:
                     self.check(y)
-                accepted = (trial, y, changed)
+                accepted = (trial, y, changed, redistributed)
                 break
             except RETRYABLE as exc:
                 # NaN, a model error, or a stage/state through the wall: smaller step
@@ -140,12 +164,12 @@ class Stepper:
                    else "the error estimate stays above tolerance")
             raise StepFailure(f"step size fell to {dt:.3g} at t = {self.t:.6g} after "
                               f"{rejected} rejected trial steps; last problem: {why}")
-        trial, y, changed = accepted
+        trial, y, changed, redistributed = accepted
         integ.naccept += 1
         self.steps += 1
         self.t = self.t + dt
         self.f = None if changed else trial.f
-        if y.size != self.y.size:
+        if redistributed or y.size != self.y.size:
             integ.invalidate()
         self.y = y
         self.dt = integ.next_dt(dt, trial.error, accepted=True)
