@@ -14,6 +14,7 @@ Sweep file layout (TOML)::
     solver = "axi"              # "axi" or "3d"
     resolution = 25             # optional (axi: meridian nodes; 3d: level)
     wall_time_s = 120.0         # cap on each run's wall time (s)
+    min_film_nm = 1.0           # stop a physical run whose film is thinner (nm); 0: never
     t_end_s = 3600.0            # optional end time in seconds (physical scenes)
     # t_end = 2000.0            # ... or in t0
     [grid]                      # the product of these lists
@@ -34,6 +35,13 @@ What can go wrong with a run becomes its row, never a crashed sweep:
 * ``timeout``: the run passed ``wall_time_s``; the row holds the last good
   state (the gap reached so far) and a re-run continues from the run's
   checkpoint;
+* ``molecular_film``: the film between the membrane and the wall became
+  thinner than ``min_film_nm`` (1 nm, the size of a hydration layer or of a
+  lipid headgroup).  Below it a continuous Newtonian film, the premise of the
+  lubrication the solvers resolve, no longer exists: the run stops there, a
+  physical limit of the continuum model and not a solver failure, and the row
+  holds the last state above the limit and the time it was reached (a film
+  drained this far is in molecular contact with the glass);
 * ``error``: the scene could not be built or the run raised; the row holds the
   exception.
 
@@ -74,7 +82,11 @@ GRID_KEYS = ("series", "radius_um", "g0", "debye_nm", "salt_mM", "charged", "kap
              "viscosity_ratio", "start_height", "solver", "resolution", "t_end_s", "t_end")
 
 #: Statuses that a resumed sweep does not run again.
-FINAL_STATUSES = ("equilibrium", "end_time", "contact", "failed")
+FINAL_STATUSES = ("equilibrium", "end_time", "contact", "failed", "molecular_film")
+
+#: Default thinnest film (nm) a physical run of a sweep continues below (a hydration
+#: layer, a lipid headgroup: the scale where a continuum film ends).
+MOLECULAR_FILM_NM = 1.0
 
 #: The columns of ``results.csv`` after the grid keys (in this order).
 COLUMNS = ("index", "run", "series", "solver", "resolution", "radius_um", "debye_nm", "charged",
@@ -104,12 +116,14 @@ class Sweep:
     wall_time_s: float = 600.0
     t_end_s: float | None = None
     t_end: float | None = None
+    min_film_nm: float = MOLECULAR_FILM_NM
 
     def __post_init__(self):
         check_choice("solver", self.solver, SOLVER_NAMES)
         if self.resolution is not None:
             check_int("resolution", self.resolution, ge=0)
         check_number("wall_time_s", self.wall_time_s, gt=0, unit="s")
+        self.min_film_nm = check_number("min_film_nm", self.min_film_nm, ge=0, unit="nm")
         if self.t_end_s is not None:
             check_number("t_end_s", self.t_end_s, gt=0, unit="s")
         if self.t_end is not None:
@@ -132,7 +146,7 @@ class Sweep:
         """Build from the sweep file layout in the module docstring."""
         data = dict(data)
         known = {"name", "base", "scene", "solver", "resolution", "wall_time_s", "t_end_s",
-                 "t_end", "grid", "grids"}
+                 "t_end", "grid", "grids", "min_film_nm"}
         unknown = set(data) - known
         if unknown:
             raise ParameterError(f"unknown sweep key(s) {sorted(unknown)}: allowed are "
@@ -149,7 +163,8 @@ class Sweep:
         return cls(name=str(data.get("name", name or "sweep")), base=base, grids=list(grids),
                    solver=data.get("solver", "axi"), resolution=data.get("resolution"),
                    wall_time_s=float(data.get("wall_time_s", 600.0)),
-                   t_end_s=data.get("t_end_s"), t_end=data.get("t_end"))
+                   t_end_s=data.get("t_end_s"), t_end=data.get("t_end"),
+                   min_film_nm=data.get("min_film_nm", MOLECULAR_FILM_NM))
 
     @classmethod
     def from_toml(cls, path) -> "Sweep":
@@ -250,21 +265,31 @@ class WallTimeExceeded(VesiclekitError):
     ends the run at once (not retried) and reports the last good state."""
 
 
+class MolecularFilm(VesiclekitError):
+    """The film to the wall became thinner than a molecule (``min_film_nm``): the end of
+    the continuum model, where the run stops (caught by the run loop, which keeps the
+    last state above the limit)."""
+
+
 class _HardTimeout(BaseException):
     """The last resort when a run does not come back to the run loop in time."""
 
 
 class _CappedModel:
-    """A model whose right-hand side refuses to run past a wall-clock deadline.
+    """A model whose right-hand side refuses to run past a wall-clock deadline, and
+    whose diagnostics refuse a film thinner than ``min_gap`` (R0; 0: any).
 
     Everything else is the wrapped model's; the run loop catches the
-    :class:`WallTimeExceeded` and reports the last good state.
+    :class:`WallTimeExceeded` or :class:`MolecularFilm` and reports the last good state.
     """
 
-    def __init__(self, model, deadline: float, cap: float):
+    def __init__(self, model, deadline: float, cap: float, min_gap: float = 0.0,
+                 min_film_nm: float = 0.0):
         self._model = model
         self._deadline = deadline
         self._cap = cap
+        self._min_gap = min_gap
+        self._min_film_nm = min_film_nm
 
     def __getattr__(self, name):
         return getattr(self._model, name)
@@ -279,11 +304,19 @@ class _CappedModel:
 
     def diagnostics(self, t, y):
         self._tick()
-        return self._model.diagnostics(t, y)
+        diag = self._model.diagnostics(t, y)
+        gap = diag.get("gap")
+        if self._min_gap > 0 and gap is not None and gap < self._min_gap:
+            raise MolecularFilm(
+                f"the film to the wall is {gap / self._min_gap * self._min_film_nm:.3g} nm "
+                f"at t = {t:.6g}, thinner than {self._min_film_nm:g} nm (a hydration layer, "
+                "a lipid headgroup): the continuum film ends there, a physical limit of the "
+                "model; the vesicle is in molecular contact with the glass")
+        return diag
 
 
 def _fingerprint(task: dict) -> str:
-    keys = ("scene", "solver", "resolution", "t_end", "t_end_s")
+    keys = ("scene", "solver", "resolution", "t_end", "t_end_s", "min_film_nm")
     text = json.dumps({k: task.get(k) for k in keys}, sort_keys=True, default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
@@ -353,7 +386,10 @@ def run_task(task: dict) -> dict:
             old_handler = signal.signal(signal.SIGALRM, _alarm)
             signal.alarm(int(cap * 1.5 + 30))
         model = make_model(task["solver"], scene, task.get("resolution"))
-        capped = _CappedModel(model, time.monotonic() + cap, cap)
+        film_nm = float(task.get("min_film_nm") or 0.0)
+        min_gap = (film_nm * 1e-9 / scene.physical.radius
+                   if film_nm > 0 and scene.physical is not None and scene.wall else 0.0)
+        capped = _CappedModel(model, time.monotonic() + cap, cap, min_gap, film_nm)
         run_dir = task.get("run_dir")
         resume = bool(task.get("resume")) and run_dir is not None
         summary, _ = simulate(scene, task["solver"], out=run_dir, model=capped,
@@ -362,10 +398,13 @@ def run_task(task: dict) -> dict:
         status, message = summary.get("status"), summary.get("message")
         if message and "WallTimeExceeded" in message:
             status = "timeout"
-        # a run stopped by the wall-time cap carries no result of its own: its row holds
-        # the last good state the run reached (a failed run's row holds no state at all)
+        elif message and "MolecularFilm" in message:
+            status = "molecular_film"
+        # a run stopped by the wall-time cap or the molecular film carries no result of its
+        # own: its row holds the last good state the run reached (a failed run's row holds
+        # no state at all)
         state = summary
-        if status == "timeout" and not summary.get("ok", True):
+        if status in ("timeout", "molecular_film") and not summary.get("ok", True):
             state = {**summary, **(summary.get("last_good_state") or {})}
             state["t_final"] = state.get("t")
         t_final = _finite(state.get("t_final"))
@@ -542,7 +581,7 @@ def make_tasks(sweep: Sweep, out=None) -> list:
                 "resolution": point.get("resolution", sweep.resolution),
                 "t_end": point.get("t_end", sweep.t_end),
                 "t_end_s": point.get("t_end_s", sweep.t_end_s),
-                "wall_time_s": sweep.wall_time_s,
+                "wall_time_s": sweep.wall_time_s, "min_film_nm": sweep.min_film_nm,
                 "run_dir": None if out is None else str(Path(out) / "runs" / run),
                 "resume": False}
         task["key"] = _fingerprint(task)

@@ -172,6 +172,9 @@ class AxiModel(MembraneModel):
         #: ratio of the geometric ladder the clustering gap is rounded to
         #: (:meth:`clustering_gap`); 1 follows the gap exactly
         self.gap_ladder = 1.1
+        #: half-width, in rungs, of the band about the midpoint between two rungs in
+        #: which nodes made for either rung are kept (the ladder's hysteresis)
+        self.ladder_hysteresis = 0.25
         #: a gap is resolved when the curve's interpolation error is below this
         #: fraction of the smallest node height
         self.resolution_margin = 0.25
@@ -324,28 +327,39 @@ class AxiModel(MembraneModel):
                 "area0": np.array(self.area0), "volume0": np.array(self.volume0)}
 
     # -- remeshing and volume ------------------------------------------------------------
-    def clustering_gap(self, g: Meridian) -> float:
+    def clustering_gap(self, g: Meridian, other: bool = False) -> float | None:
         r"""The gap the node clustering is sized for: the curve's smallest height
-        :math:`g` rounded, in :math:`\log g`, to the nearest rung of the geometric
-        ladder :math:`r^k` (:math:`r` = ``gap_ladder``, 1.1; :math:`k` integer).
+        :math:`g` on the geometric ladder :math:`r^k` (:math:`r` = ``gap_ladder``,
+        1.1; :math:`k` integer), the rung nearest to :math:`g` in :math:`\log g`.
 
         A redistribution moves the nodes along the curve, and with them the
         minimum of the spectral curve through them by a small fraction of the
         gap; a clustering that followed :math:`g` exactly would then ask for a
         slightly different distribution again, and a draining film would spend
         a large share of its steps in such remesh bursts.  On the ladder the
-        wanted distribution only changes when the gap has moved by about
-        :math:`r^{1/2}` (5%): the nodes are redistributed once per rung.  The
+        wanted distribution only changes when the gap has moved by a rung.
+        Near the middle between two rungs either is accepted (``other``: the
+        second one, when :math:`\log_r g` is within ``ladder_hysteresis`` (1/4)
+        of the midpoint, else None; :meth:`remesh` keeps nodes that fit
+        either), so that a gap sitting on the midpoint does not switch the
+        distribution back and forth: a distribution made for rung :math:`k`
+        stands until :math:`\log_r g` leaves :math:`(k - 3/4, k + 3/4)`.  The
         clustering widths scale as :math:`\sqrt g`, so a rung changes them by
-        at most 2.4%, well inside the margins of the spacings they aim at.
+        5%, well inside the margins of the spacings they aim at.
         """
         gap = max(g.min_height, 0.0)
         r = float(self.gap_ladder)
         if not (gap > 0.0 and r > 1.0):
-            return gap
-        return float(r ** round(math.log(gap) / math.log(r)))
+            return None if other else gap
+        x = math.log(gap) / math.log(r)
+        k = round(x)
+        if not other:
+            return float(r ** k)
+        if abs(abs(x - k) - 0.5) >= self.ladder_hysteresis:
+            return None
+        return float(r ** (k + (1 if x > k else -1)))
 
-    def cluster_parameters(self, g: Meridian):
+    def cluster_parameters(self, g: Meridian, gap: float | None = None):
         r"""Wanted node clustering ``(clusters, widths)`` for the current shape.
 
         Two zones of a sphere at gap :math:`g` need resolving: the electrostatic
@@ -355,14 +369,15 @@ class AxiModel(MembraneModel):
         wall), with about 8; each extra density is capped at ``max_cluster`` (3)
         and each width clipped to [2.5 node spacings, 1] (a narrower density
         would make the new parametrisation itself unresolved).  Without electrostatics only the film
-        term.  No wall or a gap above 1: equal arclength.  :math:`g` is the
-        :meth:`clustering_gap` (the smallest height on a geometric ladder).
+        term.  No wall or a gap above 1: equal arclength.  :math:`g` is
+        ``gap``, by default the :meth:`clustering_gap` (the smallest height on a
+        geometric ladder).
         """
         if not self.terms.wall:
             return (0.0,), (1.0,)
         if g.min_height > 1.0:
             return (0.0,), (1.0,)
-        gap = self.clustering_gap(g)
+        gap = self.clustering_gap(g) if gap is None else gap
         spacing = g.length / g.degree
         cs, ws = [], []
         zones = [(2.0 * gap, 8.0)]
@@ -378,18 +393,18 @@ class AxiModel(MembraneModel):
             ws.append(float(np.clip(zone, w_min, 1.0)))
         return tuple(cs), tuple(ws)
 
-    def _cluster_terms(self, g: Meridian):
+    def _cluster_terms(self, g: Meridian, gap: float | None = None):
         """``(clusters, widths, profiles)`` for :meth:`Meridian.redistribute`: the
         Gaussian zones of :meth:`cluster_parameters`, plus, when the film is thinner
         than they resolve, the graded film cluster of :meth:`film_cluster`."""
-        c, w = self.cluster_parameters(g)
+        c, w = self.cluster_parameters(g, gap)
         pr = ["gauss"] * len(c)
-        extra = self.film_cluster(g)
+        extra = self.film_cluster(g, gap)
         if extra is not None:
             c, w, pr = c + (extra[0],), w + (extra[1],), pr + ["algebraic"]
         return c, w, pr
 
-    def film_cluster(self, g: Meridian):
+    def film_cluster(self, g: Meridian, gap: float | None = None):
         r"""Graded node cluster for a film thinner than the Gaussian zones resolve, or None.
 
         A film of gap :math:`g` has lateral features (its rim, a dimple) on the
@@ -406,11 +421,12 @@ class AxiModel(MembraneModel):
         core stays a smooth parametrisation, at a cost of only a logarithmic
         number of nodes.  Its strength
         :math:`c = \Delta/h - (1 + 2\,c_{max})` starts from zero where the Gaussian
-        zones reach their cap.
+        zones reach their cap.  :math:`g` is ``gap``, by default the
+        :meth:`clustering_gap`.
         """
         if not self.terms.wall:
             return None
-        gap = self.clustering_gap(g)
+        gap = self.clustering_gap(g) if gap is None else gap
         spacing = g.length / g.degree
         h = math.sqrt(2.0 * gap) / self.film_nodes
         c = spacing / max(h, 1e-300) - (1.0 + 2.0 * self.max_cluster)
@@ -427,19 +443,21 @@ class AxiModel(MembraneModel):
         ``remesh_tolerance`` (relative) would corrupt the shape, and raises
         :class:`~vesiclekit.errors.StepFailure` (the run loop rejects the
         trial step and retries with a smaller one).
+
+        The nodes have drifted when one of them is more than 0.3 of the local
+        spacing from where the wanted distribution puts it; between two rungs
+        of the :meth:`clustering_gap` ladder nodes that fit either are kept.
         """
         try:
             g = self.geometry(y)
             new = self._redistributed(g)
+            if self._fits(g, new):
+                return y
+            other = self.clustering_gap(g, other=True)
+            if other is not None and self._fits(g, self._redistributed(g, other)):
+                return y
         except (RedistributionError, ParameterError) as exc:
             raise StepFailure(f"axi remesh failed: {exc}") from None
-        s_old = g.arclength
-        s_new = new.arclength
-        spacing = np.diff(s_new)
-        local = np.minimum(np.concatenate([spacing, spacing[-1:]]),
-                           np.concatenate([spacing[:1], spacing]))
-        if np.max(np.abs(s_old - s_new) / local) < 0.3:
-            return y
         dA = (new.area - g.area) / g.area
         dV = (new.volume - g.volume) / g.volume
         tol = self.remesh_tolerance
@@ -457,11 +475,21 @@ class AxiModel(MembraneModel):
         self.remesh_count += 1
         return new.points.ravel().copy()
 
-    def _redistributed(self, g: Meridian) -> Meridian:
-        """``g`` redistributed with :meth:`cluster_parameters`; when that clustering
-        leaves the curve unresolved (:meth:`resolved`), weaker clusterings (halved,
-        quartered, none) are tried and the first resolved one is returned."""
-        c, w, pr = self._cluster_terms(g)
+    @staticmethod
+    def _fits(g: Meridian, new: Meridian) -> bool:
+        """Whether every node of ``g`` is within 0.3 local spacings (in arclength)
+        of its place in the distribution ``new``."""
+        spacing = np.diff(new.arclength)
+        local = np.minimum(np.concatenate([spacing, spacing[-1:]]),
+                           np.concatenate([spacing[:1], spacing]))
+        return bool(np.max(np.abs(g.arclength - new.arclength) / local) < 0.3)
+
+    def _redistributed(self, g: Meridian, gap: float | None = None) -> Meridian:
+        """``g`` redistributed with :meth:`cluster_parameters` (for ``gap``, by default
+        the :meth:`clustering_gap`); when that clustering leaves the curve unresolved
+        (:meth:`resolved`), weaker clusterings (halved, quartered, none) are tried and
+        the first resolved one is returned."""
+        c, w, pr = self._cluster_terms(g, gap)
         new = g.redistribute(cluster=c, cluster_width=w, profile=pr)
         if self.resolved(new) or not any(c):
             return new

@@ -8,7 +8,13 @@ from vesiclekit.solvers import SOLVERS
 
 def add_parsers(sub) -> None:
     """Register the ``paper`` and ``fit`` subcommands on the CLI's subparsers."""
-    p = sub.add_parser("paper", help="regenerate the paper's figures, tables and claims")
+    p = sub.add_parser(
+        "paper", help="regenerate the paper's figures, tables and claims",
+        description="Regenerate the paper's figures, CSV tables and claims.md. The full run "
+        "(under half an hour on 2 cores with the axi solver) is Figs. 5, 7, 9, the "
+        "measurements, the claims, and a first pass of Fig. 8 with 60 s per run; the "
+        "uncharged one-hour runs of Fig. 8 need hours and are continued to the hour by "
+        "--only fig8 (5400 s per run). --quick: a coarse grid in minutes.")
     p.add_argument("--solver", choices=tuple(SOLVERS), default="axi")
     p.add_argument("--out", default="paper-results", help="folder (default paper-results)")
     p.add_argument("--quick", action="store_true", help="a coarse grid (minutes)")
@@ -17,7 +23,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--no-resume", action="store_true",
                    help="run every point again (default: reuse finished runs in OUT/sweep)")
     p.add_argument("--only", choices=("fig8",), default=None,
-                   help="run one figure's sweep alone (fig8: its hour-long runs)")
+                   help="run one figure's sweep alone: fig8 continues its runs to one hour "
+                   "of physical time, 5400 s of wall time per run (hours in all)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", action="store_true", help="print the claims as JSON")
     p.set_defaults(func=cmd_paper)

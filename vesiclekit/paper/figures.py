@@ -8,8 +8,10 @@ figure; each runs on local processes or a Dask cluster and resumes.  The series:
 * ``fig7``: equilibrium over radii 1-50 um for Debye lengths 214 nm and 5.5 nm;
 * ``fig9``: the same at 214 nm for stiffer membranes (2x and 4x 40 kT);
 * ``fig8-salt`` / ``fig8-uncharged``: 3 mM salt against no charge, the gap
-  after the experiment's one hour (a sweep of its own, :func:`fig8_sweep`, whose
-  runs have a larger wall-time budget: an uncharged film drains all hour).
+  after the experiment's one hour (a sweep of its own, :func:`fig8_sweep`: an
+  uncharged film drains all hour, so its runs take hours of wall time; the
+  full ``paper`` run gives each of them a short first budget, and
+  ``paper --only fig8`` continues them to the hour).
 
 The paper's figures carry no data in its text: what is compared is the
 simulated content, and the numbers and claims the text states
@@ -31,6 +33,10 @@ RESULT_STATUS = {"fig5-charged": ("equilibrium",), "fig5-uncharged": ("end_time"
                  "fig8-salt": ("end_time", "equilibrium"),
                  "fig8-uncharged": ("end_time", "equilibrium")}
 
+#: A physical end before the hour (not a failure): the film drained below a molecule
+#: (:data:`vesiclekit.sweep.MOLECULAR_FILM_NM`), where the continuum model ends.
+MOLECULAR = "molecular_film"
+
 NO_DATA = ("The paper's figures carry no data in its text: these figures are the simulated "
            "content regenerated over the paper's parameter range, and the comparison is with "
            "the numbers and claims the text states (claims.md).")
@@ -40,10 +46,14 @@ def _radii(lo, hi, n):
     return [float(f"{r:.3g}") for r in np.geomspace(lo, hi, n)]
 
 
-#: wall-time cap (s) on each run of the Fig. 8 sweep: an uncharged film drains for the
-#: whole hour with steps of about 1 t0 (R0 = 10 um: 6411 steps, 1509 s of wall time and
-#: 698 s of cpu on a loaded 2-core machine), so these runs get a budget of their own
+#: wall-time cap (s) on each run of the Fig. 8 sweep run alone (``paper --only fig8``):
+#: an uncharged film drains for the whole hour with steps of about 1 t0, so these runs
+#: get a budget of their own
 FIG8_WALL_S = 5400.0
+#: the Fig. 8 budget within the full ``paper`` run, which stays under half an hour: the
+#: charged runs come to rest, light uncharged films reach the molecular limit, and the
+#: other uncharged hours are left (marked) for ``paper --only fig8`` to continue
+FIG8_WALL_S_FIRST = 60.0
 #: the same in ``--quick``: R0 = 10 um only, the charged run at rest and the uncharged
 #: film where the budget leaves it (marked, with the physical time it reached)
 FIG8_WALL_S_QUICK = 30.0
@@ -81,14 +91,18 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
             "solver": solver, "resolution": resolution, "wall_time_s": cap, "grids": grids}
 
 
-def fig8_sweep(solver: str = "axi", quick: bool = False) -> dict:
+def fig8_sweep(solver: str = "axi", quick: bool = False, alone: bool = True) -> dict:
     """The Fig. 8 sweep: 3 mM salt against no charge, each run to one hour of physical time.
 
-    Its own wall-time cap (:data:`FIG8_WALL_S`): an uncharged film drains for the whole
-    hour, and the hour is 618 t0 at R0 = 1 um but 30 900 t0 at 50 um (t0 is inversely
-    proportional to R0).  ``quick`` keeps one radius, R0 = 10 um, with a 30 s budget:
-    the charged vesicle comes to rest, the uncharged film is shown where the budget
-    leaves it (minutes of physical time), not after the hour.
+    Its own wall-time cap: an uncharged film drains for the whole hour, and the hour is
+    618 t0 at R0 = 1 um but 30 900 t0 at 50 um (t0 is inversely proportional to R0).
+    Run ``alone`` (``paper --only fig8``) each run gets :data:`FIG8_WALL_S`; within the
+    full ``paper`` run (``alone=False``) :data:`FIG8_WALL_S_FIRST`, a first pass that a
+    later ``--only fig8`` continues from the checkpoints.  ``quick`` keeps one radius,
+    R0 = 10 um, with a 30 s budget: the charged vesicle comes to rest, the uncharged
+    film is shown where the budget leaves it (minutes of physical time), not after the
+    hour.  A film that drains below a molecule (1 nm) stops its run there
+    (status ``molecular_film``, :mod:`vesiclekit.sweep`).
     """
     from ..sweep import load_scene_dict
     check_choice("solver", solver, tuple(SOLVERS))
@@ -104,12 +118,15 @@ def fig8_sweep(solver: str = "axi", quick: bool = False) -> dict:
     return {"name": "paper-fig8-quick" if quick else "paper-fig8",
             "scene": load_scene_dict("paper-charged"), "solver": solver,
             "resolution": None if (solver == "axi" or not quick) else 2,
-            "wall_time_s": FIG8_WALL_S_QUICK if quick else FIG8_WALL_S, "grids": grids}
+            "wall_time_s": (FIG8_WALL_S_QUICK if quick else
+                            FIG8_WALL_S if alone else FIG8_WALL_S_FIRST), "grids": grids}
 
 
 def paper_sweeps(solver: str = "axi", quick: bool = False) -> dict:
-    """Every sweep of ``python -m vesiclekit paper``, by the folder it runs in."""
-    return {"sweep": paper_sweep(solver, quick), "sweep-fig8": fig8_sweep(solver, quick)}
+    """Every sweep of the full ``python -m vesiclekit paper``, by the folder it runs in
+    (Fig. 8 with its first-pass budget, :data:`FIG8_WALL_S_FIRST`)."""
+    return {"sweep": paper_sweep(solver, quick),
+            "sweep-fig8": fig8_sweep(solver, quick, alone=False)}
 
 
 # --- tables ------------------------------------------------------------------------------
@@ -348,17 +365,26 @@ def plot_fig8(table, path):
         R = [r["radius_um"] for r in pts]
         gap = [_num(r["gap_um"]) for r in pts]
         ok = [r["status"] in RESULT_STATUS[name] for r in pts]
+        mol = [r["status"] == MOLECULAR for r in pts]
         c = f"C{i + 2}"
         good = [(x, y) for x, y, o in zip(R, gap, ok) if o]
         if good:
             ax.plot(*zip(*good), "o-" if i == 0 else "s--", color=c,
                     label=f"{label}: gap after 1 h")
-        _mark(ax, R, gap, ok, c, f"{label}: run stopped before 1 h (its last state)")
+        film = [(x, y) for x, y, m in zip(R, gap, mol) if m and math.isfinite(y)]
+        if film:
+            ax.plot(*zip(*film), "v", ms=8, color=c, mfc="none",
+                    label=f"{label}: film below 1 nm before 1 h (molecular contact)")
+        _mark(ax, R, gap, [o or m for o, m in zip(ok, mol)], c,
+              f"{label}: run stopped before 1 h (its last state)")
         for r, x, y, o in zip(pts, R, gap, ok):
             if not o and math.isfinite(y) and r.get("t_final_s") is not None:
-                ax.annotate(f"{r['status']} at {r['t_final_s'] / 60:.3g} min", (x, y),
+                what = ("1 nm" if r["status"] == MOLECULAR else r["status"])
+                ax.annotate(f"{what} at {r['t_final_s'] / 60:.3g} min", (x, y),
                             fontsize=6, color=c, xytext=(4, 4), textcoords="offset points")
     ax.axhline(0.29, color="0.5", lw=0.8, ls=":", label="microscope resolution 0.29 um")
+    ax.axhline(1e-3, color="0.3", lw=0.8, ls="-.",
+               label="1 nm: a molecular film, the end of the continuum model")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("vesicle radius R0 (um)")
@@ -366,9 +392,10 @@ def plot_fig8(table, path):
     ax.set_title("Fig. 8: 3 mM salt against no charge, after the experiment's hour")
     ax.legend(fontsize=7)
     _finish(plt, fig, path, NO_DATA + " Uncharged approaches are drainage-limited and have "
-            "no equilibrium; light uncharged vesicles (R0 of 1-2 um) drain their film below "
-            "0.2 nm within two minutes, below molecular size, where the continuum film and "
-            "the solver end.", bottom=0.06)
+            "no equilibrium. A film that drains below 1 nm (a hydration layer, a lipid "
+            "headgroup) is in molecular contact with the glass: the continuum model ends "
+            "there, so the run stops (triangle, with the time it got there); x: a run "
+            "stopped by its wall-time budget, at its last state.", bottom=0.06)
 
 
 def plot_fig9(table, path, fit_min_g0: float = 1.0):

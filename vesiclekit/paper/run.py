@@ -10,8 +10,15 @@ and writes into ``out``:
 * ``sweep/`` and ``sweep-fig8/`` (each sweep's ``results.csv`` and each run's
   folder; a re-run resumes from them).
 
-``only="fig8"`` runs the Fig. 8 sweep alone and writes ``fig8.png`` and
-``fig8.csv`` (the other outputs need the main sweep).
+The full run stays under half an hour on 2 cores: the main sweep (Figs. 5, 7
+and 9, the measurements and the claims) and a first pass of the Fig. 8 sweep
+with a short budget per run (:data:`~vesiclekit.paper.figures.FIG8_WALL_S_FIRST`,
+60 s), in which the charged vesicles come to rest and the light uncharged films
+drain to the molecular limit, while the heavier uncharged hours stop at the
+budget, marked.  ``only="fig8"`` runs the Fig. 8 sweep alone with its long
+budget (:data:`~vesiclekit.paper.figures.FIG8_WALL_S`, 5400 s per run: hours in
+all), continuing those runs from their checkpoints to the hour, and writes
+``fig8.png`` and ``fig8.csv`` (the other outputs need the main sweep).
 """
 from __future__ import annotations
 
@@ -46,9 +53,9 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     out.mkdir(parents=True, exist_ok=True)
     sweep_dir = out / "sweep"
     rows = []
-    for folder, sweep in F.paper_sweeps(solver, quick).items():
-        if only == "fig8" and folder != "sweep-fig8":
-            continue
+    sweeps = (F.paper_sweeps(solver, quick) if only is None
+              else {"sweep-fig8": F.fig8_sweep(solver, quick, alone=True)})
+    for folder, sweep in sweeps.items():
         # Figs. 5, 7, 9 and the measurements read trajectories from sweep/; Fig. 8 only rows
         rows += run_sweep(sweep, out=out / folder, workers=workers, scheduler=scheduler,
                           progress=progress, resume=resume)
@@ -86,8 +93,10 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     header = (f"Solver `{solver}`, {'quick (coarse) grid' if quick else 'full grid'}: "
               f"{len(rows)} runs (" + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
               + f"); sweep wall time {sweep_s:.0f} s. Runs that did not reach their intended "
-              "end (equilibrium, or the one hour of Fig. 8) are marked x in the figures and "
-              "listed with their status in the CSV tables.")
+              "end (equilibrium, or the one hour of Fig. 8) are marked in the figures and "
+              "listed with their status in the CSV tables: x for a run stopped by its "
+              "wall-time budget or a failure, a triangle for a film drained below 1 nm "
+              "(molecular contact, where the continuum model ends).")
     atomic_write_text(out / "claims.md", claims_markdown(claims, header) + "\n")
     write_table(out / "claims.csv", [asdict(c) for c in claims])
     files = sorted(p.name for p in out.iterdir() if p.is_file())
