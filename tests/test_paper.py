@@ -223,8 +223,12 @@ def test_fig8_is_a_sweep_of_its_own_with_the_hour_for_every_radius():
     assert all(p["t_end_s"] == 3600.0 for p in pts)
     radii = sorted({p["radius_um"] for p in pts})
     assert radii[0] == 1.0 and radii[-1] == 50.0 and len(radii) == 6
-    # an uncharged film drains all hour: its runs get far more than the others' 90 s
-    assert sw.wall_time_s >= 20 * main["wall_time_s"]
+    # within the full run a first pass, short enough for the half hour; run alone
+    # (--only fig8) the budget an uncharged film needs to drain all hour
+    assert sw.wall_time_s <= main["wall_time_s"]
+    alone = Sweep.from_dict(F.fig8_sweep("axi"))
+    assert alone.points() == pts
+    assert alone.wall_time_s >= 20 * main["wall_time_s"]
     quick = Sweep.from_dict(F.fig8_sweep("axi", quick=True))
     assert {p["radius_um"] for p in quick.points()} == {10.0}
     with pytest.raises(ValueError, match="solver"):

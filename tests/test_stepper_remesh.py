@@ -102,3 +102,35 @@ def test_clustering_gap_moves_by_ladder_rungs_only():
     # a redistributed film is left alone by the next remesh
     y = m.remesh(Meridian.sphere(m.N, 1.0 + 2e-3).points.ravel().copy())
     assert m.remesh(y) is y
+
+
+@pytest.mark.parametrize("k", [-9, -12])
+def test_ladder_hysteresis_keeps_nodes_made_for_the_neighbouring_rung(k):
+    """Nodes made for rung k stand while log_r(gap) stays within k +- 3/4 and are
+    redistributed beyond; without the hysteresis band they would be redistributed as
+    soon as the gap passes the midpoint (and back when it returns: a gap sitting on
+    the midpoint switched the distribution at every step).  A coarse ladder (ratio 2)
+    makes neighbouring rungs' distributions differ by more than the remesh threshold."""
+    from vesiclekit.axi.meridian import Meridian
+    from vesiclekit.axi.model import AxiModel
+    from vesiclekit.scene import Scene
+    m = AxiModel(Scene.preset("paper-uncharged"))
+    m.gap_ladder = 2.0
+    gk = 2.0 ** k
+    made = m._redistributed(Meridian.sphere(m.N, 1.0 + gk), gap=gk).points
+
+    def at(rungs):   # the same nodes, the sphere lifted to gap gk * 2**rungs
+        p = made.copy()
+        p[:, 0] += gk * (2.0 ** rungs - 1.0)
+        return p.ravel().copy()
+
+    assert m.clustering_gap(Meridian(at(0.6).reshape(-1, 2)), other=True) == gk
+    assert m.clustering_gap(Meridian(at(0.8).reshape(-1, 2)), other=True) is None
+    for rungs in (0.3, 0.6):
+        y = at(rungs)
+        assert m.remesh(y) is y
+    y = at(0.8)
+    assert m.remesh(y) is not y
+    m.ladder_hysteresis = 0.0
+    y = at(0.6)
+    assert m.remesh(y) is not y

@@ -89,6 +89,29 @@ def test_wall_time_cap_gives_a_timeout_row_with_its_last_state(tmp_path):
     assert saved["row"]["status"] == "timeout"
 
 
+def test_a_film_thinner_than_a_molecule_stops_the_run_as_a_physical_limit(tmp_path):
+    """The stop is the sweep's: a film below min_film_nm ends the run with status
+    molecular_film, the row holding the last state above the limit and its time (here a
+    limit of 1.5 um, so that an uncharged 10 um vesicle reaches it in a few steps)."""
+    spec = {"name": "film", "base": "paper-uncharged", "resolution": 25, "t_end": 50.0,
+            "wall_time_s": 120.0, "min_film_nm": 1500.0,
+            "grid": {"radius_um": [10.0], "start_height": [1.3]}}
+    rows = run_sweep(spec, out=tmp_path / "f", workers=1)
+    r = rows[0]
+    assert r["status"] == "molecular_film", r
+    assert "continuum" in r["message"] and "1500 nm" in r["message"]
+    assert r["gap_um"] * 1e3 >= 1500.0 and r["gap_um"] * 1e3 < 3000.0
+    assert 0 < r["t_final"] < 50.0 and r["t_final_s"] > 0
+    # a final status: the resumed sweep keeps the row and runs nothing
+    again = run_sweep(spec, out=tmp_path / "f", workers=1)
+    assert _strip(again) == _strip(rows)
+    # without the limit the same run goes on past it
+    free = run_sweep({**spec, "min_film_nm": 0.0, "t_end": r["t_final"] + 1.0}, workers=1)[0]
+    assert free["status"] == "end_time" and free["gap_um"] * 1e3 < 1500.0
+    with pytest.raises(ValueError, match="min_film_nm"):
+        Sweep.from_dict({**spec, "min_film_nm": -1.0})
+
+
 def test_sweep_cli_writes_results(tmp_path, capsys):
     from vesiclekit.cli import main
     f = tmp_path / "one.toml"
