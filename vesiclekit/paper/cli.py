@@ -25,6 +25,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--only", choices=("fig8",), default=None,
                    help="run one figure's sweep alone: fig8 continues its runs to one hour "
                    "of physical time, 5400 s of wall time per run (hours in all)")
+    p.add_argument("--wall-s", type=float, default=None,
+                   help="wall-time budget of each run in seconds (default: 90 for Figs. 5, 7 "
+                   "and 9, 60 for the first pass of Fig. 8, 5400 with --only fig8)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", action="store_true", help="print the claims as JSON")
     p.set_defaults(func=cmd_paper)
@@ -54,7 +57,7 @@ def cmd_paper(args) -> int:
     from .run import run_paper
     res = run_paper(args.out, solver=args.solver, quick=args.quick, workers=args.workers,
                     scheduler=args.scheduler, progress=not (args.quiet or args.json),
-                    resume=not args.no_resume, only=args.only)
+                    resume=not args.no_resume, only=args.only, wall_s=args.wall_s)
     if args.json:
         print(json.dumps({"out": res["out"], "wall_s": res["wall_s"], "counts": res["counts"],
                           "claims": [{"name": c.name, "verdict": c.verdict, "ours": c.ours,

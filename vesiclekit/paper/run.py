@@ -39,15 +39,20 @@ def write_table(path, rows: list) -> None:
 
 def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
               workers: int | None = None, scheduler=None, progress=True,
-              resume: bool = True, only: str | None = None) -> dict:
+              resume: bool = True, only: str | None = None,
+              wall_s: float | None = None) -> dict:
     """Run the paper's sweep and write figures, tables and ``claims.md`` into ``out``.
 
+    ``wall_s`` replaces every sweep's wall-time budget per run (s; None: the
+    figures' own, 90 s for the main sweep and the Fig. 8 budgets above).
     Returns a dict with the rows, the claims and the file names written.
     """
     from ..sweep import run_sweep
-    from ..errors import check_choice
+    from ..errors import check_choice, check_number
     if only is not None:
         check_choice("only", only, ("fig8",))
+    if wall_s is not None:
+        wall_s = check_number("wall_s", wall_s, gt=0, unit="s")
     wall0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -56,6 +61,8 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     sweeps = (F.paper_sweeps(solver, quick) if only is None
               else {"sweep-fig8": F.fig8_sweep(solver, quick, alone=True)})
     for folder, sweep in sweeps.items():
+        if wall_s is not None:
+            sweep = {**sweep, "wall_time_s": wall_s}
         # Figs. 5, 7, 9 and the measurements read trajectories from sweep/; Fig. 8 only rows
         rows += run_sweep(sweep, out=out / folder, workers=workers, scheduler=scheduler,
                           progress=progress, resume=resume)
