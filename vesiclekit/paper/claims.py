@@ -267,8 +267,10 @@ def uncharged_never_stops(rows) -> Claim:
              + (f" at gap {r['gap_um']:.3g} um" if r.get("gap_um") is not None else
                 " (no state)") for r in un]
     return Claim("uncharged_never_stops", st, "; ".join(parts), _verdict(not eq),
-                 "no uncharged run reaches equilibrium within one hour (runs that end early "
-                 "with contact or failed are solver limits, not equilibria)")
+                 "no uncharged run reaches equilibrium within one hour (a run that ends "
+                 "early as molecular_film has drained its film below 1 nm, into molecular "
+                 "contact with the glass; timeout, contact or failed are budget or solver "
+                 "limits; none is an equilibrium)")
 
 
 def authors_code(solver: str = "axi", resolution: int | None = None) -> list:
