@@ -36,7 +36,13 @@ Remeshing (``remesh``)
     0.2%).  The new
     nodes come from a bracketed inversion of the cumulative node density,
     which converges for any density; a remesh that changes the area or the
-    volume by more than ``remesh_tolerance`` (1e-4) is rejected.
+    volume by more than ``remesh_tolerance`` (1e-4) is rejected.  The
+    clustering is sized for the gap on a geometric ladder of ratio 1.1, with
+    hysteresis (:meth:`AxiModel.clustering_gap`): a redistribution moves the
+    curve minimum a little, and a clustering that followed the gap exactly
+    would ask for another redistribution, and another.  Each redistribution
+    counts in ``remesh_count``, which tells the stepper to drop the Jacobian
+    it reuses (the unknowns then stand for other points of the curve).
 Volume (``correct``)
     the mean-free normal velocity conserves the volume to the quadrature
     error; ``correct`` then removes the remaining drift exactly by a uniform
