@@ -47,8 +47,9 @@ def _radii(lo, hi, n):
 
 
 #: wall-time cap (s) on each run of the Fig. 8 sweep run alone (``paper --only fig8``):
-#: an uncharged film drains for the whole hour with steps of about 1 t0, so these runs
-#: get a budget of their own
+#: an uncharged film drains for the whole hour with steps of about 1.5 t0 (R0 = 10 um:
+#: 4176 steps, 396 s of cpu, 28 min of wall time on a loaded 2-core machine), so these
+#: runs get a budget of their own
 FIG8_WALL_S = 5400.0
 #: the Fig. 8 budget within the full ``paper`` run, which stays under half an hour: the
 #: charged runs come to rest, light uncharged films reach the molecular limit, and the
