@@ -391,7 +391,7 @@ def plot_fig8(table, path):
     ax.set_xlabel("vesicle radius R0 (um)")
     ax.set_ylabel("gap to the glass after one hour (um)")
     ax.set_title("Fig. 8: 3 mM salt against no charge, after the experiment's hour")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="center left")
     _finish(plt, fig, path, NO_DATA + " Uncharged approaches are drainage-limited and have "
             "no equilibrium. A film that drains below 1 nm (a hydration layer, a lipid "
             "headgroup) is in molecular contact with the glass: the continuum model ends "
