@@ -77,7 +77,7 @@ def test_resume_skips_finished_runs_and_reruns_changed_ones(tmp_path):
 
 
 def test_wall_time_cap_gives_a_timeout_row_with_its_last_state(tmp_path):
-    spec = {"name": "cap", "base": "paper-charged", "resolution": 25, "wall_time_s": 0.5,
+    spec = {"name": "cap", "base": "paper-charged", "resolution": 25, "wall_time_s": 3.0,
             "grid": {"radius_um": [10.0], "debye_nm": [5.5], "start_height": [1.2]}}
     rows = run_sweep(spec, out=tmp_path / "c", workers=1)
     r = rows[0]
@@ -87,6 +87,10 @@ def test_wall_time_cap_gives_a_timeout_row_with_its_last_state(tmp_path):
     assert (tmp_path / "c" / "runs" / r["run"] / "checkpoint.npz").exists()
     saved = json.loads((tmp_path / "c" / "runs" / r["run"] / "row.json").read_text())
     assert saved["row"]["status"] == "timeout"
+    # the same sweep again continues the run from its checkpoint, past where it stopped
+    again = run_sweep(spec, out=tmp_path / "c", workers=1)[0]
+    assert again["status"] == "timeout", again
+    assert again["t_final"] > r["t_final"] and again["steps"] > r["steps"]
 
 
 def test_a_film_thinner_than_a_molecule_stops_the_run_as_a_physical_limit(tmp_path):

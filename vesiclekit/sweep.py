@@ -392,6 +392,12 @@ def run_task(task: dict) -> dict:
         capped = _CappedModel(model, time.monotonic() + cap, cap, min_gap, film_nm)
         run_dir = task.get("run_dir")
         resume = bool(task.get("resume")) and run_dir is not None
+        if resume:
+            # the summary a capped stop wrote is no result (the row says timeout): set it
+            # aside so that the run loop continues from the checkpoint, which it keeps
+            summary_path = Path(run_dir) / "summary.json"
+            if summary_path.exists() and (Path(run_dir) / "checkpoint.npz").exists():
+                summary_path.replace(Path(run_dir) / "summary-timeout.json")
         summary, _ = simulate(scene, task["solver"], out=run_dir, model=capped,
                               resolution=task.get("resolution"), t_end=t_end,
                               resume=resume, force=not resume, progress=False)
