@@ -77,7 +77,7 @@ def test_resume_skips_finished_runs_and_reruns_changed_ones(tmp_path):
 
 
 def test_wall_time_cap_gives_a_timeout_row_with_its_last_state(tmp_path):
-    spec = {"name": "cap", "base": "paper-charged", "resolution": 25, "wall_time_s": 0.5,
+    spec = {"name": "cap", "base": "paper-charged", "resolution": 25, "wall_time_s": 3.0,
             "grid": {"radius_um": [10.0], "debye_nm": [5.5], "start_height": [1.2]}}
     rows = run_sweep(spec, out=tmp_path / "c", workers=1)
     r = rows[0]
@@ -87,6 +87,33 @@ def test_wall_time_cap_gives_a_timeout_row_with_its_last_state(tmp_path):
     assert (tmp_path / "c" / "runs" / r["run"] / "checkpoint.npz").exists()
     saved = json.loads((tmp_path / "c" / "runs" / r["run"] / "row.json").read_text())
     assert saved["row"]["status"] == "timeout"
+    # the same sweep again continues the run from its checkpoint, past where it stopped
+    again = run_sweep(spec, out=tmp_path / "c", workers=1)[0]
+    assert again["status"] == "timeout", again
+    assert again["t_final"] > r["t_final"] and again["steps"] > r["steps"]
+
+
+def test_a_film_thinner_than_a_molecule_stops_the_run_as_a_physical_limit(tmp_path):
+    """The stop is the sweep's: a film below min_film_nm ends the run with status
+    molecular_film, the row holding the last state above the limit and its time (here a
+    limit of 1.5 um, so that an uncharged 10 um vesicle reaches it in a few steps)."""
+    spec = {"name": "film", "base": "paper-uncharged", "resolution": 25, "t_end": 50.0,
+            "wall_time_s": 120.0, "min_film_nm": 1500.0,
+            "grid": {"radius_um": [10.0], "start_height": [1.3]}}
+    rows = run_sweep(spec, out=tmp_path / "f", workers=1)
+    r = rows[0]
+    assert r["status"] == "molecular_film", r
+    assert "continuum" in r["message"] and "1500 nm" in r["message"]
+    assert r["gap_um"] * 1e3 >= 1500.0 and r["gap_um"] * 1e3 < 3000.0
+    assert 0 < r["t_final"] < 50.0 and r["t_final_s"] > 0
+    # a final status: the resumed sweep keeps the row and runs nothing
+    again = run_sweep(spec, out=tmp_path / "f", workers=1)
+    assert _strip(again) == _strip(rows)
+    # without the limit the same run goes on past it
+    free = run_sweep({**spec, "min_film_nm": 0.0, "t_end": r["t_final"] + 1.0}, workers=1)[0]
+    assert free["status"] == "end_time" and free["gap_um"] * 1e3 < 1500.0
+    with pytest.raises(ValueError, match="min_film_nm"):
+        Sweep.from_dict({**spec, "min_film_nm": -1.0})
 
 
 def test_sweep_cli_writes_results(tmp_path, capsys):
