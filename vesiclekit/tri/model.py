@@ -230,11 +230,14 @@ class TriModel(MembraneModel):
                     "lowest node must span about 0.3 of an edge); start higher or use a "
                     "finer resolution (each level divides the smallest gap by 4)")
         self._mobility_fix = None
+        self._image_width2 = None
         if self.refinement is not None:   # the self term of the graded mesh's mobility
             from vesiclekit.tri.adapt import mobility_correction
             g = self.geometry(self.mesh0.vertices.ravel())
             self._mobility_fix = mobility_correction(g.points, g.normals, g.weights,
                                                      (self.mesh0.vv_ptr, self.mesh0.vv_idx))
+            if self.terms.wall:   # image part subtracted smoothly (adapt.image_subtraction_velocity)
+                self._image_width2 = self.sizing.film_edge ** 2
         self.set_reference(self.mesh0.vertices.ravel())
         self.stabilizer = PassiveStabilizer(self.mesh0.edges) if stabilize else None
         self._stiff_vector = None   # warm start of the power iteration (stiffest_rate)
@@ -283,6 +286,11 @@ class TriModel(MembraneModel):
             from vesiclekit.tri.adapt import corrected_normal_velocity
             u = u + corrected_normal_velocity(*self._mobility_fix,
                                               traction.normal)[:, None] * g.normals
+        if self._image_width2 is not None:
+            from vesiclekit.tri.adapt import image_subtraction_velocity
+            from vesiclekit.tri.solver import split_traction
+            q = split_traction(traction, g.normals)[0]   # the q the kernel subtracts
+            u = u + image_subtraction_velocity(g, q, self._image_width2)
         return u
 
     def node_velocity(self, g, un):
