@@ -238,6 +238,8 @@ class TriModel(MembraneModel):
                                                      (self.mesh0.vv_ptr, self.mesh0.vv_idx))
             if self.terms.wall:   # image part subtracted smoothly (adapt.image_subtraction_velocity)
                 self._image_width2 = self.sizing.film_edge ** 2
+            from vesiclekit.tri.adapt import symmetric_about_vertical
+            self._no_glide = symmetric_about_vertical(scene)   # adapt.glide_free
         self.set_reference(self.mesh0.vertices.ravel())
         self.stabilizer = PassiveStabilizer(self.mesh0.edges) if stabilize else None
         self._stiff_vector = None   # warm start of the power iteration (stiffest_rate)
@@ -291,6 +293,9 @@ class TriModel(MembraneModel):
             from vesiclekit.tri.solver import split_traction
             q = split_traction(traction, g.normals)[0]   # the q the kernel subtracts
             u = u + image_subtraction_velocity(g, q, self._image_width2)
+        if getattr(self, "_no_glide", False):
+            from vesiclekit.tri.adapt import glide_free
+            u = glide_free(g, u)
         return u
 
     def node_velocity(self, g, un):
