@@ -226,3 +226,71 @@ def test_run_meshes_are_written_for_paraview(tmp_path):
     tr2.record(0.0, {"gap": 1.0})
     tr2.save(tmp_path / "axi.npz")
     assert _main([str(tmp_path / "axi.npz")]) == 2
+
+
+@pytest.fixture(scope="module")
+def graded_above_wall():
+    """A level-2 sphere graded toward its bottom, 0.05 above the wall, and its geometry."""
+    s = icosphere(2)
+    x, f, _ = ad.adapt_mesh(s.vertices, s.faces,
+                            ad.FilmSizing(0.05, None, max_edge=0.3, grading=0.25),
+                            ad.Spheroid(1.0, 1.0))
+    return TriMesh(x + [0.0, 0.0, 1.05], f)
+
+
+def _image_velocities(mesh, q, width2):
+    """Normal velocities of the single layer of ``q n`` with the nearest-node image
+    subtraction (the kernel's) and with the smooth one."""
+    from vesiclekit.tri.solver import TriStokes, surface_data
+    g = surface_geometry(mesh, "jet-cotan")
+    u = TriStokes(wall=True).single_layer(surface_data(g), np.ascontiguousarray(q))
+    du = ad.image_subtraction_velocity(g, q, width2)
+    return np.einsum("ij,ij->i", u, g.normals), np.einsum("ij,ij->i", u + du, g.normals), g
+
+
+def test_smooth_image_subtraction_is_continuous_and_exact_for_a_pressure(graded_above_wall):
+    mesh = graded_above_wall
+    width2 = 0.02 ** 2
+    x0 = mesh.vertices
+    # a uniform pressure moves nothing, whichever constant is subtracted
+    g = surface_geometry(mesh, "jet-cotan")
+    assert np.abs(ad.image_subtraction_velocity(g, np.full(len(x0), 3.0), width2)).max() < 1e-12
+    # the matrix of the frozen Jacobian is the linear map of the velocity
+    q = 1.0 + x0[:, 0] - 0.5 * x0[:, 2] ** 2
+    du = ad.image_subtraction_velocity(g, q, width2)
+    M = ad.image_subtraction_matrix(g, width2)
+    assert np.allclose(M @ q, np.einsum("ij,ij->i", du, g.normals), rtol=1e-10, atol=1e-13)
+    # lowering the membrane moves every mirror image: the nearest node to it jumps, the
+    # nearest-node velocities with it; the smooth subtraction changes by O(the move)
+    rough = lambda x: np.sin(40.0 * x[:, 0]) * np.cos(35.0 * x[:, 1]) + x[:, 2]
+    steps_near, steps_smooth = [], []
+    prev = None
+    for dz in np.linspace(0.0, 4e-3, 21):
+        m = mesh.with_vertices(x0 - [0.0, 0.0, dz])
+        un_near, un_smooth, _ = _image_velocities(m, rough(m.vertices), width2)
+        if prev is not None:
+            steps_near.append(np.abs(un_near - prev[0]).max())
+            steps_smooth.append(np.abs(un_smooth - prev[1]).max())
+        prev = (un_near, un_smooth)
+    steps_near, steps_smooth = np.array(steps_near), np.array(steps_smooth)
+    assert steps_near.max() > 20.0 * steps_near.min()            # jumps
+    assert steps_smooth.max() < 2.0 * steps_smooth.min()         # none
+    assert steps_smooth.max() < 0.1 * steps_near.max()
+
+
+def test_glide_free_removes_the_horizontal_translation(graded_above_wall):
+    from vesiclekit.tri.solver import centroid_velocity
+    g = surface_geometry(graded_above_wall, "jet-cotan")
+    x = np.asarray(g.points)
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=x.shape) * 0.01 + [0.3, -0.2, -0.5]
+    v = ad.glide_free(g, u)
+    assert np.allclose(v - u, (v - u)[0])                  # a uniform translation
+    assert (v - u)[0, 2] == 0.0
+    before, after = centroid_velocity(g, u), centroid_velocity(g, v)
+    assert abs(before[0]) > 0.1 and np.abs(after[:2]).max() < 1e-12
+    assert after[2] == pytest.approx(before[2], rel=1e-3)
+    # the operator the Jacobian uses is the same projection
+    Nh, R = ad.glide_operator(g)
+    un = np.einsum("ij,ij->i", u, g.normals)
+    assert np.allclose(un - Nh @ (R @ un), np.einsum("ij,ij->i", v, g.normals))
