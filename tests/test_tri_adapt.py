@@ -294,3 +294,48 @@ def test_glide_free_removes_the_horizontal_translation(graded_above_wall):
     Nh, R = ad.glide_operator(g)
     un = np.einsum("ij,ij->i", u, g.normals)
     assert np.allclose(un - Nh @ (R @ un), np.einsum("ij,ij->i", v, g.normals))
+
+
+def _charged_far(**numerics):
+    from vesiclekit.scene import Scene
+    # heavy enough to move in a short run, far enough from the wall (gap 0.5) that the
+    # uniform level-3 mesh resolves it too
+    scene = Scene.preset("paper-charged").replace(g0=500.0, start_height=1.5)
+    return scene.replace(numerics=numerics) if numerics else scene
+
+
+def test_refined_model_settles_like_the_uniform_one_where_both_resolve():
+    from vesiclekit.tri.model import TriModel
+    scene = _charged_far()
+    uniform = TriModel(scene, 3)
+    refined = TriModel(scene, 3, refine=True, film_gap=0.3, grading=0.5)
+    assert refined.mesh0.n_vertices > 1.3 * uniform.mesh0.n_vertices
+    vu = uniform.diagnostics(0.0, uniform.initial_state())["velocity"]
+    vr = refined.diagnostics(0.0, refined.initial_state())["velocity"]
+    assert vr == pytest.approx(vu, rel=5e-3)       # measured: 0.2 %
+
+
+@pytest.mark.slow
+def test_refined_run_agrees_with_a_uniform_run_where_both_resolve():
+    from vesiclekit.dynamics.simulate import simulate
+    from vesiclekit.tri.model import TriModel
+    scene = _charged_far(t_end=0.5)
+    runs = {}
+    for name, model in (("uniform", TriModel(scene, 3)),
+                        ("refined", TriModel(scene, 3, refine=True, film_gap=0.3,
+                                             grading=0.5))):
+        summary, traj = simulate(scene, "3d", model=model)
+        assert summary["status"] == "end_time"
+        runs[name] = (summary, traj)
+    (su, tu), (sr, tr) = runs["uniform"], runs["refined"]
+    # measured: velocity 0.4 %, distance settled 0.5 %, area strain 1 % apart
+    assert sr["velocity"] == pytest.approx(su["velocity"], rel=0.01)
+    settled = lambda tr_: tr_["gap"][0] - tr_["gap"][-1]
+    assert settled(tr) == pytest.approx(settled(tu), rel=0.015)
+    assert sr["area_strain"] == pytest.approx(su["area_strain"], rel=0.03)
+    # the guards along the run: the saved meshes stay closed manifolds above the angle
+    # bound (the nodes follow the film, the connectivity is kept)
+    faces = tr["faces"]
+    for x in tr["shapes"]:
+        assert ad.manifold_problems(x, faces) == []
+        assert ad.mesh_statistics(x, faces)["min_angle_deg"] >= 0.9 * 25.0
