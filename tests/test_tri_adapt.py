@@ -296,6 +296,9 @@ def test_glide_free_removes_the_horizontal_translation(graded_above_wall):
     assert np.allclose(un - Nh @ (R @ un), np.einsum("ij,ij->i", v, g.normals))
 
 
+from vesiclekit.tri.model import REFINED_CORRECTIONS  # noqa: E402
+
+
 def _charged_far(**numerics):
     from vesiclekit.scene import Scene
     # heavy enough to move in a short run, far enough from the wall (gap 0.5) that the
@@ -307,12 +310,14 @@ def _charged_far(**numerics):
 def test_refined_model_settles_like_the_uniform_one_where_both_resolve():
     from vesiclekit.tri.model import TriModel
     scene = _charged_far()
-    uniform = TriModel(scene, 3)
+    # the same quadrature on both: the refined model's corrections
+    uniform = TriModel(scene, 3, corrections=REFINED_CORRECTIONS)
     refined = TriModel(scene, 3, refine=True, film_gap=0.3, grading=0.5)
+    assert refined.corrections == REFINED_CORRECTIONS
     assert refined.mesh0.n_vertices > 1.3 * uniform.mesh0.n_vertices
     vu = uniform.diagnostics(0.0, uniform.initial_state())["velocity"]
     vr = refined.diagnostics(0.0, refined.initial_state())["velocity"]
-    assert vr == pytest.approx(vu, rel=5e-3)       # measured: 0.2 %
+    assert vr == pytest.approx(vu, rel=5e-3)       # measured: 0.3 %
 
 
 @pytest.mark.slow
@@ -321,7 +326,7 @@ def test_refined_run_agrees_with_a_uniform_run_where_both_resolve():
     from vesiclekit.tri.model import TriModel
     scene = _charged_far(t_end=0.5)
     runs = {}
-    for name, model in (("uniform", TriModel(scene, 3)),
+    for name, model in (("uniform", TriModel(scene, 3, corrections=REFINED_CORRECTIONS)),
                         ("refined", TriModel(scene, 3, refine=True, film_gap=0.3,
                                              grading=0.5))):
         summary, traj = simulate(scene, "3d", model=model)

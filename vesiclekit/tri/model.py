@@ -65,6 +65,10 @@ MAX_EDGE_RATIO_FACTOR = 3.0
 #: spike instability of a deflated vesicle raises it by 0.6 of ~200 in its first step and
 #: by a factor 1000 within 0.03 t0.
 MAX_ENERGY_RISE = 0.02
+#: The quadrature corrections a refined model uses unless told otherwise: on the graded
+#: mesh the vertex rule of the film pressure is biased (paper-charged: +0.12 % from the
+#: axisymmetric gap without them, +0.014 % with them; book/adaptive-3d.md).
+REFINED_CORRECTIONS = ("gravity", "net_force", "film")
 
 
 def resolvable_gap(mesh, max_curvature: float | None = None) -> float:
@@ -153,13 +157,14 @@ class TriModel(MembraneModel):
         Quadrature corrections of the traction on the flat-triangle mesh
         (:mod:`vesiclekit.tri.traction_corrections`): gravity weighted by the curved cell
         areas, the spurious net force of the discrete bending and tension removed, the
-        electrostatic pressure averaged over each node's curved patch.  Empty (the
-        default) reproduces the paper's vertex rule.
-    refine : bool
+        electrostatic pressure averaged over each node's curved patch.  Empty
+        reproduces the paper's vertex rule.  None (the default): all three on a refined
+        mesh (``REFINED_CORRECTIONS``), none on a uniform one.
+    refine : bool or None
         Start from a mesh graded toward the film under the vesicle
-        (:mod:`vesiclekit.tri.adapt`); ``resolution`` then sets the coarse edge.  Off by default:
-        on the scenes measured so far it does not yet beat the uniform mesh
-        (book/adaptive-3d.md).
+        (:mod:`vesiclekit.tri.adapt`); ``resolution`` then sets the coarse edge.  None
+        (the default): refined when there is a wall and no ``resolution`` is given, so an
+        explicit level keeps the paper's uniform icosphere (book/adaptive-3d.md).
     film_gap, min_edge, grading, max_nodes, relax_mesh, min_angle_deg :
         The refinement's options (:class:`vesiclekit.tri.adapt.Refinement`).
 
@@ -177,11 +182,17 @@ class TriModel(MembraneModel):
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
                  stabilize: bool = True, near_wall: bool = True, reach: float = 3.0,
                  alpha: float = 4.0, m_max: int = 24, tol: float = 1e-9,
-                 corrections=(), refine: bool = False, film_gap: float | None = None,
+                 corrections=None, refine: bool | None = None, film_gap: float | None = None,
                  min_edge: float = 2e-3, grading: float = 0.25, max_nodes: int = 5000,
                  relax_mesh: bool = True, min_angle_deg: float = 25.0):
         super().__init__(scene)
         from vesiclekit.tri.traction_corrections import CORRECTIONS
+        # graded toward the film by default with a wall, unless a level is asked for
+        # (vesiclekit.tri.adapt; book/adaptive-3d.md)
+        refine = (self.terms.wall and resolution is None) if refine is None else \
+            check_bool("refine", refine)
+        if corrections is None:   # the graded mesh needs the curved-patch quadrature
+            corrections = REFINED_CORRECTIONS if refine else ()
         if isinstance(corrections, str):
             corrections = (corrections,)
         if not isinstance(corrections, (list, tuple)):
@@ -191,7 +202,7 @@ class TriModel(MembraneModel):
                                  for c in corrections)
         # -- mesh refinement under the vesicle (vesiclekit.tri.adapt), opt-in
         self.refinement = None
-        if check_bool("refine", refine):
+        if refine:
             from vesiclekit.tri.adapt import Refinement
             self.refinement = Refinement(film_gap=film_gap, min_edge=min_edge,
                                          grading=grading, max_nodes=max_nodes,
