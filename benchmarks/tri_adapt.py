@@ -9,7 +9,9 @@
   meshes of the same spacing (film) and of the coarse spacing (elsewhere);
 * ``wall``: the near-wall single layer of a sphere at a small gap (the normal traction
   :math:`q = n_z`, Blake's images): the normal velocity at the lowest node and the
-  centroid velocity on uniform and graded meshes, against a finer graded mesh.
+  centroid velocity on uniform and graded meshes, against a finer graded mesh; the graded
+  meshes with the kernel's nearest-node image subtraction and with the refined model's
+  smooth one (``adapt.image_subtraction_velocity``).
 """
 import argparse
 import time
@@ -65,9 +67,12 @@ def part_bending():
               f"{np.sqrt(np.mean(e[film] ** 2)):9.3e} {e[~film].max():9.3e}")
 
 
-def _wall_velocity(mesh):
+def _wall_velocity(mesh, width2=None):
     g = surface_geometry(mesh, "jet-cotan")
-    u = TriStokes(wall=True).velocity(g, g.normals[:, 2].copy())
+    q = g.normals[:, 2].copy()
+    u = TriStokes(wall=True).velocity(g, q)
+    if width2 is not None:     # the refined model's smooth image subtraction
+        u = u + ad.image_subtraction_velocity(g, q, width2)
     k = int(np.argmin(mesh.vertices[:, 2]))
     return float(u[k] @ g.normals[k]), float(centroid_velocity(g, u)[2]), mesh.n_vertices
 
@@ -88,10 +93,11 @@ def part_wall():
             x, f, _ = ad.adapt_mesh(sph.project(s.vertices + [0, 0, 1 + gap]), s.faces, siz,
                                     sph)
             rows.append((label, _wall_velocity(TriMesh(x, f))))
-        ref = rows[-1][1]
+            rows.append((label + ", smooth", _wall_velocity(TriMesh(x, f), siz.film_edge ** 2)))
+        ref = rows[-2][1]
         print(f"gap {gap}: reference = the finest graded mesh ({ref[2]} nodes)")
         for label, (un, uc, n) in rows:
-            print(f"  {label:12s} {n:6d} nodes  u_n(lowest) = {un:+.6e} "
+            print(f"  {label:20s} {n:6d} nodes  u_n(lowest) = {un:+.6e} "
                   f"({(un - ref[0]) / abs(ref[0]):+.2e})  U_c = {uc:+.6e} ({(uc - ref[1]) / abs(ref[1]):+.2e})")
 
 

@@ -1049,7 +1049,10 @@ def correct_jacobian(model, J, y):
 def symmetric_about_vertical(scene) -> bool:
     """The scene is symmetric about the vertical through the centre: a sphere, or a
     spheroid with its axis vertical (a horizontal one is symmetric too, but not about
-    every vertical plane)."""
+    every vertical plane), under the paper's forces only (a force plug-in may push
+    sideways)."""
+    if tuple(getattr(scene, "extra_forces", ()) or ()):
+        return False
     return scene.reduced_volume >= 1.0 or float(scene.tilt_deg) % 180.0 == 0.0
 
 

@@ -200,7 +200,7 @@ class TriModel(MembraneModel):
                                  f"{list(CORRECTIONS)} (or none)")
         self.corrections = tuple(check_choice("corrections", c, CORRECTIONS)
                                  for c in corrections)
-        # -- mesh refinement under the vesicle (vesiclekit.tri.adapt), opt-in
+        # -- mesh refinement under the vesicle (vesiclekit.tri.adapt)
         self.refinement = None
         if refine:
             from vesiclekit.tri.adapt import Refinement
@@ -242,6 +242,7 @@ class TriModel(MembraneModel):
                     "finer resolution (each level divides the smallest gap by 4)")
         self._mobility_fix = None
         self._image_width2 = None
+        self._no_glide = False
         if self.refinement is not None:   # the self term of the graded mesh's mobility
             from vesiclekit.tri.adapt import mobility_correction
             g = self.geometry(self.mesh0.vertices.ravel())
@@ -304,7 +305,7 @@ class TriModel(MembraneModel):
             from vesiclekit.tri.solver import split_traction
             q = split_traction(traction, g.normals)[0]   # the q the kernel subtracts
             u = u + image_subtraction_velocity(g, q, self._image_width2)
-        if getattr(self, "_no_glide", False):
+        if self._no_glide:
             from vesiclekit.tri.adapt import glide_free
             u = glide_free(g, u)
         return u
