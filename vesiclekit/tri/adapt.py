@@ -960,8 +960,60 @@ def follow_film(model, y):
         return y
     geom = model.geometry(y)
     new = relax_nodes(x, faces, sizing, geom.normals, geom.H, model.refinement.bounds,
-                      sweeps=2)
-    return new.ravel()
+                      sweeps=2).ravel()
+    # the frozen Jacobian was formed on the old layout (RemeshAwareJacobian)
+    model._remesh_count = getattr(model, "_remesh_count", 0) + 1
+    model._remeshed_state = new
+    return new
+
+
+class RemeshAwareJacobian:
+    r"""The frozen Jacobian of a refined model, formed again when :func:`follow_film` has
+    moved the nodes.
+
+    The stiff rates of the graded film depend on the node spacing (bending
+    :math:`\sim h^{-3}`), so a Jacobian formed before the nodes moved is wrong exactly
+    where the steps are stiffest: measured on ``paper-screened`` at a gap of 0.017, every
+    move of the nodes (up to 0.006 R0) was followed by two rejected steps, node speeds of
+    3 R0/t0 and steps of 0.01 instead of 0.3 t0 until the integrator formed a new one.
+    The stiff integrator only forms it after failures or every ``jac_max_age`` steps and
+    does not see the move; this wrapper forms it at the moved state on its next use
+    (between steps: the nodes move only there) and factors the shifted systems again.
+    A Rosenbrock-W method keeps its order for any matrix, so the switch costs nothing but
+    one Jacobian.
+    """
+
+    def __init__(self, model, J):
+        self.model = model
+        self.J = J
+        self.shape = J.shape
+        self.count = getattr(model, "_remesh_count", 0)
+
+    def current(self):
+        """The Jacobian of the current layout (formed again after a move)."""
+        count = getattr(self.model, "_remesh_count", 0)
+        if count != self.count:
+            new = self.model.jacobian(0.0, self.model._remeshed_state)
+            self.J = new.J if isinstance(new, RemeshAwareJacobian) else new
+            self.count = count
+        return self.J
+
+    def __matmul__(self, v):
+        return self.current() @ v
+
+    def __array__(self, dtype=None, copy=None):
+        return np.asarray(self.current(), dtype=dtype)
+
+    def shifted_solver(self, c: float):
+        """``r -> (I - cJ)^{-1} r`` with the current Jacobian."""
+        held = {"J": None, "solve": None}
+
+        def solve(r):
+            J = self.current()
+            if held["J"] is not J:
+                held["J"], held["solve"] = J, J.shifted_solver(c)
+            return held["solve"](r)
+        return solve
 
 
 # ============================================================================ graded mobility

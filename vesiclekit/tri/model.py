@@ -498,8 +498,10 @@ class TriModel(MembraneModel):
         from vesiclekit.tri.implicit import normal_linearisation
         J = normal_linearisation(self, np.asarray(y, dtype=float).ravel())
         if self._mobility_fix is not None:   # graded mesh: vesiclekit.tri.adapt
-            from vesiclekit.tri.adapt import correct_jacobian
+            from vesiclekit.tri.adapt import RemeshAwareJacobian, correct_jacobian
             J = correct_jacobian(self, J, y)
+            if self.refinement.relax:   # formed again when the nodes follow the film
+                J = RemeshAwareJacobian(self, J)
         return J
 
     def _colouring(self):
