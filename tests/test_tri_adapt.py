@@ -344,3 +344,26 @@ def test_refined_run_agrees_with_a_uniform_run_where_both_resolve():
     for x in tr["shapes"]:
         assert ad.manifold_problems(x, faces) == []
         assert ad.mesh_statistics(x, faces)["min_angle_deg"] >= 0.9 * 25.0
+
+
+def test_jacobian_is_formed_again_after_the_nodes_follow_the_film():
+    from vesiclekit.scene import Scene
+    from vesiclekit.tri.model import TriModel
+    m = TriModel(Scene.preset("paper-charged"), 2, refine=True, film_gap=0.5, grading=0.5)
+    y = m.initial_state()
+    J = m.jacobian(0.0, y)
+    assert isinstance(J, ad.RemeshAwareJacobian)
+    solve = J.shifted_solver(0.01)
+    v = np.random.default_rng(0).normal(size=y.size)
+    before = J @ v
+    # a move of the nodes as follow_film makes it: the next use forms J at the new state
+    x = y.reshape(-1, 3)
+    moved = (x + 0.01 * np.cross(x - x.mean(axis=0), [0.0, 0.0, 1.0])).ravel()
+    m._remesh_count = getattr(m, "_remesh_count", 0) + 1
+    m._remeshed_state = moved
+    fresh = m.jacobian(0.0, moved).J
+    after = J @ v
+    assert not np.allclose(after, before)
+    assert np.allclose(after, fresh @ v, rtol=1e-6, atol=1e-8 * np.abs(after).max())
+    r = solve(v)                        # the shifted system of the new Jacobian
+    assert np.allclose(r - 0.01 * (fresh @ r), v, rtol=1e-6, atol=1e-8)
