@@ -88,10 +88,14 @@ class FilmSizing:
         Smallest target edge (R0).
     grading : float > 0
         Growth of the target per unit lateral distance outside the film.
+    film_radius : float or None
+        Lateral extent of the fine film at least this (R0): a vesicle flattened on the
+        wall has a film far wider than the sphere's :math:`\sqrt{2g}`.
     """
 
     def __init__(self, gap: float, kappa_ie: float | None, max_edge: float,
-                 min_edge: float = 2e-3, grading: float = 0.25):
+                 min_edge: float = 2e-3, grading: float = 0.25,
+                 film_radius: float | None = None):
         self.gap = check_number("gap", gap, ge=0, le=1e3)
         self.kappa_ie = None if kappa_ie is None else check_number("kappa_ie", kappa_ie,
                                                                      gt=0)
@@ -106,6 +110,8 @@ class FilmSizing:
             w_e = math.sqrt(2.0 * (g + 6.0 / self.kappa_ie))
             h = min(h, w_e / 12.0) if g > 0 else w_e / 12.0
             w = max(w, w_e)
+        if film_radius is not None:
+            w = max(w, check_number("film_radius", film_radius, gt=0, le=2))
         self.film_edge = float(np.clip(h, self.min_edge, self.max_edge))
         self.film_width = w
 
@@ -842,6 +848,8 @@ class Refinement:
         Largest node count allowed for the graded starting mesh.
     relax : bool
         Move the nodes toward the current film's target between steps.
+    film_radius : float or None
+        Smallest lateral extent of the fine film (:class:`FilmSizing`).
     """
     film_gap: float | None = None
     min_edge: float = 2e-3
@@ -851,6 +859,7 @@ class Refinement:
     max_valence: int = 8
     max_nodes: int = 5000
     relax: bool = True
+    film_radius: float | None = None
 
     def __post_init__(self):
         if self.film_gap is not None:
@@ -882,7 +891,7 @@ class Refinement:
         es = terms.electrostatics
         g = self.design_gap(terms) if gap is None else gap
         return FilmSizing(g, None if es is None else es.kappa_ie, max_edge,
-                          min(self.min_edge, max_edge), self.grading)
+                          min(self.min_edge, max_edge), self.grading, self.film_radius)
 
 
 def scene_surface(scene) -> Spheroid:
@@ -931,9 +940,10 @@ def refined_initial_mesh(scene, level: int, refinement: Refinement, terms):
 FOLLOW_FACTOR = 1.4
 #: ... and look at most once in this many steps.
 FOLLOW_EVERY = 10
-#: The frozen Jacobian of a refined run is formed again when the gap has changed by more
-#: than this factor since it was formed (RemeshAwareJacobian): the wall-reduced mobility
-#: of the film nodes, and with it their stiff rates, scale with the gap.
+#: The frozen Jacobian of a refined run is formed again when the gap, below the film's
+#: width, has changed by more than this factor since it was formed (RemeshAwareJacobian):
+#: the wall-reduced mobility of the film nodes, and with it their stiff rates, scale with
+#: the gap.
 JACOBIAN_GAP_FACTOR = 1.25
 
 
@@ -950,7 +960,8 @@ def follow_film(model, y):
     x = np.asarray(y, dtype=float).reshape(-1, 3)
     gap = float(x[:, 2].min())
     formed = getattr(model, "_jacobian_gap", None)
-    if formed is not None and gap > 0 and abs(math.log(gap / formed)) > math.log(JACOBIAN_GAP_FACTOR):
+    if (formed is not None and 0 < gap < model.sizing.film_width
+            and abs(math.log(gap / formed)) > math.log(JACOBIAN_GAP_FACTOR)):
         # the film's stiff rates scale with the gap: the frozen Jacobian is formed again
         # at this state on its next use (RemeshAwareJacobian)
         model._remesh_count = getattr(model, "_remesh_count", 0) + 1

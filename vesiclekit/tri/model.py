@@ -165,7 +165,7 @@ class TriModel(MembraneModel):
         (:mod:`vesiclekit.tri.adapt`); ``resolution`` then sets the coarse edge.  None
         (the default): refined when there is a wall and no ``resolution`` is given, so an
         explicit level keeps the paper's uniform icosphere (book/adaptive-3d.md).
-    film_gap, min_edge, grading, max_nodes, relax_mesh, min_angle_deg :
+    film_gap, min_edge, grading, max_nodes, relax_mesh, min_angle_deg, film_radius :
         The refinement's options (:class:`vesiclekit.tri.adapt.Refinement`).
 
     Every option can be set from a scene's ``[solver.3d]`` table.
@@ -184,7 +184,8 @@ class TriModel(MembraneModel):
                  alpha: float = 4.0, m_max: int = 24, tol: float = 1e-9,
                  corrections=None, refine: bool | None = None, film_gap: float | None = None,
                  min_edge: float = 2e-3, grading: float = 0.25, max_nodes: int = 5000,
-                 relax_mesh: bool = True, min_angle_deg: float = 25.0):
+                 relax_mesh: bool = True, min_angle_deg: float = 25.0,
+                 film_radius: float | None = None):
         super().__init__(scene)
         from vesiclekit.tri.traction_corrections import CORRECTIONS
         # graded toward the film by default with a wall, unless a level is asked for
@@ -206,7 +207,8 @@ class TriModel(MembraneModel):
             from vesiclekit.tri.adapt import Refinement
             self.refinement = Refinement(film_gap=film_gap, min_edge=min_edge,
                                          grading=grading, max_nodes=max_nodes,
-                                         relax=relax_mesh, min_angle_deg=min_angle_deg)
+                                         relax=relax_mesh, min_angle_deg=min_angle_deg,
+                                         film_radius=film_radius)
         self.resolution = DEFAULT_RESOLUTION if resolution is None else \
             check_int("resolution", resolution, le=5)
         if self.resolution < MIN_RESOLUTION:
