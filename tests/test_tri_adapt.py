@@ -367,3 +367,22 @@ def test_jacobian_is_formed_again_after_the_nodes_follow_the_film():
     assert np.allclose(after, fresh @ v, rtol=1e-6, atol=1e-8 * np.abs(after).max())
     r = solve(v)                        # the shifted system of the new Jacobian
     assert np.allclose(r - 0.01 * (fresh @ r), v, rtol=1e-6, atol=1e-8)
+
+
+def test_refinement_is_the_default_where_the_uniform_mesh_is_too_coarse():
+    from vesiclekit.scene import Scene
+    ref = ad.Refinement()
+    terms = lambda name: Scene.preset(name).terms()
+    # the screened film needs edges 14 times finer than level 3's: graded by default
+    assert ad.refines_by_default(terms("paper-screened"), ref, 3)
+    # the charged and heavy films are resolved by the uniform mesh (0.044 %, 0.013 %)
+    assert not ad.refines_by_default(terms("paper-charged"), ref, 3)
+    assert not ad.refines_by_default(terms("extreme-heavy-1e3"), ref, 3)
+    # no wall, or no electrostatics: uniform
+    free = Scene.preset("paper-screened").replace(wall=False, electrostatics=None)
+    assert not ad.refines_by_default(free.terms(), ref, 3)
+    assert not ad.refines_by_default(terms("paper-uncharged"), ref, 3)
+    # a film too thin for max_nodes keeps the uniform mesh instead of failing
+    assert not ad.refines_by_default(terms("paper-screened"), ad.Refinement(max_nodes=1000), 3)
+    # the authors' comparison pins the uniform icosphere
+    assert Scene.preset("authors-code").solver["3d"]["refine"] is False

@@ -894,6 +894,34 @@ class Refinement:
                           min(self.min_edge, max_edge), self.grading, self.film_radius)
 
 
+#: A 3D run with a wall and electrostatics refines by default when its film needs edges
+#: this many times finer than the uniform mesh's (:func:`refines_by_default`).
+DEFAULT_REFINE_RATIO = 5.0
+
+
+def refines_by_default(terms, refinement: Refinement, level: int) -> bool:
+    """Whether a 3D run with no explicit level starts from a graded mesh: with a wall and
+    electrostatics, when the design film edge (:meth:`Refinement.sizing`) is more than
+    ``DEFAULT_REFINE_RATIO`` times finer than the mean edge of the icosphere of ``level``.
+
+    Measured at level 3 (mean edge 0.151): ``paper-screened`` needs 0.011 (ratio 13.7) and
+    is refined, its gap +9 % from the axisymmetric one at t = 200 against +27 % on the
+    uniform mesh; ``extreme-heavy-1e3`` needs 0.037 (ratio 4.1) and ``paper-charged``
+    0.068 (2.2), where the uniform mesh is within 0.013 % and 0.044 % and the graded one
+    within 0.054 % and 0.014 %.  Without electrostatics (the film drains without end)
+    the graded mesh has not been measured, and the uniform one is kept; so is it when the
+    graded mesh would need more than ``refinement.max_nodes`` nodes.
+    """
+    from vesiclekit.tri.mesh import icosphere
+    if not terms.wall or terms.electrostatics is None:
+        return False
+    coarse = float(icosphere(level).edge_lengths().mean())
+    sizing = refinement.sizing(terms, coarse)
+    # a film too thin for max_nodes keeps the uniform mesh (asked for, it is an error)
+    return (coarse > DEFAULT_REFINE_RATIO * sizing.film_edge
+            and sizing.nodes_estimate() <= refinement.max_nodes)
+
+
 def scene_surface(scene) -> Spheroid:
     """The smooth starting surface of a scene: sphere, or its spheroid (tilted, raised)."""
     from vesiclekit.shapes import rotation_about_x

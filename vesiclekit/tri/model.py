@@ -163,8 +163,11 @@ class TriModel(MembraneModel):
     refine : bool or None
         Start from a mesh graded toward the film under the vesicle
         (:mod:`vesiclekit.tri.adapt`); ``resolution`` then sets the coarse edge.  None
-        (the default): refined when there is a wall and no ``resolution`` is given, so an
-        explicit level keeps the paper's uniform icosphere (book/adaptive-3d.md).
+        (the default): refined when there is a wall, no ``resolution`` is given and the
+        film needs edges more than four times finer than the uniform mesh's
+        (:func:`vesiclekit.tri.adapt.refines_by_default`: ``paper-screened`` yes,
+        ``paper-charged`` no); an explicit level keeps the paper's uniform icosphere
+        (book/adaptive-3d.md).
     film_gap, min_edge, grading, max_nodes, relax_mesh, min_angle_deg, film_radius :
         The refinement's options (:class:`vesiclekit.tri.adapt.Refinement`).
 
@@ -188,10 +191,16 @@ class TriModel(MembraneModel):
                  film_radius: float | None = None):
         super().__init__(scene)
         from vesiclekit.tri.traction_corrections import CORRECTIONS
-        # graded toward the film by default with a wall, unless a level is asked for
-        # (vesiclekit.tri.adapt; book/adaptive-3d.md)
-        refine = (self.terms.wall and resolution is None) if refine is None else \
-            check_bool("refine", refine)
+        from vesiclekit.tri.adapt import Refinement, refines_by_default
+        refinement = Refinement(film_gap=film_gap, min_edge=min_edge, grading=grading,
+                                max_nodes=max_nodes, relax=relax_mesh,
+                                min_angle_deg=min_angle_deg, film_radius=film_radius)
+        # graded toward the film by default with a wall where the uniform mesh is too
+        # coarse for it, unless a level is asked for (book/adaptive-3d.md)
+        if refine is None:
+            refine = resolution is None and refines_by_default(self.terms, refinement,
+                                                               DEFAULT_RESOLUTION)
+        refine = check_bool("refine", refine)
         if corrections is None:   # the graded mesh needs the curved-patch quadrature
             corrections = REFINED_CORRECTIONS if refine else ()
         if isinstance(corrections, str):
@@ -204,11 +213,7 @@ class TriModel(MembraneModel):
         # -- mesh refinement under the vesicle (vesiclekit.tri.adapt)
         self.refinement = None
         if refine:
-            from vesiclekit.tri.adapt import Refinement
-            self.refinement = Refinement(film_gap=film_gap, min_edge=min_edge,
-                                         grading=grading, max_nodes=max_nodes,
-                                         relax=relax_mesh, min_angle_deg=min_angle_deg,
-                                         film_radius=film_radius)
+            self.refinement = refinement
         self.resolution = DEFAULT_RESOLUTION if resolution is None else \
             check_int("resolution", resolution, le=5)
         if self.resolution < MIN_RESOLUTION:
