@@ -968,11 +968,6 @@ def refined_initial_mesh(scene, level: int, refinement: Refinement, terms):
 FOLLOW_FACTOR = 1.4
 #: ... and look at most once in this many steps.
 FOLLOW_EVERY = 10
-#: The frozen Jacobian of a refined run is formed again when the gap, below the film's
-#: width, has changed by more than this factor since it was formed (RemeshAwareJacobian):
-#: the wall-reduced mobility of the film nodes, and with it their stiff rates, scale with
-#: the gap.
-JACOBIAN_GAP_FACTOR = 1.25
 
 
 def follow_film(model, y):
@@ -987,14 +982,6 @@ def follow_film(model, y):
     """
     x = np.asarray(y, dtype=float).reshape(-1, 3)
     gap = float(x[:, 2].min())
-    formed = getattr(model, "_jacobian_gap", None)
-    if (formed is not None and 0 < gap < model.sizing.film_width
-            and abs(math.log(gap / formed)) > math.log(JACOBIAN_GAP_FACTOR)):
-        # the film's stiff rates scale with the gap: the frozen Jacobian is formed again
-        # at this state on its next use (RemeshAwareJacobian)
-        model._remesh_count = getattr(model, "_remesh_count", 0) + 1
-        model._remeshed_state = np.asarray(y, dtype=float).ravel().copy()
-        model._jacobian_gap = gap
     # at most once in FOLLOW_EVERY calls: a film that widens faster than a fixed node
     # count can follow would otherwise be chased at every step (measured on
     # paper-screened: every step from t = 9 on, each forcing a new evaluation)
@@ -1125,7 +1112,6 @@ def correct_jacobian(model, J, y):
     from vesiclekit.tri.implicit import traction_linearisation
     alpha, mean = model._mobility_fix
     geom = model.geometry(y)
-    model._jacobian_gap = float(np.min(np.asarray(geom.points)[:, 2]))
     L, u, v = traction_linearisation(model, np.asarray(y, dtype=float).ravel(), geom)
     w = np.asarray(geom.weights)
     import scipy.sparse as sp
