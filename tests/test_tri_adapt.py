@@ -384,5 +384,5 @@ def test_refinement_is_the_default_where_the_uniform_mesh_is_too_coarse():
     assert not ad.refines_by_default(terms("paper-uncharged"), ref, 3)
     # a film too thin for max_nodes keeps the uniform mesh instead of failing
     assert not ad.refines_by_default(terms("paper-screened"), ad.Refinement(max_nodes=1000), 3)
-    # the authors' comparison pins the uniform icosphere
-    assert Scene.preset("authors-code").solver["3d"]["refine"] is False
+    # the authors' comparison (gravity only) stays on their uniform icosphere
+    assert not ad.refines_by_default(terms("authors-code"), ref, 3)
