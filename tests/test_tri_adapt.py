@@ -226,3 +226,163 @@ def test_run_meshes_are_written_for_paraview(tmp_path):
     tr2.record(0.0, {"gap": 1.0})
     tr2.save(tmp_path / "axi.npz")
     assert _main([str(tmp_path / "axi.npz")]) == 2
+
+
+@pytest.fixture(scope="module")
+def graded_above_wall():
+    """A level-2 sphere graded toward its bottom, 0.05 above the wall, and its geometry."""
+    s = icosphere(2)
+    x, f, _ = ad.adapt_mesh(s.vertices, s.faces,
+                            ad.FilmSizing(0.05, None, max_edge=0.3, grading=0.25),
+                            ad.Spheroid(1.0, 1.0))
+    return TriMesh(x + [0.0, 0.0, 1.05], f)
+
+
+def _image_velocities(mesh, q, width2):
+    """Normal velocities of the single layer of ``q n`` with the nearest-node image
+    subtraction (the kernel's) and with the smooth one."""
+    from vesiclekit.tri.solver import TriStokes, surface_data
+    g = surface_geometry(mesh, "jet-cotan")
+    u = TriStokes(wall=True).single_layer(surface_data(g), np.ascontiguousarray(q))
+    du = ad.image_subtraction_velocity(g, q, width2)
+    return np.einsum("ij,ij->i", u, g.normals), np.einsum("ij,ij->i", u + du, g.normals), g
+
+
+def test_smooth_image_subtraction_is_continuous_and_exact_for_a_pressure(graded_above_wall):
+    mesh = graded_above_wall
+    width2 = 0.02 ** 2
+    x0 = mesh.vertices
+    # a uniform pressure moves nothing, whichever constant is subtracted
+    g = surface_geometry(mesh, "jet-cotan")
+    assert np.abs(ad.image_subtraction_velocity(g, np.full(len(x0), 3.0), width2)).max() < 1e-12
+    # the matrix of the frozen Jacobian is the linear map of the velocity
+    q = 1.0 + x0[:, 0] - 0.5 * x0[:, 2] ** 2
+    du = ad.image_subtraction_velocity(g, q, width2)
+    M = ad.image_subtraction_matrix(g, width2)
+    assert np.allclose(M @ q, np.einsum("ij,ij->i", du, g.normals), rtol=1e-10, atol=1e-13)
+    # lowering the membrane moves every mirror image: the nearest node to it jumps, the
+    # nearest-node velocities with it; the smooth subtraction changes by O(the move)
+    rough = lambda x: np.sin(40.0 * x[:, 0]) * np.cos(35.0 * x[:, 1]) + x[:, 2]
+    steps_near, steps_smooth = [], []
+    prev = None
+    for dz in np.linspace(0.0, 4e-3, 21):
+        m = mesh.with_vertices(x0 - [0.0, 0.0, dz])
+        un_near, un_smooth, _ = _image_velocities(m, rough(m.vertices), width2)
+        if prev is not None:
+            steps_near.append(np.abs(un_near - prev[0]).max())
+            steps_smooth.append(np.abs(un_smooth - prev[1]).max())
+        prev = (un_near, un_smooth)
+    steps_near, steps_smooth = np.array(steps_near), np.array(steps_smooth)
+    assert steps_near.max() > 20.0 * steps_near.min()            # jumps
+    assert steps_smooth.max() < 2.0 * steps_smooth.min()         # none
+    assert steps_smooth.max() < 0.1 * steps_near.max()
+
+
+def test_glide_free_removes_the_horizontal_translation(graded_above_wall):
+    from vesiclekit.tri.solver import centroid_velocity
+    g = surface_geometry(graded_above_wall, "jet-cotan")
+    x = np.asarray(g.points)
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=x.shape) * 0.01 + [0.3, -0.2, -0.5]
+    v = ad.glide_free(g, u)
+    assert np.allclose(v - u, (v - u)[0])                  # a uniform translation
+    assert (v - u)[0, 2] == 0.0
+    before, after = centroid_velocity(g, u), centroid_velocity(g, v)
+    assert abs(before[0]) > 0.1 and np.abs(after[:2]).max() < 1e-12
+    assert after[2] == pytest.approx(before[2], rel=1e-3)
+    # the operator the Jacobian uses is the same projection
+    Nh, R = ad.glide_operator(g)
+    un = np.einsum("ij,ij->i", u, g.normals)
+    assert np.allclose(un - Nh @ (R @ un), np.einsum("ij,ij->i", v, g.normals))
+
+
+from vesiclekit.tri.model import REFINED_CORRECTIONS  # noqa: E402
+
+
+def _charged_far(**numerics):
+    from vesiclekit.scene import Scene
+    # heavy enough to move in a short run, far enough from the wall (gap 0.5) that the
+    # uniform level-3 mesh resolves it too
+    scene = Scene.preset("paper-charged").replace(g0=500.0, start_height=1.5)
+    return scene.replace(numerics=numerics) if numerics else scene
+
+
+def test_refined_model_settles_like_the_uniform_one_where_both_resolve():
+    from vesiclekit.tri.model import TriModel
+    scene = _charged_far()
+    # the same quadrature on both: the refined model's corrections
+    uniform = TriModel(scene, 3, corrections=REFINED_CORRECTIONS)
+    refined = TriModel(scene, 3, refine=True, film_gap=0.3, grading=0.5)
+    assert refined.corrections == REFINED_CORRECTIONS
+    assert refined.mesh0.n_vertices > 1.3 * uniform.mesh0.n_vertices
+    vu = uniform.diagnostics(0.0, uniform.initial_state())["velocity"]
+    vr = refined.diagnostics(0.0, refined.initial_state())["velocity"]
+    assert vr == pytest.approx(vu, rel=5e-3)       # measured: 0.3 %
+
+
+@pytest.mark.slow
+def test_refined_run_agrees_with_a_uniform_run_where_both_resolve():
+    from vesiclekit.dynamics.simulate import simulate
+    from vesiclekit.tri.model import TriModel
+    scene = _charged_far(t_end=0.5)
+    runs = {}
+    for name, model in (("uniform", TriModel(scene, 3, corrections=REFINED_CORRECTIONS)),
+                        ("refined", TriModel(scene, 3, refine=True, film_gap=0.3,
+                                             grading=0.5))):
+        summary, traj = simulate(scene, "3d", model=model)
+        assert summary["status"] == "end_time"
+        runs[name] = (summary, traj)
+    (su, tu), (sr, tr) = runs["uniform"], runs["refined"]
+    # measured: velocity 0.4 %, distance settled 0.5 %, area strain 1 % apart
+    assert sr["velocity"] == pytest.approx(su["velocity"], rel=0.01)
+    settled = lambda tr_: tr_["gap"][0] - tr_["gap"][-1]
+    assert settled(tr) == pytest.approx(settled(tu), rel=0.015)
+    assert sr["area_strain"] == pytest.approx(su["area_strain"], rel=0.03)
+    # the guards along the run: the saved meshes stay closed manifolds above the angle
+    # bound (the nodes follow the film, the connectivity is kept)
+    faces = tr["faces"]
+    for x in tr["shapes"]:
+        assert ad.manifold_problems(x, faces) == []
+        assert ad.mesh_statistics(x, faces)["min_angle_deg"] >= 0.9 * 25.0
+
+
+def test_jacobian_is_formed_again_after_the_nodes_follow_the_film():
+    from vesiclekit.scene import Scene
+    from vesiclekit.tri.model import TriModel
+    m = TriModel(Scene.preset("paper-charged"), 2, refine=True, film_gap=0.5, grading=0.5)
+    y = m.initial_state()
+    J = m.jacobian(0.0, y)
+    assert isinstance(J, ad.RemeshAwareJacobian)
+    solve = J.shifted_solver(0.01)
+    v = np.random.default_rng(0).normal(size=y.size)
+    before = J @ v
+    # a move of the nodes as follow_film makes it: the next use forms J at the new state
+    x = y.reshape(-1, 3)
+    moved = (x + 0.01 * np.cross(x - x.mean(axis=0), [0.0, 0.0, 1.0])).ravel()
+    m._remesh_count = getattr(m, "_remesh_count", 0) + 1
+    m._remeshed_state = moved
+    fresh = m.jacobian(0.0, moved).J
+    after = J @ v
+    assert not np.allclose(after, before)
+    assert np.allclose(after, fresh @ v, rtol=1e-6, atol=1e-8 * np.abs(after).max())
+    r = solve(v)                        # the shifted system of the new Jacobian
+    assert np.allclose(r - 0.01 * (fresh @ r), v, rtol=1e-6, atol=1e-8)
+
+
+def test_refinement_is_the_default_where_the_uniform_mesh_is_too_coarse():
+    from vesiclekit.scene import Scene
+    ref = ad.Refinement()
+    terms = lambda name: Scene.preset(name).terms()
+    # the screened film needs edges 14 times finer than level 3's: graded by default
+    assert ad.refines_by_default(terms("paper-screened"), ref, 3)
+    # the charged and heavy films are resolved by the uniform mesh (0.044 %, 0.013 %)
+    assert not ad.refines_by_default(terms("paper-charged"), ref, 3)
+    assert not ad.refines_by_default(terms("extreme-heavy-1e3"), ref, 3)
+    # no wall, or no electrostatics: uniform
+    free = Scene.preset("paper-screened").replace(wall=False, electrostatics=None)
+    assert not ad.refines_by_default(free.terms(), ref, 3)
+    assert not ad.refines_by_default(terms("paper-uncharged"), ref, 3)
+    # a film too thin for max_nodes keeps the uniform mesh instead of failing
+    assert not ad.refines_by_default(terms("paper-screened"), ad.Refinement(max_nodes=1000), 3)
+    # the authors' comparison (gravity only) stays on their uniform icosphere
+    assert not ad.refines_by_default(terms("authors-code"), ref, 3)

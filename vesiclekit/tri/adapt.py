@@ -88,10 +88,14 @@ class FilmSizing:
         Smallest target edge (R0).
     grading : float > 0
         Growth of the target per unit lateral distance outside the film.
+    film_radius : float or None
+        Lateral extent of the fine film at least this (R0): a vesicle flattened on the
+        wall has a film far wider than the sphere's :math:`\sqrt{2g}`.
     """
 
     def __init__(self, gap: float, kappa_ie: float | None, max_edge: float,
-                 min_edge: float = 2e-3, grading: float = 0.25):
+                 min_edge: float = 2e-3, grading: float = 0.25,
+                 film_radius: float | None = None):
         self.gap = check_number("gap", gap, ge=0, le=1e3)
         self.kappa_ie = None if kappa_ie is None else check_number("kappa_ie", kappa_ie,
                                                                      gt=0)
@@ -106,6 +110,8 @@ class FilmSizing:
             w_e = math.sqrt(2.0 * (g + 6.0 / self.kappa_ie))
             h = min(h, w_e / 12.0) if g > 0 else w_e / 12.0
             w = max(w, w_e)
+        if film_radius is not None:
+            w = max(w, check_number("film_radius", film_radius, gt=0, le=2))
         self.film_edge = float(np.clip(h, self.min_edge, self.max_edge))
         self.film_width = w
 
@@ -842,6 +848,8 @@ class Refinement:
         Largest node count allowed for the graded starting mesh.
     relax : bool
         Move the nodes toward the current film's target between steps.
+    film_radius : float or None
+        Smallest lateral extent of the fine film (:class:`FilmSizing`).
     """
     film_gap: float | None = None
     min_edge: float = 2e-3
@@ -851,6 +859,7 @@ class Refinement:
     max_valence: int = 8
     max_nodes: int = 5000
     relax: bool = True
+    film_radius: float | None = None
 
     def __post_init__(self):
         if self.film_gap is not None:
@@ -882,7 +891,35 @@ class Refinement:
         es = terms.electrostatics
         g = self.design_gap(terms) if gap is None else gap
         return FilmSizing(g, None if es is None else es.kappa_ie, max_edge,
-                          min(self.min_edge, max_edge), self.grading)
+                          min(self.min_edge, max_edge), self.grading, self.film_radius)
+
+
+#: A 3D run with a wall and electrostatics refines by default when its film needs edges
+#: this many times finer than the uniform mesh's (:func:`refines_by_default`).
+DEFAULT_REFINE_RATIO = 5.0
+
+
+def refines_by_default(terms, refinement: Refinement, level: int) -> bool:
+    """Whether a 3D run with no explicit level starts from a graded mesh: with a wall and
+    electrostatics, when the design film edge (:meth:`Refinement.sizing`) is more than
+    ``DEFAULT_REFINE_RATIO`` times finer than the mean edge of the icosphere of ``level``.
+
+    Measured at level 3 (mean edge 0.151): ``paper-screened`` needs 0.011 (ratio 13.7) and
+    is refined, its gap +9 % from the axisymmetric one at t = 200 against +27 % on the
+    uniform mesh; ``extreme-heavy-1e3`` needs 0.037 (ratio 4.1) and ``paper-charged``
+    0.068 (2.2), where the uniform mesh is within 0.013 % and 0.044 % and the graded one
+    within 0.054 % and 0.014 %.  Without electrostatics (the film drains without end)
+    the graded mesh has not been measured, and the uniform one is kept; so is it when the
+    graded mesh would need more than ``refinement.max_nodes`` nodes.
+    """
+    from vesiclekit.tri.mesh import icosphere
+    if not terms.wall or terms.electrostatics is None:
+        return False
+    coarse = float(icosphere(level).edge_lengths().mean())
+    sizing = refinement.sizing(terms, coarse)
+    # a film too thin for max_nodes keeps the uniform mesh (asked for, it is an error)
+    return (coarse > DEFAULT_REFINE_RATIO * sizing.film_edge
+            and sizing.nodes_estimate() <= refinement.max_nodes)
 
 
 def scene_surface(scene) -> Spheroid:
@@ -943,15 +980,15 @@ def follow_film(model, y):
     form).  The node count and the connectivity stay; the volume the move changes is
     restored by the model's ``correct``, which the run loop calls next.
     """
+    x = np.asarray(y, dtype=float).reshape(-1, 3)
+    gap = float(x[:, 2].min())
     # at most once in FOLLOW_EVERY calls: a film that widens faster than a fixed node
     # count can follow would otherwise be chased at every step (measured on
     # paper-screened: every step from t = 9 on, each forcing a new evaluation)
     model._follow_calls = getattr(model, "_follow_calls", 0) + 1
     if model._follow_calls % FOLLOW_EVERY:
         return y
-    x = np.asarray(y, dtype=float).reshape(-1, 3)
     faces = model.mesh0.faces
-    gap = float(x[:, 2].min())
     sizing = model.refinement.sizing(model.terms, model.sizing.max_edge,
                                      gap=min(max(gap, 0.0), model.sizing.gap))
     r = edge_length_ratio(x, faces, sizing)
@@ -960,8 +997,60 @@ def follow_film(model, y):
         return y
     geom = model.geometry(y)
     new = relax_nodes(x, faces, sizing, geom.normals, geom.H, model.refinement.bounds,
-                      sweeps=2)
-    return new.ravel()
+                      sweeps=2).ravel()
+    # the frozen Jacobian was formed on the old layout (RemeshAwareJacobian)
+    model._remesh_count = getattr(model, "_remesh_count", 0) + 1
+    model._remeshed_state = new
+    return new
+
+
+class RemeshAwareJacobian:
+    r"""The frozen Jacobian of a refined model, formed again when :func:`follow_film` has
+    moved the nodes.
+
+    The stiff rates of the graded film depend on the node spacing (bending
+    :math:`\sim h^{-3}`), so a Jacobian formed before the nodes moved is wrong exactly
+    where the steps are stiffest: measured on ``paper-screened`` at a gap of 0.017, every
+    move of the nodes (up to 0.006 R0) was followed by two rejected steps, node speeds of
+    3 R0/t0 and steps of 0.01 instead of 0.3 t0 until the integrator formed a new one.
+    The stiff integrator only forms it after failures or every ``jac_max_age`` steps and
+    does not see the move; this wrapper forms it at the moved state on its next use
+    (between steps: the nodes move only there) and factors the shifted systems again.
+    A Rosenbrock-W method keeps its order for any matrix, so the switch costs nothing but
+    one Jacobian.
+    """
+
+    def __init__(self, model, J):
+        self.model = model
+        self.J = J
+        self.shape = J.shape
+        self.count = getattr(model, "_remesh_count", 0)
+
+    def current(self):
+        """The Jacobian of the current layout (formed again after a move)."""
+        count = getattr(self.model, "_remesh_count", 0)
+        if count != self.count:
+            new = self.model.jacobian(0.0, self.model._remeshed_state)
+            self.J = new.J if isinstance(new, RemeshAwareJacobian) else new
+            self.count = count
+        return self.J
+
+    def __matmul__(self, v):
+        return self.current() @ v
+
+    def __array__(self, dtype=None, copy=None):
+        return np.asarray(self.current(), dtype=dtype)
+
+    def shifted_solver(self, c: float):
+        """``r -> (I - cJ)^{-1} r`` with the current Jacobian."""
+        held = {"J": None, "solve": None}
+
+        def solve(r):
+            J = self.current()
+            if held["J"] is not J:
+                held["J"], held["solve"] = J, J.shifted_solver(c)
+            return held["solve"](r)
+        return solve
 
 
 # ============================================================================ graded mobility
@@ -1028,9 +1117,106 @@ def correct_jacobian(model, J, y):
     import scipy.sparse as sp
     C = sp.diags(alpha) @ (sp.identity(len(alpha), format="csr") - mean)
     dA = (C @ L).toarray() + (C @ u) @ v.T
+    width2 = getattr(model, "_image_width2", None)
+    if width2 is not None:       # the smooth image subtraction (image_subtraction_velocity)
+        M = image_subtraction_matrix(geom, width2)
+        dA += (L.T @ M.T).T + (M @ u) @ v.T
     dA -= np.outer(np.ones(len(alpha)), (w @ dA) / w.sum())
+    if getattr(model, "_no_glide", False):   # glide_free: A <- A - P N_h R A
+        Nh, R = glide_operator(geom)
+        Nh = Nh - np.outer(np.ones(len(w)), (w @ Nh) / w.sum())
+        A1 = J.A + dA
+        dA -= Nh @ (R @ A1)
     if J.Q is not None:
         dJQ = np.column_stack([J.lift(dA @ J.normal_part(q)) for q in J.Q.T])
         J.E = J.E - dJQ
     J.A = np.ascontiguousarray(J.A + dA)
     return J
+
+
+# ============================================================================ no spurious glide
+def symmetric_about_vertical(scene) -> bool:
+    """The scene is symmetric about the vertical through the centre: a sphere, or a
+    spheroid with its axis vertical (a horizontal one is symmetric too, but not about
+    every vertical plane), under the paper's forces only (a force plug-in may push
+    sideways)."""
+    if tuple(getattr(scene, "extra_forces", ()) or ()):
+        return False
+    return scene.reduced_volume >= 1.0 or float(scene.tilt_deg) % 180.0 == 0.0
+
+
+def glide_operator(geom):
+    r"""The horizontal centroid velocity of a normal velocity field and its removal:
+    ``(N_h, R)`` with :math:`T = R\,u_n` (2,) the horizontal translation whose normal
+    velocities :math:`N_h T` (:math:`N_h = (n_x, n_y)`, N x 2) give the centroid the
+    horizontal velocity of :math:`u_n` (:func:`vesiclekit.tri.solver.centroid_velocity`),
+    so that :math:`u_n - N_h R u_n` moves it vertically only."""
+    p = np.asarray(geom.points, dtype=float)
+    nrm = np.asarray(geom.normals, dtype=float)
+    w = np.asarray(geom.weights, dtype=float)
+    d = p - (p.T @ w) / w.sum()
+    den = np.einsum("ik,ik,i->k", d, nrm, w)
+    # centroid velocity of u_n: V_k = sum_i d_ik u_n,i w_i / den_k; of N_h T: M T
+    C = (d[:, :2] * w[:, None]).T / den[:2, None]        # (2, N)
+    M = C @ nrm[:, :2]                                     # (2, 2)
+    return nrm[:, :2], np.linalg.solve(M, C)
+
+
+def glide_free(geom, u):
+    r"""The velocities ``u`` (N x 3) minus the horizontal translation that carries the
+    centroid sideways.
+
+    A membrane symmetric about the vertical through its centre, pushed by vertical
+    forces, does not glide: every vertical plane through the axis is a plane of mirror
+    symmetry of the Stokes problem.  The graded mesh is not symmetric, and its
+    discretisation error moves the vesicle sideways: on ``paper-charged`` at about
+    :math:`5	imes10^{-5} R_0/t_0`, which after :math:`1000\,t_0` has carried the film
+    off the refined patch and raised the gap by 0.05 %.  The refined model of a
+    symmetric scene removes it.
+    """
+    nrm = np.asarray(geom.normals, dtype=float)
+    Nh, R = glide_operator(geom)
+    T = R @ np.einsum("ij,ij->i", u, nrm)
+    return u - np.array([T[0], T[1], 0.0])
+
+
+# ============================================================================ smooth image subtraction
+def image_subtraction_velocity(geom, q, width2):
+    r"""Velocity change when the image part of the single layer subtracts a smooth average
+    of the normal traction in place of its value at one node.
+
+    The image part of :func:`vesiclekit.tri.kernels.blake_single_layer_normal` is
+    :math:`\sum_j G^{img}_{ij}\cdot\mathbf n_j (q_j - q_{k(i)}) w_j/4\pi`, with
+    :math:`k(i)` the node nearest node ``i``'s mirror image.  Any constant is exact in
+    the continuum (the image point lies outside the membrane); the one node is not
+    smooth in the state: as the membrane moves, :math:`k(i)` jumps from node to node, and
+    the velocity jumps by :math:`\mathbf I_i\,(q_{k_{old}} - q_{k_{new}})`
+    (:math:`\mathbf I_i` the image single layer of :math:`q = 1`).  On a graded mesh the
+    traction varies from node to node by hundreds in the film, and the jumps, a hundred
+    nodes per step, held the steps of ``paper-screened`` at :math:`10^{-3}\,t_0` below
+    a gap of 0.1.  The constant here is the Gaussian average
+    :func:`vesiclekit.tri.mobility_kernels.smooth_image_average` around the mirror image
+    point; the returned velocity :math:`\mathbf I_i (q_{k(i)} - c_i)` turns one into the
+    other.
+    """
+    from vesiclekit.tri.mobility_kernels import image_normal_sums, smooth_image_average
+    p = np.ascontiguousarray(geom.points, dtype=float)
+    w = np.ascontiguousarray(geom.weights, dtype=float)
+    q = np.ascontiguousarray(q, dtype=float)
+    sums, k = image_normal_sums(p, np.ascontiguousarray(geom.normals, dtype=float), w)
+    c = smooth_image_average(p, w, q, float(width2))
+    return sums * (q[k] - c)[:, None]
+
+
+def image_subtraction_matrix(geom, width2):
+    r"""The normal-velocity response of :func:`image_subtraction_velocity` to the normal
+    traction: :math:`\mathrm{diag}(\mathbf I\cdot\mathbf n)(E_k - \Phi)` (N x N)."""
+    from vesiclekit.tri.mobility_kernels import image_normal_sums, smooth_image_weights
+    p = np.ascontiguousarray(geom.points, dtype=float)
+    nrm = np.ascontiguousarray(geom.normals, dtype=float)
+    w = np.ascontiguousarray(geom.weights, dtype=float)
+    sums, k = image_normal_sums(p, nrm, w)
+    M = -smooth_image_weights(p, w, float(width2))
+    n = len(k)
+    M[np.arange(n), k] += 1.0
+    return np.einsum("ij,ij->i", sums, nrm)[:, None] * M

@@ -66,6 +66,10 @@ MAX_EDGE_RATIO_FACTOR = 3.0
 #: spike instability of a deflated vesicle raises it by 0.6 of ~200 in its first step and
 #: by a factor 1000 within 0.03 t0.
 MAX_ENERGY_RISE = 0.02
+#: The quadrature corrections a refined model needs (the default of every 3D model): on
+#: the graded mesh the vertex rule of the film pressure is biased (paper-charged: +0.12 %
+#: from the axisymmetric gap without them, +0.014 % with them; book/adaptive-3d.md).
+REFINED_CORRECTIONS = CORRECTIONS
 
 
 def resolvable_gap(mesh, max_curvature: float | None = None) -> float:
@@ -159,12 +163,15 @@ class TriModel(MembraneModel):
         -3.7e-4 and -9.4e-5 from the axisymmetric one at levels 2, 3 and 4, and
         stiff-drop settles on Bart's drop); empty reproduces the paper's vertex rule
         (the ``authors-code`` scene sets that).
-    refine : bool
+    refine : bool or None
         Start from a mesh graded toward the film under the vesicle
-        (:mod:`vesiclekit.tri.adapt`); ``resolution`` then sets the coarse edge.  Off by default:
-        on the scenes measured so far it does not yet beat the uniform mesh
+        (:mod:`vesiclekit.tri.adapt`); ``resolution`` then sets the coarse edge.  None
+        (the default): refined when there is a wall, no ``resolution`` is given and the
+        film needs edges more than five times finer than the uniform mesh's
+        (:func:`vesiclekit.tri.adapt.refines_by_default`: ``paper-screened`` yes,
+        ``paper-charged`` no); an explicit level keeps the paper's uniform icosphere
         (book/adaptive-3d.md).
-    film_gap, min_edge, grading, max_nodes, relax_mesh, min_angle_deg :
+    film_gap, min_edge, grading, max_nodes, relax_mesh, min_angle_deg, film_radius :
         The refinement's options (:class:`vesiclekit.tri.adapt.Refinement`).
 
     Every option can be set from a scene's ``[solver.3d]`` table.
@@ -181,10 +188,23 @@ class TriModel(MembraneModel):
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
                  stabilize: bool = True, near_wall: bool = True, reach: float = 3.0,
                  alpha: float = 4.0, m_max: int = 24, tol: float = 1e-9,
-                 corrections=CORRECTIONS, refine: bool = False, film_gap: float | None = None,
+                 corrections=CORRECTIONS, refine: bool | None = None, film_gap: float | None = None,
                  min_edge: float = 2e-3, grading: float = 0.25, max_nodes: int = 5000,
-                 relax_mesh: bool = True, min_angle_deg: float = 25.0):
+                 relax_mesh: bool = True, min_angle_deg: float = 25.0,
+                 film_radius: float | None = None):
         super().__init__(scene)
+        from vesiclekit.tri.adapt import Refinement, refines_by_default
+        refinement = Refinement(film_gap=film_gap, min_edge=min_edge, grading=grading,
+                                max_nodes=max_nodes, relax=relax_mesh,
+                                min_angle_deg=min_angle_deg, film_radius=film_radius)
+        # graded toward the film by default with a wall where the uniform mesh is too
+        # coarse for it, unless a level is asked for (book/adaptive-3d.md)
+        if refine is None:
+            refine = resolution is None and refines_by_default(self.terms, refinement,
+                                                               DEFAULT_RESOLUTION)
+        refine = check_bool("refine", refine)
+        if corrections is None:
+            corrections = CORRECTIONS
         if isinstance(corrections, str):
             corrections = (corrections,)
         if not isinstance(corrections, (list, tuple)):
@@ -192,13 +212,10 @@ class TriModel(MembraneModel):
                                  f"{list(CORRECTIONS)} (or none)")
         self.corrections = tuple(check_choice("corrections", c, CORRECTIONS)
                                  for c in corrections)
-        # -- mesh refinement under the vesicle (vesiclekit.tri.adapt), opt-in
+        # -- mesh refinement under the vesicle (vesiclekit.tri.adapt)
         self.refinement = None
-        if check_bool("refine", refine):
-            from vesiclekit.tri.adapt import Refinement
-            self.refinement = Refinement(film_gap=film_gap, min_edge=min_edge,
-                                         grading=grading, max_nodes=max_nodes,
-                                         relax=relax_mesh, min_angle_deg=min_angle_deg)
+        if refine:
+            self.refinement = refinement
         self.resolution = DEFAULT_RESOLUTION if resolution is None else \
             check_int("resolution", resolution, le=5)
         if self.resolution < MIN_RESOLUTION:
@@ -233,11 +250,17 @@ class TriModel(MembraneModel):
                     "lowest node must span about 0.3 of an edge); start higher or use a "
                     "finer resolution (each level divides the smallest gap by 4)")
         self._mobility_fix = None
+        self._image_width2 = None
+        self._no_glide = False
         if self.refinement is not None:   # the self term of the graded mesh's mobility
             from vesiclekit.tri.adapt import mobility_correction
             g = self.geometry(self.mesh0.vertices.ravel())
             self._mobility_fix = mobility_correction(g.points, g.normals, g.weights,
                                                      (self.mesh0.vv_ptr, self.mesh0.vv_idx))
+            if self.terms.wall:   # image part subtracted smoothly (adapt.image_subtraction_velocity)
+                self._image_width2 = self.sizing.film_edge ** 2
+            from vesiclekit.tri.adapt import symmetric_about_vertical
+            self._no_glide = symmetric_about_vertical(scene)   # adapt.glide_free
         self.set_reference(self.mesh0.vertices.ravel())
         self.stabilizer = PassiveStabilizer(self.mesh0.edges) if stabilize else None
         self._stiff_vector = None   # warm start of the power iteration (stiffest_rate)
@@ -304,6 +327,14 @@ class TriModel(MembraneModel):
             from vesiclekit.tri.adapt import corrected_normal_velocity
             u = u + corrected_normal_velocity(*self._mobility_fix,
                                               traction.normal)[:, None] * g.normals
+        if self._image_width2 is not None:
+            from vesiclekit.tri.adapt import image_subtraction_velocity
+            from vesiclekit.tri.solver import split_traction
+            q = split_traction(traction, g.normals)[0]   # the q the kernel subtracts
+            u = u + image_subtraction_velocity(g, q, self._image_width2)
+        if self._no_glide:
+            from vesiclekit.tri.adapt import glide_free
+            u = glide_free(g, u)
         return u
 
     def node_velocity(self, g, un):
@@ -494,8 +525,10 @@ class TriModel(MembraneModel):
         from vesiclekit.tri.implicit import normal_linearisation
         J = normal_linearisation(self, np.asarray(y, dtype=float).ravel())
         if self._mobility_fix is not None:   # graded mesh: vesiclekit.tri.adapt
-            from vesiclekit.tri.adapt import correct_jacobian
+            from vesiclekit.tri.adapt import RemeshAwareJacobian, correct_jacobian
             J = correct_jacobian(self, J, y)
+            if self.refinement.relax:   # formed again when the nodes follow the film
+                J = RemeshAwareJacobian(self, J)
         return J
 
     def _colouring(self):
