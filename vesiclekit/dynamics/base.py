@@ -226,7 +226,7 @@ class MembraneModel:
         return Evaluation(y.copy(), g, traction, u, dydt, un, un_mean)
 
     def traction(self, g):
-        """The membrane traction :math:`\mathbf f` on ``g`` (before the :math:`1/g_0`), the sum
+        r"""The membrane traction :math:`\mathbf f` on ``g`` (before the :math:`1/g_0`), the sum
         of the scene's forces (:func:`vesiclekit.physics.tractions.membrane_traction`)."""
         return membrane_traction(g, self.terms, self.area0)
 
