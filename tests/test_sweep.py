@@ -77,7 +77,8 @@ def test_resume_skips_finished_runs_and_reruns_changed_ones(tmp_path):
 
 
 def test_wall_time_cap_gives_a_timeout_row_with_its_last_state(tmp_path):
-    spec = {"name": "cap", "base": "paper-charged", "resolution": 25, "wall_time_s": 3.0,
+    # 37 nodes resolve the start at h = 1.2 (at 25 a remesh past t = 7.5 is refused)
+    spec = {"name": "cap", "base": "paper-charged", "resolution": 37, "wall_time_s": 3.0,
             "grid": {"radius_um": [10.0], "debye_nm": [5.5], "start_height": [1.2]}}
     rows = run_sweep(spec, out=tmp_path / "c", workers=1)
     r = rows[0]

@@ -35,8 +35,10 @@ BOUNDS = [
     ("integration", "equilibrium gap", "3D L2 rk21", 1e-4, 0.0, 1e-4),
     ("cross-check", "velocity h=3", "3D", 3, 0.0, 1e-2),
     ("cross-check", "velocity h=1.5", "3D", 3, 0.0, 1e-2),
-    # the 3D run as "auto" runs it, whichever integrator that picks
-    ("cross-check", "equilibrium gap", None, 2, 0.0, 1e-3),
+    # the 3D run as "auto" runs it, whichever integrator that picks; with the default
+    # quadrature corrections the gap converges from below like the edge length squared
+    # (level 2: -1.8e-3, level 3: -3.7e-4, level 4: -9.4e-5 from the axisymmetric gap)
+    ("cross-check", "equilibrium gap", None, 2, 0.0, 3e-3),
     ("runs", "equilibrium gap against nodes", "axi", AXI, 0.0, 1e-6),
     ("runs", "stiff-drop against Bart", "axi", AXI, 0.0, 2e-3),
 ]
