@@ -108,7 +108,9 @@ def build(out="report", quick: bool = False, sections=None, log=print) -> dict:
         (out / "report.md").write_text(markdown(rows, seconds, pngs, quick,
                                                 time.perf_counter() - t_start))
         log(f"report: {n} done in {seconds[n]:.0f} s")
-    total = time.perf_counter() - t_start
+    # the times as timing.json keeps them, so that --from-csv renders the same page
+    seconds = {k: round(v, 1) for k, v in seconds.items()}
+    total = round(time.perf_counter() - t_start, 1)
     (out / "report.md").write_text(markdown(rows, seconds, pngs, quick, total))
     # the table alone, for pages that include it (.txt: not a page of its own in the book)
     all_rows = [r for n in rows for r in rows[n]]

@@ -25,15 +25,17 @@ def settings(quick: bool) -> dict:
     """Resolutions per solver: meridian nodes (axi) and icosphere levels (3d), each
     list holding the solver's default resolution (:mod:`vesiclekit.solvers`)."""
     axi = sorted({17, 25, 33, default_resolution("axi"), 65})
-    tri = sorted({2, 3, default_resolution("3d")} | (set() if quick else {4, 5}))
+    tri = sorted({2, 3, 4, default_resolution("3d")} | (set() if quick else {5}))
     return {"axi": tuple(axi), "3d": tuple(tri)}
 
 
-def cases(level: int | None = None):
+def cases(level: int | None = None, quick: bool = False):
     """``(case, height, viscosity_ratio, quantity name)`` of the section.
 
     At icosphere level 5 (10242 nodes, 1-4 minutes a solve) only the cases away from
-    contact are run, so that the full report stays within its budget.
+    contact are run, so that the full report stays within its budget; the quick report
+    runs level 4 (2562 nodes, seconds a solve) on the free drop and the rigid sphere at
+    h = 1.5 and 2 only, so that it stays within its 3 minutes.
     """
     out = [("hr", None, 1.0, "hr")]
     for h in HEIGHTS:
@@ -44,6 +46,9 @@ def cases(level: int | None = None):
         out.append(("drop", h, LAMBDA, f"drop lambda={LAMBDA:g} h={h:g}"))
     if level is not None and level >= 5:
         keep = {"hr", "brenner h=1.5", "brenner h=2", "drop lambda=1 h=2"}
+        out = [c for c in out if c[3] in keep]
+    elif quick and level is not None and level >= 4:
+        keep = {"hr", "brenner h=1.5", "brenner h=2"}
         out = [c for c in out if c[3] in keep]
     return out
 
@@ -63,7 +68,7 @@ def measure(quick: bool = False, log=print, *, resolutions=None, quantities=None
                          resolution=resolutions[0])
         method = "axisymmetric" if solver == "axi" else "3D"
         for res in resolutions:
-            for case, h, lam, quantity in cases(res if solver == "3d" else None):
+            for case, h, lam, quantity in cases(res if solver == "3d" else None, quick):
                 if quantities is not None and quantity not in quantities:
                     continue
                 r, wall, n = timed(lambda: validate(case, solver, height=h, viscosity_ratio=lam,
