@@ -296,7 +296,7 @@ def test_glide_free_removes_the_horizontal_translation(graded_above_wall):
     assert np.allclose(un - Nh @ (R @ un), np.einsum("ij,ij->i", v, g.normals))
 
 
-from vesiclekit.tri.model import REFINED_CORRECTIONS  # noqa: E402
+from vesiclekit.tri.traction_corrections import CORRECTIONS  # noqa: E402
 
 
 def _charged_far(**numerics):
@@ -311,9 +311,9 @@ def test_refined_model_settles_like_the_uniform_one_where_both_resolve():
     from vesiclekit.tri.model import TriModel
     scene = _charged_far()
     # the same quadrature on both: the refined model's corrections
-    uniform = TriModel(scene, 3, corrections=REFINED_CORRECTIONS)
+    uniform = TriModel(scene, 3, corrections=CORRECTIONS)
     refined = TriModel(scene, 3, refine=True, film_gap=0.3, grading=0.5)
-    assert refined.corrections == REFINED_CORRECTIONS
+    assert refined.corrections == CORRECTIONS
     assert refined.mesh0.n_vertices > 1.3 * uniform.mesh0.n_vertices
     vu = uniform.diagnostics(0.0, uniform.initial_state())["velocity"]
     vr = refined.diagnostics(0.0, refined.initial_state())["velocity"]
@@ -326,7 +326,7 @@ def test_refined_run_agrees_with_a_uniform_run_where_both_resolve():
     from vesiclekit.tri.model import TriModel
     scene = _charged_far(t_end=0.5)
     runs = {}
-    for name, model in (("uniform", TriModel(scene, 3, corrections=REFINED_CORRECTIONS)),
+    for name, model in (("uniform", TriModel(scene, 3, corrections=CORRECTIONS)),
                         ("refined", TriModel(scene, 3, refine=True, film_gap=0.3,
                                              grading=0.5))):
         summary, traj = simulate(scene, "3d", model=model)

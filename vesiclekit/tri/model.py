@@ -66,10 +66,6 @@ MAX_EDGE_RATIO_FACTOR = 3.0
 #: spike instability of a deflated vesicle raises it by 0.6 of ~200 in its first step and
 #: by a factor 1000 within 0.03 t0.
 MAX_ENERGY_RISE = 0.02
-#: The quadrature corrections a refined model needs (the default of every 3D model): on
-#: the graded mesh the vertex rule of the film pressure is biased (paper-charged: +0.12 %
-#: from the axisymmetric gap without them, +0.014 % with them; book/adaptive-3d.md).
-REFINED_CORRECTIONS = CORRECTIONS
 
 
 def resolvable_gap(mesh, max_curvature: float | None = None) -> float:
@@ -203,8 +199,6 @@ class TriModel(MembraneModel):
             refine = resolution is None and refines_by_default(self.terms, refinement,
                                                                DEFAULT_RESOLUTION)
         refine = check_bool("refine", refine)
-        if corrections is None:
-            corrections = CORRECTIONS
         if isinstance(corrections, str):
             corrections = (corrections,)
         if not isinstance(corrections, (list, tuple)):
