@@ -1117,10 +1117,7 @@ def correct_jacobian(model, J, y):
     import scipy.sparse as sp
     C = sp.diags(alpha) @ (sp.identity(len(alpha), format="csr") - mean)
     dA = (C @ L).toarray() + (C @ u) @ v.T
-    width2 = getattr(model, "_image_width2", None)
-    if width2 is not None:       # the smooth image subtraction (image_subtraction_velocity)
-        M = image_subtraction_matrix(geom, width2)
-        dA += (L.T @ M.T).T + (M @ u) @ v.T
+    # (the smooth image subtraction is in J.A already: normal_linearisation's matrix)
     dA -= np.outer(np.ones(len(alpha)), (w @ dA) / w.sum())
     if getattr(model, "_no_glide", False):   # glide_free: A <- A - P N_h R A
         Nh, R = glide_operator(geom)
@@ -1183,40 +1180,31 @@ def glide_free(geom, u):
 # ============================================================================ smooth image subtraction
 def image_subtraction_velocity(geom, q, width2):
     r"""Velocity change when the image part of the single layer subtracts a smooth average
-    of the normal traction in place of its value at one node.
+    of the normal traction in place of its value at one node (for comparisons: the model
+    passes the smooth constant to the kernel itself, ``TriStokes(image_width2=...)``).
 
     The image part of :func:`vesiclekit.tri.kernels.blake_single_layer_normal` is
-    :math:`\sum_j G^{img}_{ij}\cdot\mathbf n_j (q_j - q_{k(i)}) w_j/4\pi`, with
-    :math:`k(i)` the node nearest node ``i``'s mirror image.  Any constant is exact in
-    the continuum (the image point lies outside the membrane); the one node is not
-    smooth in the state: as the membrane moves, :math:`k(i)` jumps from node to node, and
-    the velocity jumps by :math:`\mathbf I_i\,(q_{k_{old}} - q_{k_{new}})`
-    (:math:`\mathbf I_i` the image single layer of :math:`q = 1`).  On a graded mesh the
-    traction varies from node to node by hundreds in the film, and the jumps, a hundred
-    nodes per step, held the steps of ``paper-screened`` at :math:`10^{-3}\,t_0` below
-    a gap of 0.1.  The constant here is the Gaussian average
-    :func:`vesiclekit.tri.mobility_kernels.smooth_image_average` around the mirror image
-    point; the returned velocity :math:`\mathbf I_i (q_{k(i)} - c_i)` turns one into the
-    other.
+    :math:`\sum_j G^{img}_{ij}\cdot\mathbf n_j (q_j - c_i) w_j/4\pi`.  With
+    :math:`c_i = q_{k(i)}`, ``k(i)`` the node nearest node ``i``'s mirror image, the
+    constant is not smooth in the state: as the membrane moves, :math:`k(i)` jumps from
+    node to node, and the velocity by :math:`\mathbf I_i\,(q_{k_{old}} - q_{k_{new}})`
+    (:math:`\mathbf I_i` the image single layer of :math:`q = 1`).  The smooth constant
+    is the Gaussian average :func:`vesiclekit.tri.kernels.smooth_image_average`; this
+    returns :math:`\mathbf I_i (q_{k(i)} - c_i)`, which turns one into the other.
     """
-    from vesiclekit.tri.mobility_kernels import image_normal_sums, smooth_image_average
+    from vesiclekit.tri.kernels import smooth_image_average
+    from vesiclekit.tri.reference_kernels import image_normal_sums, nearest_image_nodes
     p = np.ascontiguousarray(geom.points, dtype=float)
     w = np.ascontiguousarray(geom.weights, dtype=float)
     q = np.ascontiguousarray(q, dtype=float)
-    sums, k = image_normal_sums(p, np.ascontiguousarray(geom.normals, dtype=float), w)
-    c = smooth_image_average(p, w, q, float(width2))
-    return sums * (q[k] - c)[:, None]
+    sums = image_normal_sums(p, np.ascontiguousarray(geom.normals, dtype=float), w)
+    return sums * (q[nearest_image_nodes(p)] - smooth_image_average(p, w, q, float(width2)))[:, None]
 
 
 def image_subtraction_matrix(geom, width2):
     r"""The normal-velocity response of :func:`image_subtraction_velocity` to the normal
     traction: :math:`\mathrm{diag}(\mathbf I\cdot\mathbf n)(E_k - \Phi)` (N x N)."""
-    from vesiclekit.tri.mobility_kernels import image_normal_sums, smooth_image_weights
-    p = np.ascontiguousarray(geom.points, dtype=float)
-    nrm = np.ascontiguousarray(geom.normals, dtype=float)
-    w = np.ascontiguousarray(geom.weights, dtype=float)
-    sums, k = image_normal_sums(p, nrm, w)
-    M = -smooth_image_weights(p, w, float(width2))
-    n = len(k)
-    M[np.arange(n), k] += 1.0
-    return np.einsum("ij,ij->i", sums, nrm)[:, None] * M
+    from vesiclekit.tri.mobility_kernels import normal_single_layer_matrix
+    p, nrm, w = geom.points, geom.normals, geom.weights
+    return (normal_single_layer_matrix(p, nrm, w, True, width2)
+            - normal_single_layer_matrix(p, nrm, w, True))

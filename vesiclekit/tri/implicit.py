@@ -244,7 +244,8 @@ def normal_linearisation(model, y) -> NormalLinearisation:
     p = np.ascontiguousarray(geom.points, dtype=float)
     nrm = np.ascontiguousarray(geom.normals, dtype=float)
     w = np.ascontiguousarray(geom.weights, dtype=float)
-    S = normal_single_layer_matrix(p, nrm, w, bool(model.terms.wall))
+    S = normal_single_layer_matrix(p, nrm, w, bool(model.terms.wall),
+                                   getattr(model, "_image_width2", None))
     L, u, v = traction_linearisation(model, y, geom)
     SL = (L.T @ S.T).T + (S @ u) @ v.T
     # no discrete volume flux: u_n - <u_n> (area average)

@@ -32,8 +32,9 @@ Singularities
   surface (free space and Blake alike: the kernel is solenoidal in ``y``), the
   integrand can be replaced by :math:`(q(y) - c)\, n(y)\cdot G`, which is bounded
   at ``y = x`` for ``c = q(x)``.  For the free part ``c = q(x_i)``; for the image
-  part ``c`` is ``q`` at the node nearest the image point :math:`x_i^*` (where
-  the image integrand peaks), as in the authors' code.
+  part ``c`` is an argument of the kernel: ``q`` at the node nearest the image point
+  :math:`x_i^*` (where the image integrand peaks), as in the authors' code, or on a
+  refined mesh a Gaussian average of ``q`` around it (:func:`smooth_image_average`).
 * Non-normal tractions (a ``vector`` part, e.g. vertical electrostatics, or the
   unknown traction of a rigid particle): the node's own term is dropped and the
   triangles around it are integrated with a Duffy (polar) map on the flat
@@ -467,25 +468,40 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
     return out
 
 
-@jit
-def blake_single_layer_normal(points, normals, weights, q):
+def blake_single_layer_normal(points, normals, weights, q, q_ref=None):
     r"""Free + image single layer of a normal traction in one pass (the model's hot path).
 
-    Same sums as :func:`stokeslet_normal` +
-    :func:`~vesiclekit.tri.reference_kernels.blake_image_normal` with
-    ``q_ref = q[nearest_to_image(points)]``: for each target the nearest node to its
-    image point is found first, then one loop over the sources accumulates both parts,
-    sharing the loads.
+    .. math::
+
+        u_i = \frac{1}{4\pi}\sum_{j \ne i} (q_j - q_i)\, G(x_i - y_j)\cdot n_j\, w_j
+            + \frac{1}{4\pi}\sum_j (q_j - c_i)\, G^{img}(x_i, y_j)\cdot n_j\, w_j ,
+
+    with ``c = q_ref``, the constant subtracted from the image part at each target.  The
+    image point of a node lies below the wall, outside the membrane, so any constant is
+    exact in the continuum; the quadrature wants the value of ``q`` where the image
+    integrand peaks.  ``None`` (the uniform mesh's choice): ``q`` at the node nearest
+    each mirror point, :func:`nearest_to_image`.  The refined model passes the smooth
+    Gaussian average :func:`smooth_image_average`, which does not jump as the membrane
+    moves.  Same sums as :func:`stokeslet_normal` +
+    :func:`~vesiclekit.tri.reference_kernels.blake_image_normal`, sharing the loads.
     """
+    if q_ref is None:
+        q_ref = q[nearest_to_image(points)]
+    return _blake_single_layer_normal(points, normals, weights, q,
+                                      np.ascontiguousarray(q_ref, dtype=np.float64))
+
+
+@jit
+def _blake_single_layer_normal(points, normals, weights, q, q_ref):
+    """The loop of :func:`blake_single_layer_normal`, ``q_ref`` given."""
     n = points.shape[0]
     out = np.zeros((n, 3))
     for i in prange(n):
         xi0 = points[i, 0]
         xi1 = points[i, 1]
         xi2 = points[i, 2]
-        kbest = _nearest_to_image_of(points, i)
         qi = q[i]
-        ci = q[kbest]
+        ci = q_ref[i]
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
@@ -509,6 +525,60 @@ def blake_single_layer_normal(points, normals, weights, q):
         out[i, 0] = s0 * INV_4PI
         out[i, 1] = s1 * INV_4PI
         out[i, 2] = s2 * INV_4PI
+    return out
+
+
+# ---------------------------------------------------------------- smooth image subtraction
+#: Gaussian weights below exp(-CUTOFF) are left out of the smooth image average.
+IMAGE_WEIGHT_CUTOFF = 30.0
+
+
+@jit
+def _image_weight_row(points, weights, i, width2, row):
+    """Unnormalised weights of node ``i``'s smooth image average into ``row``; their sum."""
+    n = points.shape[0]
+    x0 = points[i, 0]
+    x1 = points[i, 1]
+    x2 = -points[i, 2]
+    dmin = 1e300
+    for j in range(n):
+        d0 = points[j, 0] - x0
+        d1 = points[j, 1] - x1
+        d2 = points[j, 2] - x2
+        dd = d0 * d0 + d1 * d1 + d2 * d2
+        row[j] = dd
+        if dd < dmin:
+            dmin = dd
+    eps2 = 0.25 * dmin + width2
+    total = 0.0
+    for j in range(n):
+        s = (row[j] - dmin) / eps2
+        if s < IMAGE_WEIGHT_CUTOFF:
+            row[j] = weights[j] * math.exp(-s)
+            total += row[j]
+        else:
+            row[j] = 0.0
+    return total
+
+
+@jit
+def smooth_image_average(points, weights, q, width2):
+    r"""The subtraction constant of the image part, smooth in the node positions:
+    :math:`c_i = \sum_j \phi_{ij} q_j/\sum_j\phi_{ij}`,
+    :math:`\phi_{ij} = w_j\exp(-(d_{ij}^2 - d_{i,min}^2)/\epsilon_i^2)`, with
+    :math:`d_{ij}` the distance of node ``j`` from node ``i``'s mirror image and
+    :math:`\epsilon_i^2 = d_{i,min}^2/4 + ` ``width2`` (the ``q_ref`` of
+    :func:`blake_single_layer_normal` on a refined mesh; weights below
+    ``exp(-IMAGE_WEIGHT_CUTOFF)`` left out)."""
+    n = points.shape[0]
+    out = np.zeros(n)
+    for i in prange(n):
+        row = np.empty(n)
+        total = _image_weight_row(points, weights, i, width2, row)
+        acc = 0.0
+        for j in range(n):
+            acc += row[j] * q[j]
+        out[i] = acc / total
     return out
 
 

@@ -251,8 +251,9 @@ class TriModel(MembraneModel):
             g = self.geometry(self.mesh0.vertices.ravel())
             self._mobility_fix = mobility_correction(g.points, g.normals, g.weights,
                                                      (self.mesh0.vv_ptr, self.mesh0.vv_idx))
-            if self.terms.wall:   # image part subtracted smoothly (adapt.image_subtraction_velocity)
+            if self.terms.wall:   # image part subtracted smoothly, in the kernels
                 self._image_width2 = self.sizing.film_edge ** 2
+                self.solver.image_width2 = self._image_width2
             from vesiclekit.tri.adapt import symmetric_about_vertical
             self._no_glide = symmetric_about_vertical(scene)   # adapt.glide_free
         self.set_reference(self.mesh0.vertices.ravel())
@@ -321,11 +322,6 @@ class TriModel(MembraneModel):
             from vesiclekit.tri.adapt import corrected_normal_velocity
             u = u + corrected_normal_velocity(*self._mobility_fix,
                                               traction.normal)[:, None] * g.normals
-        if self._image_width2 is not None:
-            from vesiclekit.tri.adapt import image_subtraction_velocity
-            from vesiclekit.tri.solver import split_traction
-            q = split_traction(traction, g.normals)[0]   # the q the kernel subtracts
-            u = u + image_subtraction_velocity(g, q, self._image_width2)
         if self._no_glide:
             from vesiclekit.tri.adapt import glide_free
             u = glide_free(g, u)

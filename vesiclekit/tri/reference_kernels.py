@@ -5,6 +5,11 @@ compare the hot kernels with (numba).
 * :func:`blake_image_normal`, :func:`blake_image_double_layer`: the image parts of the
   single and double layer as separate sums, which the fused kernels of
   :mod:`vesiclekit.tri.kernels` must reproduce;
+* :func:`nearest_image_single_layer`, :func:`layered_smooth_single_layer` and
+  :func:`layered_smooth_single_layer_matrix`: the single layer of a normal traction with
+  the image part subtracted at the node nearest each mirror point, and the smooth
+  (Gaussian) subtraction written as a correction on top of it, the form the hot kernels
+  replaced by one pass with the subtraction constant as an argument;
 * :func:`blake_image_stresslet`: the image stresslet of one pair, and
   :func:`blake_image_stresslet_generic`, the same assembled term by term from its
   definition :math:`T_{ijk} = -\delta_{ik}P_j + \partial_kG_{ij} + \partial_iG_{kj}`
@@ -190,3 +195,138 @@ def blake_image_stresslet_generic(x, y, u, nrm):
     _image_grad_contract(nrm[0], nrm[1], nrm[2], u[0], u[1], u[2], R0, R1, R2, h,
                          iR2, iR3, iR5, iR7, out)
     return out
+
+
+# ---------------------------------------------------------------- image subtraction oracles
+@jit
+def nearest_image_single_layer(points, normals, weights, q):
+    r"""Free + image single layer of a normal traction, the image part subtracted at the
+    node nearest each mirror point:
+
+    .. math::
+
+        u_i = \frac{1}{4\pi}\sum_{j \ne i} (q_j - q_i)\, G(x_i - y_j)\cdot n_j w_j
+            + \frac{1}{4\pi}\sum_j (q_j - q_{k(i)})\, G^{img}(x_i, y_j)\cdot n_j w_j ,
+
+    ``k(i)`` the node nearest :math:`(x_i, y_i, -z_i)`, searched inside the loop over
+    the targets.  What :func:`vesiclekit.tri.kernels.blake_single_layer_normal` must
+    give, bit for bit, when it is handed ``q_ref = q[k]``."""
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        xi0 = points[i, 0]
+        xi1 = points[i, 1]
+        xi2 = points[i, 2]
+        best = 1e300
+        kbest = 0
+        for j in range(n):
+            d0 = points[j, 0] - xi0
+            d1 = points[j, 1] - xi1
+            d2 = points[j, 2] + xi2
+            dd = d0 * d0 + d1 * d1 + d2 * d2
+            if dd < best:
+                best = dd
+                kbest = j
+        qi = q[i]
+        ci = q[kbest]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(n):
+            n0 = normals[j, 0]
+            n1 = normals[j, 1]
+            n2 = normals[j, 2]
+            if j != i:
+                c = (q[j] - qi) * weights[j]
+                u0, u1, u2 = stokeslet(xi0 - points[j, 0], xi1 - points[j, 1],
+                                       xi2 - points[j, 2], n0, n1, n2)
+                s0 += c * u0
+                s1 += c * u1
+                s2 += c * u2
+            c2 = (q[j] - ci) * weights[j]
+            u0, u1, u2 = blake_image(xi0, xi1, xi2, points[j, 0], points[j, 1], points[j, 2],
+                                     c2 * n0, c2 * n1, c2 * n2)
+            s0 += u0
+            s1 += u1
+            s2 += u2
+        out[i, 0] = s0 * INV_4PI
+        out[i, 1] = s1 * INV_4PI
+        out[i, 2] = s2 * INV_4PI
+    return out
+
+
+@jit
+def image_normal_sums(points, normals, weights):
+    r"""The image single layer of a unit normal traction at each node,
+    :math:`\mathbf I_i = \frac1{4\pi}\sum_j G^{img}(\mathbf x_i, \mathbf x_j)\cdot
+    \mathbf n_j w_j` (N x 3): the vector the subtraction constant multiplies."""
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for j in range(n):
+            w = weights[j]
+            u0, u1, u2 = blake_image(points[i, 0], points[i, 1], points[i, 2],
+                                     points[j, 0], points[j, 1], points[j, 2],
+                                     w * normals[j, 0], w * normals[j, 1], w * normals[j, 2])
+            a0 += u0
+            a1 += u1
+            a2 += u2
+        out[i, 0] = a0 * INV_4PI
+        out[i, 1] = a1 * INV_4PI
+        out[i, 2] = a2 * INV_4PI
+    return out
+
+
+def nearest_image_nodes(points):
+    """Index of the node nearest each node's mirror point ``(x, y, -z)`` (plain numpy)."""
+    p = np.asarray(points, dtype=float)
+    mirror = p * np.array([1.0, 1.0, -1.0])
+    d2 = ((p[None, :, :] - mirror[:, None, :]) ** 2).sum(axis=2)
+    return np.argmin(d2, axis=1)
+
+
+def smooth_image_weight_matrix(points, weights, width2, cutoff=30.0):
+    r"""The Gaussian weights :math:`\Phi` (N x N, rows summing to 1) of the smooth image
+    subtraction, in plain numpy:
+    :math:`\Phi_{ij} \propto w_j\exp(-(d_{ij}^2 - d_{i,min}^2)/\epsilon_i^2)`,
+    :math:`d_{ij}` the distance of node ``j`` from node ``i``'s mirror point,
+    :math:`\epsilon_i^2 = d_{i,min}^2/4 + ` ``width2``, weights with an exponent beyond
+    ``cutoff`` left out."""
+    p = np.asarray(points, dtype=float)
+    mirror = p * np.array([1.0, 1.0, -1.0])
+    d2 = ((p[None, :, :] - mirror[:, None, :]) ** 2).sum(axis=2)
+    dmin = d2.min(axis=1, keepdims=True)
+    s = (d2 - dmin) / (0.25 * dmin + width2)
+    phi = np.where(s < cutoff, np.asarray(weights)[None, :] * np.exp(-np.minimum(s, cutoff)),
+                   0.0)
+    return phi / phi.sum(axis=1, keepdims=True)
+
+
+def layered_smooth_single_layer(points, normals, weights, q, width2):
+    r"""The single layer with the smooth image subtraction, as a correction on the
+    nearest-node one: :math:`u + \mathbf I_i\,(q_{k(i)} - c_i)`,
+    :math:`c = \Phi q` (:func:`smooth_image_weight_matrix`)."""
+    p = np.ascontiguousarray(points, dtype=float)
+    nrm = np.ascontiguousarray(normals, dtype=float)
+    w = np.ascontiguousarray(weights, dtype=float)
+    q = np.ascontiguousarray(q, dtype=float)
+    k = nearest_image_nodes(p)
+    c = smooth_image_weight_matrix(p, w, width2) @ q
+    return nearest_image_single_layer(p, nrm, w, q) + image_normal_sums(p, nrm, w) * \
+        (q[k] - c)[:, None]
+
+
+def layered_smooth_single_layer_matrix(S_nearest, points, normals, weights, width2):
+    r"""The normal single-layer matrix with the smooth image subtraction, from the
+    nearest-node one: :math:`S + \mathrm{diag}(\mathbf I\cdot\mathbf n)(E_k - \Phi)`
+    (:math:`E_k` picks :math:`q_{k(i)}`)."""
+    p = np.ascontiguousarray(points, dtype=float)
+    nrm = np.ascontiguousarray(normals, dtype=float)
+    w = np.ascontiguousarray(weights, dtype=float)
+    M = -smooth_image_weight_matrix(p, w, width2)
+    n = p.shape[0]
+    M[np.arange(n), nearest_image_nodes(p)] += 1.0
+    return S_nearest + np.einsum("ij,ij->i", image_normal_sums(p, nrm, w), nrm)[:, None] * M

@@ -122,11 +122,17 @@ class TriStokes:
         image point), how finely (``m = alpha L/d`` sub-divisions), and the cap.
     tol : float
         GMRES relative tolerance for the second-kind equation.
+    image_width2 : float or None
+        The constant the image part of a normal traction subtracts at each node
+        (:func:`kernels.blake_single_layer_normal`): None, ``q`` at the node nearest the
+        mirror point; a width :math:`h^2` (R0^2), the Gaussian average
+        :func:`kernels.smooth_image_average` of that width, smooth in the node
+        positions (the refined model's, book/adaptive-3d.md).
     """
 
     def __init__(self, wall: bool = True, viscosity_ratio: float = 1.0, *,
                  near_wall: bool = True, reach: float = 3.0, alpha: float = 4.0,
-                 m_max: int = 24, tol: float = 1e-9):
+                 m_max: int = 24, tol: float = 1e-9, image_width2: float | None = None):
         self.wall = bool(wall)
         self.viscosity_ratio = check_number("viscosity_ratio", viscosity_ratio, gt=0)
         self.double_layer = self.viscosity_ratio != 1.0
@@ -136,6 +142,8 @@ class TriStokes:
         self.alpha = float(alpha)
         self.m_max = int(m_max)
         self.tol = float(tol)
+        self.image_width2 = None if image_width2 is None else \
+            check_number("image_width2", image_width2, ge=0)
         self.last_iterations = 0
 
     # ------------------------------------------------------------------ single layer
@@ -144,13 +152,16 @@ class TriStokes:
 
         Free part: Zinchenko's subtraction for ``q n``; vertex rule plus the Duffy
         self-correction for ``t``.  Image part (wall only): ``q`` subtracted at the
-        node nearest the image point; the near-wall upsampling for ``t``.
+        node nearest the image point, or its Gaussian average there
+        (``image_width2``); the near-wall upsampling for ``t``.
         """
         if self.wall:
             if np.min(s.points[:, 2]) <= 0.0:
                 raise ParameterError(f"a node is at height {np.min(s.points[:, 2]):.3g}: with "
                                      "a wall every node must be above z = 0")
-            u = K.blake_single_layer_normal(s.points, s.normals, s.weights, q)
+            q_ref = None if self.image_width2 is None else \
+                K.smooth_image_average(s.points, s.weights, q, self.image_width2)
+            u = K.blake_single_layer_normal(s.points, s.normals, s.weights, q, q_ref)
         else:
             u = K.stokeslet_normal(s.points, s.normals, s.weights, q)
         if t is not None:
