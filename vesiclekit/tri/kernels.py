@@ -493,35 +493,55 @@ def blake_single_layer_normal(points, normals, weights, q, q_ref=None):
 
 @jit
 def _blake_single_layer_normal(points, normals, weights, q, q_ref):
-    """The loop of :func:`blake_single_layer_normal`, ``q_ref`` given."""
+    """The loop of :func:`blake_single_layer_normal`, ``q_ref`` given.
+
+    For each target the source terms are formed in one loop without a branch or a
+    running sum, which the compiler vectorises (the node's own free term is evaluated
+    at a shifted point and multiplied by ``q_i - q_i = 0``), and summed in a second
+    loop in the order of the plain double loop, so that the result is the same to the
+    last bit (:func:`vesiclekit.tri.reference_kernels.nearest_image_single_layer`).
+    """
     n = points.shape[0]
     out = np.zeros((n, 3))
+    px = np.ascontiguousarray(points[:, 0])
+    py = np.ascontiguousarray(points[:, 1])
+    pz = np.ascontiguousarray(points[:, 2])
+    nx = np.ascontiguousarray(normals[:, 0])
+    ny = np.ascontiguousarray(normals[:, 1])
+    nz = np.ascontiguousarray(normals[:, 2])
     for i in prange(n):
-        xi0 = points[i, 0]
-        xi1 = points[i, 1]
-        xi2 = points[i, 2]
+        xi0 = px[i]
+        xi1 = py[i]
+        xi2 = pz[i]
         qi = q[i]
         ci = q_ref[i]
+        terms = np.empty((6, n))
+        for j in range(n):
+            n0 = nx[j]
+            n1 = ny[j]
+            n2 = nz[j]
+            own = 1.0 if j == i else 0.0
+            c = (q[j] - qi) * weights[j]
+            u0, u1, u2 = stokeslet(xi0 - px[j], xi1 - py[j], xi2 - pz[j] + own, n0, n1, n2)
+            terms[0, j] = c * u0
+            terms[1, j] = c * u1
+            terms[2, j] = c * u2
+            c2 = (q[j] - ci) * weights[j]
+            u0, u1, u2 = blake_image(xi0, xi1, xi2, px[j], py[j], pz[j],
+                                     c2 * n0, c2 * n1, c2 * n2)
+            terms[3, j] = u0
+            terms[4, j] = u1
+            terms[5, j] = u2
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         for j in range(n):
-            n0 = normals[j, 0]
-            n1 = normals[j, 1]
-            n2 = normals[j, 2]
-            if j != i:
-                c = (q[j] - qi) * weights[j]
-                u0, u1, u2 = stokeslet(xi0 - points[j, 0], xi1 - points[j, 1],
-                                       xi2 - points[j, 2], n0, n1, n2)
-                s0 += c * u0
-                s1 += c * u1
-                s2 += c * u2
-            c2 = (q[j] - ci) * weights[j]
-            u0, u1, u2 = blake_image(xi0, xi1, xi2, points[j, 0], points[j, 1], points[j, 2],
-                                     c2 * n0, c2 * n1, c2 * n2)
-            s0 += u0
-            s1 += u1
-            s2 += u2
+            s0 += terms[0, j]
+            s1 += terms[1, j]
+            s2 += terms[2, j]
+            s0 += terms[3, j]
+            s1 += terms[4, j]
+            s2 += terms[5, j]
         out[i, 0] = s0 * INV_4PI
         out[i, 1] = s1 * INV_4PI
         out[i, 2] = s2 * INV_4PI
@@ -531,34 +551,60 @@ def _blake_single_layer_normal(points, normals, weights, q, q_ref):
 # ---------------------------------------------------------------- smooth image subtraction
 #: Gaussian weights below exp(-CUTOFF) are left out of the smooth image average.
 IMAGE_WEIGHT_CUTOFF = 30.0
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_INV_LN2 = 1.44269504088896338700e+00
 
 
 @jit
-def _image_weight_row(points, weights, i, width2, row):
-    """Unnormalised weights of node ``i``'s smooth image average into ``row``; their sum."""
-    n = points.shape[0]
-    x0 = points[i, 0]
-    x1 = points[i, 1]
-    x2 = -points[i, 2]
+def _image_weight_row(px, py, pz, weights, i, width2, row, bits):
+    r"""Unnormalised weights of node ``i``'s smooth image average into ``row``:
+    :math:`w_j e^{-s_j}`, :math:`s_j = (d_{ij}^2 - d_{i,min}^2)/\epsilon_i^2`, zero for
+    :math:`s_j \ge` ``IMAGE_WEIGHT_CUTOFF`` (``bits``: an int64 work row).
+
+    The exponential is written out, :math:`e^{-s} = 2^k e^r` with
+    :math:`k = \mathrm{round}(-s/\ln 2)`, :math:`|r| \le \ln 2/2` and the Taylor series of
+    :math:`e^r` to degree 13 (within one unit in the last place of libm's), and
+    :math:`2^k` put together from its exponent bits: libm's ``exp`` is a call the
+    compiler cannot vectorise, and this loop is most of the average's cost.
+    """
+    n = px.shape[0]
+    x0 = px[i]
+    x1 = py[i]
+    x2 = -pz[i]
+    for j in range(n):
+        d0 = px[j] - x0
+        d1 = py[j] - x1
+        d2 = pz[j] - x2
+        row[j] = d0 * d0 + d1 * d1 + d2 * d2
     dmin = 1e300
     for j in range(n):
-        d0 = points[j, 0] - x0
-        d1 = points[j, 1] - x1
-        d2 = points[j, 2] - x2
-        dd = d0 * d0 + d1 * d1 + d2 * d2
-        row[j] = dd
-        if dd < dmin:
-            dmin = dd
+        dmin = min(dmin, row[j])
     eps2 = 0.25 * dmin + width2
-    total = 0.0
     for j in range(n):
         s = (row[j] - dmin) / eps2
-        if s < IMAGE_WEIGHT_CUTOFF:
-            row[j] = weights[j] * math.exp(-s)
-            total += row[j]
-        else:
-            row[j] = 0.0
-    return total
+        x = -min(s, IMAGE_WEIGHT_CUTOFF)
+        k = math.floor(x * _INV_LN2 + 0.5)
+        r = (x - k * _LN2_HI) - k * _LN2_LO
+        e = 1.0 / 6227020800.0
+        e = e * r + 1.0 / 479001600.0
+        e = e * r + 1.0 / 39916800.0
+        e = e * r + 1.0 / 3628800.0
+        e = e * r + 1.0 / 362880.0
+        e = e * r + 1.0 / 40320.0
+        e = e * r + 1.0 / 5040.0
+        e = e * r + 1.0 / 720.0
+        e = e * r + 1.0 / 120.0
+        e = e * r + 1.0 / 24.0
+        e = e * r + 1.0 / 6.0
+        e = e * r + 0.5
+        e = e * r + 1.0
+        e = e * r + 1.0
+        bits[j] = (np.int64(k) + 1023) << 52          # the float 2^k
+        row[j] = weights[j] * e if s < IMAGE_WEIGHT_CUTOFF else 0.0
+    scale = bits.view(np.float64)
+    for j in range(n):
+        row[j] *= scale[j]
 
 
 @jit
@@ -569,16 +615,39 @@ def smooth_image_average(points, weights, q, width2):
     :math:`d_{ij}` the distance of node ``j`` from node ``i``'s mirror image and
     :math:`\epsilon_i^2 = d_{i,min}^2/4 + ` ``width2`` (the ``q_ref`` of
     :func:`blake_single_layer_normal` on a refined mesh; weights below
-    ``exp(-IMAGE_WEIGHT_CUTOFF)`` left out)."""
+    ``exp(-IMAGE_WEIGHT_CUTOFF)`` left out, :func:`_image_weight_row`)."""
     n = points.shape[0]
+    px = np.ascontiguousarray(points[:, 0])
+    py = np.ascontiguousarray(points[:, 1])
+    pz = np.ascontiguousarray(points[:, 2])
     out = np.zeros(n)
     for i in prange(n):
         row = np.empty(n)
-        total = _image_weight_row(points, weights, i, width2, row)
-        acc = 0.0
-        for j in range(n):
-            acc += row[j] * q[j]
-        out[i] = acc / total
+        bits = np.empty(n, dtype=np.int64)
+        _image_weight_row(px, py, pz, weights, i, width2, row, bits)
+        # four running sums, not one: the chain of dependent additions was the bound
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
+        t3 = 0.0
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        a3 = 0.0
+        m4 = n - n % 4
+        for j in range(0, m4, 4):
+            t0 += row[j]
+            t1 += row[j + 1]
+            t2 += row[j + 2]
+            t3 += row[j + 3]
+            a0 += row[j] * q[j]
+            a1 += row[j + 1] * q[j + 1]
+            a2 += row[j + 2] * q[j + 2]
+            a3 += row[j + 3] * q[j + 3]
+        for j in range(m4, n):
+            t0 += row[j]
+            a0 += row[j] * q[j]
+        out[i] = ((a0 + a1) + (a2 + a3)) / ((t0 + t1) + (t2 + t3))
     return out
 
 

@@ -60,48 +60,61 @@ def normal_single_layer_matrix(points, normals, weights, wall, image_width2=None
 
 @jit
 def _normal_single_layer_matrix(points, normals, weights, wall, width2):
-    """The loop of :func:`normal_single_layer_matrix`; ``width2 < 0``: nearest node."""
+    """The loop of :func:`normal_single_layer_matrix`; ``width2 < 0``: nearest node.
+
+    Each row's entries are formed in a loop the compiler vectorises (no branch, no
+    running sum; the own free term at a shifted point, then set to 0), the diagonal
+    and the image sum added up afterwards in the order of the plain loop."""
     n = points.shape[0]
     S = np.zeros((n, n))
     smooth = wall and width2 >= 0.0
+    px = np.ascontiguousarray(points[:, 0])
+    py = np.ascontiguousarray(points[:, 1])
+    pz = np.ascontiguousarray(points[:, 2])
+    nx = np.ascontiguousarray(normals[:, 0])
+    ny = np.ascontiguousarray(normals[:, 1])
+    nz = np.ascontiguousarray(normals[:, 2])
     for i in prange(n):
-        xi0 = points[i, 0]
-        xi1 = points[i, 1]
-        xi2 = points[i, 2]
-        ni0 = normals[i, 0]
-        ni1 = normals[i, 1]
-        ni2 = normals[i, 2]
+        xi0 = px[i]
+        xi1 = py[i]
+        xi2 = pz[i]
+        ni0 = nx[i]
+        ni1 = ny[i]
+        ni2 = nz[i]
+        free = np.empty(n)
+        image = np.zeros(n)
+        for j in range(n):
+            n0 = nx[j]
+            n1 = ny[j]
+            n2 = nz[j]
+            own = 1.0 if j == i else 0.0
+            u0, u1, u2 = stokeslet(xi0 - px[j], xi1 - py[j], xi2 - pz[j] + own, n0, n1, n2)
+            s = weights[j] * (ni0 * u0 + ni1 * u1 + ni2 * u2) * INV_4PI
+            free[j] = 0.0 if j == i else s
+        if wall:
+            for j in range(n):
+                w = weights[j]
+                u0, u1, u2 = blake_image(xi0, xi1, xi2, px[j], py[j], pz[j],
+                                         w * nx[j], w * ny[j], w * nz[j])
+                image[j] = (ni0 * u0 + ni1 * u1 + ni2 * u2) * INV_4PI
         diag = 0.0
         image_sum = 0.0
-        kbest = 0
-        if wall and not smooth:
-            kbest = _nearest_to_image_of(points, i)
         for j in range(n):
-            n0 = normals[j, 0]
-            n1 = normals[j, 1]
-            n2 = normals[j, 2]
-            s = 0.0
-            if j != i:
-                u0, u1, u2 = stokeslet(xi0 - points[j, 0], xi1 - points[j, 1],
-                                       xi2 - points[j, 2], n0, n1, n2)
-                s = weights[j] * (ni0 * u0 + ni1 * u1 + ni2 * u2) * INV_4PI
-                diag -= s
-            if wall:
-                w = weights[j]
-                u0, u1, u2 = blake_image(xi0, xi1, xi2, points[j, 0], points[j, 1], points[j, 2],
-                                         w * n0, w * n1, w * n2)
-                g = (ni0 * u0 + ni1 * u1 + ni2 * u2) * INV_4PI
-                s += g
-                image_sum += g
-            S[i, j] += s
+            S[i, j] = free[j] + image[j]
+            diag -= free[j]
+            image_sum += image[j]
         S[i, i] += diag
         if smooth:
             # the subtracted constant c_i = sum_j Phi_ij q_j: its row, times n_i . I_i
             row = np.empty(n)
-            total = _image_weight_row(points, weights, i, width2, row)
+            bits = np.empty(n, dtype=np.int64)
+            _image_weight_row(px, py, pz, weights, i, width2, row, bits)
+            total = 0.0
+            for j in range(n):
+                total += row[j]
             scale = image_sum / total
             for j in range(n):
                 S[i, j] -= scale * row[j]
         elif wall:
-            S[i, kbest] -= image_sum
+            S[i, _nearest_to_image_of(points, i)] -= image_sum
     return S
