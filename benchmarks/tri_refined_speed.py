@@ -13,7 +13,8 @@ row is warm (compiled and run once first) and is the median of ``--repeat`` call
 seconds of the process (all threads; the machine is shared, so CPU time is the steadier
 figure) and in wall seconds:
 
-* ``rhs``: one right-hand side (geometry, traction, single layer, stabilisation);
+* ``rhs``: one right-hand side (geometry, traction, single layer, stabilisation), at
+  two nearby states in turn;
 * ``jacobian``: the frozen-mobility Jacobian (``model.jacobian``);
 * ``lu``: the shifted system's factorisation and one solve (``J.shifted_solver``);
 * ``step``: one ros34s trial step with its Jacobian and factorisation held (4 rhs,
@@ -66,16 +67,23 @@ def measure(repeat: int, gap: float, scene_name: str) -> dict:
     y = x.ravel()
     dt = 1e-2
 
+    # two nearby states, taken in turn: the stabilisation's CG starts from the previous
+    # call's solution, as between the stages of a run (one state again and again would
+    # hand it its answer)
+    r = model.rhs(0.0, y)
+    states = [y, y + 1e-3 * r]
+    turn = [0]
+
     def rhs():
         model._cache = None
-        return model.rhs(0.0, y)
+        turn[0] ^= 1
+        return model.rhs(0.0, states[turn[0]])
 
     def jacobian():
         model._cache = None
         return model.jacobian(0.0, y)
 
     J = jacobian()
-    r = rhs()
 
     def lu():
         return J.shifted_solver(0.435 * dt)(r)
@@ -85,7 +93,8 @@ def measure(repeat: int, gap: float, scene_name: str) -> dict:
 
     def step():
         model._cache = None
-        return integ.attempt(model.rhs, 0.0, y, dt)
+        turn[0] ^= 1
+        return integ.attempt(model.rhs, 0.0, states[turn[0]], dt)
 
     def fresh_step():
         integ._refresh = True

@@ -1112,7 +1112,9 @@ def correct_jacobian(model, J, y):
     from vesiclekit.tri.implicit import traction_linearisation
     alpha, mean = model._mobility_fix
     geom = model.geometry(y)
-    L, u, v = traction_linearisation(model, np.asarray(y, dtype=float).ravel(), geom)
+    # the traction's response normal_linearisation formed at the same state, if it kept it
+    L, u, v = getattr(J, "traction_response", None) or \
+        traction_linearisation(model, np.asarray(y, dtype=float).ravel(), geom)
     w = np.asarray(geom.weights)
     import scipy.sparse as sp
     C = sp.diags(alpha) @ (sp.identity(len(alpha), format="csr") - mean)

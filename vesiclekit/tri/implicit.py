@@ -276,4 +276,6 @@ def normal_linearisation(model, y) -> NormalLinearisation:
             stab_model.rtol = old_rtol
         model._cache = None
     E = JQ - np.column_stack([J.base_matvec(q) for q in Q.T])
-    return NormalLinearisation(nrm, SL, tangential, Q, E)
+    J = NormalLinearisation(nrm, SL, tangential, Q, E)
+    J.traction_response = (L, u, v)   # for corrections formed on top (tri.adapt)
+    return J
