@@ -130,3 +130,12 @@ def test_refined_model_velocity_equals_the_layered_form():
     layered = R.layered_smooth_single_layer(g.points, g.normals, g.weights, q,
                                             model._image_width2)
     assert _rel(u, layered) < 1e-12
+
+
+def test_bad_image_width_is_refused():
+    from vesiclekit.errors import ParameterError
+    with pytest.raises(ParameterError, match="image_width2"):
+        TriStokes(wall=True, image_width2=-1e-4)
+    x = icosphere(1).vertices + [0.0, 0.0, 2.0]
+    with pytest.raises(ParameterError, match="image_width2"):
+        normal_single_layer_matrix(x, x - [0.0, 0.0, 2.0], np.ones(len(x)), True, -1.0)
