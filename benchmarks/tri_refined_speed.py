@@ -19,7 +19,11 @@ figure) and in wall seconds:
 * ``lu``: the shifted system's factorisation and one solve (``J.shifted_solver``);
 * ``step``: one ros34s trial step with its Jacobian and factorisation held (4 rhs,
   4 solves);
-* ``step + J + LU``: a step that forms its Jacobian and factorisation first.
+* ``step + J + LU``: a step that forms its Jacobian and factorisation first;
+* with ``--steps N``, ``run / step``: the CPU and wall seconds per step of the first
+  ``N`` steps of a run from a centroid height of 1.1 (gap 0.1), measured once, with the
+  run loop's diagnostics, checks and node moves, and its counts of rhs, Jacobians and
+  factorisations.
 
 With ``--baseline REV`` the files of ``vesiclekit/`` at ``REV`` are exported to a
 temporary directory (``git archive``, the repository itself is not touched) and the same
@@ -53,6 +57,27 @@ def _timed(fn, repeat):
         cpu.append(time.process_time() - c0)
         wall.append(time.perf_counter() - w0)
     return float(np.median(cpu)), float(np.median(wall))
+
+
+def run_steps(scene_name: str, steps: int) -> dict:
+    """CPU and wall seconds per step of the first ``steps`` steps of a run from h = 1.1."""
+    from dataclasses import replace
+
+    from vesiclekit.dynamics.simulate import simulate
+    from vesiclekit.scene import Scene
+    from vesiclekit.tri.model import TriModel
+
+    scene = Scene.preset(scene_name)
+    scene = replace(scene, start_height=1.1,
+                    numerics=replace(scene.numerics, max_steps=steps))
+    model = TriModel(scene)
+    model.rhs(0.0, model.initial_state())          # compiled
+    c0, w0 = time.process_time(), time.perf_counter()
+    summary, _ = simulate(scene, "3d", model=model)
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    n = max(int(summary["steps"]), 1)
+    return {"run / step": (cpu / n, wall / n),
+            "counts": {k: summary.get(k) for k in ("steps", "nfev", "njev", "nlu")}}
 
 
 def measure(repeat: int, gap: float, scene_name: str) -> dict:
@@ -109,7 +134,8 @@ def measure(repeat: int, gap: float, scene_name: str) -> dict:
 def _child(src: Path, args) -> dict:
     env = dict(os.environ, PYTHONPATH=str(src))
     cmd = [sys.executable, str(Path(__file__).resolve()), "--json", "--repeat",
-           str(args.repeat), "--gap", str(args.gap), "--scene", args.scene]
+           str(args.repeat), "--gap", str(args.gap), "--scene", args.scene,
+           "--steps", str(args.steps)]
     res = subprocess.run(cmd, env=env, cwd=str(src), capture_output=True, text=True)
     if res.returncode != 0:
         sys.exit(f"the measurement under {src} failed:\n{res.stderr[-2000:]}")
@@ -121,11 +147,16 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--gap", type=float, default=0.1, help="gap of the lowered start state")
     ap.add_argument("--scene", default="paper-screened")
+    ap.add_argument("--steps", type=int, default=0,
+                    help="also time the first STEPS steps of a run from h = 1.1")
     ap.add_argument("--baseline", default=None, help="git revision to compare with")
     ap.add_argument("--json", action="store_true", help="print this tree's table as JSON")
     args = ap.parse_args()
     if args.json:
-        print(json.dumps(measure(args.repeat, args.gap, args.scene)))
+        out = measure(args.repeat, args.gap, args.scene)
+        if args.steps > 0:
+            out.update(run_steps(args.scene, args.steps))
+        print(json.dumps(out))
         return
     base = None
     if args.baseline is not None:
@@ -141,13 +172,16 @@ def main():
     if base is not None:
         head += f" {args.baseline:>18s} {'ratio cpu':>10s} {'ratio wall':>10s}"
     print(head)
-    for name in ROWS:
+    for name in ROWS + (("run / step",) if args.steps > 0 else ()):
         c, w = ours[name]
         line = f"{name:16s} {c:8.3f} / {w:7.3f}"
         if base is not None:
             cb, wb = base[name]
             line += f" {cb:8.3f} / {wb:7.3f} {cb / c:10.2f} {wb / w:10.2f}"
         print(line)
+    if args.steps > 0:
+        print(f"run counts, this tree: {ours['counts']}"
+              + ("" if base is None else f"; {args.baseline}: {base['counts']}"))
 
 
 if __name__ == "__main__":

@@ -253,7 +253,6 @@ class TriModel(MembraneModel):
                                                      (self.mesh0.vv_ptr, self.mesh0.vv_idx))
             if self.terms.wall:   # image part subtracted smoothly, in the kernels
                 self._image_width2 = self.sizing.film_edge ** 2
-                self.solver.image_width2 = self._image_width2
             from vesiclekit.tri.adapt import symmetric_about_vertical
             self._no_glide = symmetric_about_vertical(scene)   # adapt.glide_free
         self.set_reference(self.mesh0.vertices.ravel())
@@ -326,6 +325,16 @@ class TriModel(MembraneModel):
             from vesiclekit.tri.adapt import glide_free
             u = glide_free(g, u)
         return u
+
+    @property
+    def _image_width2(self):
+        """Squared width of the smooth image subtraction, None for the nearest node: the
+        solver's ``image_width2``, which the velocity and the Jacobian's matrix use."""
+        return self.solver.image_width2
+
+    @_image_width2.setter
+    def _image_width2(self, value):
+        self.solver.image_width2 = None if value is None else float(value)
 
     def node_velocity(self, g, un):
         """``un n`` plus Zinchenko's passive tangential velocities."""
