@@ -26,15 +26,24 @@ figure) and in wall seconds:
   factorisations.
 
 With ``--baseline REV`` the files of ``vesiclekit/`` at ``REV`` are exported to a
-temporary directory (``git archive``, the repository itself is not touched) and the same
-measurements run there in a child process, before this tree's, and the table gives the
-ratios baseline / this tree (> 1: this tree is faster).
+temporary directory (``git archive``, the repository itself is not touched; removed
+afterwards, so the baseline is compiled again on every run) and the same measurements run
+there in a child process, before this tree's, and the table gives the ratios
+baseline / this tree (> 1: this tree is faster).
+
+Measured on a shared 2-core machine against the revision before the subtraction constant
+became a kernel argument and the kernels were vectorised (``--baseline 1042c24 --steps 20``):
+rhs 0.045 against 0.107 CPU s (2.4x), Jacobian 1.29 against 2.47 (1.9x), LU 0.33 (the
+same), step 0.25 against 0.51 (2.1x), a step with its Jacobian and LU 1.8 against 3.5
+(1.9x), and the first 20 steps of a run 0.44 against 0.79 CPU s per step (1.8x; the same
+88 rhs, 1 Jacobian and 6 factorisations).
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -161,10 +170,13 @@ def main():
     base = None
     if args.baseline is not None:
         tmp = Path(tempfile.mkdtemp(prefix="vesiclekit-baseline-"))
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", args.baseline,
-                                  "vesiclekit"], capture_output=True, check=True).stdout
-        subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
-        base = _child(tmp, args)
+        try:
+            archive = subprocess.run(["git", "-C", str(ROOT), "archive", args.baseline,
+                                      "vesiclekit"], capture_output=True, check=True).stdout
+            subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
+            base = _child(tmp, args)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
     ours = _child(ROOT, args)
     print(f"{args.scene}, graded start mesh: {ours['nodes']} nodes, gap {args.gap:g}; "
           f"median of {args.repeat}, CPU s (all threads) / wall s")
