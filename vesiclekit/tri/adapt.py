@@ -1200,7 +1200,8 @@ def image_subtraction_velocity(geom, q, width2):
     w = np.ascontiguousarray(geom.weights, dtype=float)
     q = np.ascontiguousarray(q, dtype=float)
     sums = image_normal_sums(p, np.ascontiguousarray(geom.normals, dtype=float), w)
-    return sums * (q[nearest_image_nodes(p)] - smooth_image_average(p, w, q, float(width2)))[:, None]
+    c = smooth_image_average(p, w, q, float(width2))
+    return sums * (q[nearest_image_nodes(p)] - c)[:, None]
 
 
 def image_subtraction_matrix(geom, width2):
