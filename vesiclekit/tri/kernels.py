@@ -32,8 +32,9 @@ Singularities
   surface (free space and Blake alike: the kernel is solenoidal in ``y``), the
   integrand can be replaced by :math:`(q(y) - c)\, n(y)\cdot G`, which is bounded
   at ``y = x`` for ``c = q(x)``.  For the free part ``c = q(x_i)``; for the image
-  part ``c`` is ``q`` at the node nearest the image point :math:`x_i^*` (where
-  the image integrand peaks), as in the authors' code.
+  part ``c`` is an argument of the kernel: ``q`` at the node nearest the image point
+  :math:`x_i^*` (where the image integrand peaks), as in the authors' code, or on a
+  refined mesh a Gaussian average of ``q`` around it (:func:`smooth_image_average`).
 * Non-normal tractions (a ``vector`` part, e.g. vertical electrostatics, or the
   unknown traction of a rigid particle): the node's own term is dropped and the
   triangles around it are integrated with a Duffy (polar) map on the flat
@@ -467,48 +468,186 @@ def blake_image_near_correction(points, faces, face_size, normals, q, q_ref, fve
     return out
 
 
-@jit
-def blake_single_layer_normal(points, normals, weights, q):
+def blake_single_layer_normal(points, normals, weights, q, q_ref=None):
     r"""Free + image single layer of a normal traction in one pass (the model's hot path).
 
-    Same sums as :func:`stokeslet_normal` +
-    :func:`~vesiclekit.tri.reference_kernels.blake_image_normal` with
-    ``q_ref = q[nearest_to_image(points)]``: for each target the nearest node to its
-    image point is found first, then one loop over the sources accumulates both parts,
-    sharing the loads.
+    .. math::
+
+        u_i = \frac{1}{4\pi}\sum_{j \ne i} (q_j - q_i)\, G(x_i - y_j)\cdot n_j\, w_j
+            + \frac{1}{4\pi}\sum_j (q_j - c_i)\, G^{img}(x_i, y_j)\cdot n_j\, w_j ,
+
+    with ``c = q_ref``, the constant subtracted from the image part at each target.  The
+    image point of a node lies below the wall, outside the membrane, so any constant is
+    exact in the continuum; the quadrature wants the value of ``q`` where the image
+    integrand peaks.  ``None`` (the uniform mesh's choice): ``q`` at the node nearest
+    each mirror point, :func:`nearest_to_image`.  The refined model passes the smooth
+    Gaussian average :func:`smooth_image_average`, which does not jump as the membrane
+    moves.  Same sums as :func:`stokeslet_normal` +
+    :func:`~vesiclekit.tri.reference_kernels.blake_image_normal`, sharing the loads.
+    """
+    if q_ref is None:
+        q_ref = q[nearest_to_image(points)]
+    return _blake_single_layer_normal(points, normals, weights, q,
+                                      np.ascontiguousarray(q_ref, dtype=np.float64))
+
+
+@jit
+def _blake_single_layer_normal(points, normals, weights, q, q_ref):
+    """The loop of :func:`blake_single_layer_normal`, ``q_ref`` given.
+
+    For each target the source terms are formed in one loop without a branch or a
+    running sum, which the compiler vectorises (the node's own free term is evaluated
+    at a shifted point and multiplied by ``q_i - q_i = 0``), and summed in a second
+    loop in the order of the plain double loop, so that the result is the same to the
+    last bit (:func:`vesiclekit.tri.reference_kernels.nearest_image_single_layer`).
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
+    px = np.ascontiguousarray(points[:, 0])
+    py = np.ascontiguousarray(points[:, 1])
+    pz = np.ascontiguousarray(points[:, 2])
+    nx = np.ascontiguousarray(normals[:, 0])
+    ny = np.ascontiguousarray(normals[:, 1])
+    nz = np.ascontiguousarray(normals[:, 2])
     for i in prange(n):
-        xi0 = points[i, 0]
-        xi1 = points[i, 1]
-        xi2 = points[i, 2]
-        kbest = _nearest_to_image_of(points, i)
+        xi0 = px[i]
+        xi1 = py[i]
+        xi2 = pz[i]
         qi = q[i]
-        ci = q[kbest]
+        ci = q_ref[i]
+        terms = np.empty((6, n))
+        for j in range(n):
+            n0 = nx[j]
+            n1 = ny[j]
+            n2 = nz[j]
+            own = 1.0 if j == i else 0.0
+            c = (q[j] - qi) * weights[j]
+            u0, u1, u2 = stokeslet(xi0 - px[j], xi1 - py[j], xi2 - pz[j] + own, n0, n1, n2)
+            terms[0, j] = c * u0
+            terms[1, j] = c * u1
+            terms[2, j] = c * u2
+            c2 = (q[j] - ci) * weights[j]
+            u0, u1, u2 = blake_image(xi0, xi1, xi2, px[j], py[j], pz[j],
+                                     c2 * n0, c2 * n1, c2 * n2)
+            terms[3, j] = u0
+            terms[4, j] = u1
+            terms[5, j] = u2
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         for j in range(n):
-            n0 = normals[j, 0]
-            n1 = normals[j, 1]
-            n2 = normals[j, 2]
-            if j != i:
-                c = (q[j] - qi) * weights[j]
-                u0, u1, u2 = stokeslet(xi0 - points[j, 0], xi1 - points[j, 1],
-                                       xi2 - points[j, 2], n0, n1, n2)
-                s0 += c * u0
-                s1 += c * u1
-                s2 += c * u2
-            c2 = (q[j] - ci) * weights[j]
-            u0, u1, u2 = blake_image(xi0, xi1, xi2, points[j, 0], points[j, 1], points[j, 2],
-                                     c2 * n0, c2 * n1, c2 * n2)
-            s0 += u0
-            s1 += u1
-            s2 += u2
+            s0 += terms[0, j]
+            s1 += terms[1, j]
+            s2 += terms[2, j]
+            s0 += terms[3, j]
+            s1 += terms[4, j]
+            s2 += terms[5, j]
         out[i, 0] = s0 * INV_4PI
         out[i, 1] = s1 * INV_4PI
         out[i, 2] = s2 * INV_4PI
+    return out
+
+
+# ---------------------------------------------------------------- smooth image subtraction
+#: Gaussian weights below exp(-CUTOFF) are left out of the smooth image average.
+IMAGE_WEIGHT_CUTOFF = 30.0
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_INV_LN2 = 1.44269504088896338700e+00
+
+
+@jit
+def _image_weight_row(px, py, pz, weights, i, width2, row, bits):
+    r"""Unnormalised weights of node ``i``'s smooth image average into ``row``:
+    :math:`w_j e^{-s_j}`, :math:`s_j = (d_{ij}^2 - d_{i,min}^2)/\epsilon_i^2`, zero for
+    :math:`s_j \ge` ``IMAGE_WEIGHT_CUTOFF`` (``bits``: an int64 work row).
+
+    The exponential is written out, :math:`e^{-s} = 2^k e^r` with
+    :math:`k = \mathrm{round}(-s/\ln 2)`, :math:`|r| \le \ln 2/2` and the Taylor series of
+    :math:`e^r` to degree 13 (within one unit in the last place of libm's), and
+    :math:`2^k` put together from its exponent bits: libm's ``exp`` is a call the
+    compiler cannot vectorise, and this loop is most of the average's cost.
+    """
+    n = px.shape[0]
+    x0 = px[i]
+    x1 = py[i]
+    x2 = -pz[i]
+    for j in range(n):
+        d0 = px[j] - x0
+        d1 = py[j] - x1
+        d2 = pz[j] - x2
+        row[j] = d0 * d0 + d1 * d1 + d2 * d2
+    dmin = 1e300
+    for j in range(n):
+        dmin = min(dmin, row[j])
+    eps2 = 0.25 * dmin + width2
+    for j in range(n):
+        s = (row[j] - dmin) / eps2
+        x = -min(s, IMAGE_WEIGHT_CUTOFF)
+        k = math.floor(x * _INV_LN2 + 0.5)
+        r = (x - k * _LN2_HI) - k * _LN2_LO
+        e = 1.0 / 6227020800.0
+        e = e * r + 1.0 / 479001600.0
+        e = e * r + 1.0 / 39916800.0
+        e = e * r + 1.0 / 3628800.0
+        e = e * r + 1.0 / 362880.0
+        e = e * r + 1.0 / 40320.0
+        e = e * r + 1.0 / 5040.0
+        e = e * r + 1.0 / 720.0
+        e = e * r + 1.0 / 120.0
+        e = e * r + 1.0 / 24.0
+        e = e * r + 1.0 / 6.0
+        e = e * r + 0.5
+        e = e * r + 1.0
+        e = e * r + 1.0
+        bits[j] = (np.int64(k) + 1023) << 52          # the float 2^k
+        row[j] = weights[j] * e if s < IMAGE_WEIGHT_CUTOFF else 0.0
+    scale = bits.view(np.float64)
+    for j in range(n):
+        row[j] *= scale[j]
+
+
+@jit
+def smooth_image_average(points, weights, q, width2):
+    r"""The subtraction constant of the image part, smooth in the node positions:
+    :math:`c_i = \sum_j \phi_{ij} q_j/\sum_j\phi_{ij}`,
+    :math:`\phi_{ij} = w_j\exp(-(d_{ij}^2 - d_{i,min}^2)/\epsilon_i^2)`, with
+    :math:`d_{ij}` the distance of node ``j`` from node ``i``'s mirror image and
+    :math:`\epsilon_i^2 = d_{i,min}^2/4 + ` ``width2`` (the ``q_ref`` of
+    :func:`blake_single_layer_normal` on a refined mesh; weights below
+    ``exp(-IMAGE_WEIGHT_CUTOFF)`` left out, :func:`_image_weight_row`)."""
+    n = points.shape[0]
+    px = np.ascontiguousarray(points[:, 0])
+    py = np.ascontiguousarray(points[:, 1])
+    pz = np.ascontiguousarray(points[:, 2])
+    out = np.zeros(n)
+    for i in prange(n):
+        row = np.empty(n)
+        bits = np.empty(n, dtype=np.int64)
+        _image_weight_row(px, py, pz, weights, i, width2, row, bits)
+        # four running sums, not one: the chain of dependent additions was the bound
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
+        t3 = 0.0
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        a3 = 0.0
+        m4 = n - n % 4
+        for j in range(0, m4, 4):
+            t0 += row[j]
+            t1 += row[j + 1]
+            t2 += row[j + 2]
+            t3 += row[j + 3]
+            a0 += row[j] * q[j]
+            a1 += row[j + 1] * q[j + 1]
+            a2 += row[j + 2] * q[j + 2]
+            a3 += row[j + 3] * q[j + 3]
+        for j in range(m4, n):
+            t0 += row[j]
+            a0 += row[j] * q[j]
+        out[i] = ((a0 + a1) + (a2 + a3)) / ((t0 + t1) + (t2 + t3))
     return out
 
 

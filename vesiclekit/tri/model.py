@@ -251,7 +251,7 @@ class TriModel(MembraneModel):
             g = self.geometry(self.mesh0.vertices.ravel())
             self._mobility_fix = mobility_correction(g.points, g.normals, g.weights,
                                                      (self.mesh0.vv_ptr, self.mesh0.vv_idx))
-            if self.terms.wall:   # image part subtracted smoothly (adapt.image_subtraction_velocity)
+            if self.terms.wall:   # image part subtracted smoothly, in the kernels
                 self._image_width2 = self.sizing.film_edge ** 2
             from vesiclekit.tri.adapt import symmetric_about_vertical
             self._no_glide = symmetric_about_vertical(scene)   # adapt.glide_free
@@ -321,15 +321,20 @@ class TriModel(MembraneModel):
             from vesiclekit.tri.adapt import corrected_normal_velocity
             u = u + corrected_normal_velocity(*self._mobility_fix,
                                               traction.normal)[:, None] * g.normals
-        if self._image_width2 is not None:
-            from vesiclekit.tri.adapt import image_subtraction_velocity
-            from vesiclekit.tri.solver import split_traction
-            q = split_traction(traction, g.normals)[0]   # the q the kernel subtracts
-            u = u + image_subtraction_velocity(g, q, self._image_width2)
         if self._no_glide:
             from vesiclekit.tri.adapt import glide_free
             u = glide_free(g, u)
         return u
+
+    @property
+    def _image_width2(self):
+        """Squared width of the smooth image subtraction, None for the nearest node: the
+        solver's ``image_width2``, which the velocity and the Jacobian's matrix use."""
+        return self.solver.image_width2
+
+    @_image_width2.setter
+    def _image_width2(self, value):
+        self.solver.image_width2 = None if value is None else float(value)
 
     def node_velocity(self, g, un):
         """``un n`` plus Zinchenko's passive tangential velocities."""
