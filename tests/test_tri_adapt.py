@@ -386,3 +386,113 @@ def test_refinement_is_the_default_where_the_uniform_mesh_is_too_coarse():
     assert not ad.refines_by_default(terms("paper-screened"), ad.Refinement(max_nodes=1000), 3)
     # the authors' comparison (gravity only) stays on their uniform icosphere
     assert not ad.refines_by_default(terms("authors-code"), ref, 3)
+
+
+# ---------------------------------------------------------------- remeshing during a run
+def test_mesh_surface_through_the_nodes_is_the_smooth_surface():
+    sph = ad.Spheroid(0.8, 1.0)
+    s = icosphere(3)
+    x = sph.project(s.vertices * [1.0, 1.0, 0.8])
+    mesh = s.with_vertices(x)
+    g = surface_geometry(mesh, "jet-cotan")
+    surf = ad.MeshSurface(x, g.normals, (mesh.vv_ptr, mesh.vv_idx))
+    assert np.array_equal(surf.project(x), x)             # the nodes stay where they are
+    e = mesh.edges
+    mid = surf.project(0.5 * (x[e[:, 0]] + x[e[:, 1]]))
+    # measured: 2.4e-4 at level 3 (edges 0.15), 2.5e-5 at level 4, i.e. ~h^3
+    assert np.linalg.norm(mid - sph.project(mid), axis=1).max() < 4e-4
+    assert np.abs(surf.normals(mid) - sph.normals(sph.project(mid))).max() < 0.01
+
+
+def test_shape_sizing_is_the_sphere_film_and_follows_the_curvature():
+    s = icosphere(4)
+    kappa = 1 / 5.5e-4
+    x = s.vertices + [0.0, 0.0, 1.01]                     # gap 0.01 under a unit sphere
+    siz = ad.ShapeSizing(x, np.ones(len(x)), kappa, max_edge=0.15)
+    film = ad.FilmSizing(0.01, kappa, max_edge=0.15)
+    assert siz.film_edge == pytest.approx(film.film_edge, rel=0.02)
+    assert siz(x)[np.argmax(x[:, 2])] == pytest.approx(0.15)   # the top stays coarse
+    # a flattened bottom (small curvature) is coarser, by the root of the curvature
+    flat = ad.ShapeSizing(x, np.full(len(x), 0.25), kappa, max_edge=0.15)
+    assert flat.film_edge == pytest.approx(2 * siz.film_edge, rel=0.02)
+    # no edge grows faster than the grading away from a finer one
+    e = s.edges
+    d = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
+    assert np.all(np.abs(siz.h[e[:, 0]] - siz.h[e[:, 1]]) <= 0.25 * d + 1e-12)
+
+
+@pytest.fixture(scope="module")
+def screened_near_wall():
+    """The graded paper-screened model and a state pressed to a gap of 0.009 with a
+    flattened bottom (heights z above the lowest point scaled by 1 - 0.7 exp(-z/0.03)):
+    its film is wider than the mesh's."""
+    from vesiclekit.scene import Scene
+    from vesiclekit.tri.model import TriModel
+    m = TriModel(Scene.preset("paper-screened"))
+    x = m.mesh0.vertices.copy()
+    x[:, 2] -= x[:, 2].min()
+    x[:, 2] *= 1.0 - 0.7 * np.exp(-x[:, 2] / 0.03)
+    x[:, 2] += 0.009
+    y = x.ravel()
+    for _ in range(3):          # at the volume V0, as a state of the run is
+        y = m.correct(y)
+    return m, y
+
+
+def test_remesh_during_a_run_changes_the_node_count_and_keeps_the_membrane(
+        screened_near_wall):
+    m, y = screened_near_wall
+    n0, faces0, area0, volume0 = m.mesh0.n_vertices, m.mesh0.faces.copy(), m.area0, m.volume0
+    g_old = m.geometry(y)
+    m._follow_calls = ad.FOLLOW_EVERY - 1                 # the next call looks
+    y2 = m.remesh(y)
+    x2, f2 = y2.reshape(-1, 3), m.mesh0.faces
+    assert m.mesh0.n_vertices == len(x2) != n0 and m.mesh_version == 1
+    # a closed, consistently oriented manifold within the bounds
+    assert ad.manifold_problems(x2, f2) == []
+    st = ad.mesh_statistics(x2, f2)
+    assert st["min_angle_deg"] >= 0.99 * min(25.0, ad.mesh_statistics(
+        y.reshape(-1, 3), faces0)["min_angle_deg"])
+    assert 5 <= st["min_valence"] and st["max_valence"] <= 8
+    # the film is finer than before, and the shape the same: area and volume (flat
+    # facets) within their discretisation change, the nodes on the old surface
+    e = m.mesh0.edges
+    L = np.linalg.norm(x2[e[:, 0]] - x2[e[:, 1]], axis=1)
+    zm = 0.5 * (x2[e[:, 0], 2] + x2[e[:, 1], 2])
+    assert L[zm < 0.015].mean() < 0.02
+    g_new = m.geometry(y2)
+    assert g_new.area == pytest.approx(g_old.area, rel=2e-4)
+    assert g_new.volume == pytest.approx(g_old.volume, rel=2e-4)
+    # the run goes on: volume restored to V0, area reference kept, a finite velocity
+    y3 = m.correct(y2)
+    assert m.geometry(y3).volume == pytest.approx(volume0, rel=2e-7)   # volume_rtol
+    assert m.area0 == area0
+    f = m.rhs(0.0, y3)
+    assert f.shape == y3.shape and np.all(np.isfinite(f))
+    saved = m.extra_saved()
+    assert np.array_equal(saved["faces"], f2) and list(saved["mesh_offsets"]) == [
+        0, len(faces0), len(faces0) + len(f2)]
+    # a step retried from the state before the remesh is on the old mesh again
+    m.geometry(y)
+    assert m.mesh0.n_vertices == n0 and np.array_equal(m.mesh0.faces, faces0)
+    # resuming from a checkpoint of the remeshed state continues on its mesh
+    m.restore_saved(saved, y3)
+    assert np.array_equal(m.mesh0.faces, f2) and m.mesh_version == 1
+    assert np.allclose(m.rhs(0.0, y3), f, rtol=1e-4, atol=1e-6)
+
+
+def test_saved_shapes_find_their_meshes():
+    from vesiclekit.dynamics.trajectory import Trajectory
+    from vesiclekit.tri.export import shape_faces
+    a, b = icosphere(1), icosphere(2)
+    tr = Trajectory({"scene": "test", "solver": "3d"})
+    for t, s in ((0.0, a), (1.0, a), (2.0, b), (3.0, b)):
+        tr.record(t, {"gap": 1.0})
+        tr.add_shape(t, s.vertices)
+    tr.set_extra({"faces": b.faces, "mesh_faces": np.concatenate([a.faces, b.faces]),
+                  "mesh_offsets": np.array([0, len(a.faces), len(a.faces) + len(b.faces)])})
+    got = shape_faces(tr)
+    assert [len(f) for f in got] == [80, 80, 320, 320]
+    tr.set_extra({"mesh_faces": a.faces, "mesh_offsets": np.array([0, len(a.faces)])})
+    with pytest.raises(ParameterError, match="fits none"):
+        shape_faces(tr)

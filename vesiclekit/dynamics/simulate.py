@@ -616,6 +616,10 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
         next_save = float(cm["next_save"])
         since = cm.get("equilibrium_since")
         detector.restore(math.nan if since is None else float(since))
+        # a model that remeshes with a new node count continues on the checkpoint's mesh
+        restore_saved = getattr(model, "restore_saved", None)
+        if restore_saved is not None:
+            restore_saved(traj.extra, y)
 
     stepper = Stepper(integ, model.rhs, t, y, remesh=getattr(model, "remesh", None),
                       correct=getattr(model, "correct", None), check=model.check, dt=dt0)
@@ -681,6 +685,8 @@ def _simulate(scene, solver, out, resolution, resume, force, progress, t_end, mo
                               f"t = {stepper.t:.6g}")
         speed = _node_speed(model, stepper.current_f(), node_dim)
         traj.record(stepper.t, diag, max_speed=speed, dt=dt_step)
+        if hasattr(model, "restore_saved"):   # its extra arrays follow a remesh
+            traj.set_extra(model.extra_saved())
         good_t, good_y = stepper.t, np.array(stepper.y, dtype=float)
         good_steps = steps_before + stepper.steps
         if stepper.t >= next_save - 1e-12 * max(1.0, next_save):

@@ -719,7 +719,9 @@ def adapt_mesh(x, faces, sizing, project=None, bounds: Bounds | None = None,
     bounds = bounds or Bounds()
     iterations = check_int("iterations", iterations, ge=0, le=100)
     proj = project
-    if project is not None and hasattr(project, "project"):
+    if isinstance(project, MeshSurface):
+        proj = _SurfaceProjector(project)
+    elif project is not None and hasattr(project, "project"):
         proj = _Projector(project)
     elif project is None:
         proj = _Identity()
@@ -822,6 +824,94 @@ def relax_nodes(x, faces, sizing, geom_normals, H, bounds: Bounds | None = None,
     return new
 
 
+# ============================================================================ the current surface
+class MeshSurface:
+    r"""A smooth surface through the nodes of a mesh, for remeshing a membrane whose
+    shape is known only by its nodes (during a run).
+
+    At each node :math:`k` a quadric in the tangent frame of its normal
+    :math:`\mathbf n_k` (the jet-fitted normal of the model's geometry),
+
+    .. math:: \zeta_k(u, v) = d_1u + d_2v + \tfrac12(a u^2 + 2b uv + c v^2),
+
+    is fitted by least squares to the node's one- and two-ring (it passes through the
+    node itself).  A point :math:`\mathbf p` is put on the surface by each of the
+    quadrics of its three nearest nodes, along their normals, and the three results are
+    averaged with the weights :math:`1/d_k^2`, :math:`d_k` the distance to node
+    :math:`k`: a node of the mesh maps to itself, and the surface is continuous between
+    the quadrics.  The error of a quadric is of third order in the distance from its
+    node, :math:`\sim\kappa' h^3` (below :math:`10^{-6}` for edges of 0.02 on the
+    film).
+    """
+
+    def __init__(self, x, normals, neighbours):
+        from scipy.spatial import cKDTree
+        self.x = np.asarray(x, dtype=float)
+        n = np.asarray(normals, dtype=float)
+        self.n = n / np.linalg.norm(n, axis=1, keepdims=True)
+        # a tangent frame at every node
+        seed = np.where(np.abs(self.n[:, 0:1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+        t1 = seed - np.einsum("ij,ij->i", seed, self.n)[:, None] * self.n
+        self.t1 = t1 / np.linalg.norm(t1, axis=1, keepdims=True)
+        self.t2 = np.cross(self.n, self.t1)
+        ptr, idx = neighbours
+        self.coef = np.zeros((len(self.x), 5))
+        for k in range(len(self.x)):
+            ring = set(idx[ptr[k]:ptr[k + 1]].tolist())
+            two = set(ring)
+            for j in ring:
+                two.update(idx[ptr[j]:ptr[j + 1]].tolist())
+            two.discard(k)
+            d = self.x[sorted(two)] - self.x[k]
+            u, v, z = d @ self.t1[k], d @ self.t2[k], d @ self.n[k]
+            A = np.column_stack([u, v, 0.5 * u * u, u * v, 0.5 * v * v])
+            self.coef[k] = np.linalg.lstsq(A, z, rcond=None)[0]
+        self.tree = cKDTree(self.x)
+
+    def _each(self, p):
+        """The point on each of the three nearest quadrics, their normals, the weights."""
+        p = np.atleast_2d(np.asarray(p, dtype=float))
+        dist, near = self.tree.query(p, k=3)
+        d = p[:, None, :] - self.x[near]
+        u = np.einsum("pkj,pkj->pk", d, self.t1[near])
+        v = np.einsum("pkj,pkj->pk", d, self.t2[near])
+        c = self.coef[near]
+        z = c[..., 0] * u + c[..., 1] * v + 0.5 * c[..., 2] * u * u + c[..., 3] * u * v \
+            + 0.5 * c[..., 4] * v * v
+        q = self.x[near] + u[..., None] * self.t1[near] + v[..., None] * self.t2[near] \
+            + z[..., None] * self.n[near]
+        zu = c[..., 0] + c[..., 2] * u + c[..., 3] * v
+        zv = c[..., 1] + c[..., 3] * u + c[..., 4] * v
+        nq = self.n[near] - zu[..., None] * self.t1[near] - zv[..., None] * self.t2[near]
+        nq /= np.linalg.norm(nq, axis=2, keepdims=True)
+        w = 1.0 / np.maximum(dist * dist, 1e-300)
+        exact = dist < 1e-14
+        w = np.where(exact.any(axis=1, keepdims=True), exact.astype(float), w)
+        return q, nq, w / w.sum(axis=1, keepdims=True)
+
+    def project(self, p):
+        """``p`` (M, 3) put on the surface."""
+        q, _, w = self._each(p)
+        return np.einsum("pk,pkj->pj", w, q)
+
+    def normals(self, p):
+        """Unit normals of the surface near ``p`` (M, 3)."""
+        _, nq, w = self._each(p)
+        n = np.einsum("pk,pkj->pj", w, nq)
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+class _SurfaceProjector:
+    """``project`` and ``normals`` of a :class:`MeshSurface` for :func:`adapt_mesh`."""
+
+    def __init__(self, surface):
+        self.surface = surface
+        self.normals = surface.normals
+
+    def __call__(self, p):
+        return self.surface.project(p)
+
+
 # ============================================================================ the model's use
 #: Film gap the starting mesh is built for when the scene has no electrostatics (R0):
 #: lubrication alone never stops the vesicle, so no equilibrium gap can be predicted.
@@ -848,6 +938,9 @@ class Refinement:
         Largest node count allowed for the graded starting mesh.
     relax : bool
         Move the nodes toward the current film's target between steps.
+    remesh : bool
+        Between steps, remesh toward the current shape's film (:func:`remesh_film`),
+        with a changing node count; False: only move the nodes (:func:`follow_film`).
     film_radius : float or None
         Smallest lateral extent of the fine film (:class:`FilmSizing`).
     """
@@ -860,6 +953,7 @@ class Refinement:
     max_nodes: int = 5000
     relax: bool = True
     film_radius: float | None = None
+    remesh: bool = True
 
     def __post_init__(self):
         if self.film_gap is not None:
@@ -1002,6 +1096,137 @@ def follow_film(model, y):
     model._remesh_count = getattr(model, "_remesh_count", 0) + 1
     model._remeshed_state = new
     return new
+
+
+#: The film rule of :class:`ShapeSizing` acts where the membrane is within this many
+#: times :math:`g + 6/\kappa_{ie}` of the wall; above it the edges grow with the grading.
+FILM_REACH = 2.0
+#: Edges across the local lubrication and electrostatic widths (:class:`ShapeSizing`).
+FILM_EDGES_LUBRICATION = 8.0
+FILM_EDGES_ELECTROSTATIC = 12.0
+
+
+class ShapeSizing:
+    r"""Target edge length of the current membrane shape near the wall, per node.
+
+    A node at height :math:`z` above the wall, where the membrane's larger principal
+    curvature is :math:`C`, sits in a film that is locally a paraboloid of gap :math:`z`:
+    its lubrication width is :math:`\sqrt{2z/C}` and its electrostatic width
+    :math:`\sqrt{2(z + 6/\kappa_{ie})/C}`.  As for the sphere's film (:class:`FilmSizing`,
+    where :math:`C = 1` and :math:`z = g`) the target is an eighth of the first and a
+    twelfth of the second,
+
+    .. math:: h_i = \min\Big(\frac{1}{8}\sqrt{\frac{2z_i}{C_i}},\
+              \frac{1}{12}\sqrt{\frac{2(z_i + 6/\kappa_{ie})}{C_i}}\Big),
+
+    where :math:`z_i < ` ``FILM_REACH`` :math:`(g + 6/\kappa_{ie})`, :math:`g` the gap,
+    and :math:`h_{max}` elsewhere; then :math:`h_i \le h_j + \gamma|\mathbf x_i -
+    \mathbf x_j|` over all nodes (``grading``), clipped to ``[min_edge, max_edge]``.
+    Under a sphere this is the film of :class:`FilmSizing`.  Under a vesicle flattened
+    on the wall the flat middle of the film (small :math:`C`) is coarser and its rim,
+    where the membrane bends up from the wall, fine: on the drained axisymmetric film of
+    ``paper-screened`` (gap 0.0095, rim at :math:`r \approx 0.3`-0.45) the edges are
+    0.05 on the axis and 0.014 at the rim.
+
+    Parameters
+    ----------
+    points, curvature : arrays (N, 3), (N,)
+        Nodes of the current mesh and their larger principal curvature
+        :math:`|H| + \sqrt{\max(H^2 - K, 0)}`.
+    kappa_ie : float or None
+    max_edge, min_edge, grading : float
+    tree : scipy.spatial.cKDTree or None
+        Of ``points`` (made if None): the target at other points is that of the
+        nearest node.
+    """
+
+    def __init__(self, points, curvature, kappa_ie, max_edge, min_edge=2e-3, grading=0.25,
+                 tree=None):
+        x = np.asarray(points, dtype=float)
+        z = np.maximum(x[:, 2], 0.0)
+        C = np.maximum(np.abs(np.asarray(curvature, dtype=float)), 1e-3)
+        decay = 0.0 if kappa_ie is None else 6.0 / kappa_ie
+        h = np.sqrt(2.0 * z / C) / FILM_EDGES_LUBRICATION
+        if kappa_ie is not None:
+            h = np.minimum(h, np.sqrt(2.0 * (z + decay) / C) / FILM_EDGES_ELECTROSTATIC)
+        gap = float(z.min())
+        h = np.where(z < FILM_REACH * (gap + decay), h, max_edge)
+        h = np.clip(h, min_edge, max_edge)
+        # grading: no edge grows faster than gamma per unit distance from a finer one
+        fine = np.flatnonzero(h < max_edge)
+        for start in range(0, len(fine), 256):
+            f = fine[start:start + 256]
+            d = np.linalg.norm(x[:, None, :] - x[None, f, :], axis=2)
+            h = np.minimum(h, (h[f][None, :] + grading * d).min(axis=1))
+        self.h = h
+        self.gap = gap
+        self.max_edge = float(max_edge)
+        self.film_edge = float(h.min())
+        if tree is None:
+            from scipy.spatial import cKDTree
+            tree = cKDTree(x)
+        self.tree = tree
+        self.points = x
+
+    def __call__(self, points) -> np.ndarray:
+        p = np.asarray(points, dtype=float)
+        if p.shape == self.points.shape and np.array_equal(p, self.points):
+            return self.h.copy()
+        return self.h[self.tree.query(p)[1]]
+
+    def nodes_estimate(self, weights) -> float:
+        """Node count of a mesh that follows the target: a node per
+        :math:`\\tfrac{\\sqrt3}{2}h^2` of area (``weights``: the nodes' areas)."""
+        return float(np.sum(np.asarray(weights) / (math.sqrt(3) / 2 * self.h ** 2)))
+
+
+def shape_sizing(model, y) -> ShapeSizing:
+    """The :class:`ShapeSizing` of the model's state ``y``."""
+    g = model.geometry(y)
+    C = np.abs(g.H) + np.sqrt(np.maximum(g.H ** 2 - g.K, 0.0))
+    es = model.terms.electrostatics
+    ref = model.refinement
+    return ShapeSizing(g.points, C, None if es is None else es.kappa_ie,
+                       model.sizing.max_edge, min(ref.min_edge, model.sizing.max_edge),
+                       ref.grading)
+
+
+#: A refined run remeshes when more than 2 % of the edges are off their target
+#: (:class:`ShapeSizing`) by more than this factor ...
+REMESH_FACTOR = 1.5
+REMESH_SHARE = 0.02
+
+
+def remesh_film(model, y):
+    r"""Remesh the current membrane toward its film (:class:`ShapeSizing`), changing the
+    node count: :func:`adapt_mesh` on the smooth surface through the nodes
+    (:class:`MeshSurface`).
+
+    Returns ``(x, faces)``, or None when the mesh follows the target (fewer than
+    ``REMESH_SHARE`` of the edges off it by more than ``REMESH_FACTOR``) or the new
+    mesh would have more than ``max_nodes`` nodes.
+    """
+    x = np.asarray(y, dtype=float).reshape(-1, 3)
+    mesh = model.mesh0
+    sizing = shape_sizing(model, y)
+    e = mesh.edges
+    L = np.linalg.norm(x[e[:, 1]] - x[e[:, 0]], axis=1)
+    ratio = L / (0.5 * (sizing.h[e[:, 0]] + sizing.h[e[:, 1]]))
+    if np.mean(np.abs(np.log(ratio)) > math.log(REMESH_FACTOR)) <= REMESH_SHARE:
+        return None
+    g = model.geometry(y)
+    if sizing.nodes_estimate(g.weights) > 1.2 * model.refinement.max_nodes:
+        return None
+    surface = MeshSurface(x, g.normals, (mesh.vv_ptr, mesh.vv_idx))
+    X, F, _ = adapt_mesh(x, mesh.faces, sizing, surface, model.refinement.bounds,
+                         iterations=8)
+    # (an unchanged count would hide the new layout from a retried step: TriModel)
+    if len(X) > model.refinement.max_nodes or len(X) == len(x) or manifold_problems(X, F):
+        return None
+    # the jet fits need valence 5 (a split's new node the repair could not raise)
+    if mesh_statistics(X, F)["min_valence"] < model.refinement.bounds.min_valence:
+        return None
+    return X, F
 
 
 class RemeshAwareJacobian:

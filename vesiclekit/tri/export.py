@@ -140,6 +140,30 @@ def write_vtk(path, mesh, vertex_data: dict | None = None, title: str = "vesicle
                 np.savetxt(fh, a, fmt="%.17g")
 
 
+def shape_faces(traj) -> list:
+    """The faces of each saved shape of a 3D trajectory.
+
+    A run that remeshes with a new node count saves every mesh it used
+    (``mesh_faces``, ``mesh_offsets``, in order); a shape belongs to the first mesh,
+    from that of the shape before, whose node count it has.  Without them every shape
+    has the run's ``faces``."""
+    faces = np.asarray(traj.extra["faces"], dtype=np.int64)
+    if "mesh_faces" not in traj.extra or "mesh_offsets" not in traj.extra:
+        return [faces] * len(traj.shape_times)
+    f = np.asarray(traj.extra["mesh_faces"], dtype=np.int64)
+    o = np.asarray(traj.extra["mesh_offsets"], dtype=np.int64)
+    history = [f[o[k]:o[k + 1]] for k in range(len(o) - 1)]
+    out, v = [], 0
+    for n in traj.shape_sizes:
+        while v < len(history) and int(history[v].max()) + 1 != int(n):
+            v += 1
+        if v == len(history):
+            raise ParameterError(f"a saved shape of {int(n)} nodes fits none of the run's "
+                                 "meshes: the trajectory is damaged")
+        out.append(history[v])
+    return out
+
+
 def write_run_meshes(run, out=None) -> list:
     """The membrane of a 3D run at its saved times, for ParaView or meshio.
 
@@ -170,14 +194,14 @@ def write_run_meshes(run, out=None) -> list:
     if "faces" not in traj.extra:
         raise ParameterError(f"{path} holds no 3D mesh (no faces): write_run_meshes needs "
                              "a run of the 3D solver")
-    faces = np.asarray(traj.extra["faces"], dtype=np.int64)
+    meshes = shape_faces(traj)
     out = Path(out) if out is not None else path.parent / "meshes"
     out.mkdir(parents=True, exist_ok=True)
     shapes, times, sizes = traj.shapes, traj.shape_times, traj.shape_sizes
     stats, entries = [], []
     for k, (t, x) in enumerate(zip(times, shapes)):
         x = x[:sizes[k]]
-        mesh = TriMesh(x, faces)
+        mesh = TriMesh(x, meshes[k])
         q = mesh.quality()
         name = f"mesh_{k:04d}.vtk"
         write_vtk(out / name, mesh, {"height": x[:, 2]}, title=f"vesiclekit membrane t = {t:.9g}")

@@ -68,6 +68,11 @@ MAX_EDGE_RATIO_FACTOR = 3.0
 MAX_ENERGY_RISE = 0.02
 
 
+#: What :meth:`TriModel.adopt_mesh` changes, and a retried step puts back.
+_LAYOUT = ("mesh0", "_mesh_history", "stabilizer", "_cache", "_stiff_vector", "_colour_cache", "_mobility_fix",
+           "min_angle", "max_edge_ratio", "_accepted_area", "_lowest_energy", "mesh_version")
+
+
 def resolvable_gap(mesh, max_curvature: float | None = None) -> float:
     r"""Smallest gap the mesh resolves under its lowest node: :math:`H_b\ell^2/24`.
 
@@ -169,6 +174,10 @@ class TriModel(MembraneModel):
         (book/adaptive-3d.md).
     film_gap, min_edge, grading, max_nodes, relax_mesh, min_angle_deg, film_radius :
         The refinement's options (:class:`vesiclekit.tri.adapt.Refinement`).
+    remesh_nodes : bool
+        Refined: remesh between steps toward the film of the current shape, with a
+        changing node count (:func:`vesiclekit.tri.adapt.remesh_film`); False keeps the
+        starting mesh's connectivity and only moves its nodes.
 
     Every option can be set from a scene's ``[solver.3d]`` table.
     """
@@ -187,12 +196,13 @@ class TriModel(MembraneModel):
                  corrections=CORRECTIONS, refine: bool | None = None, film_gap: float | None = None,
                  min_edge: float = 2e-3, grading: float = 0.25, max_nodes: int = 5000,
                  relax_mesh: bool = True, min_angle_deg: float = 25.0,
-                 film_radius: float | None = None):
+                 film_radius: float | None = None, remesh_nodes: bool = True):
         super().__init__(scene)
         from vesiclekit.tri.adapt import Refinement, refines_by_default
         refinement = Refinement(film_gap=film_gap, min_edge=min_edge, grading=grading,
                                 max_nodes=max_nodes, relax=relax_mesh,
-                                min_angle_deg=min_angle_deg, film_radius=film_radius)
+                                min_angle_deg=min_angle_deg, film_radius=film_radius,
+                                remesh=check_bool("remesh_nodes", remesh_nodes))
         # graded toward the film by default with a wall where the uniform mesh is too
         # coarse for it, unless a level is asked for (book/adaptive-3d.md)
         if refine is None:
@@ -247,10 +257,7 @@ class TriModel(MembraneModel):
         self._image_width2 = None
         self._no_glide = False
         if self.refinement is not None:   # the self term of the graded mesh's mobility
-            from vesiclekit.tri.adapt import mobility_correction
-            g = self.geometry(self.mesh0.vertices.ravel())
-            self._mobility_fix = mobility_correction(g.points, g.normals, g.weights,
-                                                     (self.mesh0.vv_ptr, self.mesh0.vv_idx))
+            self._mobility_fix = self._graded_mobility_fix()
             if self.terms.wall:   # image part subtracted smoothly (adapt.image_subtraction_velocity)
                 self._image_width2 = self.sizing.film_edge ** 2
             from vesiclekit.tri.adapt import symmetric_about_vertical
@@ -266,6 +273,74 @@ class TriModel(MembraneModel):
         # the start's own bottom curvature bounds that of later states in resolvable_gap:
         # a transient nipple under the lowest node is what that check must not react to
         self._bottom_curvature = max(1.0, _bottom_curvature(self.mesh0))
+        self.mesh_version = 0         # remeshes with a new node count so far (adopt_mesh)
+
+    def _graded_mobility_fix(self):
+        from vesiclekit.tri.adapt import mobility_correction
+        g = self.geometry(self.mesh0.vertices.ravel())
+        return mobility_correction(g.points, g.normals, g.weights,
+                                   (self.mesh0.vv_ptr, self.mesh0.vv_idx))
+
+    def adopt_mesh(self, mesh) -> None:
+        """Continue the run on ``mesh`` (a remesh with a new node count and connectivity).
+
+        The references stay: the volume :math:`V_0` (the run loop's ``correct`` restores
+        it next) and the area :math:`A_0` of the tension.  What depends on the layout is
+        made again: the connectivity, the tangential stabilisation, the graded mobility's
+        self-term fix, the caches.  The quality bounds of :meth:`check_state` widen to
+        those of the new mesh if it is more graded than the starting one, and the energy
+        and area-jump monitors restart on the new discretisation (its bending energy
+        differs from the old one's by the discretisation error)."""
+        self._before_remesh = {k: getattr(self, k, None) for k in _LAYOUT}
+        history = getattr(self, "_mesh_history", None) or [self.mesh0.faces]
+        self._mesh_history = history + [np.asarray(mesh.faces)]
+        self.mesh0 = mesh
+        if self.stabilizer is not None:
+            self.stabilizer = PassiveStabilizer(mesh.edges)
+        self._cache = None
+        self._stiff_vector = None
+        self._colour_cache = None
+        if self._mobility_fix is not None:
+            self._mobility_fix = self._graded_mobility_fix()
+        q = mesh.quality()
+        self.min_angle = min(self.min_angle, MIN_ANGLE_FRACTION * q["min_angle_deg"])
+        self.max_edge_ratio = max(self.max_edge_ratio, MAX_EDGE_RATIO_FACTOR * q["edge_ratio"])
+        self._accepted_area = None
+        self._lowest_energy = None
+        self.mesh_version = (self.mesh_version or 0) + 1
+        self._remesh_count = getattr(self, "_remesh_count", 0) + 1
+        self._remeshed_state = mesh.vertices.ravel().copy()
+
+    def _sync_mesh(self, y) -> None:
+        """Back to the mesh before the last remesh when the run loop retries a step from
+        the state before it (the remeshed state failed its check)."""
+        before = getattr(self, "_before_remesh", None)
+        n = np.asarray(y).size // 3
+        if before is not None and n != self.mesh0.n_vertices and \
+                n == before["mesh0"].n_vertices:
+            for k, v in before.items():
+                setattr(self, k, v)
+            self._before_remesh = None
+
+    def restore_saved(self, saved: dict, y) -> None:
+        """On resuming a run: continue on the mesh the checkpoint's state ``y`` belongs to
+        (the ``faces`` of :meth:`extra_saved`, when they are not the starting mesh's)."""
+        faces = saved.get("faces")
+        if faces is None:
+            return
+        faces = np.asarray(faces, dtype=np.int64)
+        y = np.asarray(y, dtype=float).reshape(-1, 3)
+        if faces.shape == self.mesh0.faces.shape and np.array_equal(faces, self.mesh0.faces):
+            return
+        if faces.size == 0 or faces.max() >= len(y):
+            raise ParameterError("the checkpoint's mesh faces do not fit its state: it was "
+                                 "not written by this model")
+        self.adopt_mesh(TriMesh(y, faces))
+        self._before_remesh = None
+        if "mesh_faces" in saved and "mesh_offsets" in saved:
+            f, o = np.asarray(saved["mesh_faces"]), np.asarray(saved["mesh_offsets"])
+            self._mesh_history = [f[o[k]:o[k + 1]] for k in range(len(o) - 1)]
+            self.mesh_version = len(self._mesh_history) - 1
 
     @property
     def n_rhs(self) -> int:
@@ -275,12 +350,14 @@ class TriModel(MembraneModel):
     # ------------------------------------------------------------------ pieces
     def geometry(self, y):
         """Surface geometry of the state ``y``."""
+        self._sync_mesh(y)
         return surface_geometry(self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)),
                                 self.geometry_method)
 
     def quality(self, y) -> dict:
         """Mesh quality of the state: minimum angle (deg), edge-length ratio max/min,
         smallest edge (R0) and node count."""
+        self._sync_mesh(y)
         q = self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)).quality()
         return {"min_angle_deg": q["min_angle_deg"], "edge_ratio": q["edge_ratio"],
                 "min_edge": q["min_edge"], "n_nodes": self.mesh0.n_vertices}
@@ -349,6 +426,7 @@ class TriModel(MembraneModel):
 
     def min_spacing(self, y) -> float:
         """Shortest edge of the mesh."""
+        self._sync_mesh(y)
         return float(self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)).edge_lengths().min())
 
     def node_speed(self, f) -> np.ndarray:
@@ -361,12 +439,24 @@ class TriModel(MembraneModel):
         return np.linalg.norm(f.reshape(-1, 3), axis=1)
 
     def remesh(self, y):
-        """With refinement: nodes moved along the surface toward the current film's
-        target edge (:func:`vesiclekit.tri.adapt.follow_film`), connectivity kept."""
+        """With refinement, between steps: remeshed toward the film of the current shape
+        (:func:`vesiclekit.tri.adapt.remesh_film`, a new node count), or with
+        ``remesh_nodes = False`` the nodes moved along the surface toward the film's
+        target (:func:`vesiclekit.tri.adapt.follow_film`, connectivity kept)."""
         if self.refinement is None or not self.refinement.relax:
             return y
-        from vesiclekit.tri.adapt import follow_film
-        return follow_film(self, y)
+        from vesiclekit.tri.adapt import FOLLOW_EVERY, follow_film, remesh_film
+        if not self.refinement.remesh:
+            return follow_film(self, y)
+        # at most once in FOLLOW_EVERY steps (the check costs a geometry)
+        self._follow_calls = getattr(self, "_follow_calls", 0) + 1
+        if self._follow_calls % FOLLOW_EVERY:
+            return y
+        new = remesh_film(self, y)
+        if new is None:
+            return y
+        self.adopt_mesh(TriMesh(*new))
+        return self.mesh0.vertices.ravel().copy()
 
     def check_state(self, y) -> None:
         """:class:`ResolutionLimit` when a node comes closer to the wall than
@@ -380,6 +470,7 @@ class TriModel(MembraneModel):
         :class:`ResolutionLimit`: the run ends at the last accepted state.  (Non-finite
         nodes and the contact with the wall are :meth:`MembraneModel.check`'s, before
         these.)"""
+        self._sync_mesh(y)
         mesh = self.mesh0.with_vertices(y.reshape(-1, 3))
         if self.terms.wall:
             z = y.reshape(-1, 3)[:, 2]
@@ -406,6 +497,7 @@ class TriModel(MembraneModel):
                               f"{q['edge_ratio']:.3g} (at most {self.max_edge_ratio:.3g})")
         energy = self._energy_check(y)
         self._accepted_area = area
+        self._before_remesh = None   # the remeshed state passed: no way back
         self._lowest_energy = energy if self._lowest_energy is None else \
             min(self._lowest_energy, energy)
 
@@ -447,7 +539,16 @@ class TriModel(MembraneModel):
         return energy
 
     def extra_saved(self) -> dict:
-        return {"faces": np.asarray(self.mesh0.faces)}
+        """The ``faces`` of the current mesh, and those of every mesh of the run in order
+        (``mesh_faces``, mesh ``v`` being rows ``mesh_offsets[v]:mesh_offsets[v+1]``):
+        a remesh changes them during a run, and each saved shape belongs to the first
+        mesh, from the one before, with its node count
+        (:func:`vesiclekit.tri.export.shape_faces`)."""
+        history = getattr(self, "_mesh_history", None) or [self.mesh0.faces]
+        offsets = np.cumsum([0] + [len(f) for f in history])
+        return {"faces": np.asarray(self.mesh0.faces),
+                "mesh_faces": np.concatenate(history).astype(np.int64),
+                "mesh_offsets": offsets.astype(np.int64)}
 
     def stiffest_rate(self, y, *, rtol: float = 1e-3, max_iter: int = 50) -> float:
         r"""Largest decay rate :math:`|\lambda_{max}|` (1/t0) of the linearised normal motion.
