@@ -339,9 +339,10 @@ def test_refined_run_agrees_with_a_uniform_run_where_both_resolve():
     assert settled(tr) == pytest.approx(settled(tu), rel=0.015)
     assert sr["area_strain"] == pytest.approx(su["area_strain"], rel=0.03)
     # the guards along the run: the saved meshes stay closed manifolds above the angle
-    # bound (the nodes follow the film, the connectivity is kept)
-    faces = tr["faces"]
-    for x in tr["shapes"]:
+    # bound (remeshed toward the film, each shape on its own mesh)
+    from vesiclekit.tri.export import shape_faces
+    for x, n, faces in zip(tr["shapes"], tr.shape_sizes, shape_faces(tr)):
+        x = x[:n]
         assert ad.manifold_problems(x, faces) == []
         assert ad.mesh_statistics(x, faces)["min_angle_deg"] >= 0.9 * 25.0
 

@@ -330,6 +330,11 @@ def _cross(u, v):
                      u[0] * v[1] - u[1] * v[0]])
 
 
+#: Fewest points (the node included) of a node's two-ring: the quartic jet fit of the
+#: geometry has 14 coefficients.
+MIN_TWO_RING = 15
+
+
 class _Work:
     """Mutable mesh for the remeshing passes: positions and faces as Python lists."""
 
@@ -459,8 +464,9 @@ class _Work:
         node that no flip raised) into a neighbour, at that neighbour's position."""
         cand = []
         if repair:
+            sparse = self.sparse_nodes() if repair == "two-ring" else set()
             for v in range(len(self.x)):
-                if len(self.nb[v]) < self.bounds.min_valence:
+                if len(self.nb[v]) < self.bounds.min_valence or v in sparse:
                     cand += [(self.length(v, w), w, v) for w in self.nb[v]]
         else:
             for (a, b), k in self.he.items():
@@ -521,6 +527,18 @@ class _Work:
             self._compact(removed)
         self.build()
         return done
+
+    def sparse_nodes(self) -> set:
+        """Nodes whose two-ring has fewer than ``MIN_TWO_RING`` points (the quartic jet
+        fit of the geometry needs 14): clusters of valence-5 nodes."""
+        out = set()
+        for v in range(len(self.x)):
+            two = set(self.nb[v])
+            for w in self.nb[v]:
+                two |= self.nb[w]
+            if len(two) < MIN_TWO_RING:
+                out.add(v)
+        return out
 
     def _collapse_ok(self, new, old, m, a):
         pos_old = lambda v: self.x[v]
@@ -759,6 +777,12 @@ def adapt_mesh(x, faces, sizing, project=None, bounds: Bounds | None = None,
         if min(len(n) for n in w.nb) >= bounds.min_valence:
             break
         w.collapse_pass(repair=True)
+        w.flip_pass()
+    # and nodes of too small a two-ring (adjacent valence-5 nodes)
+    for _ in range(5):
+        if not w.sparse_nodes():
+            break
+        w.collapse_pass(repair="two-ring")
         w.flip_pass()
     check("repair")
     # a last relaxation at fixed connectivity
@@ -1223,8 +1247,9 @@ def remesh_film(model, y):
     # (an unchanged count would hide the new layout from a retried step: TriModel)
     if len(X) > model.refinement.max_nodes or len(X) == len(x) or manifold_problems(X, F):
         return None
-    # the jet fits need valence 5 (a split's new node the repair could not raise)
-    if mesh_statistics(X, F)["min_valence"] < model.refinement.bounds.min_valence:
+    # the jet fits need valence 5 and two-rings of 14 neighbours (what the repair could not mend)
+    if mesh_statistics(X, F)["min_valence"] < model.refinement.bounds.min_valence or \
+            _Work(X, F, _Identity(), lambda p: np.ones(len(p)), Bounds()).sparse_nodes():
         return None
     return X, F
 
