@@ -497,3 +497,32 @@ def test_saved_shapes_find_their_meshes():
     tr.set_extra({"mesh_faces": a.faces, "mesh_offsets": np.array([0, len(a.faces)])})
     with pytest.raises(ParameterError, match="fits none"):
         shape_faces(tr)
+
+
+@pytest.mark.slow
+def test_a_run_remeshes_with_a_new_node_count_and_resumes_on_its_mesh(tmp_path):
+    from vesiclekit.dynamics.simulate import simulate
+    from vesiclekit.dynamics.trajectory import Trajectory
+    from vesiclekit.scene import Scene
+    from vesiclekit.tri.export import shape_faces, write_run_meshes
+    # the graded start is built for the rigid sphere's film (gap 0.0055); at a gap of 0.1
+    # the film of the shape wants coarser edges, so the run remeshes within 10 steps
+    scene = Scene.preset("paper-screened").replace(start_height=1.1)
+    first, traj = simulate(scene.replace(numerics={"t_end": 0.3}), "3d", out=tmp_path)
+    assert first["status"] == "end_time"
+    n = traj["n_nodes"]
+    assert len(set(n)) > 1 and first["n_unknowns"] == 3 * int(n[0])
+    for x, size, faces in zip(traj["shapes"], traj.shape_sizes, shape_faces(traj)):
+        assert ad.manifold_problems(x[:size], faces) == []
+    assert np.all(np.abs(traj["volume_error"]) < 1e-6)
+    # resumed from the checkpoint (as after an interruption): the model continues on
+    # the remeshed mesh
+    (tmp_path / "summary.json").unlink()
+    second, traj2 = simulate(scene.replace(numerics={"t_end": 0.6}), "3d", out=tmp_path,
+                             resume=True)
+    assert second["status"] == "end_time" and second["resumed"]
+    assert traj2["t"][-1] == pytest.approx(0.6)
+    assert np.all(np.isfinite(traj2["gap"])) and traj2["gap"][-1] < traj["gap"][-1]
+    stats = write_run_meshes(tmp_path)
+    assert [r["n_nodes"] for r in stats] == [int(s) for s in Trajectory.load(
+        tmp_path / "trajectory.npz").shape_sizes]

@@ -29,9 +29,13 @@ is done only if its result keeps the mesh a closed, consistently oriented 2-mani
 keeps the bounds (:class:`Bounds`): no angle below ``min_angle_deg`` that was not already
 smaller, every valence in ``[min_valence, max_valence]``.
 
-**During a run** the node count stays fixed (the time stepper, checkpoints and
-trajectories hold one state size): :func:`relax_nodes` moves the nodes along the surface
-toward the current film's target, keeping the connectivity.
+**During a run** the membrane is remeshed between steps toward the film of its current
+shape (:func:`remesh_film`): the target :class:`ShapeSizing` treats each node as the
+lowest point of a local paraboloid of gap :math:`z` and curvature :math:`C`, the smooth
+surface is the one through the nodes (:class:`MeshSurface`), and the node count changes.
+The model continues on the new mesh (:meth:`vesiclekit.tri.model.TriModel.adopt_mesh`).
+With ``remesh = False`` the connectivity stays and :func:`relax_nodes` only moves the
+nodes along the surface (:func:`follow_film`).
 """
 from __future__ import annotations
 
