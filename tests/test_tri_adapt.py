@@ -500,13 +500,14 @@ def test_saved_shapes_find_their_meshes():
 
 
 @pytest.mark.slow
-def test_a_run_remeshes_with_a_new_node_count_and_resumes_on_its_mesh(tmp_path):
+def test_a_run_remeshes_with_a_new_node_count_and_resumes_on_its_mesh(tmp_path, monkeypatch):
     from vesiclekit.dynamics.simulate import simulate
     from vesiclekit.dynamics.trajectory import Trajectory
     from vesiclekit.scene import Scene
     from vesiclekit.tri.export import shape_faces, write_run_meshes
     # the graded start is built for the rigid sphere's film (gap 0.0055); at a gap of 0.1
-    # the film of the shape wants coarser edges, so the run remeshes within 10 steps
+    # the film of the shape wants coarser edges, so the run remeshes at its first look
+    monkeypatch.setattr(ad, "FOLLOW_EVERY", 3)
     scene = Scene.preset("paper-screened").replace(start_height=1.1)
     first, traj = simulate(scene.replace(numerics={"t_end": 0.3}), "3d", out=tmp_path)
     assert first["status"] == "end_time"
