@@ -965,7 +965,7 @@ class Refinement:
     max_nodes : int
         Largest node count allowed for the graded starting mesh.
     relax : bool
-        Move the nodes toward the current film's target between steps.
+        Follow the film between steps (remeshed, or the nodes moved: ``remesh``).
     remesh : bool
         Between steps, remesh toward the current shape's film (:func:`remesh_film`),
         with a changing node count; False: only move the nodes (:func:`follow_film`).
