@@ -464,10 +464,12 @@ def test_remesh_during_a_run_changes_the_node_count_and_keeps_the_membrane(
     g_new = m.geometry(y2)
     assert g_new.area == pytest.approx(g_old.area, rel=2e-4)
     assert g_new.volume == pytest.approx(g_old.volume, rel=2e-4)
-    # the run goes on: volume restored to V0, area reference kept, a finite velocity
+    # the run goes on: the references follow the discretisation, so that the area strain
+    # (the tension) and the volume error are those before; a finite velocity
+    assert m.area0 / area0 == pytest.approx(g_new.area / g_old.area, rel=1e-12)
+    assert m.volume0 / volume0 == pytest.approx(g_new.volume / g_old.volume, rel=1e-12)
     y3 = m.correct(y2)
-    assert m.geometry(y3).volume == pytest.approx(volume0, rel=2e-7)   # volume_rtol
-    assert m.area0 == area0
+    assert m.geometry(y3).volume == pytest.approx(m.volume0, rel=2e-7)   # volume_rtol
     f = m.rhs(0.0, y3)
     assert f.shape == y3.shape and np.all(np.isfinite(f))
     saved = m.extra_saved()
@@ -476,9 +478,11 @@ def test_remesh_during_a_run_changes_the_node_count_and_keeps_the_membrane(
     # a step retried from the state before the remesh is on the old mesh again
     m.geometry(y)
     assert m.mesh0.n_vertices == n0 and np.array_equal(m.mesh0.faces, faces0)
+    assert (m.area0, m.volume0) == (area0, volume0)
     # resuming from a checkpoint of the remeshed state continues on its mesh
     m.restore_saved(saved, y3)
     assert np.array_equal(m.mesh0.faces, f2) and m.mesh_version == 1
+    assert m.area0 / area0 == pytest.approx(g_new.area / g_old.area, rel=1e-12)
     assert np.allclose(m.rhs(0.0, y3), f, rtol=1e-4, atol=1e-6)
 
 

@@ -69,7 +69,7 @@ MAX_ENERGY_RISE = 0.02
 
 
 #: What :meth:`TriModel.adopt_mesh` changes, and a retried step puts back.
-_LAYOUT = ("mesh0", "_mesh_history", "stabilizer", "_cache", "_stiff_vector", "_colour_cache", "_mobility_fix",
+_LAYOUT = ("mesh0", "_mesh_history", "area0", "volume0", "stabilizer", "_cache", "_stiff_vector", "_colour_cache", "_mobility_fix",
            "min_angle", "max_edge_ratio", "_accepted_area", "_lowest_energy", "mesh_version")
 
 
@@ -281,17 +281,27 @@ class TriModel(MembraneModel):
         return mobility_correction(g.points, g.normals, g.weights,
                                    (self.mesh0.vv_ptr, self.mesh0.vv_idx))
 
-    def adopt_mesh(self, mesh) -> None:
+    def adopt_mesh(self, mesh, previous=None) -> None:
         """Continue the run on ``mesh`` (a remesh with a new node count and connectivity).
 
-        The references stay: the volume :math:`V_0` (the run loop's ``correct`` restores
-        it next) and the area :math:`A_0` of the tension.  What depends on the layout is
+        ``previous``: the state ``y`` of the old mesh that ``mesh`` remeshes.  Both are
+        meshes of one smooth surface, whose flat-facet area and volume differ by the
+        discretisation (up to 1.5e-3 when a level-3 mesh is refined on half the vesicle):
+        the references :math:`A_0` and :math:`V_0` are scaled by the ratios of the new
+        mesh's measures to the old one's, so that the area strain, hence the tension, and
+        the volume error go on as they were (the run loop's ``correct`` then restores the
+        volume).  What depends on the layout is
         made again: the connectivity, the tangential stabilisation, the graded mobility's
         self-term fix, the caches.  The quality bounds of :meth:`check_state` widen to
         those of the new mesh if it is more graded than the starting one, and the energy
         and area-jump monitors restart on the new discretisation (its bending energy
         differs from the old one's by the discretisation error)."""
         self._before_remesh = {k: getattr(self, k, None) for k in _LAYOUT}
+        if previous is not None:
+            old = self.geometry(previous)
+            new = surface_geometry(mesh, self.geometry_method)
+            self.area0 *= float(new.area) / float(old.area)
+            self.volume0 *= float(new.volume) / float(old.volume)
         history = getattr(self, "_mesh_history", None) or [self.mesh0.faces]
         self._mesh_history = history + [np.asarray(mesh.faces)]
         self.mesh0 = mesh
@@ -337,6 +347,8 @@ class TriModel(MembraneModel):
                                  "not written by this model")
         self.adopt_mesh(TriMesh(y, faces))
         self._before_remesh = None
+        if "mesh_references" in saved:   # A0, V0 as the remeshes scaled them
+            self.area0, self.volume0 = (float(v) for v in saved["mesh_references"])
         if "mesh_faces" in saved and "mesh_offsets" in saved:
             f, o = np.asarray(saved["mesh_faces"]), np.asarray(saved["mesh_offsets"])
             self._mesh_history = [f[o[k]:o[k + 1]] for k in range(len(o) - 1)]
@@ -455,7 +467,7 @@ class TriModel(MembraneModel):
         new = remesh_film(self, y)
         if new is None:
             return y
-        self.adopt_mesh(TriMesh(*new))
+        self.adopt_mesh(TriMesh(*new), previous=y)
         return self.mesh0.vertices.ravel().copy()
 
     def check_state(self, y) -> None:
@@ -539,8 +551,9 @@ class TriModel(MembraneModel):
         return energy
 
     def extra_saved(self) -> dict:
-        """The ``faces`` of the current mesh, and those of every mesh of the run in order
-        (``mesh_faces``, mesh ``v`` being rows ``mesh_offsets[v]:mesh_offsets[v+1]``):
+        """The ``faces`` of the current mesh, the references :math:`A_0, V_0` on it
+        (``mesh_references``, :meth:`adopt_mesh`), and the faces of every mesh of the run
+        in order (``mesh_faces``, mesh ``v`` being rows ``mesh_offsets[v]:mesh_offsets[v+1]``):
         a remesh changes them during a run, and each saved shape belongs to the first
         mesh, from the one before, with its node count
         (:func:`vesiclekit.tri.export.shape_faces`)."""
@@ -548,7 +561,8 @@ class TriModel(MembraneModel):
         offsets = np.cumsum([0] + [len(f) for f in history])
         return {"faces": np.asarray(self.mesh0.faces),
                 "mesh_faces": np.concatenate(history).astype(np.int64),
-                "mesh_offsets": offsets.astype(np.int64)}
+                "mesh_offsets": offsets.astype(np.int64),
+                "mesh_references": np.array([self.area0, self.volume0])}
 
     def stiffest_rate(self, y, *, rtol: float = 1e-3, max_iter: int = 50) -> float:
         r"""Largest decay rate :math:`|\lambda_{max}|` (1/t0) of the linearised normal motion.
