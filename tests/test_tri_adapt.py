@@ -191,6 +191,8 @@ def test_refined_model_options_and_statistics():
     assert TriModel(scene, 2).refinement is None          # explicit level: uniform
     with pytest.raises(ParameterError, match="solver.grading"):
         TriModel(scene, 2, refine=True, grading=-1.0)
+    with pytest.raises(ParameterError, match="remesh_nodes"):
+        TriModel(scene, 2, refine=True, remesh_nodes="yes")
     m = TriModel(scene, 2, refine=True, film_gap=0.5, grading=0.5)
     assert m.refinement is not None and m.mesh0.n_vertices > 162
     assert ad.manifold_problems(m.mesh0.vertices, m.mesh0.faces) == []
