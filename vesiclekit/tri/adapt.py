@@ -1027,10 +1027,10 @@ def refines_by_default(terms, refinement: Refinement, level: int) -> bool:
     ``DEFAULT_REFINE_RATIO`` times finer than the mean edge of the icosphere of ``level``.
 
     Measured at level 3 (mean edge 0.151): ``paper-screened`` needs 0.011 (ratio 13.7) and
-    is refined, its gap +9 % from the axisymmetric one at t = 200 against +27 % on the
-    uniform mesh; ``extreme-heavy-1e3`` needs 0.037 (ratio 4.1) and ``paper-charged``
-    0.068 (2.2), where the uniform mesh is within 0.013 % and 0.044 % and the graded one
-    within 0.054 % and 0.014 %.  Without electrostatics (the film drains without end)
+    is refined, its equilibrium gap -0.013 % from the axisymmetric one (remeshed during
+    the run) against +27 % on the uniform mesh; ``extreme-heavy-1e3`` needs 0.037 (ratio
+    4.1) and ``paper-charged`` 0.068 (2.2), where the uniform mesh is within 0.013 % and
+    0.044 % and the remeshed one within 0.17 % and 0.019 %.  Without electrostatics (the film drains without end)
     the graded mesh has not been measured, and the uniform one is kept; so is it when the
     graded mesh would need more than ``refinement.max_nodes`` nodes.
     """
