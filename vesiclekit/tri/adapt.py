@@ -1030,9 +1030,10 @@ def refines_by_default(terms, refinement: Refinement, level: int) -> bool:
     is refined, its equilibrium gap -0.013 % from the axisymmetric one (remeshed during
     the run) against +27 % on the uniform mesh; ``extreme-heavy-1e3`` needs 0.037 (ratio
     4.1) and ``paper-charged`` 0.068 (2.2), where the uniform mesh is within 0.013 % and
-    0.044 % and the remeshed one within 0.17 % and 0.019 %.  Without electrostatics (the film drains without end)
-    the graded mesh has not been measured, and the uniform one is kept; so is it when the
-    graded mesh would need more than ``refinement.max_nodes`` nodes.
+    0.044 % and the remeshed one within 0.17 % and 0.019 %.  Without electrostatics (the
+    film drains without end) the graded mesh has not been measured, and the uniform one is
+    kept; so is it when the graded mesh would need more than ``refinement.max_nodes``
+    nodes.
     """
     from vesiclekit.tri.mesh import icosphere
     if not terms.wall or terms.electrostatics is None:

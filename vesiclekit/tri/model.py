@@ -69,7 +69,8 @@ MAX_ENERGY_RISE = 0.02
 
 
 #: What :meth:`TriModel.adopt_mesh` changes, and a retried step puts back.
-_LAYOUT = ("mesh0", "_mesh_history", "area0", "volume0", "stabilizer", "_cache", "_stiff_vector", "_colour_cache", "_mobility_fix",
+_LAYOUT = ("mesh0", "_mesh_history", "area0", "volume0", "stabilizer", "_cache",
+           "_stiff_vector", "_colour_cache", "_mobility_fix",
            "min_angle", "max_edge_ratio", "_accepted_area", "_lowest_energy", "mesh_version")
 
 
