@@ -13,6 +13,15 @@ implements :class:`vesiclekit.protocols.Model` (most easily as a subclass of
 :class:`vesiclekit.protocols.Geometry`, and a validation module with
 ``compute(case, height, viscosity_ratio, resolution) -> float``.
 
+Resolution of a run
+-------------------
+A run given no resolution (neither by the caller nor by the scene's
+``numerics.resolution``) uses the larger of the solver's default and the fewest
+the scene needs (:func:`choose_resolution`; for the axisymmetric solver
+:func:`vesiclekit.axi.model.minimum_resolution`, which grows as the Debye layer
+thins relative to the vesicle).  A resolution that is given is used as given
+(the model warns when it is below what the scene needs).
+
 Options of a model constructor
 ------------------------------
 The keyword-only parameters of a model class's ``__init__`` (beyond ``scene`` and
@@ -54,6 +63,10 @@ class Solver:
         some of them for a given scene, with the reason).
     resolution_what : str
         What the resolution counts, for messages.
+    minimum : str or None
+        ``"module:function"`` giving, for a scene, the fewest resolution that
+        resolves it (None: the default is always enough); see
+        :func:`choose_resolution`.
     """
 
     name: str
@@ -64,6 +77,7 @@ class Solver:
     default_resolution: int
     resolution_range: tuple
     resolution_what: str
+    minimum: str | None = None
 
     def model_class(self):
         """The model class, imported now (a ParameterError if it cannot be)."""
@@ -93,7 +107,8 @@ SOLVERS = {
     "axi": Solver(name="axi", label="axisymmetric", model="vesiclekit.axi.model:AxiModel",
                   validation="vesiclekit.axi.validation", cases=("hr", "brenner", "drop"),
                   default_resolution=49, resolution_range=(9, 1000),
-                  resolution_what="meridian nodes"),
+                  resolution_what="meridian nodes",
+                  minimum="vesiclekit.axi.model:minimum_resolution"),
     "3d": Solver(name="3d", label="3D", model="vesiclekit.tri.model:TriModel",
                  validation="vesiclekit.tri.validation", cases=("hr", "brenner", "drop"),
                  default_resolution=3, resolution_range=(1, 5),
@@ -118,6 +133,38 @@ def model_class(name: str):
 def default_resolution(name: str) -> int:
     """The resolution solver ``name`` uses when none is given."""
     return get(name).default_resolution
+
+
+def minimum_resolution(name: str, scene) -> int | None:
+    """The fewest resolution of solver ``name`` that resolves ``scene`` (None: no rule)."""
+    entry = get(name)
+    if entry.minimum is None:
+        return None
+    module_name, func_name = entry.minimum.split(":")
+    return int(getattr(importlib.import_module(module_name), func_name)(scene))
+
+
+def choose_resolution(name: str, scene, resolution: int | None = None) -> int:
+    r"""The resolution a run of solver ``name`` on ``scene`` uses.
+
+    ``resolution`` if given, else the scene's ``numerics.resolution`` if it has
+    one: a resolution that is asked for is used as asked (the model checks it,
+    and warns when it is below :func:`minimum_resolution`).  Otherwise
+
+    .. math:: N = \min\big(\max(N_{default}, N_{min}(\text{scene})), N_{max}\big),
+
+    so a scene the default resolves runs at the default, and one that needs
+    more (a thin Debye layer under a large vesicle) gets what it needs.
+    """
+    entry = get(name)
+    if resolution is None:
+        numerics = getattr(scene, "numerics", None)
+        resolution = getattr(numerics, "resolution", None)
+    if resolution is not None:
+        return resolution
+    need = minimum_resolution(name, scene)
+    chosen = entry.default_resolution if need is None else max(entry.default_resolution, need)
+    return min(chosen, entry.resolution_range[1])
 
 
 def options(name: str) -> dict:

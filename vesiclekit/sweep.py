@@ -12,7 +12,8 @@ Sweep file layout (TOML)::
     name = "gaps"
     base = "paper-charged"      # preset or path; or an inline [scene] table
     solver = "axi"              # "axi" or "3d"
-    resolution = 25             # optional (axi: meridian nodes; 3d: level)
+    resolution = 25             # optional (axi: meridian nodes; 3d: level); none: each
+                                # point at the solver's default or what its scene needs
     wall_time_s = 120.0         # cap on each run's wall time (s)
     min_film_nm = 1.0           # stop a physical run whose film is thinner (nm); 0: never
     t_end_s = 3600.0            # optional end time in seconds (physical scenes)
@@ -48,6 +49,11 @@ What can go wrong with a run becomes its row, never a crashed sweep:
 Rows are deterministic for runs that end by their own status; a ``timeout``
 depends on the machine's speed (how far the run got within its cap).
 
+Resolution: a sweep (or point) that gives none runs each point at
+:func:`vesiclekit.solvers.choose_resolution`, the solver's default or, where the
+point's scene needs more (a thin Debye layer under a large vesicle), that many;
+the ``resolution`` column says which.
+
 Resume: a re-run of the same sweep into the same folder skips every point
 whose ``row.json`` exists with the same inputs and a final status (anything
 but ``timeout`` and ``error``).  The inputs are compared, not the code: after
@@ -75,6 +81,7 @@ from importlib import resources
 from pathlib import Path
 
 from .errors import ParameterError, VesiclekitError, check_choice, check_int, check_number
+from . import solvers as _solvers
 from .solvers import NAMES as SOLVER_NAMES
 
 #: Grid keys a sweep understands.
@@ -317,7 +324,14 @@ class _CappedModel:
 
 def _fingerprint(task: dict) -> str:
     keys = ("scene", "solver", "resolution", "t_end", "t_end_s", "min_film_nm")
-    text = json.dumps({k: task.get(k) for k in keys}, sort_keys=True, default=str)
+    given = {k: task.get(k) for k in keys}
+    chosen = task.get("resolution_used")
+    if task.get("resolution") is None and chosen is not None \
+            and chosen != _solvers.default_resolution(task["solver"]):
+        # a point the solver's default does not resolve runs at more nodes: another
+        # run; a point at the default keeps the key of a run that names none
+        given["resolution_used"] = chosen
+    text = json.dumps(given, sort_keys=True, default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
@@ -333,7 +347,8 @@ def _finite(v):
 
 def _input_columns(task: dict, scene) -> dict:
     row = {"index": task["index"], "run": task["run"], "solver": task["solver"],
-           "resolution": task.get("resolution"), "start_height": None, "charged": None,
+           "resolution": (task.get("resolution") if task.get("resolution") is not None
+                          else task.get("resolution_used")), "start_height": None, "charged": None,
            "t_end": None, "t_end_s": task.get("t_end_s")}
     if scene is not None:
         phys = scene.physical
@@ -575,6 +590,17 @@ def _slug(point: dict) -> str:
     return "".join(c if c.isalnum() or c in "-_." else "-" for c in s)[:80]
 
 
+def _resolution_used(solver: str, scene_dict: dict, resolution, run: str):
+    """The resolution the point runs at (:func:`vesiclekit.solvers.choose_resolution`),
+    or None when its scene cannot be built (its run then becomes an error row)."""
+    try:
+        from .scene import Scene
+        return _solvers.choose_resolution(solver, Scene.from_dict(scene_dict, name=run),
+                                          resolution)
+    except Exception:
+        return None
+
+
 def make_tasks(sweep: Sweep, out=None) -> list:
     """One task dict per grid point (see :func:`run_task`), in grid order."""
     tasks = []
@@ -582,9 +608,12 @@ def make_tasks(sweep: Sweep, out=None) -> list:
         run = f"{i:04d}-{_slug(point)}"
         solver = point.get("solver", sweep.solver)
         check_choice("solver", solver, SOLVER_NAMES)
+        scene_dict = point_scene_dict(sweep.base, point)
+        resolution = point.get("resolution", sweep.resolution)
         task = {"index": i, "run": run, "point": point,
-                "scene": point_scene_dict(sweep.base, point), "solver": solver,
-                "resolution": point.get("resolution", sweep.resolution),
+                "scene": scene_dict, "solver": solver,
+                "resolution": resolution,
+                "resolution_used": _resolution_used(solver, scene_dict, resolution, run),
                 "t_end": point.get("t_end", sweep.t_end),
                 "t_end_s": point.get("t_end_s", sweep.t_end_s),
                 "wall_time_s": sweep.wall_time_s, "min_film_nm": sweep.min_film_nm,
@@ -670,7 +699,7 @@ def _dask_client(scheduler):
 
 
 def run_sweep(sweep, out=None, workers: int | None = None, scheduler=None, progress=None,
-              resume: bool = True) -> list:
+              resume: bool = True, series=None) -> list:
     """Run every grid point; return the rows sorted by grid index.
 
     Parameters
@@ -692,7 +721,13 @@ def run_sweep(sweep, out=None, workers: int | None = None, scheduler=None, progr
     resume : bool
         Skip points whose ``row.json`` holds a final status for the same inputs;
         continue ``timeout`` runs from their checkpoints.
+    series : str, sequence of str or None
+        Run only the points of these series (the ``series`` grid key); the
+        others keep their finished rows (returned, and in ``results.csv``) and
+        are not run.  None: every point.
     """
+    if isinstance(series, str):
+        series = (series,)
     if not isinstance(sweep, Sweep):
         sweep = Sweep.from_toml(sweep) if isinstance(sweep, (str, Path)) else \
             Sweep.from_dict(sweep)
@@ -701,6 +736,11 @@ def run_sweep(sweep, out=None, workers: int | None = None, scheduler=None, progr
     tasks = make_tasks(sweep, out)
     rows, todo = {}, []
     for task in tasks:
+        if series is not None and task["point"].get("series") not in series:
+            prev = _previous_row(task)
+            if prev is not None and prev["row"].get("status") in FINAL_STATUSES:
+                rows[task["index"]] = prev["row"]
+            continue
         prev = _previous_row(task) if resume else None
         if prev is not None and prev["row"].get("status") in FINAL_STATUSES:
             rows[task["index"]] = prev["row"]
@@ -713,7 +753,7 @@ def run_sweep(sweep, out=None, workers: int | None = None, scheduler=None, progr
     check_int("workers", workers, ge=1)
     prog = _progress_object(progress, f"sweep {sweep.name}")
     if prog is not None:
-        prog.start(len(tasks), len(rows), workers)
+        prog.start(len(rows) + len(todo), len(rows), workers)
 
     def finish(task, row):
         rows[task["index"]] = row

@@ -42,7 +42,8 @@ def make_model(solver: str, scene, resolution: int | None = None, **options):
     scene : Scene
     resolution : int or None
         None: ``scene.numerics.resolution``, and if that is None too the
-        solver's default.
+        larger of the solver's default and what the scene needs
+        (:func:`vesiclekit.solvers.choose_resolution`).
     **options
         Keyword options of the model constructor (:func:`vesiclekit.solvers.options`),
         over the ones of the scene's ``[solver.<name>]`` table.
@@ -55,9 +56,7 @@ def make_model(solver: str, scene, resolution: int | None = None, **options):
     """
     entry = _registry.get(solver)
     cls = entry.model_class()
-    if resolution is None:
-        numerics = getattr(scene, "numerics", None)
-        resolution = getattr(numerics, "resolution", None)
+    resolution = _registry.choose_resolution(solver, scene, resolution)
     table = getattr(scene, "solver", None) or {}
     given = {**_registry.check_options(solver, table.get(solver, {})),
              **_registry.check_options(solver, options, where="")}

@@ -22,9 +22,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--scheduler", default=None, help="Dask scheduler address: run there")
     p.add_argument("--no-resume", action="store_true",
                    help="run every point again (default: reuse finished runs in OUT/sweep)")
-    p.add_argument("--only", choices=("fig8",), default=None,
-                   help="run one figure's sweep alone: fig8 continues its runs to one hour "
-                   "of physical time, 5400 s of wall time per run (hours in all)")
+    p.add_argument("--only", choices=("fig7", "fig8"), default=None,
+                   help="run one figure's sweep alone: fig7 its points of the main sweep "
+                   "(90 s per run); fig8 continues its runs to one hour of physical time, "
+                   "5400 s of wall time per run (hours in all)")
     p.add_argument("--wall-s", type=float, default=None,
                    help="wall-time budget of each run in seconds (default: 90 for Figs. 5, 7 "
                    "and 9, 60 for the first pass of Fig. 8, 5400 with --only fig8)")

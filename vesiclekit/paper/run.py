@@ -19,6 +19,9 @@ budget, marked.  ``only="fig8"`` runs the Fig. 8 sweep alone with its long
 budget (:data:`~vesiclekit.paper.figures.FIG8_WALL_S`, 5400 s per run: hours in
 all), continuing those runs from their checkpoints to the hour, and writes
 ``fig8.png`` and ``fig8.csv`` (the other outputs need the main sweep).
+``only="fig7"`` runs the Fig. 7 points of the main sweep alone, in ``sweep/``,
+with the main sweep's budget (or ``wall_s``), and writes ``fig7.png`` and
+``fig7.csv``; a later full run reuses them.
 """
 from __future__ import annotations
 
@@ -30,6 +33,10 @@ from ..dynamics.trajectory import atomic_write_text
 from ..sweep import write_csv
 from . import figures as F
 from .claims import all_claims, claims_markdown
+
+
+#: what ``only`` may name: one figure's sweep alone
+ONLY = ("fig7", "fig8")
 
 
 def write_table(path, rows: list) -> None:
@@ -50,7 +57,7 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     from ..sweep import run_sweep
     from ..errors import check_choice, check_number
     if only is not None:
-        check_choice("only", only, ("fig8",))
+        check_choice("only", only, ONLY)
     if wall_s is not None:
         wall_s = check_number("wall_s", wall_s, gt=0, unit="s")
     wall0 = time.perf_counter()
@@ -58,18 +65,30 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     out.mkdir(parents=True, exist_ok=True)
     sweep_dir = out / "sweep"
     rows = []
-    sweeps = (F.paper_sweeps(solver, quick) if only is None
-              else {"sweep-fig8": F.fig8_sweep(solver, quick, alone=True)})
+    series = None
+    if only is None:
+        sweeps = F.paper_sweeps(solver, quick)
+    elif only == "fig8":
+        sweeps = {"sweep-fig8": F.fig8_sweep(solver, quick, alone=True)}
+    else:
+        # the Fig. 7 points of the main sweep, in its folder (the others are not run)
+        sweeps, series = {"sweep": F.paper_sweep(solver, quick)}, ("fig7",)
     for folder, sweep in sweeps.items():
         if wall_s is not None:
             sweep = {**sweep, "wall_time_s": wall_s}
         # Figs. 5, 7, 9 and the measurements read trajectories from sweep/; Fig. 8 only rows
         rows += run_sweep(sweep, out=out / folder, workers=workers, scheduler=scheduler,
-                          progress=progress, resume=resume)
+                          progress=progress, resume=resume, series=series)
     sweep_s = time.perf_counter() - wall0
     counts = {}
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
+    if only == "fig7":
+        t7 = F.fig7_table(rows)
+        write_table(out / "fig7.csv", t7)
+        F.plot_fig7(t7, out / "fig7.png")
+        return {"rows": rows, "claims": [], "files": ["fig7.csv", "fig7.png"], "out": str(out),
+                "wall_s": time.perf_counter() - wall0, "counts": counts}
     if only == "fig8":
         t8 = F.fig8_table(rows)
         write_table(out / "fig8.csv", t8)
