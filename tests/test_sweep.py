@@ -143,3 +143,23 @@ def test_notebook_progress_widget_counts_runs():
     assert [r["status"] for r in rows] == ["error", "error"]
     assert prog.bar.value == prog.bar.max == 2
     assert "2/2 runs done" in prog.text.value and "2 not at equilibrium" in prog.text.value
+
+
+def test_series_runs_only_its_points_and_keeps_the_others_rows(tmp_path):
+    # two series: "a" (one short run), "b" (a point that cannot be built, an error row)
+    spec = {"name": "series", "base": "paper-charged", "resolution": 25, "t_end": 1.0,
+            "grids": [{"series": ["a"], "radius_um": [10.0]},
+                      {"series": ["b"], "debye_nm": [-1.0]}]}
+    out = tmp_path / "s"
+    only_b = run_sweep(spec, out=out, workers=1, series="b", progress=False)
+    assert [(r["series"], r["status"]) for r in only_b] == [("b", "error")]
+    assert not (out / "runs" / "0000-series-a_radius_um-10").exists()
+    both = run_sweep(spec, out=out, workers=1, progress=False)
+    assert [r["status"] for r in both] == ["end_time", "error"]
+    stamp = (out / "runs" / both[0]["run"] / "row.json").stat().st_mtime_ns
+    # a later series-only run returns the finished rows of the others, without running them
+    again = run_sweep(spec, out=out, workers=1, series=("b",), progress=False)
+    assert [r["series"] for r in again] == ["a", "b"]
+    assert _strip(again[:1]) == _strip(both[:1])
+    assert (out / "runs" / both[0]["run"] / "row.json").stat().st_mtime_ns == stamp
+    assert [r["series"] for r in read_rows(out / "results.csv")] == ["a", "b"]

@@ -72,8 +72,8 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
     from ..sweep import load_scene_dict
     check_choice("solver", solver, tuple(SOLVERS))
     if quick:
-        # the default meridian (49 nodes): a coarser one saves little per step and
-        # needs many more steps to settle a tiny-Debye film
+        # the default meridian (49 nodes, more where a scene needs them): a coarser one
+        # saves little per step and needs many more steps to settle a tiny-Debye film
         r5, r7, r9 = [5.0, 10.0], [1.0, 5.0, 10.0, 30.0], [10.0, 30.0]
         resolution, cap = (None if solver == "axi" else 2), 20.0
     else:
@@ -196,7 +196,9 @@ def fig7_table(rows) -> list:
         out.append({"g0": r["g0"], "radius_um": r["radius_um"], "debye_nm": r["debye_nm"],
                     "gap": r["gap"], "gap_um": r["gap_um"], "area_strain": r["area_strain"],
                     "status": r["status"], "rigid_gap": rg, "rigid_gap_um": rg * r["radius_um"],
-                    "t_equilibrium_s": r.get("t_equilibrium_s"), "message": r.get("message")})
+                    "t_equilibrium_s": r.get("t_equilibrium_s"),
+                    "resolution": r.get("resolution"), "steps": r.get("steps"),
+                    "message": r.get("message")})
     return sorted(out, key=lambda x: (x["debye_nm"] or 0, x["g0"] or 0))
 
 
@@ -209,7 +211,8 @@ def fig8_table(rows) -> list:
                     "charged": r["charged"], "debye_nm": r["debye_nm"], "gap": r["gap"],
                     "gap_um": r["gap_um"], "t_final_s": r.get("t_final_s"),
                     "speed": None if r.get("velocity") is None else -r["velocity"],
-                    "status": r["status"], "message": r.get("message")})
+                    "status": r["status"], "resolution": r.get("resolution"),
+                    "steps": r.get("steps"), "message": r.get("message")})
     return sorted(out, key=lambda x: (x["series"], x["g0"] or 0))
 
 
