@@ -233,3 +233,29 @@ def test_fig8_is_a_sweep_of_its_own_with_the_hour_for_every_radius():
     assert {p["radius_um"] for p in quick.points()} == {10.0}
     with pytest.raises(ValueError, match="solver"):
         F.fig8_sweep("2d")
+
+
+def test_paper_sweeps_run_each_point_at_the_resolution_its_scene_needs():
+    from vesiclekit.sweep import Sweep, make_tasks
+    from vesiclekit.scene import Scene
+    from vesiclekit.axi.model import minimum_resolution
+    for sweep in F.paper_sweeps("axi").values():
+        for t in make_tasks(Sweep.from_dict(sweep)):
+            need = minimum_resolution(Scene.from_dict(t["scene"]))
+            assert t["resolution"] is None
+            assert t["resolution_used"] == max(49, need), t["run"]
+    tasks = make_tasks(Sweep.from_dict(F.paper_sweep("axi")))
+    more = {(t["point"]["radius_um"], t["point"].get("debye_nm")): t["resolution_used"]
+            for t in tasks if t["resolution_used"] > 49}
+    # only the heaviest vesicles at 5.5 nm need more than the default
+    assert more == {(21.0, 5.5): 50, (32.4, 5.5): 61, (50.0, 5.5): 76}
+    rows = [dict(_row("fig7", 50.0, 5.5, 40.0, "equilibrium", 0.002, 0.01), resolution=76,
+                 steps=900)]
+    assert F.fig7_table(rows)[0]["resolution"] == 76
+
+
+def test_only_names_one_figure():
+    from vesiclekit.paper.run import ONLY, run_paper
+    assert ONLY == ("fig7", "fig8")
+    with pytest.raises(ValueError, match="only"):
+        run_paper("unused", only="fig6")

@@ -104,7 +104,21 @@ def minimum_resolution(scene) -> int:
     the wall is within :math:`6/\kappa_{ie}` of it); even with the strongest
     clustering (node density :math:`1 + 2c_{max} = 7` times the mean) it needs
     at least 6 node spacings across it (the clustering aims at 12):
-    :math:`\pi/(N-1) \le 7 w_e/6`.
+    :math:`\pi/(N-1) \le 7 w_e/6`.  Runs given no resolution use
+    ``max(DEFAULT_RESOLUTION, minimum_resolution(scene))``
+    (:func:`vesiclekit.solvers.choose_resolution`): at a 5.5 nm Debye length 50
+    nodes at R0 = 21 um, 61 at 32.4 um, 76 at 50 um; the default (49) up to about
+    20 um at 5.5 nm and over the whole 1-50 um range at 214 nm.
+
+    An uncharged film has no such a-priori scale: its lateral size
+    :math:`\sqrt{2g}` shrinks as it drains, and the graded film cluster
+    (:meth:`AxiModel.film_cluster`) follows it with a number of nodes that grows
+    only like the logarithm of :math:`1/g`, so no node count is added for it.
+    On the one-hour uncharged runs of R0 = 4.8-50 um at 49 nodes (films down to
+    1 nm) the curve's interpolation error is a median 0.6-2% of the smallest
+    node height (95th percentile 2-6%) against the 25% the model accepts; it
+    passes 10% in about 1% of the saved states, all in short bursts of fast node
+    motion.
     """
     need = MIN_RESOLVED
     es = scene.terms().electrostatics if getattr(scene, "wall", True) else None
