@@ -115,6 +115,40 @@ def test_jacobian_matches_finite_differences():
     assert np.abs(col - J @ d).max() < 3e-3 * np.abs(col).max()
 
 
+def test_jacobian_holds_the_restoring_tangential_field():
+    # a tangential shift of the nodes along the sphere at parameter frequency 14 hardly
+    # changes the shape: the rhs answers with the restoring tangential field (rate
+    # tangential_rate), which goes through no Stokes solve; a Jacobian without it treats
+    # that mode explicitly (J d ~ 0 here, an error of 100%)
+    sc = Scene.preset("paper-charged").replace(start_height=1.4)
+    m = AxiModel(sc, resolution=25)
+    y = m.initial_state()
+    J = m.jacobian(0.0, y)
+    g = m.geometry(y)
+    tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
+    d = (np.sin(14 * g.t)[:, None] * tau).ravel()
+    e = 1e-7
+    col = (m.rhs(0, y + e * d) - m.rhs(0, y - e * d)) / (2 * e)
+    assert np.abs(col).max() > 0.5 * m.tangential_rate
+    assert np.abs(col - J @ d).max() < 0.3 * np.abs(col).max()
+
+
+def test_small_vesicle_in_salt_comes_to_rest():
+    # 1 um, Debye length 5.5 nm, from 3 radii: it rests at a gap of 0.10501 R0 after
+    # t ~ 10.  With the restoring tangential field missing from the Jacobian, ros34's
+    # step controller parked at tangential_rate * dt = 2, where the explicit treatment
+    # of that mode has the amplification -1: the nodes swayed with period two at speeds
+    # 1e-3 - 1e-2 and the run reached its end time (t = 2000) at the same gap
+    from vesiclekit.dynamics.simulate import simulate
+    from vesiclekit.sweep import load_scene_dict, point_scene_dict
+    sc = Scene.from_dict(point_scene_dict(load_scene_dict("paper-charged"), {
+        "radius_um": 1.0, "debye_nm": 5.5, "start_height": 3.0}), name="salt-1um")
+    summary, _ = simulate(sc, "axi", progress=False, t_end=200.0)
+    assert summary["status"] == "equilibrium"
+    assert summary["t_final"] < 100.0
+    assert summary["gap"] == pytest.approx(0.10501, abs=1e-5)
+
+
 def test_check_contact_and_nan(stiff):
     y = stiff.initial_state().copy()
     y[0::2] -= 5.5   # push the bottom through the wall

@@ -72,7 +72,11 @@ Jacobian (``jacobian``)
     span of the translation and the two lowest normal modes by central
     differences of the rhs (6 rhs).  Measured on ``stiff-drop`` at h = 1.8
     (ros34, dt = 0.04): error estimate 0.051 with the frozen J, 0.0044 with the
-    correction, 0.0044 with the full central-difference Jacobian.
+    correction, 0.0044 with the full central-difference Jacobian.  The restoring
+    tangential field (:meth:`AxiModel._restoring_tangential`) goes through no Stokes
+    solve and is differentiated on its own: left out, its mode (rate
+    ``tangential_rate``) is treated explicitly, and ROS34PW2's explicit limit,
+    ``tangential_rate * dt = 2``, is where the step controller parks near equilibrium.
 """
 from __future__ import annotations
 
@@ -258,9 +262,18 @@ class AxiModel(MembraneModel):
     def node_velocity(self, g, un):
         """Normal velocity ``un`` along the normals plus the arclength-keeping tangential
         field (module docstring); the poles stay on the axis."""
-        vt = self._tangential_matrix(g) @ un + self._restoring_tangential(g)
+        vt = self._tangential_matrix(g) @ un
         tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
         V = un[:, None] * g.normals + vt[:, None] * tau
+        V[0, 1] = V[-1, 1] = 0.0
+        return V + self._restoring_velocity(g)
+
+    def _restoring_velocity(self, g) -> np.ndarray:
+        """The node velocities (N, 2) of :meth:`_restoring_tangential` alone (along the
+        tangents, the poles on the axis): the part of the rhs that does not go through
+        the Stokes solve."""
+        tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
+        V = self._restoring_tangential(g)[:, None] * tau
         V[0, 1] = V[-1, 1] = 0.0
         return V
 
@@ -587,7 +600,9 @@ class AxiModel(MembraneModel):
         g = self.geometry(y)
         N = self.N
         base = membrane_traction(g, self.terms, self.area0).scaled(1.0 / self.g0).total(g.normals)
+        base_t = self._restoring_velocity(g).ravel()
         dF = np.empty((2 * N, y.size))
+        dT = np.zeros((2 * N, y.size))
         scale = 1e-7 * max(1.0, float(np.max(np.abs(y))))
         for j in range(y.size):
             if j in (1, 2 * N - 1):  # sigma at the poles is pinned to the axis
@@ -598,6 +613,7 @@ class AxiModel(MembraneModel):
             gp = self.geometry(yp)
             Fp = membrane_traction(gp, self.terms, self.area0).scaled(1.0 / self.g0).total(gp.normals)
             dF[:, j] = (Fp - base).ravel() / scale
+            dT[:, j] = (self._restoring_velocity(gp).ravel() - base_t) / scale
         M = self.solver.single_layer_matrix(g).reshape(2 * N, 2 * N)
         if self.solver.double_layer:
             D = self.solver.double_layer_matrix(g).reshape(2 * N, 2 * N)
@@ -621,7 +637,11 @@ class AxiModel(MembraneModel):
         R[1::2] = nrm[:, 1:] * P + tau[:, 1:] * (B @ P)
         R[1] = 0.0
         R[2 * N - 1] = 0.0
-        J = R @ M @ dF
+        # the restoring tangential field goes through no Stokes solve: its own Jacobian
+        # (without it a W-method treats that mode, of rate tangential_rate, explicitly,
+        # and ROS34PW2's explicit stability ends at tangential_rate * dt = 2: the step
+        # controller parks there, the nodes sway with period two and never come to rest)
+        J = R @ M @ dF + dT
         # What the frozen mobility leaves out matters most along the rigid translation
         # (the mobility changes with the distance to the wall) and the lowest shape
         # modes; correct J exactly on that small subspace by central differences of
