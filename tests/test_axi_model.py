@@ -1,5 +1,6 @@
 """AxiModel: the model protocol, conservation, the scene's terms honoured, events."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -295,3 +296,44 @@ def test_film_cluster_only_for_films_thinner_than_the_gaussian_zones_resolve():
     assert 1 + c + 2 * m.max_cluster == pytest.approx(np.pi / 48 / h, rel=1e-6)
     free = AxiModel(Scene.preset("paper-uncharged").replace(wall=False))
     assert free.film_cluster(Meridian.sphere(49, 1.001)) is None
+
+
+FILM_STATE = Path(__file__).parent / "data" / "axi_film_r10.5um_t3546.txt"
+
+
+def _film_model():
+    # the uncharged 10.5 um vesicle of Fig. 8 after 33 minutes: a dimpled film, its rim
+    # 3.0e-4 R0 (3.1 nm) above the wall, at the default 49 nodes
+    from vesiclekit.sweep import load_scene_dict, point_scene_dict
+    sc = Scene.from_dict(point_scene_dict(load_scene_dict("paper-charged"), {
+        "radius_um": 10.5, "charged": False, "start_height": 7.0}), name="film-10.5um")
+    m = AxiModel(sc)
+    y = np.loadtxt(FILM_STATE).ravel()
+    return sc, m, y
+
+
+def test_a_redistribution_that_resolves_the_film_worse_is_refused():
+    sc, m, y = _film_model()
+    g = m.geometry(y)
+    new = m._redistributed(g)
+    # the wanted clustering puts a core narrower than the spacing 49 nodes reach: the
+    # curve in the new parameter is known to 7e-5 R0, against 4e-6 for the nodes the
+    # dynamics carried, just inside the resolution test (a quarter of the film)
+    assert m.resolved(g) and m.resolved(new)
+    assert new.resolution_error > 10 * g.resolution_error
+    assert not m.resolves_as_well(new, g)
+    assert m.resolves_as_well(g, g)
+
+
+def test_the_film_drains_on_without_a_burst():
+    # from that state the run went on with steps of about 2 t0 until a redistribution
+    # took the worse-resolved nodes; then the step fell to 1e-4 t0 for 3400 steps, below
+    # 1e-9 t0, and the run failed with the film unresolved.  Kept nodes: 40 t0 in ~25 steps.
+    from vesiclekit.dynamics.simulate import simulate
+    sc, m, y = _film_model()
+    m._y0 = y.copy()
+    sc = sc.replace(numerics={"max_steps": 150})
+    summary, traj = simulate(sc, "axi", model=m, progress=False, t_end=40.0)
+    assert summary["status"] == "end_time", summary["message"]
+    assert summary["steps"] < 60
+    assert 2.9e-4 < summary["gap"] < 3.0e-4   # still draining, slowly

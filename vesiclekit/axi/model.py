@@ -188,6 +188,9 @@ class AxiModel(MembraneModel):
         #: a gap is resolved when the curve's interpolation error is below this
         #: fraction of the smallest node height
         self.resolution_margin = 0.25
+        #: a redistribution that is not comfortably resolved may be at most this many
+        #: times worse resolved than the current nodes (:meth:`resolves_as_well`)
+        self.remesh_resolution_ratio = 2.0
         es = self.terms.electrostatics
         self.kappa_ie = None if es is None else float(es.kappa_ie)
         need = minimum_resolution(scene)
@@ -340,6 +343,27 @@ class AxiModel(MembraneModel):
             return True
         return err <= self.resolution_margin * float(g.points[:, 0].min())
 
+    def resolves_as_well(self, new: Meridian, old: Meridian) -> bool:
+        r"""Whether the redistributed curve ``new`` is an acceptable replacement of ``old``.
+
+        ``new`` must be :meth:`resolved`, and either comfortably so (its
+        interpolation error within half the ``resolution_margin`` of the smallest
+        node height) or no worse than ``old`` beyond a factor
+        ``remesh_resolution_ratio`` (2).  A redistribution exists to keep the curve
+        resolved: under a thin film the wanted clustering can put a core narrower
+        than the spacing the nodes reach, and the curve in the new parameter then
+        carries that kink (an interpolation error of 7e-5 R0 where the nodes the
+        dynamics carried had 4e-6, at a film of 3e-4 R0).  Taken, such a state
+        sits on the edge of the resolution test, its wiggles drive fast node
+        motion, and the step collapses.
+        """
+        if not self.resolved(new):
+            return False
+        err = new.resolution_error
+        if self.terms.wall and err <= 0.5 * self.resolution_margin * float(new.points[:, 0].min()):
+            return True
+        return err <= self.remesh_resolution_ratio * max(old.resolution_error, 1e-12)
+
     def extra_saved(self) -> dict:
         """The parameter values of the nodes (saved once)."""
         return {"meridian_t": spectral_matrices(self.N)["t"].copy(),
@@ -487,7 +511,7 @@ class AxiModel(MembraneModel):
         problem = self.shape_problem(new)
         if problem:
             raise StepFailure(f"axi remesh rejected: {problem}")
-        if not self.resolved(new) and self.resolved(g):
+        if self.resolved(g) and not self.resolves_as_well(new, g):
             # the wanted distribution resolves this shape worse than the current nodes
             # do: keep them (the remesh is tried again after the next step)
             return y
