@@ -381,6 +381,11 @@ def plot_fig8(table, path):
                     label=f"{label}: film below 1 nm before 1 h (molecular contact)")
         _mark(ax, R, gap, [o or m for o, m in zip(ok, mol)], c,
               f"{label}: run stopped before 1 h (its last state)")
+        for x, y, r in zip(R, gap, pts):
+            if not math.isfinite(y):
+                # a failed run holds no state: named at its radius, never drawn as a point
+                ax.annotate(f"{r['status']}: no result", (x, 0.97), xycoords=("data", "axes fraction"),
+                            fontsize=6, color=c, rotation=90, ha="center", va="top")
         for r, x, y, o in zip(pts, R, gap, ok):
             if not o and math.isfinite(y) and r.get("t_final_s") is not None:
                 what = ("1 nm" if r["status"] == MOLECULAR else r["status"])
@@ -399,7 +404,8 @@ def plot_fig8(table, path):
             "no equilibrium. A film that drains below 1 nm (a hydration layer, a lipid "
             "headgroup) is in molecular contact with the glass: the continuum model ends "
             "there, so the run stops (triangle, with the time it got there); x: a run "
-            "stopped by its wall-time budget, at its last state.", bottom=0.06)
+            "stopped by its wall-time budget, at its last state; a failed run has no point, "
+            "only its status at its radius.", bottom=0.06)
 
 
 def plot_fig9(table, path, fit_min_g0: float = 1.0):
