@@ -260,3 +260,44 @@ def test_one_registry_line_adds_an_integrator(monkeypatch):
         registry.make_integrator("euler")
     with pytest.raises(ImportError, match="calls itself"):
         registry._load({"heun": f"{__name__}:ForwardEuler"})
+
+
+def _parked_toy(sway_steps):
+    # a mode of rate 10 that the Jacobian leaves out: ros34 treats it explicitly, its
+    # amplification is -1 at 10 dt = 1.99, and the error controller parks the step there
+    from vesiclekit.dynamics.events import EquilibriumDetector
+    lam = np.array([10.0, 1000.0, 0.5])
+    ystar = np.array([1.0, 2.0, 1.5])
+    rhs = lambda t, y: -lam * (y - ystar)
+    jac = lambda t, y: -np.diag([0.0, 1000.0, 0.5])
+    integ = make_integrator("ros34", rtol=1e-5, atol=1e-8, jac=jac)
+    st = Stepper(integ, rhs, 0.0, np.array([1.1, 2.1, 1.0]), sway_steps=sway_steps)
+    det = EquilibriumDetector(1e-5, 5.0)
+    for _ in range(400):
+        st.advance()
+        speed = float(np.abs(rhs(st.t, st.y)).max())
+        if det.update(st.t, speed, speed):
+            return True, st, integ
+    return False, st, integ
+
+
+def test_a_step_parked_on_the_stability_limit_is_caught():
+    rested, st, integ = _parked_toy(sway_steps=8)
+    assert rested and st.t < 40.0
+    assert integ.nsway >= 1
+    # without the guard: period two at dt = 0.199, speeds 7.7e-5 for ever
+    rested, st, integ = _parked_toy(sway_steps=0)
+    assert not rested
+    assert st.dt == pytest.approx(0.199, abs=2e-3)
+    assert integ.nsway == 0
+
+
+def test_sway_guard_ignores_a_steady_drift_and_dirty_steps():
+    from vesiclekit.dynamics.integrators import SwayGuard
+    g = SwayGuard(4)
+    d = np.array([1.0, -0.5])
+    assert not any(g.parked(d * (1 + 0.1 * i), 1.0) for i in range(20))
+    assert g.cap == math.inf
+    # reversals broken by a rejected step start the count again
+    flips = [g.parked(d * (-1) ** i, 1.0, clean=(i != 3)) for i in range(8)]
+    assert flips == [False] * 7 + [True] and g.cap == 0.5

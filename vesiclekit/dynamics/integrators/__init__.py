@@ -67,10 +67,11 @@ from vesiclekit.dynamics.integrators.registry import (INTEGRATORS, MODEL_INTEGRA
                                                       REGISTERED, REGISTRY, integrator_class,
                                                       make_integrator)
 from vesiclekit.dynamics.integrators.auto import AUTO_STIFF_MAX_UNKNOWNS, choose_integrator
-from vesiclekit.dynamics.integrators.stepper import StepInfo, Stepper, fixed_steps, integrate
+from vesiclekit.dynamics.integrators.stepper import (StepInfo, Stepper, SwayGuard, fixed_steps,
+                                                    integrate)
 
 __all__ = ["Integrator", "Trial", "error_norm", "ExplicitRK", "RK2", "HeunEuler",
            "BogackiShampine", "DormandPrince", "Rosenbrock2", "Rosenbrock34", "INTEGRATORS",
            "MODEL_INTEGRATORS", "REGISTERED", "REGISTRY", "integrator_class",
            "make_integrator", "AUTO_STIFF_MAX_UNKNOWNS", "choose_integrator", "StepInfo",
-           "Stepper", "fixed_steps", "integrate"]
+           "Stepper", "SwayGuard", "fixed_steps", "integrate"]

@@ -85,6 +85,7 @@ class Integrator:
         self.naccept = 0
         self.nreject = 0
         self.nfail = 0      # rejections because a trial raised (NaN, wall crossing)
+        self.nsway = 0      # steps found parked on a stability limit (Stepper's SwayGuard)
 
     # -- bookkeeping -----------------------------------------------------
     def _f(self, rhs, t, y):
@@ -96,7 +97,7 @@ class Integrator:
     def stats(self) -> dict:
         """Counters: rhs evaluations, accepted and rejected steps."""
         return {"nfev": self.nfev, "naccept": self.naccept, "nreject": self.nreject,
-                "nfail": self.nfail}
+                "nfail": self.nfail, "nsway": self.nsway}
 
     def on_failure(self) -> None:
         """Called when a trial step raised (NaN, check failure)."""

@@ -17,7 +17,7 @@ from vesiclekit.dynamics.events import check_state_finite
 from vesiclekit.dynamics.integrators.base import Integrator
 from vesiclekit.errors import RETRYABLE, ContactError, StepFailure
 
-__all__ = ["StepInfo", "Stepper", "integrate", "fixed_steps"]
+__all__ = ["StepInfo", "Stepper", "SwayGuard", "integrate", "fixed_steps"]
 
 
 @dataclass
@@ -53,6 +53,21 @@ class Stepper:
     the unknowns (a volume correction, a relaxation toward the film) leave the
     count alone.
 
+    **A step parked on a stability limit.**  An adaptive method whose stability
+    region ends at a finite step (an explicit pair; a W-method whose ``J`` leaves a
+    mode out) lets its error controller drift to that end: where a mode's
+    amplification is -1, the mode neither grows nor decays, the error estimate
+    stays at the controller's target and the state sways with period two, at
+    speeds far above any equilibrium threshold, for as long as the run goes.
+    Overdamped (Stokes) dynamics have no oscillation of their own, let alone one
+    locked to the step sequence, so :class:`SwayGuard` watches the accepted
+    increments: ``sway_steps`` (8) in a row, each reversing the last
+    (:math:`\cos\angle(\Delta y_n, \Delta y_{n-1}) < -1/2`), with no rejection and no
+    redistribution between them, is a parked step.  The stepper then drops the
+    integrator's Jacobian and caps the step at half the parked one, inside the
+    stability region, where the swaying mode decays; the cap is lifted slowly
+    (by 2% per accepted step after ``sway_steps`` quiet ones).
+
     Parameters
     ----------
     integrator : Integrator
@@ -71,6 +86,8 @@ class Stepper:
         ``remesh_count() -> int``, the number of node redistributions so far
         (default: the ``remesh_count`` attribute of the ``remesh`` hook's model,
         when it has one).
+    sway_steps : int
+        Reversing increments in a row that mark a parked step (0: no guard).
     """
 
     integrator: Integrator
@@ -86,10 +103,12 @@ class Stepper:
     f: np.ndarray | None = field(default=None, repr=False)
     steps: int = 0
     remesh_count: object = None
+    sway_steps: int = 8
 
     def __post_init__(self):
         self.y = np.array(self.y, dtype=float).ravel()
         check_state_finite(self.y, "initial state")
+        self.sway = SwayGuard(self.sway_steps)
         if self.remesh_count is None:
             owner = getattr(self.remesh, "__self__", None)
             if isinstance(getattr(owner, "remesh_count", None), int):
@@ -117,7 +136,7 @@ class Stepper:
         integ = self.integrator
         if self.dt is None:
             self.dt = integ.initial_dt(self.rhs, self.t, self.y, self.current_f())
-        dt = self.dt
+        dt = min(self.dt, self.sway.cap)
         if self.t + 1.01 * dt >= t_stop:  # land exactly on t_stop, no sliver step
             dt = t_stop - self.t
         dt_min = self.dt_min_rel * max(1.0, abs(self.t))
@@ -171,9 +190,55 @@ class Stepper:
         self.f = None if changed else trial.f
         if redistributed or y.size != self.y.size:
             integ.invalidate()
+        step = trial.y - self.y if trial.y.size == self.y.size else None
+        if self.sway.parked(step, dt, clean=(rejected == 0 and not redistributed)):
+            integ.nsway += 1
+            integ.invalidate()
         self.y = y
         self.dt = integ.next_dt(dt, trial.error, accepted=True)
         return StepInfo(self.t, dt, trial.error, rejected, changed)
+
+
+class SwayGuard:
+    r"""Detect a step parked where a mode's amplification is -1, and cap the step below it.
+
+    ``parked(step, dt, clean)`` is called with each accepted increment
+    :math:`\Delta y_n` (before remesh and correction) and returns True when the last
+    ``n`` clean increments each reversed the one before,
+    :math:`\Delta y_n\cdot\Delta y_{n-1} < -\tfrac12|\Delta y_n||\Delta y_{n-1}|`;
+    :attr:`cap` is then half the parked step.  An increment after a rejection or a
+    redistribution starts the count again.  After ``n`` accepted steps without a
+    reversal the cap grows by 2% per step (the stability limit moves with the state).
+    """
+
+    def __init__(self, n: int = 8, shrink: float = 0.5, relax: float = 1.02):
+        self.n = int(n)
+        self.shrink, self.relax = shrink, relax
+        self.cap = math.inf
+        self.count = 0
+        self.quiet = 0
+        self.detections = 0
+        self._last = None
+
+    def parked(self, step, dt: float, clean: bool = True) -> bool:
+        if self.n <= 0 or step is None:
+            return False
+        last, self._last = self._last, np.asarray(step, dtype=float).copy()
+        reversed_ = False
+        if clean and last is not None and last.shape == step.shape:
+            a, b = float(np.linalg.norm(step)), float(np.linalg.norm(last))
+            reversed_ = a > 0 and b > 0 and float(step @ last) < -0.5 * a * b
+        self.count = self.count + 1 if reversed_ else 0
+        if self.count >= self.n:
+            self.cap = self.shrink * dt
+            self.count = 0
+            self.quiet = 0
+            self.detections += 1
+            return True
+        self.quiet = 0 if reversed_ else self.quiet + 1
+        if math.isfinite(self.cap) and self.quiet >= self.n:
+            self.cap *= self.relax
+        return False
 
 
 def integrate(integrator: Integrator, rhs, t0: float, y0, t1: float, *, remesh=None,
