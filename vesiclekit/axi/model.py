@@ -114,7 +114,9 @@ def minimum_resolution(scene) -> int:
     ``max(DEFAULT_RESOLUTION, minimum_resolution(scene))``
     (:func:`vesiclekit.solvers.choose_resolution`): at a 5.5 nm Debye length 50
     nodes at R0 = 21 um, 61 at 32.4 um, 76 at 50 um; the default (49) up to about
-    20 um at 5.5 nm and over the whole 1-50 um range at 214 nm.
+    20 um at 5.5 nm and over the whole 1-50 um range at 214 nm.  The count is
+    sufficient rather than tight: at 5.5 nm the equilibrium gaps of R0 = 13.6 and
+    21 um agree to 4e-6 between 49 and 65 nodes.
 
     An uncharged film has no such a-priori scale: its lateral size
     :math:`\sqrt{2g}` shrinks as it drains, and the graded film cluster
