@@ -36,7 +36,9 @@ Remeshing (``remesh``)
     0.2%).  The new
     nodes come from a bracketed inversion of the cumulative node density,
     which converges for any density; a remesh that changes the area or the
-    volume by more than ``remesh_tolerance`` (1e-4) is rejected.  The
+    volume by more than ``remesh_tolerance`` (1e-4) is rejected, and one that
+    resolves the curve much worse than the current nodes is not taken
+    (:meth:`AxiModel.resolves_as_well`).  The
     clustering is sized for the gap on a geometric ladder of ratio 1.1, with
     hysteresis (:meth:`AxiModel.clustering_gap`): a redistribution moves the
     curve minimum a little, and a clustering that followed the gap exactly
@@ -72,7 +74,11 @@ Jacobian (``jacobian``)
     span of the translation and the two lowest normal modes by central
     differences of the rhs (6 rhs).  Measured on ``stiff-drop`` at h = 1.8
     (ros34, dt = 0.04): error estimate 0.051 with the frozen J, 0.0044 with the
-    correction, 0.0044 with the full central-difference Jacobian.
+    correction, 0.0044 with the full central-difference Jacobian.  The restoring
+    tangential field (:meth:`AxiModel._restoring_tangential`) goes through no Stokes
+    solve and is differentiated on its own: left out, its mode (rate
+    ``tangential_rate``) is treated explicitly, and ROS34PW2's explicit limit,
+    ``tangential_rate * dt = 2``, is where the step controller parks near equilibrium.
 """
 from __future__ import annotations
 
@@ -104,7 +110,23 @@ def minimum_resolution(scene) -> int:
     the wall is within :math:`6/\kappa_{ie}` of it); even with the strongest
     clustering (node density :math:`1 + 2c_{max} = 7` times the mean) it needs
     at least 6 node spacings across it (the clustering aims at 12):
-    :math:`\pi/(N-1) \le 7 w_e/6`.
+    :math:`\pi/(N-1) \le 7 w_e/6`.  Runs given no resolution use
+    ``max(DEFAULT_RESOLUTION, minimum_resolution(scene))``
+    (:func:`vesiclekit.solvers.choose_resolution`): at a 5.5 nm Debye length 50
+    nodes at R0 = 21 um, 61 at 32.4 um, 76 at 50 um; the default (49) up to about
+    20 um at 5.5 nm and over the whole 1-50 um range at 214 nm.  The count is
+    sufficient rather than tight: at 5.5 nm the equilibrium gaps of R0 = 13.6 and
+    21 um agree to 4e-6 between 49 and 65 nodes.
+
+    An uncharged film has no such a-priori scale: its lateral size
+    :math:`\sqrt{2g}` shrinks as it drains, and the graded film cluster
+    (:meth:`AxiModel.film_cluster`) follows it with a number of nodes that grows
+    only like the logarithm of :math:`1/g`, so no node count is added for it.
+    On the one-hour uncharged runs of R0 = 4.8-50 um at 49 nodes (films down to
+    1 nm) the curve's interpolation error is a median 0.6-2% of the smallest
+    node height (95th percentile 2-6%) against the 25% the model accepts; it
+    passes 10% in about 1% of the saved states, all in short bursts of fast node
+    motion.
     """
     need = MIN_RESOLVED
     es = scene.terms().electrostatics if getattr(scene, "wall", True) else None
@@ -184,6 +206,9 @@ class AxiModel(MembraneModel):
         #: a gap is resolved when the curve's interpolation error is below this
         #: fraction of the smallest node height
         self.resolution_margin = 0.25
+        #: a redistribution that is not comfortably resolved may be at most this many
+        #: times worse resolved than the current nodes (:meth:`resolves_as_well`)
+        self.remesh_resolution_ratio = 2.0
         es = self.terms.electrostatics
         self.kappa_ie = None if es is None else float(es.kappa_ie)
         need = minimum_resolution(scene)
@@ -258,9 +283,18 @@ class AxiModel(MembraneModel):
     def node_velocity(self, g, un):
         """Normal velocity ``un`` along the normals plus the arclength-keeping tangential
         field (module docstring); the poles stay on the axis."""
-        vt = self._tangential_matrix(g) @ un + self._restoring_tangential(g)
+        vt = self._tangential_matrix(g) @ un
         tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
         V = un[:, None] * g.normals + vt[:, None] * tau
+        V[0, 1] = V[-1, 1] = 0.0
+        return V + self._restoring_velocity(g)
+
+    def _restoring_velocity(self, g) -> np.ndarray:
+        """The node velocities (N, 2) of :meth:`_restoring_tangential` alone (along the
+        tangents, the poles on the axis): the part of the rhs that does not go through
+        the Stokes solve."""
+        tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
+        V = self._restoring_tangential(g)[:, None] * tau
         V[0, 1] = V[-1, 1] = 0.0
         return V
 
@@ -326,6 +360,27 @@ class AxiModel(MembraneModel):
         if not self.terms.wall:
             return True
         return err <= self.resolution_margin * float(g.points[:, 0].min())
+
+    def resolves_as_well(self, new: Meridian, old: Meridian) -> bool:
+        r"""Whether the redistributed curve ``new`` is an acceptable replacement of ``old``.
+
+        ``new`` must be :meth:`resolved`, and either comfortably so (its
+        interpolation error within half the ``resolution_margin`` of the smallest
+        node height) or no worse than ``old`` beyond a factor
+        ``remesh_resolution_ratio`` (2).  A redistribution exists to keep the curve
+        resolved: under a thin film the wanted clustering can put a core narrower
+        than the spacing the nodes reach, and the curve in the new parameter then
+        carries that kink (an interpolation error of 7e-5 R0 where the nodes the
+        dynamics carried had 4e-6, at a film of 3e-4 R0).  Taken, such a state
+        sits on the edge of the resolution test, its wiggles drive fast node
+        motion, and the step collapses.
+        """
+        if not self.resolved(new):
+            return False
+        err = new.resolution_error
+        if self.terms.wall and err <= 0.5 * self.resolution_margin * float(new.points[:, 0].min()):
+            return True
+        return err <= self.remesh_resolution_ratio * max(old.resolution_error, 1e-12)
 
     def extra_saved(self) -> dict:
         """The parameter values of the nodes (saved once)."""
@@ -474,7 +529,7 @@ class AxiModel(MembraneModel):
         problem = self.shape_problem(new)
         if problem:
             raise StepFailure(f"axi remesh rejected: {problem}")
-        if not self.resolved(new) and self.resolved(g):
+        if self.resolved(g) and not self.resolves_as_well(new, g):
             # the wanted distribution resolves this shape worse than the current nodes
             # do: keep them (the remesh is tried again after the next step)
             return y
@@ -587,7 +642,9 @@ class AxiModel(MembraneModel):
         g = self.geometry(y)
         N = self.N
         base = membrane_traction(g, self.terms, self.area0).scaled(1.0 / self.g0).total(g.normals)
+        base_t = self._restoring_velocity(g).ravel()
         dF = np.empty((2 * N, y.size))
+        dT = np.zeros((2 * N, y.size))
         scale = 1e-7 * max(1.0, float(np.max(np.abs(y))))
         for j in range(y.size):
             if j in (1, 2 * N - 1):  # sigma at the poles is pinned to the axis
@@ -598,6 +655,7 @@ class AxiModel(MembraneModel):
             gp = self.geometry(yp)
             Fp = membrane_traction(gp, self.terms, self.area0).scaled(1.0 / self.g0).total(gp.normals)
             dF[:, j] = (Fp - base).ravel() / scale
+            dT[:, j] = (self._restoring_velocity(gp).ravel() - base_t) / scale
         M = self.solver.single_layer_matrix(g).reshape(2 * N, 2 * N)
         if self.solver.double_layer:
             D = self.solver.double_layer_matrix(g).reshape(2 * N, 2 * N)
@@ -621,7 +679,11 @@ class AxiModel(MembraneModel):
         R[1::2] = nrm[:, 1:] * P + tau[:, 1:] * (B @ P)
         R[1] = 0.0
         R[2 * N - 1] = 0.0
-        J = R @ M @ dF
+        # the restoring tangential field goes through no Stokes solve: its own Jacobian
+        # (without it a W-method treats that mode, of rate tangential_rate, explicitly,
+        # and ROS34PW2's explicit stability ends at tangential_rate * dt = 2: the step
+        # controller parks there, the nodes sway with period two and never come to rest)
+        J = R @ M @ dF + dT
         # What the frozen mobility leaves out matters most along the rigid translation
         # (the mobility changes with the distance to the wall) and the lowest shape
         # modes; correct J exactly on that small subspace by central differences of
