@@ -97,3 +97,13 @@ def test_sweep_row_records_the_chosen_resolution(tmp_path):
     (row,) = rows
     assert row["resolution"] == 76, row
     assert row["status"] in ("timeout", "equilibrium"), row
+
+
+def test_a_3d_run_given_no_level_keeps_the_models_own_default_the_graded_mesh():
+    # the 3D model grades its mesh only when no level is asked for: the registry's
+    # choice must not turn "nothing asked" into an explicit level 3
+    sc = Scene.preset("paper-screened")
+    graded = make_model("3d", sc)
+    assert graded.refinement is not None and graded.mesh0.n_vertices > 642
+    uniform = make_model("3d", sc, resolution=3)
+    assert uniform.refinement is None and uniform.mesh0.n_vertices == 642

@@ -56,7 +56,13 @@ def make_model(solver: str, scene, resolution: int | None = None, **options):
     """
     entry = _registry.get(solver)
     cls = entry.model_class()
+    asked = resolution if resolution is not None else \
+        getattr(getattr(scene, "numerics", None), "resolution", None)
     resolution = _registry.choose_resolution(solver, scene, resolution)
+    if asked is None and resolution == entry.default_resolution:
+        # nothing asked and the default suffices: the model applies its own default,
+        # which for the 3D model may be a graded mesh (tri.adapt.refines_by_default)
+        resolution = None
     table = getattr(scene, "solver", None) or {}
     given = {**_registry.check_options(solver, table.get(solver, {})),
              **_registry.check_options(solver, options, where="")}
