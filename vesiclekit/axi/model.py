@@ -226,6 +226,9 @@ class AxiModel(MembraneModel):
         self.area0 = geom.area
         self.volume0 = geom.volume
         self.tangential_rate = 1.0
+        #: the restoring rate follows the normal motion, at least this many times
+        #: |u_n| over the local node spacing (:meth:`restoring_rate`; 0: fixed rate)
+        self.tangential_feed = 2.0
 
     # -- the geometry ----------------------------------------------------------------
     def geometry(self, y) -> Meridian:
@@ -256,7 +259,35 @@ class AxiModel(MembraneModel):
         G = -np.diag(ks * sp) + np.outer(sp, lam_row)
         return Sint @ (Ae[1:] @ G)
 
-    def _restoring_tangential(self, g):
+    def restoring_rate(self, g, un) -> np.ndarray:
+        r"""The local rate :math:`\beta_j` (per t0) of :meth:`_restoring_tangential`.
+
+        .. math:: \beta_j = \max\bigl(\beta_0,\ c_f\,|u_{n,j}|/\Delta s_j\bigr),
+                  \qquad \Delta s_j = \pi s'_j/n,
+
+        :math:`\beta_0` = ``tangential_rate`` (1), :math:`c_f` = ``tangential_feed``
+        (2), :math:`u_n` the (mean-free) normal velocity, :math:`\Delta s_j` the local
+        node spacing.  Nodes move along their spectral normals, and a node-to-node
+        tangential sawtooth of amplitude :math:`\xi` tilts the normals at the nodes by
+        about :math:`\xi/\Delta s` (the interpolant through the shifted nodes wiggles
+        between them): moving along the tilted normals slides the nodes along the
+        curve by :math:`u_n\xi/\Delta s` and feeds the sawtooth at a rate of about
+        :math:`0.6\,|u_n|/\Delta s` (measured on a falling, rear-flattened vesicle:
+        0.18 :math:`n|U|` for a rigid translation :math:`U`), which grows with the node
+        count and with the speed, and is absent from the continuum (a tangential
+        shift of the nodes does not change the shape).  A fixed :math:`\beta_0` of
+        1 beats it only while :math:`|u_n|/\Delta s` is small: a 50 um vesicle falls
+        at 0.3 R0/t0 and at 75 nodes the sawtooth grew at 2.7 per t0.  The rate is
+        local so that a slow film keeps its clustered nodes (there :math:`u_n` is small
+        where :math:`\Delta s` is).
+        """
+        beta0 = float(self.tangential_rate)
+        if not self.tangential_feed > 0 or un is None:
+            return np.full(g.N, beta0)
+        ds = np.pi * g.ds_dt / g.degree
+        return np.maximum(beta0, self.tangential_feed * np.abs(un) / ds)
+
+    def _restoring_tangential(self, g, rate=None):
         r"""Tangential velocity that damps grid-scale irregularity of the node spacing.
 
         :math:`\partial_s v_t = -\beta\,\mathcal{H}[\ln s'] + C`, with
@@ -265,7 +296,8 @@ class AxiModel(MembraneModel):
         :math:`v_t(L) = 0`.  Without it the parametrisation is neutral (a
         tangential shift of the nodes does not change the shape), so step
         errors pile up into a node-to-node sawtooth; with it they decay at the
-        rate ``tangential_rate`` (:math:`\beta`, per t0).  The smooth part of the
+        rate :math:`\beta` (per t0): ``rate``, node values from :meth:`restoring_rate`,
+        by default ``tangential_rate`` everywhere.  The smooth part of the
         distribution (set by :meth:`remesh`) is left alone.
         """
         S = g._S
@@ -275,7 +307,8 @@ class AxiModel(MembraneModel):
         hp = c * (1.0 - np.exp(-(2.0 * k / n) ** 8))
         HP = S["Ccos"] @ hp
         sp = g.ds_dt
-        G = -self.tangential_rate * HP * sp
+        beta = self.tangential_rate if rate is None else rate
+        G = -beta * HP * sp
         a = S["Aeven"] @ G
         a[0] = 0.0  # the constant C: v_t vanishes at both poles
         return S["Sint"] @ a[1:]
@@ -287,14 +320,14 @@ class AxiModel(MembraneModel):
         tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
         V = un[:, None] * g.normals + vt[:, None] * tau
         V[0, 1] = V[-1, 1] = 0.0
-        return V + self._restoring_velocity(g)
+        return V + self._restoring_velocity(g, self.restoring_rate(g, un))
 
-    def _restoring_velocity(self, g) -> np.ndarray:
+    def _restoring_velocity(self, g, rate=None) -> np.ndarray:
         """The node velocities (N, 2) of :meth:`_restoring_tangential` alone (along the
         tangents, the poles on the axis): the part of the rhs that does not go through
         the Stokes solve."""
         tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
-        V = self._restoring_tangential(g)[:, None] * tau
+        V = self._restoring_tangential(g, rate)[:, None] * tau
         V[0, 1] = V[-1, 1] = 0.0
         return V
 
@@ -642,7 +675,10 @@ class AxiModel(MembraneModel):
         g = self.geometry(y)
         N = self.N
         base = membrane_traction(g, self.terms, self.area0).scaled(1.0 / self.g0).total(g.normals)
-        base_t = self._restoring_velocity(g).ravel()
+        # the restoring rate is held at its value at y (it follows the normal speed)
+        ev = self._evaluate(y)
+        beta = self.restoring_rate(g, ev.un - ev.un_mean)
+        base_t = self._restoring_velocity(g, beta).ravel()
         dF = np.empty((2 * N, y.size))
         dT = np.zeros((2 * N, y.size))
         scale = 1e-7 * max(1.0, float(np.max(np.abs(y))))
@@ -655,7 +691,7 @@ class AxiModel(MembraneModel):
             gp = self.geometry(yp)
             Fp = membrane_traction(gp, self.terms, self.area0).scaled(1.0 / self.g0).total(gp.normals)
             dF[:, j] = (Fp - base).ravel() / scale
-            dT[:, j] = (self._restoring_velocity(gp).ravel() - base_t) / scale
+            dT[:, j] = (self._restoring_velocity(gp, beta).ravel() - base_t) / scale
         M = self.solver.single_layer_matrix(g).reshape(2 * N, 2 * N)
         if self.solver.double_layer:
             D = self.solver.double_layer_matrix(g).reshape(2 * N, 2 * N)
