@@ -337,3 +337,63 @@ def test_the_film_drains_on_without_a_burst():
     assert summary["status"] == "end_time", summary["message"]
     assert summary["steps"] < 60
     assert 2.9e-4 < summary["gap"] < 3.0e-4   # still draining, slowly
+
+
+def _flattened_rear(N):
+    """A unit sphere at h = 3 with its rear (top pole) pushed in: the shape of a heavy
+    vesicle falling (curvature from 1 at the front to -0.94 at the rear)."""
+    from vesiclekit.axi.meridian import Meridian
+    t = np.pi * np.arange(N) / (N - 1)
+    return Meridian(np.column_stack([3.0 - np.cos(t) - 0.35 * np.exp(-((np.pi - t) / 0.6) ** 2),
+                                     np.sin(t)]))
+
+
+def _kinematic_growth(m, g, U):
+    """Largest growth rate of the node motion of a rigid translation ``U`` (the fluid
+    velocity held fixed, the nodes moved as the model moves them), by finite differences."""
+    U = np.asarray(U, dtype=float)
+    y = g.points.ravel()
+    N = g.N
+
+    def nodes(yv):
+        h = m.geometry(yv)
+        un = h.normals @ U
+        return np.asarray(m.node_velocity(h, un - h.integrate(un) / h.area)).ravel()
+
+    J = np.zeros((2 * N, 2 * N))
+    e = 1e-7
+    for j in range(2 * N):
+        if j in (1, 2 * N - 1):   # sigma at the poles stays on the axis
+            continue
+        yp, ym = y.copy(), y.copy()
+        yp[j] += e
+        ym[j] -= e
+        J[:, j] = (nodes(yp) - nodes(ym)) / (2 * e)
+    return float(np.linalg.eigvals(J).real.max())
+
+
+def test_restoring_rate_beats_the_sawtooth_fed_by_the_normal_motion():
+    # A rigid translation only moves the shape: every node motion of it is neutral in the
+    # continuum.  On a shape of varying curvature the nodes, moved along their spectral
+    # normals, feed a node-to-node tangential sawtooth at about 0.6 |u_n| / ds (the
+    # sawtooth tilts the normals at the nodes); at 75 nodes and the fall speed of a
+    # 50 um vesicle (0.3 R0/t0) it grows at 7 per t0 with the fixed restoring rate 1
+    # (tangential_feed = 0), which the 50 um / 5.5 nm point failed on during its fall.
+    # With the rate following |u_n| / ds it is damped at every node count.
+    sc = Scene.preset("paper-charged").replace(start_height=3.0)
+    for N in (49, 81):
+        m = AxiModel(sc, resolution=N)
+        g = _flattened_rear(N)
+        m.tangential_feed = 0.0
+        fixed = _kinematic_growth(m, g, (-0.3, 0.0))
+        m.tangential_feed = 2.0
+        following = _kinematic_growth(m, g, (-0.3, 0.0))
+        assert fixed > 0.05 * (N - 1) * 0.3 + 1.0
+        assert following < 0.02
+    # a sphere translating has no such mode, and the rate is the fixed one at rest
+    m = AxiModel(sc, resolution=75)
+    assert _kinematic_growth(m, m.geometry(m.initial_state()), (-0.3, 0.0)) < 1e-3
+    g = m.geometry(m.initial_state())
+    assert np.all(m.restoring_rate(g, np.zeros(g.N)) == m.tangential_rate)
+    beta = m.restoring_rate(g, np.full(g.N, 0.3))
+    assert beta == pytest.approx(2.0 * 0.3 * 74 / g.length, rel=1e-6)

@@ -20,6 +20,11 @@ Right-hand side
 
     which follows from :math:`\partial_\tau s' = s'(\partial_s v_t + \kappa_s u_n)`
     and :math:`s'/L` = const.  It is integrated spectrally.
+    A restoring field (:meth:`AxiModel._restoring_tangential`) damps grid-scale
+    irregularity of the node spacing at a rate that follows the normal motion
+    (:meth:`AxiModel.restoring_rate`, at least :math:`2|u_n|/\Delta s`): moving
+    the nodes along their spectral normals feeds a node-to-node tangential
+    sawtooth at about :math:`0.6|u_n|/\Delta s` on a shape of varying curvature.
 Remeshing (``remesh``)
     between steps the nodes are redistributed
     (:meth:`~vesiclekit.axi.meridian.Meridian.redistribute`) when the wanted
@@ -76,9 +81,10 @@ Jacobian (``jacobian``)
     (ros34, dt = 0.04): error estimate 0.051 with the frozen J, 0.0044 with the
     correction, 0.0044 with the full central-difference Jacobian.  The restoring
     tangential field (:meth:`AxiModel._restoring_tangential`) goes through no Stokes
-    solve and is differentiated on its own: left out, its mode (rate
-    ``tangential_rate``) is treated explicitly, and ROS34PW2's explicit limit,
-    ``tangential_rate * dt = 2``, is where the step controller parks near equilibrium.
+    solve and is differentiated on its own (its rate held at the state's): left
+    out, its mode (rate ``tangential_rate`` at rest) is treated explicitly, and
+    ROS34PW2's explicit limit, ``tangential_rate * dt = 2``, is where the step
+    controller parks near equilibrium.
 """
 from __future__ import annotations
 
