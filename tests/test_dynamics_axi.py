@@ -1,4 +1,5 @@
 """The run loop with the real axisymmetric model: physics checks of whole runs."""
+import warnings
 from dataclasses import replace
 
 import numpy as np
@@ -148,3 +149,27 @@ def test_large_screened_vesicle_drains_without_equilibrium():
     assert abs(s["velocity"]) < 1e-5
     assert -1.0 < s["force_balance"] < -0.9
     assert "film is still draining" in s["message"]
+
+
+@pytest.mark.slow
+def test_heavy_vesicle_falls_through_at_high_node_counts():
+    """R0 = 50 um in 3 mM salt (Fig. 8) from 7 radii at 75 nodes, the count its layer asks
+    for: the vesicle falls at 0.3 R0/t0 with its rear flattened.  With a fixed restoring
+    tangential rate the nodes grew a tangential sawtooth from t ~ 10 (a rate of 2.7 per t0,
+    fed by the nodes moving along their tilted normals) and the run failed at t = 11.9;
+    with the rate following |u_n| / ds the curve stays resolved and the fall agrees with
+    65 nodes."""
+    from vesiclekit.axi.meridian import Meridian
+    from vesiclekit.sweep import load_scene_dict, point_scene_dict
+    scene = Scene.from_dict(point_scene_dict(load_scene_dict("paper-charged"), {
+        "radius_um": 50.0, "salt_mM": 3.0, "start_height": 7.0}), name="fig8-salt-50um")
+    heights = {}
+    for n in (65, 75):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # 65: below minimum_resolution
+            s, tr = simulate(scene, "axi", resolution=n, t_end=14.0)
+        assert s["status"] == "end_time" and s["ok"], s
+        assert s["gap"] < 1.0
+        assert Meridian(tr.shapes[-1]).resolution_error < 1e-5
+        heights[n] = s["centroid_height"]
+    assert heights[75] == pytest.approx(heights[65], abs=1e-4)
