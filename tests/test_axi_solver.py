@@ -125,6 +125,23 @@ def test_image_grid_refines_near_the_wall():
     assert np.abs(u1 - u2).max() < 1e-8 * np.abs(u2).max()
 
 
+def test_a_state_needing_too_many_image_panels_is_refused_not_allocated(monkeypatch):
+    # an unstable trial state (wiggly and grazing the glass) can ask the bisection for
+    # millions of panels and the image tables for gigabytes; past MAX_IMAGE_PANELS the
+    # state is refused as a failed step (the run loop retries smaller)
+    from vesiclekit.errors import StepFailure
+    s = AxiStokes(wall=True)
+    near = Meridian.sphere(33, 1.001)
+    pl = s.plan(33)
+    n_panels = s.image_grid(near, pl)[0].size // pl["gx"].size
+    assert n_panels < 0.01 * axs.MAX_IMAGE_PANELS     # a resolved state: far below the cap
+    monkeypatch.setattr(axs, "MAX_IMAGE_PANELS", n_panels - 1)
+    with pytest.raises(StepFailure, match="panels"):
+        s.image_grid(near, pl)
+    monkeypatch.setattr(axs, "MAX_IMAGE_PANELS", n_panels + 1)
+    assert s.image_grid(near, pl)[0].size == n_panels * pl["gx"].size
+
+
 def test_crossing_the_wall_is_refused_not_refined_forever():
     g = Meridian.sphere(17, 0.999)   # dips below z = 0
     with pytest.raises(ValueError, match="crosses the wall"):

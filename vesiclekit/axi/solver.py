@@ -42,7 +42,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..errors import ParameterError, check_int, check_number
+from ..errors import ParameterError, StepFailure, check_int, check_number
 from . import kernels
 from .meridian import Meridian, spectral_matrices
 
@@ -52,6 +52,10 @@ FOUR_PI = 4.0 * math.pi
 def _gauss(q):
     x, w = np.polynomial.legendre.leggauss(q)
     return 0.5 * (x + 1.0), 0.5 * w
+
+
+#: most panels the wall's image quadrature may bisect into (:meth:`AxiStokes.image_grid`)
+MAX_IMAGE_PANELS = 20000
 
 
 @lru_cache(maxsize=16)
@@ -241,6 +245,13 @@ class AxiStokes:
             done_b.append(b[~split])
             if not split.any():
                 break
+            if sum(map(len, done_a)) + 2 * int(split.sum()) > MAX_IMAGE_PANELS:
+                # a resolved curve needs far fewer; a wiggly or wall-grazing state (an
+                # unstable trial step) would need memory without bound: refuse the state
+                raise StepFailure(
+                    f"the image quadrature would need more than {MAX_IMAGE_PANELS} panels "
+                    f"(smallest height {gap:.3g}): the meridian is too close to the wall or "
+                    "too irregular for its resolution")
             m = 0.5 * (a[split] + b[split])
             a = np.concatenate([a[split], m])
             b = np.concatenate([m, b[split]])
