@@ -11,12 +11,14 @@
   :math:`q = n_z`, Blake's images): the normal velocity at the lowest node and the
   centroid velocity on uniform and graded meshes, against a finer graded mesh; the graded
   meshes with the kernel's nearest-node image subtraction and with the refined model's
-  smooth one (``adapt.image_subtraction_velocity``).
+  smooth one (``reference_kernels.image_subtraction_velocity``).
 """
 import argparse
 import time
 
 import numpy as np
+
+from vesiclekit.tri import reference_kernels
 
 from vesiclekit.scene import Scene
 from vesiclekit.tri import adapt as ad
@@ -72,7 +74,7 @@ def _wall_velocity(mesh, width2=None):
     q = g.normals[:, 2].copy()
     u = TriStokes(wall=True).velocity(g, q)
     if width2 is not None:     # the refined model's smooth image subtraction
-        u = u + ad.image_subtraction_velocity(g, q, width2)
+        u = u + reference_kernels.image_subtraction_velocity(g, q, width2)
     k = int(np.argmin(mesh.vertices[:, 2]))
     return float(u[k] @ g.normals[k]), float(centroid_velocity(g, u)[2]), mesh.n_vertices
 

@@ -3,6 +3,8 @@ the mobility on graded meshes, and the refined 3D model."""
 import math
 
 import numpy as np
+
+from vesiclekit.tri import reference_kernels
 import pytest
 
 from vesiclekit.errors import ParameterError
@@ -246,7 +248,7 @@ def _image_velocities(mesh, q, width2):
     from vesiclekit.tri.solver import TriStokes, surface_data
     g = surface_geometry(mesh, "jet-cotan")
     u = TriStokes(wall=True).single_layer(surface_data(g), np.ascontiguousarray(q))
-    du = ad.image_subtraction_velocity(g, q, width2)
+    du = reference_kernels.image_subtraction_velocity(g, q, width2)
     return np.einsum("ij,ij->i", u, g.normals), np.einsum("ij,ij->i", u + du, g.normals), g
 
 
@@ -256,11 +258,12 @@ def test_smooth_image_subtraction_is_continuous_and_exact_for_a_pressure(graded_
     x0 = mesh.vertices
     # a uniform pressure moves nothing, whichever constant is subtracted
     g = surface_geometry(mesh, "jet-cotan")
-    assert np.abs(ad.image_subtraction_velocity(g, np.full(len(x0), 3.0), width2)).max() < 1e-12
+    du_const = reference_kernels.image_subtraction_velocity(g, np.full(len(x0), 3.0), width2)
+    assert np.abs(du_const).max() < 1e-12
     # the matrix of the frozen Jacobian is the linear map of the velocity
     q = 1.0 + x0[:, 0] - 0.5 * x0[:, 2] ** 2
-    du = ad.image_subtraction_velocity(g, q, width2)
-    M = ad.image_subtraction_matrix(g, width2)
+    du = reference_kernels.image_subtraction_velocity(g, q, width2)
+    M = reference_kernels.image_subtraction_matrix(g, width2)
     assert np.allclose(M @ q, np.einsum("ij,ij->i", du, g.normals), rtol=1e-10, atol=1e-13)
     # lowering the membrane moves every mirror image: the nearest node to it jumps, the
     # nearest-node velocities with it; the smooth subtraction changes by O(the move)

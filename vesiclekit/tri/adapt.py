@@ -1432,37 +1432,3 @@ def glide_free(geom, u):
     Nh, R = glide_operator(geom)
     T = R @ np.einsum("ij,ij->i", u, nrm)
     return u - np.array([T[0], T[1], 0.0])
-
-
-# ============================================================================ smooth image subtraction
-def image_subtraction_velocity(geom, q, width2):
-    r"""Velocity change when the image part of the single layer subtracts a smooth average
-    of the normal traction in place of its value at one node (for comparisons: the model
-    passes the smooth constant to the kernel itself, ``TriStokes(image_width2=...)``).
-
-    The image part of :func:`vesiclekit.tri.kernels.blake_single_layer_normal` is
-    :math:`\sum_j G^{img}_{ij}\cdot\mathbf n_j (q_j - c_i) w_j/4\pi`.  With
-    :math:`c_i = q_{k(i)}`, ``k(i)`` the node nearest node ``i``'s mirror image, the
-    constant is not smooth in the state: as the membrane moves, :math:`k(i)` jumps from
-    node to node, and the velocity by :math:`\mathbf I_i\,(q_{k_{old}} - q_{k_{new}})`
-    (:math:`\mathbf I_i` the image single layer of :math:`q = 1`).  The smooth constant
-    is the Gaussian average :func:`vesiclekit.tri.kernels.smooth_image_average`; this
-    returns :math:`\mathbf I_i (q_{k(i)} - c_i)`, which turns one into the other.
-    """
-    from vesiclekit.tri.kernels import smooth_image_average
-    from vesiclekit.tri.reference_kernels import image_normal_sums, nearest_image_nodes
-    p = np.ascontiguousarray(geom.points, dtype=float)
-    w = np.ascontiguousarray(geom.weights, dtype=float)
-    q = np.ascontiguousarray(q, dtype=float)
-    sums = image_normal_sums(p, np.ascontiguousarray(geom.normals, dtype=float), w)
-    c = smooth_image_average(p, w, q, float(width2))
-    return sums * (q[nearest_image_nodes(p)] - c)[:, None]
-
-
-def image_subtraction_matrix(geom, width2):
-    r"""The normal-velocity response of :func:`image_subtraction_velocity` to the normal
-    traction: :math:`\mathrm{diag}(\mathbf I\cdot\mathbf n)(E_k - \Phi)` (N x N)."""
-    from vesiclekit.tri.mobility_kernels import normal_single_layer_matrix
-    p, nrm, w = geom.points, geom.normals, geom.weights
-    return (normal_single_layer_matrix(p, nrm, w, True, width2)
-            - normal_single_layer_matrix(p, nrm, w, True))
