@@ -83,18 +83,12 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     counts = {}
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
-    if only == "fig7":
-        t7 = F.fig7_table(rows)
-        write_table(out / "fig7.csv", t7)
-        F.plot_fig7(t7, out / "fig7.png")
-        return {"rows": rows, "claims": [], "files": ["fig7.csv", "fig7.png"], "out": str(out),
-                "wall_s": time.perf_counter() - wall0, "counts": counts}
-    if only == "fig8":
-        t8 = F.fig8_table(rows)
-        write_table(out / "fig8.csv", t8)
-        F.plot_fig8(t8, out / "fig8.png")
-        return {"rows": rows, "claims": [], "files": ["fig8.csv", "fig8.png"], "out": str(out),
-                "wall_s": time.perf_counter() - wall0, "counts": counts}
+    if only is not None:   # one figure's sweep: its table and plot, no claims
+        table = getattr(F, f"{only}_table")(rows)
+        write_table(out / f"{only}.csv", table)
+        getattr(F, f"plot_{only}")(table, out / f"{only}.png")
+        return {"rows": rows, "claims": [], "files": [f"{only}.csv", f"{only}.png"],
+                "out": str(out), "wall_s": time.perf_counter() - wall0, "counts": counts}
 
     t5 = F.fig5_table(rows, sweep_dir)
     write_table(out / "fig5.csv", t5)
