@@ -11,7 +11,7 @@ time-stepping layer (:mod:`vesiclekit.dynamics`).
 from ._version import __version__
 from .units import PhysicalParameters
 from .scene import Scene, Terms, Numerics, Electrostatics, preset_names
-from .physics import (EvansRawicz, ConstantTension, evans_rawicz_strain, evans_rawicz_tension,
+from .physics import (EvansRawicz, ConstantTension, IncompressibleMembrane, evans_rawicz_strain, evans_rawicz_tension,
                       debye_length, derjaguin_pressure, membrane_traction)
 from . import exact
 
@@ -39,6 +39,6 @@ def __getattr__(name):
 
 
 __all__ = ["__version__", "PhysicalParameters", "Scene", "Terms", "Numerics", "Electrostatics",
-           "preset_names", "EvansRawicz", "ConstantTension", "evans_rawicz_strain",
+           "preset_names", "EvansRawicz", "ConstantTension", "IncompressibleMembrane", "evans_rawicz_strain",
            "evans_rawicz_tension", "debye_length", "derjaguin_pressure", "membrane_traction",
            "exact", *_LAZY]

@@ -100,8 +100,14 @@ class MembraneModel:
     max_volume_drift = 1e-4
     #: what ``"auto"`` picks for this model (None: the run loop decides)
     preferred_integrator = None
+    #: whether the model solves a tension field (``[tension] model = "incompressible"``)
+    local_tension = False
 
     def __init__(self, scene):
+        if getattr(scene.tension, "local", False) and not self.local_tension:
+            raise ParameterError(f"tension.model = {scene.tension.name!r} is not available in "
+                                 f"the {self.label} model: use another solver or "
+                                 "tension.model = 'evans-rawicz'")
         self.scene = scene
         self.terms = scene.terms()
         self.g0 = float(self.terms.g0)

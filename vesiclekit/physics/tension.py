@@ -259,6 +259,26 @@ class EvansRawicz:
 
 
 @dataclass(frozen=True)
+class IncompressibleMembrane(EvansRawicz):
+    r"""A locally area-incompressible membrane whose mean tension follows Evans-Rawicz.
+
+    The tension is a field :math:`\gamma(\mathbf x)` on the membrane, the Lagrange
+    multiplier of the constraint that every membrane element keeps its area up to the
+    uniform dilation the undulation reservoir allows,
+
+    .. math::  \nabla_s\cdot\mathbf u = \frac{1}{A}\frac{dA}{dt}
+               \quad\text{on the membrane},
+
+    with the mean :math:`\langle\gamma\rangle = \Sigma(\alpha)` of Eq. 6 (as
+    :class:`EvansRawicz`, whose parameters it has).  The solvers that support it solve
+    the field with the velocity; :meth:`tension` is the mean.  ``local`` tells a solver
+    that the tension is a field, not a number.
+    """
+    name = "incompressible"
+    local = True
+
+
+@dataclass(frozen=True)
 class ConstantTension:
     """A fixed reduced tension ``Sigma`` whatever the area (a drop-like membrane)."""
     Sigma: float = 0.0

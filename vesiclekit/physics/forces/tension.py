@@ -10,11 +10,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...errors import ParameterError, _fmt, _kind, check_choice
-from ..tension import ConstantTension, EvansRawicz
+from ..tension import ConstantTension, EvansRawicz, IncompressibleMembrane
 from ..tractions import tension_traction
 from .base import ForceBase, ranged, value
 
-MODELS = ("evans-rawicz", "constant")
+MODELS = ("evans-rawicz", "constant", "incompressible")
 
 
 @dataclass(frozen=True)
@@ -80,12 +80,13 @@ class Tension(ForceBase):
             return ConstantTension(Sigma)
         if K_ext is None:
             K_ext = context.physical.K_ext if context.physical is not None else 1.2e8
-        return EvansRawicz(kappa_kT=context.kappa_kT, c=c, K_ext=K_ext)
+        law = IncompressibleMembrane if model == "incompressible" else EvansRawicz
+        return law(kappa_kT=context.kappa_kT, c=c, K_ext=K_ext)
 
     @classmethod
     def to_table(cls, law) -> dict:
         if isinstance(law, EvansRawicz):
-            return {"model": "evans-rawicz", "c": law.c, "K_ext": law.K_ext}
+            return {"model": law.name, "c": law.c, "K_ext": law.K_ext}
         return {"model": "constant", "Sigma": law.Sigma}
 
     @classmethod
