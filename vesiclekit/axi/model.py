@@ -25,6 +25,13 @@ Right-hand side
     (:meth:`AxiModel.restoring_rate`, at least :math:`2|u_n|/\Delta s`): moving
     the nodes along their spectral normals feeds a node-to-node tangential
     sawtooth at about :math:`0.6|u_n|/\Delta s` on a shape of varying curvature.
+Incompressible membrane (``tension.model = "incompressible"``)
+    the tension is a field solved with the flow at each evaluation
+    (:mod:`vesiclekit.axi.incompressible`: :meth:`AxiModel.fluid_velocity`); the
+    nodes still move with the normal velocity plus the tangential fields above (the
+    shape evolves by the normal velocity; the membrane's own tangential flow only
+    slides material points past the nodes), and the Jacobian's frozen mobility is
+    the constrained one.  A scene without it computes nothing of it.
 Remeshing (``remesh``)
     between steps the nodes are redistributed
     (:meth:`~vesiclekit.axi.meridian.Meridian.redistribute`) when the wanted
@@ -97,6 +104,7 @@ from ..errors import ContactError, ParameterError, StepFailure, check_int
 from ..physics.tractions import membrane_traction
 from ..solvers import SOLVERS
 from .clustering import MAX_RESOLUTION_ERROR, NodeClustering, minimum_resolution
+from .incompressible import TensionField
 from .meridian import Meridian, RedistributionError, spectral_matrices
 from .solver import AxiStokes
 
@@ -146,6 +154,9 @@ class AxiModel(NodeClustering, MembraneModel):
     volume_rtol = 1e-12
     #: largest relative volume drift of one step that ``correct`` accepts
     max_volume_drift = 1e-4
+    #: the model solves the tension field of an incompressible membrane
+    #: (:mod:`vesiclekit.axi.incompressible`)
+    local_tension = True
 
     def __init__(self, scene, resolution: int | None = None, solver: AxiStokes | None = None,
                  *, panel_nodes: float = 4.0, q_panel: int = 10, q_local: int = 24,
@@ -154,6 +165,9 @@ class AxiModel(NodeClustering, MembraneModel):
             raise ParameterError(f"tilt_deg = {scene.tilt_deg:g} is not allowed with the axi "
                                  "solver: must be 0 (use --solver 3d for tilted vesicles)")
         super().__init__(scene)
+        #: whether the membrane is locally incompressible (a tension field is solved
+        #: with the flow at each evaluation); otherwise nothing of it is computed
+        self.incompressible = bool(getattr(scene.tension, "local", False))
         # None means the default; 0 is a bad value, not a request for the default
         N = DEFAULT_RESOLUTION if resolution is None else \
             check_int("resolution", resolution, ge=MIN_RESOLUTION)
@@ -311,6 +325,59 @@ class AxiModel(NodeClustering, MembraneModel):
         V = self._restoring_tangential(g, rate)[:, None] * tau
         V[0, 1] = V[-1, 1] = 0.0
         return V
+
+    # -- the incompressible membrane (vesiclekit.axi.incompressible) --------------------
+    def fluid_velocity(self, g, traction) -> np.ndarray:
+        r"""The membrane velocity; for an incompressible membrane with its tension field.
+
+        The field's mean-free part :math:`\gamma'` is solved with the flow
+        (:class:`~vesiclekit.axi.incompressible.TensionField`) and its traction
+        :math:`-2\gamma' H\mathbf n + \partial_s\gamma'\boldsymbol\tau` is added to
+        ``traction`` in place, so that the evaluation carries the traction the flow
+        was solved with; ``traction.field`` is the whole tension :math:`\Sigma +
+        \gamma'` at the nodes (units of :math:`\kappa_b/R_0^2`) and
+        ``traction.dilation`` the uniform dilation rate :math:`\dot A/A`.
+        """
+        if not self.incompressible:
+            return super().fluid_velocity(g, traction)
+        field = TensionField(self.solver, g)
+        u0 = (field.M @ traction.total(g.normals).ravel()).reshape(g.N, 2)
+        gamma, dilation, u = field.solve(u0)
+        f = (field.T @ gamma).reshape(g.N, 2)
+        fn = np.einsum("ij,ij->i", f, g.normals)
+        traction.normal = traction.normal + fn
+        ft = f - fn[:, None] * g.normals
+        traction.vector = ft if traction.vector is None else traction.vector + ft
+        traction.field = traction.sigma + self.g0 * gamma
+        traction.dilation = dilation
+        return u
+
+    def extra_diagnostics(self, y, ev) -> dict:
+        """``tension_min``, ``tension_max``: the range of the tension field (only for an
+        incompressible membrane)."""
+        if not self.incompressible:
+            return {}
+        field = ev.traction.field
+        return {"tension_min": float(np.min(field)), "tension_max": float(np.max(field))}
+
+    def _frozen_mobility(self, g) -> np.ndarray:
+        """The mobility (2N, 2N) of the stiff stepper's Jacobian at ``g``: the solver's,
+        or for an incompressible membrane the constrained one
+        (:meth:`~vesiclekit.axi.incompressible.TensionField.constrained_mobility`)."""
+        if self.incompressible:
+            return TensionField(self.solver, g).constrained_mobility()
+        N = self.N
+        M = self.solver.single_layer_matrix(g).reshape(2 * N, 2 * N)
+        if self.solver.double_layer:
+            D = self.solver.double_layer_matrix(g).reshape(2 * N, 2 * N)
+            from .solver import _unknown_index
+            idx = _unknown_index(N)
+            Mi = np.zeros_like(M)
+            Mi[np.ix_(idx, idx)] = np.linalg.solve(
+                np.eye(idx.size) - 2.0 * self.solver.kappa_tilde * D[np.ix_(idx, idx)],
+                M[np.ix_(idx, idx)])
+            M = Mi
+        return M
 
     def centroid_velocity(self, ev) -> float:
         r"""Vertical centroid velocity :math:`\int (x - x_c)\, u_n\,dS / V`."""
@@ -514,16 +581,7 @@ class AxiModel(NodeClustering, MembraneModel):
             Fp = membrane_traction(gp, self.terms, self.area0).scaled(1.0 / self.g0).total(gp.normals)
             dF[:, j] = (Fp - base).ravel() / scale
             dT[:, j] = (self._restoring_velocity(gp, beta).ravel() - base_t) / scale
-        M = self.solver.single_layer_matrix(g).reshape(2 * N, 2 * N)
-        if self.solver.double_layer:
-            D = self.solver.double_layer_matrix(g).reshape(2 * N, 2 * N)
-            from .solver import _unknown_index
-            idx = _unknown_index(N)
-            Mi = np.zeros_like(M)
-            Mi[np.ix_(idx, idx)] = np.linalg.solve(
-                np.eye(idx.size) - 2.0 * self.solver.kappa_tilde * D[np.ix_(idx, idx)],
-                M[np.ix_(idx, idx)])
-            M = Mi
+        M = self._frozen_mobility(g)
         # R: u (2N) -> node velocity (2N) at this shape
         nrm = g.normals
         P = np.zeros((N, 2 * N))

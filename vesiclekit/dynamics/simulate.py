@@ -410,6 +410,13 @@ class Run:
         self.folder.save_checkpoint(y, t, self.stepper.dt, record, self.trajectory)
         return True
 
+    def field_range(self) -> dict:
+        """``tension_min``, ``tension_max`` of the last recorded state, when the model
+        solves a tension field (an incompressible membrane); nothing otherwise."""
+        traj = self.trajectory
+        return {k: (traj.last(k) if self.ok and self.status != "failed" else None)
+                for k in ("tension_min", "tension_max") if k in traj.model_series}
+
     def summary(self) -> dict:
         """The summary of the ended run (see :func:`simulate`)."""
         traj, status, message = self.trajectory, self.status, self.message
@@ -444,6 +451,7 @@ class Run:
             "integrator": self.meta["integrator"], "n_unknowns": self.meta["n_unknowns"],
             "t_end": t_end if math.isfinite(t_end) else "inf", "resumed": self.resumed,
             "equilibrium_test": self.detector.how, "digest": self.digest, **self.counters(),
+            **self.field_range(),
         }
         traj.meta.update(status=status, ok=ok, message=message)
         return json_value(summary)
