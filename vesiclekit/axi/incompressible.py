@@ -54,7 +54,8 @@ The solve
               \begin{pmatrix}\gamma' \\ D\end{pmatrix} =
               \begin{pmatrix} -\mathrm{Div}\,\mathbf u_0 \\ 0\end{pmatrix}
 
-    is solved densely at each evaluation (:class:`TensionField`).
+    is solved densely at each evaluation (:class:`TensionField`, on the field's
+    cosine modes below the highest one).
 
 The rigid sphere (the validation case)
     A sphere of radius :math:`a` under the gravity jump
@@ -178,6 +179,15 @@ def mobility_matrix(solver: AxiStokes, g: Meridian) -> np.ndarray:
 class TensionField:
     r"""The bordered solve for the mean-free tension field at one shape (module docstring).
 
+    The field is a cosine series without its highest mode,
+    :math:`\gamma'(t) = \sum_{k=0}^{n-1} c_k\cos kt` (:math:`n = N - 1`), and the
+    constraint is imposed on the same modes of :math:`\nabla_s\cdot\mathbf u - D`
+    (its cosine coefficients :math:`k < n`).  The mode :math:`\cos nt` alternates
+    from node to node and has no gradient at the nodes: its traction is a
+    node-to-node normal pressure that the Stokes map nearly annihilates, so left
+    in, it is a spurious (checkerboard) near-null mode of the system that the
+    field picks up at random amplitude.
+
     Parameters
     ----------
     solver : AxiStokes
@@ -188,20 +198,27 @@ class TensionField:
     Attributes
     ----------
     M, T, Div : the mobility, the field-to-traction map and the surface divergence.
+    E : ndarray (N, n)
+        Node values of the field's modes :math:`\cos kt`, :math:`k < n`.
     """
 
     def __init__(self, solver: AxiStokes, g: Meridian, M: np.ndarray | None = None):
         N = g.N
+        n = N - 1
         self.N = N
+        S = g.spectral
         self.M = mobility_matrix(solver, g) if M is None else M
         self.T = tension_traction_matrix(g)
         self.Div = surface_divergence_matrix(g)
+        self.E = S["Ccos"][:, :n]
         self.MT = self.M @ self.T
-        B = np.zeros((N + 1, N + 1))
-        B[:N, :N] = self.Div @ self.MT
-        B[:N, N] = -1.0
-        B[N, :N] = g.weights / g.area
-        self._lu = np.linalg.inv(B)
+        R = S["Aeven"][:n]                       # node values -> cosine coefficients k < n
+        B = np.zeros((N, N))
+        B[:n, :n] = R @ (self.Div @ (self.MT @ self.E))
+        B[:n, n] = -R.sum(axis=1)                # the uniform dilation D
+        B[n, :n] = (g.weights @ self.E) / g.area
+        self._R = R
+        self._inv = np.linalg.inv(B)
 
     def solve(self, u0: np.ndarray):
         r"""The field and the flow for the velocity ``u0`` (N, 2) of the other tractions.
@@ -217,20 +234,22 @@ class TensionField:
             :math:`\mathbf u_0 + \mathcal M T\gamma'`, the membrane velocity.
         """
         N = self.N
-        rhs = np.zeros(N + 1)
-        rhs[:N] = -self.Div @ np.asarray(u0, dtype=float).ravel()
-        sol = self._lu @ rhs
-        gamma = sol[:N]
+        n = N - 1
+        rhs = np.zeros(N)
+        rhs[:n] = -self._R @ (self.Div @ np.asarray(u0, dtype=float).ravel())
+        sol = self._inv @ rhs
+        gamma = self.E @ sol[:n]
         u = np.asarray(u0, dtype=float) + (self.MT @ gamma).reshape(N, 2)
-        return gamma, float(sol[N]), u
+        return gamma, float(sol[n]), u
 
     def constrained_mobility(self) -> np.ndarray:
-        r"""The mobility of the constrained membrane, :math:`(I - \mathcal M T G\,
+        r"""The mobility of the constrained membrane, :math:`(I - \mathcal M T E G R\,
         \mathrm{Div})\mathcal M`, with :math:`G` the field block of the bordered
-        inverse: the linear map from the other tractions to the velocity (the frozen
-        mobility of the stiff stepper's Jacobian)."""
-        N = self.N
-        G = self._lu[:N, :N]
+        inverse and :math:`R` the projection on the field's modes: the linear map from
+        the other tractions to the velocity (the frozen mobility of the stiff
+        stepper's Jacobian)."""
+        n = self.N - 1
+        G = self.E @ self._inv[:n, :n] @ self._R
         return self.M - self.MT @ (G @ (self.Div @ self.M))
 
 
@@ -244,3 +263,82 @@ def material_drift(g: Meridian, u: np.ndarray, node_velocity: np.ndarray) -> np.
     rate = np.einsum("ij,ij->i", np.asarray(u) - np.asarray(node_velocity), tau) / g.ds_dt
     rate[0] = rate[-1] = 0.0
     return rate
+
+
+def held_sphere_settling(height: float, N: int, viscosity_ratio: float = 1.0,
+                         wall: bool = True, **kw):
+    r"""A unit sphere with an incompressible membrane, held spherical, settling under
+    the gravity jump (:math:`g_0 = 1`): its velocity and tension field.
+
+    The validation problem of the tension field near the wall, the incompressible
+    counterpart of :func:`~vesiclekit.axi.solver.drop_drag` (a drop held spherical,
+    Bart's problem).  Unknowns: the mean-free field :math:`\gamma'`, a normal
+    holding pressure :math:`p` (what keeps the shape; it exerts no net force), the
+    speed :math:`U`.  Equations, with :math:`\mathbf u = \mathcal M(\mathbf f_g +
+    T\gamma' + p\,\mathbf n)` and :math:`\mathbf f_g = -(x - x_c)\mathbf n`:
+
+    .. math:: \mathbf u\cdot\mathbf n = U n_x,\qquad \nabla_s\cdot\mathbf u = 0,\qquad
+              \int\gamma'\,dS = \int p\,dS = \int p\,n_x\,dS = 0,
+
+    solved in the least-squares sense (the system is consistent: the fluid's
+    incompressibility makes one equation of each of the first two sets
+    redundant).  A held sphere whose membrane cannot dilate locally moves as a rigid
+    body (the only axisymmetric tangential field of zero surface divergence on a
+    sphere vanishes), so :math:`U` is Brenner's rigid-sphere speed
+    :math:`\frac29(1+\lambda)/(F/6\pi\mu aU)` (units :math:`R_0/t_0`), whatever
+    :math:`\lambda`.
+
+    Returns
+    -------
+    U : float
+        The vertical velocity (negative: toward the wall).
+    gamma : ndarray (N,)
+        :math:`\gamma'` at the nodes (units :math:`g_0`).
+    geometry : Meridian
+    """
+    g = Meridian.sphere(N, height)
+    solver = AxiStokes(wall=wall, viscosity_ratio=viscosity_ratio, **kw)
+    field = TensionField(solver, g)
+    n = g.normals
+    P = np.zeros((2 * N, N))
+    P[0::2] = np.diag(n[:, 0])
+    P[1::2] = np.diag(n[:, 1])
+    P[1, 0] = P[2 * N - 1, N - 1] = 0.0
+    Nn = np.zeros((N, 2 * N))
+    Nn[:, 0::2] = np.diag(n[:, 0])
+    Nn[:, 1::2] = np.diag(n[:, 1])
+    fg = (-(g.height - g.centroid[0])[:, None] * n).ravel()
+    MP = field.M @ P
+    MTE = field.MT @ field.E          # the field's modes, as in the model's solve
+    k = MTE.shape[1]
+    w = g.weights
+    A = np.zeros((2 * N + 3, k + N + 1))
+    b = np.zeros(2 * N + 3)
+    A[:N, :k] = Nn @ MTE
+    A[:N, k:k + N] = Nn @ MP
+    A[:N, k + N] = -n[:, 0]
+    b[:N] = -Nn @ (field.M @ fg)
+    A[N:2 * N, :k] = field.Div @ MTE
+    A[N:2 * N, k:k + N] = field.Div @ MP
+    b[N:2 * N] = -field.Div @ (field.M @ fg)
+    A[2 * N, :k] = w @ field.E
+    A[2 * N + 1, k:k + N] = w
+    A[2 * N + 2, k:k + N] = w * n[:, 0]
+    sol = np.linalg.lstsq(A, b, rcond=None)[0]
+    return float(sol[k + N]), field.E @ sol[:k], g
+
+
+def element_areas(g: Meridian, t_edges, q: int = 16) -> np.ndarray:
+    r"""Areas of the membrane bands between the parameter values ``t_edges`` (sorted,
+    in :math:`[0, \pi]`): :math:`\int_{t_k}^{t_{k+1}} 2\pi\sigma s'\,dt` on the
+    spectral curve, ``q`` Gauss-Legendre points per band.  With the material points'
+    parameters (advected by :func:`material_drift`) these are the areas of material
+    membrane elements."""
+    from .meridian import eval_even, eval_odd
+    t_edges = np.asarray(t_edges, dtype=float)
+    x, w = np.polynomial.legendre.leggauss(q)
+    a, b = t_edges[:-1, None], t_edges[1:, None]
+    tt = 0.5 * (a + b) + 0.5 * (b - a) * x[None, :]
+    sig = eval_odd(g.coef_sigma, tt)
+    sp = np.hypot(eval_even(g.coef_x, tt, 1), eval_odd(g.coef_sigma, tt, 1))
+    return np.sum(2.0 * np.pi * sig * sp * 0.5 * (b - a) * w[None, :], axis=1)
