@@ -104,7 +104,7 @@ from ..errors import ContactError, ParameterError, StepFailure, check_int
 from ..physics.tractions import membrane_traction
 from ..solvers import SOLVERS
 from .clustering import MAX_RESOLUTION_ERROR, NodeClustering, minimum_resolution
-from .incompressible import TensionField
+from .incompressible import TensionField, tension_traction_matrix
 from .meridian import Meridian, RedistributionError, spectral_matrices
 from .solver import AxiStokes
 
@@ -360,6 +360,17 @@ class AxiModel(NodeClustering, MembraneModel):
         field = ev.traction.field
         return {"tension_min": float(np.min(field)), "tension_max": float(np.max(field))}
 
+    def _held_field_traction(self, g, ev):
+        r"""The traction (over :math:`g_0`) on ``g`` of the tension field solved at the
+        evaluation ``ev``, held fixed (0 for a mobile membrane): the Jacobian
+        differentiates it with the other tractions, since :math:`-2\gamma'\delta H`
+        is as stiff as the mean tension's :math:`-2\Sigma\,\delta H`; how the field
+        itself answers is in the constrained mobility."""
+        if not self.incompressible:
+            return 0.0
+        gamma = (ev.traction.field - ev.traction.sigma) / self.g0
+        return (tension_traction_matrix(g) @ gamma).reshape(g.N, 2)
+
     def _frozen_mobility(self, g) -> np.ndarray:
         """The mobility (2N, 2N) of the stiff stepper's Jacobian at ``g``: the solver's,
         or for an incompressible membrane the constrained one
@@ -563,9 +574,10 @@ class AxiModel(NodeClustering, MembraneModel):
         y = np.asarray(y, dtype=float)
         g = self.geometry(y)
         N = self.N
-        base = membrane_traction(g, self.terms, self.area0).scaled(1.0 / self.g0).total(g.normals)
         # the restoring rate is held at its value at y (it follows the normal speed)
         ev = self.evaluate(y)
+        base = membrane_traction(g, self.terms, self.area0).scaled(1.0 / self.g0).total(g.normals)
+        base = base + self._held_field_traction(g, ev)
         beta = self.restoring_rate(g, ev.un - ev.un_mean)
         base_t = self._restoring_velocity(g, beta).ravel()
         dF = np.empty((2 * N, y.size))
@@ -579,6 +591,7 @@ class AxiModel(NodeClustering, MembraneModel):
             yp[j] += scale
             gp = self.geometry(yp)
             Fp = membrane_traction(gp, self.terms, self.area0).scaled(1.0 / self.g0).total(gp.normals)
+            Fp = Fp + self._held_field_traction(gp, ev)
             dF[:, j] = (Fp - base).ravel() / scale
             dT[:, j] = (self._restoring_velocity(gp, beta).ravel() - base_t) / scale
         M = self._frozen_mobility(g)
