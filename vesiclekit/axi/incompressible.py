@@ -86,19 +86,28 @@ Node motion
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
-from .meridian import Meridian
+from .meridian import Meridian, spectral_matrices
 from .solver import AxiStokes
+
+
+@lru_cache(maxsize=16)
+def _derivative_matrices_of(N: int):
+    S = spectral_matrices(N)
+    De = -S["SinC"] @ (S["kc"][:, None] * S["Aeven"])
+    Do = S["CosS"] @ (S["ks"][:, None] * S["Aodd"])
+    for a in (De, Do):
+        a.setflags(write=False)
+    return De, Do
 
 
 def _derivative_matrices(g: Meridian):
     r"""Matrices of :math:`\partial_t` at the nodes for an even (cosine) and an odd
-    (sine) field given by its node values."""
-    S = g.spectral
-    De = -S["SinC"] @ (S["kc"][:, None] * S["Aeven"])
-    Do = S["CosS"] @ (S["ks"][:, None] * S["Aodd"])
-    return De, Do
+    (sine) field given by its node values (they depend on the node count only)."""
+    return _derivative_matrices_of(g.N)
 
 
 def surface_divergence_matrix(g: Meridian) -> np.ndarray:
