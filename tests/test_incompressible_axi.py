@@ -3,7 +3,6 @@ flow (vesiclekit.axi.incompressible).  Checked against exact solutions (a rigid 
 free space and near a wall), by the conservation it enforces (the area of every material
 element), by energy decay, and by the equilibrium it shares with the mobile membrane."""
 import dataclasses
-import warnings
 
 import numpy as np
 import pytest

@@ -270,9 +270,13 @@ class IncompressibleMembrane(EvansRawicz):
                \quad\text{on the membrane},
 
     with the mean :math:`\langle\gamma\rangle = \Sigma(\alpha)` of Eq. 6 (as
-    :class:`EvansRawicz`, whose parameters it has).  The solvers that support it solve
-    the field with the velocity; :meth:`tension` is the mean.  ``local`` tells a solver
-    that the tension is a field, not a number.
+    :class:`EvansRawicz`, whose parameters it has).  The mean must come from the
+    reservoir: a uniform tension on a sphere is a uniform pressure, which drives no
+    flow, so the constraint alone leaves it free; the dilation :math:`\dot A/A` the
+    reservoir allows is uniform, with or without excess area.  The solvers that support
+    it (the axisymmetric one, :mod:`vesiclekit.axi.incompressible`) solve the field
+    with the velocity; :meth:`tension` is the mean.  ``local`` tells a solver that the
+    tension is a field, not a number.
     """
     name = "incompressible"
     local = True
