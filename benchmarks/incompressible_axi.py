@@ -14,6 +14,8 @@ Run:  python benchmarks/incompressible_axi.py [--quick]
    Jacobian, both models, interleaved in one process at 25, 49 and 97 nodes; and the
    counts and CPU time of one run of each (paper-charged from h = 3 to t = 5, 49 nodes).
    The ratios are what to read: the machine may be shared.
+4. (not with --quick) paper-charged's whole approach with both membranes: velocity
+   against height and the relative difference, and the equilibrium gap of each.
 """
 from __future__ import annotations
 
@@ -136,12 +138,31 @@ def cost(quick):
           f"{per_step['incompressible'] / per_step['mobile']:.2f}")
 
 
+def paper_approach():
+    print("\n4. paper-charged from h = 7 to rest (49 nodes): velocity against height, "
+          "mobile and incompressible")
+    sc = Scene.preset("paper-charged")
+    runs = {}
+    for name, s in (("mobile", sc), ("incompressible", incompressible(sc))):
+        summ, tr = simulate(s, "axi")
+        runs[name] = tr
+        print(f"{name:>15s}: {summ['status']} at gap {summ['gap']:.8f} R0, t = "
+              f"{summ['t_final']:.2f} t0, {summ['steps']} steps")
+    print(f"{'h/a':>5s} {'v_mobile':>9s} {'v_inc':>9s} {'mob/inc-1':>9s}")
+    for h in (6.0, 5.0, 4.0, 3.0, 2.0, 1.5, 1.3):
+        v = [np.interp(h, runs[k].centroid_height[::-1], runs[k].velocity[::-1])
+             for k in ("mobile", "incompressible")]
+        print(f"{h:5.2f} {-v[0]:9.5f} {-v[1]:9.5f} {v[0] / v[1] - 1:9.4f}")
+
+
 def main(quick: bool = False):
     warnings.simplefilter("ignore")
     free_space()
     held_sphere(quick)
     sedimentation()
     cost(quick)
+    if not quick:
+        paper_approach()
 
 
 if __name__ == "__main__":
