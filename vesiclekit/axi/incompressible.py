@@ -62,15 +62,17 @@ The rigid sphere (the validation case)
     :math:`-g_0(x - x_c)\mathbf n` (:math:`x - x_c = a\cos\theta`, :math:`\theta`
     from the upward axis) moves as a rigid body when its membrane cannot flow.
     Outside, a translating sphere feels the uniform Stokes traction
-    :math:`\mathbf c`; inside, the fluid moves rigidly under a uniform pressure.
+    :math:`c\,\hat{\mathbf x}` (:math:`\hat{\mathbf x}\cdot\mathbf e_\theta =
+    -\sin\theta`); inside, the fluid moves rigidly under a uniform pressure.
     The membrane balance :math:`-g_0 a\cos\theta\,\mathbf n - 2\gamma'\mathbf n/a +
-    a^{-1}\partial_\theta\gamma'\,\mathbf e_\theta = \mathbf c` (plus a uniform
+    a^{-1}\partial_\theta\gamma'\,\mathbf e_\theta = c\,\hat{\mathbf x}` (plus a uniform
     pressure) is solved by :math:`\gamma' = \Gamma\cos\theta`: the tangential part
     gives :math:`\Gamma = c\,a`, the normal one :math:`c = -g_0 a/3`, so
 
     .. math:: \gamma'(\theta) = -\frac{g_0 a^2}{3}\cos\theta,
 
-    larger at the bottom than at the top, and the drag :math:`4\pi a^2 c = -g_0V`
+    (dimensionally :math:`-\Delta\rho\,g\,a^2\cos\theta/3`), larger at the bottom
+    than at the top, and the drag :math:`4\pi a^2 c = -g_0V`
     balances the weight: the sphere settles at the Stokes speed
     :math:`U = \frac29(1+\lambda)` (units :math:`R_0/t_0`) whatever :math:`\lambda`,
     against Hadamard-Rybczynski's :math:`\frac23(1+\lambda)^2/(2+3\lambda)` for the
