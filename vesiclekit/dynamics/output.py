@@ -202,34 +202,122 @@ def finished_status(out: Path):
         return None                                  # still a finished run's
 
 
+class CheckpointError(ParameterError):
+    """A ``checkpoint.npz`` that cannot be resumed: the message names the file, the part
+    (an array or a field of its record) that is wrong, and that ``--force`` starts afresh."""
+
+
+def _bad(path, part: str, why: str) -> CheckpointError:
+    return CheckpointError(f"{path} is not a valid checkpoint file ({part} {why})"
+                           f"{_START_OVER}")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+#: The fields of a checkpoint's record that :func:`load_checkpoint` and the resume read:
+#: ``name: (required, test, what it must be)``.  A finite float is ``null`` in JSON, so the
+#: fields that may be NaN (no quiet stretch yet) may be null.
+RECORD_FIELDS = {
+    "steps": (True, lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0,
+              "an integer >= 0"),
+    "runtime_s": (True, lambda v: _is_number(v) and math.isfinite(v) and v >= 0,
+                  "a number >= 0 (s)"),
+    "next_save": (True, lambda v: _is_number(v) and math.isfinite(v),
+                  "a finite number (t0)"),
+    "cpu_s": (False, lambda v: _is_number(v) and math.isfinite(v) and v >= 0,
+              "a number >= 0 (s)"),
+    "equilibrium_since": (False, lambda v: v is None or (_is_number(v) and math.isfinite(v)),
+                          "null or a finite number (t0)"),
+    "counters": (False, lambda v: isinstance(v, dict) and all(
+        isinstance(k, str) and isinstance(n, int) and not isinstance(n, bool) and n >= 0
+        for k, n in v.items()), "a table of integers >= 0"),
+    "digest": (False, lambda v: isinstance(v, str), "a string"),
+    "identity": (False, lambda v: v is None or isinstance(v, dict), "a table"),
+    "n_unknowns": (False, lambda v: isinstance(v, int) and not isinstance(v, bool) and v > 0,
+                   "an integer > 0"),
+}
+
+
+def _scalar(path, data, key: str, allow_nan: bool = False) -> float:
+    a = data[key]
+    if a.shape not in ((), (1,)) or a.dtype.kind not in "fiu":
+        raise _bad(path, key, f"has shape {a.shape} and type {a.dtype}: must be one number")
+    x = float(a.reshape(-1)[0])
+    if not (math.isfinite(x) or (allow_nan and math.isnan(x))):
+        raise _bad(path, key, f"= {x} is not finite")
+    return x
+
+
 def load_checkpoint(path):
     """Read ``checkpoint.npz``: ``(arrays, meta, trajectory)``.
 
-    Raises ``ValueError`` naming the file when it is not a valid checkpoint
-    (empty, truncated, garbage, or with parts missing or inconsistent).
+    Every part the resume reads is checked: the arrays ``state_y`` (a non-empty, finite
+    1-D array of ``n_unknowns`` values), ``state_t`` (one finite number), ``state_dt`` (one
+    number, NaN when unknown) and the record ``checkpoint_meta`` (JSON: a table whose
+    fields :data:`RECORD_FIELDS` have their types), and the time series must end at the
+    state.
+
+    Raises
+    ------
+    CheckpointError
+        (a :class:`~vesiclekit.errors.ParameterError`) naming the file and the part that
+        is wrong, and saying that ``force`` (``--force``) starts afresh: an empty,
+        truncated, garbage or non-``.npz`` file, a missing array or field, a field of the
+        wrong type, a state of the wrong shape.
     """
     path = Path(path)
     data = load_npz(path, "checkpoint", require=CHECKPOINT_ARRAYS, hint=_START_OVER)
+    raw = data["checkpoint_meta"]
+    if raw.shape != () or raw.dtype.kind not in "U":
+        raise _bad(path, "its record checkpoint_meta", "is not one text")
     try:
-        meta = json.loads(str(data["checkpoint_meta"]))
-        if not isinstance(meta, dict):
-            raise ParameterError("its record is not a table")
-        for key in ("steps", "runtime_s", "next_save"):
-            if key not in meta:
-                raise ParameterError(f"its record lacks {key}")
-        y = np.asarray(data["state_y"], dtype=float).ravel()
-        t = float(np.asarray(data["state_t"], dtype=float).reshape(-1)[0])
-        if not y.size or not np.all(np.isfinite(y)) or not math.isfinite(t):
-            raise ParameterError("its state is empty or not finite")
+        meta = json.loads(str(raw))
+    except ValueError as exc:
+        raise _bad(path, "its record checkpoint_meta", f"is not JSON: {exc}") from None
+    if not isinstance(meta, dict):
+        raise _bad(path, "its record checkpoint_meta", "is not a table")
+    for key, (required, ok, what) in RECORD_FIELDS.items():
+        if key not in meta:
+            if required:
+                raise _bad(path, f"its record lacks the field {key!r}:", f"must be {what}")
+            continue
+        if not ok(meta[key]):
+            raise _bad(path, f"the field {key} = {_fmt_value(meta[key])} of its record",
+                       f"is not {what}")
+    y = data["state_y"]
+    if y.ndim != 1 or y.dtype.kind not in "fiu" or not y.size:
+        raise _bad(path, "state_y", f"has shape {y.shape} and type {y.dtype}: must be a "
+                   "non-empty 1-D array of numbers")
+    if "n_unknowns" in meta and y.size != meta["n_unknowns"] and \
+            not _remeshed(data, meta):
+        raise _bad(path, "state_y", f"has {y.size} values: its record says n_unknowns = "
+                   f"{meta['n_unknowns']}")
+    if not np.all(np.isfinite(y)):
+        raise _bad(path, "state_y", "holds non-finite values")
+    t = _scalar(path, data, "state_t")
+    _scalar(path, data, "state_dt", allow_nan=True)
+    try:
         traj = Trajectory.from_arrays(data)
-        if not len(traj) or traj.last("t") != t:
-            raise ParameterError("its time series does not end at its state")
-    except Exception as exc:  # a damaged file can fail in any way: one message, no traceback
+    except Exception as exc:  # a damaged series can fail in any way: one message
         from vesiclekit.dynamics.trajectory import _reason
-        raise ParameterError(f"{path} is not a valid checkpoint file ({_reason(exc)})"
-                         f"{_START_OVER}") from None
+        raise _bad(path, "its time series", f"cannot be read: {_reason(exc)}") from None
+    if not len(traj) or traj.last("t") != t:
+        raise _bad(path, "its time series", "does not end at its state")
     return data, meta, traj
 
+
+def _remeshed(data, meta) -> bool:
+    """Whether the checkpoint's model changed its node count (a remeshing 3D model keeps
+    its faces with the trajectory's extra arrays): then ``state_y`` need not have the
+    starting ``n_unknowns``; the model checks it against its faces on resume."""
+    return "faces" in data
+
+
+def _fmt_value(v) -> str:
+    from vesiclekit.errors import _fmt
+    return "null" if v is None else _fmt(v)
 
 
 def run_identity(scene, solver: str, resolution, integrator: str, n_unknowns: int) -> dict:
@@ -353,6 +441,10 @@ class OutputFolder:
             diffs = identity_differences(cm.get("identity") or {}, identity)
             raise ParameterError(f"cannot resume from {path}: it belongs to another run ("
                                  + ("; ".join(diffs) or "digest differs") + ")" + _START_OVER)
+        n = int(identity.get("n_unknowns", data["state_y"].size))
+        if data["state_y"].size != n and not _remeshed(data, cm):
+            raise _bad(path, "state_y", f"has {data['state_y'].size} values: this run's "
+                       f"state has {n}")
         t = float(np.asarray(data["state_t"]).reshape(-1)[0])
         if t_end - t <= 1e-12 * max(1.0, abs(t_end)):
             raise ParameterError(f"t_end = {t_end:g} is not after the time t = {t:.6g} of the "

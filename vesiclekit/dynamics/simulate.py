@@ -93,7 +93,7 @@ from vesiclekit.dynamics.integrators import (Stepper, choose_integrator, integra
                                              make_integrator)
 from vesiclekit.dynamics.models import make_model
 from vesiclekit.dynamics.output import (CHECKPOINT, LOCK, SUMMARY, TRAJECTORY,  # noqa: F401
-                                        OutputFolder, RunLock, json_value, prepare_folder,
+                                        CheckpointError, OutputFolder, RunLock, json_value, prepare_folder,
                                         run_digest, run_identity, scene_name)
 from vesiclekit.dynamics.trackers import (CheckpointTracker, DtLimitTracker,
                                           EquilibriumTracker, Finished, ProgressTracker, Step,
@@ -315,7 +315,12 @@ class Run:
         # a model that remeshes with a new node count continues on the checkpoint's mesh
         restore_saved = getattr(self.model, "restore_saved", None)
         if restore_saved is not None:
-            restore_saved(traj.extra, y)
+            try:
+                restore_saved(traj.extra, y)
+            except Exception as exc:  # a state that does not fit the saved mesh
+                raise CheckpointError(f"{self.folder.path / CHECKPOINT} is not a valid "
+                                      f"checkpoint file (state_y: {exc}); pass force=True "
+                                      "(--force) to start over") from None
         self.good = (t, y.copy(), self.before["steps"])
         return t, y, dt, float(cm["next_save"])
 
