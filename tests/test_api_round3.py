@@ -160,3 +160,48 @@ def test_cli_resume_of_a_bad_record_is_one_line_exit_2(tmp_path):
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and str(ck) in lines[0] and "next_save" in lines[0] \
         and "--force" in lines[0], p.stderr
+
+
+# --- force tables name the keys they cannot do without ---------------------------------
+
+from vesiclekit.scene import Scene  # noqa: E402
+
+PHYS = {"vesicle": {"radius_um": 10.0}, "start": {"height": 7.0}}
+DIMLESS = {"vesicle": {"g0": 20.0}, "start": {"height": 7.0}}
+
+
+@pytest.mark.parametrize("base, table, missing", [
+    (PHYS, {"electrostatics": {}}, "electrostatics.debye_nm"),
+    (PHYS, {"electrostatics": {"sigma_glass_mC": 0.2}}, "electrostatics.debye_nm"),
+    (PHYS, {"electrostatics": {"sigma_glass_mC": 0.5, "mode": "vertical"}},
+     "electrostatics.debye_nm"),
+    (PHYS, {"electrostatics": {"model": "lsa"}}, "electrostatics.debye_nm"),
+    (DIMLESS, {"electrostatics": {}}, "electrostatics.kappa_ie"),
+    (DIMLESS, {"electrostatics": {"kappa_ie": 40.0}}, "electrostatics.psi_ie"),
+    (PHYS, {"tension": {"model": "constant"}}, "tension.Sigma"),
+    (DIMLESS, {"tension": {"model": "constant", "c": 0.1}}, "tension.Sigma"),
+    (PHYS, {"van_der_waals": {}}, "van_der_waals.hamaker_J"),
+    (DIMLESS, {"van_der_waals": {}}, "van_der_waals.hamaker"),
+])
+def test_a_present_force_table_names_its_required_keys(base, table, missing):
+    with pytest.raises(ParameterError, match=missing.replace(".", r"\.") + " is missing"):
+        Scene.from_dict({**base, **table})
+
+
+@pytest.mark.parametrize("model", ["evans-rawicz", "incompressible", None])
+def test_a_tension_the_law_computes_over_is_refused(model):
+    table = {"Sigma": 3.0} | ({} if model is None else {"model": model})
+    with pytest.raises(ParameterError, match="tension.Sigma = 3 is given but model"):
+        Scene.from_dict({**DIMLESS, "tension": table})
+
+
+def test_the_stated_defaults_are_the_papers():
+    s = Scene.from_dict({**PHYS, "electrostatics": {"salt_mM": 3.0}})
+    assert s.physical.sigma_glass == pytest.approx(0.2e-3)
+    assert s.electrostatics.mode == "normal" and s.electrostatics.model == "linear"
+    assert s.physical.debye_length == pytest.approx(5.55e-9, rel=2e-3)
+    t = Scene.from_dict({**PHYS, "tension": {"model": "incompressible"}}).tension
+    assert t.name == "incompressible" and t.c == 0.1
+    assert t.K_ext == pytest.approx(Scene.preset("paper-charged").tension.K_ext)
+    assert Scene.from_dict({**DIMLESS, "tension": {"model": "constant", "Sigma": 0.0}}
+                           ).tension.Sigma == 0.0

@@ -28,15 +28,15 @@ TOML layout (every table but ``[vesicle]`` and ``[start]`` is optional)::
     [wall]
     present = true
     [electrostatics]   # leave out for an uncharged scene
-    debye_nm = 214.0   # or salt_mM; dimensionless: kappa_ie and psi_ie
-    sigma_glass_mC = 0.2
-    mode = "normal"    # or "vertical", see physics.tractions
+    debye_nm = 214.0   # required: or salt_mM; dimensionless: kappa_ie and psi_ie
+    sigma_glass_mC = 0.2   # default: the paper's glass
+    mode = "normal"    # default; or "vertical", see physics.tractions
     [van_der_waals]    # leave out for no attraction to the glass (as the paper)
     hamaker_J = 1.0e-20  # J; dimensionless scenes give hamaker = A/kappa_b
-    [tension]
-    model = "evans-rawicz"   # or "constant" with Sigma
+    [tension]          # default: the paper's membrane, as below
+    model = "evans-rawicz"   # or "constant", which needs Sigma
     c = 0.1
-    K_A = 0.2          # N/m; dimensionless scenes give K_ext
+    K_A = 0.2          # N/m; dimensionless scenes give K_ext (default 1.2e8)
     [start]
     height = 7.0       # centre height above the wall, in R0
     [numerics]
@@ -53,6 +53,9 @@ ones.  A dimensionless scene takes ``K_ext``, ``kappa_ie``, ``psi_ie`` and
 and ``hamaker_J``.  The force tables (``tension``, ``electrostatics``,
 ``van_der_waals``) and their keys come from the force registry
 :data:`vesiclekit.physics.forces.FORCES`: each force reads and writes its own table.
+A force table that is present names the keys it cannot do without (the screening of
+``[electrostatics]``, the Hamaker constant of ``[van_der_waals]``, ``Sigma`` of a
+constant tension); its other keys have the stated defaults of the layout above.
 
 :meth:`Scene.load` reads an argument ending in ``.toml`` as a file, a preset
 name as the preset (a file or folder of that name does not shadow it; write

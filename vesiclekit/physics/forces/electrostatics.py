@@ -8,6 +8,12 @@ the membrane away from the wall.  Table ``[electrostatics]``: a physical scene g
 ``psi_ie``; both may give ``mode`` and ``model`` (``"linear"``, this pressure, or
 ``"lsa"``, the nonlinear double layer of
 :mod:`vesiclekit.physics.forces.nonlinear_double_layer`).
+
+Required and default keys.  The screening (``debye_nm`` or ``salt_mM``; ``kappa_ie``)
+and, in a dimensionless scene, the strength ``psi_ie`` have no default: a table without
+them is refused, naming the key.  ``sigma_glass_mC`` defaults to the paper's glass,
+0.2 mC/m^2, ``mode`` to ``"normal"`` (as the authors' code) and ``model`` to
+``"linear"`` (paper Eq. 12): stated defaults of the paper's experiment.
 """
 from __future__ import annotations
 
@@ -136,6 +142,12 @@ class Electrostatics(ForceBase):
         if out["debye_nm"] is not None and out["salt_mM"] is not None:
             raise ParameterError("electrostatics.debye_nm and electrostatics.salt_mM are "
                                  "both given: give one of them")
+        if out["debye_nm"] is None and out["salt_mM"] is None:
+            # the screening is what the experiment varies: no value of it is a default
+            raise ParameterError("electrostatics.debye_nm is missing: a charged scene "
+                                 "gives its screening, debye_nm (the Debye length, nm) or "
+                                 "salt_mM (a 1:1 salt, mM); leave out [electrostatics] "
+                                 "for an uncharged scene")
         out["charged"] = True
         return out
 

@@ -3,6 +3,13 @@ r"""The uniform membrane tension as a force plug-in: Laplace's :math:`q_\Sigma =
 The law :math:`\Sigma(A)` is an :class:`~vesiclekit.physics.tension.EvansRawicz` or a
 :class:`~vesiclekit.physics.tension.ConstantTension`; the scene and
 :class:`~vesiclekit.scene.Terms` store the law, and :class:`Tension` applies it.
+
+The ``[tension]`` table.  Left out, or without ``model``, the membrane is the paper's:
+Evans-Rawicz (Eq. 6) with ``c = 0.1`` and ``K_A = 0.2`` N/m (``K_ext = 1.2e8`` in a
+dimensionless scene, the same membrane at R0 = 10 um and 40 kT): stated defaults of a
+membrane law, each of which a key overrides.  ``model = "constant"`` prescribes the
+tension and so needs ``Sigma`` (no value of it is a default); ``Sigma`` with another
+model would be computed over, and is refused.
 """
 from __future__ import annotations
 
@@ -75,9 +82,16 @@ class Tension(ForceBase):
         # every key present is checked, also one the chosen model ignores
         c = value(table, "tension.c", 0.1, check)
         K_ext = value(table, "tension.K_ext", None, check)
-        Sigma = value(table, "tension.Sigma", 0.0, check)
+        Sigma = value(table, "tension.Sigma", None, check)
         if model == "constant":
+            if Sigma is None:   # no tension is a natural default of a constant law
+                raise ParameterError('tension.Sigma is missing: model = "constant" needs '
+                                     "the reduced tension Sigma = sigma R0^2/kappa_b")
             return ConstantTension(Sigma)
+        if Sigma is not None:   # a tension the law would compute over: not silently
+            raise ParameterError(f"tension.Sigma = {Sigma:.6g} is given but model = "
+                                 f"{model!r} computes the tension from the area strain: "
+                                 'set model = "constant" to prescribe it, or remove Sigma')
         if K_ext is None:
             K_ext = context.physical.K_ext if context.physical is not None else 1.2e8
         law = IncompressibleMembrane if model == "incompressible" else EvansRawicz
