@@ -205,3 +205,66 @@ def test_the_stated_defaults_are_the_papers():
     assert t.K_ext == pytest.approx(Scene.preset("paper-charged").tension.K_ext)
     assert Scene.from_dict({**DIMLESS, "tension": {"model": "constant", "Sigma": 0.0}}
                            ).tension.Sigma == 0.0
+
+
+# --- the public physics laws refuse what is outside their domain ----------------------
+
+from vesiclekit.physics import double_layer as dl  # noqa: E402
+from vesiclekit.physics.electrostatics import derjaguin_kernel, derjaguin_pressure  # noqa: E402
+from vesiclekit.physics.forces import van_der_waals as vdw  # noqa: E402
+from vesiclekit.physics.tension import (evans_rawicz_strain, evans_rawicz_tension,  # noqa: E402
+                                        membrane_tension)
+
+GAP_LAWS = {
+    "derjaguin_pressure": lambda h: derjaguin_pressure(h, 1e3, 40.0),
+    "lsa_pressure": lambda h: dl.lsa_pressure(h, 1e3, 40.0),
+    "lsa_energy_per_area": lambda h: dl.lsa_energy_per_area(h, 1e3, 40.0),
+    "lsa_pressure_si": lambda h: dl.lsa_pressure_si(h, 0.05, 0.1, 5e-9),
+    "linear_weak_overlap_pressure": lambda h: dl.linear_weak_overlap_pressure(h, 0.05, 0.1,
+                                                                             5e-9),
+    "hamaker_pressure": lambda h: vdw.hamaker_pressure(h, 0.06),
+    "hamaker_energy_per_area": lambda h: vdw.hamaker_energy_per_area(h, 0.06),
+}
+
+
+@pytest.mark.parametrize("law", list(GAP_LAWS))
+@pytest.mark.parametrize("gap", [float("nan"), -1.0, -1e-12, float("inf"), "0.1", True,
+                                 [0.1, float("nan")], np.array([0.2, -0.3, 0.1])])
+def test_a_pressure_law_refuses_a_gap_that_is_no_height(law, gap):
+    with pytest.raises(ParameterError, match="gap"):
+        GAP_LAWS[law](gap)
+
+
+def test_the_pressure_laws_still_give_the_papers_values():
+    h = np.array([0.0, 0.01, 0.1])
+    np.testing.assert_allclose(derjaguin_pressure(h, 2.0, 40.0), 2.0 / np.cosh(20.0 * h),
+                               rtol=1e-14)
+    assert derjaguin_pressure(0.0, 2.0, 40.0) == 2.0          # contact: h = 0 is allowed
+    with pytest.raises(ParameterError, match="kappa_ie"):
+        derjaguin_pressure(0.1, 2.0, 0.0)
+    with pytest.raises(ParameterError, match="psi_ie"):
+        derjaguin_pressure(0.1, -2.0, 40.0)
+    # the solvers' kernel is the same law, and stays finite on a trial stage below the wall
+    np.testing.assert_array_equal(derjaguin_kernel(h, 2.0, 40.0), derjaguin_pressure(h, 2.0, 40.0))
+    assert np.isfinite(derjaguin_kernel(-0.01, 2.0, 40.0))
+    with pytest.raises(ParameterError, match="gap"):
+        vdw.hamaker_pressure(0.0, 0.06)                        # diverges at contact
+
+
+@pytest.mark.parametrize("law", [evans_rawicz_tension, membrane_tension])
+@pytest.mark.parametrize("strain", [-2.0, -1.0, -1.5, [0.01, -3.0], float("nan"), "0.01"])
+def test_a_strain_at_or_below_minus_one_is_no_area(law, strain):
+    with pytest.raises(ParameterError, match="strain") as err:
+        law(strain)
+    if not isinstance(strain, str) and np.all(np.isfinite(strain)):
+        assert "> -1" in str(err.value)
+
+
+def test_the_membrane_law_keeps_its_domain():
+    assert evans_rawicz_tension(-0.5) < 0 and membrane_tension(0.01) > 0
+    assert evans_rawicz_strain(evans_rawicz_tension(0.02)) == pytest.approx(0.02, rel=1e-10)
+    for bad in ("x", -1.0, float("nan")):
+        with pytest.raises(ParameterError, match="area"):
+            evans_rawicz_tension(0.01, area=bad)
+    with pytest.raises(ParameterError, match="Sigma"):
+        evans_rawicz_strain("x")

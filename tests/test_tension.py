@@ -37,10 +37,10 @@ def test_entropic_then_elastic_regime():
     assert np.diff(np.log(s))[0] / 0.0002 == pytest.approx(8 * math.pi * kbar, rel=2e-2)
     # far past the reservoir K_ext takes over: Sigma ~ K_ext alpha
     assert evans_rawicz_tension(0.5) == pytest.approx(K * 0.5, rel=0.05)
-    # every strain, however large or negative, gives a finite answer
-    for x in (-10.0, -1.0, 1.0, 10.0):
+    # every strain above -1 (a positive area), however large, gives a finite answer
+    for x in (-0.999, -0.5, 1.0, 10.0):
         assert math.isfinite(evans_rawicz_tension(x))
-    assert -1 / (c * A) <= evans_rawicz_tension(-10.0) < 0  # approaches the bound
+    assert -1 / (c * A) <= evans_rawicz_tension(-0.999) < 0  # approaches the bound
 
 
 def test_strain_is_monotonic_and_its_derivative_matches():

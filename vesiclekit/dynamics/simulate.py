@@ -112,7 +112,8 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
 
     Parameters
     ----------
-    scene : Scene
+    scene : Scene, str or path
+        A scene, a preset name or a TOML file (:meth:`~vesiclekit.scene.Scene.load`).
         Uses ``scene.name``, ``scene.numerics`` (``t_end``, ``integrator``,
         ``rtol``, ``atol``, ``dt``, ``equilibrium_velocity``,
         ``equilibrium_time``, ``equilibrium_force``, ``save_every``, ``max_steps``),
@@ -175,6 +176,10 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         as it is, after the checkpoint is written (with ``out``); it is never
         retried, nor turned into a ``"failed"`` summary.
     """
+    scene = _scene_argument(scene)
+    _check_arguments(solver=solver, out=out, resolution=resolution, resume=resume,
+                     force=force, progress=progress, integrator=integrator,
+                     checkpoint_every=checkpoint_every, trackers=trackers)
     t_end = check_number("t_end", scene.numerics.t_end if t_end is None else t_end, gt=0,
                          allow_inf=True)
     if resume and force:
@@ -199,6 +204,46 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
                 with contextlib.suppress(OSError):
                     out.rmdir()  # only if empty
             raise
+
+
+def _scene_argument(scene):
+    """A :class:`~vesiclekit.scene.Scene` from what the caller named: a scene (or a
+    stand-in with ``numerics``), a preset name or a TOML path (:meth:`Scene.load`)."""
+    import os
+    from vesiclekit.errors import _fmt, _kind
+    from vesiclekit.scene import Numerics, Scene
+    if isinstance(scene, (str, os.PathLike)):
+        return Scene.load(scene)
+    if not isinstance(getattr(scene, "numerics", None), Numerics):
+        raise ParameterError(f"scene = {_fmt(scene)} is {_kind(scene)}: must be a Scene, a "
+                             "preset name (vesiclekit.preset_names()) or a path to a .toml "
+                             "file")
+    return scene
+
+
+def _check_arguments(solver, out, resolution, resume, force, progress, integrator,
+                     checkpoint_every, trackers) -> None:
+    """The types of :func:`simulate`'s arguments, each named when it is wrong."""
+    import os
+    from vesiclekit.errors import _fmt, _kind, check_bool, check_int, check_string
+    check_string("solver", solver)      # which names: the registry, in make_model
+    if out is not None and not isinstance(out, (str, os.PathLike)):
+        raise ParameterError(f"out = {_fmt(out)} is {_kind(out)}: must be a path (a folder "
+                             "for the results) or None")
+    if resolution is not None:          # its range: the solver's, in make_model
+        check_int("resolution", resolution, ge=0)
+    for name, value in (("resume", resume), ("force", force), ("progress", progress)):
+        check_bool(name, value)
+    if integrator is not None:
+        check_string("integrator", integrator)
+    check_number("checkpoint_every", checkpoint_every, gt=0, allow_inf=True, unit="s")
+    if isinstance(trackers, (str, bytes)) or not hasattr(trackers, "__iter__"):
+        raise ParameterError(f"trackers = {_fmt(trackers)} is {_kind(trackers)}: must be a "
+                             "list of trackers (vesiclekit.dynamics.trackers)")
+    for tr in trackers:
+        if not callable(getattr(tr, "handle", None)):
+            raise ParameterError(f"trackers holds {_fmt(tr)}: a tracker has handle(step, "
+                                 "run) (vesiclekit.dynamics.trackers.Tracker)")
 
 
 def _simulate(scene, folder, *args):

@@ -124,7 +124,8 @@ def lsa_pressure_si(gap, psi_1: float, psi_2: float, debye_length_m: float,
     kappa = 1.0 / check_number("debye_length", debye_length_m, gt=0, le=1.0, unit="m")
     amp = 2.0 * eps * kappa**2 * effective_potential(psi_1, temperature) \
         * effective_potential(psi_2, temperature)
-    return amp * np.exp(-kappa * np.abs(np.asarray(gap, dtype=float)))
+    from .electrostatics import check_gap
+    return amp * np.exp(-kappa * check_gap(gap, "gap (m)"))
 
 
 def linear_weak_overlap_pressure(gap, psi_1: float, psi_2: float, debye_length_m: float,
@@ -132,9 +133,13 @@ def linear_weak_overlap_pressure(gap, psi_1: float, psi_2: float, debye_length_m
     r"""The linear theory's pressure between two plates far apart (Pa),
     :math:`2\varepsilon\kappa^2\psi_1\psi_2 e^{-\kappa h}`: the small-potential limit of
     :func:`lsa_pressure_si`."""
-    eps = VACUUM_PERMITTIVITY * relative_permittivity
-    kappa = 1.0 / debye_length_m
-    return 2.0 * eps * kappa**2 * psi_1 * psi_2 * np.exp(-kappa * np.abs(np.asarray(gap, float)))
+    from .electrostatics import check_gap
+    eps = VACUUM_PERMITTIVITY * check_number("relative_permittivity", relative_permittivity,
+                                             ge=1, le=1e4)
+    kappa = 1.0 / check_number("debye_length", debye_length_m, gt=0, le=1.0, unit="m")
+    check_number("psi_1", psi_1, ge=0, le=100.0, unit="V")
+    check_number("psi_2", psi_2, ge=0, le=100.0, unit="V")
+    return 2.0 * eps * kappa**2 * psi_1 * psi_2 * np.exp(-kappa * check_gap(gap, "gap (m)"))
 
 
 def lsa_contact_group(physical, vesicle_potential: float | None = None) -> float:
@@ -161,15 +166,30 @@ def lsa_contact_group(physical, vesicle_potential: float | None = None) -> float
     return 2.0 * eps * kappa**2 * psi_g * psi_v * physical.radius**3 / physical.kappa_b
 
 
-def lsa_pressure(gap, amplitude: float, kappa_ie: float):
-    r"""Dimensionless LSA pressure :math:`P e^{-\kappa_{ie}|h|}` (units of
-    :math:`\kappa_b/R_0^3`, ``gap`` in R0)."""
+def lsa_kernel(gap, amplitude: float, kappa_ie: float):
+    r""":func:`lsa_pressure` without the checks, for the solvers (a trial stage below the
+    wall stays finite through :math:`|h|`)."""
     return amplitude * np.exp(-kappa_ie * np.abs(np.asarray(gap, dtype=float)))
 
 
+def _checked(gap, amplitude, kappa_ie):
+    from .electrostatics import check_gap
+    h = check_gap(gap)
+    check_number("amplitude", amplitude, ge=0, le=1e20)
+    check_number("kappa_ie", kappa_ie, ge=1e-4, le=1e8)
+    return h
+
+
+def lsa_pressure(gap, amplitude: float, kappa_ie: float):
+    r"""Dimensionless LSA pressure :math:`P e^{-\kappa_{ie}h}` (units of
+    :math:`\kappa_b/R_0^3`, ``gap`` in R0, finite and ``>= 0``; ParameterError otherwise)."""
+    return lsa_kernel(_checked(gap, amplitude, kappa_ie), amplitude, kappa_ie)
+
+
 def lsa_energy_per_area(gap, amplitude: float, kappa_ie: float):
-    r""":math:`W(h) = \int_h^\infty P e^{-\kappa_{ie}h'}dh' = (P/\kappa_{ie})e^{-\kappa_{ie}|h|}`."""
-    return lsa_pressure(gap, amplitude, kappa_ie) / kappa_ie
+    r""":math:`W(h) = \int_h^\infty P e^{-\kappa_{ie}h'}dh' = (P/\kappa_{ie})e^{-\kappa_{ie}h}`
+    (``gap`` as in :func:`lsa_pressure`)."""
+    return lsa_kernel(_checked(gap, amplitude, kappa_ie), amplitude, kappa_ie) / kappa_ie
 
 
 def surface_potentials(physical) -> dict:

@@ -61,25 +61,66 @@ def renormalised_vesicle_potential(temperature: float = 298.15) -> float:
     return 4.0 * BOLTZMANN * temperature / ELEMENTARY_CHARGE
 
 
+def check_gap(gap, name: str = "gap", positive: bool = False) -> np.ndarray:
+    """Return ``gap`` as a float array after checking that every entry is a height above
+    the wall: a finite number ``>= 0`` (``> 0`` with ``positive``), in R0.
+
+    The public pressure and energy laws call it; the solvers call the unchecked kernels
+    (:func:`derjaguin_kernel`), whose trial stages may dip below the wall.
+    """
+    from ..errors import _fmt, _kind
+    if isinstance(gap, (bool, np.bool_, str, bytes)):
+        raise ParameterError(f"{name} = {_fmt(gap)} is {_kind(gap)}: must be a height above "
+                             "the wall, a number >= 0 (R0)")
+    try:
+        h = np.asarray(gap, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {_fmt(gap)} is {_kind(gap)}: must be a height above "
+                             "the wall, a number >= 0 (R0)") from None
+    bad = ~np.isfinite(h) | ((h <= 0) if positive else (h < 0))
+    if np.any(bad):
+        first = h.ravel()[np.argmax(bad.ravel())]
+        where = "" if h.ndim == 0 else f" ({int(bad.sum())} of {h.size} entries)"
+        bound = "> 0" if positive else ">= 0"
+        raise ParameterError(f"{name} = {_fmt(float(first))}{where} is out of range: must be "
+                             f"a finite height above the wall, {bound} (R0)")
+    return h
+
+
+def derjaguin_kernel(gap, psi_ie: float, kappa_ie: float):
+    r""":func:`derjaguin_pressure` without the checks, for the solvers' inner loops: a
+    trial stage may put a node below the wall, and :math:`|h|` keeps the value finite there
+    (the step is then refused by the contact check, not by an overflow)."""
+    x = 0.5 * kappa_ie * np.abs(np.asarray(gap, dtype=float))
+    e = np.exp(-x)
+    return 2.0 * psi_ie * e / (1.0 + e * e)
+
+
 def derjaguin_pressure(gap, psi_ie: float, kappa_ie: float):
     r"""Dimensionless electrostatic pressure (paper Eq. 12),
 
-    .. math:: p(h) = \frac{\psi_{ie}}{\cosh(\kappa_{ie} h / 2)},
+    .. math:: p(h) = \frac{\psi_{ie}}{\cosh(\kappa_{ie} h / 2)},\qquad h \ge 0,
 
-    evaluated as :math:`2\psi_{ie} e^{-x}/(1 + e^{-2x})`, :math:`x = \kappa_{ie}|h|/2`,
+    evaluated as :math:`2\psi_{ie} e^{-x}/(1 + e^{-2x})`, :math:`x = \kappa_{ie}h/2`,
     which never overflows (``kappa_ie`` reaches 1e4 for large vesicles in salt).
 
     Parameters
     ----------
     gap : float or array
-        Local height of the membrane above the wall, in R0.
+        Local height of the membrane above the wall, in R0: finite and ``>= 0``.
     psi_ie, kappa_ie : float
         Strength and inverse range of the pressure, the groups :math:`\psi_{ie}` and
-        :math:`\kappa_{ie}` (:attr:`vesiclekit.units.PhysicalParameters.psi_ie`, ``.kappa_ie``).
+        :math:`\kappa_{ie}` (:attr:`vesiclekit.units.PhysicalParameters.psi_ie`, ``.kappa_ie``),
+        in the ranges of a scene (``psi_ie`` in [0, 1e20], ``kappa_ie`` in [1e-4, 1e8]).
+
+    Raises
+    ------
+    ParameterError
+        a gap that is NaN, infinite or negative (below the wall), or a group out of range.
     """
-    x = 0.5 * kappa_ie * np.abs(np.asarray(gap, dtype=float))
-    e = np.exp(-x)
-    return 2.0 * psi_ie * e / (1.0 + e * e)
+    h = check_gap(gap)
+    _check_groups(psi_ie, kappa_ie)
+    return derjaguin_kernel(h, psi_ie, kappa_ie)
 
 
 def sphere_electrostatic_force(gap: float, psi_ie: float, kappa_ie: float,
@@ -103,7 +144,7 @@ def sphere_electrostatic_force(gap: float, psi_ie: float, kappa_ie: float,
     w = (lambda u: u * u) if mode == "normal" else (lambda u: 1.0)
     # the integrand lives within a few Debye lengths of the bottom (u = -1)
     width = min(2.0, 40.0 / kappa_ie)
-    f = lambda u: w(u) * float(derjaguin_pressure(1.0 + gap + u, 1.0, kappa_ie))
+    f = lambda u: w(u) * float(derjaguin_kernel(1.0 + gap + u, 1.0, kappa_ie))
     main, _ = quad(f, -1.0, -1.0 + width, epsabs=0, epsrel=1e-12, limit=200)
     rest = 0.0
     if width < 2.0:
@@ -137,8 +178,12 @@ def rigid_sphere_equilibrium_gap(g0: float, psi_ie: float, kappa_ie: float,
                   lo, hi, xtol=1e-14, rtol=1e-12)
 
 
-def _check_pressure(psi_ie, kappa_ie, mode):
+def _check_groups(psi_ie, kappa_ie):
     # the ranges of vesiclekit.scene.RANGES (a zero kappa_ie would divide by zero)
     check_number("psi_ie", psi_ie, ge=0, le=1e20)
     check_number("kappa_ie", kappa_ie, ge=1e-4, le=1e8)
+
+
+def _check_pressure(psi_ie, kappa_ie, mode):
+    _check_groups(psi_ie, kappa_ie)
     check_choice("mode", mode, ("normal", "vertical"))

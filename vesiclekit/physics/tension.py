@@ -125,10 +125,30 @@ def _check_law(area, kappa_kT, c, K_ext):
     check_number("kappa_kT", kappa_kT, gt=0, unit="kT")
     check_number("c", c, gt=0)
     check_number("K_ext", K_ext, gt=0)
-    a = np.asarray(area, dtype=float)
-    if not np.all(np.isfinite(a)) or np.any(a <= 0):
-        raise ParameterError(f"area = {a.min() if a.size else a!s} is out of range: must be > 0 "
-                             "(in units of R0^2)")
+    _values("area", area, gt=0.0, what=" > 0 (in units of R0^2)")
+
+
+def _values(name: str, x, gt=None, what: str = "") -> np.ndarray:
+    """``x`` as a float array after checking every entry is a finite number (``> gt``)."""
+    from ..errors import _fmt, _kind
+    if isinstance(x, (bool, np.bool_, str, bytes)):
+        raise ParameterError(f"{name} = {_fmt(x)} is {_kind(x)}: must be a number{what}")
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {_fmt(x)} is {_kind(x)}: must be a number{what}") \
+            from None
+    bad = ~np.isfinite(a) if gt is None else ~(np.isfinite(a) & (a > gt))
+    if np.any(bad):
+        first = float(a.ravel()[np.argmax(bad.ravel())])
+        where = "" if a.ndim == 0 else f" ({int(bad.sum())} of {a.size} entries)"
+        raise ParameterError(f"{name} = {first:.6g}{where} is out of range: must be a finite "
+                             f"number{what}")
+    return a
+
+
+#: a strain -1 is no area left: A = A0 (1 + alpha) > 0
+_STRAIN_RANGE = " > -1 (an area strain (A - A0)/A0: at -1 no area is left)"
 
 
 def evans_rawicz_strain(Sigma, area=FOUR_PI, kappa_kT=40.0, c=0.1, K_ext=1.2e8):
@@ -148,10 +168,8 @@ def evans_rawicz_strain(Sigma, area=FOUR_PI, kappa_kT=40.0, c=0.1, K_ext=1.2e8):
         Dimensionless direct-stretching modulus :math:`K_A R_0^2/\kappa_b`.
     """
     _check_law(area, kappa_kT, c, K_ext)
-    s = np.asarray(Sigma, dtype=float)
+    s = _values("Sigma", Sigma)
     a = np.broadcast_to(np.asarray(area, dtype=float), s.shape)
-    if not np.all(np.isfinite(s)):
-        raise ParameterError("Sigma holds a non-finite value: must be finite")
     low = -1.0 / (c * a)
     if np.any(s <= low):
         i = np.argmax((s <= low).ravel())
@@ -163,15 +181,14 @@ def evans_rawicz_strain(Sigma, area=FOUR_PI, kappa_kT=40.0, c=0.1, K_ext=1.2e8):
 def evans_rawicz_tension(alpha, area=FOUR_PI, kappa_kT=40.0, c=0.1, K_ext=1.2e8):
     r"""Tension from area strain, the inverse :math:`\Sigma(\alpha)` of Eq. 6.
 
-    Works for every finite strain: negative strains (tension tends to
+    Works for every finite strain above -1 (below it the area :math:`A_0(1 + \alpha)`
+    would be negative: a ParameterError): negative strains (tension tends to
     :math:`-1/(cA)`), the thermal-reservoir regime, and strains past it where
     :math:`K_{ext}` takes over and :math:`\Sigma \approx K_{ext}\alpha`.
     Parameters as in :func:`evans_rawicz_strain`.
     """
     _check_law(area, kappa_kT, c, K_ext)
-    s = np.asarray(alpha, dtype=float)
-    if not np.all(np.isfinite(s)):
-        raise ParameterError("strain holds a non-finite value: must be finite")
+    s = _values("strain", alpha, gt=-1.0, what=_STRAIN_RANGE)
     a = np.broadcast_to(np.asarray(area, dtype=float), s.shape)
     return _apply(TENSION, s, a, kappa_kT, c, K_ext)
 
@@ -188,9 +205,7 @@ def membrane_tension(alpha, area=FOUR_PI, kappa_kT=40.0, c=0.1, K_ext=1.2e8,
     """
     _check_law(area, kappa_kT, c, K_ext)
     check_number("K_comp", K_comp, gt=0)
-    s = np.asarray(alpha, dtype=float)
-    if not np.all(np.isfinite(s)):
-        raise ParameterError("strain holds a non-finite value: must be finite")
+    s = _values("strain", alpha, gt=-1.0, what=_STRAIN_RANGE)
     a = np.broadcast_to(np.asarray(area, dtype=float), s.shape)
     return _apply(MEMBRANE, s, a, kappa_kT, c, K_ext, K_comp)
 

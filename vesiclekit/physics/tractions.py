@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .electrostatics import derjaguin_pressure
+from .electrostatics import derjaguin_kernel
 
 
 def bending_traction(H, K, lap_H):
@@ -60,7 +60,7 @@ def gravity_traction(height, g0, reference=0.0):
 
 def electrostatic_pressure(gap, psi_ie, kappa_ie):
     r"""Derjaguin pressure :math:`\psi_{ie}/\cosh(\kappa_{ie} h/2)` (paper Eq. 12), repulsive."""
-    return derjaguin_pressure(gap, psi_ie, kappa_ie)
+    return derjaguin_kernel(gap, psi_ie, kappa_ie)   # unchecked: trial stages
 
 
 @dataclass

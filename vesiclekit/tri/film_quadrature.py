@@ -204,8 +204,8 @@ def electrostatic_normal_traction(geom, psi_ie: float, kappa_ie: float, *, m: in
         Triangles whose lowest corner feels less than this fraction of the contact
         pressure keep the vertex value.
     """
-    from vesiclekit.physics.electrostatics import derjaguin_pressure
-    return film_normal_traction(geom, lambda h: derjaguin_pressure(h, psi_ie, kappa_ie),
+    from vesiclekit.physics.electrostatics import derjaguin_kernel
+    return film_normal_traction(geom, lambda h: derjaguin_kernel(h, psi_ie, kappa_ie),
                                 pressure_reach(kappa_ie, cutoff), m=m, vertical=vertical)
 
 

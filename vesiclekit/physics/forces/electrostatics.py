@@ -109,8 +109,8 @@ class Electrostatics(ForceBase):
         height below which it exceeds ``cutoff`` of its contact value; None otherwise."""
         if self.mode != "normal":
             return None
-        from vesiclekit.physics.electrostatics import derjaguin_pressure
-        return (lambda h: derjaguin_pressure(h, self.psi_ie, self.kappa_ie),
+        from vesiclekit.physics.electrostatics import derjaguin_kernel
+        return (lambda h: derjaguin_kernel(h, self.psi_ie, self.kappa_ie),
                 lambda cutoff: 2.0 / self.kappa_ie * math.log(2.0 / cutoff))
 
     def stiffness(self, geom, k):

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..double_layer import lsa_energy_per_area, lsa_pressure, lsa_rigid_sphere_gap
+from ..double_layer import lsa_kernel, lsa_rigid_sphere_gap
 from ...errors import ParameterError
 from .electrostatics import Electrostatics
 
@@ -46,10 +46,10 @@ class NonlinearDoubleLayer(Electrostatics):
     model = "lsa"
 
     def pressure(self, gap):
-        return lsa_pressure(gap, self.psi_ie, self.kappa_ie)
+        return lsa_kernel(gap, self.psi_ie, self.kappa_ie)     # unchecked: trial stages
 
     def energy(self, geom, area0):
-        W = lsa_energy_per_area(geom.height, self.psi_ie, self.kappa_ie)
+        W = lsa_kernel(geom.height, self.psi_ie, self.kappa_ie) / self.kappa_ie
         return float(-np.dot(W * np.asarray(geom.normal_z, dtype=float),
                              np.asarray(geom.weights, dtype=float)))
 

@@ -51,16 +51,32 @@ RANGES = {"van_der_waals.hamaker": dict(ge=0.0, le=1e3, unit="kappa_b")}
 HAMAKER_J_RANGE = dict(ge=0.0, le=1e-18, unit="J")
 
 
-def hamaker_pressure(gap, hamaker: float):
-    r"""Non-retarded van der Waals pressure :math:`-\tilde A/(6\pi h^3)` (attractive, < 0)."""
-    h = np.asarray(gap, dtype=float)
+def _pressure(h, hamaker):
     return -hamaker / (6.0 * math.pi * h**3)
 
 
-def hamaker_energy_per_area(gap, hamaker: float):
-    r"""Interaction energy per area of wall :math:`W(h) = \int_h^\infty p\,dh' = -\tilde A/(12\pi h^2)`."""
-    h = np.asarray(gap, dtype=float)
+def _energy_per_area(h, hamaker):
     return -hamaker / (12.0 * math.pi * h * h)
+
+
+def _checked(gap, hamaker):
+    from ..electrostatics import check_gap
+    check_number("hamaker", hamaker, ge=0.0)
+    return check_gap(gap, positive=True)
+
+
+def hamaker_pressure(gap, hamaker: float):
+    r"""Non-retarded van der Waals pressure :math:`-\tilde A/(6\pi h^3)` (attractive, < 0).
+
+    ``gap`` must be finite and ``> 0`` (the pressure diverges at contact) and ``hamaker``
+    ``>= 0``; either may be in R0 and :math:`\kappa_b`, or in m and J (then Pa)."""
+    return _pressure(_checked(gap, hamaker), hamaker)
+
+
+def hamaker_energy_per_area(gap, hamaker: float):
+    r"""Interaction energy per area of wall :math:`W(h) = \int_h^\infty p\,dh' = -\tilde A/(12\pi h^2)`
+    (``gap`` and ``hamaker`` as in :func:`hamaker_pressure`)."""
+    return _energy_per_area(_checked(gap, hamaker), hamaker)
 
 
 @dataclass(frozen=True)
@@ -91,10 +107,10 @@ class VanDerWaals(ForceBase):
         return np.maximum(np.asarray(geom.height, dtype=float), 0.5 * self.contact_gap)
 
     def traction(self, geom, area0):
-        return hamaker_pressure(self._height(geom), self.hamaker) * geom.normal_z, None
+        return _pressure(self._height(geom), self.hamaker) * geom.normal_z, None
 
     def energy(self, geom, area0):
-        W = hamaker_energy_per_area(self._height(geom), self.hamaker)
+        W = _energy_per_area(self._height(geom), self.hamaker)
         return float(-np.dot(W * np.asarray(geom.normal_z), np.asarray(geom.weights)))
 
     def stiffness(self, geom, k):
