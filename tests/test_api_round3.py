@@ -268,3 +268,41 @@ def test_the_membrane_law_keeps_its_domain():
             evans_rawicz_tension(0.01, area=bad)
     with pytest.raises(ParameterError, match="Sigma"):
         evans_rawicz_strain("x")
+
+
+# --- the public entry points: a preset name is a scene, a wrong type is named ----------
+
+import vesiclekit as vk  # noqa: E402
+
+
+def test_simulate_takes_a_preset_name_or_a_path(tmp_path):
+    summary, traj = vk.simulate("stiff-drop", t_end=0.05, resolution=17)
+    assert summary["scene"] == "stiff-drop" and summary["status"] == "end_time"
+    path = tmp_path / "drop.toml"
+    path.write_text('[vesicle]\ng0 = 0.05\n[start]\nheight = 6.0\n')
+    assert vk.run_scene(str(path), t_end=0.05, resolution=17, progress=False)["scene"] == "drop"
+    assert vk.run_scene(path, t_end=0.05, resolution=17, progress=False)["ok"]
+
+
+@pytest.mark.parametrize("kw, name", [
+    (dict(out=123), "out"), (dict(out=["a"]), "out"), (dict(solver=3), "solver"),
+    (dict(solver="fem"), "solver"), (dict(resolution="9"), "resolution"),
+    (dict(resolution=2.5), "resolution"), (dict(resume="yes"), "resume"),
+    (dict(force=1), "force"), (dict(progress="no"), "progress"),
+    (dict(t_end="10"), "t_end"), (dict(trackers=5), "trackers"),
+    (dict(trackers=[object()]), "trackers"),
+])
+def test_run_scene_names_a_wrong_argument(tmp_path, kw, name):
+    with pytest.raises(ParameterError, match=name):
+        vk.run_scene("stiff-drop", **kw)
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("scene", [42, None, ["stiff-drop"], {"vesicle": {}}, "no-such-preset"])
+def test_simulate_names_a_scene_it_cannot_use(scene):
+    with pytest.raises(ParameterError, match="scene|preset"):
+        vk.simulate(scene)
+    with pytest.raises(ParameterError, match="integrator"):
+        vk.simulate("stiff-drop", integrator=5)
+    with pytest.raises(ParameterError, match="checkpoint_every"):
+        vk.simulate("stiff-drop", checkpoint_every=0)
