@@ -306,3 +306,71 @@ def test_simulate_names_a_scene_it_cannot_use(scene):
         vk.simulate("stiff-drop", integrator=5)
     with pytest.raises(ParameterError, match="checkpoint_every"):
         vk.simulate("stiff-drop", checkpoint_every=0)
+
+
+# --- scene-file values refused after loading name the file and the dotted key ----------
+
+@pytest.mark.parametrize("text, key, solver", [
+    ("[numerics]\nresolution = 3\n", "numerics.resolution", "axi"),
+    ("[numerics]\nresolution = 1001\n", "numerics.resolution", "axi"),
+    ("[numerics]\nresolution = 9\n", "numerics.resolution", "3d"),
+    ('[solver.axi]\ngrading = "x"\n', "solver.axi.grading", "axi"),
+    ("[solver.axi]\nq_panel = -1\n", "solver.axi.q_panel", "axi"),
+])
+def test_a_value_the_solver_refuses_names_the_file_and_key(tmp_path, text, key, solver):
+    path = tmp_path / "bad.toml"
+    path.write_text("[vesicle]\ng0 = 1.0\n[start]\nheight = 3.0\n" + text)
+    with pytest.raises(ParameterError) as err:
+        vk.simulate(str(path), solver, t_end=0.01)
+    msg = str(err.value)
+    assert f"scene file '{path}'" in msg and key in msg and "\n" not in msg, msg
+    # the same value given in code (no file) is named by its key alone
+    with pytest.raises(ParameterError, match=key.replace(".", r"\.")):
+        vk.simulate(vk.Scene.from_toml(path).replace(source=None), solver, t_end=0.01)
+
+
+def test_cli_names_the_file_and_table_of_a_refused_resolution(tmp_path):
+    path = tmp_path / "r3.toml"
+    path.write_text("[vesicle]\ng0 = 1.0\n[start]\nheight = 3.0\n[numerics]\nresolution = 3\n")
+    p = subprocess.run([sys.executable, "-m", "vesiclekit", "run", str(path), "--quiet"],
+                       capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
+    assert str(path) in p.stderr and "numerics.resolution = 3" in p.stderr
+
+
+# --- Ctrl-C anywhere in the command line: one line, status 130 --------------------------
+
+def _startup_s(env) -> float:
+    """How long the interpreter takes to start and stop here (Python's own site
+    initialisation runs before any vesiclekit code, which cannot answer an interrupt
+    there)."""
+    times = []
+    for _ in range(2):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "pass"], env=env, check=True)
+        times.append(time.perf_counter() - t)
+    return max(times)
+
+
+def test_ctrl_c_at_any_moment_prints_one_line_and_exits_130(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    t0 = _startup_s(env)
+    seen = []
+    for delay in (0.05, 0.15, 0.3, 0.5, 0.8, 1.1, 1.5):
+        out = tmp_path / f"run-{delay}"
+        p = subprocess.Popen([sys.executable, "-m", "vesiclekit", "run", "paper-charged",
+                              "--t-end", "0.3", "--resolution", "17", "--quiet",
+                              "--out", str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             env=env)
+        time.sleep(t0 + delay)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=300)
+        if p.returncode == 0:          # finished before the interrupt: nothing to test
+            continue
+        lines = err.strip().splitlines()
+        assert p.returncode == 130 and len(lines) == 1, (delay, p.returncode, err)
+        assert "interrupted" in lines[0] and "Traceback" not in err
+        seen.append(delay)
+    assert len(seen) >= 4, seen

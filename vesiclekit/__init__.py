@@ -8,7 +8,27 @@ time-stepping layer (:mod:`vesiclekit.dynamics`).
 
     Scene -> geometry -> tractions -> Stokes solver -> velocities -> time stepper
 """
-from ._version import __version__
+import sys as _sys
+
+
+def _interrupt_at_startup(signum, frame):  # pragma: no cover - timing-dependent
+    # an exception raised here could land inside a C extension's import, which turns it
+    # into an ImportError; nothing is open or written yet, so the process just ends
+    import os
+    _sys.stderr.write("vesiclekit: interrupted\n")
+    _sys.stderr.flush()
+    os._exit(130)
+
+
+# ``python -m vesiclekit``: Ctrl-C during the imports (before the command line's own
+# handling, which restores Python's handler) ends the program with one line and status
+# 130, not a traceback of whatever was being imported.
+if "-m" in getattr(_sys, "orig_argv", ())[:-1] and \
+        _sys.orig_argv[_sys.orig_argv.index("-m") + 1] == __name__:
+    import signal as _signal
+    _signal.signal(_signal.SIGINT, _interrupt_at_startup)
+
+from ._version import __version__  # noqa: E402
 from .units import PhysicalParameters
 from .scene import Scene, Terms, Numerics, Electrostatics, preset_names
 from .physics import (EvansRawicz, ConstantTension, IncompressibleMembrane, evans_rawicz_strain, evans_rawicz_tension,

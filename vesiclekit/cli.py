@@ -14,7 +14,9 @@ import argparse
 import json
 import math
 import re
+import signal
 import sys
+import threading
 import warnings
 
 from vesiclekit.errors import ParameterError, VesiclekitError
@@ -302,7 +304,20 @@ def _check_args(args):
 
 
 def main(argv=None) -> int:
-    """Entry point of ``python -m vesiclekit``; returns the exit status."""
+    """Entry point of ``python -m vesiclekit``; returns the exit status (130 on Ctrl-C,
+    wherever it lands: one line, no traceback)."""
+    try:
+        if threading.current_thread() is threading.main_thread():
+            # from here Ctrl-C is a KeyboardInterrupt again (vesiclekit/__init__ ends the
+            # program during the imports), which the run loop turns into a checkpoint
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+        return _main(argv)
+    except KeyboardInterrupt:
+        sys.stderr.write("vesiclekit: interrupted\n")
+        return 130
+
+
+def _main(argv) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
@@ -310,9 +325,9 @@ def main(argv=None) -> int:
         return 0
     with warnings.catch_warnings(record=True) as caught:
         status = _run(args)
-    if status != 2:
-        # a warning is news about a result: one line each, after it; a refused command
-        # prints only the line that says why
+    if status in (0, 1):
+        # a warning is news about a result: one line each, after it; a refused or an
+        # interrupted command prints only the line that says why
         for text in dict.fromkeys(_one_line(w.message) for w in caught):
             sys.stderr.write(f"vesiclekit: warning: {text}\n")
     return status

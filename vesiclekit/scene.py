@@ -64,6 +64,7 @@ name as the preset (a file or folder of that name does not shadow it; write
 from __future__ import annotations
 
 from collections.abc import Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 import os
@@ -231,6 +232,9 @@ class Scene:
     physical: PhysicalParameters | None = None
     #: further force plug-ins (:data:`vesiclekit.physics.forces.FORCES`), one per name
     extra_forces: tuple = ()
+    #: the TOML file the scene was read from (None: a preset or built in code); errors
+    #: found later in its values (a resolution the solver refuses) name it
+    source: str | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
         check_string("name", self.name)
@@ -490,7 +494,7 @@ class Scene:
         except RecursionError:  # arrays or inline tables nested thousands deep
             raise ParameterError(f"{where} is not valid TOML: nested too deeply") from None
         try:
-            return cls.from_dict(data, name=path.stem)
+            return replace(cls.from_dict(data, name=path.stem), source=str(path))
         except ParameterError as exc:
             raise ParameterError(f"{where}: {exc}") from None
 
@@ -537,6 +541,20 @@ class Scene:
         if exists:
             return cls.from_toml(p)
         return cls.preset(text)
+
+
+@contextmanager
+def scene_values(scene):
+    """Name the scene's file in a :class:`ParameterError` raised inside (a value of the
+    file that a solver or the run loop refuses after loading: ``scene file 'x.toml':
+    numerics.resolution = 3 is out of range ...``)."""
+    try:
+        yield
+    except ParameterError as exc:
+        source = getattr(scene, "source", None)
+        if not source or source in str(exc):
+            raise
+        raise ParameterError(f"scene file {_fmt(source)}: {exc}") from None
 
 
 def preset_names() -> list:

@@ -264,13 +264,14 @@ def choose_resolution(name: str, scene, resolution: int | None = None) -> int:
     more (a thin Debye layer under a large vesicle) gets what it needs.
     """
     entry = get(name)
-    if resolution is None:
+    key = "resolution"
+    if resolution is None:   # the scene's: named by its dotted key
         numerics = getattr(scene, "numerics", None)
-        resolution = getattr(numerics, "resolution", None)
+        resolution, key = getattr(numerics, "resolution", None), "numerics.resolution"
     if resolution is not None:
         lo, hi = entry.resolution_range
         try:
-            return check_int("resolution", resolution, ge=lo, le=hi)
+            return check_int(key, resolution, ge=lo, le=hi)
         except ParameterError as exc:
             raise ParameterError(f"{exc} ({name}: {entry.resolution_what})") from None
     need = minimum_resolution(name, scene)

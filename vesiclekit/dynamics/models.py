@@ -66,7 +66,14 @@ def make_model(solver: str, scene, resolution: int | None = None, **options):
     table = getattr(scene, "solver", None) or {}
     given = {**_registry.check_options(solver, table.get(solver, {})),
              **_registry.check_options(solver, options, where="")}
-    model = cls(scene, resolution=resolution, **given)
+    try:
+        model = cls(scene, resolution=resolution, **given)
+    except ParameterError as exc:   # a value of [solver.<name>] is named by its dotted key
+        key = next((k for k in table.get(solver, {}) if k not in options
+                    and str(exc).startswith(f"{k} ")), None)
+        if key is None:
+            raise
+        raise ParameterError(f"solver.{solver}.{exc}") from None
     if not isinstance(model, Model):
         missing = [m for m in MODEL_METHODS if not callable(getattr(model, m, None))]
         raise ParameterError(f"solver {solver!r}: {cls.__name__} lacks the model method(s) "

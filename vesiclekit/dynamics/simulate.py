@@ -297,7 +297,10 @@ class Run:
         self.wall0, self.cpu0 = time.perf_counter(), time.process_time()
         self.scene, self.solver, self.folder, self.t_end = scene, solver, folder, t_end
         self.numerics = numerics = scene.numerics
-        self.model = model = make_model(solver, scene, resolution) if model is None else model
+        from vesiclekit.scene import scene_values
+        with scene_values(scene):   # a value of a scene file a solver refuses names the file
+            self.model = model = make_model(solver, scene, resolution) if model is None \
+                else model
         y = np.asarray(model.initial_state(), dtype=float).ravel()
         shape0 = np.asarray(model.shape(y))
         self.node_dim = shape0.shape[1] if (shape0.ndim == 2 and shape0.size == y.size) else 1
