@@ -374,3 +374,65 @@ def test_ctrl_c_at_any_moment_prints_one_line_and_exits_130(tmp_path):
         assert "interrupted" in lines[0] and "Traceback" not in err
         seen.append(delay)
     assert len(seen) >= 4, seen
+
+
+# --- an infinite end time on a scene that never comes to rest ---------------------------
+
+from vesiclekit.dynamics.trackers import MolecularFilmLimit, no_rest, open_end  # noqa: E402
+
+UNCHARGED = {"vesicle": {"radius_um": 1.0}, "start": {"height": 1.5}}
+
+
+def test_t_end_inf_on_a_draining_film_stops_at_the_molecular_film():
+    scene = Scene.from_dict(UNCHARGED).replace(numerics={"max_steps": 5000})
+    assert no_rest(scene)[0] == "drains"
+    with pytest.warns(UserWarning, match="1 nm thin"):
+        s, traj = simulate(scene, model=SettlingToy(height=1.5, n=8), t_end=math.inf)
+    assert s["status"] == "molecular_film" and "t_end = inf" in s["message"]
+    assert s["steps"] < 5000 and traj.last("gap") >= 1e-3 * (1 - 1e-12)  # 1 nm at 1 um
+    # a finite end time is left alone, and a limit the caller set is not doubled
+    assert open_end(scene, 10.0) == []
+    assert open_end(scene, math.inf, [MolecularFilmLimit(2.0, 1e-6)]) == []
+    # an uncharged glass is no repulsion either
+    glass0 = Scene.from_dict({**UNCHARGED, "electrostatics": {"debye_nm": 50.0,
+                                                              "sigma_glass_mC": 0.0}})
+    assert no_rest(glass0)[0] == "drains"
+
+
+@pytest.mark.parametrize("data, words", [
+    ({"vesicle": {"g0": 1.0}, "start": {"height": 3.0}}, "physical units"),
+    ({**UNCHARGED, "wall": {"present": False}}, "without a wall"),
+    ({"vesicle": {"g0": 1.0}, "wall": {"present": False}, "start": {"height": 3.0}},
+     "without a wall"),
+    ({**UNCHARGED, "electrostatics": {"debye_nm": 50.0, "mode": "vertical"}}, "stationary"),
+])
+def test_t_end_inf_is_refused_where_nothing_would_end_the_run(data, words):
+    scene = Scene.from_dict(data)
+    with pytest.raises(ParameterError, match=f"t_end = inf.*{words}"):
+        simulate(scene, model=SettlingToy(height=scene.start_height, n=8), t_end=math.inf)
+
+
+@pytest.mark.parametrize("data", [
+    {**UNCHARGED, "electrostatics": {"debye_nm": 50.0}},
+    {**UNCHARGED, "electrostatics": {"debye_nm": 50.0, "model": "lsa"}},
+    {**UNCHARGED, "van_der_waals": {"hamaker_J": 1e-20}},
+])
+def test_t_end_inf_runs_on_where_the_scene_can_end(data):
+    assert no_rest(Scene.from_dict(data)) is None
+
+
+def test_a_charged_scene_with_t_end_inf_still_comes_to_rest():
+    scene = Scene.from_dict({**UNCHARGED, "electrostatics": {"debye_nm": 50.0}})
+    s, _ = simulate(scene.replace(numerics={"equilibrium_time": 2.0}),
+                    model=SettlingToy(height=4.0, n=24, repulsion=50.0, kappa=20.0,
+                                      stiffness=1e3, perturbation=0.05), t_end=math.inf)
+    assert s["status"] == "equilibrium" and s["t_end"] == "inf"
+
+
+def test_cli_t_end_inf_on_a_dimensionless_uncharged_scene_is_one_line(tmp_path):
+    path = tmp_path / "u.toml"
+    path.write_text("[vesicle]\ng0 = 1.0\n[start]\nheight = 3.0\n")
+    p = subprocess.run([sys.executable, "-m", "vesiclekit", "run", str(path), "--t-end", "inf",
+                        "--quiet"], capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "t_end = inf" in p.stderr

@@ -150,7 +150,9 @@ def _run_outcome(summary) -> int:
     """Say on stderr how a run ended, unless it is an ordinary result; the exit status.
 
     0: equilibrium or end time; 0 and one line for a contact with the wall (a
-    physical outcome: the state at contact is the result); 1 and ``run failed:
+    physical outcome: the state at contact is the result) or the molecular-film limit
+    (the film thinner than a molecule: the last state above it is under
+    ``last_good_state``); 1 and ``run failed:
     ...`` for a failed run (its summary holds no result, only ``last_good_state``).
     """
     status = summary.get("status")
@@ -161,6 +163,8 @@ def _run_outcome(summary) -> int:
         return 1
     if status == "contact":
         sys.stderr.write(f"vesiclekit: run ended in contact with the wall: {msg}\n")
+    if status == "molecular_film":   # a physical limit of the model, not a failure
+        sys.stderr.write(f"vesiclekit: run ended at the molecular-film limit: {msg}\n")
     return 0
 
 

@@ -97,7 +97,7 @@ from vesiclekit.dynamics.output import (CHECKPOINT, LOCK, SUMMARY, TRAJECTORY,  
                                         run_digest, run_identity, scene_name)
 from vesiclekit.dynamics.trackers import (CheckpointTracker, DtLimitTracker,
                                           EquilibriumTracker, Finished, ProgressTracker, Step,
-                                          TrajectoryTracker)
+                                          TrajectoryTracker, open_end)
 from vesiclekit.dynamics.trajectory import DIAGNOSTICS, OPTIONAL_DIAGNOSTICS, Trajectory
 
 #: Summary entries that describe the final state: null when the run has no result.
@@ -137,7 +137,9 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         Progress line on stderr.
     t_end : float or None
         Overrides ``scene.numerics.t_end`` (t0; ``inf``: until equilibrium,
-        ``max_steps`` or a failure).
+        ``max_steps`` or a failure).  A scene that never comes to rest refuses ``inf``,
+        except a physical one whose film drains: it stops at the molecular film
+        (:func:`~vesiclekit.dynamics.trackers.open_end`, status ``"molecular_film"``).
     model : object, optional
         A ready model (implementing :class:`vesiclekit.protocols.Model`) instead of
         building one.
@@ -182,6 +184,7 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
                      checkpoint_every=checkpoint_every, trackers=trackers)
     t_end = check_number("t_end", scene.numerics.t_end if t_end is None else t_end, gt=0,
                          allow_inf=True)
+    trackers = tuple(trackers) + tuple(open_end(scene, t_end, trackers))  # an end at all
     if resume and force:
         raise ParameterError("resume and force exclude each other: resume continues an "
                              "unfinished run, force replaces the results with a new one")

@@ -270,10 +270,13 @@ class MolecularFilmLimit(Tracker):
     the last state above the limit (``last_good_state``)."""
 
     priority = -10
+    #: the film (nm) an open-ended run of a draining scene stops at (:func:`open_end`)
+    DEFAULT_NM = 1.0
 
-    def __init__(self, min_film_nm: float, radius_m: float):
+    def __init__(self, min_film_nm: float, radius_m: float, note: str = ""):
         self.min_film_nm = check_number("min_film_nm", min_film_nm, gt=0)
         self.min_gap = self.min_film_nm * 1e-9 / check_number("radius_m", radius_m, gt=0)
+        self.note = note
 
     def handle(self, step, run):
         gap = step.diag.get("gap")
@@ -282,7 +285,68 @@ class MolecularFilmLimit(Tracker):
                 f"the film to the wall is {gap / self.min_gap * self.min_film_nm:.3g} nm "
                 f"at t = {step.t:.6g}, thinner than {self.min_film_nm:g} nm (a hydration "
                 "layer, a lipid headgroup): the continuum film ends there, a physical limit "
-                "of the model; the vesicle is in molecular contact with the glass"))
+                "of the model; the vesicle is in molecular contact with the glass"
+                + (f" ({self.note})" if self.note else "")))
+
+
+def no_rest(scene) -> tuple | None:
+    """Why ``scene`` has no state of rest, as ``(kind, words)``, or None when it may have
+    one (a repulsion at the wall that can hold the weight, or a force that ends the run
+    in contact).  ``kind`` is ``"no_wall"`` (it sediments without end), ``"drains"``
+    (nothing holds it off the wall: the film thins without end, ever more slowly) or
+    ``"stationary"`` (the vertical double-layer force leaves a steady flow along the
+    membrane: a stationary shape whose net force is not zero, see
+    :class:`~vesiclekit.physics.forces.Electrostatics`)."""
+    if not scene.wall:
+        return "no_wall", "without a wall nothing stops its sedimentation"
+    forces = [f for f in (scene.electrostatics, *scene.extra_forces) if f is not None]
+    if any(f.contact_gap > 0 for f in forces):
+        return None                          # an attraction ends it in contact
+    for f in forces:
+        film = f.film_pressure()
+        if film is not None and float(film[0](0.0)) > 0:
+            return None
+    if any(getattr(f, "mode", None) == "vertical" and getattr(f, "psi_ie", 0) > 0
+           for f in forces):
+        return "stationary", ("its vertical double-layer force leaves a steady flow along "
+                              "the membrane, a stationary shape that is never at rest")
+    return "drains", ("nothing holds it off the wall (no repulsion): its film drains "
+                      "without end")
+
+
+def open_end(scene, t_end: float, trackers=()) -> list:
+    """The trackers a run needs to end at all: none for a finite ``t_end`` or a scene
+    that can come to rest; for an infinite one on a physical scene whose film drains
+    (:func:`no_rest`), a :class:`MolecularFilmLimit` at :attr:`MolecularFilmLimit.DEFAULT_NM`
+    (status ``"molecular_film"``, said in a warning and in the summary's message).
+
+    Raises
+    ------
+    ParameterError
+        ``t_end = inf`` on a scene that has no rest and no such limit: without a wall,
+        a stationary vertical-mode scene, or a dimensionless draining one (no radius, so
+        no molecular scale).
+    """
+    from vesiclekit.errors import ParameterError
+    if math.isfinite(t_end) or not callable(getattr(scene, "terms", None)):
+        return []                            # a stand-in scene says nothing of its physics
+    why = no_rest(scene)
+    if why is None or (why[0] == "drains"
+                       and any(isinstance(tr, MolecularFilmLimit) for tr in trackers)):
+        return []
+    kind, words = why
+    physical = getattr(scene, "physical", None)
+    if kind != "drains" or physical is None:
+        hint = (", or give the scene in physical units (vesicle.radius_um): its run then "
+                "stops where the film reaches molecular thickness"
+                if kind == "drains" else "")
+        raise ParameterError(f"t_end = inf on scene {scene.name!r}: {words}, so the run "
+                             f"would never end: give a finite t_end (--t-end){hint}")
+    nm = MolecularFilmLimit.DEFAULT_NM
+    note = (f"t_end = inf: {words}, so the run stops where the film is {nm:g} nm thin")
+    import warnings
+    warnings.warn(f"{note} (status molecular_film)", stacklevel=3)
+    return [MolecularFilmLimit(nm, physical.radius, note=note)]
 
 
 class WallClockCap(Tracker):
