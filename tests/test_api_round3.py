@@ -436,3 +436,37 @@ def test_cli_t_end_inf_on_a_dimensionless_uncharged_scene_is_one_line(tmp_path):
                         "--quiet"], capture_output=True, text=True, timeout=300,
                        env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "t_end = inf" in p.stderr
+
+
+# --- every public entry point names a wrong type ----------------------------------------
+
+ENTRY_POINTS = {
+    "Meridian('x')": lambda: vk.Meridian("x"),
+    "Meridian([[1, 'a']])": lambda: vk.Meridian([[1.0, "a"], [0.0, 1.0]]),
+    "TriMesh('x', 'y')": lambda: vk.TriMesh("x", "y"),
+    "icosphere('2')": lambda: vk.icosphere("2"),
+    "surface_geometry(5)": lambda: vk.surface_geometry(5),
+    "bending_traction('m')": lambda: vk.bending_traction("m"),
+    "PhysicalParameters(radius='1')": lambda: vk.PhysicalParameters(radius="1"),
+    "Numerics(t_end='10')": lambda: vk.Numerics(t_end="10"),
+    "Electrostatics('1', 2)": lambda: vk.Electrostatics("1", 2.0),
+    "EvansRawicz(c='0.1')": lambda: vk.EvansRawicz(c="0.1"),
+    "ConstantTension('1')": lambda: vk.ConstantTension("1"),
+    "IncompressibleMembrane(K_ext=None)": lambda: vk.IncompressibleMembrane(K_ext=None),
+    "debye_length('3')": lambda: vk.debye_length("3"),
+    "derjaguin_pressure(0.1, '1', 2)": lambda: vk.derjaguin_pressure(0.1, "1", 2.0),
+    "evans_rawicz_tension('0.01')": lambda: vk.evans_rawicz_tension("0.01"),
+    "evans_rawicz_strain([1, 'a'])": lambda: vk.evans_rawicz_strain([1.0, "a"]),
+    "validate('brenner', height='2')": lambda: vk.validate("brenner", height="2"),
+    "Scene.load(3)": lambda: vk.Scene.load(3),
+    "Scene.preset(None)": lambda: vk.Scene.preset(None),
+    "simulate(3)": lambda: vk.simulate(3),
+    "run_scene('stiff-drop', out=123)": lambda: vk.run_scene("stiff-drop", out=123),
+}
+
+
+@pytest.mark.parametrize("call", list(ENTRY_POINTS))
+def test_a_public_entry_point_names_a_wrong_type(call):
+    with pytest.raises(ParameterError) as err:
+        ENTRY_POINTS[call]()
+    assert "\n" not in str(err.value)

@@ -217,8 +217,15 @@ def check_string(name: str, value) -> str:
 
 
 def check_finite_array(name: str, array) -> np.ndarray:
-    """Raise if an array (a state, a set of node positions) holds NaN or inf."""
-    a = np.asarray(array, dtype=float)
+    """Raise if an array (a state, a set of node positions) is not numbers or holds NaN
+    or inf."""
+    if isinstance(array, (str, bytes)):
+        raise ParameterError(f"{name} = {_fmt(array)} is a string: must be an array of numbers")
+    try:
+        a = np.asarray(array, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {_fmt(array)} is {_kind(array)} that is not all "
+                             "numbers: must be an array of numbers") from None
     if not np.all(np.isfinite(a)):
         bad = int(np.count_nonzero(~np.isfinite(a)))
         raise ParameterError(f"{name} holds {bad} non-finite value(s) (NaN or inf): "
