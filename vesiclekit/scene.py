@@ -19,11 +19,11 @@ TOML layout (every table but ``[vesicle]`` and ``[start]`` is optional)::
     radius_um = 10.0
     kappa_kT = 40.0
     reduced_volume = 1.0
-    shape = "prolate"  # for reduced_volume < 1: prolate or oblate
+    shape = "prolate"  # for reduced_volume < 1: prolate (default) or oblate
     tilt_deg = 0.0
     [fluid]
-    delta_rho = 35.0          # kg/m^3 (physical scenes)
-    viscosity = 1.0e-3        # Pa s (physical scenes)
+    delta_rho = 35.0          # kg/m^3 (physical scenes; default the paper's)
+    viscosity = 1.5e-3        # Pa s (physical scenes; default 1 M glucose, units.py)
     viscosity_ratio = 1.0
     [wall]
     present = true
@@ -32,7 +32,7 @@ TOML layout (every table but ``[vesicle]`` and ``[start]`` is optional)::
     sigma_glass_mC = 0.2   # default: the paper's glass
     mode = "normal"    # default; or "vertical", see physics.tractions
     [van_der_waals]    # leave out for no attraction to the glass (as the paper)
-    hamaker_J = 1.0e-20  # J; dimensionless scenes give hamaker = A/kappa_b
+    hamaker_J = 1.0e-20  # required: J; dimensionless scenes give hamaker = A/kappa_b
     [tension]          # default: the paper's membrane, as below
     model = "evans-rawicz"   # or "constant", which needs Sigma
     c = 0.1
@@ -40,7 +40,7 @@ TOML layout (every table but ``[vesicle]`` and ``[start]`` is optional)::
     [start]
     height = 7.0       # centre height above the wall, in R0
     [numerics]
-    t_end = 2000.0     # inf runs until equilibrium
+    t_end = 2000.0     # inf: until equilibrium (a draining film: its 1 nm limit)
     [solver.3d]        # options of one solver's model (vesiclekit.solvers.options)
     geometry_method = "meyer"
 
