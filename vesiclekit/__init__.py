@@ -23,7 +23,8 @@ def _interrupt_at_startup(signum, frame):  # pragma: no cover - timing-dependent
 # ``python -m vesiclekit``: Ctrl-C during the imports (before the command line's own
 # handling, which restores Python's handler) ends the program with one line and status
 # 130, not a traceback of whatever was being imported.
-if "-m" in getattr(_sys, "orig_argv", ())[:-1] and \
+# (sys.argv[0] is "-m" while the package of ``-m`` is being imported)
+if _sys.argv[:1] == ["-m"] and "-m" in getattr(_sys, "orig_argv", ())[:-1] and \
         _sys.orig_argv[_sys.orig_argv.index("-m") + 1] == __name__:
     import signal as _signal
     _signal.signal(_signal.SIGINT, _interrupt_at_startup)
