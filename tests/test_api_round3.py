@@ -111,6 +111,8 @@ def _arrays_cases(arrays):
         "state_t pair": ("state_t", {"state_t": np.array([1.0, 2.0])}),
         "state_t inf": ("state_t", {"state_t": np.array(np.inf)}),
         "state_dt text": ("state_dt", {"state_dt": np.array("fast")}),
+        "state_y off its mesh": ("faces", {"faces": np.array([[0, 1, 2], [0, 2, 3],
+                                                              [0, 3, 1], [1, 3, 2]])}),
         "record not json": ("checkpoint_meta", {"checkpoint_meta": np.array("{steps: 3")}),
         "record a list": ("checkpoint_meta", {"checkpoint_meta": np.array("[1, 2]")}),
         "record numbers": ("checkpoint_meta", {"checkpoint_meta": np.arange(3.0)}),

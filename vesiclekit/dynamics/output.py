@@ -290,10 +290,9 @@ def load_checkpoint(path):
     if y.ndim != 1 or y.dtype.kind not in "fiu" or not y.size:
         raise _bad(path, "state_y", f"has shape {y.shape} and type {y.dtype}: must be a "
                    "non-empty 1-D array of numbers")
-    if "n_unknowns" in meta and y.size != meta["n_unknowns"] and \
-            not _remeshed(data, meta):
-        raise _bad(path, "state_y", f"has {y.size} values: its record says n_unknowns = "
-                   f"{meta['n_unknowns']}")
+    size, why = _state_size(data, meta)
+    if size is not None and y.size != size:
+        raise _bad(path, "state_y", f"has {y.size} values: {why}")
     if not np.all(np.isfinite(y)):
         raise _bad(path, "state_y", "holds non-finite values")
     t = _scalar(path, data, "state_t")
@@ -308,11 +307,18 @@ def load_checkpoint(path):
     return data, meta, traj
 
 
-def _remeshed(data, meta) -> bool:
-    """Whether the checkpoint's model changed its node count (a remeshing 3D model keeps
-    its faces with the trajectory's extra arrays): then ``state_y`` need not have the
-    starting ``n_unknowns``; the model checks it against its faces on resume."""
-    return "faces" in data
+def _state_size(data, meta) -> tuple:
+    """How many values ``state_y`` must have, and why: three per vertex of the saved
+    ``faces`` (a triangulated model keeps its mesh with the trajectory's extra arrays, and
+    may have remeshed to another node count; a closed mesh uses every vertex), else the
+    record's ``n_unknowns``; ``(None, "")`` when neither is there."""
+    faces = data.get("faces")
+    if faces is not None and faces.size and faces.dtype.kind in "iu" and faces.min() >= 0:
+        n = 3 * (int(faces.max()) + 1)
+        return n, f"its mesh (faces) has {n // 3} vertices, {n} values"
+    if "n_unknowns" in meta:
+        return meta["n_unknowns"], f"its record says n_unknowns = {meta['n_unknowns']}"
+    return None, ""
 
 
 def _fmt_value(v) -> str:
@@ -442,7 +448,7 @@ class OutputFolder:
             raise ParameterError(f"cannot resume from {path}: it belongs to another run ("
                                  + ("; ".join(diffs) or "digest differs") + ")" + _START_OVER)
         n = int(identity.get("n_unknowns", data["state_y"].size))
-        if data["state_y"].size != n and not _remeshed(data, cm):
+        if data["state_y"].size != n and "faces" not in data:   # (a mesh: load_checkpoint)
             raise _bad(path, "state_y", f"has {data['state_y'].size} values: this run's "
                        f"state has {n}")
         t = float(np.asarray(data["state_t"]).reshape(-1)[0])
