@@ -26,7 +26,7 @@ def _interrupt_at_startup(signum, frame):  # pragma: no cover - timing-dependent
 # (sys.argv[0] is "-m" while the package of ``-m`` is being imported)
 if _sys.argv[:1] == ["-m"] and "-m" in getattr(_sys, "orig_argv", ())[:-1] and \
         _sys.orig_argv[_sys.orig_argv.index("-m") + 1] == __name__:
-    import signal as _signal
+    import _signal            # the built-in module: no Python-level import before it
     _signal.signal(_signal.SIGINT, _interrupt_at_startup)
 
 from ._version import __version__  # noqa: E402
