@@ -460,6 +460,14 @@ ENTRY_POINTS = {
     "evans_rawicz_tension('0.01')": lambda: vk.evans_rawicz_tension("0.01"),
     "evans_rawicz_strain([1, 'a'])": lambda: vk.evans_rawicz_strain([1.0, "a"]),
     "validate('brenner', height='2')": lambda: vk.validate("brenner", height="2"),
+    "membrane_traction('x', terms, 12.5)": lambda: vk.membrane_traction(
+        "x", vk.Scene.preset("stiff-drop").terms(), 12.5),
+    "membrane_traction(geom, 'x', 12.5)": lambda: vk.membrane_traction(
+        vk.Meridian(np.c_[np.sin(np.linspace(0, np.pi, 17)), 2 - np.cos(np.linspace(0, np.pi, 17))]),
+        "x", 12.5),
+    "membrane_traction(geom, terms, -1)": lambda: vk.membrane_traction(
+        vk.Meridian(np.c_[np.sin(np.linspace(0, np.pi, 17)), 2 - np.cos(np.linspace(0, np.pi, 17))]),
+        vk.Scene.preset("stiff-drop").terms(), -1.0),
     "Scene.load(3)": lambda: vk.Scene.load(3),
     "Scene.preset(None)": lambda: vk.Scene.preset(None),
     "simulate(3)": lambda: vk.simulate(3),

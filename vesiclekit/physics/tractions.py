@@ -98,6 +98,26 @@ class Traction:
                         self.sigma, {k: v * factor for k, v in self.parts.items()})
 
 
+_GEOMETRY = ("H", "K", "lap_H", "normals", "height", "normal_z", "area")
+
+
+def _check_traction_arguments(geom, terms, area0) -> float:
+    """The argument types of :func:`membrane_traction`, named when wrong (cheap: it runs
+    in every right-hand side)."""
+    from ..errors import ParameterError, _fmt, _kind, check_number
+    if not (hasattr(terms, "forces") and hasattr(terms, "tension")):
+        raise ParameterError(f"terms = {_fmt(terms)} is {_kind(terms)}: must be a "
+                             "vesiclekit.scene.Terms (scene.terms())")
+    missing = [a for a in _GEOMETRY if not hasattr(geom, a)]
+    if missing:
+        raise ParameterError(f"geom = {_fmt(geom)} is {_kind(geom)} without "
+                             f"{', '.join(missing)}: must be a membrane geometry (a Meridian, "
+                             "vesiclekit.surface_geometry(mesh))")
+    if isinstance(area0, float) and 0.0 < area0 < float("inf"):
+        return area0
+    return check_number("area0", area0, gt=0, unit="R0^2")
+
+
 def membrane_traction(geom, terms, area0: float, parts: bool = False) -> Traction:
     r"""All the tractions a scene asks for, on one geometry.
 
@@ -127,6 +147,7 @@ def membrane_traction(geom, terms, area0: float, parts: bool = False) -> Tractio
     force the scene does not ask for is never evaluated.
     """
     from .forces.base import normal_part
+    area0 = _check_traction_arguments(geom, terms, area0)
     sigma = float(terms.tension.tension(geom.area, area0))
     q = np.zeros_like(np.asarray(geom.H, dtype=float))
     vector = None
