@@ -14,7 +14,9 @@ import argparse
 import json
 import math
 import re
+import signal
 import sys
+import threading
 import warnings
 
 from vesiclekit.errors import ParameterError, VesiclekitError
@@ -148,7 +150,9 @@ def _run_outcome(summary) -> int:
     """Say on stderr how a run ended, unless it is an ordinary result; the exit status.
 
     0: equilibrium or end time; 0 and one line for a contact with the wall (a
-    physical outcome: the state at contact is the result); 1 and ``run failed:
+    physical outcome: the state at contact is the result) or the molecular-film limit
+    (the film thinner than a molecule: the last state above it is under
+    ``last_good_state``); 1 and ``run failed:
     ...`` for a failed run (its summary holds no result, only ``last_good_state``).
     """
     status = summary.get("status")
@@ -159,6 +163,8 @@ def _run_outcome(summary) -> int:
         return 1
     if status == "contact":
         sys.stderr.write(f"vesiclekit: run ended in contact with the wall: {msg}\n")
+    if status == "molecular_film":   # a physical limit of the model, not a failure
+        sys.stderr.write(f"vesiclekit: run ended at the molecular-film limit: {msg}\n")
     return 0
 
 
@@ -302,7 +308,20 @@ def _check_args(args):
 
 
 def main(argv=None) -> int:
-    """Entry point of ``python -m vesiclekit``; returns the exit status."""
+    """Entry point of ``python -m vesiclekit``; returns the exit status (130 on Ctrl-C,
+    wherever it lands: one line, no traceback)."""
+    try:
+        if threading.current_thread() is threading.main_thread():
+            # from here Ctrl-C is a KeyboardInterrupt again (vesiclekit/__init__ ends the
+            # program during the imports), which the run loop turns into a checkpoint
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+        return _main(argv)
+    except KeyboardInterrupt:
+        sys.stderr.write("vesiclekit: interrupted\n")
+        return 130
+
+
+def _main(argv) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
@@ -310,9 +329,9 @@ def main(argv=None) -> int:
         return 0
     with warnings.catch_warnings(record=True) as caught:
         status = _run(args)
-    if status != 2:
-        # a warning is news about a result: one line each, after it; a refused command
-        # prints only the line that says why
+    if status in (0, 1):
+        # a warning is news about a result: one line each, after it; a refused or an
+        # interrupted command prints only the line that says why
         for text in dict.fromkeys(_one_line(w.message) for w in caught):
             sys.stderr.write(f"vesiclekit: warning: {text}\n")
     return status

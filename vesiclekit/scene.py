@@ -19,28 +19,28 @@ TOML layout (every table but ``[vesicle]`` and ``[start]`` is optional)::
     radius_um = 10.0
     kappa_kT = 40.0
     reduced_volume = 1.0
-    shape = "prolate"  # for reduced_volume < 1: prolate or oblate
+    shape = "prolate"  # for reduced_volume < 1: prolate (default) or oblate
     tilt_deg = 0.0
     [fluid]
-    delta_rho = 35.0          # kg/m^3 (physical scenes)
-    viscosity = 1.0e-3        # Pa s (physical scenes)
+    delta_rho = 35.0          # kg/m^3 (physical scenes; default the paper's)
+    viscosity = 1.5e-3        # Pa s (physical scenes; default 1 M glucose, units.py)
     viscosity_ratio = 1.0
     [wall]
     present = true
     [electrostatics]   # leave out for an uncharged scene
-    debye_nm = 214.0   # or salt_mM; dimensionless: kappa_ie and psi_ie
-    sigma_glass_mC = 0.2
-    mode = "normal"    # or "vertical", see physics.tractions
+    debye_nm = 214.0   # required: or salt_mM; dimensionless: kappa_ie and psi_ie
+    sigma_glass_mC = 0.2   # default: the paper's glass
+    mode = "normal"    # default; or "vertical", see physics.tractions
     [van_der_waals]    # leave out for no attraction to the glass (as the paper)
-    hamaker_J = 1.0e-20  # J; dimensionless scenes give hamaker = A/kappa_b
-    [tension]
-    model = "evans-rawicz"   # or "constant" with Sigma
+    hamaker_J = 1.0e-20  # required: J; dimensionless scenes give hamaker = A/kappa_b
+    [tension]          # default: the paper's membrane, as below
+    model = "evans-rawicz"   # or "constant", which needs Sigma
     c = 0.1
-    K_A = 0.2          # N/m; dimensionless scenes give K_ext
+    K_A = 0.2          # N/m; dimensionless scenes give K_ext (default 1.2e8)
     [start]
     height = 7.0       # centre height above the wall, in R0
     [numerics]
-    t_end = 2000.0     # inf runs until equilibrium
+    t_end = 2000.0     # inf: until equilibrium (a draining film: its 1 nm limit)
     [solver.3d]        # options of one solver's model (vesiclekit.solvers.options)
     geometry_method = "meyer"
 
@@ -53,6 +53,9 @@ ones.  A dimensionless scene takes ``K_ext``, ``kappa_ie``, ``psi_ie`` and
 and ``hamaker_J``.  The force tables (``tension``, ``electrostatics``,
 ``van_der_waals``) and their keys come from the force registry
 :data:`vesiclekit.physics.forces.FORCES`: each force reads and writes its own table.
+A force table that is present names the keys it cannot do without (the screening of
+``[electrostatics]``, the Hamaker constant of ``[van_der_waals]``, ``Sigma`` of a
+constant tension); its other keys have the stated defaults of the layout above.
 
 :meth:`Scene.load` reads an argument ending in ``.toml`` as a file, a preset
 name as the preset (a file or folder of that name does not shadow it; write
@@ -61,6 +64,7 @@ name as the preset (a file or folder of that name does not shadow it; write
 from __future__ import annotations
 
 from collections.abc import Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 import os
@@ -228,6 +232,9 @@ class Scene:
     physical: PhysicalParameters | None = None
     #: further force plug-ins (:data:`vesiclekit.physics.forces.FORCES`), one per name
     extra_forces: tuple = ()
+    #: the TOML file the scene was read from (None: a preset or built in code); errors
+    #: found later in its values (a resolution the solver refuses) name it
+    source: str | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
         check_string("name", self.name)
@@ -487,7 +494,7 @@ class Scene:
         except RecursionError:  # arrays or inline tables nested thousands deep
             raise ParameterError(f"{where} is not valid TOML: nested too deeply") from None
         try:
-            return cls.from_dict(data, name=path.stem)
+            return replace(cls.from_dict(data, name=path.stem), source=str(path))
         except ParameterError as exc:
             raise ParameterError(f"{where}: {exc}") from None
 
@@ -534,6 +541,20 @@ class Scene:
         if exists:
             return cls.from_toml(p)
         return cls.preset(text)
+
+
+@contextmanager
+def scene_values(scene):
+    """Name the scene's file in a :class:`ParameterError` raised inside (a value of the
+    file that a solver or the run loop refuses after loading: ``scene file 'x.toml':
+    numerics.resolution = 3 is out of range ...``)."""
+    try:
+        yield
+    except ParameterError as exc:
+        source = getattr(scene, "source", None)
+        if not source or source in str(exc):
+            raise
+        raise ParameterError(f"scene file {_fmt(source)}: {exc}") from None
 
 
 def preset_names() -> list:

@@ -93,11 +93,11 @@ from vesiclekit.dynamics.integrators import (Stepper, choose_integrator, integra
                                              make_integrator)
 from vesiclekit.dynamics.models import make_model
 from vesiclekit.dynamics.output import (CHECKPOINT, LOCK, SUMMARY, TRAJECTORY,  # noqa: F401
-                                        OutputFolder, RunLock, json_value, prepare_folder,
+                                        CheckpointError, OutputFolder, RunLock, json_value, prepare_folder,
                                         run_digest, run_identity, scene_name)
 from vesiclekit.dynamics.trackers import (CheckpointTracker, DtLimitTracker,
                                           EquilibriumTracker, Finished, ProgressTracker, Step,
-                                          TrajectoryTracker)
+                                          TrajectoryTracker, open_end)
 from vesiclekit.dynamics.trajectory import DIAGNOSTICS, OPTIONAL_DIAGNOSTICS, Trajectory
 
 #: Summary entries that describe the final state: null when the run has no result.
@@ -112,7 +112,8 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
 
     Parameters
     ----------
-    scene : Scene
+    scene : Scene, str or path
+        A scene, a preset name or a TOML file (:meth:`~vesiclekit.scene.Scene.load`).
         Uses ``scene.name``, ``scene.numerics`` (``t_end``, ``integrator``,
         ``rtol``, ``atol``, ``dt``, ``equilibrium_velocity``,
         ``equilibrium_time``, ``equilibrium_force``, ``save_every``, ``max_steps``),
@@ -136,7 +137,9 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         Progress line on stderr.
     t_end : float or None
         Overrides ``scene.numerics.t_end`` (t0; ``inf``: until equilibrium,
-        ``max_steps`` or a failure).
+        ``max_steps`` or a failure).  A scene that never comes to rest refuses ``inf``,
+        except a physical one whose film drains: it stops at the molecular film
+        (:func:`~vesiclekit.dynamics.trackers.open_end`, status ``"molecular_film"``).
     model : object, optional
         A ready model (implementing :class:`vesiclekit.protocols.Model`) instead of
         building one.
@@ -175,8 +178,13 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         as it is, after the checkpoint is written (with ``out``); it is never
         retried, nor turned into a ``"failed"`` summary.
     """
+    scene = _scene_argument(scene)
+    _check_arguments(solver=solver, out=out, resolution=resolution, resume=resume,
+                     force=force, progress=progress, integrator=integrator,
+                     checkpoint_every=checkpoint_every, trackers=trackers)
     t_end = check_number("t_end", scene.numerics.t_end if t_end is None else t_end, gt=0,
                          allow_inf=True)
+    trackers = tuple(trackers) + tuple(open_end(scene, t_end, trackers))  # an end at all
     if resume and force:
         raise ParameterError("resume and force exclude each other: resume continues an "
                              "unfinished run, force replaces the results with a new one")
@@ -199,6 +207,46 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
                 with contextlib.suppress(OSError):
                     out.rmdir()  # only if empty
             raise
+
+
+def _scene_argument(scene):
+    """A :class:`~vesiclekit.scene.Scene` from what the caller named: a scene (or a
+    stand-in with ``numerics``), a preset name or a TOML path (:meth:`Scene.load`)."""
+    import os
+    from vesiclekit.errors import _fmt, _kind
+    from vesiclekit.scene import Numerics, Scene
+    if isinstance(scene, (str, os.PathLike)):
+        return Scene.load(scene)
+    if not isinstance(getattr(scene, "numerics", None), Numerics):
+        raise ParameterError(f"scene = {_fmt(scene)} is {_kind(scene)}: must be a Scene, a "
+                             "preset name (vesiclekit.preset_names()) or a path to a .toml "
+                             "file")
+    return scene
+
+
+def _check_arguments(solver, out, resolution, resume, force, progress, integrator,
+                     checkpoint_every, trackers) -> None:
+    """The types of :func:`simulate`'s arguments, each named when it is wrong."""
+    import os
+    from vesiclekit.errors import _fmt, _kind, check_bool, check_int, check_string
+    check_string("solver", solver)      # which names: the registry, in make_model
+    if out is not None and not isinstance(out, (str, os.PathLike)):
+        raise ParameterError(f"out = {_fmt(out)} is {_kind(out)}: must be a path (a folder "
+                             "for the results) or None")
+    if resolution is not None:          # its range: the solver's, in make_model
+        check_int("resolution", resolution, ge=0)
+    for name, value in (("resume", resume), ("force", force), ("progress", progress)):
+        check_bool(name, value)
+    if integrator is not None:
+        check_string("integrator", integrator)
+    check_number("checkpoint_every", checkpoint_every, gt=0, allow_inf=True, unit="s")
+    if isinstance(trackers, (str, bytes)) or not hasattr(trackers, "__iter__"):
+        raise ParameterError(f"trackers = {_fmt(trackers)} is {_kind(trackers)}: must be a "
+                             "list of trackers (vesiclekit.dynamics.trackers)")
+    for tr in trackers:
+        if not callable(getattr(tr, "handle", None)):
+            raise ParameterError(f"trackers holds {_fmt(tr)}: a tracker has handle(step, "
+                                 "run) (vesiclekit.dynamics.trackers.Tracker)")
 
 
 def _simulate(scene, folder, *args):
@@ -252,7 +300,10 @@ class Run:
         self.wall0, self.cpu0 = time.perf_counter(), time.process_time()
         self.scene, self.solver, self.folder, self.t_end = scene, solver, folder, t_end
         self.numerics = numerics = scene.numerics
-        self.model = model = make_model(solver, scene, resolution) if model is None else model
+        from vesiclekit.scene import scene_values
+        with scene_values(scene):   # a value of a scene file a solver refuses names the file
+            self.model = model = make_model(solver, scene, resolution) if model is None \
+                else model
         y = np.asarray(model.initial_state(), dtype=float).ravel()
         shape0 = np.asarray(model.shape(y))
         self.node_dim = shape0.shape[1] if (shape0.ndim == 2 and shape0.size == y.size) else 1
@@ -315,7 +366,12 @@ class Run:
         # a model that remeshes with a new node count continues on the checkpoint's mesh
         restore_saved = getattr(self.model, "restore_saved", None)
         if restore_saved is not None:
-            restore_saved(traj.extra, y)
+            try:
+                restore_saved(traj.extra, y)
+            except Exception as exc:  # a state that does not fit the saved mesh
+                raise CheckpointError(f"{self.folder.path / CHECKPOINT} is not a valid "
+                                      f"checkpoint file (state_y: {exc}); pass force=True "
+                                      "(--force) to start over") from None
         self.good = (t, y.copy(), self.before["steps"])
         return t, y, dt, float(cm["next_save"])
 
