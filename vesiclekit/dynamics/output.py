@@ -368,13 +368,16 @@ class OutputFolder:
                         (self.path / fname).unlink()
             self.replace_old = False
 
-    def save_checkpoint(self, y, t: float, dt, record: dict, trajectory: Trajectory) -> None:
+    def save_checkpoint(self, y, t: float, dt, record: dict, trajectory: Trajectory,
+                        resume: dict | None = None) -> None:
         """Write ``checkpoint.npz``: the state ``y`` at ``t``, the step ``dt`` (None:
-        unknown), the ``record`` (steps, counters, ...) and the trajectory so far."""
+        unknown), the ``record`` (steps, counters, ...), the trajectory so far and the
+        ``resume`` arrays (what the integrator and the model carry between steps)."""
         atomic_savez(self.path / CHECKPOINT, state_y=y, state_t=np.array(t),
                      state_dt=np.array(np.nan if dt is None else dt),
                      checkpoint_meta=np.array(json.dumps(json_value(record))),
-                     **trajectory.to_arrays())
+                     **trajectory.to_arrays(),
+                     **{k: np.asarray(v) for k, v in (resume or {}).items()})
         self.retire_old(keep=(CHECKPOINT,))
 
     def write_results(self, summary: dict, trajectory: Trajectory) -> None:

@@ -83,6 +83,7 @@ class FrozenRosenbrock34(Rosenbrock34):
     def _prepare(self, rhs, t, y, dt, f0):
         if self._refresh or self.J is None or self.J.shape[0] != y.size:
             self.njev += 1
+            self._J_at = (float(t), np.array(y, dtype=float))   # for resume_state
             J = self.jac(t, y)
             if isinstance(J, np.ndarray):
                 check_state_finite(J, "Jacobian")

@@ -100,6 +100,8 @@ from vesiclekit.dynamics.trackers import (CheckpointTracker, DtLimitTracker,
                                           TrajectoryTracker)
 from vesiclekit.dynamics.trajectory import DIAGNOSTICS, OPTIONAL_DIAGNOSTICS, Trajectory
 
+#: Prefix of the checkpoint's arrays of :meth:`Run.resume_snapshot`.
+RESUME_PREFIX = "resume__"
 #: Summary entries that describe the final state: null when the run has no result.
 RESULT_KEYS = ("t_final",) + DIAGNOSTICS[:3] + ("gap_um",) + DIAGNOSTICS[3:] + ("max_speed",)
 
@@ -286,6 +288,9 @@ class Run:
                                remesh=getattr(model, "remesh", None),
                                correct=getattr(model, "correct", None), check=model.check,
                                dt=dt)
+        if self.resumed:
+            self._restore_snapshot()
+        self.good_state = None   # resume_snapshot() at the last good state
         self.recorder = TrajectoryTracker(numerics.save_every, next_save)
         own = [self.recorder, EquilibriumTracker(self.detector),
                ProgressTracker(progress, self.label)]
@@ -317,7 +322,38 @@ class Run:
         if restore_saved is not None:
             restore_saved(traj.extra, y)
         self.good = (t, y.copy(), self.before["steps"])
+        self._restore = {k[len(RESUME_PREFIX):]: np.asarray(v) for k, v in data.items()
+                         if k.startswith(RESUME_PREFIX)}
         return t, y, dt, float(cm["next_save"])
+
+    def resume_snapshot(self) -> dict:
+        """What the integrator, the stepper's sway guard and the model carry from one
+        accepted step to the next (the frozen Jacobian's state, the controller's last
+        error, a solver's warm start): taken at each good state, written with the
+        checkpoint and given back on resuming (:meth:`_restore_snapshot`), so that a
+        resumed run continues as the uninterrupted one would."""
+        out = dict(self.integrator.resume_state())
+        out.update(self.stepper.sway.resume_state())
+        model_state = getattr(self.model, "resume_state", None)
+        if model_state is not None:
+            out.update({f"model_{k}": v for k, v in model_state().items()})
+        return {k: (np.array(v) if isinstance(v, np.ndarray) else v)
+                for k, v in out.items() if v is not None}
+
+    def _restore_snapshot(self) -> None:
+        """Give the checkpoint's :meth:`resume_snapshot` back (after the model took back
+        its mesh): the integrator first (it may form its Jacobian again, which calls the
+        model), then the model's own state."""
+        state = getattr(self, "_restore", None)
+        if not state:
+            return
+        value = {k: (v.item() if v.ndim == 0 else v) for k, v in state.items()}
+        self.integrator.restore_state(value, self.model.rhs)
+        self.stepper.sway.restore_state(value)
+        restore = getattr(self.model, "restore_resume_state", None)
+        if restore is not None:
+            restore({k[6:]: v for k, v in value.items() if k.startswith("model_")})
+        self._restore = None
 
     # -- the loop ------------------------------------------------------------------------------
     def start(self) -> None:
@@ -407,7 +443,9 @@ class Run:
         record = {**self.meta, "identity": self.identity, "steps": steps, **self.times(),
                   "counters": self.counters(), "next_save": self.recorder.next_save,
                   "equilibrium_since": self.detector.state(), "status": self.status}
-        self.folder.save_checkpoint(y, t, self.stepper.dt, record, self.trajectory)
+        self.folder.save_checkpoint(y, t, self.stepper.dt, record, self.trajectory,
+                                    resume={f"{RESUME_PREFIX}{k}": v for k, v in
+                                            (self.good_state or {}).items()})
         return True
 
     def summary(self) -> dict:

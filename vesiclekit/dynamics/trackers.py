@@ -114,6 +114,9 @@ class TrajectoryTracker(Tracker):
         if hasattr(model, "restore_saved"):   # its extra arrays follow a remesh
             traj.set_extra(model.extra_saved())
         run.good = (step.t, np.array(step.y, dtype=float), step.steps)
+        snapshot = getattr(run, "resume_snapshot", None)   # what a checkpoint resumes from
+        if snapshot is not None:
+            run.good_state = snapshot()
         if step.t >= self.next_save - 1e-12 * max(1.0, self.next_save):
             traj.add_shape(step.t, model.shape(step.y))
             self.next_save = step.t + self.save_every

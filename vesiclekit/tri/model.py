@@ -296,6 +296,30 @@ class TriModel(MembraneModel):
             self._mesh_history = [f[o[k]:o[k + 1]] for k in range(len(o) - 1)]
             self.layout_version = len(self._mesh_history) - 1
 
+    def resume_state(self) -> dict:
+        """What the model carries from one evaluation to the next, for a checkpoint: the
+        warm start of the tangential stabilisation's solve (its solution is only within
+        its CG tolerance of the exact one, so it depends on where the solve started),
+        the power iteration's vector (:meth:`stiffest_rate`), and the monitors of
+        :meth:`check_state` (the accepted area, the lowest energy)."""
+        tau = None if self.stabilizer is None else self.stabilizer._tau
+        return {"stabilizer_tau": tau, "stiff_vector": self._stiff_vector,
+                "accepted_area": self._accepted_area, "lowest_energy": self._lowest_energy}
+
+    def restore_resume_state(self, state: dict) -> None:
+        """Take back a :meth:`resume_state` (on resuming, after :meth:`restore_saved`);
+        arrays that do not fit the current mesh are left out."""
+        n = 3 * self.mesh0.n_vertices
+        tau = state.get("stabilizer_tau")
+        if self.stabilizer is not None and tau is not None and np.size(tau) == 2 * n // 3:
+            self.stabilizer._tau = np.array(tau, dtype=float).ravel()
+        v = state.get("stiff_vector")
+        if v is not None and np.size(v) == n:
+            self._stiff_vector = np.array(v, dtype=float).ravel()
+        for key in ("accepted_area", "lowest_energy"):
+            if state.get(key) is not None:
+                setattr(self, f"_{key}", float(state[key]))
+
     # ------------------------------------------------------------------ pieces
     def geometry(self, y):
         """Surface geometry of the state ``y``."""

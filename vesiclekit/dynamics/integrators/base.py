@@ -102,6 +102,21 @@ class Integrator:
     def on_failure(self) -> None:
         """Called when a trial step raised (NaN, check failure)."""
 
+    def resume_state(self) -> dict:
+        """What the integrator carries from one accepted step to the next (the
+        controller's last error, the step cap): a checkpoint keeps it, so that a
+        resumed run takes the steps the uninterrupted one takes.  Values are numbers
+        or arrays (:meth:`restore_state` takes them back)."""
+        return {"err_prev": self.err_prev, "rejected_last": self.rejected_last,
+                "dt_max": self.dt_max}
+
+    def restore_state(self, state: dict, rhs=None) -> None:
+        """Take back a :meth:`resume_state` (``rhs``: the model's, for what must be
+        formed again)."""
+        self.err_prev = float(state.get("err_prev", self.err_prev))
+        self.rejected_last = bool(state.get("rejected_last", self.rejected_last))
+        self.dt_max = float(state.get("dt_max", self.dt_max))
+
     def invalidate(self) -> None:
         """Called when the state changes size (a remesh): drop what depends on it."""
 

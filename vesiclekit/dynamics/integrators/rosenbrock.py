@@ -83,6 +83,33 @@ class Rosenbrock2(Integrator):
         s.update(njev=self.njev, nlu=self.nlu)
         return s
 
+    def resume_state(self) -> dict:
+        """The controller's state and where the Jacobian in use was formed (the state
+        ``jac_y`` at ``jac_t``), its age and the step its ``W`` was factored at: a
+        resumed run forms the same ``J`` and ``W`` again (:meth:`restore_state`)."""
+        out = super().resume_state()
+        out["rejects_in_row"] = self._rejects_in_row
+        if self.J is not None and not self._refresh and getattr(self, "_J_at", None):
+            out.update(jac_t=self._J_at[0], jac_y=self._J_at[1], J_age=self.J_age,
+                       lu_dt=self.lu_dt)
+        return out
+
+    def restore_state(self, state: dict, rhs=None) -> None:
+        super().restore_state(state, rhs)
+        self._rejects_in_row = int(state.get("rejects_in_row", 0))
+        if "jac_y" not in state or rhs is None:
+            self._refresh = True
+            return
+        t = float(state["jac_t"])
+        y = np.asarray(state["jac_y"], dtype=float).ravel()
+        # forming it again is work done (counted as every evaluation is)
+        f0 = self._f(rhs, t, y) if self.jac is None else None
+        self._refresh = True
+        self.J = None
+        self._prepare(rhs, t, y, float(state["lu_dt"]), f0)
+        self._last = None
+        self.J_age = int(state["J_age"])
+
     def invalidate(self) -> None:
         """Drop the Jacobian (it will be recomputed on the next step)."""
         self._refresh = True
@@ -132,6 +159,7 @@ class Rosenbrock2(Integrator):
         so that J follows the state along the direction it moves in (free: a
         W-method keeps its order for any J); then factor W = I - gamma dt J."""
         if self._refresh or self.J is None or self.J.shape[0] != y.size:
+            self._J_at = (float(t), np.array(y, dtype=float))   # for resume_state
             self.J = self._jacobian(rhs, t, y, f0)
             check_state_finite(self.J, "Jacobian")
             self.J_age = 0

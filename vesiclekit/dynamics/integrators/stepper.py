@@ -220,6 +220,22 @@ class SwayGuard:
         self.detections = 0
         self._last = None
 
+    def resume_state(self) -> dict:
+        """The guard's count, cap and last increment (a checkpoint keeps them)."""
+        out = {"sway_cap": self.cap, "sway_count": self.count, "sway_quiet": self.quiet,
+               "sway_detections": self.detections}
+        if self._last is not None:
+            out["sway_last"] = self._last
+        return out
+
+    def restore_state(self, state: dict) -> None:
+        self.cap = float(state.get("sway_cap", self.cap))
+        self.count = int(state.get("sway_count", self.count))
+        self.quiet = int(state.get("sway_quiet", self.quiet))
+        self.detections = int(state.get("sway_detections", self.detections))
+        last = state.get("sway_last")
+        self._last = None if last is None else np.array(last, dtype=float)
+
     def parked(self, step, dt: float, clean: bool = True) -> bool:
         if self.n <= 0 or step is None:
             return False
