@@ -63,9 +63,11 @@ def test_the_choice_is_capped_by_the_solver_range(monkeypatch):
     assert solvers.choose_resolution("axi", sc) == 60
 
 
-def test_3d_has_no_rule_and_keeps_its_level():
+def test_3d_keeps_its_level_when_its_graded_default_resolves_the_film():
+    # a uniform icosphere would need level 3 under the flattened patch of a 50 um
+    # vesicle; given no level the model grades its mesh toward the film instead
     sc = _from_sweep(50.0, 5.5)
-    assert solvers.minimum_resolution("3d", sc) is None
+    assert solvers.minimum_resolution("3d", sc) == 3
     assert solvers.choose_resolution("3d", sc) == solvers.default_resolution("3d")
 
 

@@ -18,8 +18,10 @@ Resolution of a run
 A run given no resolution (neither by the caller nor by the scene's
 ``numerics.resolution``) uses the larger of the solver's default and the fewest
 the scene needs (:func:`choose_resolution`; for the axisymmetric solver
-:func:`vesiclekit.axi.model.minimum_resolution`, which grows as the Debye layer
-thins relative to the vesicle).  A resolution that is given is used as given
+:func:`vesiclekit.axi.clustering.minimum_resolution`, which grows as the Debye layer
+thins relative to the vesicle; for the 3D solver's uniform icosphere
+:func:`vesiclekit.tri.sizing.minimum_resolution`, from the film and the patch the
+weight flattens, unless the model's graded default mesh resolves the film).  A resolution that is given is used as given
 (the model warns when it is below what the scene needs).
 
 Options of a model constructor
@@ -78,6 +80,11 @@ class Solver:
         ``"module:function"`` giving, for a scene, the fewest resolution that
         resolves it (None: the default is always enough); see
         :func:`choose_resolution`.
+    graded : str or None
+        ``"module:function"`` telling, for a scene, whether the model given no
+        resolution grades its mesh toward the film (the 3D model's refined start):
+        that mesh resolves what the uniform one of ``minimum`` would, so such a run
+        keeps the default.
     reference_integrator : str
         The integrator of the converged reference runs (the report's and the paper's):
         the stiff one the model is built for.
@@ -106,6 +113,7 @@ class Solver:
     resolution_range: tuple
     resolution_what: str
     minimum: str | None = None
+    graded: str | None = None
     reference_integrator: str = "ros34"
     resolution_tag: str = ""
     resolution_words: str = "{n} nodes"
@@ -187,6 +195,8 @@ SOLVERS = {
                  validation="vesiclekit.tri.validation", cases=("hr", "brenner", "drop"),
                  default_resolution=3, resolution_range=(2, 5),
                  resolution_what="icosphere level", reference_integrator="ros34s",
+                 minimum="vesiclekit.tri.sizing:minimum_resolution",
+                 graded="vesiclekit.tri.graded:refines_scene",
                  resolution_tag="L", resolution_words="level {n} ({nodes} nodes)",
                  node_count="vesiclekit.tri.mesh:icosphere_nodes", quick_resolution=2,
                  paper_resolution=3, study_resolutions=(2, 3, 4), study_full=(5,),
@@ -274,6 +284,10 @@ def choose_resolution(name: str, scene, resolution: int | None = None) -> int:
         except ParameterError as exc:
             raise ParameterError(f"{exc} ({name}: {entry.resolution_what})") from None
     need = minimum_resolution(name, scene)
+    if need is not None and need > entry.default_resolution and entry.graded is not None:
+        module_name, func_name = entry.graded.split(":")
+        if getattr(importlib.import_module(module_name), func_name)(scene):
+            need = None   # the model's own graded mesh resolves it at the default
     chosen = entry.default_resolution if need is None else max(entry.default_resolution, need)
     return min(chosen, entry.resolution_range[1])
 

@@ -98,6 +98,23 @@ class Refinement:
 DEFAULT_REFINE_RATIO = 5.0
 
 
+def refines_scene(scene) -> bool:
+    """Whether a 3D run of ``scene`` given no level starts from a graded mesh: the
+    scene's ``[solver.3d] refine`` if it sets one, else :func:`refines_by_default` with
+    the refinement options of that table (the registry's test of the 3D model's own
+    default, :func:`vesiclekit.solvers.choose_resolution`)."""
+    from vesiclekit.solvers import SOLVERS
+    table = dict((getattr(scene, "solver", None) or {}).get("3d", {}))
+    if table.get("refine") is not None:
+        return bool(table["refine"])
+    known = ("film_gap", "min_edge", "grading", "max_nodes", "film_radius")
+    try:
+        refinement = Refinement(**{k: table[k] for k in known if k in table})
+    except (ParameterError, TypeError):
+        return False   # the model itself names the bad option
+    return refines_by_default(scene.terms(), refinement, SOLVERS["3d"].default_resolution)
+
+
 def refines_by_default(terms, refinement: Refinement, level: int) -> bool:
     """Whether a 3D run with no explicit level starts from a graded mesh: with a wall and
     a force that acts in a layer at it (:attr:`vesiclekit.scene.Terms.film_layer`), when

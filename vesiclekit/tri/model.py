@@ -26,6 +26,7 @@ layer.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -195,6 +196,8 @@ class TriModel(MembraneModel):
                     f"the {g_min:.2g} R0 this mesh resolves (the lubrication film under the "
                     "lowest node must span about 0.3 of an edge); start higher or use a "
                     "finer resolution (each level divides the smallest gap by 4)")
+        if self.refinement is None:
+            self._warn_unresolved_film(scene)
         self._mobility_fix = None
         self._image_width2 = None
         self._no_glide = False
@@ -216,6 +219,26 @@ class TriModel(MembraneModel):
         # a transient nipple under the lowest node is what that check must not react to
         self._bottom_curvature = max(1.0, _bottom_curvature(self.mesh0))
         self.layout_version = 0       # the layout-version counter: meshes adopted (adopt_mesh)
+
+    def _warn_unresolved_film(self, scene) -> None:
+        """A UserWarning when the uniform icosphere is coarser than the scene's film needs
+        (:func:`vesiclekit.tri.sizing.minimum_resolution`), as the axisymmetric model
+        warns below its node count: the equilibrium gap would be set by the mesh."""
+        from vesiclekit.tri.sizing import contact_patch_radius, minimum_resolution
+        need = minimum_resolution(scene)
+        if self.resolution >= need:
+            return
+        a = contact_patch_radius(self.terms)
+        what = (f"the patch of radius ~{a:.2g} R0 that the weight flattens on the wall"
+                if a > 0 else "the film under the vesicle")
+        hi = SOLVERS["3d"].resolution_range[1]
+        fix = (f"use resolution >= {need}" if need <= hi else
+               f"no uniform level up to {hi} does") + \
+            " or give no resolution (a mesh graded toward the film)"
+        warnings.warn(f"resolution = {self.resolution} (uniform icosphere) cannot resolve "
+                      f"{what} with a film layer of {self.terms.film_layer:.2g} R0: {fix}; "
+                      "the equilibrium gap and the dynamics near the wall may be wrong",
+                      UserWarning, stacklevel=3)
 
     def _graded_mobility_fix(self):
         from vesiclekit.tri.mobility_fix import mobility_correction

@@ -31,6 +31,7 @@ point of a local paraboloid of gap :math:`z` and curvature :math:`C`.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -207,3 +208,95 @@ class ShapeSizing:
         """Node count of a mesh that follows the target: a node per
         :math:`\\tfrac{\\sqrt3}{2}h^2` of area (``weights``: the nodes' areas)."""
         return float(np.sum(np.asarray(weights) / (math.sqrt(3) / 2 * self.h ** 2)))
+
+
+# ============================================================================ uniform meshes
+#: Fewest edges across the radius of the flattened contact patch (:func:`film_edge_needed`).
+PATCH_EDGES = 2.0
+#: Largest mean edge of a uniform mesh under an undeformed film, in film widths
+#: :math:`\sqrt{2\ell}` (:func:`film_edge_needed`).
+SPHERE_FILM_EDGES = 0.5
+
+
+def contact_patch_radius(terms) -> float:
+    r"""Radius :math:`a` (R0) of the patch a vesicle's weight flattens on the wall, estimated.
+
+    Where the membrane lies flat on the film, the film pressure equals the Laplace
+    pressure :math:`2\sigma` of the rest (R0 = 1), and bending resists a flattening of
+    lateral size :math:`a` like a tension :math:`\kappa_b/a^2`, so the weight
+    :math:`F = g_0 V` (:math:`V = 4\pi/3`, units :math:`\kappa_b/R_0`) is carried when
+
+    .. math:: 2\pi\,(\sigma(\alpha)\,a^2 + 1) = F,\qquad \alpha = a^4/8,
+
+    :math:`\alpha` the area strain of a sphere whose cap of radius :math:`a` is pressed
+    flat at constant volume and :math:`\sigma(\alpha)` the scene's tension law.  A vesicle
+    lighter than :math:`2\pi\kappa_b/R_0` stays round (:math:`a = 0`).  For a deflated
+    vesicle (reduced volume below 1) the strain is smaller and the patch larger: the
+    estimate errs on the small side.  Capped at 1.
+    """
+    F = float(terms.g0) * 4.0 * math.pi / 3.0
+    A0 = 4.0 * math.pi
+
+    def excess(a):
+        sigma = float(terms.tension.tension(A0 * (1.0 + a ** 4 / 8.0), A0))
+        return 2.0 * math.pi * (max(sigma, 0.0) * a * a + 1.0) - F
+
+    if excess(1e-9) >= 0.0:
+        return 0.0
+    if excess(1.0) <= 0.0:
+        return 1.0
+    lo, hi = 1e-9, 1.0
+    for _ in range(60):   # bisection: the excess grows with a
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if excess(mid) < 0.0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def film_edge_needed(terms) -> float | None:
+    r"""Largest mean edge (R0) of a uniform mesh that resolves the film of ``terms``
+    (None: no wall or no force acting in a layer at it, :attr:`Terms.film_layer`).
+
+    With :math:`w = \sqrt{2\ell}` the width of the layer of depth :math:`\ell` under a
+    sphere and :math:`a` the flattened patch (:func:`contact_patch_radius`):
+
+    .. math:: h_{need} = \begin{cases} w/s & a \le w,\\
+              \max\big(a/n_a,\ w^2/(s\,a)\big) & a > w, \end{cases}
+
+    :math:`s` = ``SPHERE_FILM_EDGES`` (1/2), :math:`n_a` = ``PATCH_EDGES`` (2).  A round
+    film (:math:`a \le w`: the flattening is shallower than the layer) is integrated on
+    the curved patches of the nodes (:mod:`vesiclekit.tri.film_quadrature`), whose
+    sub-cells resolve it while an edge spans at most two film widths.  A flattened patch
+    deeper than the layer sets the gap by the shape the mesh can take: it needs
+    :math:`n_a` edges across its radius.  The second branch joins the first continuously
+    at :math:`a = w` and is :math:`a/n_a` from :math:`a = 2w` on.
+    """
+    if not terms.wall or terms.film_layer is None:
+        return None
+    w = math.sqrt(2.0 * float(terms.film_layer))
+    a = contact_patch_radius(terms)
+    if a <= w:
+        return w / SPHERE_FILM_EDGES
+    return max(a / PATCH_EDGES, w * w / (SPHERE_FILM_EDGES * a))
+
+
+@functools.lru_cache(maxsize=None)
+def icosphere_mean_edge(level: int) -> float:
+    """Mean edge length (R0) of the unit icosphere of ``level``."""
+    from vesiclekit.tri.mesh import icosphere
+    return float(icosphere(int(level)).edge_lengths().mean())
+
+
+def minimum_resolution(scene) -> int:
+    """Fewest icosphere level whose uniform mesh resolves ``scene``'s film
+    (:func:`film_edge_needed` against the level's mean edge); the coarsest level the
+    3D model accepts when the scene has no such film; one above the finest level when
+    none does (:func:`vesiclekit.solvers.choose_resolution` caps it, the model warns)."""
+    from vesiclekit.solvers import SOLVERS
+    lo, hi = SOLVERS["3d"].resolution_range
+    need = film_edge_needed(scene.terms()) if getattr(scene, "wall", True) else None
+    if need is None:
+        return lo
+    for level in range(lo, hi + 1):
+        if icosphere_mean_edge(level) <= need:
+            return level
+    return hi + 1

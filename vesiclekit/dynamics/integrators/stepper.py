@@ -208,12 +208,20 @@ class SwayGuard:
     :math:`\Delta y_n\cdot\Delta y_{n-1} < -\tfrac12|\Delta y_n||\Delta y_{n-1}|`;
     :attr:`cap` is then half the parked step.  An increment after a rejection or a
     redistribution starts the count again.  After ``n`` accepted steps without a
-    reversal the cap grows by 2% per step (the stability limit moves with the state).
+    reversal the cap grows by 2% per step (the stability limit moves with the state), but
+    only up to a *ceiling*, ``below`` (0.8) of the smallest parked step, above which it
+    creeps by ``creep`` (0.05%) per quiet step: lifted to the parked step again, the cap
+    would let the step controller climb back onto the limit, the mode grows until the next
+    detection, and a state at rest would burst every few tens of steps (a 1 um vesicle at
+    level 2 every 1.6 t0, each burst of node speeds resetting the equilibrium window).
     """
 
-    def __init__(self, n: int = 8, shrink: float = 0.5, relax: float = 1.02):
+    def __init__(self, n: int = 8, shrink: float = 0.5, relax: float = 1.02,
+                 below: float = 0.8, creep: float = 1.0005):
         self.n = int(n)
         self.shrink, self.relax = shrink, relax
+        self.below, self.creep = below, creep
+        self.ceiling = math.inf
         self.cap = math.inf
         self.count = 0
         self.quiet = 0
@@ -222,7 +230,8 @@ class SwayGuard:
 
     def resume_state(self) -> dict:
         """The guard's count, cap and last increment (a checkpoint keeps them)."""
-        out = {"sway_cap": self.cap, "sway_count": self.count, "sway_quiet": self.quiet,
+        out = {"sway_cap": self.cap, "sway_ceiling": self.ceiling,
+               "sway_count": self.count, "sway_quiet": self.quiet,
                "sway_detections": self.detections}
         if self._last is not None:
             out["sway_last"] = self._last
@@ -230,6 +239,7 @@ class SwayGuard:
 
     def restore_state(self, state: dict) -> None:
         self.cap = float(state.get("sway_cap", self.cap))
+        self.ceiling = float(state.get("sway_ceiling", self.ceiling))
         self.count = int(state.get("sway_count", self.count))
         self.quiet = int(state.get("sway_quiet", self.quiet))
         self.detections = int(state.get("sway_detections", self.detections))
@@ -247,13 +257,17 @@ class SwayGuard:
         self.count = self.count + 1 if reversed_ else 0
         if self.count >= self.n:
             self.cap = self.shrink * dt
+            self.ceiling = min(self.ceiling, self.below * dt)
             self.count = 0
             self.quiet = 0
             self.detections += 1
             return True
         self.quiet = 0 if reversed_ else self.quiet + 1
         if math.isfinite(self.cap) and self.quiet >= self.n:
-            self.cap *= self.relax
+            if self.cap < self.ceiling:
+                self.cap = min(self.cap * self.relax, self.ceiling)
+            else:   # at the ceiling: the limit may have moved, slowly
+                self.cap = self.ceiling = self.ceiling * self.creep
         return False
 
 
