@@ -124,3 +124,30 @@ def test_a_light_vesicle_at_rest_in_3d_ends_as_an_equilibrium():
     s, _ = simulate(_point(1.0, 2.0, height=1.045), "3d", resolution=2, t_end=40.0)
     assert s["status"] == "equilibrium" and s["t_final"] < 20.0
     assert abs(s["gap"] - 0.0381623) < 1e-6
+
+
+# -- a time to rest is resolved or flagged ----------------------------------------------------
+def test_settled_at_is_where_the_shape_stops_changing():
+    from vesiclekit.dynamics.events import rest_time, settled_at
+    t = np.linspace(0.0, 100.0, 101)
+    z = 1.0 + np.exp(-t / 2.0)                   # at rest (within 5e-5) from t = 20
+    assert settled_at(t, z, None, 5e-5) == 20.0
+    assert rest_time(t[:31], z[:31], None, np.ones(31), 1e-5, 5.0)["rest_time_resolved"]
+    # the test passed at t = 100, long after: the time is a bound, not a result
+    late = rest_time(t, z, None, np.ones(101), 1e-5, 5.0)
+    assert late == {"settled_at": 20.0, "rest_time_resolved": False}
+
+
+@pytest.mark.filterwarnings("ignore::vesiclekit.physics.double_layer.LinearDoubleLayerWarning")
+def test_a_coarse_meridian_flags_its_time_to_rest():
+    # 12 um at 25 nodes: the shape is at rest from t = 21 (as at 49 and 97 nodes), but its
+    # nodes slide along the stationary curve at ~5e-5 and the averaged test passes only at
+    # t = 310; 49 nodes pass at t = 28.8
+    sc = _point(12.0, 214.0)
+    coarse, _ = simulate(sc, "axi", resolution=25)
+    fine, _ = simulate(sc, "axi", resolution=49)
+    assert coarse["status"] == fine["status"] == "equilibrium"
+    assert fine["rest_time_resolved"] is True and coarse["rest_time_resolved"] is False
+    assert "bounds the time to rest" in coarse["message"]
+    assert abs(coarse["settled_at"] - fine["settled_at"]) < 1.0
+    assert fine["t_final"] - fine["settled_at"] < 10.0

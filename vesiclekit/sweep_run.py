@@ -143,11 +143,14 @@ def run_task(task: dict) -> dict:
                    t_final=t_final, steps=summary.get("steps"))
         if row["resolution"] is None:
             row["resolution"] = summary.get("resolution")
-        if status == "equilibrium":
+        # a time to rest the run did not resolve (the summary's message says why) is no
+        # equilibrium time: t_final only bounds it
+        rested = status == "equilibrium" and summary.get("rest_time_resolved") is not False
+        if rested:
             row["t_equilibrium"] = t_final
         if scene.physical is not None and t_final is not None:
             row["t_final_s"] = scene.physical.time_s(t_final)
-            if status == "equilibrium":
+            if rested:
                 row["t_equilibrium_s"] = row["t_final_s"]
     except _HardTimeout as exc:
         row = _input_columns(task, scene)

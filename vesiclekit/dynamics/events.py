@@ -218,3 +218,61 @@ class EquilibriumDetector:
         """Undo :meth:`state` after a resume (the averaging window restarts)."""
         self.since = None if not math.isfinite(since) else float(since)
         self._anchor = None
+
+
+def settled_at(t, centroid_height, gap, tolerance: float) -> float:
+    r"""The earliest recorded time from which the centroid height and the gap stay
+    within ``tolerance`` of their last values (nan for an empty series).
+
+    .. math:: t_s = \min\{t_k : |z_j - z_N| \le \delta,\ |g_j - g_N| \le \delta
+              \ \forall j \ge k\},
+
+    what the shape itself says about when it came to rest, whatever the node speeds
+    say.  Entries that are not finite (a gap without a wall) are left out of the test.
+    """
+    t = np.asarray(t, dtype=float)
+    if not t.size:
+        return math.nan
+    ok = np.ones(t.size, dtype=bool)
+    for series in (centroid_height, gap):
+        if series is None:
+            continue
+        x = np.asarray(series, dtype=float)
+        if x.size != t.size or not math.isfinite(x[-1]):
+            continue
+        ok &= ~(np.abs(x - x[-1]) > tolerance)
+    # the last index from which every later entry is within the tolerance
+    bad = np.flatnonzero(~ok)
+    k = 0 if not bad.size else int(bad[-1]) + 1
+    return float(t[min(k, t.size - 1)])
+
+
+def rest_time(t, centroid_height, gap, dt, equilibrium_velocity: float,
+              equilibrium_time: float) -> dict:
+    r"""Whether the time at which a run's equilibrium test passed is its time to rest.
+
+    The test passes at :math:`t_N` (the last entry) once the speeds stayed below
+    :math:`u_{eq}` for :math:`T_{eq}`.  The shape has come to rest at
+    :math:`t_s` = :func:`settled_at` with :math:`\delta = u_{eq}T_{eq}` (the displacement
+    the test allows over one window).  The time is *resolved* when
+
+    .. math:: t_N - t_s \le \max\big(2T_{eq} + 2\Delta t_{max},\ t_s/4\big),
+
+    :math:`\Delta t_{max}` the largest of the last steps: the test passed within about a
+    window of the shape's own rest.  Otherwise the speeds stayed above :math:`u_{eq}`
+    long after the shape stopped changing -- motion at the level of the discretisation
+    (nodes sliding along a stationary coarse curve), not physics -- and :math:`t_N`
+    only bounds the time to rest from above.
+
+    Returns ``{"settled_at": t_s, "rest_time_resolved": bool}``.
+    """
+    t = np.asarray(t, dtype=float)
+    if not t.size:
+        return {"settled_at": None, "rest_time_resolved": None}
+    ts = settled_at(t, centroid_height, gap, equilibrium_velocity * equilibrium_time)
+    steps = np.asarray(dt, dtype=float)[-5:] if dt is not None else np.zeros(1)
+    steps = steps[np.isfinite(steps)]
+    dt_max = float(steps.max()) if steps.size else 0.0
+    late = float(t[-1]) - ts
+    resolved = late <= max(2.0 * equilibrium_time + 2.0 * dt_max, 0.25 * ts)
+    return {"settled_at": ts, "rest_time_resolved": bool(resolved)}

@@ -157,7 +157,10 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         :data:`RESULT_KEYS` (null when the run failed), ``last_good_state``
         (failed runs only, else null), ``steps, runtime_s, cpu_s, resolution,
         integrator, n_unknowns, t_end`` (``"inf"`` for an infinite one),
-        ``resumed, equilibrium_test, digest`` and the integrator's counters.
+        ``resumed, equilibrium_test``, ``settled_at`` and ``rest_time_resolved`` (an
+        equilibrium: when the shape came to rest, and whether the test passed within
+        about a window of it, :func:`vesiclekit.dynamics.events.rest_time`; else
+        null), ``digest`` and the integrator's counters.
         Plain JSON values (NaN and inf become null).
     trajectory : Trajectory
 
@@ -448,6 +451,14 @@ class Run:
                                             (self.good_state or {}).items()})
         return True
 
+    def _rest_time(self, traj) -> dict:
+        """:func:`vesiclekit.dynamics.events.rest_time` of the trajectory."""
+        from vesiclekit.dynamics.events import rest_time
+        num = self.numerics
+        gap = traj["gap"] if "gap" in traj.keys() else None
+        return rest_time(traj["t"], traj["centroid_height"], gap, traj["dt"],
+                         num.equilibrium_velocity, num.equilibrium_time)
+
     def summary(self) -> dict:
         """The summary of the ended run (see :func:`simulate`)."""
         traj, status, message = self.trajectory, self.status, self.message
@@ -472,6 +483,17 @@ class Run:
         if not ok and len(traj):
             last_good = {"t": state["t_final"],
                          **{k: state[k] for k in RESULT_KEYS if k != "t_final"}}
+        rest = {"settled_at": None, "rest_time_resolved": None}
+        if status == "equilibrium" and ok and len(traj):
+            rest = self._rest_time(traj)
+            if rest["rest_time_resolved"] is False and message is None:
+                message = (f"the equilibrium test passed at t = {state['t_final']:.6g}, but "
+                           f"the shape had come to rest at t = {rest['settled_at']:.6g} (gap "
+                           "and centroid height within equilibrium_velocity x "
+                           "equilibrium_time of their final values): node speeds of "
+                           f"{state['max_speed']:.3g} R0/t0 stayed at the level of the "
+                           "discretisation, so t_final only bounds the time to rest from "
+                           "above; use a finer resolution to resolve it")
         t_end = self.t_end
         summary = {
             "scene": self.meta["scene"], "solver": self.solver, "status": status, "ok": ok,
@@ -481,7 +503,8 @@ class Run:
             **self.times(), "resolution": self.resolution,
             "integrator": self.meta["integrator"], "n_unknowns": self.meta["n_unknowns"],
             "t_end": t_end if math.isfinite(t_end) else "inf", "resumed": self.resumed,
-            "equilibrium_test": self.detector.how, "digest": self.digest, **self.counters(),
+            "equilibrium_test": self.detector.how, **rest, "digest": self.digest,
+            **self.counters(),
         }
         traj.meta.update(status=status, ok=ok, message=message)
         return json_value(summary)
