@@ -151,3 +151,16 @@ def test_a_coarse_meridian_flags_its_time_to_rest():
     assert "bounds the time to rest" in coarse["message"]
     assert abs(coarse["settled_at"] - fine["settled_at"]) < 1.0
     assert fine["t_final"] - fine["settled_at"] < 10.0
+
+
+@pytest.mark.filterwarnings("ignore::vesiclekit.physics.double_layer.LinearDoubleLayerWarning")
+def test_a_resumed_run_passes_the_averaged_test_when_the_uninterrupted_one_does():
+    # the averaged test's window (anchor state, force impulse) is in the checkpoint
+    sc = _point(12.0, 214.0)
+    with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
+        s1, _ = simulate(sc, "axi", out=a, resolution=25)
+        with pytest.raises(KeyboardInterrupt):
+            simulate(sc, "axi", out=b, resolution=25, trackers=[_Interrupt(300.0)])
+        s2, _ = simulate(sc, "axi", out=b, resolution=25, resume=True)
+    assert s1["equilibrium_test"] == s2["equilibrium_test"] == "averaged"
+    assert s1["t_final"] == s2["t_final"] and s1["steps"] == s2["steps"]

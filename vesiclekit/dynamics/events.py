@@ -214,6 +214,29 @@ class EquilibriumDetector:
         """What a checkpoint stores (``nan`` when not in a quiet stretch)."""
         return math.nan if self.since is None else self.since
 
+    def resume_state(self) -> dict:
+        """The averaged test's window (its anchor state and the force impulse so far),
+        for a checkpoint: with it a resumed run passes the test when the uninterrupted
+        one would (:meth:`restore_state`)."""
+        a, (impulse, t_imp, f_imp) = self._anchor, self._impulse
+        out = {"eq_impulse": impulse, "eq_impulse_t": t_imp,
+               "eq_impulse_f": math.nan if f_imp is None else f_imp}
+        if a is not None:
+            out.update(eq_anchor_t=a[0], eq_anchor_z=a[1], eq_anchor_nodes=a[2],
+                       eq_anchor_speed=a[3])
+        return out
+
+    def restore_state(self, state: dict) -> None:
+        """Take back a :meth:`resume_state` (after :meth:`restore`)."""
+        if "eq_anchor_nodes" in state:
+            self._anchor = (float(state["eq_anchor_t"]), float(state["eq_anchor_z"]),
+                            np.array(state["eq_anchor_nodes"], dtype=float),
+                            float(state["eq_anchor_speed"]))
+        if "eq_impulse" in state:
+            f = float(state["eq_impulse_f"])
+            self._impulse = (float(state["eq_impulse"]), float(state["eq_impulse_t"]),
+                             f if math.isfinite(f) else None)
+
     def restore(self, since: float) -> None:
         """Undo :meth:`state` after a resume (the averaging window restarts)."""
         self.since = None if not math.isfinite(since) else float(since)

@@ -332,7 +332,9 @@ class Run:
     def resume_snapshot(self) -> dict:
         """What the integrator, the stepper's sway guard and the model carry from one
         accepted step to the next (the frozen Jacobian's state, the controller's last
-        error, a solver's warm start): taken at each good state, written with the
+        error, a solver's warm start): taken at each good state (the equilibrium test
+        adds its averaging window once it has seen the state,
+        :class:`~vesiclekit.dynamics.trackers.EquilibriumTracker`), written with the
         checkpoint and given back on resuming (:meth:`_restore_snapshot`), so that a
         resumed run continues as the uninterrupted one would."""
         out = dict(self.integrator.resume_state())
@@ -353,6 +355,7 @@ class Run:
         value = {k: (v.item() if v.ndim == 0 else v) for k, v in state.items()}
         self.integrator.restore_state(value, self.model.rhs)
         self.stepper.sway.restore_state(value)
+        self.detector.restore_state(value)
         restore = getattr(self.model, "restore_resume_state", None)
         if restore is not None:
             restore({k[6:]: v for k, v in value.items() if k.startswith("model_")})

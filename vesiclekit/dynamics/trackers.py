@@ -138,6 +138,8 @@ class EquilibriumTracker(Tracker):
                                 d.get("centroid_height"), nodes,
                                 force_balance=d.get("force_balance")):
             raise Finished("equilibrium")
+        if getattr(run, "good_state", None) is not None:   # the window, for a checkpoint
+            run.good_state.update(self.detector.resume_state())
 
 
 class DtLimitTracker(Tracker):
