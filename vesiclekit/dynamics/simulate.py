@@ -87,7 +87,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vesiclekit.errors import ParameterError, VesiclekitError, check_number
+from vesiclekit.errors import RETRYABLE, ParameterError, VesiclekitError, check_number
 from vesiclekit.dynamics.events import ContactError, EquilibriumDetector, StepFailure
 from vesiclekit.dynamics.integrators import (Stepper, choose_integrator, integrator_class,
                                              make_integrator)
@@ -353,7 +353,17 @@ class Run:
         if not state:
             return
         value = {k: (v.item() if v.ndim == 0 else v) for k, v in state.items()}
-        self.integrator.restore_state(value, self.model.rhs)
+        n = self.stepper.y.size
+        for key in ("jac_y", "sway_last"):   # arrays of another state size are left out
+            if key in value and (np.ndim(value[key]) == 0 or np.size(value[key]) != n
+                                 or not np.all(np.isfinite(value[key]))):
+                value.pop(key)
+        try:
+            self.integrator.restore_state(value, self.model.rhs)
+        except RETRYABLE:
+            # the Jacobian cannot be formed again there: the run goes on with a fresh one
+            # (as a checkpoint without this state would)
+            self.integrator.invalidate()
         self.stepper.sway.restore_state(value)
         self.detector.restore_state(value)
         restore = getattr(self.model, "restore_resume_state", None)
