@@ -87,7 +87,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vesiclekit.errors import ParameterError, VesiclekitError, check_number
+from vesiclekit.errors import RETRYABLE, ParameterError, VesiclekitError, check_number
 from vesiclekit.dynamics.events import ContactError, EquilibriumDetector, StepFailure
 from vesiclekit.dynamics.integrators import (Stepper, choose_integrator, integrator_class,
                                              make_integrator)
@@ -100,6 +100,8 @@ from vesiclekit.dynamics.trackers import (CheckpointTracker, DtLimitTracker,
                                           TrajectoryTracker, open_end)
 from vesiclekit.dynamics.trajectory import DIAGNOSTICS, OPTIONAL_DIAGNOSTICS, Trajectory
 
+#: Prefix of the checkpoint's arrays of :meth:`Run.resume_snapshot`.
+RESUME_PREFIX = "resume__"
 #: Summary entries that describe the final state: null when the run has no result.
 RESULT_KEYS = ("t_final",) + DIAGNOSTICS[:3] + ("gap_um",) + DIAGNOSTICS[3:] + ("max_speed",)
 
@@ -158,7 +160,10 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         :data:`RESULT_KEYS` (null when the run failed), ``last_good_state``
         (failed runs only, else null), ``steps, runtime_s, cpu_s, resolution,
         integrator, n_unknowns, t_end`` (``"inf"`` for an infinite one),
-        ``resumed, equilibrium_test, digest`` and the integrator's counters.
+        ``resumed, equilibrium_test``, ``settled_at`` and ``rest_time_resolved`` (an
+        equilibrium: when the shape came to rest, and whether the test passed within
+        about a window of it, :func:`vesiclekit.dynamics.events.rest_time`; else
+        null), ``digest`` and the integrator's counters.
         Plain JSON values (NaN and inf become null).
     trajectory : Trajectory
 
@@ -337,6 +342,9 @@ class Run:
                                remesh=getattr(model, "remesh", None),
                                correct=getattr(model, "correct", None), check=model.check,
                                dt=dt)
+        if self.resumed:
+            self._restore_snapshot()
+        self.good_state = None   # resume_snapshot() at the last good state
         self.recorder = TrajectoryTracker(numerics.save_every, next_save)
         own = [self.recorder, EquilibriumTracker(self.detector),
                ProgressTracker(progress, self.label)]
@@ -373,7 +381,51 @@ class Run:
                                       f"checkpoint file (state_y: {exc}); pass force=True "
                                       "(--force) to start over") from None
         self.good = (t, y.copy(), self.before["steps"])
+        self._restore = {k[len(RESUME_PREFIX):]: np.asarray(v) for k, v in data.items()
+                         if k.startswith(RESUME_PREFIX)}
         return t, y, dt, float(cm["next_save"])
+
+    def resume_snapshot(self) -> dict:
+        """What the integrator, the stepper's sway guard and the model carry from one
+        accepted step to the next (the frozen Jacobian's state, the controller's last
+        error, a solver's warm start): taken at each good state (the equilibrium test
+        adds its averaging window once it has seen the state,
+        :class:`~vesiclekit.dynamics.trackers.EquilibriumTracker`), written with the
+        checkpoint and given back on resuming (:meth:`_restore_snapshot`), so that a
+        resumed run continues as the uninterrupted one would."""
+        out = dict(self.integrator.resume_state())
+        out.update(self.stepper.sway.resume_state())
+        model_state = getattr(self.model, "resume_state", None)
+        if model_state is not None:
+            out.update({f"model_{k}": v for k, v in model_state().items()})
+        return {k: (np.array(v) if isinstance(v, np.ndarray) else v)
+                for k, v in out.items() if v is not None}
+
+    def _restore_snapshot(self) -> None:
+        """Give the checkpoint's :meth:`resume_snapshot` back (after the model took back
+        its mesh): the integrator first (it may form its Jacobian again, which calls the
+        model), then the model's own state."""
+        state = getattr(self, "_restore", None)
+        if not state:
+            return
+        value = {k: (v.item() if v.ndim == 0 else v) for k, v in state.items()}
+        n = self.stepper.y.size
+        for key in ("jac_y", "sway_last"):   # arrays of another state size are left out
+            if key in value and (np.ndim(value[key]) == 0 or np.size(value[key]) != n
+                                 or not np.all(np.isfinite(value[key]))):
+                value.pop(key)
+        try:
+            self.integrator.restore_state(value, self.model.rhs)
+        except RETRYABLE:
+            # the Jacobian cannot be formed again there: the run goes on with a fresh one
+            # (as a checkpoint without this state would)
+            self.integrator.invalidate()
+        self.stepper.sway.restore_state(value)
+        self.detector.restore_state(value)
+        restore = getattr(self.model, "restore_resume_state", None)
+        if restore is not None:
+            restore({k[6:]: v for k, v in value.items() if k.startswith("model_")})
+        self._restore = None
 
     # -- the loop ------------------------------------------------------------------------------
     def start(self) -> None:
@@ -463,7 +515,9 @@ class Run:
         record = {**self.meta, "identity": self.identity, "steps": steps, **self.times(),
                   "counters": self.counters(), "next_save": self.recorder.next_save,
                   "equilibrium_since": self.detector.state(), "status": self.status}
-        self.folder.save_checkpoint(y, t, self.stepper.dt, record, self.trajectory)
+        self.folder.save_checkpoint(y, t, self.stepper.dt, record, self.trajectory,
+                                    resume={f"{RESUME_PREFIX}{k}": v for k, v in
+                                            (self.good_state or {}).items()})
         return True
 
     def field_range(self) -> dict:
@@ -472,6 +526,14 @@ class Run:
         traj = self.trajectory
         return {k: (traj.last(k) if self.ok and self.status != "failed" else None)
                 for k in ("tension_min", "tension_max") if k in traj.model_series}
+
+    def _rest_time(self, traj) -> dict:
+        """:func:`vesiclekit.dynamics.events.rest_time` of the trajectory."""
+        from vesiclekit.dynamics.events import rest_time
+        num = self.numerics
+        gap = traj["gap"] if "gap" in traj.keys() else None
+        return rest_time(traj["t"], traj["centroid_height"], gap, traj["dt"],
+                         num.equilibrium_velocity, num.equilibrium_time)
 
     def summary(self) -> dict:
         """The summary of the ended run (see :func:`simulate`)."""
@@ -497,6 +559,17 @@ class Run:
         if not ok and len(traj):
             last_good = {"t": state["t_final"],
                          **{k: state[k] for k in RESULT_KEYS if k != "t_final"}}
+        rest = {"settled_at": None, "rest_time_resolved": None}
+        if status == "equilibrium" and ok and len(traj):
+            rest = self._rest_time(traj)
+            if rest["rest_time_resolved"] is False and message is None:
+                message = (f"the equilibrium test passed at t = {state['t_final']:.6g}, but "
+                           f"the shape had come to rest at t = {rest['settled_at']:.6g} (gap "
+                           "and centroid height within equilibrium_velocity x "
+                           "equilibrium_time of their final values): node speeds of "
+                           f"{state['max_speed']:.3g} R0/t0 stayed at the level of the "
+                           "discretisation, so t_final only bounds the time to rest from "
+                           "above; use a finer resolution to resolve it")
         t_end = self.t_end
         summary = {
             "scene": self.meta["scene"], "solver": self.solver, "status": status, "ok": ok,
@@ -506,8 +579,8 @@ class Run:
             **self.times(), "resolution": self.resolution,
             "integrator": self.meta["integrator"], "n_unknowns": self.meta["n_unknowns"],
             "t_end": t_end if math.isfinite(t_end) else "inf", "resumed": self.resumed,
-            "equilibrium_test": self.detector.how, "digest": self.digest, **self.counters(),
-            **self.field_range(),
+            "equilibrium_test": self.detector.how, **rest, "digest": self.digest,
+            **self.counters(), **self.field_range(),
         }
         traj.meta.update(status=status, ok=ok, message=message)
         return json_value(summary)
