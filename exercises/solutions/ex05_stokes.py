@@ -59,9 +59,36 @@ def naive_error(level=2):
     return abs(U - 8 / 15) / (8 / 15)
 
 
+def speed_ratio(lam):
+    """5.5a: U_drop / U_sphere = F_Stokes / F_HR = 3 (1 + lam) / (2 + 3 lam)."""
+    return 3.0 * (1.0 + lam) / (2.0 + 3.0 * lam)
+
+
+def membrane_speed_ratio(height=3.0, plot=False):
+    """5.5b: the stiff-drop scene at t = 0 with the mobile and the incompressible membrane."""
+    from vesiclekit.scene import Scene
+    from vesiclekit.widgets import initial_settling_velocities
+    speeds = {}
+    for model in ("evans-rawicz", "incompressible"):
+        d = Scene.preset("stiff-drop").to_dict()
+        d["tension"]["model"] = model
+        speeds[model] = initial_settling_velocities(Scene.from_dict(d), (height,),
+                                                    (("axi", None),))["axi"][0]
+    if plot:
+        import matplotlib.pyplot as plt
+        lam = np.geomspace(0.01, 100.0, 100)
+        plt.semilogx(lam, speed_ratio(lam))
+        plt.xlabel("viscosity ratio lambda")
+        plt.ylabel("U_drop / U_sphere")
+        plt.show()
+    return speeds["evans-rawicz"] / speeds["incompressible"]
+
+
 if __name__ == "__main__":
     from vesiclekit import checks
     checks.check_stokeslet_function(stokeslet)
     checks.check_wall_decay_exponent(wall_decay_exponent())
     checks.check_validation_error("brenner", 1.2, 3, validation_error("brenner", 1.2, 3))
     checks.check_naive_error(2, naive_error(2))
+    checks.check_drop_sphere_ratio(speed_ratio)
+    checks.check_membrane_speed_ratio(3.0, membrane_speed_ratio(3.0))

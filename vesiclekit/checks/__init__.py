@@ -31,8 +31,8 @@ from .dlvo import (
     check_vdw_ratio,
 )
 from .stokes import (
-    check_naive_error, check_stokeslet_function, check_validation_error,
-    check_wall_decay_exponent,
+    check_drop_sphere_ratio, check_membrane_speed_ratio, check_naive_error,
+    check_stokeslet_function, check_validation_error, check_wall_decay_exponent,
 )
 from .axisymmetric import (
     check_equilibrium_gap, check_lubrication_height, check_settling_speed,
@@ -59,9 +59,9 @@ _shape_tension = reservoir._shape_tension
 __all__ = [
     "check_angle_deficits", "check_cheapest_resolution", "check_crossover_tension",
     "check_debye_electrolyte", "check_debye_function", "check_derjaguin_force",
-    "check_derjaguin_validity", "check_equilibrium_gap", "check_g0", "check_g0_curve",
+    "check_derjaguin_validity", "check_drop_sphere_ratio", "check_equilibrium_gap", "check_g0", "check_g0_curve",
     "check_icosphere_counts", "check_icosphere_orders", "check_lap_h_orders",
-    "check_lubrication_height", "check_naive_error", "check_positive_eigenvalues",
+    "check_lubrication_height", "check_membrane_speed_ratio", "check_naive_error", "check_positive_eigenvalues",
     "check_prolate_tip_traction", "check_released_strain", "check_rest_aspect",
     "check_rest_tension", "check_rest_time_seconds", "check_rigid_gap",
     "check_settling_speed", "check_settling_time", "check_spim_gap",

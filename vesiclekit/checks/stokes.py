@@ -1,4 +1,4 @@
-"""Checks of sheet 5 (Stokes flow and the 3D solver's accuracy): exercises 5.1-5.4.
+"""Checks of sheet 5 (Stokes flow and the 3D solver's accuracy): exercises 5.1-5.5.
 
 See :mod:`vesiclekit.checks` for what a check does and returns.
 """
@@ -81,6 +81,66 @@ def check_naive_error(level: int, value: float) -> bool:
                    "nearest and largest contribution, and it falls only like the node spacing",
                    "drop the i = j term of the sum over nodes, take the centroid speed as the "
                    "volume flux through the surface weighted by height, and compare with 8/15")
+
+
+def check_drop_sphere_ratio(func) -> bool:
+    """Exercise 5.5a: a function of the viscosity ratio lambda returning the free-space
+    settling speed of a spherical drop over that of a rigid sphere of the same radius and
+    buoyant weight."""
+    from ..exact import hadamard_rybczynski_drag
+    lams = (0.0, 0.3, 1.0, 4.0, 1e3)
+    got = []
+    for lam in lams:
+        v, err = _call(func, lam)
+        if err:
+            return _report(False, "", err)
+        got.append(v)
+    try:
+        got = np.asarray(got, dtype=float)
+    except (TypeError, ValueError):
+        return _report(False, "", "return one number for each viscosity ratio")
+    ref = np.array([1.0 / hadamard_rybczynski_drag(lam) for lam in lams])
+    ok = got.shape == ref.shape and bool(np.all(np.abs(got - ref) <= 1e-6 * ref))
+    hint = ("under the same weight the speed is inversely proportional to the drag; the "
+            "drop's drag is Stokes' times a factor that depends on lambda")
+    if got.shape == ref.shape and np.all(np.isfinite(got)):
+        if np.allclose(got, 1.0 / ref, rtol=1e-6):
+            hint = "that is the sphere over the drop: a drop settles faster. " + hint
+        elif np.ptp(got) < 1e-9:
+            hint = "your ratio does not depend on lambda. " + hint
+        elif abs(got[-1] - 1.0) > 0.01:
+            hint = ("a drop far more viscous than its surroundings should settle like a "
+                    "solid sphere. " + hint)
+    return _report(ok, "a bubble settles 3/2 times, a lambda = 1 drop 6/5 times as fast as "
+                   "a solid sphere: its surface moves with the flow and the inside carries "
+                   "part of the shear", hint)
+
+
+@_lru_cache(maxsize=8)
+def _membrane_ratio(height):
+    from ..paper.claims_incompressible import initial_speeds
+    s = initial_speeds("stiff-drop", (float(height),))
+    return s["mobile"][0] / s["incompressible"][0]
+
+
+def check_membrane_speed_ratio(height: float, value: float) -> bool:
+    """Exercise 5.5b: the settling speed at t = 0 of the ``stiff-drop`` scene started at
+    this centre height with the uniform-tension (mobile) membrane over that with the
+    incompressible one (axisymmetric solver, default resolution)."""
+    ref = _membrane_ratio(float(height))
+    hint = ("start the scene with [tension] model = \"evans-rawicz\" and = \"incompressible\" "
+            "at that height, read each settling speed at t = 0 and divide mobile by "
+            "incompressible")
+    try:
+        v = float(value)
+        if abs(v * ref - 1.0) < 0.02:
+            hint = "that is the incompressible over the mobile speed. " + hint
+        elif abs(v - 1.2) < 0.005:
+            hint = "that is the free-space ratio: the wall changes it. " + hint
+    except (TypeError, ValueError):
+        pass
+    return _report(_close(value, ref, 0.01), f"{ref:.3f} at h = {height:g}: the wall adds "
+                   "to the difference the drop's mobile surface makes", hint)
 
 
 _wrap_checks(globals())

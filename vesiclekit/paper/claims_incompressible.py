@@ -73,6 +73,45 @@ MOVING = 0.05
 FILM_WINDOW = 0.05
 
 
+# --- one scene, either membrane ----------------------------------------------------------------
+
+def with_membrane(scene, model: str):
+    """A copy of ``scene`` (a Scene or a preset name) with the membrane ``model`` (a key of
+    :data:`MODELS`), every other input unchanged."""
+    import warnings as _w
+    from ..errors import check_choice
+    from ..physics.double_layer import LinearDoubleLayerWarning
+    from ..scene import Scene
+    check_choice("model", model, tuple(MODELS))
+    sc = Scene.preset(scene) if isinstance(scene, str) else scene
+    d = sc.to_dict()
+    d["tension"] = {**d.get("tension", {}), "model": MODELS[model]}
+    with _w.catch_warnings():
+        _w.simplefilter("ignore", LinearDoubleLayerWarning)
+        return Scene.from_dict(d)
+
+
+def initial_speeds(scene="stiff-drop", heights=(6.0, 3.0, 2.0, 1.5), solver: str = "axi",
+                   resolution: int | None = None) -> dict:
+    r"""The settling speed at t = 0 (one Stokes solve, no stepping) of ``scene`` started at
+    each height, with each membrane; beside them Bart's drop and Brenner's rigid sphere.
+
+    Returns ``{"heights", "mobile", "incompressible", "bart", "brenner"}`` (lists, R0/t0,
+    > 0 downwards; the spheres' for the scene's viscosity ratio, the rigid sphere's
+    :math:`\frac29(1+\lambda)/K` with Brenner's drag factor :math:`K`)."""
+    from ..exact import bart_settling_velocity, brenner_drag
+    from ..widgets import initial_settling_velocities
+    out = {"heights": [float(h) for h in heights]}
+    for model in MODELS:
+        sc = with_membrane(scene, model)
+        out[model] = initial_settling_velocities(sc, heights, ((solver, resolution),))[
+            solver if resolution is None else f"{solver}-{resolution}"]
+    lam = sc.viscosity_ratio
+    out["bart"] = [bart_settling_velocity(h, lam) for h in heights]
+    out["brenner"] = [2.0 / 9.0 * (1.0 + lam) / brenner_drag(h) for h in heights]
+    return out
+
+
 # --- the runs ---------------------------------------------------------------------------------
 
 def approach_sweep(model: str, solver: str = "axi", quick: bool = False,
