@@ -297,7 +297,7 @@ def stated_numbers() -> list:
     return out
 
 
-def all_claims(rows, out, solver: str = "axi") -> list:
+def all_claims(rows, out, solver: str = "axi", quick: bool = False) -> list:
     claims = [strain_below(rows), electrostatics_negligible(rows, out),
               size_independence(rows, out), debye_convergence(rows), far_field_rate(rows, out),
               gap_falls_with_g0(rows), strain_log_growth(rows), charge_stiffens(rows),
@@ -307,6 +307,9 @@ def all_claims(rows, out, solver: str = "axi") -> list:
     claims += stated_numbers()
     from .claims_experiment import experiment_claims   # lazy: it imports this module
     claims += experiment_claims(rows, out)
+    # the mobile against the incompressible membrane: runs of their own, beside the sweep
+    from .claims_incompressible import incompressible_claims
+    claims += incompressible_claims(Path(out).parent, solver, quick)
     return claims
 
 

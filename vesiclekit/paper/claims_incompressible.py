@@ -263,6 +263,11 @@ def mobile_incompressible(runs, heights=FIGURE_HEIGHTS, claimed: float = CLAIMED
                      f"{v['span'][0]:.3g}-{v['span'][1]:.3g})")
     smallest = min(abs(x) for v in d.values() if "missing" not in v
                    for x in np.asarray(v["grid_difference"]) if math.isfinite(x))
+    grows = [v["difference"][np.isfinite(v["difference"])] for v in d.values()
+             if "missing" not in v]
+    if grows and all(x.size > 1 and x[-1] > x[0] for x in grows):
+        parts.append("the difference grows toward the wall (the paper expects it to be "
+                     "larger far from the wall)")
     return Claim(name, st, "; ".join(parts), _verdict(smallest < claimed),
                  f"R0 = 10 um, 214 nm (charged) and no charge, from a centre height of 7 R0; "
                  f"speeds compared at the same centre height where both exceed {MOVING:.0%} "

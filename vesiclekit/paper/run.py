@@ -13,6 +13,9 @@ and writes into ``out``:
   shapes), ``fig9_populations.png fig9_populations.csv`` (charged against uncharged
   strains);
 * ``claims.md`` (and ``claims.csv``);
+* ``incompressible.png incompressible.csv`` and ``incompressible/`` (the paper's approach
+  with the mobile and the incompressible membrane,
+  :mod:`vesiclekit.paper.claims_incompressible`);
 * ``sweep/`` and ``sweep-fig8/`` (each sweep's ``results.csv`` and each run's
   folder; a re-run resumes from them).
 
@@ -131,7 +134,7 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     write_table(out / "fig9_populations.csv", t9p)
     I.plot_fig9_populations(t9p, out / "fig9_populations.png")
 
-    claims = all_claims(rows, sweep_dir, solver)
+    claims = all_claims(rows, sweep_dir, solver, quick)
     header = (f"Solver `{solver}`, {'quick (coarse) grid' if quick else 'full grid'}: "
               f"{len(rows)} runs (" + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
               + f"); sweep wall time {sweep_s:.0f} s. Runs that did not reach their intended "
