@@ -227,15 +227,18 @@ def speed_difference(runs, heights=FIGURE_HEIGHTS, n_grid: int = 200) -> dict:
         u0 = -float(np.asarray(tb.velocity)[0])
         moving = (ga > MOVING * u0) & (gb > MOVING * u0)
         d = ga[moving] / gb[moving] - 1.0
-        dh = ua / ub - 1.0
-        dh[~((ua > MOVING * u0) & (ub > MOVING * u0))] = np.nan
+        gd = np.full(grid.shape, np.nan)
+        gd[moving] = d
+        ok = (ua > MOVING * u0) & (ub > MOVING * u0)      # False where NaN
+        dh = np.full(hs.shape, np.nan)
+        dh[ok] = ua[ok] / ub[ok] - 1.0
         out[charged] = {"heights": hs, "mobile": ua, "incompressible": ub, "difference": dh,
                         "min": float(d.min()) if d.size else math.nan,
                         "max": float(d.max()) if d.size else math.nan,
                         "median": float(np.median(d)) if d.size else math.nan,
                         "span": (float(grid[moving].min()), float(grid[moving].max()))
                         if d.size else (math.nan, math.nan),
-                        "grid": grid, "grid_difference": np.where(moving, ga / gb - 1.0, np.nan)}
+                        "grid": grid, "grid_difference": gd}
     return out
 
 
