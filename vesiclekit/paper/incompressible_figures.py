@@ -8,6 +8,8 @@ Two cases with exact answers, both through the public model API
   (:math:`U = 8/15`, surface velocity :math:`\tfrac{U}{2(1+\lambda)}\sin\theta` in its own
   frame), with the incompressible membrane a rigid sphere (:math:`U = 4/9`, no surface
   velocity, tension :math:`\gamma' = -\tfrac{g_0a^2}{3}\cos\theta`);
+* :func:`held_sphere_errors` -- the incompressible sphere held spherical near the wall
+  against Brenner's rigid sphere, at meridian resolutions from 17 to 97 nodes;
 * :func:`wall_runs` -- the stiff vesicle of the ``stiff-drop`` scene settling from 4 R0,
   with each membrane, against Bart's drop and Brenner's rigid sphere.
 
@@ -105,6 +107,41 @@ def wall_runs(start_height: float = 4.0, t_end: float = 9.0,
     return out
 
 
+def held_sphere_errors(heights=(3.0, 2.0, 1.5, 1.2, 1.1),
+                       resolutions=(17, 25, 33, 49, 65, 97)) -> dict:
+    """The sphere held spherical with the incompressible membrane near the wall
+    (:func:`vesiclekit.axi.incompressible.held_sphere_settling`): the relative error of its
+    speed against Brenner's rigid sphere, ``{height: [error at each resolution]}``, and
+    ``"N"``."""
+    from ..axi.incompressible import held_sphere_settling
+    from ..exact import brenner_drag
+    out = {"N": list(resolutions)}
+    for h in heights:
+        ref = (4.0 / 9.0) / brenner_drag(h)
+        out[float(h)] = [abs(-held_sphere_settling(float(h), int(N))[0] / ref - 1.0)
+                         for N in resolutions]
+    return out
+
+
+def plot_held_sphere(res: dict, path=None):
+    """Relative error against Brenner of the held sphere, against the meridian nodes."""
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(5.5, 3.8))
+    ax = fig.subplots()
+    for h, err in res.items():
+        if h == "N":
+            continue
+        ax.semilogy(res["N"], np.maximum(err, 1e-16), "o-", ms=4, label=f"h/a = {h:g}")
+    ax.set(xlabel="meridian nodes N", ylabel="|U / U_Brenner - 1|",
+           title="held sphere, incompressible membrane")
+    ax.legend(fontsize=7)
+    fig.text(0.01, 0.005, _NOTE, fontsize=6.5, color="0.35")
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    if path is not None:
+        fig.savefig(path, dpi=130)
+    return fig
+
+
 def plot_free_sphere(res: dict, path=None):
     """Tension field against its analytic form, and the surface velocity in the sphere's
     frame, with each membrane."""
@@ -170,10 +207,12 @@ def plot_wall_runs(res: dict, path=None):
 
 
 def write_book_figures(outdir=BOOK_DIR) -> list:
-    """Draw ``free-sphere.png`` and ``wall-runs.png`` into ``outdir``; return the paths."""
+    """Draw ``free-sphere.png``, ``held-sphere.png`` and ``wall-runs.png`` into ``outdir``;
+    return the paths."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    paths = [outdir / "free-sphere.png", outdir / "wall-runs.png"]
+    paths = [outdir / "free-sphere.png", outdir / "held-sphere.png", outdir / "wall-runs.png"]
     plot_free_sphere(free_sphere(), paths[0])
-    plot_wall_runs(wall_runs(), paths[1])
+    plot_held_sphere(held_sphere_errors(), paths[1])
+    plot_wall_runs(wall_runs(), paths[2])
     return paths
