@@ -135,7 +135,8 @@ def plot_held_sphere(res: dict, path=None):
     ax.set(xlabel="meridian nodes N", ylabel="|U / U_Brenner - 1|",
            title="held sphere, incompressible membrane")
     ax.legend(fontsize=7)
-    fig.text(0.01, 0.005, _NOTE, fontsize=6.5, color="0.35")
+    fig.text(0.01, 0.005, "Synthetic: vesiclekit's axisymmetric solver against Brenner's "
+             "exact rigid sphere.", fontsize=6.5, color="0.35")
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     if path is not None:
         fig.savefig(path, dpi=130)
