@@ -264,8 +264,12 @@ def mobile_incompressible(runs, heights=FIGURE_HEIGHTS, claimed: float = CLAIMED
         parts.append(f"{what}: mobile/incompressible - 1 = {at}; over the approach "
                      f"{v['min']:+.1%} to {v['max']:+.1%} (centre heights "
                      f"{v['span'][0]:.3g}-{v['span'][1]:.3g})")
-    smallest = min(abs(x) for v in d.values() if "missing" not in v
-                   for x in np.asarray(v["grid_difference"]) if math.isfinite(x))
+    finite = [abs(x) for v in d.values() if "missing" not in v
+              for x in np.asarray(v["grid_difference"]) if math.isfinite(x)]
+    if not finite:
+        return _missing(name, st, f"no height where both vesicles move faster than "
+                        f"{MOVING:.0%} of the starting speed")
+    smallest = min(finite)
     grows = [v["difference"][np.isfinite(v["difference"])] for v in d.values()
              if "missing" not in v]
     if grows and all(x.size > 1 and x[-1] > x[0] for x in grows):
