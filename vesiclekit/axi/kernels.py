@@ -167,7 +167,7 @@ def ellip_ket(m, m1):
         :math:`K(m)`, :math:`E(m)` and :math:`T = 2(K-E)/(mK) - 1 =
         \sum_{n\ge1}2^n c_n^2/m` (finite as :math:`m\to0`, where it is
         :math:`m/8 + O(m^2)`).  AGM: :math:`a_0 = 1, b_0 = k'`,
-        :math:`c_{n} = (a_{n-1}-b_{n-1})/2 = c_{n-1}^2/(\sqrt{a_{n-2}}+\sqrt{b_{n-2}})^2`,
+        :math:`c_{n} = (a_{n-1}-b_{n-1})/2 = c_{n-1}^2/(4a_n)`,
         :math:`K = \pi/(2a_\infty)`, :math:`E = K(1 - \sum_{n\ge0}2^{n-1}c_n^2)`.
     """
     kp = math.sqrt(m1)
@@ -179,16 +179,13 @@ def ellip_ket(m, m1):
     T = 2.0 * q
     p2 = 2.0
     for _ in range(40):
-        sa = math.sqrt(a)
-        sb = math.sqrt(b)
         an = 0.5 * (a + b)
-        bn = sa * sb
-        ssum = (sa + sb) * (sa + sb)
-        # next c from the stable recursion
-        cn = c * c / ssum
-        q = q * (c * c) / (ssum * ssum)
-        a, b = an, bn
-        c = cn
+        b = math.sqrt(a * b)
+        a = an
+        # c_{n+1} = c_n^2 / (4 a_{n+1}): no difference of nearly equal a, b
+        r = c / (4.0 * (0.5 * (a + b)))
+        c = c * r
+        q = q * r * r
         p2 *= 2.0
         T += p2 * q
         if c < 1e-17 * a:
@@ -221,10 +218,15 @@ def ring_free(x0, s0, xh, ds, s):
     """
     d2 = xh * xh + ds * ds
     D2 = xh * xh + (s + s0) * (s + s0)
-    D = math.sqrt(D2)
     m = 4.0 * s * s0 / D2
-    m1 = d2 / D2
-    K, E, T = ellip_ket(m, m1)
+    K, E, T = ellip_ket(m, d2 / D2)
+    return _ring_free_ket(s0, xh, ds, s, d2, math.sqrt(D2), m, K, E, T)
+
+
+@jit
+def _ring_free_ket(s0, xh, ds, s, d2, D, m, K, E, T):
+    """:func:`ring_free` from its elliptic integrals (shared with the image kernel, whose
+    mirrored ring has the same parameter :math:`m`)."""
     U = 0.5 * m * (1.0 + T) - T
     I10 = 4.0 * K / D
     I11 = 4.0 * K * T / D
@@ -341,7 +343,8 @@ def ring_image_closed(x0, s0, x, s, gx, gw):
     I51 = c5 * (A * J5 - B * E / m1)
     I52 = c5 * (A * A * J5 - 2.0 * A * B * E / m1 + B * B * K)
     h = x
-    fxx, fxs, fsx, fss = ring_free(x0, s0, R3, ds, s)
+    # the mirrored free ring: the same m, m1, hence the same K, E, T
+    fxx, fxs, fsx, fss = _ring_free_ket(s0, R3, ds, s, d2, D, m, K, E, T)
     dxx = 2.0 * h * x0 * (I30 - 3.0 * R3 * R3 * I50)
     dxs = 2.0 * h * ((s0 * I31 - s * I30) + 3.0 * R3 * x0 * (s0 * I51 - s * I50))
     dsx = 2.0 * h * ((s0 * I30 - s * I31) - 3.0 * R3 * x0 * (s0 * I50 - s * I51))
