@@ -64,7 +64,7 @@ import math
 
 import numpy as np
 
-from ..config import jit
+from ..config import jit, prange
 from ..greens import blake_image, blake_image_stresslet, stresslet
 
 PI = math.pi
@@ -74,6 +74,11 @@ INV_8PI = 1.0 / (8.0 * math.pi)
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 GL12_X = 0.5 * (_GL_X + 1.0)
 GL12_W = 0.5 * _GL_W
+#: the folded trapezoid nodes cos(k h) of 8 and 10 azimuthal points, and the xi^2 from
+#: which azimuth_rule takes 8 (30/acosh(1 + xi^2/2) <= 8)
+COS8 = np.cos(2.0 * math.pi / 8 * np.arange(5))
+COS10 = np.cos(2.0 * math.pi / 10 * np.arange(6))
+XI2_EIGHT = 2.0 * (math.cosh(30.0 / 8.0) - 1.0)
 
 
 @jit
@@ -188,7 +193,8 @@ def ellip_ket(m, m1):
         q = q * r * r
         p2 *= 2.0
         T += p2 * q
-        if c < 1e-17 * a:
+        # the next c is below c^2/(4a) < 2.5e-19 a: a and T have all their digits
+        if c < 1e-9 * a:
             break
     a = 0.5 * (a + b)
     K = PI / (2.0 * a)
@@ -317,10 +323,10 @@ def ring_image_closed(x0, s0, x, s, gx, gw):
     :math:`I_{52} = \frac4{D^5}(A^2J_5 - 2ABE/m_1 + B^2K)`, :math:`A = 2/m - 1`,
     :math:`B = 2/m`, :math:`J_5 = (2(2-m)E - m_1K)/(3m_1^2)`.  The :math:`A, B`
     combinations cancel as :math:`m \to 0` (rings near the axis); there, for
-    :math:`m < 0.1`, the azimuthal integrand is so smooth that
-    :func:`ring_image`'s trapezoid rule needs only ~5 points, and it is used instead.
-    The two agree to 1e-10 (``tests/test_axi_kernels.py``); near the wall the closed
-    form is about five times faster than the graded azimuthal panels.
+    :math:`m < 0.1`, the integrals :math:`I_{nm}` themselves are summed by
+    :func:`azimuth_rule`'s trapezoid rule (:func:`_image_integrals_trapezoid`; the
+    integrand is so smooth that it needs ~5 points).  Both agree with
+    :func:`ring_image` to 1e-10 (``tests/test_axi_kernels.py``).
     """
     R3 = x0 + x
     ds = s - s0
@@ -328,28 +334,69 @@ def ring_image_closed(x0, s0, x, s, gx, gw):
     D2 = R3 * R3 + (s + s0) * (s + s0)
     m = 4.0 * s * s0 / D2
     if m < 0.1:
-        return ring_image(x0, s0, x, s, gx, gw)
-    m1 = d2 / D2
-    K, E, T = ellip_ket(m, m1)
-    D = math.sqrt(D2)
-    U = 0.5 * m * (1.0 + T) - T
-    I30 = 4.0 * E / (D * d2)
-    I31 = 4.0 * K * U / (D * d2)
-    J5 = (2.0 * (2.0 - m) * E - m1 * K) / (3.0 * m1 * m1)
-    A = 2.0 / m - 1.0
-    B = 2.0 / m
-    c5 = 4.0 / (D2 * D2 * D)
-    I50 = c5 * J5
-    I51 = c5 * (A * J5 - B * E / m1)
-    I52 = c5 * (A * A * J5 - 2.0 * A * B * E / m1 + B * B * K)
+        I10, I11, I30, I31, I3d, I50, I51, I52 = _image_integrals_trapezoid(R3, s0, s, d2)
+        fxx = s * (I10 + R3 * R3 * I30)
+        fxs = s * R3 * (s0 * I31 - s * I30)
+        fsx = s * R3 * (s0 * I30 - s * I31)
+        fss = s * (1.5 * I11 + 0.5 * (ds * ds - R3 * R3) * I31 + s * s0 * I3d)
+    else:
+        m1 = d2 / D2
+        K, E, T = ellip_ket(m, m1)
+        D = math.sqrt(D2)
+        U = 0.5 * m * (1.0 + T) - T
+        I30 = 4.0 * E / (D * d2)
+        I31 = 4.0 * K * U / (D * d2)
+        J5 = (2.0 * (2.0 - m) * E - m1 * K) / (3.0 * m1 * m1)
+        A = 2.0 / m - 1.0
+        B = 2.0 / m
+        c5 = 4.0 / (D2 * D2 * D)
+        I50 = c5 * J5
+        I51 = c5 * (A * J5 - B * E / m1)
+        I52 = c5 * (A * A * J5 - 2.0 * A * B * E / m1 + B * B * K)
+        # the mirrored free ring: the same m, m1, hence the same K, E, T
+        fxx, fxs, fsx, fss = _ring_free_ket(s0, R3, ds, s, d2, D, m, K, E, T)
     h = x
-    # the mirrored free ring: the same m, m1, hence the same K, E, T
-    fxx, fxs, fsx, fss = _ring_free_ket(s0, R3, ds, s, d2, D, m, K, E, T)
     dxx = 2.0 * h * x0 * (I30 - 3.0 * R3 * R3 * I50)
     dxs = 2.0 * h * ((s0 * I31 - s * I30) + 3.0 * R3 * x0 * (s0 * I51 - s * I50))
     dsx = 2.0 * h * ((s0 * I30 - s * I31) - 3.0 * R3 * x0 * (s0 * I50 - s * I51))
     dss = 2.0 * h * x0 * (3.0 * ((s0 * s0 + s * s) * I51 - s * s0 * (I50 + I52)) - I31)
     return -fxx + s * dxx, -fxs + s * dxs, -fsx + s * dsx, -fss + s * dss
+
+
+@jit
+def _image_integrals_trapezoid(R3, s0, s, d2):
+    r""":math:`I_{10}, I_{11}, I_{30}, I_{31}, \int(\cos\phi - 1)r^{-3}, I_{50}, I_{51},
+    I_{52}` of the mirrored ring (axial offset ``R3``, squared distance ``d2`` in the
+    meridian plane) by :func:`azimuth_rule`'s periodic trapezoid (rings with
+    :math:`m < 0.1`, where :math:`\xi^2 > 36`: one panel), with
+    :math:`r^2 = d^2 + 2\sigma\sigma_0(1 - \cos\phi)`."""
+    ss0 = s * s0
+    # azimuth_rule's n_phi = max(8, ceil(30/phi*)) is 8 or 10 for xi^2 > 36: its nodes
+    # from tables instead of an acosh and a rotation per ring
+    if ss0 <= 0.0 or d2 >= XI2_EIGHT * ss0:
+        cosk = COS8
+    else:
+        cosk = COS10
+    nper = cosk.size
+    h = 2.0 * PI / (2 * (nper - 1))
+    o10 = o11 = o30 = o31 = o3d = o50 = o51 = o52 = 0.0
+    for k in range(nper):
+        c = cosk[k]
+        w = h if (k == 0 or k == nper - 1) else 2.0 * h
+        r2 = d2 + 2.0 * ss0 * (1.0 - c)
+        ir = 1.0 / math.sqrt(r2)
+        ir2 = ir * ir
+        ir3 = ir * ir2
+        ir5 = ir3 * ir2
+        o10 += w * ir
+        o11 += w * c * ir
+        o30 += w * ir3
+        o31 += w * c * ir3
+        o3d += w * (c - 1.0) * ir3
+        o50 += w * ir5
+        o51 += w * c * ir5
+        o52 += w * c * c * ir5
+    return o10, o11, o30, o31, o3d, o50, o51, o52
 
 
 # -----------------------------------------------------------------------------
@@ -449,7 +496,7 @@ def free_far_apply(tx, ts, px, ps, pw, panel_of_point, lo, hi, fx, fs):
     N = tx.size
     Q = px.size
     u = np.zeros((N, 2))
-    for i in range(N):
+    for i in prange(N):
         ux = 0.0
         us = 0.0
         for p in range(Q):
@@ -470,7 +517,7 @@ def free_local_apply(tx, ts, dx, dsg, ps, pw, fx, fs):
     """:func:`free_local_kernels` applied at once to the density at the local points."""
     N, L = dx.shape
     u = np.zeros((N, 2))
-    for i in range(N):
+    for i in prange(N):
         ux = 0.0
         us = 0.0
         for l in range(L):
@@ -491,7 +538,7 @@ def image_apply(tx, ts, px, ps, pw, gx, gw, fx, fs):
     N = tx.size
     Q = px.size
     u = np.zeros((N, 2))
-    for i in range(N):
+    for i in prange(N):
         ux = 0.0
         us = 0.0
         for p in range(Q):

@@ -43,7 +43,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import ParameterError, StepFailure, check_int, check_number
-from . import kernels
+from . import kernels, sums
 from .meridian import Meridian, spectral_matrices
 
 FOUR_PI = 4.0 * math.pi
@@ -178,11 +178,13 @@ class AxiStokes:
         vf_e = ct(pl["Ecf"], ce)     # (Qf, 3): x, sigma', f_x
         vf_o = ct(pl["Esf"], so)     # (Qf, 3): sigma, x', f_sigma
         N, L, k1 = pl["Ecl"].shape
-        ve = ct(pl["Ecl"].reshape(N * L, k1), ce).reshape(N, L, 3)
-        vo = ct(pl["Esl"].reshape(N * L, k1), so).reshape(N, L, 3)
-        dx = ct(pl["dEcl"].reshape(N * L, k1), ce[:1]).reshape(N, L)    # x(t_l) - x_i
-        dsg = ct(pl["dEsl"].reshape(N * L, k1), so[:1]).reshape(N, L)   # sigma(t_l) - sigma_i
-        return pl, ce, so, vf_e, vf_o, ve, vo, dx, dsg
+        # one pass over the local tables: values, and x(t_l) - x_i, sigma(t_l) - sigma_i
+        ve, vo, dx, dsg = sums.sample_local(pl["Ecl"].reshape(N * L, k1),
+                                            pl["Esl"].reshape(N * L, k1),
+                                            pl["dEcl"].reshape(N * L, k1),
+                                            pl["dEsl"].reshape(N * L, k1), ce, so)
+        return (pl, ce, so, vf_e, vf_o, ve.reshape(N, L, 3), vo.reshape(N, L, 3),
+                dx.reshape(N, L), dsg.reshape(N, L))
 
     def _free_kernels(self, geom, pl, vf_e, vf_o, ve, vo, dx, dsg):
         tx = geom.points[:, 0].copy()
@@ -294,14 +296,17 @@ class AxiStokes:
         tx = geom.points[:, 0].copy()
         ts = geom.points[:, 1].copy()
         spf = np.hypot(vf_e[:, 1], vf_o[:, 1])
-        u = kernels.free_far_apply(tx, ts, vf_e[:, 0].copy(), vf_o[:, 0].copy(),
-                                   pl["wf"] * spf, pl["pan"], pl["lo"], pl["hi"],
-                                   vf_e[:, 2].copy(), vf_o[:, 2].copy())
+        far = (tx, ts, vf_e[:, 0].copy(), vf_o[:, 0].copy(), pl["wf"] * spf, pl["pan"],
+               pl["lo"], pl["hi"], vf_e[:, 2].copy(), vf_o[:, 2].copy())
+        if self.wall:
+            u, u_img = image_apply_call(geom, self, pl, ce, so, (vf_e, vf_o, spf), far)
+        else:
+            u = kernels.free_far_apply(*far)
         spl = np.hypot(ve[..., 1], vo[..., 1])
         u += kernels.free_local_apply(tx, ts, dx, dsg, vo[..., 0].copy(), pl["wl"] * spl,
                                       ve[..., 2].copy(), vo[..., 2].copy())
         if self.wall:
-            u += image_apply_call(geom, self, pl, ce, so, (vf_e, vf_o, spf))
+            u += u_img
         u /= FOUR_PI
         u[0, 1] = u[-1, 1] = 0.0
         return u
@@ -419,19 +424,21 @@ class AxiStokes:
         return u.reshape(N, 2)
 
 
-def image_apply_call(geom, solver, pl, ce, so, shared=None):
-    """The wall-image velocity (a separate function so tests can watch it).
+def image_apply_call(geom, solver, pl, ce, so, shared, far):
+    """The free far field and the wall-image velocity, ``(u_far, u_img)`` (a separate
+    function so tests can watch the images).
 
-    ``shared`` = (values at the shared panel points, s'): reused when no panel
-    needs refining (the common case away from contact)."""
-    if shared is not None and not solver.needs_image_refinement(geom, pl, shared[0][:, 0],
-                                                                   shared[2]):
-        vf_e, vf_o, spf = shared
+    ``shared`` = (values at the shared panel points, s'), ``far`` the arguments of
+    :func:`~vesiclekit.axi.kernels.free_far_apply`.  When no panel needs refining (the
+    common case away from contact) the images use the shared points too, and both sums
+    are made in one pass over them (:func:`~vesiclekit.axi.sums.far_image_apply`)."""
+    vf_e, vf_o, spf = shared
+    if not solver.needs_image_refinement(geom, pl, vf_e[:, 0], spf):
         solver.last_image_points = spf.size
-        return kernels.image_apply(geom.points[:, 0].copy(), geom.points[:, 1].copy(),
-                                   vf_e[:, 0].copy(), vf_o[:, 0].copy(), pl["wf"] * spf,
-                                   kernels.GL12_X, kernels.GL12_W, vf_e[:, 2].copy(),
-                                   vf_o[:, 2].copy())
+        tx, ts, px, ps, pw, pan, lo, hi, fx, fs = far
+        return sums.far_image_apply(tx, ts, px, ps, pw, pan, lo, hi, kernels.GL12_X,
+                                    kernels.GL12_W, fx, fs)
+    u_far = kernels.free_far_apply(*far)
     if solver.image_on_nodes(geom):
         # smooth enough for the spectral node rule (odd integrand, weights v_j)
         ti = geom.t
@@ -443,9 +450,10 @@ def image_apply_call(geom, solver, pl, ce, so, shared=None):
         ti, wi, _, _, ve, vo, _ = solver._image_samples(geom, pl, ce, so)
     sp = np.hypot(ve[:, 1], vo[:, 1])
     solver.last_image_points = ti.size
-    return kernels.image_apply(geom.points[:, 0].copy(), geom.points[:, 1].copy(),
-                               ve[:, 0].copy(), vo[:, 0].copy(), wi * sp,
-                               kernels.GL12_X, kernels.GL12_W, ve[:, 2].copy(), vo[:, 2].copy())
+    return u_far, kernels.image_apply(geom.points[:, 0].copy(), geom.points[:, 1].copy(),
+                                      ve[:, 0].copy(), vo[:, 0].copy(), wi * sp,
+                                      kernels.GL12_X, kernels.GL12_W, ve[:, 2].copy(),
+                                      vo[:, 2].copy())
 
 
 def image_kernels_call(tx, ts, px, ps, pw):
