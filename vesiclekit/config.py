@@ -32,6 +32,7 @@ kernel or the other users between parallel regions.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import types
 from dataclasses import dataclass
@@ -124,3 +125,25 @@ def jit(func=None, **options):
 
 
 prange = numba.prange if POLICY.enabled else range
+
+
+@contextlib.contextmanager
+def blas_threads(n):
+    """Inside, the BLAS libraries (numpy's and scipy's OpenBLAS) use at most ``n`` threads.
+
+    For the small dense algebra of the axisymmetric model (matrices of ~100 rows:
+    the Jacobian's products, the LU of the W-matrix), handing a product of ~1e6 flops
+    to a second thread costs more than the product itself, and far more when the
+    cores are busy (the threads wait for each other).  ``None`` leaves the libraries
+    as they are; without ``threadpoolctl`` installed this is a no-op.
+    """
+    if n is None:
+        yield
+        return
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - optional
+        yield
+        return
+    with threadpool_limits(limits=int(n), user_api="blas"):
+        yield

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .errors import check_number, check_choice
 
@@ -53,6 +52,8 @@ def spheroid_axes(reduced_volume_: float, kind: str = "prolate", area: float = 4
     if v == 1.0 or kind == "sphere":
         r = math.sqrt(area / (4.0 * math.pi))
         return r, r
+
+    from scipy.optimize import brentq  # here: scipy.optimize is slow to import
 
     def v_of(ratio):  # ratio = a/b
         return reduced_volume(spheroid_area(ratio, 1.0), spheroid_volume(ratio, 1.0))

@@ -146,6 +146,8 @@ class AxiModel(NodeClustering, MembraneModel):
     volume_rtol = 1e-12
     #: largest relative volume drift of one step that ``correct`` accepts
     max_volume_drift = 1e-4
+    #: BLAS threads of a run (:func:`vesiclekit.config.blas_threads`): its matrices are small
+    blas_threads = 1
 
     def __init__(self, scene, resolution: int | None = None, solver: AxiStokes | None = None,
                  *, panel_nodes: float = 4.0, q_panel: int = 10, q_local: int = 24,
@@ -213,8 +215,15 @@ class AxiModel(NodeClustering, MembraneModel):
 
     # -- the geometry ----------------------------------------------------------------
     def geometry(self, y) -> Meridian:
-        """The :class:`Meridian` of a state."""
-        return Meridian(np.asarray(y, dtype=float).reshape(self.N, 2))
+        """The :class:`Meridian` of a state (the last one is kept: the checks, the remesh,
+        the volume correction and the diagnostics of a step look at the same state)."""
+        y = np.asarray(y, dtype=float)
+        last = getattr(self, "_last_geometry", None)
+        if last is not None and last[0].shape == y.shape and np.array_equal(last[0], y):
+            return last[1]
+        g = Meridian(y.reshape(self.N, 2))
+        self._last_geometry = (y.copy(), g)
+        return g
 
     def before_solve(self, g: Meridian) -> None:
         if self.terms.wall and g.min_height <= 0:
@@ -239,6 +248,14 @@ class AxiModel(NodeClustering, MembraneModel):
         lam_row = (a0 * ks * sp) / float(a0 @ sp)    # Lambda = lam_row @ u_n
         G = -np.diag(ks * sp) + np.outer(sp, lam_row)
         return Sint @ (Ae[1:] @ G)
+
+    def _tangential_velocity(self, g, un) -> np.ndarray:
+        """``_tangential_matrix(g) @ un`` without forming the matrix."""
+        S = g.spectral
+        Ae = S["Aeven"]
+        sp = g.ds_dt
+        lam = float(Ae[0] @ (g.kappa_s * sp * un)) / float(Ae[0] @ sp)
+        return S["Sint"] @ (Ae[1:] @ ((lam - g.kappa_s * un) * sp))
 
     def restoring_rate(self, g, un) -> np.ndarray:
         r"""The local rate :math:`\beta_j` (per t0) of :meth:`_restoring_tangential`.
@@ -297,7 +314,7 @@ class AxiModel(NodeClustering, MembraneModel):
     def node_velocity(self, g, un):
         """Normal velocity ``un`` along the normals plus the arclength-keeping tangential
         field (module docstring); the poles stay on the axis."""
-        vt = self._tangential_matrix(g) @ un
+        vt = self._tangential_velocity(g, un)
         tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
         V = un[:, None] * g.normals + vt[:, None] * tau
         V[0, 1] = V[-1, 1] = 0.0

@@ -87,6 +87,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vesiclekit.config import blas_threads
 from vesiclekit.errors import ParameterError, VesiclekitError, check_number
 from vesiclekit.dynamics.events import ContactError, EquilibriumDetector, StepFailure
 from vesiclekit.dynamics.integrators import (Stepper, choose_integrator, integrator_class,
@@ -205,6 +206,13 @@ def _simulate(scene, folder, *args):
     """:func:`simulate` once the output folder (or None) is ready and locked: step until a
     tracker, the end time or a failure ends the run."""
     run = Run(scene, args[0], folder, *args[1:])
+    # a model of small dense matrices runs its algebra on one BLAS thread (config.py)
+    with blas_threads(getattr(run.model, "blas_threads", None)):
+        return _loop(run, folder)
+
+
+def _loop(run, folder):
+    """Step ``run`` until a tracker, the end time or a failure ends it; its results."""
     try:
         run.start()
         while True:
