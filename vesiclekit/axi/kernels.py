@@ -234,15 +234,17 @@ def _ring_free_ket(s0, xh, ds, s, d2, D, m, K, E, T):
     """:func:`ring_free` from its elliptic integrals (shared with the image kernel, whose
     mirrored ring has the same parameter :math:`m`)."""
     U = 0.5 * m * (1.0 + T) - T
-    I10 = 4.0 * K / D
-    I11 = 4.0 * K * T / D
-    I30 = 4.0 * E / (D * d2)
-    I31 = 4.0 * K * U / (D * d2)
+    c1 = 4.0 / D           # two divisions, the rest products: divisions are the slow part
+    c3 = c1 / d2
+    I10 = c1 * K
+    I11 = c1 * K * T
+    I30 = c3 * E
+    I31 = c3 * K * U
     KmE = K * 0.5 * m * (1.0 + T)
     Mxx = s * (I10 + xh * xh * I30)
     Mxs = s * xh * (s0 * I31 - s * I30)
     Msx = s * xh * (s0 * I30 - s * I31)
-    Mss = s * (1.5 * I11 + 0.5 * (ds * ds - xh * xh) * I31 - 2.0 * KmE / D)
+    Mss = s * (1.5 * I11 + 0.5 * (ds * ds - xh * xh) * I31 - 0.5 * c1 * KmE)
     return Mxx, Mxs, Msx, Mss
 
 
@@ -344,15 +346,18 @@ def ring_image_closed(x0, s0, x, s, gx, gw):
         K, E, T = ellip_ket(m, m1)
         D = math.sqrt(D2)
         U = 0.5 * m * (1.0 + T) - T
-        I30 = 4.0 * E / (D * d2)
-        I31 = 4.0 * K * U / (D * d2)
-        J5 = (2.0 * (2.0 - m) * E - m1 * K) / (3.0 * m1 * m1)
-        A = 2.0 / m - 1.0
+        c3 = 4.0 / (D * d2)
+        I30 = c3 * E
+        I31 = c3 * K * U
+        inv_m1 = 1.0 / m1
+        J5 = (2.0 * (2.0 - m) * E - m1 * K) * (inv_m1 * inv_m1 / 3.0)
         B = 2.0 / m
-        c5 = 4.0 / (D2 * D2 * D)
+        A = B - 1.0
+        c5 = c3 * m1 / D2     # 4/D^5, as d2 = m1 D^2
+        Em1 = E * inv_m1
         I50 = c5 * J5
-        I51 = c5 * (A * J5 - B * E / m1)
-        I52 = c5 * (A * A * J5 - 2.0 * A * B * E / m1 + B * B * K)
+        I51 = c5 * (A * J5 - B * Em1)
+        I52 = c5 * (A * A * J5 - 2.0 * A * B * Em1 + B * B * K)
         # the mirrored free ring: the same m, m1, hence the same K, E, T
         fxx, fxs, fsx, fss = _ring_free_ket(s0, R3, ds, s, d2, D, m, K, E, T)
     h = x
