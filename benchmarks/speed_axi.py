@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import collections
 import json
-import math
 import os
 import pathlib
 import statistics
@@ -186,10 +185,11 @@ def import_and_run(path, repeats: int = 3) -> dict:
     return {"wall_s": statistics.median(wall), "cpu_s": statistics.median(cpu)}
 
 
-def child(path, repeats):
-    """Run :func:`measure` with ``PYTHONPATH=path`` in a subprocess; its dict."""
+def child(path, repeats, scaling_rows=False):
+    """Run :func:`measure` (or :func:`scaling`) with ``PYTHONPATH=path`` in a subprocess."""
     env = dict(os.environ, PYTHONPATH=str(path))
-    out = subprocess.run([sys.executable, __file__, "--child", "--repeats", str(repeats)],
+    cmd = [sys.executable, __file__, "--child", "--repeats", str(repeats)]
+    out = subprocess.run(cmd + (["--scaling"] if scaling_rows else []),
                          env=env, check=True, capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -257,10 +257,9 @@ def _median_time(fn, repeats):
 
 
 def scaling(nodes=(25, 33, 49, 65, 81, 97), repeats=5, height=1.35):
-    """CPU time of one evaluation, Jacobian, LU, step against N; fitted exponents."""
-    import numpy as np
-    import scipy.linalg
-    from vesiclekit.dynamics.integrators import make_integrator
+    """CPU time of one evaluation, Jacobian, LU, step against N: rows (N, 4 times)."""
+    import contextlib
+    from vesiclekit import config
     from vesiclekit.dynamics.models import make_model
     base = _scene()
     scene = base.replace(start_height=height)
@@ -269,40 +268,67 @@ def scaling(nodes=(25, 33, 49, 65, 81, 97), repeats=5, height=1.35):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             model = make_model("axi", scene, N)
-        y = model.initial_state()
-        integ = make_integrator("ros34", model=model)
-        dt = 0.05
+        # the BLAS threads a run of this model uses (simulate sets them)
+        limit = getattr(config, "blas_threads", None)
+        with (limit(getattr(model, "blas_threads", None)) if limit
+              else contextlib.nullcontext()):
+            rows.append(_scaling_row(model, N, repeats))
+    return rows
 
-        def evaluation():
-            model._cache = None
-            model.evaluate(y)
-        J = model.jacobian(0.0, y)
 
-        def lu():
-            scipy.linalg.lu_factor(np.eye(y.size) - integ.gamma * dt * J, check_finite=False)
+def _scaling_row(model, N, repeats):
+    """One row of :func:`scaling`: (N, evaluation, Jacobian, LU, step) in CPU s."""
+    import numpy as np
+    import scipy.linalg
+    from vesiclekit.dynamics.integrators import make_integrator
+    y = model.initial_state()
+    integ = make_integrator("ros34", model=model)
+    dt = 0.05
 
-        def step():
-            model._cache = None
-            integ.J, integ._refresh, integ.lu = J, False, None
-            trial = integ.attempt(model.rhs, 0.0, y, dt)
-            y1 = model.correct(model.remesh(trial.y))
-            model.check(y1)
-            model.diagnostics(dt, y1)
-        evaluation()
-        step()
-        rows.append((N, _median_time(evaluation, repeats),
-                     _median_time(lambda: model.jacobian(0.0, y), max(1, repeats // 2)),
-                     _median_time(lu, repeats), _median_time(step, repeats)))
+    def evaluation():
+        model._cache = None
+        model.evaluate(y)
+    J = model.jacobian(0.0, y)
+
+    def lu():
+        scipy.linalg.lu_factor(np.eye(y.size) - integ.gamma * dt * J, check_finite=False)
+
+    def step():
+        model._cache = None
+        integ.J, integ._refresh, integ.lu = J, False, None
+        trial = integ.attempt(model.rhs, 0.0, y, dt)
+        y1 = model.correct(model.remesh(trial.y))
+        model.check(y1)
+        model.diagnostics(dt, y1)
+    evaluation()
+    step()
+    return (N, _median_time(evaluation, repeats),
+            _median_time(lambda: model.jacobian(0.0, y), max(1, repeats // 2)),
+            _median_time(lu, repeats), _median_time(step, repeats))
+
+
+def print_scaling(tables: dict, repeats=5, height=1.35):
+    """The rows of :func:`scaling` per checkout, the fitted exponents, the ratios."""
+    import numpy as np
+    names = list(tables)
+    cols = ("evaluation", "Jacobian", "LU", "step")
     print(f"\ncost against the node count ({PRESET}, start height {height} R0, CPU ms, "
           f"median of {repeats})")
-    print(f"{'N':>4s}{'evaluation':>12s}{'Jacobian':>12s}{'LU':>12s}{'step':>12s}")
-    for N, *t in rows:
-        print(f"{N:4d}" + "".join(f"{1e3 * v:12.3f}" for v in t))
-    logN = np.log([r[0] for r in rows])
-    fits = [np.polyfit(logN, np.log([max(r[c], 1e-9) for r in rows]), 1)[0]
-            for c in (1, 2, 3, 4)]
-    print("   p" + "".join(f"{p:12.2f}" for p in fits) + "   (cost ~ N^p, least squares)")
-    return rows, fits
+    for name, rows in tables.items():
+        print(f"{name}:")
+        print(f"{'N':>6s}" + "".join(f"{c:>12s}" for c in cols))
+        for N, *t in rows:
+            print(f"{N:6d}" + "".join(f"{1e3 * v:12.3f}" for v in t))
+        logN = np.log([r[0] for r in rows])
+        fits = [np.polyfit(logN, np.log([max(r[c], 1e-9) for r in rows]), 1)[0]
+                for c in (1, 2, 3, 4)]
+        print(f"{'p':>6s}" + "".join(f"{p:12.2f}" for p in fits) +
+              "   (cost ~ N^p, least squares)")
+    if len(names) == 2:
+        old, new = (tables[n] for n in names)
+        print(f"ratio {names[0]}/{names[1]}:")
+        for ro, rn in zip(old, new):
+            print(f"{ro[0]:6d}" + "".join(f"{a / b:12.2f}" for a, b in zip(ro[1:], rn[1:])))
 
 
 def main(argv=None):
@@ -315,10 +341,16 @@ def main(argv=None):
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
-        print(json.dumps(measure(args.repeats)))
+        print(json.dumps(scaling() if args.scaling else measure(args.repeats)))
         return
     if args.scaling:
-        scaling()
+        tables = {}
+        if args.old:
+            tables["old"] = child(pathlib.Path(args.old).resolve(), args.repeats, True)
+            tables["new"] = child(ROOT, args.repeats, True)
+        else:
+            tables["this checkout"] = scaling()
+        print_scaling(tables)
         return
     if args.old:
         paths = {"old": pathlib.Path(args.old).resolve(), "new": ROOT}
