@@ -43,7 +43,7 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 PRESET = "paper-charged"
 
 #: (row, module, attribute[, class]) of the timed parts; a part missing from a checkout
-#: is skipped (the old code has no fused sum, for instance)
+#: is skipped (the old code has no one-pass sampling, for instance)
 PARTS = [
     ("geometry", "vesiclekit.axi.meridian", "Meridian", "__init__"),
     ("forces", "vesiclekit.dynamics.base", "membrane_traction", None),
@@ -52,8 +52,7 @@ PARTS = [
     ("stokes: free far field", "vesiclekit.axi.kernels", "free_far_apply", None),
     ("stokes: free local (singular) rule", "vesiclekit.axi.kernels", "free_local_apply", None),
     ("stokes: wall images", "vesiclekit.axi.kernels", "image_apply", None),
-    ("stokes: far field + images (one pass)", "vesiclekit.axi.sums", "far_image_apply", None),
-    ("stokes: sampling, local tables", "vesiclekit.axi.sums", "sample_local", None),
+    ("stokes: sampling, local tables", "vesiclekit.axi.sampling", "sample_local", None),
     ("stokes: the rest of the solve", "vesiclekit.axi.solver", "AxiStokes", "single_layer"),
     ("stokes: single-layer matrix", "vesiclekit.axi.solver", "AxiStokes",
      "single_layer_matrix"),

@@ -43,7 +43,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import ParameterError, StepFailure, check_int, check_number
-from . import kernels, sums
+from . import kernels, sampling
 from .meridian import Meridian, spectral_matrices
 
 FOUR_PI = 4.0 * math.pi
@@ -179,7 +179,7 @@ class AxiStokes:
         vf_o = ct(pl["Esf"], so)     # (Qf, 3): sigma, x', f_sigma
         N, L, k1 = pl["Ecl"].shape
         # one pass over the local tables: values, and x(t_l) - x_i, sigma(t_l) - sigma_i
-        ve, vo, dx, dsg = sums.sample_local(pl["Ecl"].reshape(N * L, k1),
+        ve, vo, dx, dsg = sampling.sample_local(pl["Ecl"].reshape(N * L, k1),
                                             pl["Esl"].reshape(N * L, k1),
                                             pl["dEcl"].reshape(N * L, k1),
                                             pl["dEsl"].reshape(N * L, k1), ce, so)
@@ -430,15 +430,16 @@ def image_apply_call(geom, solver, pl, ce, so, shared, far):
 
     ``shared`` = (values at the shared panel points, s'), ``far`` the arguments of
     :func:`~vesiclekit.axi.kernels.free_far_apply`.  When no panel needs refining (the
-    common case away from contact) the images use the shared points too, and both sums
-    are made in one pass over them (:func:`~vesiclekit.axi.sums.far_image_apply`)."""
+    common case away from contact) the images use the shared points too.  (The two
+    sums stay two loops: one loop with both ring kernels in its body runs slower than
+    the two apart.)"""
     vf_e, vf_o, spf = shared
+    u_far = kernels.free_far_apply(*far)
     if not solver.needs_image_refinement(geom, pl, vf_e[:, 0], spf):
         solver.last_image_points = spf.size
         tx, ts, px, ps, pw, pan, lo, hi, fx, fs = far
-        return sums.far_image_apply(tx, ts, px, ps, pw, pan, lo, hi, kernels.GL12_X,
-                                    kernels.GL12_W, fx, fs)
-    u_far = kernels.free_far_apply(*far)
+        return u_far, kernels.image_apply(tx, ts, px, ps, pw, kernels.GL12_X,
+                                          kernels.GL12_W, fx, fs)
     if solver.image_on_nodes(geom):
         # smooth enough for the spectral node rule (odd integrand, weights v_j)
         ti = geom.t
