@@ -8,8 +8,12 @@ tables (``cos(k t)``, ``sin(k t)`` and the two difference tables of
 :func:`~vesiclekit.axi.solver.quadrature_plan`) are the largest arrays of a solve:
 :func:`sample_local` reads each once, for all eight sums.  The loop over the points is
 a ``prange`` loop; each entry is summed in the same order on any number of threads.
+:func:`contract` samples the shared panel points the same way, :func:`cos_sin_series`
+forms the same values by the rotation recurrence instead of tables.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -68,3 +72,68 @@ def sample_local(Ec, Es, dEc, dEs, ce, so):
         dx[p] = d0
         dsg[p] = d1
     return ve, vo, dx, dsg
+
+
+@jit
+def cos_sin_series(t, ce, so, tc):
+    r"""Evaluate cosine and sine series at points ``t`` by the rotation recurrence.
+
+    ``ce`` (Fe, n+1): cosine coefficients (k = 0..n) of even fields; ``so``
+    (Fo, n+1): sine coefficients (k = 0..n, entries 0 and n zero) of odd fields;
+    ``tc`` the node parameter of each point's target, so that the differences
+    :math:`g(t) - g(t_c)` are returned too, formed as
+    :math:`-2\sum a_k\sin(k(t+t_c)/2)\sin(k(t-t_c)/2)` and
+    :math:`2\sum b_k\cos(k(t+t_c)/2)\sin(k(t-t_c)/2)` (no cancellation when
+    :math:`t \to t_c`).
+
+    Returns
+    -------
+    ve (M, Fe), vo (M, Fo), de (M, Fe), do (M, Fo)
+    """
+    M = t.size
+    Fe, n1 = ce.shape
+    Fo = so.shape[0]
+    ve = np.zeros((M, Fe))
+    vo = np.zeros((M, Fo))
+    de = np.zeros((M, Fe))
+    do = np.zeros((M, Fo))
+    for p in range(M):
+        tt = t[p]
+        c1 = math.cos(tt)
+        s1 = math.sin(tt)
+        ca = math.cos(0.5 * (tt + tc[p]))
+        sa = math.sin(0.5 * (tt + tc[p]))
+        cb = math.cos(0.5 * (tt - tc[p]))
+        sb = math.sin(0.5 * (tt - tc[p]))
+        ck, sk = 1.0, 0.0
+        cak, sak = 1.0, 0.0
+        cbk, sbk = 1.0, 0.0
+        for f in range(Fe):
+            ve[p, f] += ce[f, 0]
+        for k in range(1, n1):
+            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+            cak, sak = cak * ca - sak * sa, sak * ca + cak * sa
+            cbk, sbk = cbk * cb - sbk * sb, sbk * cb + cbk * sb
+            for f in range(Fe):
+                ve[p, f] += ce[f, k] * ck
+                de[p, f] -= 2.0 * ce[f, k] * sak * sbk
+            for f in range(Fo):
+                vo[p, f] += so[f, k] * sk
+                do[p, f] += 2.0 * so[f, k] * cak * sbk
+    return ve, vo, de, do
+
+
+@jit
+def contract(E, C):
+    """``E @ C.T`` for a tall matrix ``E`` (M, K) and a few rows ``C`` (F, K), without BLAS
+    threads (which fight numba and other processes for the cores)."""
+    M, K = E.shape
+    F = C.shape[0]
+    out = np.zeros((M, F))
+    for p in range(M):
+        for f in range(F):
+            acc = 0.0
+            for k in range(K):
+                acc += E[p, k] * C[f, k]
+            out[p, f] = acc
+    return out

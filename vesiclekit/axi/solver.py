@@ -22,7 +22,7 @@ by the target's own rule: two Gauss-Legendre rules on :math:`[\alpha, t_i]` and
 :math:`A(\tau) + B(\tau)\ln\tau` (the ring Stokeslet's log singularity) with an
 error of order :math:`q^{-2p}`, without needing the split; the coordinate
 differences at these points are formed without cancellation
-(:func:`~vesiclekit.axi.kernels.cos_sin_series`).  Targets near the axis are
+(:func:`~vesiclekit.axi.sampling.cos_sin_series`).  Targets near the axis are
 covered by the same rule: the mirror singularity at :math:`-t_i` stays at a
 distance of at least the sub-interval length.
 
@@ -174,7 +174,7 @@ class AxiStokes:
         """Geometry and density at the shared panel points and at every target's local points."""
         pl = self.plan(geom.N)
         ce, so = _coefficients(geom, f)
-        ct = kernels.contract
+        ct = sampling.contract
         vf_e = ct(pl["Ecf"], ce)     # (Qf, 3): x, sigma', f_x
         vf_o = ct(pl["Esf"], so)     # (Qf, 3): sigma, x', f_sigma
         N, L, k1 = pl["Ecl"].shape
