@@ -6,8 +6,8 @@ points: values of :math:`x, \sigma', f_x` and :math:`\sigma, x', f_\sigma`, and 
 differences :math:`x(t) - x_i`, :math:`\sigma(t) - \sigma_i` from the target.  Their
 tables (``cos(k t)``, ``sin(k t)`` and the two difference tables of
 :func:`~vesiclekit.axi.solver.quadrature_plan`) are the largest arrays of a solve:
-:func:`sample_local` reads each once, for all eight sums.  The loop over the points is
-a ``prange`` loop; each entry is summed in the same order on any number of threads.
+:func:`sample_local` reads each once, for all eight sums (in one thread: the loop is
+bound by the memory, not by arithmetic).
 :func:`contract` samples the shared panel points the same way, :func:`cos_sin_series`
 forms the same values by the rotation recurrence instead of tables.
 """
@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from ..config import jit, prange
+from ..config import jit
 
 
 @jit
@@ -43,7 +43,8 @@ def sample_local(Ec, Es, dEc, dEs, ce, so):
     vo = np.zeros((M, 3))
     dx = np.zeros(M)
     dsg = np.zeros(M)
-    for p in prange(M):
+    # serial: the loop streams the tables from memory, a second thread would only wait
+    for p in range(M):
         e0 = 0.0
         e1 = 0.0
         e2 = 0.0
