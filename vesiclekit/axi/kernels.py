@@ -64,7 +64,7 @@ import math
 
 import numpy as np
 
-from ..config import jit, prange
+from ..config import jit
 from ..greens import blake_image, blake_image_stresslet, stresslet
 
 PI = math.pi
@@ -501,7 +501,7 @@ def free_far_apply(tx, ts, px, ps, pw, panel_of_point, lo, hi, fx, fs):
     N = tx.size
     Q = px.size
     u = np.zeros((N, 2))
-    for i in prange(N):
+    for i in range(N):
         ux = 0.0
         us = 0.0
         for p in range(Q):
@@ -522,7 +522,7 @@ def free_local_apply(tx, ts, dx, dsg, ps, pw, fx, fs):
     """:func:`free_local_kernels` applied at once to the density at the local points."""
     N, L = dx.shape
     u = np.zeros((N, 2))
-    for i in prange(N):
+    for i in range(N):
         ux = 0.0
         us = 0.0
         for l in range(L):
@@ -543,7 +543,7 @@ def image_apply(tx, ts, px, ps, pw, gx, gw, fx, fs):
     N = tx.size
     Q = px.size
     u = np.zeros((N, 2))
-    for i in prange(N):
+    for i in range(N):
         ux = 0.0
         us = 0.0
         for p in range(Q):
