@@ -74,6 +74,11 @@ INV_8PI = 1.0 / (8.0 * math.pi)
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 GL12_X = 0.5 * (_GL_X + 1.0)
 GL12_W = 0.5 * _GL_W
+#: the folded trapezoid nodes cos(k h) of 8 and 10 azimuthal points, and the xi^2 from
+#: which azimuth_rule takes 8 (30/acosh(1 + xi^2/2) <= 8)
+COS8 = np.cos(2.0 * math.pi / 8 * np.arange(5))
+COS10 = np.cos(2.0 * math.pi / 10 * np.arange(6))
+XI2_EIGHT = 2.0 * (math.cosh(30.0 / 8.0) - 1.0)
 
 
 @jit
@@ -167,7 +172,7 @@ def ellip_ket(m, m1):
         :math:`K(m)`, :math:`E(m)` and :math:`T = 2(K-E)/(mK) - 1 =
         \sum_{n\ge1}2^n c_n^2/m` (finite as :math:`m\to0`, where it is
         :math:`m/8 + O(m^2)`).  AGM: :math:`a_0 = 1, b_0 = k'`,
-        :math:`c_{n} = (a_{n-1}-b_{n-1})/2 = c_{n-1}^2/(\sqrt{a_{n-2}}+\sqrt{b_{n-2}})^2`,
+        :math:`c_{n} = (a_{n-1}-b_{n-1})/2 = c_{n-1}^2/(4a_n)`,
         :math:`K = \pi/(2a_\infty)`, :math:`E = K(1 - \sum_{n\ge0}2^{n-1}c_n^2)`.
     """
     kp = math.sqrt(m1)
@@ -179,19 +184,17 @@ def ellip_ket(m, m1):
     T = 2.0 * q
     p2 = 2.0
     for _ in range(40):
-        sa = math.sqrt(a)
-        sb = math.sqrt(b)
         an = 0.5 * (a + b)
-        bn = sa * sb
-        ssum = (sa + sb) * (sa + sb)
-        # next c from the stable recursion
-        cn = c * c / ssum
-        q = q * (c * c) / (ssum * ssum)
-        a, b = an, bn
-        c = cn
+        b = math.sqrt(a * b)
+        a = an
+        # c_{n+1} = c_n^2 / (4 a_{n+1}): no difference of nearly equal a, b
+        r = c / (4.0 * (0.5 * (a + b)))
+        c = c * r
+        q = q * r * r
         p2 *= 2.0
         T += p2 * q
-        if c < 1e-17 * a:
+        # the next c is below c^2/(4a) < 2.5e-19 a: a and T have all their digits
+        if c < 1e-9 * a:
             break
     a = 0.5 * (a + b)
     K = PI / (2.0 * a)
@@ -221,20 +224,27 @@ def ring_free(x0, s0, xh, ds, s):
     """
     d2 = xh * xh + ds * ds
     D2 = xh * xh + (s + s0) * (s + s0)
-    D = math.sqrt(D2)
     m = 4.0 * s * s0 / D2
-    m1 = d2 / D2
-    K, E, T = ellip_ket(m, m1)
+    K, E, T = ellip_ket(m, d2 / D2)
+    return _ring_free_ket(s0, xh, ds, s, d2, math.sqrt(D2), m, K, E, T)
+
+
+@jit
+def _ring_free_ket(s0, xh, ds, s, d2, D, m, K, E, T):
+    """:func:`ring_free` from its elliptic integrals (shared with the image kernel, whose
+    mirrored ring has the same parameter :math:`m`)."""
     U = 0.5 * m * (1.0 + T) - T
-    I10 = 4.0 * K / D
-    I11 = 4.0 * K * T / D
-    I30 = 4.0 * E / (D * d2)
-    I31 = 4.0 * K * U / (D * d2)
+    c1 = 4.0 / D           # two divisions, the rest products: divisions are the slow part
+    c3 = c1 / d2
+    I10 = c1 * K
+    I11 = c1 * K * T
+    I30 = c3 * E
+    I31 = c3 * K * U
     KmE = K * 0.5 * m * (1.0 + T)
     Mxx = s * (I10 + xh * xh * I30)
     Mxs = s * xh * (s0 * I31 - s * I30)
     Msx = s * xh * (s0 * I30 - s * I31)
-    Mss = s * (1.5 * I11 + 0.5 * (ds * ds - xh * xh) * I31 - 2.0 * KmE / D)
+    Mss = s * (1.5 * I11 + 0.5 * (ds * ds - xh * xh) * I31 - 0.5 * c1 * KmE)
     return Mxx, Mxs, Msx, Mss
 
 
@@ -315,10 +325,10 @@ def ring_image_closed(x0, s0, x, s, gx, gw):
     :math:`I_{52} = \frac4{D^5}(A^2J_5 - 2ABE/m_1 + B^2K)`, :math:`A = 2/m - 1`,
     :math:`B = 2/m`, :math:`J_5 = (2(2-m)E - m_1K)/(3m_1^2)`.  The :math:`A, B`
     combinations cancel as :math:`m \to 0` (rings near the axis); there, for
-    :math:`m < 0.1`, the azimuthal integrand is so smooth that
-    :func:`ring_image`'s trapezoid rule needs only ~5 points, and it is used instead.
-    The two agree to 1e-10 (``tests/test_axi_kernels.py``); near the wall the closed
-    form is about five times faster than the graded azimuthal panels.
+    :math:`m < 0.1`, the integrals :math:`I_{nm}` themselves are summed by
+    :func:`azimuth_rule`'s trapezoid rule (:func:`_image_integrals_trapezoid`; the
+    integrand is so smooth that it needs ~5 points).  Both agree with
+    :func:`ring_image` to 1e-10 (``tests/test_axi_kernels.py``).
     """
     R3 = x0 + x
     ds = s - s0
@@ -326,27 +336,72 @@ def ring_image_closed(x0, s0, x, s, gx, gw):
     D2 = R3 * R3 + (s + s0) * (s + s0)
     m = 4.0 * s * s0 / D2
     if m < 0.1:
-        return ring_image(x0, s0, x, s, gx, gw)
-    m1 = d2 / D2
-    K, E, T = ellip_ket(m, m1)
-    D = math.sqrt(D2)
-    U = 0.5 * m * (1.0 + T) - T
-    I30 = 4.0 * E / (D * d2)
-    I31 = 4.0 * K * U / (D * d2)
-    J5 = (2.0 * (2.0 - m) * E - m1 * K) / (3.0 * m1 * m1)
-    A = 2.0 / m - 1.0
-    B = 2.0 / m
-    c5 = 4.0 / (D2 * D2 * D)
-    I50 = c5 * J5
-    I51 = c5 * (A * J5 - B * E / m1)
-    I52 = c5 * (A * A * J5 - 2.0 * A * B * E / m1 + B * B * K)
+        I10, I11, I30, I31, I3d, I50, I51, I52 = _image_integrals_trapezoid(R3, s0, s, d2)
+        fxx = s * (I10 + R3 * R3 * I30)
+        fxs = s * R3 * (s0 * I31 - s * I30)
+        fsx = s * R3 * (s0 * I30 - s * I31)
+        fss = s * (1.5 * I11 + 0.5 * (ds * ds - R3 * R3) * I31 + s * s0 * I3d)
+    else:
+        m1 = d2 / D2
+        K, E, T = ellip_ket(m, m1)
+        D = math.sqrt(D2)
+        U = 0.5 * m * (1.0 + T) - T
+        c3 = 4.0 / (D * d2)
+        I30 = c3 * E
+        I31 = c3 * K * U
+        inv_m1 = 1.0 / m1
+        J5 = (2.0 * (2.0 - m) * E - m1 * K) * (inv_m1 * inv_m1 / 3.0)
+        B = 2.0 / m
+        A = B - 1.0
+        c5 = c3 * m1 / D2     # 4/D^5, as d2 = m1 D^2
+        Em1 = E * inv_m1
+        I50 = c5 * J5
+        I51 = c5 * (A * J5 - B * Em1)
+        I52 = c5 * (A * A * J5 - 2.0 * A * B * Em1 + B * B * K)
+        # the mirrored free ring: the same m, m1, hence the same K, E, T
+        fxx, fxs, fsx, fss = _ring_free_ket(s0, R3, ds, s, d2, D, m, K, E, T)
     h = x
-    fxx, fxs, fsx, fss = ring_free(x0, s0, R3, ds, s)
     dxx = 2.0 * h * x0 * (I30 - 3.0 * R3 * R3 * I50)
     dxs = 2.0 * h * ((s0 * I31 - s * I30) + 3.0 * R3 * x0 * (s0 * I51 - s * I50))
     dsx = 2.0 * h * ((s0 * I30 - s * I31) - 3.0 * R3 * x0 * (s0 * I50 - s * I51))
     dss = 2.0 * h * x0 * (3.0 * ((s0 * s0 + s * s) * I51 - s * s0 * (I50 + I52)) - I31)
     return -fxx + s * dxx, -fxs + s * dxs, -fsx + s * dsx, -fss + s * dss
+
+
+@jit
+def _image_integrals_trapezoid(R3, s0, s, d2):
+    r""":math:`I_{10}, I_{11}, I_{30}, I_{31}, \int(\cos\phi - 1)r^{-3}, I_{50}, I_{51},
+    I_{52}` of the mirrored ring (axial offset ``R3``, squared distance ``d2`` in the
+    meridian plane) by :func:`azimuth_rule`'s periodic trapezoid (rings with
+    :math:`m < 0.1`, where :math:`\xi^2 > 36`: one panel), with
+    :math:`r^2 = d^2 + 2\sigma\sigma_0(1 - \cos\phi)`."""
+    ss0 = s * s0
+    # azimuth_rule's n_phi = max(8, ceil(30/phi*)) is 8 or 10 for xi^2 > 36: its nodes
+    # from tables instead of an acosh and a rotation per ring
+    if ss0 <= 0.0 or d2 >= XI2_EIGHT * ss0:
+        cosk = COS8
+    else:
+        cosk = COS10
+    nper = cosk.size
+    h = 2.0 * PI / (2 * (nper - 1))
+    o10 = o11 = o30 = o31 = o3d = o50 = o51 = o52 = 0.0
+    for k in range(nper):
+        c = cosk[k]
+        w = h if (k == 0 or k == nper - 1) else 2.0 * h
+        r2 = d2 + 2.0 * ss0 * (1.0 - c)
+        ir = 1.0 / math.sqrt(r2)
+        ir2 = ir * ir
+        ir3 = ir * ir2
+        ir5 = ir3 * ir2
+        o10 += w * ir
+        o11 += w * c * ir
+        o30 += w * ir3
+        o31 += w * c * ir3
+        o3d += w * (c - 1.0) * ir3
+        o50 += w * ir5
+        o51 += w * c * ir5
+        o52 += w * c * c * ir5
+    return o10, o11, o30, o31, o3d, o50, o51, o52
 
 
 # -----------------------------------------------------------------------------
@@ -499,71 +554,6 @@ def image_apply(tx, ts, px, ps, pw, gx, gw, fx, fs):
         u[i, 0] = ux
         u[i, 1] = us
     return u
-
-
-@jit
-def cos_sin_series(t, ce, so, tc):
-    r"""Evaluate cosine and sine series at points ``t`` by the rotation recurrence.
-
-    ``ce`` (Fe, n+1): cosine coefficients (k = 0..n) of even fields; ``so``
-    (Fo, n+1): sine coefficients (k = 0..n, entries 0 and n zero) of odd fields;
-    ``tc`` the node parameter of each point's target, so that the differences
-    :math:`g(t) - g(t_c)` are returned too, formed as
-    :math:`-2\sum a_k\sin(k(t+t_c)/2)\sin(k(t-t_c)/2)` and
-    :math:`2\sum b_k\cos(k(t+t_c)/2)\sin(k(t-t_c)/2)` (no cancellation when
-    :math:`t \to t_c`).
-
-    Returns
-    -------
-    ve (M, Fe), vo (M, Fo), de (M, Fe), do (M, Fo)
-    """
-    M = t.size
-    Fe, n1 = ce.shape
-    Fo = so.shape[0]
-    ve = np.zeros((M, Fe))
-    vo = np.zeros((M, Fo))
-    de = np.zeros((M, Fe))
-    do = np.zeros((M, Fo))
-    for p in range(M):
-        tt = t[p]
-        c1 = math.cos(tt)
-        s1 = math.sin(tt)
-        ca = math.cos(0.5 * (tt + tc[p]))
-        sa = math.sin(0.5 * (tt + tc[p]))
-        cb = math.cos(0.5 * (tt - tc[p]))
-        sb = math.sin(0.5 * (tt - tc[p]))
-        ck, sk = 1.0, 0.0
-        cak, sak = 1.0, 0.0
-        cbk, sbk = 1.0, 0.0
-        for f in range(Fe):
-            ve[p, f] += ce[f, 0]
-        for k in range(1, n1):
-            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
-            cak, sak = cak * ca - sak * sa, sak * ca + cak * sa
-            cbk, sbk = cbk * cb - sbk * sb, sbk * cb + cbk * sb
-            for f in range(Fe):
-                ve[p, f] += ce[f, k] * ck
-                de[p, f] -= 2.0 * ce[f, k] * sak * sbk
-            for f in range(Fo):
-                vo[p, f] += so[f, k] * sk
-                do[p, f] += 2.0 * so[f, k] * cak * sbk
-    return ve, vo, de, do
-
-
-@jit
-def contract(E, C):
-    """``E @ C.T`` for a tall matrix ``E`` (M, K) and a few rows ``C`` (F, K), without BLAS
-    threads (which fight numba and other processes for the cores)."""
-    M, K = E.shape
-    F = C.shape[0]
-    out = np.zeros((M, F))
-    for p in range(M):
-        for f in range(F):
-            acc = 0.0
-            for k in range(K):
-                acc += E[p, k] * C[f, k]
-            out[p, f] = acc
-    return out
 
 
 # -----------------------------------------------------------------------------

@@ -1,0 +1,140 @@
+r"""The density of a single-layer solve at its local quadrature points (numba), in one pass.
+
+:meth:`~vesiclekit.axi.solver.AxiStokes.single_layer` needs the geometry and the
+density (their cosine and sine series) at every target's own singular quadrature
+points: values of :math:`x, \sigma', f_x` and :math:`\sigma, x', f_\sigma`, and the
+differences :math:`x(t) - x_i`, :math:`\sigma(t) - \sigma_i` from the target.  Their
+tables (``cos(k t)``, ``sin(k t)`` and the two difference tables of
+:func:`~vesiclekit.axi.solver.quadrature_plan`) are the largest arrays of a solve:
+:func:`sample_local` reads each once, for all eight sums (in one thread: the loop is
+bound by the memory, not by arithmetic).
+:func:`contract` samples the shared panel points the same way, :func:`cos_sin_series`
+forms the same values by the rotation recurrence instead of tables.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import jit
+
+
+@jit
+def sample_local(Ec, Es, dEc, dEs, ce, so):
+    r"""Cosine and sine series at the local points, and the differences from the target.
+
+    ``Ec = cos(k t)``, ``Es = sin(k t)`` (M, n+1) at the M local points; ``dEc, dEs``
+    the differences :math:`\cos(kt) - \cos(kt_i)`, :math:`\sin(kt) - \sin(kt_i)` from
+    each point's target, formed without cancellation
+    (:func:`~vesiclekit.axi.solver.quadrature_plan`).  ``ce`` (3, n+1): cosine
+    coefficients of :math:`x, \sigma', f_x`; ``so`` (3, n+1): sine coefficients of
+    :math:`\sigma, x', f_\sigma`.
+
+    Returns
+    -------
+    ve, vo : (M, 3)
+        ``Ec @ ce.T`` and ``Es @ so.T``.
+    dx, dsg : (M,)
+        :math:`x(t) - x_i` and :math:`\sigma(t) - \sigma_i`.
+    """
+    M, K = Ec.shape
+    ve = np.zeros((M, 3))
+    vo = np.zeros((M, 3))
+    dx = np.zeros(M)
+    dsg = np.zeros(M)
+    # serial: the loop streams the tables from memory, a second thread would only wait
+    for p in range(M):
+        e0 = 0.0
+        e1 = 0.0
+        e2 = 0.0
+        o0 = 0.0
+        o1 = 0.0
+        o2 = 0.0
+        d0 = 0.0
+        d1 = 0.0
+        for k in range(K):
+            c = Ec[p, k]
+            s = Es[p, k]
+            e0 += c * ce[0, k]
+            e1 += c * ce[1, k]
+            e2 += c * ce[2, k]
+            o0 += s * so[0, k]
+            o1 += s * so[1, k]
+            o2 += s * so[2, k]
+            d0 += dEc[p, k] * ce[0, k]
+            d1 += dEs[p, k] * so[0, k]
+        ve[p, 0] = e0
+        ve[p, 1] = e1
+        ve[p, 2] = e2
+        vo[p, 0] = o0
+        vo[p, 1] = o1
+        vo[p, 2] = o2
+        dx[p] = d0
+        dsg[p] = d1
+    return ve, vo, dx, dsg
+
+
+@jit
+def cos_sin_series(t, ce, so, tc):
+    r"""Evaluate cosine and sine series at points ``t`` by the rotation recurrence.
+
+    ``ce`` (Fe, n+1): cosine coefficients (k = 0..n) of even fields; ``so``
+    (Fo, n+1): sine coefficients (k = 0..n, entries 0 and n zero) of odd fields;
+    ``tc`` the node parameter of each point's target, so that the differences
+    :math:`g(t) - g(t_c)` are returned too, formed as
+    :math:`-2\sum a_k\sin(k(t+t_c)/2)\sin(k(t-t_c)/2)` and
+    :math:`2\sum b_k\cos(k(t+t_c)/2)\sin(k(t-t_c)/2)` (no cancellation when
+    :math:`t \to t_c`).
+
+    Returns
+    -------
+    ve (M, Fe), vo (M, Fo), de (M, Fe), do (M, Fo)
+    """
+    M = t.size
+    Fe, n1 = ce.shape
+    Fo = so.shape[0]
+    ve = np.zeros((M, Fe))
+    vo = np.zeros((M, Fo))
+    de = np.zeros((M, Fe))
+    do = np.zeros((M, Fo))
+    for p in range(M):
+        tt = t[p]
+        c1 = math.cos(tt)
+        s1 = math.sin(tt)
+        ca = math.cos(0.5 * (tt + tc[p]))
+        sa = math.sin(0.5 * (tt + tc[p]))
+        cb = math.cos(0.5 * (tt - tc[p]))
+        sb = math.sin(0.5 * (tt - tc[p]))
+        ck, sk = 1.0, 0.0
+        cak, sak = 1.0, 0.0
+        cbk, sbk = 1.0, 0.0
+        for f in range(Fe):
+            ve[p, f] += ce[f, 0]
+        for k in range(1, n1):
+            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
+            cak, sak = cak * ca - sak * sa, sak * ca + cak * sa
+            cbk, sbk = cbk * cb - sbk * sb, sbk * cb + cbk * sb
+            for f in range(Fe):
+                ve[p, f] += ce[f, k] * ck
+                de[p, f] -= 2.0 * ce[f, k] * sak * sbk
+            for f in range(Fo):
+                vo[p, f] += so[f, k] * sk
+                do[p, f] += 2.0 * so[f, k] * cak * sbk
+    return ve, vo, de, do
+
+
+@jit
+def contract(E, C):
+    """``E @ C.T`` for a tall matrix ``E`` (M, K) and a few rows ``C`` (F, K), without BLAS
+    threads (which fight numba and other processes for the cores)."""
+    M, K = E.shape
+    F = C.shape[0]
+    out = np.zeros((M, F))
+    for p in range(M):
+        for f in range(F):
+            acc = 0.0
+            for k in range(K):
+                acc += E[p, k] * C[f, k]
+            out[p, f] = acc
+    return out
