@@ -131,6 +131,8 @@ class TriModel(MembraneModel):
     #: the vertex rule conserves the volume less exactly than the spectral meridian
     volume_rtol = 1e-7
     max_volume_drift = MAX_VOLUME_JUMP
+    #: solves the tension field of ``[tension] model = "incompressible"`` (:mod:`vesiclekit.tri.incompressible`)
+    local_tension = True
 
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
                  stabilize: bool = True, near_wall: bool = True, reach: float = 3.0,
@@ -216,6 +218,10 @@ class TriModel(MembraneModel):
         # a transient nipple under the lowest node is what that check must not react to
         self._bottom_curvature = max(1.0, _bottom_curvature(self.mesh0))
         self.layout_version = 0       # the layout-version counter: meshes adopted (adopt_mesh)
+        self.tension_field = None     # the incompressible membrane's (vesiclekit.tri.incompressible)
+        if getattr(self.terms.tension, "local", False):
+            from vesiclekit.tri.incompressible import TensionField
+            self.tension_field = TensionField(self.mobile_velocity)
 
     def _graded_mobility_fix(self):
         from vesiclekit.tri.mobility_fix import mobility_correction
@@ -340,6 +346,13 @@ class TriModel(MembraneModel):
         return out
 
     def fluid_velocity(self, g, traction):
+        """The membrane velocity: :meth:`mobile_velocity`, or for an incompressible membrane
+        the velocity constrained by its tension field (:mod:`vesiclekit.tri.incompressible`)."""
+        if self.tension_field is not None:
+            return self.tension_field.velocity(g, traction)
+        return self.mobile_velocity(g, traction)
+
+    def mobile_velocity(self, g, traction):
         """The Stokes velocity, with the graded mesh's self-term correction
         (:func:`vesiclekit.tri.mobility_fix.corrected_normal_velocity`) when refined."""
         u = self.solver.velocity(g, traction)
@@ -375,8 +388,20 @@ class TriModel(MembraneModel):
         return float(centroid_velocity(ev.geometry, ev.dydt.reshape(-1, 3))[2])
 
     def extra_diagnostics(self, y, ev) -> dict:
-        """The mesh quality: ``min_angle_deg`` and ``edge_ratio`` (:meth:`quality`)."""
-        return self.quality(y)
+        """The mesh quality: ``min_angle_deg`` and ``edge_ratio`` (:meth:`quality`); for an
+        incompressible membrane the range of its tension field, ``tension_min``,
+        ``tension_max`` (:math:`\kappa_b/R_0^2`)."""
+        out = self.quality(y)
+        if self.tension_field is not None:
+            out.update(self._tension_range(ev))
+        return out
+
+    def _tension_range(self, ev) -> dict:
+        field = self.tension_field.tension(ev.geometry, ev.traction.sigma, self.g0)
+        if field is None:   # the last solve was another state's: solve this one again
+            self.tension_field.solve(ev.geometry, ev.traction)
+            field = self.tension_field.tension(ev.geometry, ev.traction.sigma, self.g0)
+        return {"tension_min": float(field.min()), "tension_max": float(field.max())}
 
     def min_spacing(self, y) -> float:
         """Shortest edge of the mesh."""

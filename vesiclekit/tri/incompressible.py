@@ -1,0 +1,236 @@
+r"""A locally area-incompressible membrane on the triangle mesh: a tension per node.
+
+The tension of an incompressible membrane is a field, the Lagrange multiplier of the
+constraint that every membrane element keeps its area up to the uniform dilation the
+undulation reservoir allows (:class:`vesiclekit.physics.tension.IncompressibleMembrane`).
+On the mesh the area of node :math:`i` is its vertex-rule cell,
+:math:`w_i = \tfrac13\sum_{f\ni i} A_f` (the Stokes solver's quadrature weight), and the
+field is one tension :math:`\gamma_i` per node.
+
+The area-gradient operator
+    :math:`B` (N x 3N), :math:`B_{ij} = \partial w_i/\partial\mathbf x_j`.  A velocity
+    :math:`\mathbf u` of the nodes changes the cells at the rates
+    :math:`\dot w_i = (B\mathbf u)_i`: :math:`(B\mathbf u)_i/w_i` is the discrete surface
+    divergence :math:`\nabla_s\cdot\mathbf u`.  With the gradient of a triangle's area
+    with respect to its corner :math:`k`,
+    :math:`\partial A_f/\partial\mathbf x_k = \tfrac12\,\hat{\mathbf n}_f\times
+    (\mathbf x_{k+2} - \mathbf x_{k+1})` (corners counter-clockwise about the outward
+    normal), :math:`(B\mathbf u)_i = \tfrac13\sum_{f\ni i}\sum_{k\in f}
+    \partial_k A_f\cdot\mathbf u_k`.
+Its adjoint, the tension's force
+    the work of the field is :math:`W = \sum_i \gamma_i w_i`, and the force the membrane
+    exerts on the fluid at node :math:`j` is :math:`\mathbf F_j = -\partial W/\partial
+    \mathbf x_j = -(B^T\gamma)_j`, the traction :math:`\mathbf f_j = \mathbf F_j / w_j`
+    (the solver integrates :math:`\sum_j w_j \mathbf f_j`).  In the continuum this is
+    :math:`\nabla_s\gamma - 2H\gamma\,\mathbf n`.  Because each :math:`w_i` is invariant
+    under translations and rotations, :math:`\sum_j\mathbf F_j = 0` and
+    :math:`\sum_j\mathbf x_j\times\mathbf F_j = 0` exactly.  The power of the field on
+    the fluid is :math:`\sum_j \mathbf F_j\cdot\mathbf u_j = -\gamma\cdot B\mathbf u`.
+
+The constraint and its Schur complement
+    the uniform part of the tension is the scene's Evans-Rawicz traction
+    :math:`-2\Sigma H\mathbf n` (exactly the mobile model's, :math:`\Sigma` from the
+    current area); the field adds :math:`\gamma` with zero mean,
+    :math:`\sum_i w_i\gamma_i = 0`, so that the area-weighted mean tension is
+    :math:`\Sigma`.  With :math:`\mathbf u_0 = \mathcal M[\mathbf f_0]` the velocity of
+    the other tractions (:math:`\mathcal M` the model's linear Stokes mobility) and the
+    uniform dilation rate :math:`\dot\epsilon`,
+
+    .. math::
+
+        \mathbf u = \mathbf u_0 - \mathcal M[W^{-1}B^T\gamma],\qquad
+        B\mathbf u = \dot\epsilon\,\mathbf w,\qquad \mathbf w\cdot\gamma = 0,
+
+    that is the bordered system
+
+    .. math::
+
+        \begin{pmatrix} S & \mathbf w\\ \mathbf w^T & 0\end{pmatrix}
+        \begin{pmatrix}\gamma\\ \dot\epsilon\end{pmatrix} =
+        \begin{pmatrix} B\mathbf u_0\\ 0\end{pmatrix},\qquad
+        S = B\,\mathcal M\,W^{-1}B^T .
+
+    :math:`S` is the discrete :math:`B G B^T` of the single layer :math:`G`: symmetric
+    and positive semi-definite up to the quadrature's singular corrections.  With the
+    orthogonal projection :math:`\Pi = I - \mathbf w\mathbf w^T/|\mathbf w|^2` the
+    system is :math:`\Pi S\Pi\gamma = \Pi B\mathbf u_0` on :math:`\gamma\perp\mathbf w`,
+    solved by GMRES (one mobility per iteration; warm started from the previous
+    solve), and :math:`\dot\epsilon = \mathbf w\cdot B\mathbf u/|\mathbf w|^2`.
+    Because :math:`\mathbf w\cdot\gamma = 0`, the field does no work on the constrained
+    flow, :math:`-\gamma\cdot B\mathbf u = -\dot\epsilon\,\mathbf w\cdot\gamma = 0`:
+    the energy balance of the mobile model (dissipation = the conservative forces'
+    power) holds unchanged, and the energy cannot rise.
+
+The constraint holds for the *fluid* velocity :math:`\mathbf u`, the membrane's material
+velocity.  The nodes still move with its normal part and Zinchenko's passive tangential
+field (:mod:`vesiclekit.tri.stabilize`); :func:`material_velocity` is the velocity a
+material element follows (what conserves the cells' areas).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse.linalg import LinearOperator, gmres
+
+from vesiclekit.errors import StepFailure, check_int, check_number
+from vesiclekit.physics.tractions import Traction
+
+
+def face_area_gradients(points, faces) -> np.ndarray:
+    r"""The gradients :math:`\partial A_f/\partial\mathbf x_k` of each face's area with
+    respect to its three corners, (F, 3, 3):
+    :math:`\tfrac12\hat{\mathbf n}_f\times(\mathbf x_{k+2} - \mathbf x_{k+1})`."""
+    x = np.asarray(points, dtype=float)[np.asarray(faces)]          # (F, 3, 3)
+    n = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    opposite = np.roll(x, -2, axis=1) - np.roll(x, -1, axis=1)      # x_{k+2} - x_{k+1}
+    return 0.5 * np.cross(n[:, None, :], opposite)
+
+
+class AreaGradient:
+    r"""The operator :math:`B_{ij} = \partial w_i/\partial\mathbf x_j` of the vertex-rule
+    cell areas :math:`w_i = \frac13\sum_{f\ni i}A_f` and its adjoint.
+
+    Parameters
+    ----------
+    points : (N, 3)
+    faces : (F, 3) int, counter-clockwise about the outward normal.
+    """
+
+    def __init__(self, points, faces):
+        self.faces = np.asarray(faces, dtype=np.int64)
+        self.n = int(np.asarray(points).shape[0])
+        self.grad = face_area_gradients(points, self.faces)
+
+    def rates(self, u) -> np.ndarray:
+        r""":math:`(B\mathbf u)_i = \dot w_i = \frac13\sum_{f\ni i}\sum_{k\in f}
+        \partial_k A_f\cdot\mathbf u_k`, (N,)."""
+        u = np.asarray(u, dtype=float).reshape(self.n, 3)
+        face_rate = np.einsum("fkc,fkc->f", self.grad, u[self.faces])
+        return np.bincount(self.faces.ravel(), weights=np.repeat(face_rate, 3) / 3.0,
+                           minlength=self.n)
+
+    def forces(self, gamma) -> np.ndarray:
+        r""":math:`(B^T\gamma)_j = \sum_{f\ni j}\bar\gamma_f\,\partial_j A_f`,
+        :math:`\bar\gamma_f` the mean of the face's corner values, (N, 3): the gradient
+        of the work :math:`\sum_i\gamma_i w_i` (the force on the fluid is minus this)."""
+        gamma = np.asarray(gamma, dtype=float)
+        g_face = gamma[self.faces].mean(axis=1)
+        contrib = (g_face[:, None, None] * self.grad).reshape(-1, 3)
+        idx = self.faces.ravel()
+        return np.stack([np.bincount(idx, weights=contrib[:, c], minlength=self.n)
+                         for c in range(3)], axis=1)
+
+
+def field_traction(area_gradient: AreaGradient, weights, gamma) -> np.ndarray:
+    r"""The traction of the tension field, :math:`\mathbf f_j = -(B^T\gamma)_j/w_j`, (N, 3)."""
+    return -area_gradient.forces(gamma) / np.asarray(weights, dtype=float)[:, None]
+
+
+def with_field(traction: Traction, extra, normals) -> Traction:
+    """``traction`` with the traction ``extra`` (N, 3) added: its normal component to the
+    normal part (what the solver's singularity subtraction and the graded mesh's mobility
+    fix act on), the tangential rest to the vector part."""
+    qn = np.einsum("ij,ij->i", extra, normals)
+    tangential = extra - qn[:, None] * normals
+    vec = tangential if traction.vector is None else traction.vector + tangential
+    return Traction(traction.normal + qn, vec, traction.sigma, traction.parts)
+
+
+class TensionField:
+    r"""The per-node tension field of an incompressible membrane, solved with the velocity.
+
+    Parameters
+    ----------
+    mobility : callable
+        ``mobility(g, traction) -> u`` (N, 3): the model's Stokes velocity of a
+        :class:`~vesiclekit.physics.tractions.Traction`, linear in it.
+    tol : float
+        GMRES relative tolerance of the projected Schur system (module docstring).
+    maxiter : int
+        Largest number of GMRES iterations (restart 80).
+
+    After :meth:`velocity`, ``last`` holds the field of the last solve: ``gamma``
+    (zero-mean part, unit-g0 form), ``dilation`` (:math:`\dot\epsilon`), ``iterations``
+    and ``residual`` (the constraint's relative residual).
+    """
+
+    def __init__(self, mobility, *, tol: float = 1e-8, maxiter: int = 400):
+        self.mobility = mobility
+        self.tol = check_number("tol", tol, gt=0, lt=1)
+        self.maxiter = check_int("maxiter", maxiter, ge=1)
+        self.last = None
+        self.n_mobilities = 0   # counted mobility applications (the cost)
+        self._warm = None
+
+    def _apply(self, g, traction):
+        self.n_mobilities += 1
+        return np.asarray(self.mobility(g, traction), dtype=float)
+
+    def solve(self, g, traction):
+        r"""``(u, gamma, dilation)``: the constrained velocity (N, 3), the zero-mean field
+        :math:`\gamma` (N,) and :math:`\dot\epsilon` for the traction ``traction`` (unit-g0
+        form) on the geometry ``g``."""
+        B = AreaGradient(g.points, g.mesh.faces)
+        w = np.asarray(g.weights, dtype=float)
+        ww = float(w @ w)
+        zero = np.zeros_like(w)
+        blank = Traction(zero, None, 0.0, {})
+
+        def project(v):
+            return v - w * (w @ v) / ww
+
+        def schur(gamma):
+            gamma = project(gamma)
+            u = self._apply(g, with_field(blank, -field_traction(B, w, gamma), g.normals))
+            return project(B.rates(u))
+
+        u0 = self._apply(g, traction)
+        b = project(B.rates(u0))
+        scale = float(np.linalg.norm(b))
+        n = w.size
+        count = [0]
+        if scale == 0.0:
+            gamma = zero
+        else:
+            x0 = self._warm if self._warm is not None and self._warm.shape == w.shape else None
+            op = LinearOperator((n, n), matvec=schur, dtype=float)
+
+            def cb(_):
+                count[0] += 1
+            gamma, info = gmres(op, b, x0=None if x0 is None else project(x0), rtol=self.tol,
+                                atol=0.0, restart=80, maxiter=max(1, self.maxiter // 80),
+                                callback=cb, callback_type="pr_norm")
+            if info != 0:
+                raise StepFailure(f"incompressible-membrane tension GMRES did not converge "
+                                  f"in {count[0]} iterations (info {info})")
+            gamma = project(gamma)
+            self._warm = gamma.copy()
+        u = u0 + self._apply(g, with_field(blank, field_traction(B, w, gamma), g.normals))
+        rates = B.rates(u)
+        dilation = float(w @ rates) / ww
+        residual = float(np.linalg.norm(rates - dilation * w) / max(np.linalg.norm(B.rates(u0)),
+                                                                   1e-300))
+        self.last = {"gamma": gamma, "dilation": dilation, "residual": residual,
+                     "iterations": count[0], "points": g.points}
+        return u, gamma, dilation
+
+    def velocity(self, g, traction) -> np.ndarray:
+        """The constrained velocity (N, 3) alone (:meth:`solve`)."""
+        return self.solve(g, traction)[0]
+
+    def tension(self, g, sigma: float, g0: float) -> np.ndarray:
+        r"""The whole tension field :math:`\Sigma + g_0\gamma` (units of
+        :math:`\kappa_b/R_0^2`) of the last solve, if it was on ``g``'s nodes."""
+        last = self.last
+        if last is None or last["points"].shape != g.points.shape or \
+                not np.array_equal(last["points"], g.points):
+            return None
+        return float(sigma) + float(g0) * last["gamma"]
+
+
+def material_velocity(model, y) -> np.ndarray:
+    r"""The velocity a material element of the membrane follows at the state ``y``,
+    :math:`\mathbf u - \bar u_n\mathbf n` (N, 3): the fluid velocity at the nodes less the
+    discrete volume flux the node motion removes as well (flattened, as the state)."""
+    ev = model.evaluate(y)
+    return (ev.velocity - ev.un_mean * ev.geometry.normals).ravel()
