@@ -234,3 +234,45 @@ def material_velocity(model, y) -> np.ndarray:
     discrete volume flux the node motion removes as well (flattened, as the state)."""
     ev = model.evaluate(y)
     return (ev.velocity - ev.un_mean * ev.geometry.normals).ravel()
+
+
+def held_sphere_drag(g, mobility, *, viscosity_ratio: float = 1.0, tol: float = 1e-9,
+                     maxiter: int = 2000) -> float:
+    r"""Drag ratio :math:`F/(6\pi\mu a U)` of an incompressible membrane held in its shape,
+    moving down at :math:`U = 1`: a rigid body (the validation against Stokes and Brenner).
+
+    Unknowns: a normal traction :math:`q` (the reaction that holds the shape) and the
+    zero-mean tension field :math:`\gamma`, found together by one GMRES on
+
+    .. math::
+
+        \mathbf n_i\cdot\mathbf u_i + \langle q\rangle = -n_{z,i},\qquad
+        \Pi B\mathbf u + \mathbf w\,\frac{\mathbf w\cdot\gamma}{|\mathbf w|^2} = 0,\qquad
+        \mathbf u = \mathcal M[q\mathbf n - W^{-1}B^T\gamma],
+
+    (the mean :math:`\langle q\rangle` removes the uniform pressure, which moves nothing;
+    the second term makes :math:`\mathbf w\cdot\gamma = 0`).  The field exerts no net
+    force, so :math:`F_z = \sum_i w_i q_i n_{z,i}` and, in the unit-g0 form, the ratio
+    is :math:`-(1+\lambda)F_z/(6\pi)` (as
+    :func:`vesiclekit.tri.solver.drop_drag`, the mobile membrane's).
+    """
+    B = AreaGradient(g.points, g.mesh.faces)
+    w = np.asarray(g.weights, dtype=float)
+    nrm = np.asarray(g.normals, dtype=float)
+    ww, area, n = float(w @ w), float(w.sum()), w.size
+    def op(x):
+        q, gamma = x[:n], x[n:]
+        proj = gamma - w * (w @ gamma) / ww
+        tr = with_field(Traction(q.copy(), None, 0.0, {}), field_traction(B, w, proj), nrm)
+        u = np.asarray(mobility(g, tr), dtype=float)
+        rates = B.rates(u)
+        r1 = np.einsum("ij,ij->i", u, nrm) + (q @ w) / area
+        r2 = rates - w * (w @ rates) / ww + w * (w @ gamma) / ww
+        return np.concatenate([r1, r2])
+    b = np.concatenate([-nrm[:, 2], np.zeros(n)])
+    A = LinearOperator((2 * n, 2 * n), matvec=op, dtype=float)
+    x, info = gmres(A, b, rtol=tol, atol=0.0, restart=200, maxiter=max(1, maxiter // 200))
+    if info != 0:
+        raise StepFailure(f"held-sphere GMRES did not converge (info {info})")
+    Fz = float(np.dot(x[:n] * nrm[:, 2], w))
+    return -(1.0 + float(viscosity_ratio)) * Fz / (6.0 * np.pi)

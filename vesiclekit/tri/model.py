@@ -388,7 +388,7 @@ class TriModel(MembraneModel):
         return float(centroid_velocity(ev.geometry, ev.dydt.reshape(-1, 3))[2])
 
     def extra_diagnostics(self, y, ev) -> dict:
-        """The mesh quality: ``min_angle_deg`` and ``edge_ratio`` (:meth:`quality`); for an
+        r"""The mesh quality: ``min_angle_deg`` and ``edge_ratio`` (:meth:`quality`); for an
         incompressible membrane the range of its tension field, ``tension_min``,
         ``tension_max`` (:math:`\kappa_b/R_0^2`)."""
         out = self.quality(y)
