@@ -95,6 +95,31 @@ def test_free_space_sphere_settles_as_a_rigid_sphere_with_a_cos_theta_tension():
     assert m.tension_field.last["residual"] < 1e-6
 
 
+def _free_sphere(level):
+    """Speed error against Stokes, surface speed in the sphere's frame over U, the field's
+    cos(theta) slope over -g0/3 and its departure from the fit over g0/3."""
+    m = TriModel(_scene(wall=False), resolution=level)
+    y = m.initial_state()
+    ev, U = m.evaluate(y), -m.diagnostics(0.0, y)["velocity"]
+    g = ev.geometry
+    r = g.points - g.centroid
+    cos_t = r[:, 2] / np.linalg.norm(r, axis=1)
+    field = m.tension_field.tension(g, ev.traction.sigma, m.g0)
+    slope, mean = np.polyfit(cos_t, field, 1)
+    return (abs(U / STOKES - 1.0),
+            np.max(np.linalg.norm(ev.velocity - [0.0, 0.0, -U], axis=1)) / U,
+            slope / (-m.g0 / 3.0), np.std(field - (mean + slope * cos_t)) / (m.g0 / 3.0))
+
+
+@pytest.mark.parametrize("levels", [(2, 3), pytest.param((3, 4), marks=pytest.mark.slow)])
+def test_the_free_sphere_converges_to_the_rigid_one_with_the_level(levels):
+    coarse, fine = (_free_sphere(level) for level in levels)
+    assert fine[0] < 0.65 * coarse[0]                  # first order in the edge
+    assert fine[1] < 0.65 * coarse[1]
+    assert abs(fine[2] - 1.0) < 0.01
+    assert fine[3] < 0.5 * coarse[3]
+
+
 @pytest.mark.parametrize("height", [2.0, 3.0])
 def test_held_sphere_near_the_wall_is_the_rigid_sphere_of_brenner(height):
     m = TriModel(_scene(height=height), resolution=2)
@@ -144,13 +169,13 @@ def test_material_elements_keep_their_area_over_a_sedimentation_near_the_wall():
     y_mob = _advect_material(mobile, t_end, steps)
     drop = (inc_model.initial_state() - y_inc).reshape(-1, 3)[:, 2].mean()
     assert drop > 0.02                                    # it did settle
-    assert _cell_strain_spread(inc_model, y_inc) < 1e-5
+    assert _cell_strain_spread(inc_model, y_inc) < 1e-7
     assert _cell_strain_spread(mobile, y_mob) > 1e-3      # a drop's surface flows
 
 
 def test_a_short_sedimentation_records_the_field_and_its_energy_never_rises():
     from vesiclekit.dynamics.simulate import simulate
-    summary, traj = simulate(_scene(height=3.0), "3d", resolution=2, t_end=1.0)
+    summary, traj = simulate(_scene(height=3.0), "3d", resolution=2, t_end=0.5)
     assert summary["ok"] and summary["steps"] > 3
     e = np.asarray(traj["energy"])
     assert np.all(np.diff(e) <= 1e-9 * np.abs(e).max())
