@@ -194,3 +194,39 @@ def test_a_mobile_scene_computes_no_field(monkeypatch):
     assert m.tension_field is None
     d = m.diagnostics(0.0, m.initial_state())
     assert "tension_min" not in d and math.isfinite(d["velocity"])
+
+
+def _both_solvers(level, t_end=1.0):
+    from vesiclekit.dynamics.simulate import simulate
+    s = _paper_scene("incompressible")
+    axi, _ = simulate(s, "axi", t_end=t_end)
+    tri, _ = simulate(s, "3d", resolution=level, t_end=t_end)
+    return axi, tri
+
+
+def _paper_scene(model):
+    d = Scene.preset("paper-uncharged").to_dict()
+    d["tension"]["model"] = model
+    d["start"]["height"] = 3.0
+    return Scene.from_dict(d)
+
+
+def test_the_3d_incompressible_run_agrees_with_the_axisymmetric_one():
+    axi, tri = _both_solvers(2)
+    assert axi["ok"] and tri["ok"]
+    assert abs(tri["velocity"] / axi["velocity"] - 1.0) < 0.015
+    assert abs(tri["centroid_height"] - axi["centroid_height"]) < 4e-3
+    assert abs(tri["tension"] / axi["tension"] - 1.0) < 0.03
+    assert abs(tri["tension_max"] / axi["tension_max"] - 1.0) < 0.03
+    # and both are far from the mobile membrane (a drop settles faster)
+    from vesiclekit.dynamics.simulate import simulate
+    mobile, _ = simulate(_paper_scene("evans-rawicz"), "3d", resolution=2, t_end=1.0)
+    assert abs(mobile["velocity"]) > 1.15 * abs(tri["velocity"])
+
+
+@pytest.mark.slow
+def test_the_3d_and_axisymmetric_incompressible_runs_converge_together():
+    axi, coarse = _both_solvers(2)
+    _, fine = _both_solvers(3)
+    for key in ("velocity", "centroid_height", "tension_min", "tension_max"):
+        assert abs(fine[key] - axi[key]) < 0.7 * abs(coarse[key] - axi[key]), key
