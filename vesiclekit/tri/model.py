@@ -6,7 +6,9 @@ State: the flattened vertex positions ``y = x.ravel()`` (N x 3).  Each evaluatio
 2. computes the membrane traction of the scene's terms
    (:func:`vesiclekit.physics.tractions.membrane_traction`, uniform Evans-Rawicz
    tension recomputed from the current area), divided by ``g0`` (unit-g0 form),
-3. solves for the velocity with :class:`vesiclekit.tri.solver.TriStokes`,
+3. solves for the velocity with :class:`vesiclekit.tri.solver.TriStokes` (for an
+   incompressible membrane together with its tension field,
+   :mod:`vesiclekit.tri.incompressible`),
 4. moves the nodes with :math:`\dot x_i = (u_i\cdot n_i - \bar u_n)\, n_i + V_i`,
    where :math:`\bar u_n = \sum_j (u_j\cdot n_j) w_j / A` removes the discrete
    volume flux (the continuum flux is zero) and :math:`V` is Zinchenko's passive
