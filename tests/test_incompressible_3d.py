@@ -230,3 +230,17 @@ def test_the_3d_and_axisymmetric_incompressible_runs_converge_together():
     _, fine = _both_solvers(3)
     for key in ("velocity", "centroid_height", "tension_min", "tension_max"):
         assert abs(fine[key] - axi[key]) < 0.7 * abs(coarse[key] - axi[key]), key
+
+
+@pytest.mark.slow
+def test_the_equilibrium_gap_is_the_mobile_one():
+    # at rest no flow is left for the field to stop: the gap is a force balance
+    from vesiclekit.dynamics.simulate import simulate
+    gaps = {}
+    for model in ("evans-rawicz", "incompressible"):
+        d = Scene.preset("paper-charged").to_dict()
+        d["tension"]["model"] = model
+        summary, _ = simulate(Scene.from_dict(d), "3d", resolution=2, t_end=60.0)
+        assert summary["status"] == "equilibrium", summary["message"]
+        gaps[model] = summary["gap"]
+    assert abs(gaps["incompressible"] / gaps["evans-rawicz"] - 1.0) < 1e-4
