@@ -4,8 +4,10 @@ Usage::
 
     python benchmarks/incompressible_3d.py              # levels 2 and 3, t_end 0.5
     python benchmarks/incompressible_3d.py --levels 2 --t-end 1.0
+    python benchmarks/incompressible_3d.py --scene paper-charged --levels 2 --t-end 60
 
-For each level the same scene (the paper's uncharged vesicle from height 3 R0, lambda = 1)
+For each level the same scene (by default the paper's uncharged vesicle from height 3 R0,
+lambda = 1; ``--scene`` another preset from its own start)
 runs with ``[tension] model = "evans-rawicz"`` (mobile) and ``"incompressible"`` to the
 same physical end time with the default stiff integrator.  Printed per run: steps, rhs
 evaluations, CPU seconds, CPU per step, mobility applications per evaluation (the
@@ -25,15 +27,16 @@ from vesiclekit.scene import Scene
 from vesiclekit.tri.model import TriModel
 
 
-def scene(model: str, height: float) -> Scene:
-    d = Scene.preset("paper-uncharged").to_dict()
+def scene(model: str, height: float | None, preset: str = "paper-uncharged") -> Scene:
+    d = Scene.preset(preset).to_dict()
     d["tension"]["model"] = model
-    d["start"]["height"] = height
+    if height is not None:
+        d["start"]["height"] = height
     return Scene.from_dict(d)
 
 
-def run(model: str, level: int, t_end: float, height: float) -> dict:
-    s = scene(model, height)
+def run(model: str, level: int, t_end: float, height: float | None, preset: str) -> dict:
+    s = scene(model, height, preset)
     m = TriModel(s, resolution=level)
     cpu = time.process_time()
     summary, _ = simulate(s, "3d", resolution=level, t_end=t_end, model=m)
@@ -46,28 +49,32 @@ def run(model: str, level: int, t_end: float, height: float) -> dict:
             "mobilities_per_eval": 1.0 if field is None else
             field.n_mobilities / max(m.n_evaluations, 1),
             "height": summary["centroid_height"], "velocity": summary["velocity"],
-            "ok": summary["ok"]}
+            "ok": summary["ok"], "status": summary["status"]}
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--levels", type=int, nargs="+", default=[2, 3])
     p.add_argument("--t-end", type=float, default=0.5)
-    p.add_argument("--height", type=float, default=3.0)
+    p.add_argument("--height", type=float, default=None,
+                   help="start height (R0); default 3 for paper-uncharged, else the preset's")
+    p.add_argument("--scene", default="paper-uncharged")
     a = p.parse_args(argv)
+    if a.height is None and a.scene == "paper-uncharged":
+        a.height = 3.0
     for model in ("evans-rawicz", "incompressible"):   # compile the kernels of both paths
-        m = TriModel(scene(model, a.height), resolution=2)
+        m = TriModel(scene(model, a.height, a.scene), resolution=2)
         m.rhs(0.0, m.initial_state())
     print(f"{'model':>15} {'lev':>3} {'steps':>5} {'evals':>5} {'cpu_s':>8} {'cpu/step':>9} "
           f"{'mob/eval':>8} {'z_c':>8} {'velocity':>9}")
     for level in a.levels:
-        rows = [run(model, level, a.t_end, a.height)
+        rows = [run(model, level, a.t_end, a.height, a.scene)
                 for model in ("evans-rawicz", "incompressible")]
         for r in rows:
             print(f"{r['model']:>15} {r['level']:>3} {r['steps']:>5} {r['evaluations']:>5} "
                   f"{r['cpu_s']:>8.2f} {r['cpu_per_step']:>9.3f} "
                   f"{r['mobilities_per_eval']:>8.1f} {r['height']:>8.4f} "
-                  f"{r['velocity']:>9.4f}{'' if r['ok'] else '  (not ok)'}")
+                  f"{r['velocity']:>9.4f}  {r['status']}{'' if r['ok'] else ' (not ok)'}")
         mob, inc = rows
         print(f"level {level}: CPU per step incompressible/mobile = "
               f"{inc['cpu_per_step'] / mob['cpu_per_step']:.2f}, per evaluation = "
