@@ -154,7 +154,7 @@ class TensionField:
     and ``residual`` (the constraint's relative residual).
     """
 
-    def __init__(self, mobility, *, tol: float = 1e-8, maxiter: int = 400):
+    def __init__(self, mobility, *, tol: float = 1e-8, maxiter: int = 2000):
         self.mobility = mobility
         self.tol = check_number("tol", tol, gt=0, lt=1)
         self.maxiter = check_int("maxiter", maxiter, ge=1)

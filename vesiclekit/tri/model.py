@@ -133,7 +133,8 @@ class TriModel(MembraneModel):
     #: the vertex rule conserves the volume less exactly than the spectral meridian
     volume_rtol = 1e-7
     max_volume_drift = MAX_VOLUME_JUMP
-    #: solves the tension field of ``[tension] model = "incompressible"`` (:mod:`vesiclekit.tri.incompressible`)
+    #: solves the tension field of ``[tension] model = "incompressible"``
+    #: (:mod:`vesiclekit.tri.incompressible`)
     local_tension = True
 
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
@@ -220,7 +221,7 @@ class TriModel(MembraneModel):
         # a transient nipple under the lowest node is what that check must not react to
         self._bottom_curvature = max(1.0, _bottom_curvature(self.mesh0))
         self.layout_version = 0       # the layout-version counter: meshes adopted (adopt_mesh)
-        self.tension_field = None     # the incompressible membrane's (vesiclekit.tri.incompressible)
+        self.tension_field = None     # an incompressible membrane's (tri.incompressible)
         if getattr(self.terms.tension, "local", False):
             from vesiclekit.tri.incompressible import TensionField
             self.tension_field = TensionField(self.mobile_velocity)
