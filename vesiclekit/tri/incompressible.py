@@ -54,8 +54,9 @@ The constraint and its Schur complement
     and positive semi-definite up to the quadrature's singular corrections.  With the
     orthogonal projection :math:`\Pi = I - \mathbf w\mathbf w^T/|\mathbf w|^2` the
     system is :math:`\Pi S\Pi\gamma = \Pi B\mathbf u_0` on :math:`\gamma\perp\mathbf w`,
-    solved by GMRES (one mobility per iteration; warm started from the previous
-    solve), and :math:`\dot\epsilon = \mathbf w\cdot B\mathbf u/|\mathbf w|^2`.
+    solved by GMRES (one mobility per iteration; right-preconditioned by the scale
+    :math:`w_i^{1/2}` of :math:`S`'s diagonal, the cells' linear size; warm started from the
+    previous solve), and :math:`\dot\epsilon = \mathbf w\cdot B\mathbf u/|\mathbf w|^2`.
     Because :math:`\mathbf w\cdot\gamma = 0`, the field does no work on the constrained
     flow, :math:`-\gamma\cdot B\mathbf u = -\dot\epsilon\,\mathbf w\cdot\gamma = 0`:
     the energy balance of the mobile model (dissipation = the conservative forces'
@@ -192,18 +193,21 @@ class TensionField:
         if scale == 0.0:
             gamma = zero
         else:
+            # right preconditioning by the diagonal's scale, S_ii ~ the cell's size w_i^(1/2)
+            # (a graded mesh's cells span decades of area)
+            p = np.sqrt(w / w.mean())
             x0 = self._warm if self._warm is not None and self._warm.shape == w.shape else None
-            op = LinearOperator((n, n), matvec=schur, dtype=float)
+            op = LinearOperator((n, n), matvec=lambda z: schur(z / p), dtype=float)
 
             def cb(_):
                 count[0] += 1
-            gamma, info = gmres(op, b, x0=None if x0 is None else project(x0), rtol=self.tol,
-                                atol=0.0, restart=80, maxiter=max(1, self.maxiter // 80),
-                                callback=cb, callback_type="pr_norm")
+            z, info = gmres(op, b, x0=None if x0 is None else p * project(x0), rtol=self.tol,
+                            atol=0.0, restart=80, maxiter=max(1, self.maxiter // 80),
+                            callback=cb, callback_type="pr_norm")
             if info != 0:
                 raise StepFailure(f"incompressible-membrane tension GMRES did not converge "
                                   f"in {count[0]} iterations (info {info})")
-            gamma = project(gamma)
+            gamma = project(z / p)
             self._warm = gamma.copy()
         u = u0 + self._apply(g, with_field(blank, field_traction(B, w, gamma), g.normals))
         rates = B.rates(u)
