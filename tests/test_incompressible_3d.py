@@ -95,6 +95,17 @@ def test_free_space_sphere_settles_as_a_rigid_sphere_with_a_cos_theta_tension():
     assert m.tension_field.last["residual"] < 1e-6
 
 
+@pytest.mark.parametrize("lam", [0.2, 5.0])
+def test_with_a_viscosity_contrast_the_sphere_is_rigid_whatever_the_inner_viscosity(lam):
+    # interior in rigid motion: Stokes' drag, U = (2/9)(1 + lambda) in units R0/t0
+    speeds = {}
+    for model in ("incompressible", "evans-rawicz"):
+        m = TriModel(_scene(model, wall=False).replace(viscosity_ratio=lam), resolution=2)
+        speeds[model] = -m.diagnostics(0.0, m.initial_state())["velocity"]
+    assert abs(speeds["incompressible"] / (2.0 / 9.0 * (1.0 + lam)) - 1.0) < 0.01
+    assert abs(speeds["evans-rawicz"] / exact.hadamard_rybczynski(lam) - 1.0) < 0.01
+
+
 def _free_sphere(level):
     """Speed error against Stokes, surface speed in the sphere's frame over U, the field's
     cos(theta) slope over -g0/3 and its departure from the fit over g0/3."""
