@@ -5,6 +5,13 @@ Usage::
     python benchmarks/incompressible_3d.py              # levels 2 and 3, t_end 0.5
     python benchmarks/incompressible_3d.py --levels 2 --t-end 1.0
     python benchmarks/incompressible_3d.py --scene paper-charged --levels 2 --t-end 60
+    python benchmarks/incompressible_3d.py --validate --levels 2 3 4   # the rigid sphere
+
+``--validate`` prints instead, per level, the free sphere (settling speed of both membranes
+against Stokes and Hadamard-Rybczynski, the surface speed in the sphere's frame, the tension
+field's cos(theta) slope over -g0/3 and its rms departure from the fit, GMRES iterations) and
+the sphere held in its shape at heights 2 and 3 (drag over Brenner's, the mobile drop's over
+Bart's); heights above level 3 are skipped at level 4 (minutes each).
 
 For each level the same scene (by default the paper's uncharged vesicle from height 3 R0,
 lambda = 1; ``--scene`` another preset from its own start)
@@ -22,6 +29,9 @@ from __future__ import annotations
 import argparse
 import time
 
+import numpy as np
+
+from vesiclekit import exact
 from vesiclekit.dynamics.simulate import simulate
 from vesiclekit.scene import Scene
 from vesiclekit.tri.model import TriModel
@@ -52,6 +62,56 @@ def run(model: str, level: int, t_end: float, height: float | None, preset: str)
             "ok": summary["ok"], "status": summary["status"]}
 
 
+def free_sphere(level: int) -> dict:
+    out = {}
+    for model in ("evans-rawicz", "incompressible"):
+        s = Scene.from_dict({"name": "free", "vesicle": {"g0": 21.0}, "start": {"height": 3.0},
+                             "tension": {"model": model}}).replace(wall=False)
+        m = TriModel(s, resolution=level)
+        y = m.initial_state()
+        ev, U = m.evaluate(y), -m.diagnostics(0.0, y)["velocity"]
+        out[model] = U
+        if m.tension_field is not None:
+            g = ev.geometry
+            r = g.points - g.centroid
+            cos_t = r[:, 2] / np.linalg.norm(r, axis=1)
+            field = m.tension_field.tension(g, ev.traction.sigma, m.g0)
+            slope, mean = np.polyfit(cos_t, field, 1)
+            out["surface"] = float(np.max(np.linalg.norm(ev.velocity - [0, 0, -U], axis=1)) / U)
+            out["slope"] = slope / (-m.g0 / 3.0)
+            out["fit_rms"] = float(np.std(field - (mean + slope * cos_t)) / (m.g0 / 3.0))
+            out["iterations"] = m.tension_field.last["iterations"]
+    return out
+
+
+def held_sphere(level: int, height: float) -> tuple:
+    from vesiclekit.tri.incompressible import held_sphere_drag
+    from vesiclekit.tri.solver import drop_drag
+    s = Scene.from_dict({"name": "held", "vesicle": {"g0": 21.0}, "start": {"height": height},
+                         "tension": {"model": "incompressible"}})
+    m = TriModel(s, resolution=level)
+    g = m.geometry(m.initial_state())
+    return (held_sphere_drag(g, m.mobile_velocity) / exact.brenner_drag(height),
+            drop_drag(g.mesh, g, m.solver) / exact.bart_drag(height))
+
+
+def validate(levels) -> None:
+    print(f"{'lev':>3} {'U_inc':>8} {'U_mobile':>8} {'surface':>8} {'slope':>7} {'fit_rms':>8} "
+          f"{'iters':>5}   (Stokes {4 / 9:.5f}, HR {exact.hadamard_rybczynski():.5f})")
+    for level in levels:
+        r = free_sphere(level)
+        print(f"{level:>3} {r['incompressible']:>8.5f} {r['evans-rawicz']:>8.5f} "
+              f"{r['surface']:>8.4f} {r['slope']:>7.4f} {r['fit_rms']:>8.4f} "
+              f"{r['iterations']:>5}", flush=True)
+    for level in levels:
+        if level > 3:
+            continue
+        for height in (2.0, 3.0):
+            held, drop = held_sphere(level, height)
+            print(f"level {level} h = {height:g}: held sphere / Brenner = {held:.5f}, "
+                  f"held drop / Bart = {drop:.5f}", flush=True)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--levels", type=int, nargs="+", default=[2, 3])
@@ -59,7 +119,11 @@ def main(argv=None):
     p.add_argument("--height", type=float, default=None,
                    help="start height (R0); default 3 for paper-uncharged, else the preset's")
     p.add_argument("--scene", default="paper-uncharged")
+    p.add_argument("--validate", action="store_true", help="the rigid-sphere figures instead")
     a = p.parse_args(argv)
+    if a.validate:
+        validate(a.levels)
+        return
     if a.height is None and a.scene == "paper-uncharged":
         a.height = 3.0
     for model in ("evans-rawicz", "incompressible"):   # compile the kernels of both paths
