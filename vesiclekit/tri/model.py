@@ -6,7 +6,9 @@ State: the flattened vertex positions ``y = x.ravel()`` (N x 3).  Each evaluatio
 2. computes the membrane traction of the scene's terms
    (:func:`vesiclekit.physics.tractions.membrane_traction`, uniform Evans-Rawicz
    tension recomputed from the current area), divided by ``g0`` (unit-g0 form),
-3. solves for the velocity with :class:`vesiclekit.tri.solver.TriStokes`,
+3. solves for the velocity with :class:`vesiclekit.tri.solver.TriStokes` (for an
+   incompressible membrane together with its tension field,
+   :mod:`vesiclekit.tri.incompressible`),
 4. moves the nodes with :math:`\dot x_i = (u_i\cdot n_i - \bar u_n)\, n_i + V_i`,
    where :math:`\bar u_n = \sum_j (u_j\cdot n_j) w_j / A` removes the discrete
    volume flux (the continuum flux is zero) and :math:`V` is Zinchenko's passive
@@ -132,6 +134,9 @@ class TriModel(MembraneModel):
     #: the vertex rule conserves the volume less exactly than the spectral meridian
     volume_rtol = 1e-7
     max_volume_drift = MAX_VOLUME_JUMP
+    #: solves the tension field of ``[tension] model = "incompressible"``
+    #: (:mod:`vesiclekit.tri.incompressible`)
+    local_tension = True
 
     def __init__(self, scene, resolution: int | None = None, *, geometry_method: str = "jet-cotan",
                  stabilize: bool = True, near_wall: bool = True, reach: float = 3.0,
@@ -219,6 +224,10 @@ class TriModel(MembraneModel):
         # a transient nipple under the lowest node is what that check must not react to
         self._bottom_curvature = max(1.0, _bottom_curvature(self.mesh0))
         self.layout_version = 0       # the layout-version counter: meshes adopted (adopt_mesh)
+        self.tension_field = None     # an incompressible membrane's (tri.incompressible)
+        if getattr(self.terms.tension, "local", False):
+            from vesiclekit.tri.incompressible import TensionField
+            self.tension_field = TensionField(self.mobile_velocity)
 
     def _warn_unresolved_film(self, scene) -> None:
         """A UserWarning when the uniform icosphere is coarser than the scene's film needs
@@ -387,6 +396,13 @@ class TriModel(MembraneModel):
         return out
 
     def fluid_velocity(self, g, traction):
+        """The membrane velocity: :meth:`mobile_velocity`, or for an incompressible membrane
+        the velocity constrained by its tension field (:mod:`vesiclekit.tri.incompressible`)."""
+        if self.tension_field is not None:
+            return self.tension_field.velocity(g, traction)
+        return self.mobile_velocity(g, traction)
+
+    def mobile_velocity(self, g, traction):
         """The Stokes velocity, with the graded mesh's self-term correction
         (:func:`vesiclekit.tri.mobility_fix.corrected_normal_velocity`) when refined."""
         u = self.solver.velocity(g, traction)
@@ -422,8 +438,20 @@ class TriModel(MembraneModel):
         return float(centroid_velocity(ev.geometry, ev.dydt.reshape(-1, 3))[2])
 
     def extra_diagnostics(self, y, ev) -> dict:
-        """The mesh quality: ``min_angle_deg`` and ``edge_ratio`` (:meth:`quality`)."""
-        return self.quality(y)
+        r"""The mesh quality: ``min_angle_deg`` and ``edge_ratio`` (:meth:`quality`); for an
+        incompressible membrane the range of its tension field, ``tension_min``,
+        ``tension_max`` (:math:`\kappa_b/R_0^2`)."""
+        out = self.quality(y)
+        if self.tension_field is not None:
+            out.update(self._tension_range(ev))
+        return out
+
+    def _tension_range(self, ev) -> dict:
+        field = self.tension_field.tension(ev.geometry, ev.traction.sigma, self.g0)
+        if field is None:   # the last solve was another state's: solve this one again
+            self.tension_field.solve(ev.geometry, ev.traction)
+            field = self.tension_field.tension(ev.geometry, ev.traction.sigma, self.g0)
+        return {"tension_min": float(field.min()), "tension_max": float(field.max())}
 
     def min_spacing(self, y) -> float:
         """Shortest edge of the mesh."""
