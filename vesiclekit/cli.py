@@ -307,11 +307,17 @@ def _check_args(args):
         check_resolution(args.solver, args.resolution, "--resolution")
 
 
-def main(argv=None) -> int:
+def main(argv=None, *, final: bool = False) -> int:
     """Entry point of ``python -m vesiclekit``; returns the exit status (130 on Ctrl-C,
-    wherever it lands: one line, no traceback)."""
+    wherever it lands: one line, no traceback).
+
+    ``final=True`` (the program's own entry, ``__main__``): once the command has ended,
+    Ctrl-C is ignored, since the interpreter's shutdown has nothing left to interrupt and an
+    interrupt there would end the process by the signal instead of the command's status.
+    """
+    main_thread = threading.current_thread() is threading.main_thread()
     try:
-        if threading.current_thread() is threading.main_thread():
+        if main_thread:
             # from here Ctrl-C is a KeyboardInterrupt again (vesiclekit/__init__ ends the
             # program during the imports), which the run loop turns into a checkpoint
             signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -319,6 +325,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("vesiclekit: interrupted\n")
         return 130
+    finally:
+        if final and main_thread:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _main(argv) -> int:
