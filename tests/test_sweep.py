@@ -9,10 +9,11 @@ from vesiclekit.sweep import (Sweep, SweepProgress, read_rows, run_sweep, point_
                               radius_for_g0)
 from vesiclekit.units import PhysicalParameters
 
-# two short runs (end time 3 t0, coarse meridian) and one point that cannot be built
+# two short runs (end time 3 t0, coarse meridian) and one point that cannot be built (its
+# value passes the sweep's checks, but the start is inside the wall)
 SPEC = {"name": "small", "base": "paper-charged", "resolution": 25, "t_end": 3.0,
         "wall_time_s": 120.0,
-        "grids": [{"radius_um": [5.0, 10.0], "start_height": [3.0]}, {"debye_nm": [-1.0]}]}
+        "grids": [{"radius_um": [5.0, 10.0], "start_height": [3.0]}, {"start_height": [0.5]}]}
 
 
 def _strip(rows):
@@ -24,7 +25,7 @@ def test_grid_expands_in_order_and_g0_maps_to_radius():
     sw = Sweep.from_dict(SPEC)
     pts = sw.points()
     assert pts == [{"radius_um": 5.0, "start_height": 3.0}, {"radius_um": 10.0, "start_height": 3.0},
-                   {"debye_nm": -1.0}]
+                   {"start_height": 0.5}]
     d = point_scene_dict(sw.base, {"g0": 20.0, "charged": False})
     assert "electrostatics" not in d
     p = PhysicalParameters.from_user(radius_um=d["vesicle"]["radius_um"])
@@ -51,7 +52,7 @@ def test_local_processes_and_dask_give_identical_rows(tmp_path):
     assert [r["index"] for r in local] == [0, 1, 2]
     assert [r["status"] for r in local] == ["end_time", "end_time", "error"]
     # the failing point is a row naming the parameter, not a crashed sweep
-    assert "debye_nm" in local[2]["message"]
+    assert "start.height" in local[2]["message"]
     assert all(0 < r["gap"] < 2.0 for r in local[:2])  # settled from the start gap 2
     assert _strip(local) == _strip(remote)
     # the CSV holds the same rows
@@ -138,7 +139,7 @@ def test_notebook_progress_widget_counts_runs():
     pytest.importorskip("ipywidgets")
     from vesiclekit.sweep import WidgetProgress
     prog = WidgetProgress("w")
-    spec = {"name": "w", "base": "paper-charged", "grid": {"debye_nm": [-1.0, -2.0]}}
+    spec = {"name": "w", "base": "paper-charged", "grid": {"start_height": [0.5, 0.8]}}
     rows = run_sweep(spec, workers=1, progress=prog)
     assert [r["status"] for r in rows] == ["error", "error"]
     assert prog.bar.value == prog.bar.max == 2
@@ -149,7 +150,7 @@ def test_series_runs_only_its_points_and_keeps_the_others_rows(tmp_path):
     # two series: "a" (one short run), "b" (a point that cannot be built, an error row)
     spec = {"name": "series", "base": "paper-charged", "resolution": 25, "t_end": 1.0,
             "grids": [{"series": ["a"], "radius_um": [10.0]},
-                      {"series": ["b"], "debye_nm": [-1.0]}]}
+                      {"series": ["b"], "start_height": [0.5]}]}
     out = tmp_path / "s"
     only_b = run_sweep(spec, out=out, workers=1, series="b", progress=False)
     assert [(r["series"], r["status"]) for r in only_b] == [("b", "error")]

@@ -14,7 +14,8 @@ Sweep file layout (TOML)::
     solver = "axi"              # "axi" or "3d"
     resolution = 25             # optional (axi: meridian nodes; 3d: level); none: each
                                 # point at the solver's default or what its scene needs
-    wall_time_s = 120.0         # cap on each run's wall time (s)
+    max_steps = 2000            # optional counted budget: accepted steps per run
+    wall_time_s = 600.0         # safety net on each run's wall time (s), never a budget
     min_film_nm = 1.0           # stop a physical run whose film is thinner (nm); 0: never
     t_end_s = 3600.0            # optional end time in seconds (physical scenes)
     # t_end = 2000.0            # ... or in t0
@@ -27,15 +28,27 @@ several products, in order.  Grid keys: ``radius_um``, ``g0`` (converted to a
 radius for a physical base), ``debye_nm``, ``salt_mM``, ``charged`` (false
 drops the electrostatics), ``kappa_kT``, ``viscosity_ratio``,
 ``start_height``, ``solver``, ``resolution``, ``t_end_s``, ``t_end``, and
-``series`` (a label carried into the rows, changing nothing).
+``series`` (a label carried into the rows, changing nothing).  A point's
+``t_end`` or ``t_end_s`` replaces the sweep's end time.
+
+Every value is checked before any run starts, as the scene checks the input it
+sets (:mod:`vesiclekit.sweep_checks`): ``charged`` takes only ``true`` and
+``false``, a number is a number in the scene's range, and keys that set the
+same input (``radius_um`` and ``g0``, ``debye_nm`` and ``salt_mM``, ``t_end``
+and ``t_end_s``; ``charged = false`` beside a Debye length) are refused
+together, naming both.  A row's input columns are read from the scene that
+ran, never copied from the grid over it.
 
 What can go wrong with a run becomes its row, never a crashed sweep:
 
 * the run's own status (``equilibrium``, ``end_time``, ``contact``,
   ``failed``), with the solver's message;
-* ``timeout``: the run passed ``wall_time_s``; the row holds the last good
-  state (the gap reached so far) and a re-run continues from the run's
-  checkpoint;
+* ``step_budget``: the run made ``max_steps`` accepted steps before its own
+  end; the row holds the last good state (the gap reached so far) and a
+  re-run with a larger budget continues from the run's checkpoint;
+* ``timeout``: the run passed ``wall_time_s``, a safety net that a run within
+  its budget should never reach; the row says so, holds the last good state
+  and a re-run continues from the checkpoint;
 * ``molecular_film``: the film between the membrane and the wall became
   thinner than ``min_film_nm`` (1 nm, the size of a hydration layer or of a
   lipid headgroup).  Below it a continuous Newtonian film, the premise of the
@@ -46,8 +59,11 @@ What can go wrong with a run becomes its row, never a crashed sweep:
 * ``error``: the scene could not be built or the run raised; the row holds the
   exception.
 
-Rows are deterministic for runs that end by their own status; a ``timeout``
-depends on the machine's speed (how far the run got within its cap).
+Rows are a function of the inputs, the same on local processes and on a Dask
+cluster, for every status but ``timeout`` (how far a run got within the
+safety net depends on the machine's speed: hence the budgets are end times and
+step counts).  ``python -m vesiclekit sweep`` exits 1 when rows failed
+(``error`` or ``failed``) and says how many and where their errors are.
 
 Resolution: a sweep (or point) that gives none runs each point at
 :func:`vesiclekit.solvers.choose_resolution`, the solver's default or, where the
@@ -56,7 +72,7 @@ the ``resolution`` column says which.
 
 Resume: a re-run of the same sweep into the same folder skips every point
 whose ``row.json`` exists with the same inputs and a final status (anything
-but ``timeout`` and ``error``).  The inputs are compared, not the code: after
+but ``timeout``, ``error`` and a ``step_budget`` the new budget raises).  The inputs are compared, not the code: after
 changing the solvers, run with ``resume=False`` (``--no-resume``).
 """
 from __future__ import annotations
@@ -66,7 +82,6 @@ import csv
 import itertools
 import json
 import os
-import tomllib
 import uuid
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -76,13 +91,19 @@ from pathlib import Path
 from .tables import write_csv  # noqa: F401  (the paper's tables use it from here)
 from .sweep_run import COLUMNS, _error_row, _fingerprint, run_task  # noqa: F401
 from .sweep_progress import SweepProgress, WidgetProgress, _progress_object  # noqa: F401
-from .errors import ParameterError, check_choice, check_int, check_number
+from .scene import check_resolution
+from .errors import (ParameterError, check_choice, check_int, check_number, check_string,
+                     _fmt, _kind)
+from .sweep_checks import GRID_CHECKS, check_grid, check_time_keys, read_toml
 from . import solvers as _solvers
 from .solvers import NAMES as SOLVER_NAMES
 
-#: Grid keys a sweep understands.
-GRID_KEYS = ("series", "radius_um", "g0", "debye_nm", "salt_mM", "charged", "kappa_kT",
-             "viscosity_ratio", "start_height", "solver", "resolution", "t_end_s", "t_end")
+#: Grid keys a sweep understands (each checked as the scene checks the input it sets).
+GRID_KEYS = tuple(GRID_CHECKS)
+
+#: Default wall-clock safety net of each run (s): a run that reaches it says so
+#: (status ``timeout``); what a run shows is decided by its end time and ``max_steps``.
+WALL_TIME_S = 600.0
 
 #: Statuses that a resumed sweep does not run again.
 FINAL_STATUSES = ("equilibrium", "end_time", "contact", "failed", "molecular_film")
@@ -110,40 +131,48 @@ class Sweep:
     grids: list
     solver: str = "axi"
     resolution: int | None = None
-    wall_time_s: float = 600.0
+    wall_time_s: float = WALL_TIME_S
     t_end_s: float | None = None
     t_end: float | None = None
     min_film_nm: float = MOLECULAR_FILM_NM
+    max_steps: int | None = None
 
     def __post_init__(self):
+        # every value checked as the scene checks its own (vesiclekit.sweep_checks)
+        check_string("name", self.name)
+        if not isinstance(self.base, dict):
+            raise ParameterError(f"base = {_fmt(self.base)} is {_kind(self.base)}: must be a "
+                                 "scene table")
         check_choice("solver", self.solver, SOLVER_NAMES)
         if self.resolution is not None:
-            check_int("resolution", self.resolution, ge=0)
-        check_number("wall_time_s", self.wall_time_s, gt=0, unit="s")
+            self.resolution = check_int("resolution", self.resolution, ge=0)
+        self.wall_time_s = check_number("wall_time_s", self.wall_time_s, gt=0, unit="s")
         self.min_film_nm = check_number("min_film_nm", self.min_film_nm, ge=0, unit="nm")
+        if self.max_steps is not None:
+            self.max_steps = check_int("max_steps", self.max_steps, ge=1)
         if self.t_end_s is not None:
-            check_number("t_end_s", self.t_end_s, gt=0, unit="s")
+            self.t_end_s = check_number("t_end_s", self.t_end_s, gt=0, unit="s")
         if self.t_end is not None:
-            check_number("t_end", self.t_end, gt=0, allow_inf=True)
+            self.t_end = check_number("t_end", self.t_end, gt=0, allow_inf=True, unit="t0")
+        check_time_keys({"t_end": self.t_end, "t_end_s": self.t_end_s})
+        if not isinstance(self.grids, list):
+            raise ParameterError(f"grids = {_fmt(self.grids)} is {_kind(self.grids)}: must be "
+                                 "a list of tables ([[grids]])")
         if not self.grids:
             self.grids = [{}]
-        for grid in self.grids:
-            if not isinstance(grid, dict):
-                raise ParameterError(f"a sweep grid must be a table, got {grid!r}")
-            unknown = set(grid) - set(GRID_KEYS)
-            if unknown:
-                raise ParameterError(f"unknown grid key(s) {sorted(unknown)}: allowed are "
-                                     f"{list(GRID_KEYS)}")
-            for key, values in grid.items():
-                if not isinstance(values, list) or not values:
-                    raise ParameterError(f"grid.{key} must be a non-empty list, got {values!r}")
+        single = len(self.grids) == 1
+        for g, grid in enumerate(self.grids):
+            check_grid(grid, "grid" if single else f"grids[{g}]")
 
     @classmethod
     def from_dict(cls, data: dict, name: str | None = None) -> "Sweep":
         """Build from the sweep file layout in the module docstring."""
+        if not isinstance(data, dict):
+            raise ParameterError(f"sweep = {_fmt(data)} is {_kind(data)}: must be a table in "
+                                 "the sweep file layout")
         data = dict(data)
         known = {"name", "base", "scene", "solver", "resolution", "wall_time_s", "t_end_s",
-                 "t_end", "grid", "grids", "min_film_nm"}
+                 "t_end", "grid", "grids", "min_film_nm", "max_steps"}
         unknown = set(data) - known
         if unknown:
             raise ParameterError(f"unknown sweep key(s) {sorted(unknown)}: allowed are "
@@ -151,28 +180,32 @@ class Sweep:
         if ("base" in data) == ("scene" in data):
             raise ParameterError("a sweep needs exactly one of base = \"preset-or-path\" "
                                  "and an inline [scene] table")
-        base = load_scene_dict(data["base"]) if "base" in data else dict(data["scene"])
+        if "base" in data:
+            base = load_scene_dict(check_string("base", data["base"]))
+        elif isinstance(data["scene"], dict):
+            base = dict(data["scene"])
+        else:
+            raise ParameterError(f"scene = {_fmt(data['scene'])} is {_kind(data['scene'])}: "
+                                 "must be a table ([scene])")
         if "grid" in data and "grids" in data:
             raise ParameterError("give [grid] or [[grids]], not both")
         grids = data.get("grids", [data["grid"]] if "grid" in data else [{}])
-        if not isinstance(grids, list):
-            raise ParameterError("grids must be a list of tables ([[grids]])")
-        return cls(name=str(data.get("name", name or "sweep")), base=base, grids=list(grids),
+        return cls(name=data.get("name", name or "sweep"), base=base, grids=grids,
                    solver=data.get("solver", "axi"), resolution=data.get("resolution"),
-                   wall_time_s=float(data.get("wall_time_s", 600.0)),
+                   wall_time_s=data.get("wall_time_s", WALL_TIME_S),
                    t_end_s=data.get("t_end_s"), t_end=data.get("t_end"),
-                   min_film_nm=data.get("min_film_nm", MOLECULAR_FILM_NM))
+                   min_film_nm=data.get("min_film_nm", MOLECULAR_FILM_NM),
+                   max_steps=data.get("max_steps"))
 
     @classmethod
     def from_toml(cls, path) -> "Sweep":
-        path = Path(path)
+        """Read a sweep file; every problem with the file or a value is one
+        :class:`~vesiclekit.errors.ParameterError` that names the file."""
+        data = read_toml(path, "sweep file")
         try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ParameterError(f"sweep file {str(path)!r} does not exist") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"sweep file {str(path)!r} is not valid TOML: {exc}") from None
-        return cls.from_dict(data, name=path.stem)
+            return cls.from_dict(data, name=Path(path).stem)
+        except ParameterError as exc:
+            raise ParameterError(f"sweep file {_fmt(str(path))}: {exc}") from None
 
     def points(self) -> list:
         """The grid points in order: a list of dicts (one value per grid key)."""
@@ -185,19 +218,20 @@ class Sweep:
 
 
 def load_scene_dict(name_or_path) -> dict:
-    """The raw TOML table of a preset (by name) or of a scene file (by path)."""
-    p = Path(str(name_or_path))
-    if p.suffix == ".toml" or p.exists():
-        try:
-            return tomllib.loads(p.read_text())
-        except FileNotFoundError:
-            raise ParameterError(f"scene file {str(p)!r} does not exist") from None
+    """The raw TOML table of a preset (by name) or of a scene file (by path), by the rule
+    of :meth:`vesiclekit.scene.Scene.load`: a name ending in ``.toml`` is a file, then a
+    preset name is the preset, then an existing path is a file."""
+    import tomllib
     from .scene import PRESET_PACKAGE, preset_names
-    if str(name_or_path) not in preset_names():
-        raise ParameterError(f"scene {str(name_or_path)!r} is not a preset: choose one of "
-                             + ", ".join(preset_names()) + " (or give a .toml file)")
-    text = resources.files(PRESET_PACKAGE).joinpath(f"{name_or_path}.toml").read_text()
-    return tomllib.loads(text)
+    text = str(name_or_path)
+    if not text.lower().endswith(".toml") and text in preset_names():
+        return tomllib.loads(resources.files(PRESET_PACKAGE).joinpath(f"{text}.toml")
+                             .read_text("utf-8"))
+    p = Path(text)
+    if text.lower().endswith(".toml") or p.exists():
+        return read_toml(p, "scene file")
+    raise ParameterError(f"scene {text!r} is not a preset: choose one of "
+                         + ", ".join(preset_names()) + " (or give a .toml file)")
 
 
 def radius_for_g0(g0: float, kappa_kT: float = 40.0, delta_rho: float = 35.0,
@@ -277,13 +311,17 @@ def make_tasks(sweep: Sweep, out=None) -> list:
         check_choice("solver", solver, SOLVER_NAMES)
         scene_dict = point_scene_dict(sweep.base, point)
         resolution = point.get("resolution", sweep.resolution)
+        check_resolution(solver, resolution)
+        # a point's end time (in t0 or in seconds) replaces the sweep's, whichever it gives
+        times = point if ("t_end" in point or "t_end_s" in point) else \
+            {"t_end": sweep.t_end, "t_end_s": sweep.t_end_s}
         task = {"index": i, "run": run, "point": point,
                 "scene": scene_dict, "solver": solver,
                 "resolution": resolution,
                 "resolution_used": _resolution_used(solver, scene_dict, resolution, run),
-                "t_end": point.get("t_end", sweep.t_end),
-                "t_end_s": point.get("t_end_s", sweep.t_end_s),
+                "t_end": times.get("t_end"), "t_end_s": times.get("t_end_s"),
                 "wall_time_s": sweep.wall_time_s, "min_film_nm": sweep.min_film_nm,
+                "max_steps": sweep.max_steps,
                 "run_dir": None if out is None else str(Path(out) / "runs" / run),
                 "resume": False}
         task["key"] = _fingerprint(task)
@@ -343,6 +381,13 @@ def _dask_client(scheduler):
     return scheduler, False
 
 
+def _spent(prev, task) -> bool:
+    """A ``step_budget`` row whose budget the task does not raise: run again, it would
+    end where it is."""
+    budget = task.get("max_steps")
+    return budget is not None and (prev["row"].get("steps") or 0) >= budget
+
+
 def _select(tasks, series, resume):
     """The finished rows to keep and the tasks to run: ``(rows, todo)``."""
     rows, todo = {}, []
@@ -353,11 +398,12 @@ def _select(tasks, series, resume):
                 rows[task["index"]] = prev["row"]
             continue
         prev = _previous_row(task) if resume else None
-        if prev is not None and prev["row"].get("status") in FINAL_STATUSES:
+        status = None if prev is None else prev["row"].get("status")
+        if status in FINAL_STATUSES or (status == "step_budget" and _spent(prev, task)):
             rows[task["index"]] = prev["row"]
             continue
-        if prev is not None and prev["row"].get("status") == "timeout":
-            task["resume"] = True
+        if status in ("timeout", "step_budget"):
+            task["resume"] = True      # continued from its checkpoint
         todo.append(task)
     return rows, todo
 
@@ -483,7 +529,32 @@ def add_parser(sub) -> None:
     s.set_defaults(func=cmd_sweep)
 
 
+#: Row statuses a sweep's command line counts as failed rows (exit status 1).
+FAILED_STATUSES = ("error", "failed")
+
+
+def failure_report(rows: list, out) -> str | None:
+    """None when no row failed; else one paragraph: how many rows failed
+    (:data:`FAILED_STATUSES`), where their errors are written and the first few."""
+    bad = [r for r in rows if r.get("status") in FAILED_STATUSES]
+    if not bad:
+        return None
+    where = (f"the message column of {Path(out) / RESULTS} and runs/<run>/{ROW}"
+             if out is not None else "the rows' message")
+    lines = [f"{len(bad)} of {len(rows)} rows failed ("
+             + ", ".join(f"{sum(r['status'] == s for r in bad)} {s}" for s in FAILED_STATUSES
+                         if any(r["status"] == s for r in bad))
+             + f"): their errors are in {where}"]
+    lines += [f"  {r['run']}: {r.get('message')}" for r in bad[:3]]
+    if len(bad) > 3:
+        lines.append(f"  ... and {len(bad) - 3} more")
+    return "\n".join(lines)
+
+
 def cmd_sweep(args) -> int:
+    """``python -m vesiclekit sweep``: exit 0 when every row holds its run's outcome, 1
+    when rows failed (an error or a failed run; said on stderr, with where)."""
+    import sys
     sweep = Sweep.from_toml(args.sweep)
     out = args.out or str(Path("sweeps") / sweep.name)
     rows = run_sweep(sweep, out=out, workers=args.workers, scheduler=args.scheduler,
@@ -497,4 +568,8 @@ def cmd_sweep(args) -> int:
             counts[r["status"]] = counts.get(r["status"], 0) + 1
         print(f"{len(rows)} runs -> {Path(out) / RESULTS}: "
               + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
-    return 0
+    report = failure_report(rows, out)
+    if report is None:
+        return 0
+    print(report, file=sys.stderr)
+    return 1

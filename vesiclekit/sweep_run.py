@@ -18,6 +18,7 @@ from pathlib import Path
 
 from .errors import ParameterError
 from . import solvers as _solvers
+from .dynamics.trackers import Finished, Tracker
 
 #: The columns of ``results.csv`` before the grid keys (in this order).
 COLUMNS = ("index", "run", "series", "solver", "resolution", "radius_um", "debye_nm", "charged",
@@ -29,6 +30,24 @@ COLUMNS = ("index", "run", "series", "solver", "resolution", "radius_um", "debye
 
 class _HardTimeout(BaseException):
     """The last resort when a run does not come back to the run loop in time."""
+
+
+class StepBudget(Tracker):
+    """A counted budget: ends the run after ``max_steps`` accepted steps (the whole run's,
+    a resumed run's earlier steps included) with status ``"step_budget"``.  Not a result
+    (``ok`` false): the row holds the last state and says where the budget left it, the
+    same on every machine."""
+
+    priority = 41
+
+    def __init__(self, max_steps: int):
+        self.max_steps = int(max_steps)
+
+    def handle(self, step, run):
+        if step.steps >= self.max_steps:
+            raise Finished("step_budget", ok=False, message=(
+                f"step budget of {self.max_steps} steps reached at t = {step.t:.6g}: the "
+                "run's own end (equilibrium, end time) was not reached"))
 
 
 def _fingerprint(task: dict) -> str:
@@ -54,25 +73,44 @@ def _finite(v):
     return v if math.isfinite(v) else None
 
 
+def _same(asked, computed) -> bool:
+    """True when a grid value and the scene's value of it agree to round-off (the
+    grid's 10.0 is the row's 10.0, not 9.999999999999998 from SI units and back)."""
+    numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                  for v in (asked, computed))
+    return numbers and math.isclose(asked, computed, rel_tol=1e-9, abs_tol=0.0)
+
+
 def _input_columns(task: dict, scene) -> dict:
+    """The input columns of a row: what was run, read from the scene that ran.
+
+    A grid value is written only where the scene does not give the column (``series``,
+    ``salt_mM``), or, for a column it gives, where the two agree to round-off (then the
+    grid's own digits).  A grid value that disagrees with what was run never replaces
+    it.  Without a scene (it could not be built: an error row) the columns are the grid
+    point as asked."""
     row = {"index": task["index"], "run": task["run"], "solver": task["solver"],
            "resolution": (task.get("resolution") if task.get("resolution") is not None
                           else task.get("resolution_used")), "start_height": None, "charged": None,
            "t_end": None, "t_end_s": task.get("t_end_s")}
-    if scene is not None:
-        phys = scene.physical
-        row.update(g0=scene.g0, kappa_kT=scene.kappa_kT, viscosity_ratio=scene.viscosity_ratio,
-                   start_height=scene.start_height, charged=scene.charged)
-        if scene.electrostatics is not None:
-            row.update(kappa_ie=scene.electrostatics.kappa_ie, psi_ie=scene.electrostatics.psi_ie)
-        if phys is not None:
-            row["radius_um"] = phys.radius * 1e6
-            row["debye_nm"] = (phys.debye_length * 1e9 if scene.charged
-                               and phys.debye_length is not None else None)
-    # the grid's own values, not their round trip through SI units
-    row.update({k: v for k, v in task["point"].items()})
-    if scene is not None and not scene.charged:
-        row["debye_nm"] = None
+    if scene is None:
+        row.update(task["point"])
+        return row
+    phys = scene.physical
+    row.update(g0=scene.g0, kappa_kT=scene.kappa_kT, viscosity_ratio=scene.viscosity_ratio,
+               start_height=scene.start_height, charged=scene.charged)
+    if scene.electrostatics is not None:
+        row.update(kappa_ie=scene.electrostatics.kappa_ie, psi_ie=scene.electrostatics.psi_ie)
+    if phys is not None:
+        row["radius_um"] = phys.radius * 1e6
+        row["debye_nm"] = (phys.debye_length * 1e9 if scene.charged
+                           and phys.debye_length is not None else None)
+    computed = set(row)
+    for key, value in task["point"].items():
+        if key not in computed:
+            row[key] = value
+        elif _same(value, row[key]):
+            row[key] = value
     return row
 
 
@@ -113,6 +151,8 @@ def run_task(task: dict) -> dict:
         model = make_model(task["solver"], scene, task.get("resolution"))
         film_nm = float(task.get("min_film_nm") or 0.0)
         trackers = [WallClockCap(cap, status="timeout")]
+        if task.get("max_steps") is not None:
+            trackers.append(StepBudget(task["max_steps"]))
         if film_nm > 0 and scene.physical is not None and scene.wall:
             trackers.append(MolecularFilmLimit(film_nm, scene.physical.radius))
         run_dir = task.get("run_dir")
@@ -128,11 +168,14 @@ def run_task(task: dict) -> dict:
                               resume=resume, force=not resume, progress=False,
                               trackers=trackers)
         status, message = summary.get("status"), summary.get("message")
+        if status == "timeout":
+            message = f"stopped by the wall-clock safety net, not a result: {message}"
         # a run stopped by the wall-time cap or the molecular film carries no result of its
         # own: its row holds the last good state the run reached (a failed run's row holds
         # no state at all)
         state = summary
-        if status in ("timeout", "molecular_film") and not summary.get("ok", True):
+        if status in ("timeout", "step_budget", "molecular_film") \
+                and not summary.get("ok", True):
             state = {**summary, **(summary.get("last_good_state") or {})}
             state["t_final"] = state.get("t")
         t_final = _finite(state.get("t_final"))
