@@ -223,14 +223,18 @@ def test_fig8_is_a_sweep_of_its_own_with_the_hour_for_every_radius():
     assert all(p["t_end_s"] == 3600.0 for p in pts)
     radii = sorted({p["radius_um"] for p in pts})
     assert radii[0] == 1.0 and radii[-1] == 50.0 and len(radii) == 6
-    # within the full run a first pass, short enough for the half hour; run alone
-    # (--only fig8) the budget an uncharged film needs to drain all hour
-    assert sw.wall_time_s <= main["wall_time_s"]
+    # within the full run a first pass of counted steps; run alone (--only fig8) no count
+    # but the hour: every budget is counted or physical, wall-clock time a safety net only
+    assert sw.max_steps == F.FIG8_STEPS_FIRST and sw.wall_time_s == F.SAFETY_NET_S
     alone = Sweep.from_dict(F.fig8_sweep("axi"))
     assert alone.points() == pts
-    assert alone.wall_time_s >= 20 * main["wall_time_s"]
+    assert alone.max_steps is None and alone.wall_time_s >= 6 * sw.wall_time_s
     quick = Sweep.from_dict(F.fig8_sweep("axi", quick=True))
     assert {p["radius_um"] for p in quick.points()} == {10.0}
+    assert quick.max_steps == F.FIG8_STEPS_QUICK
+    for sweep in (main, F.paper_sweep("axi", quick=True)):
+        assert sweep["max_steps"] in (F.MAIN_STEPS, F.MAIN_STEPS_QUICK)
+        assert sweep["wall_time_s"] == F.SAFETY_NET_S
     with pytest.raises(ValueError, match="solver"):
         F.fig8_sweep("2d")
 

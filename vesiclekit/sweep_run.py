@@ -1,10 +1,14 @@
 """One grid point of a sweep: its run (:func:`run_task`, what a worker process or a Dask
 worker executes) and its row; :mod:`vesiclekit.sweep` re-exports :func:`run_task`.
 
-The run carries two trackers beside the run loop's own: the wall-time cap
-(:class:`~vesiclekit.dynamics.trackers.WallClockCap`, status ``timeout``, a safety net
-whose row holds the last good state) and the molecular-film limit
-(:class:`~vesiclekit.dynamics.trackers.MolecularFilmLimit`, status ``molecular_film``).
+The run carries up to three trackers beside the run loop's own: the counted budget
+(:class:`StepBudget`, ``max_steps`` accepted steps, status ``step_budget``), the
+molecular-film limit (:class:`~vesiclekit.dynamics.trackers.MolecularFilmLimit`, status
+``molecular_film``) and the wall-clock safety net
+(:class:`~vesiclekit.dynamics.trackers.WallClockCap`, status ``timeout``), which a run
+within its budget does not reach and whose row says so.  Each of the first two ends a
+run at the same state on every machine; numpy's BLAS runs on one thread
+(:func:`one_blas_thread`) so that the steps themselves are the same too.
 """
 from __future__ import annotations
 
@@ -48,6 +52,19 @@ class StepBudget(Tracker):
             raise Finished("step_budget", ok=False, message=(
                 f"step budget of {self.max_steps} steps reached at t = {step.t:.6g}: the "
                 "run's own end (equilibrium, end time) was not reached"))
+
+
+def one_blas_thread():
+    """A context in which the BLAS and LAPACK calls of numpy run on one thread.
+
+    OpenBLAS splits a product or a factorisation differently on one thread than on
+    two, which changes its last bits, and an adaptive step controller turns those into
+    another step sequence (a gap differing at 1e-9).  A Dask worker runs its tasks on
+    one BLAS thread (``distributed.nanny.pre-spawn-environ``); a local process would use
+    every core.  On one thread everywhere, a row is the same wherever it ran; a sweep
+    runs its points side by side, so the cores are used all the same."""
+    from threadpoolctl import threadpool_limits
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _fingerprint(task: dict) -> str:
@@ -163,10 +180,11 @@ def run_task(task: dict) -> dict:
             summary_path = Path(run_dir) / "summary.json"
             if summary_path.exists() and (Path(run_dir) / "checkpoint.npz").exists():
                 summary_path.replace(Path(run_dir) / "summary-timeout.json")
-        summary, _ = simulate(scene, task["solver"], out=run_dir, model=model,
-                              resolution=task.get("resolution"), t_end=t_end,
-                              resume=resume, force=not resume, progress=False,
-                              trackers=trackers)
+        with one_blas_thread():
+            summary, _ = simulate(scene, task["solver"], out=run_dir, model=model,
+                                  resolution=task.get("resolution"), t_end=t_end,
+                                  resume=resume, force=not resume, progress=False,
+                                  trackers=trackers)
         status, message = summary.get("status"), summary.get("message")
         if status == "timeout":
             message = f"stopped by the wall-clock safety net, not a result: {message}"

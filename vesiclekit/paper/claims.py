@@ -251,8 +251,8 @@ def uncharged_never_stops(rows) -> Claim:
     return Claim("uncharged_never_stops", st, "; ".join(parts), _verdict(not eq),
                  "no uncharged run reaches equilibrium within one hour (a run that ends "
                  "early as molecular_film has drained its film below 1 nm, into molecular "
-                 "contact with the glass; timeout, contact or failed are budget or solver "
-                 "limits; none is an equilibrium)")
+                 "contact with the glass; step_budget, timeout, contact or failed are budget, "
+                 "safety-net or solver limits; none is an equilibrium)")
 
 
 def authors_code(solver: str = "axi", resolution: int | None = None) -> list:

@@ -8,6 +8,7 @@ from vesiclekit.solvers import SOLVERS
 
 def add_parsers(sub) -> None:
     """Register the ``paper`` subcommand on the CLI's subparsers."""
+    from . import figures as F
     p = sub.add_parser(
         "paper", help="regenerate the paper's figures, tables and claims",
         description="Regenerate the paper's figures, CSV tables and claims.md. The full run "
@@ -15,9 +16,10 @@ def add_parsers(sub) -> None:
         "measurements, the paper's instruments emulated on the runs (the light-sheet series "
         "and images at g0 = 3, Fig. 5 against its mirror-centroid gap, the confocal section "
         "and its 70% gap reading over Fig. 7, charged against uncharged strains), the "
-        "claims, and a first pass of Fig. 8 with 60 s per run; the "
+        "claims, and a first pass of Fig. 8 with a budget of steps per run; the "
         "uncharged one-hour runs of Fig. 8 need hours and are continued to the hour by "
-        "--only fig8 (5400 s per run). --quick: a coarse grid in minutes.")
+        "--only fig8. Budgets are counted steps and physical end times, so the tables do "
+        "not depend on the machine. --quick: a coarse grid in minutes.")
     p.add_argument("--solver", choices=tuple(SOLVERS), default="axi")
     p.add_argument("--out", default="paper-results", help="folder (default paper-results)")
     p.add_argument("--quick", action="store_true", help="a coarse grid (minutes)")
@@ -26,12 +28,17 @@ def add_parsers(sub) -> None:
     p.add_argument("--no-resume", action="store_true",
                    help="run every point again (default: reuse finished runs in OUT/sweep)")
     p.add_argument("--only", choices=("fig7", "fig8"), default=None,
-                   help="run one figure's sweep alone: fig7 its points of the main sweep "
-                   "(90 s per run); fig8 continues its runs to one hour of physical time, "
-                   "5400 s of wall time per run (hours in all)")
+                   help="run one figure's sweep alone: fig7 its points of the main sweep; "
+                   "fig8 continues its runs to one hour of physical time (hours in all)")
+    p.add_argument("--max-steps", type=int, default=None,
+                   help="budget of accepted steps of each run (default: the figures' own, "
+                   f"{F.MAIN_STEPS} for Figs. 5, 7 and 9, {F.FIG8_STEPS_FIRST} for the first "
+                   f"pass of Fig. 8, none with --only fig8; --quick {F.MAIN_STEPS_QUICK} and "
+                   f"{F.FIG8_STEPS_QUICK})")
     p.add_argument("--wall-s", type=float, default=None,
-                   help="wall-time budget of each run in seconds (default: 90 for Figs. 5, 7 "
-                   "and 9, 60 for the first pass of Fig. 8, 5400 with --only fig8)")
+                   help="wall-clock safety net of each run in seconds (default "
+                   f"{F.SAFETY_NET_S:g}, {F.FIG8_SAFETY_NET_S:g} with --only fig8): a run it "
+                   "stops is marked, never a result")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", action="store_true", help="print the claims as JSON")
     p.set_defaults(func=cmd_paper)
@@ -41,7 +48,8 @@ def cmd_paper(args) -> int:
     from .run import run_paper
     res = run_paper(args.out, solver=args.solver, quick=args.quick, workers=args.workers,
                     scheduler=args.scheduler, progress=not (args.quiet or args.json),
-                    resume=not args.no_resume, only=args.only, wall_s=args.wall_s)
+                    resume=not args.no_resume, only=args.only, wall_s=args.wall_s,
+                    max_steps=args.max_steps)
     if args.json:
         print(json.dumps({"out": res["out"], "wall_s": res["wall_s"], "counts": res["counts"],
                           "claims": [{"name": c.name, "verdict": c.verdict, "ours": c.ours,

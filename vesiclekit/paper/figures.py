@@ -14,8 +14,13 @@ figure; each runs on local processes or a Dask cluster and resumes.  The series:
 * ``fig8-salt`` / ``fig8-uncharged``: 3 mM salt against no charge, the gap
   after the experiment's one hour (a sweep of its own, :func:`fig8_sweep`: an
   uncharged film drains all hour, so its runs take hours of wall time; the
-  full ``paper`` run gives each of them a short first budget, and
+  full ``paper`` run gives each of them a first budget of steps, and
   ``paper --only fig8`` continues them to the hour).
+
+Every budget is physical (an end time, the molecular film) or counted (accepted
+steps): the figures and tables are functions of their inputs, the same on local
+processes and on a Dask cluster.  Wall-clock time only stops a run as a safety
+net (:data:`SAFETY_NET_S`), and a run it stops is marked as such.
 
 The paper's figures carry no data in its text: what is compared is the
 simulated content, and the numbers and claims the text states
@@ -51,18 +56,34 @@ def _radii(lo, hi, n):
     return [float(f"{r:.3g}") for r in np.geomspace(lo, hi, n)]
 
 
-#: wall-time cap (s) on each run of the Fig. 8 sweep run alone (``paper --only fig8``):
-#: an uncharged film drains for the whole hour with steps of about 1.5 t0 (R0 = 10 um:
-#: 4176 steps, 396 s of cpu, 28 min of wall time on a loaded 2-core machine), so these
-#: runs get a budget of their own
-FIG8_WALL_S = 5400.0
-#: the Fig. 8 budget within the full ``paper`` run, which stays under half an hour: the
-#: charged runs come to rest, light uncharged films reach the molecular limit, and the
-#: other uncharged hours are left (marked) for ``paper --only fig8`` to continue
-FIG8_WALL_S_FIRST = 60.0
-#: the same in ``--quick``: R0 = 10 um only, the charged run at rest and the uncharged
-#: film where the budget leaves it (marked, with the physical time it reached)
-FIG8_WALL_S_QUICK = 30.0
+#: Counted budgets of the paper's runs, in accepted steps per run: what a figure or a CSV
+#: shows is a function of its inputs, the same on any machine and scheduler.  A run that
+#: spends its budget before its own end is marked (status ``step_budget``, its last state)
+#: and a later run with a larger budget continues it from its checkpoint.
+#: The main sweep (Figs. 5, 7, 9, the instruments): every point ends by its own status
+#: (at most about 1200 steps, the uncharged hour of Fig. 5) but the heaviest 5.5 nm point
+#: of Fig. 7, whose film holds its steps small.
+MAIN_STEPS = 1500
+#: the same in ``--quick``: the charged 214 nm points come to rest (under 200 steps); the
+#: uncharged hours and the slower 5.5 nm films stop at the budget, marked
+MAIN_STEPS_QUICK = 400
+#: the Fig. 8 budget within the full ``paper`` run: the charged runs come to rest (up to
+#: 3 mM at R0 = 10 um, 500 steps), the light uncharged films drain to the molecular limit,
+#: and the other hours are left (marked) for ``paper --only fig8`` to continue
+FIG8_STEPS_FIRST = 1200
+#: the Fig. 8 sweep run alone (``paper --only fig8``): no budget but the hour itself (an
+#: uncharged film drains all hour with steps of about 1.5 t0: R0 = 50 um, 1700 steps)
+FIG8_STEPS = None
+#: ``--quick``: R0 = 10 um only, the charged run at rest and the uncharged film where the
+#: budget leaves it (marked, with the physical time it reached)
+FIG8_STEPS_QUICK = 500
+
+#: The wall-clock safety net of each run (s): far above what a run within its budget takes
+#: (a step of the default meridian takes well under a second); a run it stops is marked as
+#: such (status ``timeout``), never shown as a result
+SAFETY_NET_S = 3600.0
+#: ... of the Fig. 8 runs alone, which follow hours of physical time
+FIG8_SAFETY_NET_S = 6 * 3600.0
 
 
 #: length of the SPIM series (s): 12 images 15 s apart (the charged vesicle is at rest
@@ -91,7 +112,9 @@ def _fig8_radii(quick: bool) -> list:
 def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
     """The sweep (sweep file layout) behind Figs. 5, 7 and 9; ``quick`` is a coarse grid.
 
-    Fig. 8 is a sweep of its own (:func:`fig8_sweep`), with a larger wall-time cap.
+    Fig. 8 is a sweep of its own (:func:`fig8_sweep`), with budgets of its own.  Each
+    run ends by its own status or at :data:`MAIN_STEPS` (:data:`MAIN_STEPS_QUICK`)
+    accepted steps; :data:`SAFETY_NET_S` of wall-clock time is a safety net only.
     """
     from ..sweep import load_scene_dict
     check_choice("solver", solver, tuple(SOLVERS))
@@ -99,10 +122,10 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
         # the default meridian (49 nodes, more where a scene needs them): a coarser one
         # saves little per step and needs many more steps to settle a tiny-Debye film
         r5, r7, r9 = [5.0, 10.0], [1.0, 5.0, 10.0, 30.0], [10.0, 30.0]
-        resolution, cap = SOLVERS[solver].quick_resolution, 20.0
+        resolution, steps = SOLVERS[solver].quick_resolution, MAIN_STEPS_QUICK
     else:
         r5, r7, r9 = [2.0, 5.0, 10.0, 20.0, 50.0], _radii(1, 50, 10), _radii(1, 50, 10)
-        resolution, cap = None, 90.0
+        resolution, steps = None, MAIN_STEPS
     hour = 3600.0
     grids = [
         {"series": ["fig5-charged"], "radius_um": r5, "debye_nm": [214.0], "start_height": [7.0]},
@@ -113,18 +136,20 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
          "start_height": [3.0]},
     ] + spim_grids()
     return {"name": "paper-quick" if quick else "paper", "scene": load_scene_dict("paper-charged"),
-            "solver": solver, "resolution": resolution, "wall_time_s": cap, "grids": grids}
+            "solver": solver, "resolution": resolution, "max_steps": steps,
+            "wall_time_s": SAFETY_NET_S, "grids": grids}
 
 
 def fig8_sweep(solver: str = "axi", quick: bool = False, alone: bool = True) -> dict:
     """The Fig. 8 sweep: 3 mM salt against no charge, each run to one hour of physical time.
 
-    Its own wall-time cap: an uncharged film drains for the whole hour, and the hour is
-    618 t0 at R0 = 1 um but 30 900 t0 at 50 um (t0 is inversely proportional to R0).
-    Run ``alone`` (``paper --only fig8``) each run gets :data:`FIG8_WALL_S`; within the
-    full ``paper`` run (``alone=False``) :data:`FIG8_WALL_S_FIRST`, a first pass that a
-    later ``--only fig8`` continues from the checkpoints.  ``quick`` keeps one radius,
-    R0 = 10 um, with a 30 s budget: the charged vesicle comes to rest, the uncharged
+    Budgets of its own, in accepted steps: an uncharged film drains for the whole hour,
+    and the hour is 618 t0 at R0 = 1 um but 30 900 t0 at 50 um (t0 is inversely
+    proportional to R0).  Run ``alone`` (``paper --only fig8``) each run goes to the hour
+    (:data:`FIG8_STEPS`: no count); within the full ``paper`` run (``alone=False``)
+    :data:`FIG8_STEPS_FIRST`, a first pass that a later ``--only fig8`` continues from
+    the checkpoints.  ``quick`` keeps one radius, R0 = 10 um, with
+    :data:`FIG8_STEPS_QUICK` steps: the charged vesicle comes to rest, the uncharged
     film is shown where the budget leaves it (minutes of physical time), not after the
     hour.  A film that drains below a molecule (1 nm) stops its run there
     (status ``molecular_film``, :mod:`vesiclekit.sweep`).
@@ -143,13 +168,15 @@ def fig8_sweep(solver: str = "axi", quick: bool = False, alone: bool = True) -> 
     return {"name": "paper-fig8-quick" if quick else "paper-fig8",
             "scene": load_scene_dict("paper-charged"), "solver": solver,
             "resolution": SOLVERS[solver].quick_resolution if quick else None,
-            "wall_time_s": (FIG8_WALL_S_QUICK if quick else
-                            FIG8_WALL_S if alone else FIG8_WALL_S_FIRST), "grids": grids}
+            "max_steps": (FIG8_STEPS_QUICK if quick else
+                          FIG8_STEPS if alone else FIG8_STEPS_FIRST),
+            "wall_time_s": FIG8_SAFETY_NET_S if alone and not quick else SAFETY_NET_S,
+            "grids": grids}
 
 
 def paper_sweeps(solver: str = "axi", quick: bool = False) -> dict:
     """Every sweep of the full ``python -m vesiclekit paper``, by the folder it runs in
-    (Fig. 8 with its first-pass budget, :data:`FIG8_WALL_S_FIRST`)."""
+    (Fig. 8 with its first-pass budget, :data:`FIG8_STEPS_FIRST`)."""
     return {"sweep": paper_sweep(solver, quick),
             "sweep-fig8": fig8_sweep(solver, quick, alone=False)}
 
@@ -326,8 +353,10 @@ def plot_fig5(table, path):
                         ls="-" if charged else "--", label=label)
         st = pts[-1]["status"]
         if st not in RESULT_STATUS[name]:
-            ax.plot(g[keep][-1:], np.clip(u[keep][-1:], 1e-9, None), "x", ms=9,
-                    color=line.get_color(), label=f"run ends: {st} (R0 = {R:g} um)")
+            net = st == SAFETY_NET
+            ax.plot(g[keep][-1:], np.clip(u[keep][-1:], 1e-9, None), "*" if net else "x",
+                    ms=9, mfc="none" if net else None, color=line.get_color(),
+                    label=f"run ends: {SAFETY_NET_LABEL if net else st} (R0 = {R:g} um)")
     gaps = np.geomspace(1e-3, 7.0, 200)
     ref = reference_curves(gaps)
     ax.plot(gaps, [r["bart"] for r in ref], "k:", lw=1.2, label=r"Bart: spherical drop, $\lambda = 1$")
@@ -349,11 +378,24 @@ def plot_fig5(table, path):
     _finish(plt, fig, path, NO_DATA)
 
 
-def _mark(ax, xs, ys, ok, color, label):
+#: The status of a run the wall-clock safety net stopped: marked apart (a star), since
+#: how far it got depends on the machine
+SAFETY_NET = "timeout"
+SAFETY_NET_LABEL = "stopped by the wall-clock safety net"
+
+
+def _mark(ax, xs, ys, ok, color, label, statuses=None):
+    """Mark the points that are not results at their last state: x for a run stopped by
+    its budget of steps or a failure, a star for one the wall-clock safety net stopped."""
     xs, ys, ok = np.asarray(xs, float), np.asarray(ys, float), np.asarray(ok, bool)
+    net = np.array([st == SAFETY_NET for st in statuses] if statuses is not None
+                   else [False] * len(xs), bool)
     bad = ~ok & np.isfinite(ys) & (ys > 0)
-    if np.any(bad):
-        ax.plot(xs[bad], ys[bad], "x", ms=8, color=color, label=label)
+    if np.any(bad & ~net):
+        ax.plot(xs[bad & ~net], ys[bad & ~net], "x", ms=8, color=color, label=label)
+    if np.any(bad & net):
+        ax.plot(xs[bad & net], ys[bad & net], "*", ms=10, mfc="none", color=color,
+                label=f"{label}: {SAFETY_NET_LABEL}")
 
 
 def plot_fig7(table, path):
@@ -368,7 +410,8 @@ def plot_fig7(table, path):
         good = [(x, y) for x, y, o in zip(g0, gap, ok) if o]
         if good:
             ax.plot(*zip(*good), "o--", color=c, label=f"simulation, Debye length {D:g} nm")
-        _mark(ax, g0, gap, ok, c, f"not at equilibrium, {D:g} nm (last state)")
+        _mark(ax, g0, gap, ok, c, f"not at equilibrium, {D:g} nm (last state)",
+              [r["status"] for r in pts])
         gs = np.geomspace(min(g0), max(g0), 24)
         from ..sweep import radius_for_g0
         ax.plot(gs, [rigid_gap(radius_for_g0(x), D) for x in gs], ":", color=c, lw=1,
@@ -407,7 +450,7 @@ def plot_fig8(table, path):
             ax.plot(*zip(*film), "v", ms=8, color=c, mfc="none",
                     label=f"{label}: film below 1 nm before 1 h (molecular contact)")
         _mark(ax, R, gap, [o or m for o, m in zip(ok, mol)], c,
-              f"{label}: run stopped before 1 h (its last state)")
+              f"{label}: run stopped before 1 h (its last state)", [r["status"] for r in pts])
         for x, y, r in zip(R, gap, pts):
             if not math.isfinite(y):
                 # a failed run holds no state: named at its radius, never drawn as a point
@@ -431,8 +474,9 @@ def plot_fig8(table, path):
             "no equilibrium. A film that drains below 1 nm (a hydration layer, a lipid "
             "headgroup) is in molecular contact with the glass: the continuum model ends "
             "there, so the run stops (triangle, with the time it got there); x: a run "
-            "stopped by its wall-time budget, at its last state; a failed run has no point, "
-            "only its status at its radius.", bottom=0.06)
+            "stopped by its budget of steps, at its last state (star: by the wall-clock "
+            "safety net); a failed run has no point, only its status at its radius.",
+            bottom=0.06)
 
 
 def plot_fig9(table, path, fit_min_g0: float = 1.0):
@@ -454,7 +498,8 @@ def plot_fig9(table, path, fit_min_g0: float = 1.0):
                 xs = np.geomspace(min(fx), max(fx), 20)
                 ax.plot(xs, a0 + b0 * np.log(xs), "--", color=c,
                         label=fr"fit $a + b\ln g_0$ ($\kappa_b$ = {k:g} kT): b = {b0:.3g}, $R^2$ = {r2:.3f}")
-        _mark(ax, x, y, ok, c, f"not at equilibrium, {k:g} kT (last state)")
+        _mark(ax, x, y, ok, c, f"not at equilibrium, {k:g} kT (last state)",
+              [r["status"] for r in pts])
     ax.axhline(0.01, color="C3", lw=0.7, ls=":", label="strain 0.01 (paper: below in all cases)")
     ax.set_xscale("log")
     ax.set_xlabel(r"$g_0 = \Delta\rho\, g R_0^4/(40\,k_BT)$   (the paper's scaling for every $\kappa_b$)")

@@ -16,17 +16,22 @@ and writes into ``out``:
 * ``sweep/`` and ``sweep-fig8/`` (each sweep's ``results.csv`` and each run's
   folder; a re-run resumes from them).
 
-The full run stays under half an hour on 2 cores: the main sweep (Figs. 5, 7
-and 9, the measurements and the claims) and a first pass of the Fig. 8 sweep
-with a short budget per run (:data:`~vesiclekit.paper.figures.FIG8_WALL_S_FIRST`,
-60 s), in which the charged vesicles come to rest and the light uncharged films
-drain to the molecular limit, while the heavier uncharged hours stop at the
-budget, marked.  ``only="fig8"`` runs the Fig. 8 sweep alone with its long
-budget (:data:`~vesiclekit.paper.figures.FIG8_WALL_S`, 5400 s per run: hours in
-all), continuing those runs from their checkpoints to the hour, and writes
-``fig8.png`` and ``fig8.csv`` (the other outputs need the main sweep).
-``only="fig7"`` runs the Fig. 7 points of the main sweep alone, in ``sweep/``,
-with the main sweep's budget (or ``wall_s``), and writes ``fig7.png`` and
+Every budget that decides what a figure shows is physical (an end time, the 1 nm
+film) or counted (accepted steps per run, :data:`~vesiclekit.paper.figures.MAIN_STEPS`
+and the Fig. 8 budgets there): the tables are functions of their inputs, the same on
+local processes and on a Dask cluster (``scheduler``) apart from their timing columns
+(``wall_s``).  Wall-clock time only stops a run as a safety net
+(:data:`~vesiclekit.paper.figures.SAFETY_NET_S`), and a run it stops is marked so.
+
+The full run (under half an hour on 2 cores) is the main sweep (Figs. 5, 7 and 9,
+the measurements and the claims) and a first pass of the Fig. 8 sweep
+(:data:`~vesiclekit.paper.figures.FIG8_STEPS_FIRST` steps per run), in which the
+charged vesicles come to rest and the light uncharged films drain to the molecular
+limit, while the heavier uncharged hours stop at the budget, marked.  ``only="fig8"``
+runs the Fig. 8 sweep alone to the hour (no count of steps: hours in all), continuing
+those runs from their checkpoints, and writes ``fig8.png`` and ``fig8.csv`` (the other
+outputs need the main sweep).  ``only="fig7"`` runs the Fig. 7 points of the main
+sweep alone, in ``sweep/``, with the main sweep's budget, and writes ``fig7.png`` and
 ``fig7.csv``; a later full run reuses them.
 """
 from __future__ import annotations
@@ -54,19 +59,22 @@ def write_table(path, rows: list) -> None:
 def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
               workers: int | None = None, scheduler=None, progress=True,
               resume: bool = True, only: str | None = None,
-              wall_s: float | None = None) -> dict:
+              wall_s: float | None = None, max_steps: int | None = None) -> dict:
     """Run the paper's sweep and write figures, tables and ``claims.md`` into ``out``.
 
-    ``wall_s`` replaces every sweep's wall-time budget per run (s; None: the
-    figures' own, 90 s for the main sweep and the Fig. 8 budgets above).
+    ``max_steps`` replaces every sweep's budget of accepted steps per run (None: the
+    figures' own, above); ``wall_s`` every sweep's wall-clock safety net per run (s;
+    None: :data:`~vesiclekit.paper.figures.SAFETY_NET_S`, six hours for Fig. 8 alone).
     Returns a dict with the rows, the claims and the file names written.
     """
     from ..sweep import run_sweep
-    from ..errors import check_choice, check_number
+    from ..errors import check_choice, check_int, check_number
     if only is not None:
         check_choice("only", only, ONLY)
     if wall_s is not None:
         wall_s = check_number("wall_s", wall_s, gt=0, unit="s")
+    if max_steps is not None:
+        max_steps = check_int("max_steps", max_steps, ge=1)
     wall0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -83,6 +91,8 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     for folder, sweep in sweeps.items():
         if wall_s is not None:
             sweep = {**sweep, "wall_time_s": wall_s}
+        if max_steps is not None:
+            sweep = {**sweep, "max_steps": max_steps}
         # Figs. 5, 7, 9 and the measurements read trajectories from sweep/; Fig. 8 only rows
         rows += run_sweep(sweep, out=out / folder, workers=workers, scheduler=scheduler,
                           progress=progress, resume=resume, series=series)
@@ -137,8 +147,11 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
               + f"); sweep wall time {sweep_s:.0f} s. Runs that did not reach their intended "
               "end (equilibrium, or the one hour of Fig. 8) are marked in the figures and "
               "listed with their status in the CSV tables: x for a run stopped by its "
-              "wall-time budget or a failure, a triangle for a film drained below 1 nm "
-              "(molecular contact, where the continuum model ends).")
+              "budget of steps (step_budget) or a failure, a star for one the wall-clock "
+              "safety net stopped (timeout), a triangle for a film drained below 1 nm "
+              "(molecular contact, where the continuum model ends). The budgets are "
+              "counted steps and physical end times: these tables are the same on any "
+              "machine.")
     atomic_write_text(out / "claims.md", claims_markdown(claims, header) + "\n")
     write_table(out / "claims.csv", [asdict(c) for c in claims])
     files = sorted(p.name for p in out.iterdir() if p.is_file())
