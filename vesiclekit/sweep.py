@@ -144,8 +144,7 @@ class Sweep:
             raise ParameterError(f"base = {_fmt(self.base)} is {_kind(self.base)}: must be a "
                                  "scene table")
         check_choice("solver", self.solver, SOLVER_NAMES)
-        if self.resolution is not None:
-            self.resolution = check_int("resolution", self.resolution, ge=0)
+        self.resolution = check_resolution(self.solver, self.resolution)
         self.wall_time_s = check_number("wall_time_s", self.wall_time_s, gt=0, unit="s")
         self.min_film_nm = check_number("min_film_nm", self.min_film_nm, ge=0, unit="nm")
         if self.max_steps is not None:
