@@ -124,3 +124,19 @@ def jit(func=None, **options):
 
 
 prange = numba.prange if POLICY.enabled else range
+
+
+def one_blas_thread():
+    """A context in which numpy's BLAS and LAPACK run on one thread.
+
+    OpenBLAS splits a product or a factorisation differently on one thread than on two,
+    which changes the last bits of the result; an adaptive step controller turns those
+    into another sequence of steps (an equilibrium gap differing at 1e-9, an error of the
+    report in its third digit).  On one thread everywhere a run gives the same numbers
+    whatever the core count, on a laptop, a local process or a Dask worker (which runs
+    its tasks on one BLAS thread, ``distributed.nanny.pre-spawn-environ``).  The sweeps
+    and the report measure inside it; their cores go to runs side by side and to the
+    numba kernels, whose threads never change a result (module docstring).
+    """
+    from threadpoolctl import threadpool_limits
+    return threadpool_limits(limits=1, user_api="blas")

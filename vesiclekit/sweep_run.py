@@ -8,7 +8,7 @@ molecular-film limit (:class:`~vesiclekit.dynamics.trackers.MolecularFilmLimit`,
 (:class:`~vesiclekit.dynamics.trackers.WallClockCap`, status ``timeout``), which a run
 within its budget does not reach and whose row says so.  Each of the first two ends a
 run at the same state on every machine; numpy's BLAS runs on one thread
-(:func:`one_blas_thread`) so that the steps themselves are the same too.
+(:func:`vesiclekit.config.one_blas_thread`) so that the steps themselves are the same too.
 """
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ from pathlib import Path
 
 from .errors import ParameterError
 from . import solvers as _solvers
+from .config import one_blas_thread
 from .dynamics.trackers import Finished, Tracker
 
 #: The columns of ``results.csv`` before the grid keys (in this order).
@@ -52,19 +53,6 @@ class StepBudget(Tracker):
             raise Finished("step_budget", ok=False, message=(
                 f"step budget of {self.max_steps} steps reached at t = {step.t:.6g}: the "
                 "run's own end (equilibrium, end time) was not reached"))
-
-
-def one_blas_thread():
-    """A context in which the BLAS and LAPACK calls of numpy run on one thread.
-
-    OpenBLAS splits a product or a factorisation differently on one thread than on
-    two, which changes its last bits, and an adaptive step controller turns those into
-    another step sequence (a gap differing at 1e-9).  A Dask worker runs its tasks on
-    one BLAS thread (``distributed.nanny.pre-spawn-environ``); a local process would use
-    every core.  On one thread everywhere, a row is the same wherever it ran; a sweep
-    runs its points side by side, so the cores are used all the same."""
-    from threadpoolctl import threadpool_limits
-    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _fingerprint(task: dict) -> str:

@@ -64,9 +64,13 @@ def _radii(lo, hi, n):
 #: (at most about 1200 steps, the uncharged hour of Fig. 5) but the heaviest 5.5 nm point
 #: of Fig. 7, whose film holds its steps small.
 MAIN_STEPS = 1500
-#: the same in ``--quick``: the charged 214 nm points come to rest (under 200 steps); the
-#: uncharged hours and the slower 5.5 nm films stop at the budget, marked
+#: the same in ``--quick``: every point ends by its own status (the 214 nm points come to
+#: rest in under 200 steps, the 5.5 nm films of R0 = 1-3 um in about 300, the SPIM's
+#: uncharged minute in 360); a count of steps only if a change of the solver slows them
 MAIN_STEPS_QUICK = 400
+#: the uncharged Fig. 5 run of ``--quick`` (s of physical time): its first minute, down to
+#: a gap of about 0.005 R0, instead of the hour (1200 steps)
+QUICK_UNCHARGED_S = 60.0
 #: the Fig. 8 budget within the full ``paper`` run: the charged runs come to rest (up to
 #: 3 mM at R0 = 10 um, 500 steps), the light uncharged films drain to the molecular limit,
 #: and the other hours are left (marked) for ``paper --only fig8`` to continue
@@ -121,17 +125,23 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
     if quick:
         # the default meridian (49 nodes, more where a scene needs them): a coarser one
         # saves little per step and needs many more steps to settle a tiny-Debye film
-        r5, r7, r9 = [5.0, 10.0], [1.0, 5.0, 10.0, 30.0], [10.0, 30.0]
+        # the 5.5 nm films of Fig. 7 at the radii they settle within the budget
+        r5, r7, r7_thin, r9 = [5.0, 10.0], [1.0, 5.0, 10.0, 30.0], [1.0, 2.0, 3.0], [10.0, 30.0]
         resolution, steps = SOLVERS[solver].quick_resolution, MAIN_STEPS_QUICK
+        uncharged_s = QUICK_UNCHARGED_S
     else:
         r5, r7, r9 = [2.0, 5.0, 10.0, 20.0, 50.0], _radii(1, 50, 10), _radii(1, 50, 10)
+        r7_thin = r7
         resolution, steps = None, MAIN_STEPS
-    hour = 3600.0
+        uncharged_s = 3600.0
     grids = [
         {"series": ["fig5-charged"], "radius_um": r5, "debye_nm": [214.0], "start_height": [7.0]},
         {"series": ["fig5-uncharged"], "radius_um": [10.0], "charged": [False],
-         "start_height": [7.0], "t_end_s": [hour]},
-        {"series": ["fig7"], "radius_um": r7, "debye_nm": [214.0, 5.5], "start_height": [3.0]},
+         "start_height": [7.0], "t_end_s": [uncharged_s]},
+    ] + ([{"series": ["fig7"], "radius_um": r7, "debye_nm": [214.0, 5.5], "start_height": [3.0]}]
+         if r7_thin is r7 else
+         [{"series": ["fig7"], "radius_um": r7, "debye_nm": [214.0], "start_height": [3.0]},
+          {"series": ["fig7"], "radius_um": r7_thin, "debye_nm": [5.5], "start_height": [3.0]}]) + [
         {"series": ["fig9"], "radius_um": r9, "debye_nm": [214.0], "kappa_kT": [80.0, 160.0],
          "start_height": [3.0]},
     ] + spim_grids()

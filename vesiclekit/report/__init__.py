@@ -16,7 +16,10 @@ sections and writes, into ``DIR``, ``report.md``, one CSV per section
 At the top of ``report.md``, for each quantity, the cheapest measured setting that
 reaches an error of 1%, 0.1% and 0.01%. Every row of the CSVs records the machine
 (cores, numba threads, numba and numpy versions, load average) and timings are warm
-(:mod:`~vesiclekit.report.machine`). ``--quick`` is the short form (3D to icosphere
+(:mod:`~vesiclekit.report.machine`).  Every section measures with numpy's BLAS on one
+thread (:func:`vesiclekit.config.one_blas_thread`), so that its errors and values are the
+same whatever the machine's core count; only the timing columns (``wall_s``,
+``repeats``) and the machine's own depend on where it ran. ``--quick`` is the short form (3D to icosphere
 level 3, fewer tolerances and shapes); the README's results table and the book's
 figures come from it (:mod:`~vesiclekit.report.readme`).
 """
@@ -29,6 +32,7 @@ import time
 from pathlib import Path
 
 from . import crosscheck, geometry, integration, runs, stability, stokes, writer
+from ..config import one_blas_thread
 from .machine import machine
 
 #: where the book's copy of the quick report lives (its CSVs and PNGs are committed)
@@ -57,7 +61,9 @@ def measure(name: str, quick: bool = False, log=print, made: dict | None = None)
     import inspect
     fn = SECTIONS[name].measure
     shared = {"runs": made} if "runs" in inspect.signature(fn).parameters else {}
-    rows = fn(quick=quick, log=log, **shared)
+    # one BLAS thread: the errors are then the same whatever the machine's core count
+    with one_blas_thread():
+        rows = fn(quick=quick, log=log, **shared)
     where = machine()
     for r in rows:
         r.update(where)
@@ -164,7 +170,8 @@ def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float,
     lines = ["---", "orphan: true", "---", "",
              f"# Error against run time{' (quick)' if quick else ''}", "",
              f"`{cmd}`: {total:.0f} s of wall time on {m['cores']} cores, "
-             f"{m['numba_threads']} numba threads, numba {m['numba']}, numpy {m['numpy']} "
+             f"{m['numba_threads']} numba threads, numpy's BLAS on one thread (so that the errors "
+             f"do not depend on the core count), numba {m['numba']}, numpy {m['numpy']} "
              f"(load average {m['load']} at the end; every CSV row records its own). "
              "Timings are warm (compiled first, then the median of three repeats for calls "
              "under 0.3 s, of seven under 20 ms). On a shared machine they are upper bounds.",
