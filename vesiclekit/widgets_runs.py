@@ -15,6 +15,12 @@ from .dynamics.trackers import Tracker
 from .physics.electrostatics import rigid_sphere_equilibrium_gap
 
 
+#: The widgets' wall-clock safety net (s): long enough for every corner of their sliders
+#: to reach its end (equilibrium, the end time, the step budget), so that what a widget
+#: shows is the run's own and never the machine's speed; Stop ends a run earlier.
+WIDGET_SAFETY_NET_S = 600.0
+
+
 # ============================================================ Lesson 2: a vesicle falls
 def speed_at_height(trajectory, height):
     """Settling speed (> 0 downward) of a run at a given centroid height, by linear
@@ -55,8 +61,8 @@ def charged_scene(radius_um=10.0, debye_nm=214.0, start_height=None, base="paper
     return Scene.from_dict(data)
 
 
-def capped_run(scene, solver="axi", resolution=None, max_wall_s=8.0, t_end=None,
-               trackers=(), model=None):
+def capped_run(scene, solver="axi", resolution=None, max_wall_s=WIDGET_SAFETY_NET_S,
+               t_end=None, trackers=(), model=None):
     """:func:`vesiclekit.simulate` for a widget: ``trackers`` (a progress bar, a Stop button,
     a live plot) plus a wall-clock safety net of ``max_wall_s`` seconds; returns
     ``(summary, trajectory)``.
@@ -133,7 +139,8 @@ def gap_error_bound(force_balance: float, kappa_ie: float) -> float:
 
 
 def equilibrium_gap_run(radius_um=10.0, debye_nm=214.0, kappa_kT=40.0, resolution=None,
-                        max_wall_s=60.0, trackers=(), max_steps=EQUILIBRIUM_STEP_BUDGET):
+                        max_wall_s=WIDGET_SAFETY_NET_S, trackers=(),
+                        max_steps=EQUILIBRIUM_STEP_BUDGET):
     """Run a charged vesicle of this radius, Debye length and bending rigidity toward the
     wall (axisymmetric solver) to rest; the numbers of :func:`equilibrium_gap_panel` and
     its trajectory.
@@ -230,7 +237,7 @@ def _nm_or_um(x_um: float) -> str:
 
 
 def equilibrium_gap_panel(radius_um=10.0, debye_nm=214.0, kappa_kT=40.0, resolution=None,
-                          max_wall_s=60.0, show=True, trackers=(),
+                          max_wall_s=WIDGET_SAFETY_NET_S, show=True, trackers=(),
                           max_steps=EQUILIBRIUM_STEP_BUDGET):
     """:func:`equilibrium_gap_run`, drawn (shape, gap against time, speed against gap) and
     reported in one line.
@@ -328,7 +335,7 @@ def _departure(h, u, hq, q):
 
 
 def radius_comparison(radii_um=(5.0, 10.0, 20.0), debye_nm=214.0, start_height=3.0,
-                      max_wall_s=60.0):
+                      max_wall_s=WIDGET_SAFETY_NET_S):
     """The paper's charged vesicle at several radii, each run from ``start_height`` (radii)
     to equilibrium, with a wall-clock safety net (``summary["status"] == "capped"`` when it
     stops a run).
@@ -375,9 +382,6 @@ def run_logging_remeshes(scene, solver="axi", t_end=None, resolution=None):
 EQUILIBRIUM_DEBYE_NM = (5.5, 10.0, 20.0, 50.0, 100.0, 150.0, 214.0, 300.0)
 #: Radii of the Lesson 6 slider (um).
 RADIUS_CHOICES_UM = (3.0, 5.0, 7.0, 10.0, 15.0, 20.0)
-#: The Lesson 6 widget's wall-clock safety net (s): long enough for every corner of its
-#: sliders to reach equilibrium, so the result is the run's own; Stop ends a run earlier.
-WIDGET_SAFETY_NET_S = 600.0
 
 
 def explore_equilibrium_gap():

@@ -241,7 +241,7 @@ def explore_validation():
 # ============================================================ Lesson 6: the axisymmetric model
 # its helpers live in widgets_runs (the runs behind the widgets), under the names the lesson uses
 from .widgets_runs import (RemeshLog, radius_comparison, run_logging_remeshes,  # noqa: E402,F401
-                           velocity_jumps)
+                           velocity_jumps, WIDGET_SAFETY_NET_S)
 
 
 # ============================================================ Lesson 7: the 3D solver
@@ -274,7 +274,8 @@ class ShapeLog(Tracker):
                           long_axis_tilt(step.y), float(step.diag["centroid_height"])))
 
 
-def run_3d(scene, level=2, t_end=1.0, stabilize=True, max_wall_s=60.0, trackers=()):
+def run_3d(scene, level=2, t_end=1.0, stabilize=True, max_wall_s=WIDGET_SAFETY_NET_S,
+           trackers=()):
     """A short 3D run (:class:`vesiclekit.tri.model.TriModel`) with a log of the mesh
     (:class:`ShapeLog`), a wall-clock safety net of ``max_wall_s`` seconds and the
     widget's ``trackers``.
@@ -316,7 +317,7 @@ def tilted_scene(tilt_deg=45.0, start_height=1.8, reduced_volume=0.95):
 
 
 def tilted_panel(tilt_deg=45.0, start_height=1.8, stabilize=True, level=2, t_end=1.0,
-                 max_wall_s=60.0, show=True, trackers=()):
+                 max_wall_s=WIDGET_SAFETY_NET_S, show=True, trackers=()):
     """A tilted prolate vesicle (reduced volume 0.95) settling for ``t_end`` near the wall
     in the 3D model: its long axis's tilt and the mesh quality over time, and the last
     shape in 3D.  ``max_wall_s`` seconds of wall-clock time are a safety net (said on screen
@@ -367,19 +368,20 @@ def explore_tilted():
                     start_height=w.FloatSlider(value=1.8, min=1.6, max=3.0, step=0.2,
                                                description="start h/R0"),
                     stabilize=w.Checkbox(value=True, description="stabilise mesh"),
-                    level=w.fixed(2), t_end=w.fixed(1.0), max_wall_s=w.fixed(120.0),
+                    level=w.fixed(2), t_end=w.fixed(1.0), max_wall_s=w.fixed(WIDGET_SAFETY_NET_S),
                     show=w.fixed(True))
 
 
 # ============================================================ Lesson 8: the paper
 def lesson_sweep(radii_um=(5.0, 10.0, 20.0), stiff_radii_um=(10.0, 20.0), stiff_kappa_kT=80.0,
-                 fig5_radius_um=10.0, wall_time_s=60.0) -> dict:
+                 fig5_radius_um=10.0, wall_time_s=WIDGET_SAFETY_NET_S) -> dict:
     """A very small version of the paper's sweep (:func:`vesiclekit.paper.figures.paper_sweep`,
     same series names, so the paper package's tables and claims read it).
 
     Fig. 5: one charged vesicle from 7 radii; Fig. 7: ``radii_um`` at 214 nm from 3 radii;
-    Fig. 9: ``stiff_radii_um`` at ``stiff_kappa_kT``.  Each run is capped at
-    ``wall_time_s``.  The 5.5 nm Debye length, the uncharged hour and the fine grids are left
+    Fig. 9: ``stiff_radii_um`` at ``stiff_kappa_kT``.  Each run goes to equilibrium (a few
+    hundred steps at 214 nm); ``wall_time_s`` is a safety net only (a run it stops says
+    ``timeout``).  The 5.5 nm Debye length, the uncharged hour and the fine grids are left
     to ``python -m vesiclekit paper --quick`` (minutes) and the full command.
     """
     from .sweep import load_scene_dict
@@ -435,7 +437,8 @@ def plot_cost_curves(ax, rows):
     return ax
 
 
-def spim_panel(radius_um=10.0, kappa_kT=40.0, debye_nm=214.0, max_wall_s=60.0, show=True,
+def spim_panel(radius_um=10.0, kappa_kT=40.0, debye_nm=214.0, max_wall_s=WIDGET_SAFETY_NET_S,
+               show=True,
                trackers=()):
     """The experiment's two image measurements on one simulated equilibrium shape.
 
@@ -490,7 +493,7 @@ def explore_spim():
     at the paper's 214 nm."""
     import ipywidgets as w
     from .widgets_panel import RunPanel
-    from .widgets_runs import RADIUS_CHOICES_UM, WIDGET_SAFETY_NET_S
+    from .widgets_runs import RADIUS_CHOICES_UM
     return RunPanel(spim_panel,
                     radius_um=w.SelectionSlider(options=RADIUS_CHOICES_UM, value=10.0,
                                                 description="R0 (um)", continuous_update=False),
