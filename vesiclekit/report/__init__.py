@@ -38,6 +38,9 @@ from .machine import machine
 #: where the book's copy of the quick report lives (its CSVs and PNGs are committed)
 BOOK_DIR = Path(__file__).resolve().parents[2] / "book" / "_report"
 
+#: numpy's BLAS threads while a section measures (:func:`vesiclekit.config.one_blas_thread`)
+BLAS_THREADS = 1
+
 #: name -> module, in the order they run (the cross-check reuses integration's runs)
 SECTIONS = {"stokes": stokes, "geometry": geometry, "integration": integration,
             "cross-check": crosscheck, "runs": runs, "stability": stability}
@@ -127,7 +130,7 @@ def build(out="report", quick: bool = False, sections=None, log=print) -> dict:
     all_rows = [r for n in rows for r in rows[n]]
     (out / "cheapest.txt").write_text(writer.cheapest_table(all_rows) + "\n")
     (out / "timing.json").write_text(json.dumps(
-        {"quick": quick, "total_s": round(total, 1),
+        {"quick": quick, "total_s": round(total, 1), "blas_threads": BLAS_THREADS,
          "sections_s": {k: round(v, 1) for k, v in seconds.items()}, **machine()}, indent=1)
         + "\n")
     return {"rows": rows, "seconds": seconds, "total_s": total, "out": out}
@@ -151,7 +154,7 @@ def render(out, figures: bool = True) -> dict:
         pngs = {n: ["stability.png"] if n == "stability" else
                 [f[0] for f in figures_of(n, quick)] for n in rows}
     seconds = {n: timing.get("sections_s", {}).get(n, math.nan) for n in rows}
-    where = {k: timing.get(k) for k in writer.MACHINE}
+    where = {k: timing.get(k) for k in writer.MACHINE + ("blas_threads",)}
     total = timing.get("total_s", math.nan)
     (out / "report.md").write_text(markdown(rows, seconds, pngs, quick, total, where))
     all_rows = [r for n in rows for r in rows[n]]
@@ -163,6 +166,8 @@ def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float,
              where: dict | None = None) -> str:
     """The text of ``report.md`` (``where``: the machine, default this one now)."""
     m = where or machine()
+    # measured here now: on one BLAS thread (measure); rendered: as timing.json says
+    blas = m.get("blas_threads", BLAS_THREADS) if where is None else where.get("blas_threads")
     all_rows = [r for n in rows for r in rows[n]]
     cmd = "python -m vesiclekit report" + (" --quick" if quick else "")
     # orphan: the book shows the folder's diagrams from its own chapter; this page is
@@ -170,8 +175,10 @@ def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float,
     lines = ["---", "orphan: true", "---", "",
              f"# Error against run time{' (quick)' if quick else ''}", "",
              f"`{cmd}`: {total:.0f} s of wall time on {m['cores']} cores, "
-             f"{m['numba_threads']} numba threads, numpy's BLAS on one thread (so that the errors "
-             f"do not depend on the core count), numba {m['numba']}, numpy {m['numpy']} "
+             f"{m['numba_threads']} numba threads, "
+             + ("numpy's BLAS on one thread (so that the errors do not depend on the core "
+                "count), " if blas == 1 else "")
+             + f"numba {m['numba']}, numpy {m['numpy']} "
              f"(load average {m['load']} at the end; every CSV row records its own). "
              "Timings are warm (compiled first, then the median of three repeats for calls "
              "under 0.3 s, of seven under 20 ms). On a shared machine they are upper bounds.",
