@@ -72,8 +72,9 @@ the ``resolution`` column says which.
 
 Resume: a re-run of the same sweep into the same folder skips every point
 whose ``row.json`` exists with the same inputs and a final status (anything
-but ``timeout``, ``error`` and a ``step_budget`` the new budget raises).  The inputs are compared, not the code: after
-changing the solvers, run with ``resume=False`` (``--no-resume``).
+but ``timeout``, ``error`` and a ``step_budget`` the new budget raises).  The
+inputs are compared, not the code: after changing the solvers, run with
+``resume=False`` (``--no-resume``).
 """
 from __future__ import annotations
 

@@ -124,9 +124,10 @@ def run_task(task: dict) -> dict:
 
     ``task`` holds ``index``, ``run`` (folder name), ``point``, ``scene`` (the
     scene table), ``solver``, ``resolution``, ``t_end``/``t_end_s``,
-    ``wall_time_s``, ``run_dir`` (or None) and ``resume`` (continue from the
-    run's checkpoint).  The row's ``status`` is the run's own, or ``timeout``
-    or ``error``.
+    ``max_steps`` (None: no count), ``wall_time_s`` (the safety net),
+    ``min_film_nm``, ``run_dir`` (or None) and ``resume`` (continue from the run's
+    checkpoint).  The row's ``status`` is the run's own, or ``step_budget``,
+    ``molecular_film``, ``timeout`` or ``error``.
     """
     wall0 = time.perf_counter()
     cap = float(task["wall_time_s"])

@@ -19,8 +19,8 @@ reaches an error of 1%, 0.1% and 0.01%. Every row of the CSVs records the machin
 (:mod:`~vesiclekit.report.machine`).  Every section measures with numpy's BLAS on one
 thread (:func:`vesiclekit.config.one_blas_thread`), so that its errors and values are the
 same whatever the machine's core count; only the timing columns (``wall_s``,
-``repeats``) and the machine's own depend on where it ran. ``--quick`` is the short form (3D to icosphere
-level 3, fewer tolerances and shapes); the README's results table and the book's
+``repeats``) and the machine's own depend on where it ran. ``--quick`` is the short form
+(3D to icosphere level 3, fewer tolerances and shapes); the README's results table and the book's
 figures come from it (:mod:`~vesiclekit.report.readme`).
 """
 from __future__ import annotations
