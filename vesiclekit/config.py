@@ -135,15 +135,26 @@ def blas_threads(n):
     the Jacobian's products, the LU of the W-matrix), handing a product of ~1e6 flops
     to a second thread costs more than the product itself, and far more when the
     cores are busy (the threads wait for each other).  ``None`` leaves the libraries
-    as they are; without ``threadpoolctl`` installed this is a no-op.
+    as they are.
     """
     if n is None:
         yield
         return
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - optional
-        yield
-        return
+    from threadpoolctl import threadpool_limits
     with threadpool_limits(limits=int(n), user_api="blas"):
         yield
+
+
+def one_blas_thread():
+    """A context in which numpy's BLAS and LAPACK run on one thread.
+
+    OpenBLAS splits a product or a factorisation differently on one thread than on two,
+    which changes the last bits of the result; an adaptive step controller turns those
+    into another sequence of steps (an equilibrium gap differing at 1e-9, an error of the
+    report in its third digit).  On one thread everywhere a run gives the same numbers
+    whatever the core count, on a laptop, a local process or a Dask worker (which runs
+    its tasks on one BLAS thread, ``distributed.nanny.pre-spawn-environ``).  The sweeps
+    and the report measure inside it; their cores go to runs side by side and to the
+    numba kernels, whose threads never change a result (module docstring).
+    """
+    return blas_threads(1)
