@@ -24,6 +24,8 @@ Error control, rejections, refreshing the Jacobian after failures or
 """
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import scipy.linalg
 
@@ -31,6 +33,26 @@ from vesiclekit.errors import ParameterError
 from vesiclekit.dynamics.events import check_state_finite
 from vesiclekit.dynamics.integrators.base import error_norm
 from vesiclekit.dynamics.integrators.rosenbrock import Rosenbrock34
+
+
+_BLAS = []   # the threadpoolctl controller, made on first use (after scipy's BLAS loads)
+
+
+def serial_blas():
+    """A context in which BLAS/LAPACK run on one thread (threadpoolctl; a no-op without it).
+
+    The stiff step's dense work (an N x N LU, triangular solves, products) is small
+    enough that OpenBLAS's threads cost more than they bring: beside other busy
+    processes a 642 x 642 LU takes ~20 times the CPU time on two threads that it takes
+    on one, and their spinning takes cores from the numba kernels between calls."""
+    if not _BLAS:
+        try:
+            from threadpoolctl import ThreadpoolController
+            _BLAS.append(ThreadpoolController())
+        except ImportError:
+            _BLAS.append(None)
+    ctl = _BLAS[0]
+    return contextlib.nullcontext() if ctl is None else ctl.limit(limits=1, user_api="blas")
 
 
 class _DenseJacobian:
@@ -79,6 +101,10 @@ class FrozenRosenbrock34(Rosenbrock34):
         self.refactor_band = (float(refactor_band[0]), float(refactor_band[1]))
         self.solve = None
         self.length_scale = float(length_scale)
+
+    def attempt(self, rhs, t, y, dt, f0=None):
+        with serial_blas():
+            return super().attempt(rhs, t, y, dt, f0)
 
     def _prepare(self, rhs, t, y, dt, f0):
         if self._refresh or self.J is None or self.J.shape[0] != y.size:

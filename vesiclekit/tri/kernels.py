@@ -279,11 +279,29 @@ def _nearest_to_image_of(points, i):
 
 @jit
 def nearest_to_image(points):
-    """Index of the node nearest to each node's mirror image ``(x, y, -z)``."""
+    """Index of the node nearest to each node's mirror image ``(x, y, -z)``: the result
+    of :func:`_nearest_to_image_of` (the lowest index among equal distances), with the
+    nodes scanned from the lowest up and the scan stopped where no higher node can be
+    nearer (:math:`|x_j - \bar x_i| \ge z_j + z_i`)."""
     n = points.shape[0]
+    order = np.argsort(points[:, 2], kind="mergesort")
     out = np.zeros(n, dtype=np.int64)
     for i in prange(n):
-        out[i] = _nearest_to_image_of(points, i)
+        x0, x1, x2 = points[i, 0], points[i, 1], points[i, 2]
+        best = 1e300
+        kbest = n
+        for m in range(n):
+            j = order[m]
+            h = points[j, 2] + x2
+            if h > 0.0 and h * h > best:
+                break
+            d0 = points[j, 0] - x0
+            d1 = points[j, 1] - x1
+            dd = d0 * d0 + d1 * d1 + h * h
+            if dd < best or (dd == best and j < kbest):
+                best = dd
+                kbest = j
+        out[i] = kbest
     return out
 
 

@@ -31,14 +31,15 @@ to the collapse check.  Scaled by :math:`1/R_g^2` the damping is
 :math:`\sim\epsilon` at every level.  With :math:`V_i = T_i \tau_i` (:math:`T_i`
 an orthonormal tangent basis, :math:`\tau_i \in \mathbb R^2`) this is the linear
 least-squares problem :math:`\min |A\tau + c|^2 + \epsilon|\tau|^2/R_g^2`, solved through its
-normal equations by Jacobi-preconditioned conjugate gradients (scipy.sparse,
-matrix-free in :math:`A^TA`), warm started from the previous call.
+normal equations by Jacobi-preconditioned conjugate gradients (matrix-free in
+:math:`A^TA`, :func:`vesiclekit.tri.stabilize_kernels.stabilizer_cg`), warm started from
+the previous call.
 """
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.linalg import LinearOperator, cg
+
+from vesiclekit.tri.stabilize_kernels import stabilizer_cg
 
 
 def tangent_basis(normals: np.ndarray) -> np.ndarray:
@@ -72,8 +73,6 @@ class PassiveStabilizer:
         self.epsilon = float(epsilon)
         self.rtol = float(rtol)
         self._tau = None
-        self._indptr = None
-        self._indices = None
         self.last_residual = 0.0
 
     def tangential_velocity(self, points, normals, normal_velocity) -> np.ndarray:
@@ -98,26 +97,16 @@ class PassiveStabilizer:
         T = tangent_basis(nrm)                      # (N, 2, 3)
         ai = np.einsum("ej,ekj->ek", a, T[i])       # (E, 2)
         aj = -np.einsum("ej,ekj->ek", a, T[j])
-        E = len(i)
-        if self._indptr is None or self._indices.size != 4 * E:
-            # the sparsity of A is fixed by the edges: build it once
-            self._indptr = np.arange(0, 4 * E + 1, 4, dtype=np.int64)
-            self._indices = np.stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1], axis=1).ravel()
-        vals = np.concatenate([ai, aj], axis=1).ravel()
-        A = sp.csr_matrix((vals, self._indices, self._indptr), shape=(E, 2 * N))
-        At = A.T.tocsr()
         # the surface's size, not the edge length: see the module docstring
         size2 = float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1)))
         eps = self.epsilon / size2
-        diag = np.bincount(self._indices, weights=vals * vals, minlength=2 * N) + eps
-        M = LinearOperator((2 * N, 2 * N), matvec=lambda x: At @ (A @ x) + eps * x,
-                           dtype=float)
-        pre = LinearOperator((2 * N, 2 * N), matvec=lambda x: x / diag, dtype=float)
-        b = -(At @ c)
-        x0 = self._tau if (self._tau is not None and self._tau.shape[0] == 2 * N) else None
-        tau, info = cg(M, b, x0=x0, rtol=self.rtol, atol=0.0, maxiter=2000, M=pre)
-        if info != 0:
-            raise RuntimeError(f"mesh stabilisation CG did not converge (info {info})")
+        x0 = self._tau if (self._tau is not None and self._tau.shape[0] == 2 * N) \
+            else np.zeros(2 * N)
+        tau, iterations, residual = stabilizer_cg(
+            np.ascontiguousarray(ai), np.ascontiguousarray(aj), self.edges[:, 0].copy(),
+            self.edges[:, 1].copy(), c, eps, x0, self.rtol, 2000)
+        if iterations < 0:
+            raise RuntimeError("mesh stabilisation CG did not converge in 2000 iterations")
         self._tau = tau
-        self.last_residual = float(np.linalg.norm(A @ tau + c))
+        self.last_residual = float(residual)
         return np.einsum("nk,nkj->nj", tau.reshape(N, 2), T)
