@@ -42,7 +42,8 @@ from __future__ import annotations
 import numpy as np
 
 from vesiclekit.errors import ParameterError
-from vesiclekit.tri.film_quadrature import curved_cell_areas, film_normal_traction
+from vesiclekit.tri.film_quadrature import film_normal_traction, reference_rule
+from vesiclekit.tri.geometry_kernels import curved_cell_areas_kernel
 
 #: the corrections :func:`corrected_traction` knows
 CORRECTIONS = ("gravity", "net_force", "film")
@@ -71,7 +72,12 @@ def remove_net_force(q, normals, weights) -> np.ndarray:
 
 def weight_consistent_gravity(q_gravity, geom) -> np.ndarray:
     r"""The gravity traction weighted by the curved cell areas, :math:`q_{g,i} w'_i/w_i`."""
-    w_curved = curved_cell_areas(geom.points, geom.normals, geom.mesh.faces)
+    # curved_cell_areas (m = 2) in one numba pass over the faces
+    u, v, ws = reference_rule(2)
+    w_curved = curved_cell_areas_kernel(np.ascontiguousarray(geom.points, dtype=float),
+                                        np.ascontiguousarray(geom.normals, dtype=float),
+                                        np.ascontiguousarray(geom.mesh.faces, dtype=np.int64),
+                                        u, v, ws)
     return np.asarray(q_gravity, dtype=float) * (w_curved / geom.weights)
 
 
