@@ -241,7 +241,7 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
     else:
         ptr, idx = mesh.ring(rings)
         normals, H, K, frames, jet, stencil = jet_surface(x, ptr, idx, n_area, degree,
-                                                           passes)
+                                                           passes, method == "jet")
         if method == "jet" and laplacian_degree == degree and laplacian_rings == rings:
             # the fit of H over the height fit's own points is a precomputed stencil
             def laplacian(f):

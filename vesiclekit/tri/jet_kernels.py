@@ -230,7 +230,7 @@ def _inverse_metric(wu, wv, wuu, wuv, wvv):
 # one numba loop per node (ring, frame, fit, passes): split, each stage would allocate
 # its per-node arrays again inside the loop
 @jit
-def jet_surface(x, ptr, idx, n0, degree, passes):
+def jet_surface(x, ptr, idx, n0, degree, passes, with_stencil=True):
     """Jet fit of the surface height at every vertex (parallel over vertices).
 
     In the frame (t1, t2, n) at x_i the neighbours satisfy w = sum_{p+q>=1} c_pq u^p v^q
@@ -254,7 +254,8 @@ def jet_surface(x, ptr, idx, n0, degree, passes):
 
     Returns normals (N, 3), H, K, frames (N, 9) = (t1, t2, n) of the last fit,
     jet (N, 5) = (w_u, w_v, w_uu, w_uv, w_vv) of the last fit in that frame, and the
-    Laplacian stencil (N, 1 + largest ring).
+    Laplacian stencil (N, 1 + largest ring; zeros unless ``with_stencil``: the
+    "jet-cotan" geometry takes its Laplacian from the cotangent pass).
     """
     n = x.shape[0]
     nb = (degree + 1) * (degree + 2) // 2 - 1
@@ -336,38 +337,39 @@ def jet_surface(x, ptr, idx, n0, degree, passes):
                     gz = (-wu * t1z - wv * t2z + nz) / W
                     nx, ny, nz = gx, gy, gz
             # the Laplacian stencil (see the docstring): l over the scaled coefficients
-            g11, g12, g22, trw = _inverse_metric(wu, wv, wuu, wuv, wvv)
-            lr[:] = 0.0
-            lr[0] = -(g11 * wu + g12 * wv) * trw * hinv
-            lr[1] = -(g12 * wu + g22 * wv) * trw * hinv
-            lr[2] = 2.0 * g11 * hinv * hinv
-            lr[3] = 2.0 * g12 * hinv * hinv
-            lr[4] = 2.0 * g22 * hinv * hinv
-            for c in range(nb):
-                r[c] = lr[c]
-            _chol_apply(g, y, r, nb, coef)        # G^-1 l_r
-            sz = 0.0
-            sq = 0.0
-            for c in range(nb):
-                sz += srow[c] * zz[c]
-                sq += srow[c] * coef[c]
-            gamma0 = -sq / (m + 1.0 - sz)         # l_0 = 0: the constant has no Laplacian
-            for c in range(nb):
-                coef[c] -= zz[c] * gamma0         # gamma_r
-            stencil[i, 0] = gamma0
-            row = stencil[i, 1:]
-            for k in range(m):
-                row[k] = gamma0
-            c = 0
-            for d in range(1, degree + 1):
-                for q in range(d + 1):
-                    # basis term c over all ring points at once (contiguous, vectorised)
-                    cc = coef[c]
-                    a = pu[d - q]
-                    b = pv[q]
-                    for k in range(m):
-                        row[k] += cc * a[k] * b[k]
-                    c += 1
+            if with_stencil:
+                g11, g12, g22, trw = _inverse_metric(wu, wv, wuu, wuv, wvv)
+                lr[:] = 0.0
+                lr[0] = -(g11 * wu + g12 * wv) * trw * hinv
+                lr[1] = -(g12 * wu + g22 * wv) * trw * hinv
+                lr[2] = 2.0 * g11 * hinv * hinv
+                lr[3] = 2.0 * g12 * hinv * hinv
+                lr[4] = 2.0 * g22 * hinv * hinv
+                for c in range(nb):
+                    r[c] = lr[c]
+                _chol_apply(g, y, r, nb, coef)        # G^-1 l_r
+                sz = 0.0
+                sq = 0.0
+                for c in range(nb):
+                    sz += srow[c] * zz[c]
+                    sq += srow[c] * coef[c]
+                gamma0 = -sq / (m + 1.0 - sz)         # l_0 = 0: the constant has no Laplacian
+                for c in range(nb):
+                    coef[c] -= zz[c] * gamma0         # gamma_r
+                stencil[i, 0] = gamma0
+                row = stencil[i, 1:]
+                for k in range(m):
+                    row[k] = gamma0
+                c = 0
+                for d in range(1, degree + 1):
+                    for q in range(d + 1):
+                        # basis term c over all ring points at once (contiguous, vectorised)
+                        cc = coef[c]
+                        a = pu[d - q]
+                        b = pv[q]
+                        for k in range(m):
+                            row[k] += cc * a[k] * b[k]
+                        c += 1
             W = math.sqrt(1.0 + wu * wu + wv * wv)
             L = wuu / W
             M = wuv / W
