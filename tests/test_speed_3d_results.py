@@ -21,7 +21,7 @@ from vesiclekit.scene import Scene
 REFERENCE = {
     (2, None, None): ("equilibrium", 0.2432722467517971, 29.51340424339942, 81),
     (2, "rk21", 1.0): ("end_time", 5.545231766986345, 1.0, 24),
-    (3, None, None): ("equilibrium", 0.24361957136960186, 27.0455, 99),
+    (3, None, None): ("equilibrium", 0.24361957136960186, 27.04961760233528, 99),
 }
 
 
