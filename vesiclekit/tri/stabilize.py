@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vesiclekit.tri.stabilize_kernels import stabilizer_cg
+from vesiclekit.tri.stabilize_kernels import edge_rows, stabilizer_cg
 
 
 def tangent_basis(normals: np.ndarray) -> np.ndarray:
@@ -70,6 +70,8 @@ class PassiveStabilizer:
 
     def __init__(self, edges, epsilon: float = 1e-3, rtol: float = 1e-5):
         self.edges = np.asarray(edges, dtype=np.int64)
+        self._i = np.ascontiguousarray(self.edges[:, 0])
+        self._j = np.ascontiguousarray(self.edges[:, 1])
         self.epsilon = float(epsilon)
         self.rtol = float(rtol)
         self._tau = None
@@ -88,23 +90,17 @@ class PassiveStabilizer:
         nrm = np.asarray(normals, dtype=float)
         un = np.asarray(normal_velocity, dtype=float)
         N = x.shape[0]
-        i, j = self.edges[:, 0], self.edges[:, 1]
-        xij = x[i] - x[j]
-        l2 = np.einsum("ij,ij->i", xij, xij)
-        a = xij / l2[:, None]                       # d(ln|x_ij|)/dt = a . (xdot_i - xdot_j)
-        vn = un[:, None] * nrm
-        c = np.einsum("ij,ij->i", a, vn[i] - vn[j])
         T = tangent_basis(nrm)                      # (N, 2, 3)
-        ai = np.einsum("ej,ekj->ek", a, T[i])       # (E, 2)
-        aj = -np.einsum("ej,ekj->ek", a, T[j])
+        # d(ln|x_ij|)/dt = a . (xdot_i - xdot_j), a = x_ij/|x_ij|^2
+        ai, aj, c = edge_rows(np.ascontiguousarray(x), T,
+                              np.ascontiguousarray(un[:, None] * nrm), self._i, self._j)
         # the surface's size, not the edge length: see the module docstring
         size2 = float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1)))
         eps = self.epsilon / size2
         x0 = self._tau if (self._tau is not None and self._tau.shape[0] == 2 * N) \
             else np.zeros(2 * N)
-        tau, iterations, residual = stabilizer_cg(
-            np.ascontiguousarray(ai), np.ascontiguousarray(aj), self.edges[:, 0].copy(),
-            self.edges[:, 1].copy(), c, eps, x0, self.rtol, 2000)
+        tau, iterations, residual = stabilizer_cg(ai, aj, self._i, self._j, c, eps, x0,
+                                                  self.rtol, 2000)
         if iterations < 0:
             raise RuntimeError("mesh stabilisation CG did not converge in 2000 iterations")
         self._tau = tau

@@ -19,7 +19,7 @@ import numpy as np
 
 from vesiclekit.config import jit
 
-__all__ = ["stabilizer_cg"]
+__all__ = ["edge_rows", "stabilizer_cg"]
 
 
 @jit
@@ -105,3 +105,30 @@ def stabilizer_cg(ai, aj, ii, jj, c, eps, x0, rtol, maxiter):
     for e in range(ne):
         res += (tmp[e] + c[e]) ** 2
     return x, done, math.sqrt(res)
+
+
+@jit
+def edge_rows(points, tangents, vn, ii, jj):
+    r"""The rows of :math:`A` and the rates ``c`` of the edges, one pass over the edges.
+
+    For edge ``e = ij``, :math:`a_e = x_{ij}/|x_{ij}|^2`, the row on node ``i`` is
+    :math:`a_e\cdot T_i` and on ``j`` :math:`-a_e\cdot T_j` (``tangents`` (N, 2, 3)), and
+    :math:`c_e = a_e\cdot(v_i - v_j)` with ``vn`` (N, 3) the nodes' normal velocities.
+    Returns ``(ai (E, 2), aj (E, 2), c (E,))``."""
+    ne = ii.shape[0]
+    ai = np.empty((ne, 2))
+    aj = np.empty((ne, 2))
+    c = np.empty(ne)
+    for e in range(ne):
+        i, j = ii[e], jj[e]
+        d0 = points[i, 0] - points[j, 0]
+        d1 = points[i, 1] - points[j, 1]
+        d2 = points[i, 2] - points[j, 2]
+        l2 = d0 * d0 + d1 * d1 + d2 * d2
+        a0, a1, a2 = d0 / l2, d1 / l2, d2 / l2
+        c[e] = a0 * (vn[i, 0] - vn[j, 0]) + a1 * (vn[i, 1] - vn[j, 1]) + a2 * (vn[i, 2] - vn[j, 2])
+        for k in range(2):
+            ai[e, k] = a0 * tangents[i, k, 0] + a1 * tangents[i, k, 1] + a2 * tangents[i, k, 2]
+            aj[e, k] = -(a0 * tangents[j, k, 0] + a1 * tangents[j, k, 1]
+                         + a2 * tangents[j, k, 2])
+    return ai, aj, c
