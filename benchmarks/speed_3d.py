@@ -212,12 +212,18 @@ def scaling(args):
     """One evaluation, one Jacobian, one LU and one stiff step against the node count."""
     import warnings
 
+    import contextlib
+
     from vesiclekit.dynamics.rosenbrock_frozen import FrozenRosenbrock34
+    try:   # the stiff step's dense algebra runs on one BLAS thread: time it so
+        from vesiclekit.dynamics.rosenbrock_frozen import serial_blas
+    except ImportError:
+        serial_blas = contextlib.nullcontext
     warnings.simplefilter("ignore")
     rows = []
     cases = [(lvl, False) for lvl in args.levels] + ([(None, True)] if args.graded_row else [])
     for lvl, graded in cases:
-        scene = _scene(args.scene)
+        scene = _scene(args.graded_scene if graded else args.scene)
         model = _model(scene, lvl, graded)
         y = model.initial_state()
         n = model.mesh0.n_vertices
@@ -225,12 +231,13 @@ def scaling(args):
         def evaluation():
             model._cache = None
             model.rhs(0.0, y)
-        row = {"case": "graded" if graded else f"level {lvl}", "N": n,
+        row = {"case": f"graded ({args.graded_scene})" if graded else f"level {lvl}", "N": n,
                "evaluation": _cpu(evaluation)}
         if n <= args.max_dense:
-            row["Jacobian"] = _cpu(lambda: model.jacobian(0.0, y), repeats=1)
-            J = model.jacobian(0.0, y)
-            row["LU"] = _cpu(lambda: J.shifted_solver(0.01), repeats=3)
+            with serial_blas():
+                row["Jacobian"] = _cpu(lambda: model.jacobian(0.0, y), repeats=1)
+                J = model.jacobian(0.0, y)
+                row["LU"] = _cpu(lambda: J.shifted_solver(0.01), repeats=3)
             f0 = model.rhs(0.0, y)
 
             def step():
@@ -242,7 +249,7 @@ def scaling(args):
                 integ.attempt(model.rhs, 0.0, y, 0.01, f0=f0.copy())
             row["step"] = _cpu(step, repeats=1)
         rows.append(row)
-        print(f"  {row['case']:8s} N {n:6d}  " + "  ".join(
+        print(f"  {row['case']:24s} N {n:6d}  " + "  ".join(
             f"{k} {1e3 * row[k]:9.1f} ms" for k in ("evaluation", "Jacobian", "LU", "step")
             if k in row), flush=True)
     print("\nfitted exponents (cost ~ N^p over the uniform levels):")
@@ -270,6 +277,8 @@ def main(argv=None):
     ap.add_argument("--scaling", action="store_true")
     ap.add_argument("--levels", type=int, nargs="+", default=[2, 3, 4, 5])
     ap.add_argument("--no-graded-row", dest="graded_row", action="store_false")
+    ap.add_argument("--graded-scene", default="paper-screened",
+                    help="the scene of the graded row (graded by default)")
     ap.add_argument("--max-dense", type=int, default=3000,
                     help="largest N for the dense Jacobian/LU/step rows (level 5: 10242 "
                          "nodes, an 0.8 GB matrix)")
