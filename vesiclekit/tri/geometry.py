@@ -170,7 +170,8 @@ def _check_mesh(mesh):
 
 def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
                      laplacian_degree: int = 4, rings: int = 2,
-                     laplacian_rings: int | None = None, passes: int = 1) -> SurfaceGeometry:
+                     laplacian_rings: int | None = None, passes: int = 1,
+                     partial=None) -> SurfaceGeometry:
     r"""Normals, curvatures and quadrature weights of a closed mesh at its vertices.
 
     Parameters
@@ -194,6 +195,13 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
     passes : int in [1, 4]
         Height fits per vertex; each pass after the first works in the frame of the
         previous fit's normal (no measurable gain on smooth meshes).
+    partial : (SurfaceGeometry, int array) or None
+        ``(base, nodes)``, "jet-cotan" only: fit the jet at ``nodes`` alone and take the
+        normals, H and K of every other vertex from ``base``, a geometry of the same
+        mesh whose ``rings``-neighbourhoods of those vertices are unchanged (the
+        Jacobian's coloured differences displace a few nodes at a time,
+        :func:`vesiclekit.tri.implicit.traction_linearisation`).  The result is the full
+        computation's to the last bit.
 
     Returns
     -------
@@ -240,8 +248,17 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
         normals = n_area
     else:
         ptr, idx = mesh.ring(rings)
-        normals, H, K, frames, jet, stencil = jet_surface(x, ptr, idx, n_area, degree,
-                                                           passes, method == "jet")
+        if partial is not None and method == "jet-cotan":
+            base, nodes = partial
+            normals, H, K, frames, jet, stencil = jet_surface(
+                x, ptr, idx, n_area, degree, passes, False, np.asarray(nodes, dtype=np.int64))
+            keep = np.ones(x.shape[0], dtype=bool)
+            keep[nodes] = False
+            normals[keep], H[keep], K[keep] = base.normals[keep], base.H[keep], base.K[keep]
+        else:
+            normals, H, K, frames, jet, stencil = jet_surface(
+                x, ptr, idx, n_area, degree, passes, method == "jet",
+                np.arange(x.shape[0], dtype=np.int64))
         if method == "jet" and laplacian_degree == degree and laplacian_rings == rings:
             # the fit of H over the height fit's own points is a precomputed stencil
             def laplacian(f):

@@ -108,10 +108,22 @@ def traction_linearisation(model, y, geom, eps: float = 1e-7):
     h = eps * max(1.0, float(np.max(np.abs(x0))))
     rows, cols, vals = [], [], []
     Bi, Bj = B.nonzero()
+    mesh = getattr(geom, "mesh", None)
+    # jet-cotan: only the jets within the fit's 2 rings of the displaced nodes change
+    partial = getattr(model, "geometry_method", None) == "jet-cotan" and mesh is not None \
+        and mesh.n_vertices == n
+    if partial:
+        from vesiclekit.tri.geometry import surface_geometry
+        ptr, idx = mesh.ring(2)
     for c in range(int(colour.max()) + 1):
         on = colour == c
         x = x0 + h * on[:, None] * nrm
-        g = model.geometry(x.ravel())
+        if partial:
+            moved = np.flatnonzero(on)
+            near = np.unique(np.concatenate([moved] + [idx[ptr[j]:ptr[j + 1]] for j in moved]))
+            g = surface_geometry(mesh.with_vertices(x), "jet-cotan", partial=(geom, near))
+        else:
+            g = model.geometry(x.ravel())
         dq = (membrane_traction(g, frozen, area0).normal / g0 - q0) / h
         sel = on[Bj]
         rows.append(Bi[sel])

@@ -230,7 +230,7 @@ def _inverse_metric(wu, wv, wuu, wuv, wvv):
 # one numba loop per node (ring, frame, fit, passes): split, each stage would allocate
 # its per-node arrays again inside the loop
 @jit
-def jet_surface(x, ptr, idx, n0, degree, passes, with_stencil=True):
+def jet_surface(x, ptr, idx, n0, degree, passes, with_stencil, nodes):
     """Jet fit of the surface height at every vertex (parallel over vertices).
 
     In the frame (t1, t2, n) at x_i the neighbours satisfy w = sum_{p+q>=1} c_pq u^p v^q
@@ -255,7 +255,9 @@ def jet_surface(x, ptr, idx, n0, degree, passes, with_stencil=True):
     Returns normals (N, 3), H, K, frames (N, 9) = (t1, t2, n) of the last fit,
     jet (N, 5) = (w_u, w_v, w_uu, w_uv, w_vv) of the last fit in that frame, and the
     Laplacian stencil (N, 1 + largest ring; zeros unless ``with_stencil``: the
-    "jet-cotan" geometry takes its Laplacian from the cotangent pass).
+    "jet-cotan" geometry takes its Laplacian from the cotangent pass).  Only the
+    vertices ``nodes`` are fitted (all of them: ``np.arange(N)``); the rows of the
+    others are left unset.
     """
     n = x.shape[0]
     nb = (degree + 1) * (degree + 2) // 2 - 1
@@ -271,7 +273,8 @@ def jet_surface(x, ptr, idx, n0, degree, passes, with_stencil=True):
     for i in range(n):
         mmax = max(mmax, ptr[i + 1] - ptr[i])
     stencil = np.zeros((n, mmax + 1))
-    nchunk = min(n, 64)
+    nn = nodes.shape[0]
+    nchunk = min(nn, 64)
     for ch in prange(nchunk):
         # one workspace per chunk of vertices, not per vertex
         zz = np.empty(nb)
@@ -286,7 +289,8 @@ def jet_surface(x, ptr, idx, n0, degree, passes, with_stencil=True):
         r = np.empty(nb)
         y = np.empty(nb)
         srow = np.empty(nb)
-        for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
+        for t in range(ch * nn // nchunk, (ch + 1) * nn // nchunk):
+            i = nodes[t]
             p0 = ptr[i]
             m = ptr[i + 1] - p0
             nx, ny, nz = n0[i, 0], n0[i, 1], n0[i, 2]
@@ -442,14 +446,16 @@ def jet_laplacian(x, ptr, idx, frames, jet, f, degree):
     n = x.shape[0]
     nb = (degree + 1) * (degree + 2) // 2   # with the constant
     out = np.empty(n)
-    nchunk = min(n, 64)
+    nn = nodes.shape[0]
+    nchunk = min(nn, 64)
     for ch in prange(nchunk):
         row = np.empty(nb)
         coef = np.empty(nb)
         g = np.empty((nb, nb))
         r = np.empty(nb)
         y = np.empty(nb)
-        for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
+        for t in range(ch * nn // nchunk, (ch + 1) * nn // nchunk):
+            i = nodes[t]
             p0 = ptr[i]
             m = ptr[i + 1] - p0
             t1x, t1y, t1z = frames[i, 0], frames[i, 1], frames[i, 2]
