@@ -25,6 +25,7 @@ Error control, rejections, refreshing the Jacobian after failures or
 from __future__ import annotations
 
 import contextlib
+import os
 
 import numpy as np
 import scipy.linalg
@@ -44,7 +45,12 @@ def serial_blas():
     The stiff step's dense work (an N x N LU, triangular solves, products) is small
     enough that OpenBLAS's threads cost more than they bring: beside other busy
     processes a 642 x 642 LU takes ~20 times the CPU time on two threads that it takes
-    on one, and their spinning takes cores from the numba kernels between calls."""
+    on one, and their spinning takes cores from the numba kernels between calls.
+    ``VESICLEKIT_STIFF_BLAS_THREADS=k`` sets another count (0: BLAS's own), for a
+    quiet machine and thousands of nodes, where a threaded LU can pay."""
+    threads = int(os.environ.get("VESICLEKIT_STIFF_BLAS_THREADS", "1"))
+    if threads <= 0:
+        return contextlib.nullcontext()
     if not _BLAS:
         try:
             from threadpoolctl import ThreadpoolController
@@ -52,7 +58,8 @@ def serial_blas():
         except ImportError:
             _BLAS.append(None)
     ctl = _BLAS[0]
-    return contextlib.nullcontext() if ctl is None else ctl.limit(limits=1, user_api="blas")
+    return contextlib.nullcontext() if ctl is None else ctl.limit(limits=threads,
+                                                                  user_api="blas")
 
 
 class _DenseJacobian:
