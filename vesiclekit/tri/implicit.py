@@ -84,9 +84,10 @@ def traction_linearisation(model, y, geom, eps: float = 1e-7):
 
     The local part (bending, tension at fixed :math:`\Sigma`, gravity, electrostatics)
     is taken by forward differences of the model's own discrete traction, all nodes
-    of one colour of :func:`dependency_colouring` displaced at once (~100 geometry
-    evaluations whatever the level), so it is the derivative of exactly the operator
-    the model integrates; the tension's dependence on the total area is the rank-one
+    of one colour of :func:`dependency_colouring` displaced at once (~70 geometry
+    evaluations whatever the level, each refitting the jet only within two rings of
+    the displaced nodes for "jet-cotan", the same bits as a full refit), so it is the
+    derivative of exactly the operator the model integrates; the tension's dependence on the total area is the rank-one
     part :math:`u = -2H\Sigma'(A)/g_0`, :math:`v = 2H w` (:math:`\delta A = \sum_j 2 H_j
     w_j \delta_j`).
     """
