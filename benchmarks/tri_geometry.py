@@ -307,14 +307,15 @@ def timing(level=4):
         out = face_pass(x, mesh.faces, mesh.n_vertices)
         n0 = out[5] / np.linalg.norm(out[5], axis=1, keepdims=True)
         p, i = mesh.ring(2)
+        every = np.arange(mesh.n_vertices, dtype=np.int64)   # fit at every vertex
         tb, _, cb = best_time(lambda: face_pass(x, mesh.faces, mesh.n_vertices))
         print(f"| - face pass (areas, cotangents, normals, volume) | {nt} | {tb * 1e3:.2f} | "
               f"| {cb * 1e3:.2f} | |")
-        tb, _, cb = best_time(lambda: jet_surface(x, p, i, n0, 4, 1))
+        tb, _, cb = best_time(lambda: jet_surface(x, p, i, n0, 4, 1, True, every))
         print(f"| - quartic height fits (n, H, K, Laplacian stencil) | {nt} | {tb * 1e3:.2f} | "
               f"| {cb * 1e3:.2f} | |")
-        st = jet_surface(x, p, i, n0, 4, 1)[5]
-        H = jet_surface(x, p, i, n0, 4, 1)[1]
+        st = jet_surface(x, p, i, n0, 4, 1, True, every)[5]
+        H = jet_surface(x, p, i, n0, 4, 1, True, every)[1]
         tb, _, cb = best_time(lambda: apply_stencil(p, i, st, H))
         print(f"| - Lap_s H = stencil applied to H | {nt} | {tb * 1e3:.2f} | | {cb * 1e3:.2f} | |")
     numba.set_num_threads(nmax)
