@@ -127,6 +127,9 @@ def jit(func=None, **options):
 prange = numba.prange if POLICY.enabled else range
 
 
+_BLAS_CONTROLLER = []   # threadpoolctl's controller, found once (finding the libraries costs)
+
+
 @contextlib.contextmanager
 def blas_threads(n):
     """Inside, the BLAS libraries (numpy's and scipy's OpenBLAS) use at most ``n`` threads.
@@ -140,8 +143,10 @@ def blas_threads(n):
     if n is None:
         yield
         return
-    from threadpoolctl import threadpool_limits
-    with threadpool_limits(limits=int(n), user_api="blas"):
+    if not _BLAS_CONTROLLER:
+        from threadpoolctl import ThreadpoolController
+        _BLAS_CONTROLLER.append(ThreadpoolController())
+    with _BLAS_CONTROLLER[0].limit(limits=int(n), user_api="blas"):
         yield
 
 

@@ -24,13 +24,31 @@ Error control, rejections, refreshing the Jacobian after failures or
 """
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import scipy.linalg
 
+from vesiclekit.config import blas_threads
 from vesiclekit.errors import ParameterError
 from vesiclekit.dynamics.events import check_state_finite
 from vesiclekit.dynamics.integrators.base import error_norm
 from vesiclekit.dynamics.integrators.rosenbrock import Rosenbrock34
+
+
+
+
+def serial_blas():
+    """A context in which BLAS/LAPACK run on one thread (:func:`vesiclekit.config.blas_threads`).
+
+    The stiff step's dense work (an N x N LU, triangular solves, products) is small
+    enough that OpenBLAS's threads cost more than they bring: beside other busy
+    processes a 642 x 642 LU takes ~20 times the CPU time on two threads that it takes
+    on one, and their spinning takes cores from the numba kernels between calls.
+    ``VESICLEKIT_STIFF_BLAS_THREADS=k`` sets another count (0: BLAS's own), for a
+    quiet machine and thousands of nodes, where a threaded LU can pay."""
+    threads = int(os.environ.get("VESICLEKIT_STIFF_BLAS_THREADS", "1"))
+    return blas_threads(threads if threads > 0 else None)
 
 
 class _DenseJacobian:
@@ -79,6 +97,10 @@ class FrozenRosenbrock34(Rosenbrock34):
         self.refactor_band = (float(refactor_band[0]), float(refactor_band[1]))
         self.solve = None
         self.length_scale = float(length_scale)
+
+    def attempt(self, rhs, t, y, dt, f0=None):
+        with serial_blas():
+            return super().attempt(rhs, t, y, dt, f0)
 
     def _prepare(self, rhs, t, y, dt, f0):
         if self._refresh or self.J is None or self.J.shape[0] != y.size:

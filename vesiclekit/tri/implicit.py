@@ -84,9 +84,10 @@ def traction_linearisation(model, y, geom, eps: float = 1e-7):
 
     The local part (bending, tension at fixed :math:`\Sigma`, gravity, electrostatics)
     is taken by forward differences of the model's own discrete traction, all nodes
-    of one colour of :func:`dependency_colouring` displaced at once (~100 geometry
-    evaluations whatever the level), so it is the derivative of exactly the operator
-    the model integrates; the tension's dependence on the total area is the rank-one
+    of one colour of :func:`dependency_colouring` displaced at once (~70 geometry
+    evaluations whatever the level, each refitting the jet only within two rings of
+    the displaced nodes for "jet-cotan", the same bits as a full refit), so it is the
+    derivative of exactly the operator the model integrates; the tension's dependence on the total area is the rank-one
     part :math:`u = -2H\Sigma'(A)/g_0`, :math:`v = 2H w` (:math:`\delta A = \sum_j 2 H_j
     w_j \delta_j`).
     """
@@ -108,10 +109,22 @@ def traction_linearisation(model, y, geom, eps: float = 1e-7):
     h = eps * max(1.0, float(np.max(np.abs(x0))))
     rows, cols, vals = [], [], []
     Bi, Bj = B.nonzero()
+    mesh = getattr(geom, "mesh", None)
+    # jet-cotan: only the jets within the fit's 2 rings of the displaced nodes change
+    partial = getattr(model, "geometry_method", None) == "jet-cotan" and mesh is not None \
+        and mesh.n_vertices == n
+    if partial:
+        from vesiclekit.tri.geometry import surface_geometry
+        ptr, idx = mesh.ring(2)
     for c in range(int(colour.max()) + 1):
         on = colour == c
         x = x0 + h * on[:, None] * nrm
-        g = model.geometry(x.ravel())
+        if partial:
+            moved = np.flatnonzero(on)
+            near = np.unique(np.concatenate([moved] + [idx[ptr[j]:ptr[j + 1]] for j in moved]))
+            g = surface_geometry(mesh.with_vertices(x), "jet-cotan", partial=(geom, near))
+        else:
+            g = model.geometry(x.ravel())
         dq = (membrane_traction(g, frozen, area0).normal / g0 - q0) / h
         sel = on[Bj]
         rows.append(Bi[sel])
