@@ -6,7 +6,7 @@ Usage::
     python benchmarks/speed_3d.py --level 4
     python benchmarks/speed_3d.py --scene paper-screened --graded
     python benchmarks/speed_3d.py --integrator rk21 --max-steps 60   # the explicit step
-    python benchmarks/speed_3d.py --old /work/old                # the same on other code, side by side
+    python benchmarks/speed_3d.py --old OLD_CHECKOUT             # the same on other code, side by side
     python benchmarks/speed_3d.py --scaling                      # one evaluation/Jacobian/LU/step vs N
 
 A run is timed warm: the numba kernels are compiled by a short run first, then the run is

@@ -372,7 +372,9 @@ def test_ctrl_c_at_any_moment_prints_one_line_and_exits_130(tmp_path):
         if p.returncode == 0:          # finished before the interrupt: nothing to test
             continue
         lines = err.strip().splitlines()
-        assert p.returncode == 130 and len(lines) == 1, (delay, p.returncode, err)
+        # 130, or the end by the signal itself (-2 here, which a shell reports as 130 too)
+        assert p.returncode in (130, -signal.SIGINT) and len(lines) == 1, \
+            (delay, p.returncode, err)
         assert "interrupted" in lines[0] and "Traceback" not in err
         seen.append(delay)
     assert len(seen) >= 4, seen
@@ -480,3 +482,13 @@ def test_a_public_entry_point_names_a_wrong_type(call):
     with pytest.raises(ParameterError) as err:
         ENTRY_POINTS[call]()
     assert "\n" not in str(err.value)
+
+
+def test_vesiclekit_validate_is_the_function_also_after_its_module_was_imported():
+    # importing the module sets the package's attribute to the module (the CLI does it)
+    import importlib
+    importlib.import_module("vesiclekit.validate")
+    r = vk.validate("brenner", "axi", height=2.0)
+    assert r["case"] == "brenner" and r["rel_error"] < 1e-6
+    with pytest.raises(ParameterError, match="height"):
+        vk.validate("brenner", height="2")
