@@ -24,6 +24,16 @@ with an idle kernel are not the threads' doing but the Jupyter client's
 one chunk of vertices, per iteration) and sums each entry in the same order
 on one thread, so serial and threaded kernels agree to the last bit.
 
+``VESICLEKIT_BLAS_THREADS=k``
+    the threads of numpy's and scipy's BLAS/LAPACK (OpenBLAS) in this process (0: the
+    library's own choice).  Default: one thread inside a Jupyter kernel, the library's own
+    choice elsewhere.  A lesson's dense algebra is small (a 642 x 642 eigenproblem, the
+    LU of a stiff step), and OpenBLAS's threads wait for each other actively: beside
+    other busy processes on the same cores, which is the rule on a classroom machine or
+    a shared JupyterHub, a threaded call can take several times as long as a serial one
+    and its spinning threads slow everything else.  The runs (:func:`blas_threads`) and
+    the sweeps (:func:`one_blas_thread`) limit BLAS themselves, whatever this setting.
+
 ``OMP_WAIT_POLICY=passive`` (set here unless the user set it) makes idle
 OpenMP workers sleep instead of spinning, so they do not take a core from the
 kernel or the other users between parallel regions.
@@ -34,6 +44,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import types
 from dataclasses import dataclass
 
@@ -70,6 +81,18 @@ def make_policy(environ=None) -> JitPolicy:
 
 #: The policy of this process (read once, at import).
 POLICY = make_policy()
+
+
+def interactive_blas_threads(environ=None, modules=None):
+    """The BLAS thread count this process runs with (module docstring), or None for
+    the library's own: ``VESICLEKIT_BLAS_THREADS`` if set, else 1 in a Jupyter kernel."""
+    environ = os.environ if environ is None else environ
+    modules = sys.modules if modules is None else modules
+    value = environ.get("VESICLEKIT_BLAS_THREADS")
+    if value is not None and value.strip() != "":
+        n = int(value)
+        return n if n > 0 else None
+    return 1 if "ipykernel" in modules else None
 
 
 def _uses_prange(func) -> bool:
@@ -130,6 +153,14 @@ prange = numba.prange if POLICY.enabled else range
 _BLAS_CONTROLLER = []   # threadpoolctl's controller, found once (finding the libraries costs)
 
 
+def _controller():
+    if not _BLAS_CONTROLLER:
+        import scipy.linalg  # noqa: F401  (scipy's own OpenBLAS must be loaded to be seen)
+        from threadpoolctl import ThreadpoolController
+        _BLAS_CONTROLLER.append(ThreadpoolController())
+    return _BLAS_CONTROLLER[0]
+
+
 @contextlib.contextmanager
 def blas_threads(n):
     """Inside, the BLAS libraries (numpy's and scipy's OpenBLAS) use at most ``n`` threads.
@@ -143,10 +174,7 @@ def blas_threads(n):
     if n is None:
         yield
         return
-    if not _BLAS_CONTROLLER:
-        from threadpoolctl import ThreadpoolController
-        _BLAS_CONTROLLER.append(ThreadpoolController())
-    with _BLAS_CONTROLLER[0].limit(limits=int(n), user_api="blas"):
+    with _controller().limit(limits=int(n), user_api="blas"):
         yield
 
 
@@ -163,3 +191,15 @@ def one_blas_thread():
     numba kernels, whose threads never change a result (module docstring).
     """
     return blas_threads(1)
+
+
+def apply_interactive_blas_policy():
+    """Limit this process's BLAS threads as :func:`interactive_blas_threads` says (called
+    once, when :mod:`vesiclekit` is imported); the limit stays for the process."""
+    n = interactive_blas_threads()
+    if n is not None:
+        _controller().limit(limits=n, user_api="blas")
+    return n
+
+
+apply_interactive_blas_policy()

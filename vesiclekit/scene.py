@@ -80,13 +80,13 @@ from .physics.forces.tension import MODELS as TENSION_MODELS
 from .physics.tension import EvansRawicz, ConstantTension
 from .physics.terms import Terms
 from .shapes import spheroid_axes, vertical_half_extent
+from .toml_files import read_toml
 from .solvers import SOLVERS as _SOLVERS
 from .units import PhysicalParameters, USER_RANGES
 
 PRESET_PACKAGE = "vesiclekit.presets"
 
 #: A scene file is a few hundred bytes; anything past this is not one.
-MAX_SCENE_BYTES = 1_000_000
 
 #: Allowed ranges of the dimensionless inputs (``check_number`` bounds).  They
 #: hold every scene built from physical inputs in :data:`vesiclekit.units.USER_RANGES`
@@ -461,38 +461,9 @@ class Scene:
         UTF-8 or not TOML, a bad value) raises one
         :class:`~vesiclekit.errors.ParameterError` that names the file.
         """
-        try:
-            path = Path(path)
-        except TypeError:
-            raise ParameterError(f"scene file {_fmt(path)} is {_kind(path)}: must be a "
-                                 "path") from None
+        data = read_toml(path, "scene file")
+        path = Path(path)
         where = f"scene file {_fmt(str(path))}"
-        try:
-            with open(path, "rb") as fh:  # bounded: /dev/zero is a file name too
-                raw = fh.read(MAX_SCENE_BYTES + 1)
-        except FileNotFoundError:
-            raise ParameterError(f"{where} does not exist") from None
-        except IsADirectoryError:
-            raise ParameterError(f"{where} is a folder, not a TOML file") from None
-        except PermissionError:
-            raise ParameterError(f"{where} cannot be read: permission denied") from None
-        except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
-            reason = getattr(exc, "strerror", None) or str(exc)
-            raise ParameterError(f"{where} cannot be read: {reason}") from None
-        if len(raw) > MAX_SCENE_BYTES:
-            raise ParameterError(f"{where} is larger than {MAX_SCENE_BYTES // 10**6} MB: "
-                                 "not a scene file")
-        try:
-            text = raw.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise ParameterError(f"{where} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at "
-                                 f"offset {exc.start}): TOML files are UTF-8") from None
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"{where} is not valid TOML: {exc}") from None
-        except RecursionError:  # arrays or inline tables nested thousands deep
-            raise ParameterError(f"{where} is not valid TOML: nested too deeply") from None
         try:
             return replace(cls.from_dict(data, name=path.stem), source=str(path))
         except ParameterError as exc:

@@ -95,7 +95,8 @@ from .sweep_progress import SweepProgress, WidgetProgress, _progress_object  # n
 from .scene import check_resolution
 from .errors import (ParameterError, check_choice, check_int, check_number, check_string,
                      _fmt, _kind)
-from .sweep_checks import GRID_CHECKS, check_grid, check_time_keys, read_toml
+from .sweep_checks import GRID_CHECKS, check_grid, check_time_keys
+from .toml_files import read_toml
 from . import solvers as _solvers
 from .solvers import NAMES as SOLVER_NAMES
 

@@ -6,19 +6,14 @@ booleans, not strings) in the scene's ranges (:data:`vesiclekit.scene.RANGES`,
 is named by its table and index (``grid.charged[1] = 0 is a number: must be true or
 false``).  Grid keys that set the same input of the scene are refused together, as a
 scene file refuses its pairs (:data:`EXCLUSIVE`): otherwise one of them would be run
-and the other written into the row.  The sweep file itself is read as a scene file is:
-a folder, a binary file or text that is not UTF-8 gives one line naming the file.
+and the other written into the row.  The sweep file itself is read as a scene file is
+(:func:`vesiclekit.toml_files.read_toml`): a folder, a binary file or text that is not
+UTF-8 gives one line naming the file.
 """
 from __future__ import annotations
 
-import tomllib
-from pathlib import Path
-
 from .errors import (ParameterError, check_bool, check_choice, check_int, check_number,
                      check_string, _fmt, _kind)
-
-#: A sweep file is a few kilobytes; anything past this is not one.
-MAX_SWEEP_BYTES = 1_000_000
 
 #: Grid keys that give the same scene input, which a scene file refuses together
 #: (``vesicle.radius_um`` and ``vesicle.g0``, ``electrostatics.debye_nm`` and
@@ -112,37 +107,3 @@ def check_time_keys(data: dict, where: str = "sweep") -> None:
                              "time (t0 or seconds), give one of them")
 
 
-def read_toml(path, what: str = "sweep file") -> dict:
-    """The TOML table of a file; every problem (missing, a folder, unreadable, too large,
-    not UTF-8, not TOML) is one :class:`~vesiclekit.errors.ParameterError` naming it."""
-    try:
-        path = Path(path)
-    except TypeError:
-        raise ParameterError(f"{what} {_fmt(path)} is {_kind(path)}: must be a path") from None
-    where = f"{what} {_fmt(str(path))}"
-    try:
-        with open(path, "rb") as fh:     # bounded: /dev/zero is a file name too
-            raw = fh.read(MAX_SWEEP_BYTES + 1)
-    except FileNotFoundError:
-        raise ParameterError(f"{where} does not exist") from None
-    except IsADirectoryError:
-        raise ParameterError(f"{where} is a folder, not a TOML file") from None
-    except PermissionError:
-        raise ParameterError(f"{where} cannot be read: permission denied") from None
-    except (OSError, ValueError) as exc:     # ValueError: a NUL byte in the path
-        reason = getattr(exc, "strerror", None) or type(exc).__name__
-        raise ParameterError(f"{where} cannot be read: {reason}") from None
-    if len(raw) > MAX_SWEEP_BYTES:
-        raise ParameterError(f"{where} is larger than {MAX_SWEEP_BYTES // 10**6} MB: not a "
-                             f"{what}")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ParameterError(f"{where} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at "
-                             f"offset {exc.start}): TOML files are UTF-8") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{where} is not valid TOML: {exc}") from None
-    except RecursionError:
-        raise ParameterError(f"{where} is not valid TOML: nested too deeply") from None
