@@ -123,6 +123,15 @@ def held_sphere_errors(heights=(3.0, 2.0, 1.5, 1.2, 1.1),
     return out
 
 
+def _finish(fig, path, note=_NOTE):
+    """The figure's provenance note, its layout, and the file when ``path`` is given."""
+    fig.text(0.01, 0.005, note, fontsize=6.5, color="0.35")
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    if path is not None:
+        fig.savefig(path, dpi=130)
+    return fig
+
+
 def plot_held_sphere(res: dict, path=None):
     """Relative error against Brenner of the held sphere, against the meridian nodes."""
     from matplotlib.figure import Figure
@@ -135,12 +144,8 @@ def plot_held_sphere(res: dict, path=None):
     ax.set(xlabel="meridian nodes N", ylabel="|U / U_Brenner - 1|",
            title="held sphere, incompressible membrane")
     ax.legend(fontsize=7)
-    fig.text(0.01, 0.005, "Synthetic: vesiclekit's axisymmetric solver against Brenner's "
-             "exact rigid sphere.", fontsize=6.5, color="0.35")
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
-    if path is not None:
-        fig.savefig(path, dpi=130)
-    return fig
+    return _finish(fig, path, "Synthetic: vesiclekit's axisymmetric solver against Brenner's "
+                   "exact rigid sphere.")
 
 
 def plot_free_sphere(res: dict, path=None):
@@ -171,11 +176,7 @@ def plot_free_sphere(res: dict, path=None):
            ylabel=r"surface velocity, sphere frame ($R_0/t_0$)",
            title="the membrane's own flow")
     a1.legend(fontsize=7)
-    fig.text(0.01, 0.005, _NOTE, fontsize=6.5, color="0.35")
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
-    if path is not None:
-        fig.savefig(path, dpi=130)
-    return fig
+    return _finish(fig, path)
 
 
 def plot_wall_runs(res: dict, path=None):
@@ -200,11 +201,7 @@ def plot_wall_runs(res: dict, path=None):
     a1.set(xlabel=r"centre height $z_c/R_0$", ylabel="|relative deviation|",
            title="run against the exact sphere")
     a1.legend(fontsize=7)
-    fig.text(0.01, 0.005, _NOTE, fontsize=6.5, color="0.35")
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
-    if path is not None:
-        fig.savefig(path, dpi=130)
-    return fig
+    return _finish(fig, path)
 
 
 def write_book_figures(outdir=BOOK_DIR) -> list:
