@@ -2,7 +2,7 @@
 
     python benchmarks/tri_validation.py [--levels 2 3 4] [--heights 2 1.5 1.1]
 
-Each row is ``vesiclekit.validate.validate(case, "3d", ...)`` (fastest of two runs, so
+Each row is ``vesiclekit.validation.validate(case, "3d", ...)`` (fastest of two runs, so
 that loading compiled kernels is not counted): value, exact value, relative error,
 run time.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from vesiclekit.validate import validate
+from vesiclekit.validation import validate
 
 
 def main():

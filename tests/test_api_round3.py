@@ -485,9 +485,9 @@ def test_a_public_entry_point_names_a_wrong_type(call):
 
 
 def test_vesiclekit_validate_is_the_function_also_after_its_module_was_imported():
-    # importing the module sets the package's attribute to the module (the CLI does it)
+    # the module of the cases (which the CLI imports) does not shadow the exported function
     import importlib
-    importlib.import_module("vesiclekit.validate")
+    importlib.import_module("vesiclekit.validation")
     r = vk.validate("brenner", "axi", height=2.0)
     assert r["case"] == "brenner" and r["rel_error"] < 1e-6
     with pytest.raises(ParameterError, match="height"):

@@ -170,7 +170,7 @@ def test_the_3d_film_correction_averages_any_declared_film_pressure(toy):
 
 def test_run_and_validate_the_toy_solver(toy, tmp_path, capsys):
     from vesiclekit.dynamics.simulate import simulate
-    from vesiclekit.validate import validate
+    from vesiclekit.validation import validate
     summary, traj = simulate(toy, "toy", progress=False)
     assert summary["ok"] and summary["status"] == "end_time"
     assert summary["resolution"] == 17                            # the entry's default

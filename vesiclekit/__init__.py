@@ -43,7 +43,7 @@ _LAZY = {
     "surface_geometry": ("vesiclekit.tri.geometry", "surface_geometry"),
     "bending_traction": ("vesiclekit.tri.geometry", "bending_traction"),
     "Meridian": ("vesiclekit.axi.meridian", "Meridian"),
-    "validate": ("vesiclekit.validate", "validate"),
+    "validate": ("vesiclekit.validation", "validate"),
     "run_scene": ("vesiclekit.dynamics.simulate", "run_scene"),
     "simulate": ("vesiclekit.dynamics.simulate", "simulate"),
 }

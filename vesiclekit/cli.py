@@ -129,7 +129,7 @@ def cmd_validate(args):
     from .errors import check_int, check_number
     from .scene import check_resolution
     from .units import check_user
-    from .validate import validate
+    from .validation import validate
     check_resolution(args.solver, args.resolution, "--resolution")
     check_user("viscosity_ratio", args.viscosity_ratio)
     if args.height is not None:

@@ -67,7 +67,7 @@ class Solver:
         Module (or its name) with ``compute(case, height, viscosity_ratio, resolution)
         -> float``.
     cases : tuple of str
-        Validation cases the module computes (:mod:`vesiclekit.validate`).
+        Validation cases the module computes (:mod:`vesiclekit.validation`).
     default_resolution : int
         Resolution when neither the caller nor the scene gives one (for runs and for
         the validation cases alike).

@@ -303,7 +303,7 @@ VALIDATION_CASES = (("hr", None), ("brenner", 2.0), ("brenner", 1.5), ("drop", 2
 
 def validation_table(cases=VALIDATION_CASES, solvers=(("axi", None), ("3d", 2), ("3d", 3)),
                      viscosity_ratio=1.0):
-    """Run :func:`vesiclekit.validate.validate` for every case on every (solver, resolution).
+    """Run :func:`vesiclekit.validation.validate` for every case on every (solver, resolution).
 
     Returns
     -------
@@ -311,7 +311,7 @@ def validation_table(cases=VALIDATION_CASES, solvers=(("axi", None), ("3d", 2), 
         The JSON records of ``python -m vesiclekit validate`` (case, solver, height,
         resolution, value, reference, rel_error, runtime_s), in order.
     """
-    from .validate import validate
+    from .validation import validate
     return [validate(case, solver, height, viscosity_ratio, res)
             for solver, res in solvers for case, height in cases]
 

@@ -174,12 +174,12 @@ def naive_single_layer_sphere(level=3):
 
 
 def warm_validation(cases, solvers, repeat=3, viscosity_ratio=1.0):
-    """Validation records (:func:`vesiclekit.validate.validate`) timed warm.
+    """Validation records (:func:`vesiclekit.validation.validate`) timed warm.
 
     Each (case, solver, resolution) is run once untimed (numba compiles or loads its
     kernels, caches fill), then ``repeat`` times; ``runtime_s`` is the median of those.
     """
-    from .validate import validate
+    from .validation import validate
     rows = []
     for solver, res in solvers:
         for case, height in cases:

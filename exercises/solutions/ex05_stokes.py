@@ -4,7 +4,7 @@ import math
 import numpy as np
 
 from vesiclekit.tri.reference_kernels import blake_tensor
-from vesiclekit.validate import validate
+from vesiclekit.validation import validate
 
 
 def stokeslet(x, y, g):

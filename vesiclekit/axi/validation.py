@@ -1,4 +1,4 @@
-"""Validation cases of the axisymmetric solver (called by :mod:`vesiclekit.validate`).
+"""Validation cases of the axisymmetric solver (called by :mod:`vesiclekit.validation`).
 
 ``compute(case, height, viscosity_ratio, resolution) -> float``
 

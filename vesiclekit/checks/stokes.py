@@ -59,7 +59,7 @@ def check_wall_decay_exponent(value: float) -> bool:
 
 @_lru_cache(maxsize=8)
 def _validation_error(case, height, level):
-    from ..validate import validate
+    from ..validation import validate
     return validate(case, "3d", height, 1.0, level)["rel_error"]
 
 

@@ -1,6 +1,6 @@
 r"""Stokes solves against exact solutions: error against wall time, both solvers.
 
-The cases are those of :mod:`vesiclekit.validate`: ``hr`` (a drop in free space,
+The cases are those of :mod:`vesiclekit.validation`: ``hr`` (a drop in free space,
 Hadamard-Rybczynski :math:`U^* = \frac23(1+\lambda)^2/(2+3\lambda)`), ``brenner`` (a
 rigid sphere moving toward the wall, Brenner's series for :math:`F/6\pi\mu aU`) and
 ``drop`` (a drop held spherical, Bart's series) at :math:`\lambda = 1` and
@@ -11,7 +11,7 @@ levels. Error: :math:`|v/v_{exact} - 1|`.
 from __future__ import annotations
 
 from vesiclekit.solvers import SOLVERS, get
-from vesiclekit.validate import validate
+from vesiclekit.validation import validate
 
 from .machine import row, timed
 

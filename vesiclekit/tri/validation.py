@@ -1,4 +1,4 @@
-r"""Validation cases of the 3D solver, called by :func:`vesiclekit.validate.validate`.
+r"""Validation cases of the 3D solver, called by :func:`vesiclekit.validation.validate`.
 
 ``compute(case, height, viscosity_ratio, resolution) -> float``:
 

@@ -106,18 +106,3 @@ def validate(case: str, solver: str = "axi", height: float | None = None,
         "runtime_s": best,
     }
 
-
-class _ValidateModule(type(_registry)):
-    """This module, callable as :func:`validate`.
-
-    ``vesiclekit.validate`` is the function (the package's lazy export), but importing this
-    module (``from vesiclekit.validate import validate``, the CLI) makes the import system
-    set the package's attribute of the same name to the module; calling the module calls
-    the function, so ``vesiclekit.validate(...)`` works in either order."""
-
-    def __call__(self, *args, **kwargs):
-        return validate(*args, **kwargs)
-
-
-import sys as _sys  # noqa: E402
-_sys.modules[__name__].__class__ = _ValidateModule
