@@ -88,7 +88,7 @@ from pathlib import Path
 import numpy as np
 
 from vesiclekit.config import blas_threads
-from vesiclekit.errors import RETRYABLE, ParameterError, VesiclekitError, check_number
+from vesiclekit.errors import ParameterError, VesiclekitError, check_number
 from vesiclekit.dynamics.events import ContactError, EquilibriumDetector, StepFailure
 from vesiclekit.dynamics.integrators import (Stepper, choose_integrator, integrator_class,
                                              make_integrator)
@@ -99,10 +99,9 @@ from vesiclekit.dynamics.output import (CHECKPOINT, LOCK, SUMMARY, TRAJECTORY,  
 from vesiclekit.dynamics.trackers import (CheckpointTracker, DtLimitTracker,
                                           EquilibriumTracker, Finished, ProgressTracker, Step,
                                           TrajectoryTracker, open_end)
+from vesiclekit.dynamics import carry
 from vesiclekit.dynamics.trajectory import DIAGNOSTICS, OPTIONAL_DIAGNOSTICS, Trajectory
 
-#: Prefix of the checkpoint's arrays of :meth:`Run.resume_snapshot`.
-RESUME_PREFIX = "resume__"
 #: Summary entries that describe the final state: null when the run has no result.
 RESULT_KEYS = ("t_final",) + DIAGNOSTICS[:3] + ("gap_um",) + DIAGNOSTICS[3:] + ("max_speed",)
 
@@ -389,50 +388,18 @@ class Run:
                                       f"checkpoint file (state_y: {exc}); pass force=True "
                                       "(--force) to start over") from None
         self.good = (t, y.copy(), self.before["steps"])
-        self._restore = {k[len(RESUME_PREFIX):]: np.asarray(v) for k, v in data.items()
-                         if k.startswith(RESUME_PREFIX)}
+        self._restore = carry.stored(data)
         return t, y, dt, float(cm["next_save"])
 
     def resume_snapshot(self) -> dict:
-        """What the integrator, the stepper's sway guard and the model carry from one
-        accepted step to the next (the frozen Jacobian's state, the controller's last
-        error, a solver's warm start): taken at each good state (the equilibrium test
-        adds its averaging window once it has seen the state,
-        :class:`~vesiclekit.dynamics.trackers.EquilibriumTracker`), written with the
-        checkpoint and given back on resuming (:meth:`_restore_snapshot`), so that a
-        resumed run continues as the uninterrupted one would."""
-        out = dict(self.integrator.resume_state())
-        out.update(self.stepper.sway.resume_state())
-        model_state = getattr(self.model, "resume_state", None)
-        if model_state is not None:
-            out.update({f"model_{k}": v for k, v in model_state().items()})
-        return {k: (np.array(v) if isinstance(v, np.ndarray) else v)
-                for k, v in out.items() if v is not None}
+        """What the run carries from one accepted step to the next
+        (:func:`vesiclekit.dynamics.carry.snapshot`)."""
+        return carry.snapshot(self.integrator, self.stepper, self.model)
 
     def _restore_snapshot(self) -> None:
-        """Give the checkpoint's :meth:`resume_snapshot` back (after the model took back
-        its mesh): the integrator first (it may form its Jacobian again, which calls the
-        model), then the model's own state."""
-        state = getattr(self, "_restore", None)
-        if not state:
-            return
-        value = {k: (v.item() if v.ndim == 0 else v) for k, v in state.items()}
-        n = self.stepper.y.size
-        for key in ("jac_y", "sway_last"):   # arrays of another state size are left out
-            if key in value and (np.ndim(value[key]) == 0 or np.size(value[key]) != n
-                                 or not np.all(np.isfinite(value[key]))):
-                value.pop(key)
-        try:
-            self.integrator.restore_state(value, self.model.rhs)
-        except RETRYABLE:
-            # the Jacobian cannot be formed again there: the run goes on with a fresh one
-            # (as a checkpoint without this state would)
-            self.integrator.invalidate()
-        self.stepper.sway.restore_state(value)
-        self.detector.restore_state(value)
-        restore = getattr(self.model, "restore_resume_state", None)
-        if restore is not None:
-            restore({k[6:]: v for k, v in value.items() if k.startswith("model_")})
+        """Give the checkpoint's snapshot back (:func:`vesiclekit.dynamics.carry.restore`)."""
+        carry.restore(getattr(self, "_restore", None), self.integrator, self.stepper,
+                       self.model, self.detector)
         self._restore = None
 
     # -- the loop ------------------------------------------------------------------------------
@@ -524,8 +491,7 @@ class Run:
                   "counters": self.counters(), "next_save": self.recorder.next_save,
                   "equilibrium_since": self.detector.state(), "status": self.status}
         self.folder.save_checkpoint(y, t, self.stepper.dt, record, self.trajectory,
-                                    resume={f"{RESUME_PREFIX}{k}": v for k, v in
-                                            (self.good_state or {}).items()})
+                                    resume=carry.to_store(self.good_state))
         return True
 
     def field_range(self) -> dict:
