@@ -52,6 +52,7 @@ PARTS = [
     ("stokes: free far field", "vesiclekit.axi.kernels", "free_far_apply", None),
     ("stokes: free local (singular) rule", "vesiclekit.axi.kernels", "free_local_apply", None),
     ("stokes: wall images", "vesiclekit.axi.kernels", "image_apply", None),
+    ("stokes: wall images", "vesiclekit.axi.image_sums", "image_sum", None),
     ("stokes: sampling, local tables", "vesiclekit.axi.sampling", "sample_local", None),
     ("stokes: the rest of the solve", "vesiclekit.axi.solver", "AxiStokes", "single_layer"),
     ("stokes: single-layer matrix", "vesiclekit.axi.solver", "AxiStokes",

@@ -192,3 +192,22 @@ def test_log_singularity_strength():
         m1 = kernels.ring_free(x0, s0, d1, 0.0, s0)[comp]
         m2 = kernels.ring_free(x0, s0, d2, 0.0, s0)[comp]
         assert (m2 - m1) / math.log(d1 / d2) == pytest.approx(2.0, rel=1e-9)
+
+
+@pytest.mark.parametrize("gap", [1.0, 0.05, 1e-3])
+def test_vectorised_image_sum_is_the_scalar_one_to_the_last_bit(gap):
+    """axi.image_sums.image_sum rearranges kernels.image_apply's loops, not its arithmetic:
+    the same numbers, bit for bit, on rings near the axis (trapezoid rule, 8 and 10
+    nodes) and off it (closed form), from far to nearly touching the wall."""
+    from vesiclekit.axi.image_sums import image_sum
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, math.pi, 33)
+    tx, ts = 1.0 + gap - np.cos(t), np.sin(t)
+    ts[0] = ts[-1] = 0.0
+    tp = np.sort(rng.uniform(0.0, math.pi, 150))
+    px, ps = 1.0 + gap - np.cos(tp), np.sin(tp)
+    pw, fx, fs = rng.uniform(0.01, 0.03, tp.size), rng.normal(size=tp.size), rng.normal(size=tp.size)
+    ref = kernels.image_apply(tx, ts, px, ps, pw, kernels.GL12_X, kernels.GL12_W, fx, fs)
+    m = 4 * ps[None, :] * ts[:, None] / ((tx[:, None] + px) ** 2 + (ts[:, None] + ps) ** 2)
+    assert (m < 0.1).any() and (m >= 0.1).any()
+    assert np.array_equal(image_sum(tx, ts, px, ps, pw, fx, fs), ref)

@@ -24,8 +24,9 @@ from ..config import jit
 def sample_local(Ec, Es, dEc, dEs, ce, so):
     r"""Cosine and sine series at the local points, and the differences from the target.
 
-    ``Ec = cos(k t)``, ``Es = sin(k t)`` (M, n+1) at the M local points; ``dEc, dEs``
-    the differences :math:`\cos(kt) - \cos(kt_i)`, :math:`\sin(kt) - \sin(kt_i)` from
+    The tables are stored wavenumber first: ``Ec[k, p] = cos(k t_p)``,
+    ``Es[k, p] = sin(k t_p)`` (n+1, M) at the M local points; ``dEc, dEs`` the
+    differences :math:`\cos(kt) - \cos(kt_i)`, :math:`\sin(kt) - \sin(kt_i)` from
     each point's target, formed without cancellation
     (:func:`~vesiclekit.axi.solver.quadrature_plan`).  ``ce`` (3, n+1): cosine
     coefficients of :math:`x, \sigma', f_x`; ``so`` (3, n+1): sine coefficients of
@@ -33,45 +34,36 @@ def sample_local(Ec, Es, dEc, dEs, ce, so):
 
     Returns
     -------
-    ve, vo : (M, 3)
-        ``Ec @ ce.T`` and ``Es @ so.T``.
+    ve, vo : (3, M)
+        ``ce @ Ec`` and ``so @ Es``.
     dx, dsg : (M,)
         :math:`x(t) - x_i` and :math:`\sigma(t) - \sigma_i`.
     """
-    M, K = Ec.shape
-    ve = np.zeros((M, 3))
-    vo = np.zeros((M, 3))
+    K, M = Ec.shape
+    ve = np.zeros((3, M))
+    vo = np.zeros((3, M))
     dx = np.zeros(M)
     dsg = np.zeros(M)
-    # serial: the loop streams the tables from memory, a second thread would only wait
-    for p in range(M):
-        e0 = 0.0
-        e1 = 0.0
-        e2 = 0.0
-        o0 = 0.0
-        o1 = 0.0
-        o2 = 0.0
-        d0 = 0.0
-        d1 = 0.0
-        for k in range(K):
-            c = Ec[p, k]
-            s = Es[p, k]
-            e0 += c * ce[0, k]
-            e1 += c * ce[1, k]
-            e2 += c * ce[2, k]
-            o0 += s * so[0, k]
-            o1 += s * so[1, k]
-            o2 += s * so[2, k]
-            d0 += dEc[p, k] * ce[0, k]
-            d1 += dEs[p, k] * so[0, k]
-        ve[p, 0] = e0
-        ve[p, 1] = e1
-        ve[p, 2] = e2
-        vo[p, 0] = o0
-        vo[p, 1] = o1
-        vo[p, 2] = o2
-        dx[p] = d0
-        dsg[p] = d1
+    # the inner loop runs along the points: independent sums, one per point, which the
+    # compiler vectorises (each is still summed over k in ascending order)
+    for k in range(K):
+        a0 = ce[0, k]
+        a1 = ce[1, k]
+        a2 = ce[2, k]
+        b0 = so[0, k]
+        b1 = so[1, k]
+        b2 = so[2, k]
+        for p in range(M):
+            c = Ec[k, p]
+            s = Es[k, p]
+            ve[0, p] += c * a0
+            ve[1, p] += c * a1
+            ve[2, p] += c * a2
+            vo[0, p] += s * b0
+            vo[1, p] += s * b1
+            vo[2, p] += s * b2
+            dx[p] += dEc[k, p] * a0
+            dsg[p] += dEs[k, p] * b0
     return ve, vo, dx, dsg
 
 

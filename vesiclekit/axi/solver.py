@@ -43,7 +43,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import ParameterError, StepFailure, check_int, check_number
-from . import kernels, sampling
+from . import image_sums, kernels, sampling
 from .meridian import Meridian, spectral_matrices
 
 FOUR_PI = 4.0 * math.pi
@@ -101,7 +101,10 @@ def quadrature_plan(N: int, panel_nodes: float = 4.0, q_panel: int = 10, q_local
     be = np.sin(0.5 * (tl - tc)[..., None] * kk)
     dEcl = -2.0 * np.sin(al) * be
     dEsl = 2.0 * np.cos(al) * be
-    return {"Ecl": Ecl, "Esl": Esl, "dEcl": dEcl, "dEsl": dEsl,"N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
+    # the local tables once more, wavenumber first, for sampling.sample_local (its loop
+    # runs along the points, which vectorises)
+    local = tuple(np.ascontiguousarray(a.reshape(-1, n + 1).T) for a in (Ecl, Esl, dEcl, dEsl))
+    return {"Ecl": Ecl, "Esl": Esl, "local_tables": local, "N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
             "Ecf": Ecf, "Esf": Esf, "lo": lo, "hi": hi, "tl": tl, "wl": wl, "tc": tc,
             "gx": gx, "gw": gw, "S": S}
 
@@ -179,11 +182,8 @@ class AxiStokes:
         vf_o = ct(pl["Esf"], so)     # (Qf, 3): sigma, x', f_sigma
         N, L, k1 = pl["Ecl"].shape
         # one pass over the local tables: values, and x(t_l) - x_i, sigma(t_l) - sigma_i
-        ve, vo, dx, dsg = sampling.sample_local(pl["Ecl"].reshape(N * L, k1),
-                                            pl["Esl"].reshape(N * L, k1),
-                                            pl["dEcl"].reshape(N * L, k1),
-                                            pl["dEsl"].reshape(N * L, k1), ce, so)
-        return (pl, ce, so, vf_e, vf_o, ve.reshape(N, L, 3), vo.reshape(N, L, 3),
+        ve, vo, dx, dsg = sampling.sample_local(*pl["local_tables"], ce, so)
+        return (pl, ce, so, vf_e, vf_o, ve.T.reshape(N, L, 3), vo.T.reshape(N, L, 3),
                 dx.reshape(N, L), dsg.reshape(N, L))
 
     def _free_kernels(self, geom, pl, vf_e, vf_o, ve, vo, dx, dsg):
@@ -432,14 +432,14 @@ def image_apply_call(geom, solver, pl, ce, so, shared, far):
     :func:`~vesiclekit.axi.kernels.free_far_apply`.  When no panel needs refining (the
     common case away from contact) the images use the shared points too.  (The two
     sums stay two loops: one loop with both ring kernels in its body runs slower than
-    the two apart.)"""
+    the two apart.)  The image sum is :func:`~vesiclekit.axi.image_sums.image_sum`, the
+    numbers of :func:`~vesiclekit.axi.kernels.image_apply` in vectorising loops."""
     vf_e, vf_o, spf = shared
     u_far = kernels.free_far_apply(*far)
     if not solver.needs_image_refinement(geom, pl, vf_e[:, 0], spf):
         solver.last_image_points = spf.size
         tx, ts, px, ps, pw, pan, lo, hi, fx, fs = far
-        return u_far, kernels.image_apply(tx, ts, px, ps, pw, kernels.GL12_X,
-                                          kernels.GL12_W, fx, fs)
+        return u_far, image_sums.image_sum(tx, ts, px, ps, pw, fx, fs)
     if solver.image_on_nodes(geom):
         # smooth enough for the spectral node rule (odd integrand, weights v_j)
         ti = geom.t
@@ -451,10 +451,9 @@ def image_apply_call(geom, solver, pl, ce, so, shared, far):
         ti, wi, _, _, ve, vo, _ = solver._image_samples(geom, pl, ce, so)
     sp = np.hypot(ve[:, 1], vo[:, 1])
     solver.last_image_points = ti.size
-    return u_far, kernels.image_apply(geom.points[:, 0].copy(), geom.points[:, 1].copy(),
-                                      ve[:, 0].copy(), vo[:, 0].copy(), wi * sp,
-                                      kernels.GL12_X, kernels.GL12_W, ve[:, 2].copy(),
-                                      vo[:, 2].copy())
+    return u_far, image_sums.image_sum(geom.points[:, 0].copy(), geom.points[:, 1].copy(),
+                                       ve[:, 0].copy(), vo[:, 0].copy(), wi * sp,
+                                       ve[:, 2].copy(), vo[:, 2].copy())
 
 
 def image_kernels_call(tx, ts, px, ps, pw):
