@@ -196,10 +196,10 @@ def test_log_singularity_strength():
 
 @pytest.mark.parametrize("gap", [1.0, 0.05, 1e-3])
 def test_vectorised_image_sum_is_the_scalar_one_to_the_last_bit(gap):
-    """axi.image_sums.image_sum rearranges kernels.image_apply's loops, not its arithmetic:
+    """axi.ring_sums.image_sum rearranges kernels.image_apply's loops, not its arithmetic:
     the same numbers, bit for bit, on rings near the axis (trapezoid rule, 8 and 10
     nodes) and off it (closed form), from far to nearly touching the wall."""
-    from vesiclekit.axi.image_sums import image_sum
+    from vesiclekit.axi.ring_sums import image_sum
     rng = np.random.default_rng(3)
     t = np.linspace(0.0, math.pi, 33)
     tx, ts = 1.0 + gap - np.cos(t), np.sin(t)
@@ -211,3 +211,26 @@ def test_vectorised_image_sum_is_the_scalar_one_to_the_last_bit(gap):
     m = 4 * ps[None, :] * ts[:, None] / ((tx[:, None] + px) ** 2 + (ts[:, None] + ps) ** 2)
     assert (m < 0.1).any() and (m >= 0.1).any()
     assert np.array_equal(image_sum(tx, ts, px, ps, pw, fx, fs), ref)
+
+
+def test_vectorised_free_sums_are_the_scalar_ones_to_the_last_bit():
+    """axi.ring_sums.free_far_sum and free_local_sum against kernels.free_far_apply and
+    free_local_apply on a real solve's points (panels left to the local rule, zero
+    weights at the poles, near-self points of the graded rule)."""
+    from vesiclekit.axi import ring_sums
+    from vesiclekit.axi.meridian import Meridian
+    from vesiclekit.axi.solver import AxiStokes
+    g = Meridian.sphere(33, 1.05).redistribute(cluster=1.5, cluster_width=0.3)
+    solver = AxiStokes(wall=True)
+    f = np.column_stack([np.cos(g.t), np.sin(2 * g.t)])
+    pl, ce, so, vf_e, vf_o, ve, vo, dx, dsg = solver._sample(g, f)
+    tx, ts = g.points[:, 0].copy(), g.points[:, 1].copy()
+    spf = np.hypot(vf_e[:, 1], vf_o[:, 1])
+    far = (tx, ts, vf_e[:, 0].copy(), vf_o[:, 0].copy(), pl["wf"] * spf, pl["pan"],
+           pl["lo"], pl["hi"], vf_e[:, 2].copy(), vf_o[:, 2].copy())
+    assert np.array_equal(ring_sums.free_far_sum(*far), kernels.free_far_apply(*far))
+    spl = np.hypot(ve[..., 1], vo[..., 1])
+    loc = (tx, ts, dx, dsg, vo[..., 0].copy(), pl["wl"] * spl, ve[..., 2].copy(),
+           vo[..., 2].copy())
+    assert (loc[5] == 0.0).any()
+    assert np.array_equal(ring_sums.free_local_sum(*loc), kernels.free_local_apply(*loc))

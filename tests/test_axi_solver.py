@@ -66,7 +66,7 @@ def test_no_wall_never_evaluates_images(monkeypatch):
     monkeypatch.setattr(axs, "image_apply_call", boom)
     monkeypatch.setattr(axs, "image_kernels_call", boom)
     monkeypatch.setattr(axs.kernels, "image_apply", boom)
-    monkeypatch.setattr(axs.image_sums, "image_sum", boom)
+    monkeypatch.setattr(axs.ring_sums, "image_sum", boom)
     monkeypatch.setattr(axs.kernels, "image_kernels", boom)
     assert validation.compute("hr") == pytest.approx(8 / 15, rel=1e-9)
     assert rigid_sphere_drag(0.0, 17, wall=False) == pytest.approx(1.0, rel=1e-8)

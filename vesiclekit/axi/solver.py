@@ -43,7 +43,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import ParameterError, StepFailure, check_int, check_number
-from . import image_sums, kernels, sampling
+from . import kernels, ring_sums, sampling
 from .meridian import Meridian, spectral_matrices
 
 FOUR_PI = 4.0 * math.pi
@@ -301,9 +301,9 @@ class AxiStokes:
         if self.wall:
             u, u_img = image_apply_call(geom, self, pl, ce, so, (vf_e, vf_o, spf), far)
         else:
-            u = kernels.free_far_apply(*far)
+            u = ring_sums.free_far_sum(*far)
         spl = np.hypot(ve[..., 1], vo[..., 1])
-        u += kernels.free_local_apply(tx, ts, dx, dsg, vo[..., 0].copy(), pl["wl"] * spl,
+        u += ring_sums.free_local_sum(tx, ts, dx, dsg, vo[..., 0].copy(), pl["wl"] * spl,
                                       ve[..., 2].copy(), vo[..., 2].copy())
         if self.wall:
             u += u_img
@@ -429,17 +429,17 @@ def image_apply_call(geom, solver, pl, ce, so, shared, far):
     function so tests can watch the images).
 
     ``shared`` = (values at the shared panel points, s'), ``far`` the arguments of
-    :func:`~vesiclekit.axi.kernels.free_far_apply`.  When no panel needs refining (the
+    :func:`~vesiclekit.axi.ring_sums.free_far_sum`.  When no panel needs refining (the
     common case away from contact) the images use the shared points too.  (The two
     sums stay two loops: one loop with both ring kernels in its body runs slower than
-    the two apart.)  The image sum is :func:`~vesiclekit.axi.image_sums.image_sum`, the
-    numbers of :func:`~vesiclekit.axi.kernels.image_apply` in vectorising loops."""
+    the two apart.)  The sums are those of :mod:`vesiclekit.axi.ring_sums`, the numbers
+    of :mod:`vesiclekit.axi.kernels`' ``*_apply`` loops in vectorising ones."""
     vf_e, vf_o, spf = shared
-    u_far = kernels.free_far_apply(*far)
+    u_far = ring_sums.free_far_sum(*far)
     if not solver.needs_image_refinement(geom, pl, vf_e[:, 0], spf):
         solver.last_image_points = spf.size
         tx, ts, px, ps, pw, pan, lo, hi, fx, fs = far
-        return u_far, image_sums.image_sum(tx, ts, px, ps, pw, fx, fs)
+        return u_far, ring_sums.image_sum(tx, ts, px, ps, pw, fx, fs)
     if solver.image_on_nodes(geom):
         # smooth enough for the spectral node rule (odd integrand, weights v_j)
         ti = geom.t
@@ -451,7 +451,7 @@ def image_apply_call(geom, solver, pl, ce, so, shared, far):
         ti, wi, _, _, ve, vo, _ = solver._image_samples(geom, pl, ce, so)
     sp = np.hypot(ve[:, 1], vo[:, 1])
     solver.last_image_points = ti.size
-    return u_far, image_sums.image_sum(geom.points[:, 0].copy(), geom.points[:, 1].copy(),
+    return u_far, ring_sums.image_sum(geom.points[:, 0].copy(), geom.points[:, 1].copy(),
                                        ve[:, 0].copy(), vo[:, 0].copy(), wi * sp,
                                        ve[:, 2].copy(), vo[:, 2].copy())
 

@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from ..config import jit
-from .kernels import COS8, COS10, PI, XI2_EIGHT
+from .kernels import COS8, COS10, PI, XI2_EIGHT, _ring_free_ket
 
 #: below this parameter m the image ring's integrals are summed by the trapezoid rule
 #: (:func:`vesiclekit.axi.kernels.ring_image_closed`)
@@ -39,6 +39,48 @@ def _doublet_terms(x0, s0, h, s, r3, I30, I31, I50, I51, I52):
     dsx = 2.0 * h * ((s0 * I30 - s * I31) - 3.0 * r3 * x0 * (s0 * I50 - s * I51))
     dss = 2.0 * h * x0 * (3.0 * ((s0 * s0 + s * s) * I51 - s * s0 * (I50 + I52)) - I31)
     return s * dxx, s * dxs, s * dsx, s * dss
+
+
+@jit
+def _agm(m, m1, n, a, b, c, q, T, live):
+    r"""The AGM of :func:`~vesiclekit.axi.kernels.ellip_ket` for ``n`` parameter pairs
+    ``m[:n], m1[:n]`` at once: its steps advance for all of them together, and a pair
+    that has converged is held where the scalar loop stops it.  Leaves :math:`a_n, b_n`
+    (:math:`K = \pi/(a_n + b_n)`) and :math:`T` in ``a, b, T``."""
+    for j in range(n):
+        kp = math.sqrt(m1[j])
+        a[j] = 1.0
+        b[j] = kp
+        c[j] = m[j] / (2.0 * (1.0 + kp))
+        qq = m[j] / (4.0 * (1.0 + kp) * (1.0 + kp))
+        q[j] = qq
+        T[j] = 2.0 * qq
+        live[j] = True
+    p2 = 2.0
+    for _ in range(40):
+        p2 *= 2.0
+        nlive = 0
+        for j in range(n):
+            ap = a[j]
+            bp = b[j]
+            an = 0.5 * (ap + bp)
+            bn = math.sqrt(ap * bp)
+            r = c[j] / (4.0 * (0.5 * (an + bn)))
+            cn = c[j] * r
+            qn = q[j] * r * r
+            Tn = T[j] + p2 * qn
+            lv = live[j]
+            # a converged AGM keeps the values at which the scalar loop broke off
+            a[j] = an if lv else ap
+            b[j] = bn if lv else bp
+            c[j] = cn if lv else c[j]
+            q[j] = qn if lv else q[j]
+            T[j] = Tn if lv else T[j]
+            still = lv and not (cn < 1e-9 * an)
+            live[j] = still
+            nlive += 1 if still else 0
+        if nlive == 0:
+            break
 
 
 @jit
@@ -60,40 +102,7 @@ def _closed_form(x0, s0, pxf, psf, R3f, dsvf, d2f, D2f, mf, m1f, idx, nc, a, b, 
         D2[j] = D2f[p]
         m[j] = mf[p]
         m1[j] = m1f[p]
-    for j in range(nc):
-        kp = math.sqrt(m1[j])
-        a[j] = 1.0
-        b[j] = kp
-        c[j] = m[j] / (2.0 * (1.0 + kp))
-        qq = m[j] / (4.0 * (1.0 + kp) * (1.0 + kp))
-        q[j] = qq
-        T[j] = 2.0 * qq
-        live[j] = True
-    p2 = 2.0
-    for _ in range(40):
-        p2 *= 2.0
-        nlive = 0
-        for j in range(nc):
-            ap = a[j]
-            bp = b[j]
-            an = 0.5 * (ap + bp)
-            bn = math.sqrt(ap * bp)
-            r = c[j] / (4.0 * (0.5 * (an + bn)))
-            cn = c[j] * r
-            qn = q[j] * r * r
-            Tn = T[j] + p2 * qn
-            lv = live[j]
-            # a converged AGM keeps the values at which the scalar loop broke off
-            a[j] = an if lv else ap
-            b[j] = bn if lv else bp
-            c[j] = cn if lv else c[j]
-            q[j] = qn if lv else q[j]
-            T[j] = Tn if lv else T[j]
-            still = lv and not (cn < 1e-9 * an)
-            live[j] = still
-            nlive += 1 if still else 0
-        if nlive == 0:
-            break
+    _agm(m, m1, nc, a, b, c, q, T, live)
     for j in range(nc):
         mm = m[j]
         mp = m1[j]
@@ -258,4 +267,89 @@ def image_sum(tx, ts, px, ps, pw, fx, fs):
             us += w * (k[2, p] * fx[p] + k[3, p] * fs[p])
         u[i, 0] = ux
         u[i, 1] = us
+    return u
+
+
+# -----------------------------------------------------------------------------
+# the free-space sums: the far field on the shared panels and each target's local rule
+# -----------------------------------------------------------------------------
+@jit
+def _free_block(s0, xh, ds, s, w, fx, fs, n, sc):
+    r""":math:`\sum_j w_j M(x_0; y_j) f_j` of the free ring Stokeslet
+    (:func:`~vesiclekit.axi.kernels.ring_free`) over ``n`` gathered points, ``xh`` =
+    :math:`\hat x = x_0 - x`, ``ds`` = :math:`\sigma - \sigma_0`, ``s`` = :math:`\sigma`;
+    ``sc`` (13, Q) is scratch.  Returns ``(u_x, u_sigma)``, summed in the points' order."""
+    d2, D2, m, m1 = sc[0], sc[1], sc[2], sc[3]
+    a, b, c, q, T = sc[4], sc[5], sc[6], sc[7], sc[8]
+    M0, M1, M2, M3 = sc[9], sc[10], sc[11], sc[12]
+    live = np.empty(n, dtype=np.bool_)
+    for j in range(n):
+        e2 = xh[j] * xh[j] + ds[j] * ds[j]
+        sp = s[j] + s0
+        E2 = xh[j] * xh[j] + sp * sp
+        d2[j] = e2
+        D2[j] = E2
+        m[j] = 4.0 * s[j] * s0 / E2
+        m1[j] = e2 / E2
+    _agm(m, m1, n, a, b, c, q, T, live)
+    for j in range(n):
+        K = PI / (2.0 * (0.5 * (a[j] + b[j])))
+        E = K * (1.0 - 0.5 * m[j] * (1.0 + T[j]))
+        M0[j], M1[j], M2[j], M3[j] = _ring_free_ket(s0, xh[j], ds[j], s[j], d2[j],
+                                                    math.sqrt(D2[j]), m[j], K, E, T[j])
+    ux = 0.0
+    us = 0.0
+    for j in range(n):
+        ux += w[j] * (M0[j] * fx[j] + M1[j] * fs[j])
+        us += w[j] * (M2[j] * fx[j] + M3[j] * fs[j])
+    return ux, us
+
+
+@jit
+def free_far_sum(tx, ts, px, ps, pw, panel_of_point, lo, hi, fx, fs):
+    """The numbers of :func:`vesiclekit.axi.kernels.free_far_apply` (the points of the
+    panels ``[lo[i], hi[i])`` left to target ``i``'s own rule), in vectorising loops."""
+    N = tx.size
+    Q = px.size
+    u = np.zeros((N, 2))
+    g = np.empty((6, Q))
+    sc = np.empty((13, Q))
+    for i in range(N):
+        n = 0
+        for p in range(Q):
+            pan = panel_of_point[p]
+            if pan >= lo[i] and pan < hi[i]:
+                continue
+            g[0, n] = tx[i] - px[p]
+            g[1, n] = ps[p] - ts[i]
+            g[2, n] = ps[p]
+            g[3, n] = pw[p]
+            g[4, n] = fx[p]
+            g[5, n] = fs[p]
+            n += 1
+        u[i, 0], u[i, 1] = _free_block(ts[i], g[0], g[1], g[2], g[3], g[4], g[5], n, sc)
+    return u
+
+
+@jit
+def free_local_sum(tx, ts, dx, dsg, ps, pw, fx, fs):
+    """The numbers of :func:`vesiclekit.axi.kernels.free_local_apply` (each target's own
+    singular rule, ``dx, dsg`` the accurate differences from it), in vectorising loops."""
+    N, L = dx.shape
+    u = np.zeros((N, 2))
+    g = np.empty((6, L))
+    sc = np.empty((13, L))
+    for i in range(N):
+        n = 0
+        for l in range(L):
+            if pw[i, l] == 0.0:
+                continue
+            g[0, n] = -dx[i, l]
+            g[1, n] = dsg[i, l]
+            g[2, n] = ps[i, l]
+            g[3, n] = pw[i, l]
+            g[4, n] = fx[i, l]
+            g[5, n] = fs[i, l]
+            n += 1
+        u[i, 0], u[i, 1] = _free_block(ts[i], g[0], g[1], g[2], g[3], g[4], g[5], n, sc)
     return u
