@@ -397,3 +397,20 @@ def test_restoring_rate_beats_the_sawtooth_fed_by_the_normal_motion():
     assert np.all(m.restoring_rate(g, np.zeros(g.N)) == m.tangential_rate)
     beta = m.restoring_rate(g, np.full(g.N, 0.3))
     assert beta == pytest.approx(2.0 * 0.3 * 74 / g.length, rel=1e-6)
+
+
+@pytest.mark.parametrize("height", [1.3, 1.05, 1.01])
+def test_the_cheap_fit_test_only_keeps_nodes_the_full_one_keeps(height):
+    """fits_plainly (no redistributed meridian built) is a sufficient test: where it
+    says the nodes fit, the full test on the redistributed meridian says so too; nodes
+    moved off the wanted distribution are not kept by it."""
+    scene = Scene.preset("paper-charged").replace(start_height=height)
+    m = AxiModel(scene)
+    g = m.geometry(m.initial_state())
+    assert m.fits_plainly(g)                     # the start is the wanted distribution
+    assert m._fits(g, m._redistributed(g))
+    # the same curve with equal-arclength nodes: at 1.3 R0 the clustering is mild and
+    # both tests keep them; nearer the wall neither does
+    flat = g.redistribute()
+    assert m._fits(flat, m._redistributed(flat)) == (height > 1.1)
+    assert m.fits_plainly(flat) == (height > 1.1)

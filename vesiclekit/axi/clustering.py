@@ -21,6 +21,9 @@ MAX_RESOLUTION_ERROR = 1e-2
 #: a redistribution is a real one when some node moves by more than this many local
 #: spacings (in arclength); below it the nodes stay (:meth:`NodeClustering._fits`)
 SAME_NODES_SPACINGS = 0.3
+#: nodes this close (in local spacings) to the wanted arclengths fit without the
+#: redistributed meridian being built (:meth:`NodeClustering.fits_plainly`)
+PLAIN_FIT_SPACINGS = 0.1
 
 
 def minimum_resolution(scene) -> int:
@@ -195,6 +198,33 @@ class NodeClustering:
         if not c > 0:
             return None
         return (float(min(c, 1e6)), float(self.film_grading * h))
+
+    def fits_plainly(self, g: Meridian) -> bool:
+        r"""A cheap sufficient test that :meth:`remesh` would keep ``g``'s nodes.
+
+        The nodes stay when each is within ``SAME_NODES_SPACINGS`` (0.3) local spacings
+        of its place in the wanted distribution (:meth:`_fits`), which
+        :meth:`remesh` finds by building the redistributed meridian.  When ``g`` is
+        comfortably resolved (interpolation error within half the margins of
+        :meth:`resolved`), the wanted distribution (the clustering of
+        :meth:`_cluster_terms` itself, which then resolves the curve too) has its
+        nodes at the arclengths :meth:`Meridian.wanted_arclengths` of ``g``'s curve
+        to the interpolation error, and a node within ``PLAIN_FIT_SPACINGS`` (0.1) of
+        those fits without the redistribution being built.  False means: not
+        decided here.
+        """
+        err = g.resolution_error
+        if not err <= 0.5 * MAX_RESOLUTION_ERROR:
+            return False
+        if self.terms.wall and not err <= 0.5 * self.resolution_margin * float(
+                g.points[:, 0].min()):
+            return False
+        c, w, pr = self._cluster_terms(g)
+        want = g.wanted_arclengths(cluster=c, cluster_width=w, profile=pr)
+        spacing = np.diff(want)
+        local = np.minimum(np.concatenate([spacing, spacing[-1:]]),
+                           np.concatenate([spacing[:1], spacing]))
+        return bool(np.max(np.abs(g.arclength - want) / local) < PLAIN_FIT_SPACINGS)
 
     @staticmethod
     def _fits(g: Meridian, new: Meridian) -> bool:

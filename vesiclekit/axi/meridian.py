@@ -497,6 +497,13 @@ class Meridian:
             (possible only when the curve's arclength rate is not positive
             between the nodes).
         """
+        s_new = self.wanted_arclengths(N, cluster, cluster_width, profile)
+        return Meridian(self.evaluate(self._parameters_at_arclengths(s_new)), **kw)
+
+    def wanted_arclengths(self, N: int | None = None, cluster: float = 0.0,
+                          cluster_width: float = 0.2, profile: str = "gauss") -> np.ndarray:
+        r"""The arclengths :math:`s_j` at which :meth:`redistribute` (same arguments) puts
+        its nodes: :math:`\Phi(s_j) = j/n\,\Phi(L)`."""
         N = self.N if N is None else check_int("N", N, ge=7)
         terms = _cluster_terms(cluster, cluster_width, profile)
         L = self.length
@@ -519,7 +526,7 @@ class Meridian:
         s_new = invert_increasing(Phi, rho, target, 0.0, L, np.linspace(0.0, L, N),
                                   tol=1e-14 * L, what="the cumulative node density")
         s_new[0], s_new[-1] = 0.0, L
-        return Meridian(self.evaluate(self._parameters_at_arclengths(s_new)), **kw)
+        return s_new
 
     def _parameters_at_arclengths(self, s_new):
         """The parameters t_j in [0, pi] with s(t_j) = ``s_new[j]``: the inversion of

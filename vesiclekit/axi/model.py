@@ -484,6 +484,8 @@ class AxiModel(NodeClustering, MembraneModel):
         """
         try:
             g = self.geometry(y)
+            if self.fits_plainly(g):
+                return y
             new = self._redistributed(g)
             if self._fits(g, new):
                 return y
@@ -536,6 +538,9 @@ class AxiModel(NodeClustering, MembraneModel):
         if self.terms.wall and not abs(moved) < VOLUME_MOVE_SHARE * max(gap0, 0.0):
             raise StepFailure(f"axi volume correction moves the membrane by {moved:.3g} R0, "
                               f"not small against the gap {gap0:.3g} R0")
+        # g is the geometry of the returned state: the checks and the next step's first
+        # stage look at it (geometry() would build the same Meridian again)
+        self._last_geometry = (p.ravel().copy(), g)
         return p
 
     def shape_problem(self, g: Meridian) -> str:
