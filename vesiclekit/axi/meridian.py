@@ -52,6 +52,7 @@ import numpy as np
 
 from ..errors import (ParameterError, StepFailure, check_choice, check_finite_array, check_int,
                       check_number)
+from .meridian_kernel import meridian_derivatives, meridian_geometry
 
 
 # ----------------------------------------------------------------------------
@@ -89,10 +90,14 @@ def spectral_matrices(N: int):
     SinC = np.sin(np.outer(t, kc))   # for odd derivatives of even fields
     CosS = np.cos(np.outer(t, ks))   # for odd derivatives of odd fields
     Sint = np.sin(np.outer(t, kc[1:])) / kc[1:]  # integration of cosine series
-    for a in (t, kc, ks, Ccos, Csin, Aeven, Aodd, v, SinC, CosS, Sint):
+    kc2, ks2 = kc**2, ks**2
+    ones_c, ones_s = np.ones(n + 1), np.ones(n - 1)
+    for a in (t, kc, ks, Ccos, Csin, Aeven, Aodd, v, SinC, CosS, Sint, kc2, ks2, ones_c,
+              ones_s):
         a.setflags(write=False)
     return {"t": t, "kc": kc, "ks": ks, "Ccos": Ccos, "Csin": Csin,
-            "Aeven": Aeven, "Aodd": Aodd, "v": v, "SinC": SinC, "CosS": CosS, "Sint": Sint}
+            "Aeven": Aeven, "Aodd": Aodd, "v": v, "SinC": SinC, "CosS": CosS, "Sint": Sint,
+            "kc2": kc2, "ks2": ks2, "ones_c": ones_c, "ones_s": ones_s}
 
 
 def _derivative_phase(p: int, odd: bool):
@@ -291,17 +296,19 @@ class Meridian:
         self.spectral = S
         self._S = S
         self.t = S["t"]
-        a = S["Aeven"] @ p[:, 0]
-        b = S["Aodd"] @ p[:, 1]
-        if filter_order is not None:
-            a = a * np.exp(-36.0 * (S["kc"] / self.degree) ** filter_order)
-            b = b * np.exp(-36.0 * (S["ks"] / self.degree) ** filter_order)
-        self.coef_x = a
-        self.coef_sigma = b
-        x = S["Ccos"] @ a
-        s = S["Csin"] @ b
-        self.points = np.column_stack([x, s])
-        self._geometry()
+        if filter_order is None:
+            fa, fb = S["ones_c"], S["ones_s"]
+        else:
+            fa = np.exp(-36.0 * (S["kc"] / self.degree) ** filter_order)
+            fb = np.exp(-36.0 * (S["ks"] / self.degree) ** filter_order)
+        a, b, rows = meridian_derivatives(
+            np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]), S["Aeven"],
+            S["Aodd"], S["Ccos"], S["Csin"], S["SinC"], S["CosS"], S["kc"], S["ks"],
+            S["kc2"], S["ks2"], fa, fb)
+        out, scal = meridian_geometry(a, b, rows, rows[6] ** 3, S["Aeven"], S["SinC"],
+                                      S["Ccos"], S["Sint"], S["kc"], S["kc2"], S["v"],
+                                      S["t"])
+        self._set_geometry(out, a, b, scal)
 
     # -- construction ----------------------------------------------------------
     @classmethod
@@ -328,62 +335,35 @@ class Meridian:
                                    lambda t: b * np.sin(t), **kw)
 
     # -- geometry ----------------------------------------------------------------
-    def _geometry(self):
-        S = self._S
-        a, b = self.coef_x, self.coef_sigma
-        x, s = self.points[:, 0], self.points[:, 1]
-        x1 = _node_derivs_even(a, S, 1)
-        x2 = _node_derivs_even(a, S, 2)
-        s1 = _node_derivs_odd(b, S, 1)
-        s2 = _node_derivs_odd(b, S, 2)
-        x1[0] = x1[-1] = 0.0  # parity: x' is odd
-        sp = np.hypot(x1, s1)
-        if np.any(sp <= 0):
+    def _set_geometry(self, rows, a, b, scal):
+        """The attributes from :func:`~vesiclekit.axi.meridian_kernel.meridian_geometry`'s
+        rows (the formulas of the module docstring)."""
+        if not np.isfinite(scal[2]):
             raise ParameterError("meridian has a node where dr/dt = 0: the curve is degenerate")
+        x, s, x1, s1, sp, nx, ns, ks, kp, H, K, lap, w, arc, a, cH, cs = rows
+        self.coef_x = a
+        self.coef_sigma = b
+        self.points = np.column_stack([x, s])
         self.ds_dt = sp
         self.dx_dt, self.dsigma_dt = x1, s1
-        nx = -s1 / sp
-        ns = x1 / sp
         self.normals = np.column_stack([nx, ns])
-        ks = (s1 * x2 - x1 * s2) / sp**3
-        kp = np.empty_like(ks)
-        inner = slice(1, -1)
-        kp[inner] = ns[inner] / s[inner]
-        kp[0], kp[-1] = ks[0], ks[-1]
         self.kappa_s, self.kappa_phi = ks, kp
-        H = 0.5 * (ks + kp)
         self.H = H
-        self.K = ks * kp
-        # derivatives of H through its own cosine series
-        cH = S["Aeven"] @ H
-        Ht = _node_derivs_even(cH, S, 1)
-        Htt = _node_derivs_even(cH, S, 2)
-        Ht[0] = Ht[-1] = 0.0
-        spt = (x1 * x2 + s1 * s2) / sp
-        spt[0] = spt[-1] = 0.0
-        Hss = (Htt - Ht * spt / sp) / sp**2
-        lap = np.empty_like(H)
-        lap[inner] = Hss[inner] + s1[inner] * Ht[inner] / (s[inner] * sp[inner] ** 2)
-        lap[0], lap[-1] = 2.0 * Hss[0], 2.0 * Hss[-1]
+        self.K = K
         self.lap_H = lap
         self.coef_H = cH
-        v = S["v"]
-        self.v = v
-        self.weights = 2.0 * np.pi * v * s * sp
+        self.v = self._S["v"]
+        self.weights = w
         self.area = float(self.weights.sum())
-        self.volume = float(np.pi * np.dot(v, s * s * x1))
-        xc = float(np.pi * np.dot(v, s * s * x1 * x)) / self.volume
-        self.centroid = np.array([xc, 0.0])
-        self.height = x
+        self.volume = float(scal[0])
+        self.centroid = np.array([float(scal[1]), 0.0])
+        self.height = self.points[:, 0]
         self.normal_z = nx
         self.up = np.array([1.0, 0.0])
         # arclength s(t) = a0 t + sum a_k sin(kt)/k of the cosine series of s'
-        cs = S["Aeven"] @ sp
         self.coef_ds = cs
-        self.length = float(cs[0] * np.pi)
-        self.arclength = cs[0] * self.t + S["Sint"] @ cs[1:]
-        self.arclength[0] = 0.0
-        self.arclength[-1] = self.length
+        self.length = float(scal[2])
+        self.arclength = arc
 
     @property
     def min_height(self) -> float:
