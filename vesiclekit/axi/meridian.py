@@ -371,11 +371,19 @@ class Meridian:
         return self.min_location()[1]
 
     def min_location(self):
-        """``(t, height)`` of the lowest point of the spectral curve (t = 0: the bottom pole)."""
-        i = int(np.argmin(self.points[:, 0]))
-        if i == 0 and eval_even(self.coef_x, self.t[1] * 1e-3, 2) >= 0:
-            return 0.0, float(self.points[0, 0])
-        return self._refine_min(i, with_t=True)
+        """``(t, height)`` of the lowest point of the spectral curve (t = 0: the bottom pole).
+
+        Found once per meridian (the gap, the contact test, the clustering and the image
+        quadrature all ask for it)."""
+        found = self.__dict__.get("_min_location")
+        if found is None:
+            i = int(np.argmin(self.points[:, 0]))
+            if i == 0 and eval_even(self.coef_x, self.t[1] * 1e-3, 2) >= 0:
+                found = (0.0, float(self.points[0, 0]))
+            else:
+                found = self._refine_min(i, with_t=True)
+            self._min_location = found
+        return found
 
     def _refine_min(self, i, with_t=False):
         lo = self.t[max(i - 1, 0)]

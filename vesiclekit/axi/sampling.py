@@ -120,13 +120,20 @@ def cos_sin_series(t, ce, so, tc):
 def contract(E, C):
     """``E @ C.T`` for a tall matrix ``E`` (M, K) and a few rows ``C`` (F, K), without BLAS
     threads (which fight numba and other processes for the cores)."""
+    return contract_rows(E, C).T.copy()
+
+
+@jit
+def contract_rows(E, C):
+    """``C @ E.T`` (F, M): :func:`contract`'s sums, one row per field (each sum over k in
+    ascending order)."""
     M, K = E.shape
     F = C.shape[0]
-    out = np.zeros((M, F))
+    out = np.zeros((F, M))
     for p in range(M):
         for f in range(F):
             acc = 0.0
             for k in range(K):
                 acc += E[p, k] * C[f, k]
-            out[p, f] = acc
+            out[f, p] = acc
     return out

@@ -290,21 +290,29 @@ class AxiStokes:
 
     # -- the single-layer operator -----------------------------------------------
     def single_layer(self, geom: Meridian, f) -> np.ndarray:
-        r""":math:`\frac1{4\pi}\int M f\,dl` at the nodes, (N, 2)."""
+        r""":math:`\frac1{4\pi}\int M f\,dl` at the nodes, (N, 2).
+
+        The samples stay in rows (one contiguous array per field), as the sums read them."""
         f = as_density(geom, f)
-        pl, ce, so, vf_e, vf_o, ve, vo, dx, dsg = self._sample(geom, f)
+        pl = self.plan(geom.N)
+        ce, so = _coefficients(geom, f)
+        fe = sampling.contract_rows(pl["Ecf"], ce)     # (3, Qf): x, sigma', f_x
+        fo = sampling.contract_rows(pl["Esf"], so)     # (3, Qf): sigma, x', f_sigma
+        le, lo, dx, dsg = sampling.sample_local(*pl["local_tables"], ce, so)
         tx = geom.points[:, 0].copy()
         ts = geom.points[:, 1].copy()
-        spf = np.hypot(vf_e[:, 1], vf_o[:, 1])
-        far = (tx, ts, vf_e[:, 0].copy(), vf_o[:, 0].copy(), pl["wf"] * spf, pl["pan"],
-               pl["lo"], pl["hi"], vf_e[:, 2].copy(), vf_o[:, 2].copy())
+        spf = np.hypot(fe[1], fo[1])
+        far = (tx, ts, fe[0], fo[0], pl["wf"] * spf, pl["pan"], pl["lo"], pl["hi"], fe[2],
+               fo[2])
         if self.wall:
-            u, u_img = image_apply_call(geom, self, pl, ce, so, (vf_e, vf_o, spf), far)
+            u, u_img = image_apply_call(geom, self, pl, ce, so, (fe[0], spf), far)
         else:
             u = ring_sums.free_far_sum(*far)
-        spl = np.hypot(ve[..., 1], vo[..., 1])
-        u += ring_sums.free_local_sum(tx, ts, dx, dsg, vo[..., 0].copy(), pl["wl"] * spl,
-                                      ve[..., 2].copy(), vo[..., 2].copy())
+        N, L = pl["wl"].shape
+        spl = np.hypot(le[1], lo[1]).reshape(N, L)
+        u += ring_sums.free_local_sum(tx, ts, dx.reshape(N, L), dsg.reshape(N, L),
+                                      lo[0].reshape(N, L), pl["wl"] * spl,
+                                      le[2].reshape(N, L), lo[2].reshape(N, L))
         if self.wall:
             u += u_img
         u /= FOUR_PI
@@ -428,15 +436,15 @@ def image_apply_call(geom, solver, pl, ce, so, shared, far):
     """The free far field and the wall-image velocity, ``(u_far, u_img)`` (a separate
     function so tests can watch the images).
 
-    ``shared`` = (values at the shared panel points, s'), ``far`` the arguments of
+    ``shared`` = (heights at the shared panel points, s' there), ``far`` the arguments of
     :func:`~vesiclekit.axi.ring_sums.free_far_sum`.  When no panel needs refining (the
     common case away from contact) the images use the shared points too.  (The two
     sums stay two loops: one loop with both ring kernels in its body runs slower than
     the two apart.)  The sums are those of :mod:`vesiclekit.axi.ring_sums`, the numbers
     of :mod:`vesiclekit.axi.kernels`' ``*_apply`` loops in vectorising ones."""
-    vf_e, vf_o, spf = shared
+    xf, spf = shared
     u_far = ring_sums.free_far_sum(*far)
-    if not solver.needs_image_refinement(geom, pl, vf_e[:, 0], spf):
+    if not solver.needs_image_refinement(geom, pl, xf, spf):
         solver.last_image_points = spf.size
         tx, ts, px, ps, pw, pan, lo, hi, fx, fs = far
         return u_far, ring_sums.image_sum(tx, ts, px, ps, pw, fx, fs)
