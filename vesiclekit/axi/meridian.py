@@ -414,8 +414,12 @@ class Meridian:
         to about this accuracy, so heights, and a gap, smaller than it are not
         resolved.
         """
-        k0 = (2 * self.degree) // 3
-        return float(np.abs(self.coef_x[k0:]).sum() + np.abs(self.coef_sigma[k0 - 1:]).sum())
+        err = self.__dict__.get("_resolution_error")
+        if err is None:
+            k0 = (2 * self.degree) // 3
+            err = float(np.abs(self.coef_x[k0:]).sum() + np.abs(self.coef_sigma[k0 - 1:]).sum())
+            self._resolution_error = err
+        return err
 
     @property
     def reduced_volume(self) -> float:

@@ -96,6 +96,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from functools import lru_cache
 
 import numpy as np
 
@@ -123,6 +124,14 @@ VOLUME_MOVE_SHARE = 0.1
 #: a meridian whose chord between two nodes is shorter than this share of the arc doubles
 #: back between them: not resolved by its nodes
 MIN_CHORD_RATIO = 0.5
+
+
+@lru_cache(maxsize=16)
+def _high_pass(n: int) -> np.ndarray:
+    """The filter :math:`1 - e^{-(2k/n)^8}`, k = 0..n, of
+    :meth:`AxiModel._restoring_tangential` (the same for every state of n + 1 nodes)."""
+    k = np.arange(n + 1, dtype=float)
+    return 1.0 - np.exp(-(2.0 * k / n) ** 8)
 
 
 class AxiModel(NodeClustering, MembraneModel):
@@ -314,9 +323,8 @@ class AxiModel(NodeClustering, MembraneModel):
         """
         S = g.spectral
         n = g.degree
-        k = S["kc"]
         c = S["Aeven"] @ np.log(g.ds_dt)
-        hp = c * (1.0 - np.exp(-(2.0 * k / n) ** 8))
+        hp = c * _high_pass(n)
         HP = S["Ccos"] @ hp
         sp = g.ds_dt
         beta = self.tangential_rate if rate is None else rate
