@@ -49,6 +49,7 @@ PARTS = [
     ("forces", "vesiclekit.dynamics.base", "membrane_traction", None),
     ("forces", "vesiclekit.axi.model", "membrane_traction", None),
     ("stokes: sampling the density", "vesiclekit.axi.solver", "AxiStokes", "_sample"),
+    ("stokes: sampling the density", "vesiclekit.axi.sampling", "contract_rows", None),
     ("stokes: free far field", "vesiclekit.axi.kernels", "free_far_apply", None),
     ("stokes: free far field", "vesiclekit.axi.ring_sums", "free_far_sum", None),
     ("stokes: free local (singular) rule", "vesiclekit.axi.kernels", "free_local_apply", None),
