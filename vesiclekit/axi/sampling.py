@@ -137,3 +137,67 @@ def contract_rows(E, C):
                 acc += E[p, k] * C[f, k]
             out[f, p] = acc
     return out
+
+
+@jit
+def sample_density(coef_x, coef_sigma, fx_nodes, fs_nodes, Aeven, Aodd, kc, Ecf, Esf, Ec,
+                   Es, dEc, dEs, wf, wl):
+    r"""Everything a single-layer solve samples, in one call: the coefficient rows of
+    :func:`~vesiclekit.axi.solver._coefficients`, their values at the shared panel
+    points (:func:`contract_rows`) and at the local points (:func:`sample_local`), and
+    the weights times the arclength rate there.
+
+    Parameters
+    ----------
+    coef_x, coef_sigma : arrays
+        The meridian's cosine (n+1) and sine (n-1) coefficients.
+    fx_nodes, fs_nodes : arrays (N,)
+        The density at the nodes.
+    Aeven, Aodd, kc : arrays
+        :func:`~vesiclekit.axi.meridian.spectral_matrices`' analysis matrices and
+        wavenumbers.
+    Ecf, Esf, (Ec, Es, dEc, dEs), wf, wl : arrays
+        The quadrature plan's tables (:func:`~vesiclekit.axi.solver.quadrature_plan`).
+
+    Returns
+    -------
+    ce, so : (3, n+1)
+        Cosine coefficients of :math:`x, \sigma', f_x`, sine coefficients of
+        :math:`\sigma, x', f_\sigma`.
+    fe, fo : (3, Qf)
+        Their values at the shared points.
+    wsf : (Qf,)
+        ``wf`` times :math:`s'` there.
+    le, lo, dx, dsg : (3, M), (3, M), (M,), (M,)
+        :func:`sample_local`'s values at the local points.
+    wsl : (N, L)
+        ``wl`` times :math:`s'` at the local points.
+    """
+    n1 = kc.size
+    n = n1 - 1
+    b = np.zeros(n1)
+    b[1:n] = coef_sigma
+    fs = np.zeros(n1)
+    fs[1:n] = np.dot(Aodd, fs_nodes)
+    ce = np.empty((3, n1))
+    so = np.empty((3, n1))
+    ce[0] = coef_x
+    ce[1] = kc * b
+    ce[2] = np.dot(Aeven, fx_nodes)
+    so[0] = b
+    so[1] = -kc * coef_x
+    so[2] = fs
+    fe = contract_rows(Ecf, ce)
+    fo = contract_rows(Esf, so)
+    Qf = wf.size
+    wsf = np.empty(Qf)
+    for p in range(Qf):
+        wsf[p] = wf[p] * math.hypot(fe[1, p], fo[1, p])
+    le, lo, dx, dsg = sample_local(Ec, Es, dEc, dEs, ce, so)
+    N, L = wl.shape
+    wsl = np.empty((N, L))
+    for i in range(N):
+        for l in range(L):
+            p = i * L + l
+            wsl[i, l] = wl[i, l] * math.hypot(le[1, p], lo[1, p])
+    return ce, so, fe, fo, wsf, le, lo, dx, dsg, wsl

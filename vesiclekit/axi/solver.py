@@ -207,13 +207,14 @@ class AxiStokes:
         delta = 2.0 * geom.points[:, 0] / geom.ds_dt
         return bool(geom.degree * delta.min() >= self.image_node_margin)
 
-    def needs_image_refinement(self, geom, pl, xf, spf) -> bool:
+    def needs_image_refinement(self, geom, pl, xf, spf=None, wsf=None) -> bool:
         """Whether any shared panel is too long for the image integrand (see :meth:`image_grid`).
 
         Checked on the panel's Gauss points (a slightly optimistic minimum
-        height, so the threshold is tightened by 20 %)."""
+        height, so the threshold is tightened by 20 %); ``xf`` their heights, and
+        ``spf`` the arclength rate there or ``wsf`` the weights times it."""
         P = pl["P"]
-        ell = (pl["wf"] * spf).reshape(P, -1).sum(axis=1)
+        ell = (pl["wf"] * spf if wsf is None else wsf).reshape(P, -1).sum(axis=1)
         hmin = np.minimum(xf.reshape(P, -1).min(axis=1), geom.min_height)
         return bool(np.any(ell > 0.8 * self.image_ratio * 2.0 * np.maximum(hmin, 0.0)))
 
@@ -295,24 +296,23 @@ class AxiStokes:
         The samples stay in rows (one contiguous array per field), as the sums read them."""
         f = as_density(geom, f)
         pl = self.plan(geom.N)
-        ce, so = _coefficients(geom, f)
-        fe = sampling.contract_rows(pl["Ecf"], ce)     # (3, Qf): x, sigma', f_x
-        fo = sampling.contract_rows(pl["Esf"], so)     # (3, Qf): sigma, x', f_sigma
-        le, lo, dx, dsg = sampling.sample_local(*pl["local_tables"], ce, so)
+        S = geom._S
+        # rows: fe = x, sigma', f_x and fo = sigma, x', f_sigma at the shared points
+        ce, so, fe, fo, wsf, le, lo, dx, dsg, wsl = sampling.sample_density(
+            geom.coef_x, geom.coef_sigma, np.ascontiguousarray(f[:, 0]),
+            np.ascontiguousarray(f[:, 1]), S["Aeven"], S["Aodd"], S["kc"], pl["Ecf"],
+            pl["Esf"], *pl["local_tables"], pl["wf"], pl["wl"])
         tx = geom.points[:, 0].copy()
         ts = geom.points[:, 1].copy()
-        spf = np.hypot(fe[1], fo[1])
-        far = (tx, ts, fe[0], fo[0], pl["wf"] * spf, pl["pan"], pl["lo"], pl["hi"], fe[2],
-               fo[2])
+        far = (tx, ts, fe[0], fo[0], wsf, pl["pan"], pl["lo"], pl["hi"], fe[2], fo[2])
         if self.wall:
-            u, u_img = image_apply_call(geom, self, pl, ce, so, (fe[0], spf), far)
+            u, u_img = image_apply_call(geom, self, pl, ce, so, (fe[0], wsf), far)
         else:
             u = ring_sums.free_far_sum(*far)
         N, L = pl["wl"].shape
-        spl = np.hypot(le[1], lo[1]).reshape(N, L)
         u += ring_sums.free_local_sum(tx, ts, dx.reshape(N, L), dsg.reshape(N, L),
-                                      lo[0].reshape(N, L), pl["wl"] * spl,
-                                      le[2].reshape(N, L), lo[2].reshape(N, L))
+                                      lo[0].reshape(N, L), wsl, le[2].reshape(N, L),
+                                      lo[2].reshape(N, L))
         if self.wall:
             u += u_img
         u /= FOUR_PI
@@ -436,16 +436,17 @@ def image_apply_call(geom, solver, pl, ce, so, shared, far):
     """The free far field and the wall-image velocity, ``(u_far, u_img)`` (a separate
     function so tests can watch the images).
 
-    ``shared`` = (heights at the shared panel points, s' there), ``far`` the arguments of
+    ``shared`` = (heights at the shared panel points, weights times s' there), ``far``
+    the arguments of
     :func:`~vesiclekit.axi.ring_sums.free_far_sum`.  When no panel needs refining (the
     common case away from contact) the images use the shared points too.  (The two
     sums stay two loops: one loop with both ring kernels in its body runs slower than
     the two apart.)  The sums are those of :mod:`vesiclekit.axi.ring_sums`, the numbers
     of :mod:`vesiclekit.axi.kernels`' ``*_apply`` loops in vectorising ones."""
-    xf, spf = shared
+    xf, wsf = shared
     u_far = ring_sums.free_far_sum(*far)
-    if not solver.needs_image_refinement(geom, pl, xf, spf):
-        solver.last_image_points = spf.size
+    if not solver.needs_image_refinement(geom, pl, xf, wsf=wsf):
+        solver.last_image_points = wsf.size
         tx, ts, px, ps, pw, pan, lo, hi, fx, fs = far
         return u_far, ring_sums.image_sum(tx, ts, px, ps, pw, fx, fs)
     if solver.image_on_nodes(geom):
