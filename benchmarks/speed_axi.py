@@ -58,6 +58,8 @@ PARTS = [
     ("stokes: wall images", "vesiclekit.axi.kernels", "image_apply", None),
     ("stokes: wall images", "vesiclekit.axi.ring_sums", "image_sum", None),
     ("stokes: sampling, local tables", "vesiclekit.axi.sampling", "sample_local", None),
+    # one call that samples both (the density at the shared points and the local tables)
+    ("stokes: sampling, local tables", "vesiclekit.axi.sampling", "sample_density", None),
     ("stokes: the rest of the solve", "vesiclekit.axi.solver", "AxiStokes", "single_layer"),
     ("stokes: single-layer matrix", "vesiclekit.axi.solver", "AxiStokes",
      "single_layer_matrix"),
