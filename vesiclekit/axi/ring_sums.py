@@ -1,20 +1,24 @@
-r"""The wall-image sum of a single-layer solve, arranged so that its loops vectorise (numba).
+r"""The ring-kernel sums of a single-layer solve, arranged so that their loops vectorise
+(numba).
 
-:func:`image_sum` computes exactly what :func:`vesiclekit.axi.kernels.image_apply`
-computes, the image velocity
+:func:`image_sum`, :func:`free_far_sum` and :func:`free_local_sum` compute exactly
+what :func:`vesiclekit.axi.kernels.image_apply`, :func:`~vesiclekit.axi.kernels.free_far_apply`
+and :func:`~vesiclekit.axi.kernels.free_local_apply` compute, e.g. the image velocity
 
 .. math:: u^{img}_\alpha(x_i) = \sum_p w_p\, M^{img}_{\alpha\beta}(x_i; y_p)\, f_\beta(y_p)
 
-with the closed-form ring kernel of :func:`~vesiclekit.axi.kernels.ring_image_closed`,
-to the last bit: every kernel value is formed by the same operations in the same
-order, and the sum over the points :math:`p` runs in the same order.  Only the
-arrangement differs.  The scalar kernel runs the arithmetic-geometric mean of one
-pair to convergence before it starts the next, a chain of dependent square roots
+with the closed-form ring kernel of :func:`~vesiclekit.axi.kernels.ring_image_closed`
+(and the free ring Stokeslet :func:`~vesiclekit.axi.kernels.ring_free` for the other
+two), to the last bit: every kernel value is formed by the same operations in the
+same order, and the sum over the points :math:`p` runs in the same order.  Only the
+arrangement differs.  The scalar kernels run the arithmetic-geometric mean of one
+pair to convergence before they start the next, a chain of dependent square roots
 and divisions that keeps the processor waiting; here, for one target, the AGM steps
-of all the points advance together (a point whose AGM has converged is held where
-the scalar loop would have stopped it), and the trapezoid rule of the rings near the
-axis (:math:`m < 0.1`) runs node by node over all of its points, so that
-independent pairs fill the vector units.
+of all the points advance together (:func:`_agm`: a point whose AGM has converged is
+held where the scalar loop would have stopped it), and the trapezoid rule of the
+image rings near the axis (:math:`m < 0.1`) runs node by node over all of its
+points, so that independent pairs fill the vector units.  The scalar kernels stay
+(the matrices of the Jacobian use them, and the tests compare the two).
 """
 from __future__ import annotations
 
