@@ -72,8 +72,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.linalg import LinearOperator, gmres
 
-from vesiclekit.errors import StepFailure, check_int, check_number
+from vesiclekit.errors import StepFailure, check_bool, check_choice, check_int, check_number
 from vesiclekit.physics.tractions import Traction
+
+
+#: Right preconditioners of the Schur system (:meth:`TensionField._preconditioner`).
+PRECONDITIONERS = ("local", "cells")
 
 
 def face_area_gradients(points, faces) -> np.ndarray:
@@ -155,12 +159,16 @@ class TensionField:
     and ``residual`` (the constraint's relative residual).
     """
 
-    def __init__(self, mobility, *, tol: float = 1e-8, maxiter: int = 2000):
+    def __init__(self, mobility, *, tol: float = 1e-8, maxiter: int = 2000,
+                 preconditioner: str = "local", warm_start: bool = False):
         self.mobility = mobility
         self.tol = check_number("tol", tol, gt=0, lt=1)
         self.maxiter = check_int("maxiter", maxiter, ge=1)
+        self.preconditioner = check_choice("preconditioner", preconditioner, PRECONDITIONERS)
+        self.warm_start = check_bool("warm_start", warm_start)
         self.last = None
         self.n_mobilities = 0   # counted mobility applications (the cost)
+        self.n_iterations = 0   # counted GMRES iterations
         self._warm = None
 
     def _apply(self, g, traction):
@@ -193,22 +201,23 @@ class TensionField:
         if scale == 0.0:
             gamma = zero
         else:
-            # right preconditioning by the diagonal's scale, S_ii ~ the cell's size w_i^(1/2)
-            # (a graded mesh's cells span decades of area)
-            p = np.sqrt(w / w.mean())
-            x0 = self._warm if self._warm is not None and self._warm.shape == w.shape else None
-            op = LinearOperator((n, n), matvec=lambda z: schur(z / p), dtype=float)
+            precond, unprecond = self._preconditioner(B, g.normals, w)
+            op = LinearOperator((n, n), matvec=lambda z: schur(precond(z)), dtype=float)
+            x0 = None
+            if self.warm_start and self._warm is not None and self._warm.shape == w.shape:
+                x0 = unprecond(project(self._warm))
 
             def cb(_):
                 count[0] += 1
-            z, info = gmres(op, b, x0=None if x0 is None else p * project(x0), rtol=self.tol,
-                            atol=0.0, restart=80, maxiter=max(1, self.maxiter // 80),
-                            callback=cb, callback_type="pr_norm")
+            z, info = gmres(op, b, x0=x0, rtol=self.tol, atol=0.0, restart=80,
+                            maxiter=max(1, self.maxiter // 80), callback=cb,
+                            callback_type="pr_norm")
+            self.n_iterations += count[0]
             if info != 0:
                 raise StepFailure(f"incompressible-membrane tension GMRES did not converge "
                                   f"in {count[0]} iterations (info {info})")
-            gamma = project(z / p)
-            self._warm = gamma.copy()
+            gamma = project(precond(z))
+            self._warm = gamma.copy() if self.warm_start else None
         u = u0 + self._apply(g, with_field(blank, field_traction(B, w, gamma), g.normals))
         rates = B.rates(u)
         dilation = float(w @ rates) / ww
@@ -217,6 +226,18 @@ class TensionField:
         self.last = {"gamma": gamma, "dilation": dilation, "residual": residual,
                      "iterations": count[0], "points": g.points}
         return u, gamma, dilation
+
+    def _preconditioner(self, B, normals, w):
+        """The right preconditioner ``z -> gamma`` of the Schur system and its inverse
+        (for a warm start): the factorised local Schur complement
+        (:mod:`vesiclekit.tri.incompressible_precond`), or the cells' linear size
+        :math:`w_i^{1/2}`, the scale of :math:`S`'s diagonal."""
+        if self.preconditioner == "local":
+            from vesiclekit.tri.incompressible_precond import LocalSchur
+            local = LocalSchur(B, normals, w)
+            return local.solve, local.matrix.dot
+        p = np.sqrt(w / w.mean())
+        return (lambda z: z / p), (lambda gamma: p * gamma)
 
     def velocity(self, g, traction) -> np.ndarray:
         """The constrained velocity (N, 3) alone (:meth:`solve`)."""
