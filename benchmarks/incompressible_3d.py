@@ -18,9 +18,13 @@ lambda = 1; ``--scene`` another preset from its own start)
 runs with ``[tension] model = "evans-rawicz"`` (mobile) and ``"incompressible"`` to the
 same physical end time with the default stiff integrator.  Printed per run: steps, rhs
 evaluations, CPU seconds, CPU per step, mobility applications per evaluation (the
-incompressible membrane's Schur system costs one per GMRES iteration) and the final
-centroid height and velocity; then the ratio of the CPU per step and per evaluation,
-incompressible over mobile.  A warm-up evaluation at level 2 compiles the kernels first,
+incompressible membrane's Schur system costs one per GMRES iteration), GMRES iterations
+per evaluation and the final centroid height and velocity; then the ratio of the CPU per
+step and per evaluation, incompressible over mobile.  The incompressible membrane runs
+once per field solve of ``--variants``: ``local`` (the default solve, preconditioned by
+the factorised local Schur complement, :mod:`vesiclekit.tri.incompressible_precond`) and
+``cells+warm`` (preconditioned by the cells' linear size and warm started from the
+previous solve).  A warm-up evaluation at level 2 compiles the kernels first,
 so that no run pays for the compilation.  CPU time, not wall time: the ratios are
 meaningful on a shared machine, the absolute seconds less so.
 """
@@ -45,19 +49,33 @@ def scene(model: str, height: float | None, preset: str = "paper-uncharged") -> 
     return Scene.from_dict(d)
 
 
-def run(model: str, level: int, t_end: float, height: float | None, preset: str) -> dict:
+#: The incompressible membrane's field solves compared: the Schur system right-preconditioned
+#: by the factorised local Schur complement from a zero start (the default), and by the cells'
+#: linear size warm started from the previous solve.
+VARIANTS = {"local": {"preconditioner": "local", "warm_start": False},
+            "cells+warm": {"preconditioner": "cells", "warm_start": True}}
+
+
+def run(model: str, level: int, t_end: float, height: float | None, preset: str,
+        variant: str = "local") -> dict:
     s = scene(model, height, preset)
     m = TriModel(s, resolution=level)
+    if m.tension_field is not None:
+        for key, value in VARIANTS[variant].items():
+            setattr(m.tension_field, key, value)
     cpu = time.process_time()
     summary, _ = simulate(s, "3d", resolution=level, t_end=t_end, model=m)
     cpu = time.process_time() - cpu
     field = m.tension_field
-    return {"model": model, "level": level, "steps": summary["steps"],
+    label = model if field is None else f"inc:{variant}"
+    return {"model": label, "level": level, "steps": summary["steps"],
             "evaluations": m.n_evaluations, "cpu_s": cpu,
             "cpu_per_step": cpu / max(summary["steps"], 1),
             "cpu_per_eval": cpu / max(m.n_evaluations, 1),
             "mobilities_per_eval": 1.0 if field is None else
             field.n_mobilities / max(m.n_evaluations, 1),
+            "iterations_per_eval": 0.0 if field is None else
+            field.n_iterations / max(m.n_evaluations, 1),
             "height": summary["centroid_height"], "velocity": summary["velocity"],
             "ok": summary["ok"], "status": summary["status"]}
 
@@ -119,6 +137,8 @@ def main(argv=None):
     p.add_argument("--height", type=float, default=None,
                    help="start height (R0); default 3 for paper-uncharged, else the preset's")
     p.add_argument("--scene", default="paper-uncharged")
+    p.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS),
+                   help="the field solves to compare (default: both)")
     p.add_argument("--validate", action="store_true", help="the rigid-sphere figures instead")
     a = p.parse_args(argv)
     if a.validate:
@@ -130,19 +150,21 @@ def main(argv=None):
         m = TriModel(scene(model, a.height, a.scene), resolution=2)
         m.rhs(0.0, m.initial_state())
     print(f"{'model':>15} {'lev':>3} {'steps':>5} {'evals':>5} {'cpu_s':>8} {'cpu/step':>9} "
-          f"{'mob/eval':>8} {'z_c':>8} {'velocity':>9}")
+          f"{'it/eval':>7} {'mob/eval':>8} {'z_c':>8} {'velocity':>9}")
     for level in a.levels:
-        rows = [run(model, level, a.t_end, a.height, a.scene)
-                for model in ("evans-rawicz", "incompressible")]
+        rows = [run("evans-rawicz", level, a.t_end, a.height, a.scene)] + \
+            [run("incompressible", level, a.t_end, a.height, a.scene, v) for v in a.variants]
         for r in rows:
             print(f"{r['model']:>15} {r['level']:>3} {r['steps']:>5} {r['evaluations']:>5} "
                   f"{r['cpu_s']:>8.2f} {r['cpu_per_step']:>9.3f} "
-                  f"{r['mobilities_per_eval']:>8.1f} {r['height']:>8.4f} "
-                  f"{r['velocity']:>9.4f}  {r['status']}{'' if r['ok'] else ' (not ok)'}")
-        mob, inc = rows
-        print(f"level {level}: CPU per step incompressible/mobile = "
-              f"{inc['cpu_per_step'] / mob['cpu_per_step']:.2f}, per evaluation = "
-              f"{inc['cpu_per_eval'] / mob['cpu_per_eval']:.2f}", flush=True)
+                  f"{r['iterations_per_eval']:>7.1f} {r['mobilities_per_eval']:>8.1f} "
+                  f"{r['height']:>8.4f} {r['velocity']:>9.4f}  "
+                  f"{r['status']}{'' if r['ok'] else ' (not ok)'}")
+        mob = rows[0]
+        for inc in rows[1:]:
+            print(f"level {level}: CPU per step {inc['model']}/mobile = "
+                  f"{inc['cpu_per_step'] / mob['cpu_per_step']:.2f}, per evaluation = "
+                  f"{inc['cpu_per_eval'] / mob['cpu_per_eval']:.2f}", flush=True)
 
 
 if __name__ == "__main__":

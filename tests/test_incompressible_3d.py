@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from vesiclekit import exact
+from vesiclekit.dynamics.trackers import Tracker
 from vesiclekit.scene import Scene
 from vesiclekit.tri import incompressible as inc
 from vesiclekit.tri.incompressible import AreaGradient, held_sphere_drag, material_velocity
@@ -255,3 +256,80 @@ def test_the_equilibrium_gap_is_the_mobile_one():
         assert summary["status"] == "equilibrium", summary["message"]
         gaps[model] = summary["gap"]
     assert abs(gaps["incompressible"] / gaps["evans-rawicz"] - 1.0) < 1e-4
+
+
+class _Interrupt(Tracker):
+    """Ctrl-C, in process: a KeyboardInterrupt once the run has passed ``t_stop``."""
+
+    priority = 90
+
+    def __init__(self, t_stop):
+        self.t_stop, self.done = t_stop, False
+
+    def handle(self, step, run):
+        if step.t >= self.t_stop and not self.done:
+            self.done = True
+            raise KeyboardInterrupt
+
+
+@pytest.mark.slow
+def test_an_interrupted_incompressible_run_resumes_as_the_uninterrupted_one():
+    # the field is a function of the state alone (GMRES from zero, a preconditioner of the
+    # current geometry): the Jacobian formed again on resuming is the one the
+    # uninterrupted run formed, and the resumed run takes the same steps to round-off
+    import tempfile
+
+    from vesiclekit.dynamics.simulate import simulate
+    d = Scene.preset("paper-charged").to_dict()
+    d["tension"]["model"] = "incompressible"
+    d["start"]["height"] = 2.0
+    sc = Scene.from_dict(d)
+    interrupt = _Interrupt(0.5)
+    with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
+        s1, tr1 = simulate(sc, "3d", out=a, resolution=2, t_end=1.0)
+        with pytest.raises(KeyboardInterrupt):
+            simulate(sc, "3d", out=b, resolution=2, t_end=1.0, trackers=[interrupt])
+        s2, tr2 = simulate(sc, "3d", out=b, resolution=2, t_end=1.0, resume=True)
+    assert s2["resumed"] and s1["status"] == s2["status"] == "end_time"
+    assert s1["steps"] == s2["steps"]
+    assert np.abs(np.asarray(tr1.shapes[-1]) - np.asarray(tr2.shapes[-1])).max() < 1e-11
+    assert abs(s1["tension_max"] - s2["tension_max"]) < 1e-9
+
+
+def test_the_local_schur_preconditioner_cuts_the_iterations_to_the_same_field():
+    # the same constrained velocity from both preconditioners; the local Schur complement
+    # needs a fraction of the cell-size scaling's iterations, more so on the finer mesh
+    iterations = {}
+    for level in (2, 3):
+        m = TriModel(_scene(height=2.0), resolution=level)
+        g = m.geometry(m.initial_state())
+        tr = m.traction(g)
+        field = m.tension_field
+        u = {}
+        for pc in ("cells", "local"):
+            field.preconditioner = pc
+            u[pc] = field.velocity(g, tr)
+            iterations[level, pc] = field.last["iterations"]
+            assert field.last["residual"] < 1e-7
+        assert np.abs(u["cells"] - u["local"]).max() < 1e-6 * np.abs(u["cells"]).max()
+    assert iterations[2, "local"] < 0.6 * iterations[2, "cells"]
+    assert iterations[3, "local"] < 0.35 * iterations[3, "cells"]
+    assert iterations[3, "local"] < 2 * iterations[2, "local"]
+
+
+def test_the_local_schur_complement_is_symmetric_positive_definite():
+    from vesiclekit.tri.incompressible_precond import LocalSchur, area_gradient_matrix
+    mesh = _jittered()
+    x = mesh.vertices
+    B = AreaGradient(x, mesh.faces)
+    w = _cells(mesh, x)
+    nrm = x / np.linalg.norm(x, axis=1, keepdims=True)
+    # the sparse B is the operator's own: the rates of a random velocity
+    u = np.random.default_rng(1).standard_normal(x.shape)
+    assert np.allclose(area_gradient_matrix(B) @ u.ravel(), B.rates(u), rtol=0, atol=1e-13)
+    P = LocalSchur(B, nrm, w)
+    A = P.matrix.toarray()
+    assert np.abs(A - A.T).max() < 1e-14 * np.abs(A).max()
+    assert np.linalg.eigvalsh(A).min() > 0
+    r = np.random.default_rng(2).standard_normal(len(x))
+    assert np.allclose(A @ P.solve(r), r, atol=1e-10)

@@ -54,9 +54,13 @@ The constraint and its Schur complement
     and positive semi-definite up to the quadrature's singular corrections.  With the
     orthogonal projection :math:`\Pi = I - \mathbf w\mathbf w^T/|\mathbf w|^2` the
     system is :math:`\Pi S\Pi\gamma = \Pi B\mathbf u_0` on :math:`\gamma\perp\mathbf w`,
-    solved by GMRES (one mobility per iteration; right-preconditioned by the scale
-    :math:`w_i^{1/2}` of :math:`S`'s diagonal, the cells' linear size; warm started from the
-    previous solve), and :math:`\dot\epsilon = \mathbf w\cdot B\mathbf u/|\mathbf w|^2`.
+    solved by GMRES (one mobility per iteration), right-preconditioned by the inverse of
+    the sparse local Schur complement :math:`B\,D\,W^{-1}B^T`, :math:`D` each node's
+    self-mobility (:mod:`vesiclekit.tri.incompressible_precond`), and started from zero:
+    the field is a function of the state alone, not of the solves before it (a resumed
+    run repeats the uninterrupted one; the stiff integrator's Jacobian differentiates
+    the velocity, and a warm start's history would enter it divided by the
+    differencing step).  :math:`\dot\epsilon = \mathbf w\cdot B\mathbf u/|\mathbf w|^2`.
     Because :math:`\mathbf w\cdot\gamma = 0`, the field does no work on the constrained
     flow, :math:`-\gamma\cdot B\mathbf u = -\dot\epsilon\,\mathbf w\cdot\gamma = 0`:
     the energy balance of the mobile model (dissipation = the conservative forces'
@@ -153,10 +157,19 @@ class TensionField:
         GMRES relative tolerance of the projected Schur system (module docstring).
     maxiter : int
         Largest number of GMRES iterations (restart 80).
+    preconditioner : {"local", "cells"}
+        The GMRES's right preconditioner: the factorised local Schur complement
+        (:mod:`vesiclekit.tri.incompressible_precond`), or the scale :math:`w_i^{1/2}` of
+        :math:`S`'s diagonal (the cells' linear size).
+    warm_start : bool
+        Start each GMRES from the previous solve's field (fewer iterations with
+        ``"cells"``; the field then depends on the order of the evaluations, within the
+        tolerance: a resumed run no longer repeats the uninterrupted one).
 
     After :meth:`velocity`, ``last`` holds the field of the last solve: ``gamma``
     (zero-mean part, unit-g0 form), ``dilation`` (:math:`\dot\epsilon`), ``iterations``
-    and ``residual`` (the constraint's relative residual).
+    and ``residual`` (the constraint's relative residual); ``n_mobilities`` and
+    ``n_iterations`` count the mobility applications and GMRES iterations of all solves.
     """
 
     def __init__(self, mobility, *, tol: float = 1e-8, maxiter: int = 2000,

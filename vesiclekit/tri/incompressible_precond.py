@@ -86,7 +86,9 @@ class LocalSchur:
     def __init__(self, area_gradient, normals, weights):
         B = area_gradient_matrix(area_gradient)
         self.matrix = (B @ local_mobility(normals, weights) @ B.T).tocsc()
-        self._lu = splu(self.matrix)
+        # symmetric: a minimum-degree ordering of P itself, pivots on the diagonal
+        self._lu = splu(self.matrix, permc_spec="MMD_AT_PLUS_A",
+                        options={"SymmetricMode": True})
 
     def solve(self, r) -> np.ndarray:
         r""":math:`P^{-1} r`."""
