@@ -333,3 +333,24 @@ def test_the_local_schur_complement_is_symmetric_positive_definite():
     assert np.linalg.eigvalsh(A).min() > 0
     r = np.random.default_rng(2).standard_normal(len(x))
     assert np.allclose(A @ P.solve(r), r, atol=1e-10)
+
+
+@pytest.mark.parametrize("restart", [5, 80])
+def test_the_field_gmres_returns_the_solution_and_its_image(restart):
+    # A z = b with the image T z of the solution from the Krylov vectors' images, against a
+    # dense solve; restarted or not, from zero or from a start
+    from vesiclekit.tri.incompressible_precond import gmres_with_images
+    rng = np.random.default_rng(4)
+    n = 40
+    A = np.eye(n) * 3.0 + rng.standard_normal((n, n)) / np.sqrt(n)
+    T = rng.standard_normal((7, n))
+    b = rng.standard_normal(n)
+    exact_z = np.linalg.solve(A, b)
+    for x0 in (None, rng.standard_normal(n)):
+        z, image, iterations, converged = gmres_with_images(
+            lambda v: (A @ v, T @ v), b, tol=1e-11, restart=restart, maxiter=500, x0=x0)
+        assert converged and 5 <= iterations < 500
+        assert np.abs(z - exact_z).max() < 1e-9 * np.abs(exact_z).max()
+        assert np.abs(image - T @ exact_z).max() < 1e-9 * np.abs(T @ exact_z).max()
+    *_, converged = gmres_with_images(lambda v: (A @ v, T @ v), b, tol=1e-11, maxiter=3)
+    assert not converged

@@ -78,6 +78,7 @@ from scipy.sparse.linalg import LinearOperator, gmres
 
 from vesiclekit.errors import StepFailure, check_bool, check_choice, check_int, check_number
 from vesiclekit.physics.tractions import Traction
+from vesiclekit.tri.incompressible_precond import gmres_with_images
 
 
 #: Right preconditioners of the Schur system (:meth:`TensionField._preconditioner`).
@@ -201,43 +202,38 @@ class TensionField:
         def project(v):
             return v - w * (w @ v) / ww
 
-        def schur(gamma):
-            gamma = project(gamma)
+        def schur(z):
+            """(S gamma, u) for gamma = Pi P^-1 z: the field's Schur product and the
+            velocity of minus its traction, M[W^-1 B^T gamma]."""
+            gamma = project(precond(z))
             u = self._apply(g, with_field(blank, -field_traction(B, w, gamma), g.normals))
-            return project(B.rates(u))
+            return project(B.rates(u)), u
 
         u0 = self._apply(g, traction)
         b = project(B.rates(u0))
-        scale = float(np.linalg.norm(b))
-        n = w.size
-        count = [0]
-        if scale == 0.0:
-            gamma = zero
+        iterations = 0
+        if float(np.linalg.norm(b)) == 0.0:
+            gamma, u = zero, u0
         else:
             precond, unprecond = self._preconditioner(B, g.normals, w)
-            op = LinearOperator((n, n), matvec=lambda z: schur(precond(z)), dtype=float)
-            x0 = None
+            x0 = image0 = None
             if self.warm_start and self._warm is not None and self._warm.shape == w.shape:
                 x0 = unprecond(project(self._warm))
-
-            def cb(_):
-                count[0] += 1
-            z, info = gmres(op, b, x0=x0, rtol=self.tol, atol=0.0, restart=80,
-                            maxiter=max(1, self.maxiter // 80), callback=cb,
-                            callback_type="pr_norm")
-            self.n_iterations += count[0]
-            if info != 0:
+            z, u_field, iterations, converged = gmres_with_images(
+                schur, b, tol=self.tol, restart=80, maxiter=self.maxiter, x0=x0)
+            self.n_iterations += iterations
+            if not converged:
                 raise StepFailure(f"incompressible-membrane tension GMRES did not converge "
-                                  f"in {count[0]} iterations (info {info})")
+                                  f"in {iterations} iterations")
             gamma = project(precond(z))
             self._warm = gamma.copy() if self.warm_start else None
-        u = u0 + self._apply(g, with_field(blank, field_traction(B, w, gamma), g.normals))
+            u = u0 - u_field     # the field's velocity, from the Krylov vectors' own
         rates = B.rates(u)
         dilation = float(w @ rates) / ww
         residual = float(np.linalg.norm(rates - dilation * w) / max(np.linalg.norm(B.rates(u0)),
                                                                    1e-300))
         self.last = {"gamma": gamma, "dilation": dilation, "residual": residual,
-                     "iterations": count[0], "points": g.points}
+                     "iterations": iterations, "points": g.points}
         return u, gamma, dilation
 
     def _preconditioner(self, B, normals, w):

@@ -93,3 +93,83 @@ class LocalSchur:
     def solve(self, r) -> np.ndarray:
         r""":math:`P^{-1} r`."""
         return self._lu.solve(np.asarray(r, dtype=float))
+
+
+def gmres_with_images(apply, b, *, tol: float, restart: int = 80, maxiter: int = 2000,
+                      x0=None):
+    r"""GMRES for :math:`A z = b` that also returns the image :math:`T z` of the solution
+    under a second linear map :math:`T` evaluated with :math:`A`.
+
+    ``apply(v) -> (A v, T v)``.  The field's solve needs the constrained velocity as well
+    as the field, and both are the same combination :math:`z = \sum_k y_k v_k` of the
+    Krylov vectors: keeping :math:`T v_k` (the velocity of each vector's traction) gives
+    :math:`T z = \sum_k y_k\,T v_k` without applying the mobility again.  Arnoldi with
+    classical Gram-Schmidt done twice, Givens rotations for the residual (the least-squares
+    residual :math:`|\beta e_1 - \bar H y|`), restarted every ``restart`` iterations.
+
+    Parameters
+    ----------
+    apply : callable
+        ``v (n,) -> (A v (n,), T v (any shape))``, both linear in ``v``.
+    b : (n,)
+    tol : float
+        Stop when the residual is below ``tol |b|``.
+    x0 : (n,), optional
+        A start (one more application, for its residual and image); zero by default.
+
+    Returns
+    -------
+    z, Tz, iterations, converged
+    """
+    b = np.asarray(b, dtype=float)
+    n = b.size
+    target = tol * float(np.linalg.norm(b))
+    if x0 is None:
+        z, image, r = np.zeros(n), None, b.copy()
+    else:
+        az, image = apply(x0)
+        z, image, r = np.array(x0, dtype=float), np.asarray(image, dtype=float), b - az
+    iterations = 0
+    while True:
+        beta = float(np.linalg.norm(r))
+        if beta <= target or iterations >= maxiter:
+            return z, image, iterations, beta <= target
+        m = min(restart, maxiter - iterations)
+        V = np.zeros((m + 1, n))
+        AV = np.zeros((m, n))
+        H = np.zeros((m + 1, m))
+        cs, sn = np.zeros(m), np.zeros(m)
+        g = np.zeros(m + 1)
+        g[0] = beta
+        V[0] = r / beta
+        images = []
+        k = 0
+        while k < m:
+            av, tv = apply(V[k])
+            AV[k] = av
+            images.append(np.asarray(tv, dtype=float))
+            w = av.copy()
+            h = V[:k + 1] @ w
+            w -= h @ V[:k + 1]
+            h2 = V[:k + 1] @ w          # once more: orthogonal to round-off
+            w -= h2 @ V[:k + 1]
+            H[:k + 1, k] = h + h2
+            H[k + 1, k] = float(np.linalg.norm(w))
+            if H[k + 1, k] > 0.0:
+                V[k + 1] = w / H[k + 1, k]
+            for j in range(k):          # the previous rotations on the new column
+                H[j, k], H[j + 1, k] = (cs[j] * H[j, k] + sn[j] * H[j + 1, k],
+                                        -sn[j] * H[j, k] + cs[j] * H[j + 1, k])
+            rho = float(np.hypot(H[k, k], H[k + 1, k]))
+            cs[k], sn[k] = (1.0, 0.0) if rho == 0.0 else (H[k, k] / rho, H[k + 1, k] / rho)
+            H[k, k], H[k + 1, k] = rho, 0.0
+            g[k], g[k + 1] = cs[k] * g[k], -sn[k] * g[k]
+            k += 1
+            iterations += 1
+            if abs(g[k]) <= target:     # (a breakdown, H[k+1, k] = 0, lands here too)
+                break
+        y = np.linalg.solve(np.triu(H[:k, :k]), g[:k]) if k else np.zeros(0)
+        z = z + y @ V[:k]
+        step = sum(c * t for c, t in zip(y, images))
+        image = step if image is None else image + step
+        r = r - y @ AV[:k]
