@@ -1,4 +1,4 @@
-r"""A sparse preconditioner of the incompressible membrane's Schur system.
+r"""The incompressible membrane's Schur system: its sparse preconditioner and its GMRES.
 
 The tension field :math:`\gamma` of :mod:`vesiclekit.tri.incompressible` solves
 :math:`\Pi S\Pi\gamma = \Pi B\mathbf u_0` with :math:`S = B\,\mathcal M\,W^{-1}B^T`, one
@@ -34,6 +34,9 @@ two-ring of each node; it is factorised once (sparse LU) per geometry, and
 :math:`P^{-1}` is the right preconditioner of the GMRES.  What is left between
 :math:`S` and :math:`P` is the nonlocal part of the mobility, a smooth spread of the
 long-wavelength modes that GMRES resolves in a few iterations more per level.
+
+:func:`gmres_with_images` is the GMRES: it keeps the velocity of each Krylov vector's
+traction, so that the constrained velocity is had without a further mobility.
 """
 from __future__ import annotations
 
