@@ -6,6 +6,8 @@ Usage::
     python benchmarks/incompressible_3d.py --levels 2 --t-end 1.0
     python benchmarks/incompressible_3d.py --scene paper-charged --levels 2 --t-end 60
     python benchmarks/incompressible_3d.py --validate --levels 2 3 4   # the rigid sphere
+    python benchmarks/incompressible_3d.py --first --levels 2 3 4      # the first solve
+    python benchmarks/incompressible_3d.py --first --scene paper-screened --levels 3 --graded
 
 ``--validate`` prints instead, per level, the free sphere (settling speed of both membranes
 against Stokes and Hadamard-Rybczynski, the surface speed in the sphere's frame, the tension
@@ -24,7 +26,9 @@ step and per evaluation, incompressible over mobile.  The incompressible membran
 once per field solve of ``--variants``: ``local`` (the default solve, preconditioned by
 the factorised local Schur complement, :mod:`vesiclekit.tri.incompressible_precond`) and
 ``cells+warm`` (preconditioned by the cells' linear size and warm started from the
-previous solve).  A warm-up evaluation at level 2 compiles the kernels first,
+previous solve); ``local+warm`` and ``cells`` are the other two combinations.
+``--first`` prints instead the iterations and CPU seconds of the field's first solve, at the
+scene's start, with each preconditioner from a zero start.  A warm-up evaluation at level 2 compiles the kernels first,
 so that no run pays for the compilation.  CPU time, not wall time: the ratios are
 meaningful on a shared machine, the absolute seconds less so.
 """
@@ -53,7 +57,26 @@ def scene(model: str, height: float | None, preset: str = "paper-uncharged") -> 
 #: by the factorised local Schur complement from a zero start (the default), and by the cells'
 #: linear size warm started from the previous solve.
 VARIANTS = {"local": {"preconditioner": "local", "warm_start": False},
-            "cells+warm": {"preconditioner": "cells", "warm_start": True}}
+            "cells+warm": {"preconditioner": "cells", "warm_start": True},
+            "local+warm": {"preconditioner": "local", "warm_start": True},
+            "cells": {"preconditioner": "cells", "warm_start": False}}
+
+
+def first_solve(level: int | None, height: float | None, preset: str) -> dict:
+    """GMRES iterations and CPU seconds of the field's solve at the scene's start, from
+    zero, with each preconditioner (``level`` None: the scene's default mesh, graded
+    toward the film when it has a wall)."""
+    m = TriModel(scene("incompressible", height, preset), resolution=level)
+    g = m.geometry(m.initial_state())
+    traction = m.traction(g)
+    field = m.tension_field
+    out = {"nodes": m.mesh0.n_vertices}
+    for pc in ("cells", "local"):
+        field.preconditioner = pc
+        cpu = time.process_time()
+        field.velocity(g, traction)
+        out[pc] = (field.last["iterations"], time.process_time() - cpu)
+    return out
 
 
 def run(model: str, level: int, t_end: float, height: float | None, preset: str,
@@ -137,8 +160,12 @@ def main(argv=None):
     p.add_argument("--height", type=float, default=None,
                    help="start height (R0); default 3 for paper-uncharged, else the preset's")
     p.add_argument("--scene", default="paper-uncharged")
-    p.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS),
-                   help="the field solves to compare (default: both)")
+    p.add_argument("--variants", nargs="+", default=["local", "cells+warm"],
+                   choices=list(VARIANTS), help="the field solves to compare")
+    p.add_argument("--first", action="store_true",
+                   help="the iterations of the first field solve with each preconditioner")
+    p.add_argument("--graded", action="store_true",
+                   help="with --first: the scene's default (graded) mesh too")
     p.add_argument("--validate", action="store_true", help="the rigid-sphere figures instead")
     a = p.parse_args(argv)
     if a.validate:
@@ -146,6 +173,15 @@ def main(argv=None):
         return
     if a.height is None and a.scene == "paper-uncharged":
         a.height = 3.0
+    if a.first:
+        print(f"{'mesh':>8} {'nodes':>6} {'it cells':>8} {'it local':>8} {'cpu cells':>9} "
+              f"{'cpu local':>9}")
+        for level in a.levels + ([None] if a.graded else []):
+            r = first_solve(level, a.height, a.scene)
+            print(f"{'default' if level is None else level:>8} {r['nodes']:>6} "
+                  f"{r['cells'][0]:>8} {r['local'][0]:>8} {r['cells'][1]:>9.2f} "
+                  f"{r['local'][1]:>9.2f}", flush=True)
+        return
     for model in ("evans-rawicz", "incompressible"):   # compile the kernels of both paths
         m = TriModel(scene(model, a.height, a.scene), resolution=2)
         m.rhs(0.0, m.initial_state())
