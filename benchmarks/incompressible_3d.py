@@ -23,10 +23,11 @@ evaluations, CPU seconds, CPU per step, mobility applications per evaluation (th
 incompressible membrane's Schur system costs one per GMRES iteration), GMRES iterations
 per evaluation and the final centroid height and velocity; then the ratio of the CPU per
 step and per evaluation, incompressible over mobile.  The incompressible membrane runs
-once per field solve of ``--variants``: ``local`` (the default solve, preconditioned by
-the factorised local Schur complement, :mod:`vesiclekit.tri.incompressible_precond`) and
-``cells+warm`` (preconditioned by the cells' linear size and warm started from the
-previous solve); ``local+warm`` and ``cells`` are the other two combinations.
+once per field solve of ``--variants``: by default ``local+warm`` (the model's solve,
+preconditioned by the factorised local Schur complement,
+:mod:`vesiclekit.tri.incompressible_precond`, warm started from the previous solve) and
+``cells+warm`` (preconditioned by the cells' linear size instead); ``local`` and ``cells``
+start each solve from zero.
 ``--first`` prints instead the iterations and CPU seconds of the field's first solve, at the
 scene's start, with each preconditioner from a zero start.  A warm-up evaluation at level 2 compiles the kernels first,
 so that no run pays for the compilation.  CPU time, not wall time: the ratios are
@@ -54,11 +55,11 @@ def scene(model: str, height: float | None, preset: str = "paper-uncharged") -> 
 
 
 #: The incompressible membrane's field solves compared: the Schur system right-preconditioned
-#: by the factorised local Schur complement from a zero start (the default), and by the cells'
-#: linear size warm started from the previous solve.
-VARIANTS = {"local": {"preconditioner": "local", "warm_start": False},
+#: by the factorised local Schur complement (the model's default) or by the cells' linear size,
+#: each warm started from the previous solve or started from zero.
+VARIANTS = {"local+warm": {"preconditioner": "local", "warm_start": True},
             "cells+warm": {"preconditioner": "cells", "warm_start": True},
-            "local+warm": {"preconditioner": "local", "warm_start": True},
+            "local": {"preconditioner": "local", "warm_start": False},
             "cells": {"preconditioner": "cells", "warm_start": False}}
 
 
@@ -80,7 +81,7 @@ def first_solve(level: int | None, height: float | None, preset: str) -> dict:
 
 
 def run(model: str, level: int, t_end: float, height: float | None, preset: str,
-        variant: str = "local") -> dict:
+        variant: str = "local+warm") -> dict:
     s = scene(model, height, preset)
     m = TriModel(s, resolution=level)
     if m.tension_field is not None:
@@ -160,7 +161,7 @@ def main(argv=None):
     p.add_argument("--height", type=float, default=None,
                    help="start height (R0); default 3 for paper-uncharged, else the preset's")
     p.add_argument("--scene", default="paper-uncharged")
-    p.add_argument("--variants", nargs="+", default=["local", "cells+warm"],
+    p.add_argument("--variants", nargs="+", default=["local+warm", "cells+warm"],
                    choices=list(VARIANTS), help="the field solves to compare")
     p.add_argument("--first", action="store_true",
                    help="the iterations of the first field solve with each preconditioner")

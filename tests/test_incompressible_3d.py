@@ -273,11 +273,18 @@ class _Interrupt(Tracker):
 
 
 @pytest.mark.slow
-def test_an_interrupted_incompressible_run_resumes_as_the_uninterrupted_one():
-    # the field is a function of the state alone (GMRES from zero, a preconditioner of the
-    # current geometry): the Jacobian formed again on resuming is the one the
-    # uninterrupted run formed, and the resumed run takes the same steps to round-off
+@pytest.mark.parametrize("warm_start", [True, False])
+def test_an_interrupted_incompressible_run_resumes_as_the_uninterrupted_one(warm_start,
+                                                                            monkeypatch):
+    # warm started, the field depends on the solves before it (within the GMRES
+    # tolerance), and the stiff integrator's Jacobian differentiates it with a step of
+    # 1e-6: the checkpoint carries the warm start the Jacobian was formed from, and the
+    # resumed run forms the same Jacobian again.  From zero the field is a function of
+    # the state alone.  Either way the resumed run takes the same steps to round-off.
     import tempfile
+    init = inc.TensionField.__init__
+    monkeypatch.setattr(inc.TensionField, "__init__",
+                        lambda self, mobility, **kw: init(self, mobility, warm_start=warm_start))
 
     from vesiclekit.dynamics.simulate import simulate
     d = Scene.preset("paper-charged").to_dict()
@@ -305,6 +312,7 @@ def test_the_local_schur_preconditioner_cuts_the_iterations_to_the_same_field():
         g = m.geometry(m.initial_state())
         tr = m.traction(g)
         field = m.tension_field
+        field.warm_start = False     # each solve from zero
         u = {}
         for pc in ("cells", "local"):
             field.preconditioner = pc

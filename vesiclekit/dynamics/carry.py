@@ -54,6 +54,9 @@ def restore(state, integrator, stepper, model, detector) -> None:
         if key in value and (np.ndim(value[key]) == 0 or np.size(value[key]) != n
                              or not np.all(np.isfinite(value[key]))):
             value.pop(key)
+    restore_start = getattr(model, "restore_jacobian_start", None)
+    if restore_start is not None:   # what the model formed the Jacobian from
+        restore_start({k[6:]: v for k, v in value.items() if k.startswith("model_")})
     try:
         integrator.restore_state(value, model.rhs)
     except RETRYABLE:

@@ -56,11 +56,13 @@ The constraint and its Schur complement
     system is :math:`\Pi S\Pi\gamma = \Pi B\mathbf u_0` on :math:`\gamma\perp\mathbf w`,
     solved by GMRES (one mobility per iteration), right-preconditioned by the inverse of
     the sparse local Schur complement :math:`B\,D\,W^{-1}B^T`, :math:`D` each node's
-    self-mobility (:mod:`vesiclekit.tri.incompressible_precond`), and started from zero:
-    the field is a function of the state alone, not of the solves before it (a resumed
-    run repeats the uninterrupted one; the stiff integrator's Jacobian differentiates
-    the velocity, and a warm start's history would enter it divided by the
-    differencing step).  :math:`\dot\epsilon = \mathbf w\cdot B\mathbf u/|\mathbf w|^2`.
+    self-mobility (:mod:`vesiclekit.tri.incompressible_precond`), and warm started from
+    the previous solve's field.  The stiff integrator's Jacobian differentiates the
+    velocity with a step of :math:`10^{-6}`, which magnifies the warm start's history
+    (within the tolerance) in it: a resumed run forms its Jacobian again from the warm
+    start the uninterrupted run formed it with (:meth:`TensionField.begin_jacobian`,
+    :meth:`TensionField.resume_state`).
+    :math:`\dot\epsilon = \mathbf w\cdot B\mathbf u/|\mathbf w|^2`.
     Because :math:`\mathbf w\cdot\gamma = 0`, the field does no work on the constrained
     flow, :math:`-\gamma\cdot B\mathbf u = -\dot\epsilon\,\mathbf w\cdot\gamma = 0`:
     the energy balance of the mobile model (dissipation = the conservative forces'
@@ -163,9 +165,11 @@ class TensionField:
         (:mod:`vesiclekit.tri.incompressible_precond`), or the scale :math:`w_i^{1/2}` of
         :math:`S`'s diagonal (the cells' linear size).
     warm_start : bool
-        Start each GMRES from the previous solve's field (fewer iterations with
-        ``"cells"``; the field then depends on the order of the evaluations, within the
-        tolerance: a resumed run no longer repeats the uninterrupted one).
+        Start each GMRES from the previous solve's field (about half the iterations on a
+        settling vesicle).  The field then depends, within the tolerance, on the solves
+        before it; what a resumed run needs to repeat the uninterrupted one is carried
+        (:meth:`resume_state`, :meth:`begin_jacobian`).  False: from zero, the field a
+        function of the state alone.
 
     After :meth:`velocity`, ``last`` holds the field of the last solve: ``gamma``
     (zero-mean part, unit-g0 form), ``dilation`` (:math:`\dot\epsilon`), ``iterations``
@@ -174,7 +178,7 @@ class TensionField:
     """
 
     def __init__(self, mobility, *, tol: float = 1e-8, maxiter: int = 2000,
-                 preconditioner: str = "local", warm_start: bool = False):
+                 preconditioner: str = "local", warm_start: bool = True):
         self.mobility = mobility
         self.tol = check_number("tol", tol, gt=0, lt=1)
         self.maxiter = check_int("maxiter", maxiter, ge=1)
@@ -184,6 +188,7 @@ class TensionField:
         self.n_mobilities = 0   # counted mobility applications (the cost)
         self.n_iterations = 0   # counted GMRES iterations
         self._warm = None
+        self._jacobian_warm = None
 
     def _apply(self, g, traction):
         self.n_mobilities += 1
@@ -235,6 +240,34 @@ class TensionField:
         self.last = {"gamma": gamma, "dilation": dilation, "residual": residual,
                      "iterations": iterations, "points": g.points}
         return u, gamma, dilation
+
+    # -- what a run carries (vesiclekit.dynamics.carry): with a warm start the field is a
+    # function of the solves before it, and the stiff integrator's Jacobian, which
+    # differentiates the velocity with a step of 1e-6, magnifies that history.  A resumed
+    # run forms its Jacobian again from the warm start the uninterrupted run formed it with.
+    def begin_jacobian(self) -> None:
+        """Note the warm start a Jacobian is formed from (the model's ``jacobian``)."""
+        self._jacobian_warm = None if self._warm is None else self._warm.copy()
+
+    def resume_state(self) -> dict:
+        """The warm starts of the next solve and of the Jacobian in use (empty without a
+        warm start)."""
+        if not self.warm_start:
+            return {}
+        return {"warm": self._warm, "jacobian_warm": getattr(self, "_jacobian_warm", None)}
+
+    def restore_jacobian_start(self, state: dict) -> None:
+        """Before the Jacobian is formed again on resuming: its warm start."""
+        self._warm = self._fitting(state.get("jacobian_warm"))
+
+    def restore_resume_state(self, state: dict) -> None:
+        """After it: the warm start of the next solve."""
+        self._warm = self._fitting(state.get("warm"))
+
+    def _fitting(self, v):
+        if not self.warm_start or v is None or np.ndim(v) != 1:
+            return None
+        return np.array(v, dtype=float)
 
     def _preconditioner(self, B, normals, w):
         """The right preconditioner ``z -> gamma`` of the Schur system and its inverse

@@ -335,8 +335,18 @@ class TriModel(MembraneModel):
         the power iteration's vector (:meth:`stiffest_rate`), and the monitors of
         :meth:`check_state` (the accepted area, the lowest energy)."""
         tau = None if self.stabilizer is None else self.stabilizer._tau
-        return {"stabilizer_tau": tau, "stiff_vector": self._stiff_vector,
-                "accepted_area": self._accepted_area, "lowest_energy": self._lowest_energy}
+        out = {"stabilizer_tau": tau, "stiff_vector": self._stiff_vector,
+               "accepted_area": self._accepted_area, "lowest_energy": self._lowest_energy}
+        if self.tension_field is not None:   # its warm starts (tri.incompressible)
+            out.update({f"tension_{k}": v for k, v in self.tension_field.resume_state().items()})
+        return out
+
+    def restore_jacobian_start(self, state: dict) -> None:
+        """Before the integrator forms its Jacobian again on resuming: the tension field's
+        warm start it was formed from (:meth:`TensionField.restore_jacobian_start`)."""
+        if self.tension_field is not None:
+            self.tension_field.restore_jacobian_start(
+                {k[8:]: v for k, v in state.items() if k.startswith("tension_")})
 
     def restore_resume_state(self, state: dict) -> None:
         """Take back a :meth:`resume_state` (on resuming, after :meth:`restore_saved`);
@@ -351,6 +361,9 @@ class TriModel(MembraneModel):
         for key in ("accepted_area", "lowest_energy"):
             if state.get(key) is not None:
                 setattr(self, f"_{key}", float(state[key]))
+        if self.tension_field is not None:
+            self.tension_field.restore_resume_state(
+                {k[8:]: v for k, v in state.items() if k.startswith("tension_")})
 
     # ------------------------------------------------------------------ pieces
     def geometry(self, y):
@@ -647,6 +660,8 @@ class TriModel(MembraneModel):
         cost one right-hand side per unknown); dense only when asked (``np.asarray``),
         its shifted systems are N x N."""
         from vesiclekit.tri.implicit import normal_linearisation
+        if self.tension_field is not None:   # what a resumed run forms it from again
+            self.tension_field.begin_jacobian()
         J = normal_linearisation(self, np.asarray(y, dtype=float).ravel())
         if self._mobility_fix is not None:   # graded mesh: vesiclekit.tri.mobility_fix
             from vesiclekit.tri.graded import RemeshAwareJacobian
