@@ -332,8 +332,9 @@ class TriModel(MembraneModel):
         """What the model carries from one evaluation to the next, for a checkpoint: the
         warm start of the tangential stabilisation's solve (its solution is only within
         its CG tolerance of the exact one, so it depends on where the solve started),
-        the power iteration's vector (:meth:`stiffest_rate`), and the monitors of
-        :meth:`check_state` (the accepted area, the lowest energy)."""
+        the power iteration's vector (:meth:`stiffest_rate`), the monitors of
+        :meth:`check_state` (the accepted area, the lowest energy), and an incompressible
+        membrane's warm starts (``tension_``, :meth:`TensionField.resume_state`)."""
         tau = None if self.stabilizer is None else self.stabilizer._tau
         out = {"stabilizer_tau": tau, "stiff_vector": self._stiff_vector,
                "accepted_area": self._accepted_area, "lowest_energy": self._lowest_energy}
