@@ -71,6 +71,7 @@ def first_solve(level: int | None, height: float | None, preset: str) -> dict:
     g = m.geometry(m.initial_state())
     traction = m.traction(g)
     field = m.tension_field
+    field.warm_start = False    # each from zero
     out = {"nodes": m.mesh0.n_vertices}
     for pc in ("cells", "local"):
         field.preconditioner = pc
