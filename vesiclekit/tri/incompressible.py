@@ -221,7 +221,7 @@ class TensionField:
             gamma, u = zero, u0
         else:
             precond, unprecond = self._preconditioner(B, g.normals, w)
-            x0 = image0 = None
+            x0 = None
             if self.warm_start and self._warm is not None and self._warm.shape == w.shape:
                 x0 = unprecond(project(self._warm))
             z, u_field, iterations, converged = gmres_with_images(
