@@ -6,6 +6,8 @@ Usage::
     python benchmarks/incompressible_3d.py --levels 2 --t-end 1.0
     python benchmarks/incompressible_3d.py --scene paper-charged --levels 2 --t-end 60
     python benchmarks/incompressible_3d.py --validate --levels 2 3 4   # the rigid sphere
+    python benchmarks/incompressible_3d.py --first --levels 2 3 4      # the first solve
+    python benchmarks/incompressible_3d.py --first --scene paper-screened --levels 3 --graded
 
 ``--validate`` prints instead, per level, the free sphere (settling speed of both membranes
 against Stokes and Hadamard-Rybczynski, the surface speed in the sphere's frame, the tension
@@ -18,9 +20,16 @@ lambda = 1; ``--scene`` another preset from its own start)
 runs with ``[tension] model = "evans-rawicz"`` (mobile) and ``"incompressible"`` to the
 same physical end time with the default stiff integrator.  Printed per run: steps, rhs
 evaluations, CPU seconds, CPU per step, mobility applications per evaluation (the
-incompressible membrane's Schur system costs one per GMRES iteration) and the final
-centroid height and velocity; then the ratio of the CPU per step and per evaluation,
-incompressible over mobile.  A warm-up evaluation at level 2 compiles the kernels first,
+incompressible membrane's Schur system costs one per GMRES iteration), GMRES iterations
+per evaluation and the final centroid height and velocity; then the ratio of the CPU per
+step and per evaluation, incompressible over mobile.  The incompressible membrane runs
+once per field solve of ``--variants``: by default ``local+warm`` (the model's solve,
+preconditioned by the factorised local Schur complement,
+:mod:`vesiclekit.tri.incompressible_precond`, warm started from the previous solve) and
+``cells+warm`` (preconditioned by the cells' linear size instead); ``local`` and ``cells``
+start each solve from zero.
+``--first`` prints instead the iterations and CPU seconds of the field's first solve, at the
+scene's start, with each preconditioner from a zero start.  A warm-up evaluation at level 2 compiles the kernels first,
 so that no run pays for the compilation.  CPU time, not wall time: the ratios are
 meaningful on a shared machine, the absolute seconds less so.
 """
@@ -45,19 +54,53 @@ def scene(model: str, height: float | None, preset: str = "paper-uncharged") -> 
     return Scene.from_dict(d)
 
 
-def run(model: str, level: int, t_end: float, height: float | None, preset: str) -> dict:
+#: The incompressible membrane's field solves compared: the Schur system right-preconditioned
+#: by the factorised local Schur complement (the model's default) or by the cells' linear size,
+#: each warm started from the previous solve or started from zero.
+VARIANTS = {"local+warm": {"preconditioner": "local", "warm_start": True},
+            "cells+warm": {"preconditioner": "cells", "warm_start": True},
+            "local": {"preconditioner": "local", "warm_start": False},
+            "cells": {"preconditioner": "cells", "warm_start": False}}
+
+
+def first_solve(level: int | None, height: float | None, preset: str) -> dict:
+    """GMRES iterations and CPU seconds of the field's solve at the scene's start, from
+    zero, with each preconditioner (``level`` None: the scene's default mesh, graded
+    toward the film when it has a wall)."""
+    m = TriModel(scene("incompressible", height, preset), resolution=level)
+    g = m.geometry(m.initial_state())
+    traction = m.traction(g)
+    field = m.tension_field
+    field.warm_start = False    # each from zero
+    out = {"nodes": m.mesh0.n_vertices}
+    for pc in ("cells", "local"):
+        field.preconditioner = pc
+        cpu = time.process_time()
+        field.velocity(g, traction)
+        out[pc] = (field.last["iterations"], time.process_time() - cpu)
+    return out
+
+
+def run(model: str, level: int, t_end: float, height: float | None, preset: str,
+        variant: str = "local+warm") -> dict:
     s = scene(model, height, preset)
     m = TriModel(s, resolution=level)
+    if m.tension_field is not None:
+        for key, value in VARIANTS[variant].items():
+            setattr(m.tension_field, key, value)
     cpu = time.process_time()
     summary, _ = simulate(s, "3d", resolution=level, t_end=t_end, model=m)
     cpu = time.process_time() - cpu
     field = m.tension_field
-    return {"model": model, "level": level, "steps": summary["steps"],
+    label = model if field is None else f"inc:{variant}"
+    return {"model": label, "level": level, "steps": summary["steps"],
             "evaluations": m.n_evaluations, "cpu_s": cpu,
             "cpu_per_step": cpu / max(summary["steps"], 1),
             "cpu_per_eval": cpu / max(m.n_evaluations, 1),
             "mobilities_per_eval": 1.0 if field is None else
             field.n_mobilities / max(m.n_evaluations, 1),
+            "iterations_per_eval": 0.0 if field is None else
+            field.n_iterations / max(m.n_evaluations, 1),
             "height": summary["centroid_height"], "velocity": summary["velocity"],
             "ok": summary["ok"], "status": summary["status"]}
 
@@ -119,6 +162,12 @@ def main(argv=None):
     p.add_argument("--height", type=float, default=None,
                    help="start height (R0); default 3 for paper-uncharged, else the preset's")
     p.add_argument("--scene", default="paper-uncharged")
+    p.add_argument("--variants", nargs="+", default=["local+warm", "cells+warm"],
+                   choices=list(VARIANTS), help="the field solves to compare")
+    p.add_argument("--first", action="store_true",
+                   help="the iterations of the first field solve with each preconditioner")
+    p.add_argument("--graded", action="store_true",
+                   help="with --first: the scene's default (graded) mesh too")
     p.add_argument("--validate", action="store_true", help="the rigid-sphere figures instead")
     a = p.parse_args(argv)
     if a.validate:
@@ -126,23 +175,34 @@ def main(argv=None):
         return
     if a.height is None and a.scene == "paper-uncharged":
         a.height = 3.0
+    if a.first:
+        print(f"{'mesh':>8} {'nodes':>6} {'it cells':>8} {'it local':>8} {'cpu cells':>9} "
+              f"{'cpu local':>9}")
+        for level in a.levels + ([None] if a.graded else []):
+            r = first_solve(level, a.height, a.scene)
+            print(f"{'default' if level is None else level:>8} {r['nodes']:>6} "
+                  f"{r['cells'][0]:>8} {r['local'][0]:>8} {r['cells'][1]:>9.2f} "
+                  f"{r['local'][1]:>9.2f}", flush=True)
+        return
     for model in ("evans-rawicz", "incompressible"):   # compile the kernels of both paths
         m = TriModel(scene(model, a.height, a.scene), resolution=2)
         m.rhs(0.0, m.initial_state())
     print(f"{'model':>15} {'lev':>3} {'steps':>5} {'evals':>5} {'cpu_s':>8} {'cpu/step':>9} "
-          f"{'mob/eval':>8} {'z_c':>8} {'velocity':>9}")
+          f"{'it/eval':>7} {'mob/eval':>8} {'z_c':>8} {'velocity':>9}")
     for level in a.levels:
-        rows = [run(model, level, a.t_end, a.height, a.scene)
-                for model in ("evans-rawicz", "incompressible")]
+        rows = [run("evans-rawicz", level, a.t_end, a.height, a.scene)] + \
+            [run("incompressible", level, a.t_end, a.height, a.scene, v) for v in a.variants]
         for r in rows:
             print(f"{r['model']:>15} {r['level']:>3} {r['steps']:>5} {r['evaluations']:>5} "
                   f"{r['cpu_s']:>8.2f} {r['cpu_per_step']:>9.3f} "
-                  f"{r['mobilities_per_eval']:>8.1f} {r['height']:>8.4f} "
-                  f"{r['velocity']:>9.4f}  {r['status']}{'' if r['ok'] else ' (not ok)'}")
-        mob, inc = rows
-        print(f"level {level}: CPU per step incompressible/mobile = "
-              f"{inc['cpu_per_step'] / mob['cpu_per_step']:.2f}, per evaluation = "
-              f"{inc['cpu_per_eval'] / mob['cpu_per_eval']:.2f}", flush=True)
+                  f"{r['iterations_per_eval']:>7.1f} {r['mobilities_per_eval']:>8.1f} "
+                  f"{r['height']:>8.4f} {r['velocity']:>9.4f}  "
+                  f"{r['status']}{'' if r['ok'] else ' (not ok)'}")
+        mob = rows[0]
+        for inc in rows[1:]:
+            print(f"level {level}: CPU per step {inc['model']}/mobile = "
+                  f"{inc['cpu_per_step'] / mob['cpu_per_step']:.2f}, per evaluation = "
+                  f"{inc['cpu_per_eval'] / mob['cpu_per_eval']:.2f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -54,9 +54,15 @@ The constraint and its Schur complement
     and positive semi-definite up to the quadrature's singular corrections.  With the
     orthogonal projection :math:`\Pi = I - \mathbf w\mathbf w^T/|\mathbf w|^2` the
     system is :math:`\Pi S\Pi\gamma = \Pi B\mathbf u_0` on :math:`\gamma\perp\mathbf w`,
-    solved by GMRES (one mobility per iteration; right-preconditioned by the scale
-    :math:`w_i^{1/2}` of :math:`S`'s diagonal, the cells' linear size; warm started from the
-    previous solve), and :math:`\dot\epsilon = \mathbf w\cdot B\mathbf u/|\mathbf w|^2`.
+    solved by GMRES (one mobility per iteration), right-preconditioned by the inverse of
+    the sparse local Schur complement :math:`B\,D\,W^{-1}B^T`, :math:`D` each node's
+    self-mobility (:mod:`vesiclekit.tri.incompressible_precond`), and warm started from
+    the previous solve's field.  The stiff integrator's Jacobian differentiates the
+    velocity with a step of :math:`10^{-6}`, which magnifies the warm start's history
+    (within the tolerance) in it: a resumed run forms its Jacobian again from the warm
+    start the uninterrupted run formed it with (:meth:`TensionField.begin_jacobian`,
+    :meth:`TensionField.resume_state`).
+    :math:`\dot\epsilon = \mathbf w\cdot B\mathbf u/|\mathbf w|^2`.
     Because :math:`\mathbf w\cdot\gamma = 0`, the field does no work on the constrained
     flow, :math:`-\gamma\cdot B\mathbf u = -\dot\epsilon\,\mathbf w\cdot\gamma = 0`:
     the energy balance of the mobile model (dissipation = the conservative forces'
@@ -72,8 +78,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.linalg import LinearOperator, gmres
 
-from vesiclekit.errors import StepFailure, check_int, check_number
+from vesiclekit.errors import StepFailure, check_bool, check_choice, check_int, check_number
 from vesiclekit.physics.tractions import Traction
+from vesiclekit.tri.incompressible_precond import gmres_with_images
+
+
+#: Right preconditioners of the Schur system (:meth:`TensionField._preconditioner`).
+PRECONDITIONERS = ("local", "cells")
 
 
 def face_area_gradients(points, faces) -> np.ndarray:
@@ -149,19 +160,35 @@ class TensionField:
         GMRES relative tolerance of the projected Schur system (module docstring).
     maxiter : int
         Largest number of GMRES iterations (restart 80).
+    preconditioner : {"local", "cells"}
+        The GMRES's right preconditioner: the factorised local Schur complement
+        (:mod:`vesiclekit.tri.incompressible_precond`), or the scale :math:`w_i^{1/2}` of
+        :math:`S`'s diagonal (the cells' linear size).
+    warm_start : bool
+        Start each GMRES from the previous solve's field (about half the iterations on a
+        settling vesicle).  The field then depends, within the tolerance, on the solves
+        before it; what a resumed run needs to repeat the uninterrupted one is carried
+        (:meth:`resume_state`, :meth:`begin_jacobian`).  False: from zero, the field a
+        function of the state alone.
 
     After :meth:`velocity`, ``last`` holds the field of the last solve: ``gamma``
     (zero-mean part, unit-g0 form), ``dilation`` (:math:`\dot\epsilon`), ``iterations``
-    and ``residual`` (the constraint's relative residual).
+    and ``residual`` (the constraint's relative residual); ``n_mobilities`` and
+    ``n_iterations`` count the mobility applications and GMRES iterations of all solves.
     """
 
-    def __init__(self, mobility, *, tol: float = 1e-8, maxiter: int = 2000):
+    def __init__(self, mobility, *, tol: float = 1e-8, maxiter: int = 2000,
+                 preconditioner: str = "local", warm_start: bool = True):
         self.mobility = mobility
         self.tol = check_number("tol", tol, gt=0, lt=1)
         self.maxiter = check_int("maxiter", maxiter, ge=1)
+        self.preconditioner = check_choice("preconditioner", preconditioner, PRECONDITIONERS)
+        self.warm_start = check_bool("warm_start", warm_start)
         self.last = None
         self.n_mobilities = 0   # counted mobility applications (the cost)
+        self.n_iterations = 0   # counted GMRES iterations
         self._warm = None
+        self._jacobian_warm = None
 
     def _apply(self, g, traction):
         self.n_mobilities += 1
@@ -180,43 +207,79 @@ class TensionField:
         def project(v):
             return v - w * (w @ v) / ww
 
-        def schur(gamma):
-            gamma = project(gamma)
+        def schur(z):
+            """(S gamma, u) for gamma = Pi P^-1 z: the field's Schur product and the
+            velocity of minus its traction, M[W^-1 B^T gamma]."""
+            gamma = project(precond(z))
             u = self._apply(g, with_field(blank, -field_traction(B, w, gamma), g.normals))
-            return project(B.rates(u))
+            return project(B.rates(u)), u
 
         u0 = self._apply(g, traction)
         b = project(B.rates(u0))
-        scale = float(np.linalg.norm(b))
-        n = w.size
-        count = [0]
-        if scale == 0.0:
-            gamma = zero
+        iterations = 0
+        if float(np.linalg.norm(b)) == 0.0:
+            gamma, u = zero, u0
         else:
-            # right preconditioning by the diagonal's scale, S_ii ~ the cell's size w_i^(1/2)
-            # (a graded mesh's cells span decades of area)
-            p = np.sqrt(w / w.mean())
-            x0 = self._warm if self._warm is not None and self._warm.shape == w.shape else None
-            op = LinearOperator((n, n), matvec=lambda z: schur(z / p), dtype=float)
-
-            def cb(_):
-                count[0] += 1
-            z, info = gmres(op, b, x0=None if x0 is None else p * project(x0), rtol=self.tol,
-                            atol=0.0, restart=80, maxiter=max(1, self.maxiter // 80),
-                            callback=cb, callback_type="pr_norm")
-            if info != 0:
+            precond, unprecond = self._preconditioner(B, g.normals, w)
+            x0 = None
+            if self.warm_start and self._warm is not None and self._warm.shape == w.shape:
+                x0 = unprecond(project(self._warm))
+            z, u_field, iterations, converged = gmres_with_images(
+                schur, b, tol=self.tol, restart=80, maxiter=self.maxiter, x0=x0)
+            self.n_iterations += iterations
+            if not converged:
                 raise StepFailure(f"incompressible-membrane tension GMRES did not converge "
-                                  f"in {count[0]} iterations (info {info})")
-            gamma = project(z / p)
-            self._warm = gamma.copy()
-        u = u0 + self._apply(g, with_field(blank, field_traction(B, w, gamma), g.normals))
+                                  f"in {iterations} iterations")
+            gamma = project(precond(z))
+            self._warm = gamma.copy() if self.warm_start else None
+            u = u0 - u_field     # the field's velocity, from the Krylov vectors' own
         rates = B.rates(u)
         dilation = float(w @ rates) / ww
         residual = float(np.linalg.norm(rates - dilation * w) / max(np.linalg.norm(B.rates(u0)),
                                                                    1e-300))
         self.last = {"gamma": gamma, "dilation": dilation, "residual": residual,
-                     "iterations": count[0], "points": g.points}
+                     "iterations": iterations, "points": g.points}
         return u, gamma, dilation
+
+    # -- what a run carries (vesiclekit.dynamics.carry): with a warm start the field is a
+    # function of the solves before it, and the stiff integrator's Jacobian, which
+    # differentiates the velocity with a step of 1e-6, magnifies that history.  A resumed
+    # run forms its Jacobian again from the warm start the uninterrupted run formed it with.
+    def begin_jacobian(self) -> None:
+        """Note the warm start a Jacobian is formed from (the model's ``jacobian``)."""
+        self._jacobian_warm = None if self._warm is None else self._warm.copy()
+
+    def resume_state(self) -> dict:
+        """The warm starts of the next solve and of the Jacobian in use (empty without a
+        warm start)."""
+        if not self.warm_start:
+            return {}
+        return {"warm": self._warm, "jacobian_warm": getattr(self, "_jacobian_warm", None)}
+
+    def restore_jacobian_start(self, state: dict) -> None:
+        """Before the Jacobian is formed again on resuming: its warm start."""
+        self._warm = self._fitting(state.get("jacobian_warm"))
+
+    def restore_resume_state(self, state: dict) -> None:
+        """After it: the warm start of the next solve."""
+        self._warm = self._fitting(state.get("warm"))
+
+    def _fitting(self, v):
+        if not self.warm_start or v is None or np.ndim(v) != 1:
+            return None
+        return np.array(v, dtype=float)
+
+    def _preconditioner(self, B, normals, w):
+        """The right preconditioner ``z -> gamma`` of the Schur system and its inverse
+        (for a warm start): the factorised local Schur complement
+        (:mod:`vesiclekit.tri.incompressible_precond`), or the cells' linear size
+        :math:`w_i^{1/2}`, the scale of :math:`S`'s diagonal."""
+        if self.preconditioner == "local":
+            from vesiclekit.tri.incompressible_precond import LocalSchur
+            local = LocalSchur(B, normals, w)
+            return local.solve, local.matrix.dot
+        p = np.sqrt(w / w.mean())
+        return (lambda z: z / p), (lambda gamma: p * gamma)
 
     def velocity(self, g, traction) -> np.ndarray:
         """The constrained velocity (N, 3) alone (:meth:`solve`)."""
