@@ -214,7 +214,12 @@ class NormalLinearisation:
         correction by Woodbury's formula (m more solves, once).
         """
         n = self.A.shape[0]
-        lu = scipy.linalg.lu_factor(np.eye(n) - c * self.A, check_finite=False)
+        # I - cA formed in one fresh array and factored in place: at a few thousand
+        # nodes every extra N x N temporary (an identity, a copy for LAPACK) costs a
+        # sizeable part of the LU itself
+        W = np.multiply(self.A, -c, order="F")   # LAPACK's order: no copy
+        W[np.diag_indices(n)] += 1.0
+        lu = scipy.linalg.lu_factor(W, overwrite_a=True, check_finite=False)
 
         def solve0(r):
             r = np.asarray(r, dtype=float)
@@ -236,6 +241,12 @@ class NormalLinearisation:
 
 def rigid_motions(points) -> np.ndarray:
     """Orthonormal basis (3N x 6) of the rigid translations and rotations of ``points``."""
+    return np.linalg.qr(_rigid_columns(points))[0]
+
+
+def _rigid_columns(points) -> np.ndarray:
+    """The translations along x, y, z and the rotations about axes through the mean
+    node, :math:`\mathbf e_k\times(\mathbf x_i - \bar{\mathbf x})`, as 3N x 6 columns."""
     x = np.asarray(points, dtype=float)
     d = x - x.mean(axis=0)
     cols = []
@@ -247,8 +258,45 @@ def rigid_motions(points) -> np.ndarray:
         e = np.zeros(3)
         e[k] = 1.0
         cols.append(np.cross(e, d).ravel())
-    Q, _ = np.linalg.qr(np.column_stack(cols))
-    return Q
+    return np.column_stack(cols)
+
+
+def rigid_response(model, y, eps: float = 1e-6):
+    r"""The model's exact response to the six rigid motions: ``(Q, JQ)``, ``Q`` the
+    orthonormal basis of :func:`rigid_motions` and ``JQ`` :math:`= \partial\mathbf F/
+    \partial\mathbf y\; Q`.
+
+    Half of it is known without an evaluation: the wall (a horizontal plane) and
+    gravity make the model invariant under horizontal translations,
+    :math:`J\mathbf t_x = J\mathbf t_y = 0`, and equivariant under rotations about
+    the vertical, :math:`\mathbf F(R\mathbf y) = R\mathbf F(\mathbf y)`, so the
+    rotation about :math:`\mathbf e_z` gives :math:`\mathbf e_z\times\mathbf F_i`
+    at each node.  The vertical translation and the two tilts are central differences
+    of the rhs (6 evaluations), the tangential stabiliser solved tightly so that its CG
+    tolerance does not pollute the differences.  With ``C = QR`` (the raw columns),
+    :math:`JQ = (JC) R^{-1}`.
+    """
+    y = np.asarray(y, dtype=float).ravel()
+    C = _rigid_columns(y.reshape(-1, 3))
+    Q, R = np.linalg.qr(C)
+    JC = np.zeros_like(C)
+    f0 = model.rhs(0.0, y).reshape(-1, 3)
+    JC[:, 5] = np.cross(np.array([0.0, 0.0, 1.0]), f0).ravel()
+    stab_model = model.stabilizer
+    old_rtol = None if stab_model is None else stab_model.rtol
+    if stab_model is not None:
+        stab_model.rtol = 1e-12
+    try:
+        for k in (2, 3, 4):
+            size = float(np.linalg.norm(C[:, k]))
+            q = C[:, k] / size
+            JC[:, k] = size * (model.rhs(0.0, y + eps * q)
+                               - model.rhs(0.0, y - eps * q)) / (2.0 * eps)
+    finally:
+        if stab_model is not None:
+            stab_model.rtol = old_rtol
+        model._cache = None
+    return Q, scipy.linalg.solve_triangular(R, JC.T, trans="T", lower=False).T
 
 
 def normal_linearisation(model, y) -> NormalLinearisation:
@@ -272,22 +320,8 @@ def normal_linearisation(model, y) -> NormalLinearisation:
     # A normal-only linearisation is badly wrong along rigid motions: a translation
     # seen as normal displacements n.e crowds the nodes, and the discrete bending
     # traction answers (|J0 e_z| of order 10 where the model's response is ~0); the state
-    # moves along exactly that direction.  Make J exact there, from central
-    # differences of the rhs (12 rhs, the stabiliser solved tightly so that its CG
-    # tolerance does not pollute the differences).
-    Q = rigid_motions(p)
-    eps = 1e-6
-    stab_model = model.stabilizer
-    old_rtol = None if stab_model is None else stab_model.rtol
-    if stab_model is not None:
-        stab_model.rtol = 1e-12
-    try:
-        JQ = np.column_stack([(model.rhs(0.0, y + eps * q) - model.rhs(0.0, y - eps * q))
-                              / (2.0 * eps) for q in Q.T])
-    finally:
-        if stab_model is not None:
-            stab_model.rtol = old_rtol
-        model._cache = None
+    # moves along exactly that direction.  Make J exact there (rigid_response).
+    Q, JQ = rigid_response(model, y)
     E = JQ - np.column_stack([J.base_matvec(q) for q in Q.T])
     J = NormalLinearisation(nrm, SL, tangential, Q, E)
     J.traction_response = (L, u, v)   # for corrections formed on top (tri.mobility_fix)

@@ -354,18 +354,36 @@ class TriModel(MembraneModel):
 
     # ------------------------------------------------------------------ pieces
     def geometry(self, y):
-        """Surface geometry of the state ``y``."""
+        """Surface geometry of the state ``y`` (the last one is kept: the volume
+        correction, the checks and the next step's evaluation ask for the same state)."""
         self._sync_mesh(y)
-        return surface_geometry(self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)),
-                                self.geometry_method)
+        y = np.asarray(y)
+        last = getattr(self, "_last_geometry", None)
+        if last is not None and last[0] is self.mesh0 and last[1].shape == y.shape \
+                and np.array_equal(last[1], y):
+            return last[2]
+        g = surface_geometry(self.mesh0.with_vertices(y.reshape(-1, 3)), self.geometry_method)
+        self._last_geometry = (self.mesh0, np.array(y, dtype=float), g)
+        return g
 
     def quality(self, y) -> dict:
         """Mesh quality of the state: minimum angle (deg), edge-length ratio max/min,
         smallest edge (R0) and node count."""
-        self._sync_mesh(y)
-        q = self.mesh0.with_vertices(np.asarray(y).reshape(-1, 3)).quality()
+        q = self._mesh_quality(y)
         return {"min_angle_deg": q["min_angle_deg"], "edge_ratio": q["edge_ratio"],
                 "min_edge": q["min_edge"], "n_nodes": self.mesh0.n_vertices}
+
+    def _mesh_quality(self, y) -> dict:
+        """:meth:`TriMesh.quality` of the state ``y`` (the last one kept: the checks and
+        the diagnostics of an accepted state both ask)."""
+        self._sync_mesh(y)
+        y = np.asarray(y)
+        last = getattr(self, "_last_quality", None)
+        if last is None or last[0] is not self.mesh0 or last[1].shape != y.shape \
+                or not np.array_equal(last[1], y):
+            q = self.mesh0.with_vertices(y.reshape(-1, 3)).quality()
+            last = self._last_quality = (self.mesh0, np.array(y, dtype=float), q)
+        return last[2]
 
     def traction(self, g):
         """The forces' traction, with the quadrature corrections the model was asked for
@@ -517,7 +535,7 @@ class TriModel(MembraneModel):
         if abs(jump) > MAX_AREA_JUMP:
             raise StepFailure(f"3D area jumped by {jump:.3g} of A0 in one step: more than "
                               f"{MAX_AREA_JUMP:g}, the state is corrupted")
-        q = mesh.quality()
+        q = self._mesh_quality(y)
         if q["min_angle_deg"] < self.min_angle or q["edge_ratio"] > self.max_edge_ratio:
             raise StepFailure(f"3D mesh collapsed: smallest angle {q['min_angle_deg']:.3g} deg "
                               f"(at least {self.min_angle:.3g}), edge ratio "

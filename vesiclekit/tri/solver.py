@@ -42,14 +42,24 @@ from vesiclekit.tri import kernels as K
 
 @dataclass
 class SurfaceData:
-    """What the kernels need from a geometry and its mesh (plain arrays)."""
+    """What the kernels need from a geometry and its mesh (plain arrays);
+    ``face_size``, the longest edge of each triangle, is formed when first asked for
+    (only the near-wall upsampling of a tangential traction uses it)."""
     points: np.ndarray
     normals: np.ndarray
     weights: np.ndarray
     faces: np.ndarray
     vf_ptr: np.ndarray
     vf_idx: np.ndarray
-    face_size: np.ndarray
+    _face_size: np.ndarray | None = None
+
+    @property
+    def face_size(self) -> np.ndarray:
+        if self._face_size is None:
+            x = self.points[self.faces]
+            self._face_size = np.max(np.linalg.norm(x - np.roll(x, 1, axis=1), axis=2),
+                                     axis=1)
+        return self._face_size
 
 
 def surface_data(geom, mesh=None) -> SurfaceData:
@@ -64,13 +74,11 @@ def surface_data(geom, mesh=None) -> SurfaceData:
     p = np.ascontiguousarray(geom.points, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:
         raise ParameterError(f"geometry points have shape {p.shape}: the 3D solver needs (N, 3)")
-    faces = np.ascontiguousarray(mesh.faces, dtype=np.int64)
-    x = p[faces]
-    size = np.max(np.linalg.norm(x - np.roll(x, 1, axis=1), axis=2), axis=1)
     return SurfaceData(p, np.ascontiguousarray(geom.normals, dtype=float),
-                       np.ascontiguousarray(geom.weights, dtype=float), faces,
+                       np.ascontiguousarray(geom.weights, dtype=float),
+                       np.ascontiguousarray(mesh.faces, dtype=np.int64),
                        np.ascontiguousarray(mesh.vf_ptr, dtype=np.int64),
-                       np.ascontiguousarray(mesh.vf_idx, dtype=np.int64), size)
+                       np.ascontiguousarray(mesh.vf_idx, dtype=np.int64))
 
 
 def split_traction(f, normals):

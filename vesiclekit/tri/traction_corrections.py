@@ -39,6 +39,8 @@ level, is in the report's 3D sections (``benchmarks/tri_traction_corrections.py`
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from vesiclekit.errors import ParameterError
@@ -70,10 +72,16 @@ def remove_net_force(q, normals, weights) -> np.ndarray:
     return q - n @ lam
 
 
+@lru_cache(maxsize=1)
+def _area_rule():
+    """The m = 2 rule of the curved cell areas (12 points per triangle), made once."""
+    return reference_rule(2)
+
+
 def weight_consistent_gravity(q_gravity, geom) -> np.ndarray:
     r"""The gravity traction weighted by the curved cell areas, :math:`q_{g,i} w'_i/w_i`."""
     # curved_cell_areas (m = 2) in one numba pass over the faces
-    u, v, ws = reference_rule(2)
+    u, v, ws = _area_rule()
     w_curved = curved_cell_areas_kernel(np.ascontiguousarray(geom.points, dtype=float),
                                         np.ascontiguousarray(geom.normals, dtype=float),
                                         np.ascontiguousarray(geom.mesh.faces, dtype=np.int64),
