@@ -15,7 +15,9 @@ L-stable) with two changes that make it affordable for thousands of nodes:
   :math:`\Delta t/\Delta t_W` stays within ``refactor_band``.  The method then uses
   :math:`J' = (\Delta t_W/\Delta t) J` in place of ``J`` -- still a W-method, of order 3
   for any matrix, so nothing is lost but a little of the stability margin of an
-  exact Jacobian.
+  exact Jacobian;
+* the stages are solved in the variables :math:`\mathbf u = \Gamma\mathbf k`
+  (:meth:`FrozenRosenbrock34._transformed_tableau`), which need no product with ``J``.
 
 Error control, rejections, refreshing the Jacobian after failures or
 ``jac_max_age`` accepted steps: as
@@ -32,7 +34,7 @@ import scipy.linalg
 from vesiclekit.config import blas_threads
 from vesiclekit.errors import ParameterError
 from vesiclekit.dynamics.events import check_state_finite
-from vesiclekit.dynamics.integrators.base import error_norm
+from vesiclekit.dynamics.integrators.base import Trial, error_norm
 from vesiclekit.dynamics.integrators.rosenbrock import Rosenbrock34
 
 
@@ -76,7 +78,10 @@ class FrozenRosenbrock34(Rosenbrock34):
     jac_max_age : int
         Accepted steps before the Jacobian is formed again.
     refactor_band : (float, float)
-        ``W`` is factored again when :math:`\Delta t/\Delta t_W` leaves this interval.
+        ``W`` is factored again when :math:`\Delta t/\Delta t_W` leaves this interval
+        (default 0.5 to 2: the step controller's usual changes and a single rejection
+        keep the factorisation; at a few thousand nodes the LU is the dearest part of
+        a step).
     length_scale : float
         The error of a coordinate is measured against
         ``atol + rtol max(|y_i|, length_scale)``: node coordinates pass through zero on
@@ -88,7 +93,7 @@ class FrozenRosenbrock34(Rosenbrock34):
     name = "ros34s"
     needs_jacobian = True
 
-    def __init__(self, jac=None, jac_max_age: int = 20, refactor_band=(0.6, 1.25),
+    def __init__(self, jac=None, jac_max_age: int = 20, refactor_band=(0.5, 2.0),
                  length_scale: float = 1.0, **kw):
         if jac is None:
             raise ParameterError("integrator = 'ros34s' needs a model with a jacobian(t, y) "
@@ -98,9 +103,52 @@ class FrozenRosenbrock34(Rosenbrock34):
         self.solve = None
         self.length_scale = float(length_scale)
 
+    def _transformed_tableau(self):
+        r"""The method in the variables :math:`\mathbf u = \Gamma\mathbf k` (Hairer &
+        Wanner, *Solving ODEs II*, IV.7): with :math:`M = \Delta t_W J` (the matrix of
+        the factored ``W = I - \gamma M``) the stages
+        :math:`\mathbf k_i - M\sum_{j\le i}\Gamma_{ij}\mathbf k_j = \Delta t\,\mathbf F_i`
+        become
+
+        .. math:: W\mathbf u_i = \gamma\Big(\Delta t\,\mathbf F\big(\mathbf y +
+                  \sum_{j<i} a_{ij}\mathbf u_j\big) + \sum_{j<i} c_{ij}\mathbf u_j\Big),
+                  \qquad a = \alpha\Gamma^{-1},\quad c = -\Gamma^{-1}\ (j < i),
+
+        :math:`\mathbf y_{n+1} = \mathbf y_n + b\,\Gamma^{-1}\mathbf u`: the same
+        step, without a product with ``J`` per stage."""
+        tab = getattr(self, "_tableau", None)
+        if tab is None:
+            G = self.gammas + self.gamma * np.eye(len(self.b))
+            Gi = np.linalg.inv(G)
+            a = self.alpha @ Gi
+            c = -np.tril(Gi, -1)
+            tab = self._tableau = (a, c, self.b @ Gi, (self.b - self.b_hat) @ Gi)
+        return tab
+
     def attempt(self, rhs, t, y, dt, f0=None):
         with serial_blas():
-            return super().attempt(rhs, t, y, dt, f0)
+            if not self.autonomous:
+                return super().attempt(rhs, t, y, dt, f0)
+            f0 = self._f(rhs, t, y) if f0 is None else f0
+            self._prepare(rhs, t, y, dt, f0)
+            a, c, m, e = self._transformed_tableau()
+            s = len(self.b)
+            u = np.zeros((s, y.size))
+            for i in range(s):
+                if i == 0:
+                    fi = f0
+                else:
+                    yi = y + a[i, :i] @ u[:i]
+                    check_state_finite(yi, "stage")
+                    fi = self._f(rhs, t + self.c[i] * dt, yi)
+                r = dt * fi
+                if i > 0:
+                    r = r + c[i, :i] @ u[:i]
+                u[i] = self._solve_w(self.gamma * r)
+                check_state_finite(u[i], "stage")
+            y1 = y + m @ u
+            check_state_finite(y1)
+            return Trial(y1, self._error(e @ u, y, y1), None)
 
     def _prepare(self, rhs, t, y, dt, f0):
         if self._refresh or self.J is None or self.J.shape[0] != y.size:
