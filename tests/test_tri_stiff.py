@@ -172,3 +172,23 @@ def test_resume_continues_a_stiff_run(tmp_path):
     s3, _ = simulate(scene, "3d", resolution=2, t_end=10.0)
     assert s2["resumed"] and s2["status"] == "end_time"
     assert abs(s2["centroid_height"] - s3["centroid_height"]) < 1e-4
+
+
+def test_rigid_response_from_the_symmetries_is_the_derivative():
+    """J along the six rigid motions (tri.implicit.rigid_response): the horizontal
+    translations (J t = 0) and the rotation about the vertical (J r = e_z x F) come from
+    the model's symmetries, the others from differences; all of them must be the
+    central differences of the rhs (without the tangential stabiliser, whose CG
+    tolerance would be noise at this step)."""
+    from vesiclekit.tri.implicit import rigid_motions, rigid_response
+    model = TriModel(Scene.preset("paper-charged"), 2, stabilize=False)
+    y = _near_wall_state(model)
+    y = y + 1e-3 * np.sin(np.arange(y.size))          # no symmetry of the start left
+    Q, JQ = rigid_response(model, y)
+    assert np.allclose(Q, rigid_motions(y.reshape(-1, 3)))
+    eps = 1e-6
+    fd = np.column_stack([(model.rhs(0.0, y + eps * q) - model.rhs(0.0, y - eps * q))
+                          / (2.0 * eps) for q in Q.T])
+    scale = np.max(np.abs(fd))
+    assert scale > 1e-3                                  # the tilts and z do respond
+    assert np.max(np.abs(JQ - fd)) < 1e-5 * scale

@@ -43,6 +43,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
+from scipy.linalg.lapack import dgetrs as _getrs
 
 from vesiclekit.tri.mobility_kernels import normal_single_layer_matrix
 
@@ -224,7 +225,7 @@ class NormalLinearisation:
         def solve0(r):
             r = np.asarray(r, dtype=float)
             a = self.normal_part(r)
-            b = scipy.linalg.lu_solve(lu, a, check_finite=False)
+            b = _lu_solve(lu, a)
             return r + self.lift(b - a)
         if self.Q is None:
             return solve0
@@ -234,9 +235,17 @@ class NormalLinearisation:
 
         def solve(r):
             x = solve0(r)
-            return x + c * (Z @ scipy.linalg.lu_solve(small_lu, self.Q.T @ x,
-                                                      check_finite=False))
+            return x + c * (Z @ _lu_solve(small_lu, self.Q.T @ x))
         return solve
+
+
+def _lu_solve(lu_piv, b):
+    """``scipy.linalg.lu_solve`` without its checks and wrappers (LAPACK's getrs on
+    the factors of ``lu_factor``): the stages solve several times per step."""
+    x, info = _getrs(lu_piv[0], lu_piv[1], b)
+    if info != 0:
+        raise ValueError(f"getrs: illegal argument {-info}")
+    return x
 
 
 def rigid_motions(points) -> np.ndarray:
