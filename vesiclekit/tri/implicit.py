@@ -281,21 +281,24 @@ def rigid_response(model, y, eps: float = 1e-6):
     the vertical, :math:`\mathbf F(R\mathbf y) = R\mathbf F(\mathbf y)`, so the
     rotation about :math:`\mathbf e_z` gives :math:`\mathbf e_z\times\mathbf F_i`
     at each node.  The vertical translation and the two tilts are central differences
-    of the rhs (6 evaluations), the tangential stabiliser solved tightly so that its CG
-    tolerance does not pollute the differences.  With ``C = QR`` (the raw columns),
+    of the rhs (7 evaluations with F itself), the tangential stabiliser solved tightly
+    so that its CG tolerance does not pollute the differences.  With ``C = QR`` (the raw columns),
     :math:`JQ = (JC) R^{-1}`.
     """
     y = np.asarray(y, dtype=float).ravel()
     C = _rigid_columns(y.reshape(-1, 3))
     Q, R = np.linalg.qr(C)
     JC = np.zeros_like(C)
-    f0 = model.rhs(0.0, y).reshape(-1, 3)
-    JC[:, 5] = np.cross(np.array([0.0, 0.0, 1.0]), f0).ravel()
     stab_model = model.stabilizer
     old_rtol = None if stab_model is None else stab_model.rtol
     if stab_model is not None:
         stab_model.rtol = 1e-12
     try:
+        # F itself solved tightly too: at the stabiliser's own tolerance it would
+        # depend on the CG's warm start, and J would not be a function of the state
+        model._cache = None
+        f0 = model.rhs(0.0, y).reshape(-1, 3)
+        JC[:, 5] = np.cross(np.array([0.0, 0.0, 1.0]), f0).ravel()
         for k in (2, 3, 4):
             size = float(np.linalg.norm(C[:, k]))
             q = C[:, k] / size
