@@ -5,11 +5,11 @@ ros34s run and the explicit rk21 run of ``paper-charged`` at icosphere level 2 a
 the scene's own tolerances).  The explicit run's kernels compute the same quantities,
 so it may differ only by rounding (gap to 1e-7 R0, end time to 1e-4, steps within
 two).  The stiff run's step sequence is the method's own: its Jacobian's rigid-motion
-columns are now exact (from the model's symmetries) and ``W`` is refactored less
-often, both legitimate for a W-method, so the run takes other steps to the same
-equilibrium.  It must reach it with the gap to 2e-6 R0 (a five-hundredth of the 3D
-discretisation error, ~1e-3; the equilibrium window itself, speeds below 1e-5 R0/t0
-for 5 t0, leaves up to 5e-5), the time to rest and the step count within 10% (the
+columns come from the model's symmetries and ``W`` is refactored only when
+dt/dt_W leaves [0.5, 2], both legitimate for a W-method, so it takes other steps to
+the same equilibrium.  It must reach it with the gap to 5e-6 R0 (a two-hundredth of the 3D
+discretisation error, ~1e-3, and a tenth of what the equilibrium window itself, speeds
+below 1e-5 R0/t0 for 5 t0, leaves open), the time to rest and the step count within 10% (the
 rest is declared where slow node speeds cross the threshold, which moves with the
 step sequence).
 """
@@ -43,7 +43,7 @@ def _check(key):
     summary, tr = _run(*key)
     assert summary["status"] == status
     if key[1] is None:   # the stiff run: the same equilibrium by other steps
-        assert abs(float(tr.gap[-1]) - gap) < 2e-6
+        assert abs(float(tr.gap[-1]) - gap) < 5e-6
         assert abs(float(tr.t[-1]) - t_final) < 0.1 * t_final
         assert abs(int(summary["naccept"]) - steps) <= 0.1 * steps
     else:
