@@ -548,22 +548,36 @@ class TriModel(MembraneModel):
         rise = energy - self._lowest_energy
         if rise > MAX_ENERGY_RISE * scale:
             sigma = float(self.terms.tension.tension(float(self._accepted_area), self.area0))
-            # under compression a finer mesh stops the run earlier, not later (the
-            # report's 3D extreme-scene rows): no advice to refine there
-            advice = ("Use a finer resolution or, for an axisymmetric scene, the "
-                      "axisymmetric solver") if sigma >= 0 else (
-                f"The membrane was under compression (tension {sigma:.3g} kappa_b/R0^2), "
-                "where a finer mesh has not been seen to help (a vesicle of reduced volume "
-                "0.7 stops earlier at levels 3 and 4); for an axisymmetric scene use the "
-                "axisymmetric solver")
             raise ResolutionLimit(
                 f"3D energy rose by {rise:.3g} kappa_b above its lowest value "
                 f"{self._lowest_energy:.6g} (more than {MAX_ENERGY_RISE:g} of its scale "
                 f"{scale:.3g}): in Stokes flow it cannot rise, so this is the onset of a "
-                f"numerical instability of the level-{self.resolution} mesh (a node running "
-                "ahead of its neighbours, fed by the tension); the 3D run stops at the last "
-                "state before it. " + advice)
+                f"numerical instability of the level-{self.resolution} mesh"
+                + self._energy_rise_cause(sigma))
         return energy
+
+    def _energy_rise_cause(self, sigma: float) -> str:
+        """What :meth:`_energy_check` says about the cause of an energy rise and its cure.
+
+        Under compression a deflated shape's long, thin triangles are the cause: there
+        the jet-fitted curvature is not consistent with the mesh (along the growing mode
+        its bending force does not do the work the discrete bending energy changes by),
+        so a mesh mode grows that the compressive tension drives (at zero tension it
+        does not); the cotangent operators are consistent there, and a finer mesh of the
+        same layout does not help."""
+        if sigma >= 0:
+            return (" (a node running ahead of its neighbours, fed by the tension); the 3D "
+                    "run stops at the last state before it. Use a finer resolution or, for "
+                    "an axisymmetric scene, the axisymmetric solver")
+        cure = ('The cotangent operators ([solver.3d] geometry_method = "meyer") are '
+                "consistent there and follow the shape further; a finer mesh has not been "
+                "seen to help" if self.geometry_method == "jet-cotan" else
+                "A finer mesh has not been seen to help")
+        return (f" under compression (tension {sigma:.3g} kappa_b/R0^2): on the long, thin "
+                f"triangles of a deflated shape the {self.geometry_method} curvature is not "
+                "consistent with the mesh, and the compression drives the mesh mode this "
+                "lets grow; the 3D run stops at the last state before it. " + cure +
+                "; for an axisymmetric scene use the axisymmetric solver")
 
     def extra_saved(self) -> dict:
         """The ``faces`` of the current mesh, the references :math:`A_0, V_0` on it
