@@ -7,7 +7,10 @@ nearest-image scan, the curved cell areas, one BLAS thread in the stiff step) co
 the same quantities, so the runs may differ only by rounding and the step sequence
 not at all: the gap to 1e-7 R0 (the axisymmetric benchmark's tolerance, far below
 the 3D discretisation error of ~1e-3), the end time to 1e-4, the step counts within
-one or two.
+one or two.  The stiff runs' values are those of the Jacobian with the tangential
+stabilisation's block (:func:`vesiclekit.tri.implicit.normal_linearisation`), which changes
+the step sequence: without it the level-2 gap was 0.2432722 after 81 steps (t = 29.51), the
+level-3 gap 0.2436196 after 99 (t = 27.05).
 """
 import warnings
 
@@ -19,9 +22,9 @@ from vesiclekit.scene import Scene
 
 #: (level, integrator, t_end) -> status, gap (R0), t_final (t0), accepted steps
 REFERENCE = {
-    (2, None, None): ("equilibrium", 0.2432722467517971, 29.51340424339942, 81),
+    (2, None, None): ("equilibrium", 0.24326990401304768, 30.04350417948888, 77),
     (2, "rk21", 1.0): ("end_time", 5.545231766986345, 1.0, 24),
-    (3, None, None): ("equilibrium", 0.24361957136960186, 27.04961760233528, 99),
+    (3, None, None): ("equilibrium", 0.24361999397298378, 30.63107393671827, 94),
 }
 
 

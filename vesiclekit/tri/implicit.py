@@ -28,7 +28,8 @@ through the single layer, a dense matrix ``S`` that changes slowly with the shap
   nodes and the discrete bending answers).
 
 ``J`` leaves out what is not stiff: the change of the mobility with the shape, the
-double layer of :math:`\lambda \ne 1`, the tangential stabilisation.  A Rosenbrock-W
+double layer of :math:`\lambda \ne 1`.  The tangential stabilisation, linear in the normal
+velocities, is in it (:math:`\mathcal T`, :class:`NormalLinearisation`).  A Rosenbrock-W
 method keeps its order for any ``J`` (:mod:`vesiclekit.dynamics.rosenbrock_frozen`).
 Its shifted systems reduce to the normal space,
 
@@ -263,11 +264,10 @@ def normal_linearisation(model, y) -> NormalLinearisation:
     SL = (L.T @ S.T).T + (S @ u) @ v.T
     # no discrete volume flux: u_n - <u_n> (area average)
     SL -= np.outer(np.ones(p.shape[0]), (w @ SL) / w.sum())
-    # The passive tangential field is linear in u.n and could be put in J (the
-    # ``tangential`` argument); it makes things worse: it kicks the stiffest mesh modes
-    # every few tens of steps (the stiff-drop run at level 3), without it the run is
-    # smooth.  Left out.
-    tangential = None
+    # the passive tangential field is linear in u.n: without its response in J the
+    # tangential motion that the stiff normal velocities drive is integrated explicitly,
+    # and its error holds the step (vesiclekit.tri.stabilize.PassiveStabilizer.response)
+    tangential = None if model.stabilizer is None else model.stabilizer.response(p, nrm)
     J = NormalLinearisation(nrm, SL, tangential)
     # A normal-only linearisation is badly wrong along rigid motions: a translation
     # seen as normal displacements n.e crowds the nodes, and the discrete bending

@@ -106,3 +106,19 @@ class PassiveStabilizer:
         self._tau = tau
         self.last_residual = float(residual)
         return np.einsum("nk,nkj->nj", tau.reshape(N, 2), T)
+
+    def response(self, points, normals):
+        r"""The linear map :math:`a \mapsto V(a)` from normal node velocities ``a`` (N,)
+        to the tangential velocities (N, 3), frozen at ``points`` and ``normals``: the
+        tangential block of the stiff integrator's Jacobian
+        (:class:`vesiclekit.tri.implicit.NormalLinearisation`).
+
+        :math:`V` solves a linear least-squares problem whose right-hand side is linear
+        in :math:`a`; a solver of its own, with a tight tolerance (the map must be
+        linear to the accuracy of the Jacobian's products) and its own warm start (the
+        model's stabiliser, and so the run, are left as they are)."""
+        own = PassiveStabilizer(self.edges, self.epsilon, rtol=1e-12)
+        x = np.array(points, dtype=float)
+        n = np.array(normals, dtype=float)
+        return lambda a: own.tangential_velocity(x, n, a)
+
