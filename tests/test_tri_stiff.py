@@ -58,8 +58,9 @@ def test_shifted_solver_inverts_i_minus_cj():
 
 def test_jacobian_holds_the_stiffest_mode(charged2):
     """Power iteration on J gives its stiffest direction; the normal part of the rhs's
-    own directional derivative there agrees to 2% (J leaves the tangential
-    stabilisation out), and the rate to 3% of the model's power iteration."""
+    own directional derivative there agrees to 2% (the normal parts: J freezes the
+    geometry of the tangential stabilisation), and the rate to 3% of the model's power
+    iteration."""
     y = _near_wall_state(charged2)
     J = charged2.jacobian(0.0, y)
     v = np.random.default_rng(1).standard_normal(y.size)
