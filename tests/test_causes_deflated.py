@@ -16,7 +16,6 @@ import pathlib
 import warnings
 
 import numpy as np
-import pytest
 
 from vesiclekit.dynamics.integrators.registry import make_integrator
 from vesiclekit.dynamics.integrators.stepper import Stepper
