@@ -51,21 +51,23 @@ class _Work:
         faces = [f for f, a in zip(self.faces, self.alive) if a]
         self.faces = faces
         self.alive = [True] * len(faces)
-        self.he = {}
+        # half-edges in face order (the passes visit them in this order)
+        F = np.array(faces, dtype=np.int64).reshape(-1, 3)
+        tail, head = F.ravel().tolist(), F[:, [1, 2, 0]].ravel().tolist()
+        self.he = dict(zip(zip(tail, head), np.repeat(np.arange(len(F)), 3).tolist()))
         self.nb = [set() for _ in self.x]
-        for k, f in enumerate(faces):
-            for i in range(3):
-                a, b = f[i], f[(i + 1) % 3]
-                self.he[(a, b)] = k
-                self.nb[a].add(b)
-                self.nb[b].add(a)
+        for a, b in zip(tail, head):
+            self.nb[a].add(b)
+            self.nb[b].add(a)
         X = np.array(self.x)
         self.h = self.sizing(X)
         self.X = X
+        self.F = self.E = None     # the face and edge arrays of the smoothing (smooth_pass)
 
     def opposite(self, k, a, b):
+        """The third node of face ``k`` (whose other two are ``a`` and ``b``)."""
         f = self.faces[k]
-        return next(v for v in f if v != a and v != b)
+        return f[0] + f[1] + f[2] - a - b
 
     def target(self, a, b):
         return 0.5 * (self.h[a] + self.h[b])
@@ -204,9 +206,11 @@ class _Work:
                 m = self.project((0.5 * (self.x[a] + self.x[b]))[None])[0]
             # no new edge longer than the split threshold (it would be split back)
             h_ab = self.target(a, b)
-            if not repair and any(np.linalg.norm(m - self.x[v]) > 2.0 / 3.0 * (self.h[v] + h_ab)
-                                  for v in ring):
-                continue
+            if not repair:
+                rv = list(ring)
+                far = np.linalg.norm(m - self.X[rv], axis=1) > 2.0 / 3.0 * (self.h[rv] + h_ab)
+                if far.any():
+                    continue
             old = [tuple(self.faces[k]) for k in set(vf[a]) | set(vf[b])]
             new = [tuple(a if v == b else v for v in t) for t in old if not (a in t and b in t)]
             if not self._collapse_ok(new, old, m, a):
@@ -243,16 +247,23 @@ class _Work:
         pos_new = lambda v: m if v == a else self.x[v]
         old_min = min(self._tri_min_angle(*[pos_old(v) for v in t]) for t in old)
         bound = min(self.bounds.min_angle_deg, old_min)
-        # no fold: each new face's normal near the surface normal
-        for t in new:
-            p = [pos_new(v) for v in t]
-            if self._tri_min_angle(*p) < bound - 1e-9:
-                return False
+        tris = [[pos_new(v) for v in t] for t in new]
+        if any(self._tri_min_angle(*p) < bound - 1e-9 for p in tris):
+            return False
+        # no fold: each new face's normal near the surface normal (all in one call)
+        refs = self.project_normals([(p[0] + p[1] + p[2]) / 3.0 for p in tris])
+        for p, ref in zip(tris, refs):
             nrm = _cross(p[1] - p[0], p[2] - p[0])
-            ref = self.project_normal(np.mean(p, axis=0))
             if nrm @ ref <= 0.5 * math.sqrt(float(nrm @ nrm)):
                 return False
         return True
+
+    def project_normals(self, points):
+        """The surface normals near ``points`` (M, 3)."""
+        fn = getattr(self.project, "normals", None)
+        if fn is not None:
+            return fn(np.asarray(points, dtype=float))
+        return np.array([self.project_normal(p) for p in points])
 
     def project_normal(self, p):
         q = np.asarray(p, dtype=float)[None]
@@ -327,10 +338,12 @@ class _Work:
     # -- tangential relaxation --------------------------------------------
     def smooth_pass(self, step: float = 0.3) -> float:
         X = np.array(self.x)
-        F = np.array(self.faces)
-        new = relaxed_positions(X, F, self.h, step, self.bounds,
+        if self.F is None:      # the connectivity is that of the last build
+            self.F = np.array(self.faces)
+            self.E = _edges(self.F)
+        new = relaxed_positions(X, self.F, self.h, step, self.bounds,
                                 normals=getattr(self.project, "normals", None),
-                                centroid=CENTROID_WEIGHT)
+                                centroid=CENTROID_WEIGHT, edges=self.E)
         if self.project is not None:
             new = self.project(new)
         moved = float(np.max(np.linalg.norm(new - X, axis=1)))
@@ -354,8 +367,17 @@ def _vertex_normals(X, F):
 CENTROID_WEIGHT = 0.3
 
 
+def _node_sums(e, values, n):
+    """Sum over each node's edges of ``values`` (E, 3), + at the first node, - at the
+    second (in edge order, as ``np.add.at`` would)."""
+    out = np.empty((n, 3))
+    for k in range(3):
+        out[:, k] = np.bincount(e[:, 0], values[:, k], n) - np.bincount(e[:, 1], values[:, k], n)
+    return out
+
+
 def relaxed_positions(X, F, h, step, bounds: Bounds, normals=None, normal_of=None,
-                      centroid: float = 0.0):
+                      centroid: float = 0.0, edges=None):
     r"""One sweep of tangential relaxation toward the target lengths ``h`` (per node).
 
     Each edge acts as a spring of rest length :math:`h_{ij} = (h_i + h_j)/2`: node
@@ -364,21 +386,20 @@ def relaxed_positions(X, F, h, step, bounds: Bounds, normals=None, normal_of=Non
     (a longer edge pulls, a shorter one pushes).  A node whose move would make an angle
     of its triangles smaller than the bound (and smaller than it is) stays.
     """
-    e = _edges(F)
+    e = _edges(F) if edges is None else edges
     d = X[e[:, 1]] - X[e[:, 0]]
     L = np.linalg.norm(d, axis=1)
     he = 0.5 * (h[e[:, 0]] + h[e[:, 1]])
     f = (1.0 - he / L)[:, None] * d
-    disp = np.zeros_like(X)
-    np.add.at(disp, e[:, 0], f)
-    np.add.at(disp, e[:, 1], -f)
+    disp = _node_sums(e, f, len(X))
     cnt = np.bincount(e.ravel(), minlength=len(X))[:, None]
     disp /= cnt
     if centroid:
         # plus a pull to the one-ring centroid: rounder triangles, a smoother layout
-        c = np.zeros_like(X)
-        np.add.at(c, e[:, 0], X[e[:, 1]])
-        np.add.at(c, e[:, 1], X[e[:, 0]])
+        c = np.empty_like(X)
+        for k in range(3):
+            c[:, k] = np.bincount(e[:, 0], X[e[:, 1], k], len(X)) \
+                + np.bincount(e[:, 1], X[e[:, 0], k], len(X))
         disp = (1 - centroid) * disp + centroid * (c / cnt - X)
     n = normals(X) if normals is not None else (normal_of if normal_of is not None
                                                  else _vertex_normals(X, F))

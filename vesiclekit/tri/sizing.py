@@ -183,11 +183,8 @@ class ShapeSizing:
         h = np.where(z < FILM_REACH * (gap + decay), h, max_edge)
         h = np.clip(h, min_edge, max_edge)
         # grading: no edge grows faster than gamma per unit distance from a finer one
-        fine = np.flatnonzero(h < max_edge)
-        for start in range(0, len(fine), 256):
-            f = fine[start:start + 256]
-            d = np.linalg.norm(x[:, None, :] - x[None, f, :], axis=2)
-            h = np.minimum(h, (h[f][None, :] + grading * d).min(axis=1))
+        from vesiclekit.tri.remesh_kernels import graded_sizing
+        h = graded_sizing(x, h, grading, max_edge)
         self.h = h
         self.gap = gap
         self.max_edge = float(max_edge)

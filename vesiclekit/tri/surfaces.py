@@ -106,7 +106,7 @@ class MeshSurface:
         seed = np.where(np.abs(self.n[:, 0:1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
         t1 = seed - np.einsum("ij,ij->i", seed, self.n)[:, None] * self.n
         self.t1 = t1 / np.linalg.norm(t1, axis=1, keepdims=True)
-        self.t2 = np.cross(self.n, self.t1)
+        self.t2 = np.ascontiguousarray(np.cross(self.n, self.t1))
         ptr, idx = neighbours
         self.coef = np.zeros((len(self.x), 5))
         for k in range(len(self.x)):
@@ -121,37 +121,22 @@ class MeshSurface:
             self.coef[k] = np.linalg.lstsq(A, z, rcond=None)[0]
         self.tree = cKDTree(self.x)
 
-    def _each(self, p):
-        """The point on each of the three nearest quadrics, their normals, the weights."""
+    def project_normals(self, p):
+        """``p`` (M, 3) put on the surface, and the surface's unit normals there
+        (:func:`vesiclekit.tri.remesh_kernels.quadric_points`: the quadrics of the three
+        nearest nodes, weighted by :math:`1/d_k^2`)."""
+        from vesiclekit.tri.remesh_kernels import quadric_points
         p = np.atleast_2d(np.asarray(p, dtype=float))
         dist, near = self.tree.query(p, k=3)
-        d = p[:, None, :] - self.x[near]
-        u = np.einsum("pkj,pkj->pk", d, self.t1[near])
-        v = np.einsum("pkj,pkj->pk", d, self.t2[near])
-        c = self.coef[near]
-        z = c[..., 0] * u + c[..., 1] * v + 0.5 * c[..., 2] * u * u + c[..., 3] * u * v \
-            + 0.5 * c[..., 4] * v * v
-        q = self.x[near] + u[..., None] * self.t1[near] + v[..., None] * self.t2[near] \
-            + z[..., None] * self.n[near]
-        zu = c[..., 0] + c[..., 2] * u + c[..., 3] * v
-        zv = c[..., 1] + c[..., 3] * u + c[..., 4] * v
-        nq = self.n[near] - zu[..., None] * self.t1[near] - zv[..., None] * self.t2[near]
-        nq /= np.linalg.norm(nq, axis=2, keepdims=True)
-        w = 1.0 / np.maximum(dist * dist, 1e-300)
-        exact = dist < 1e-14
-        w = np.where(exact.any(axis=1, keepdims=True), exact.astype(float), w)
-        return q, nq, w / w.sum(axis=1, keepdims=True)
+        return quadric_points(p, near, dist, self.x, self.t1, self.t2, self.n, self.coef)
 
     def project(self, p):
         """``p`` (M, 3) put on the surface."""
-        q, _, w = self._each(p)
-        return np.einsum("pk,pkj->pj", w, q)
+        return self.project_normals(p)[0]
 
     def normals(self, p):
         """Unit normals of the surface near ``p`` (M, 3)."""
-        _, nq, w = self._each(p)
-        n = np.einsum("pk,pkj->pj", w, nq)
-        return n / np.linalg.norm(n, axis=1, keepdims=True)
+        return self.project_normals(p)[1]
 
 
 def scene_surface(scene) -> Spheroid:
