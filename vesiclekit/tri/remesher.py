@@ -55,10 +55,13 @@ class _Work:
         F = np.array(faces, dtype=np.int64).reshape(-1, 3)
         tail, head = F.ravel().tolist(), F[:, [1, 2, 0]].ravel().tolist()
         self.he = dict(zip(zip(tail, head), np.repeat(np.arange(len(F)), 3).tolist()))
-        self.nb = [set() for _ in self.x]
-        for a, b in zip(tail, head):
-            self.nb[a].add(b)
-            self.nb[b].add(a)
+        # one-rings: a closed mesh has every half-edge's twin, so the heads of the
+        # half-edges leaving a node are its neighbours
+        t, hd = F.ravel(), F[:, [1, 2, 0]].ravel()
+        order = np.argsort(t, kind="stable")
+        cut = np.searchsorted(t[order], np.arange(len(self.x) + 1)).tolist()
+        ring = hd[order].tolist()
+        self.nb = [set(ring[cut[v]:cut[v + 1]]) for v in range(len(self.x))]
         X = np.array(self.x)
         self.h = self.sizing(X)
         self.X = X
@@ -71,6 +74,14 @@ class _Work:
 
     def target(self, a, b):
         return 0.5 * (self.h[a] + self.h[b])
+
+    def _edge_table(self):
+        """Each edge once (``a < b``, in half-edge order): its ends, length and target."""
+        ab = np.array([k for k in self.he if k[0] < k[1]], dtype=np.int64).reshape(-1, 2)
+        a, b = ab[:, 0], ab[:, 1]
+        d = self.X[a] - self.X[b]
+        L = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
+        return a, b, L, 0.5 * (self.h[a] + self.h[b])
 
     def length(self, a, b):
         d = self.x[a] - self.x[b]
@@ -118,13 +129,9 @@ class _Work:
 
     # -- split ------------------------------------------------------------
     def split_pass(self) -> int:
-        cand = []
-        for (a, b), k in self.he.items():
-            if a < b:
-                L = self.length(a, b)
-                if L > 4.0 / 3.0 * self.target(a, b):
-                    cand.append((-L / self.target(a, b), a, b))
-        cand.sort()
+        a, b, L, t = self._edge_table()
+        sel = L > 4.0 / 3.0 * t
+        cand = sorted(zip((-L[sel] / t[sel]).tolist(), a[sel].tolist(), b[sel].tolist()))
         locked = set()
         done = 0
         for _, a, b in cand:
@@ -169,11 +176,9 @@ class _Work:
                 if len(self.nb[v]) < self.bounds.min_valence or v in sparse:
                     cand += [(self.length(v, w), w, v) for w in self.nb[v]]
         else:
-            for (a, b), k in self.he.items():
-                if a < b:
-                    L = self.length(a, b)
-                    if L < 0.8 * self.target(a, b):
-                        cand.append((L / self.target(a, b), a, b))
+            ea, eb, L, t = self._edge_table()
+            sel = L < 0.8 * t
+            cand = list(zip((L[sel] / t[sel]).tolist(), ea[sel].tolist(), eb[sel].tolist()))
         cand.sort()
         vf = [[] for _ in self.x]
         for k, f in enumerate(self.faces):
