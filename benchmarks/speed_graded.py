@@ -5,15 +5,20 @@ Usage::
     python benchmarks/speed_graded.py                     # this checkout
     python benchmarks/speed_graded.py --old OLD_CHECKOUT  # and another, side by side
     python benchmarks/speed_graded.py --max-steps 40      # a slice of the run
+    python benchmarks/speed_graded.py --t-end 40 --old OLD  # both to the same physical time
 
-One run to the scene's own end (its equilibrium test), timed in CPU seconds of the
+One run to the scene's own end (its equilibrium test) or to ``--t-end``, timed in CPU seconds of the
 process (``time.process_time``).  Counted: accepted and rejected steps, Jacobians, LU
 factorisations, evaluations, the between-steps looks at the mesh
 (:meth:`vesiclekit.tri.graded.GradedMesh.remesh_film`), the remeshes adopted, and the
 CPU seconds inside the looks (the remeshing itself: target, smooth surface, split,
 collapse, flip, relaxation).  ``--old PATH`` runs the same script with
 ``PYTHONPATH=PATH`` in a second process at the same time as this one (both share the
-machine alike) and prints both with their ratio.  The first run of a checkout also
+machine alike) and prints both with their ratio.  The run amplifies rounding (the
+stabiliser's CG stops at a relative 1e-5, each remesh decides by thresholds), so two
+codes that compute the same quantities to rounding part after a few dozen steps and the
+time the equilibrium test fires differs between them; ``--t-end`` compares the cost of
+the same physical time.  The first run of a checkout also
 compiles its numba kernels (cached on disk after it): run twice for warm figures.
 """
 from __future__ import annotations
@@ -28,7 +33,7 @@ import warnings
 from dataclasses import replace
 
 
-def run(scene_name: str, max_steps: int | None) -> dict:
+def run(scene_name: str, max_steps: int | None, t_end: float | None = None) -> dict:
     """One run of ``scene_name`` on its graded 3D mesh, with the remesh looks counted."""
     import vesiclekit
     import vesiclekit.tri.graded as graded
@@ -56,7 +61,7 @@ def run(scene_name: str, max_steps: int | None) -> dict:
     model = make_model("3d", scene, None)
     n0 = int(model.mesh0.n_vertices)
     c0, w0 = time.process_time(), time.perf_counter()
-    summary, tr = simulate(scene, "3d", model=model)
+    summary, tr = simulate(scene, "3d", model=model, t_end=t_end)
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     return {"vesiclekit": vesiclekit.__file__, "status": summary["status"],
             "accepted": int(summary.get("naccept", 0)),
@@ -77,6 +82,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default="paper-screened")
     ap.add_argument("--max-steps", type=int, default=None)
+    ap.add_argument("--t-end", type=float, default=None, help="physical end time (t0)")
     ap.add_argument("--old", default=None, help="PYTHONPATH of the code to compare with")
     ap.add_argument("--json", action="store_true", help="print the result as JSON only")
     args = ap.parse_args(argv)
@@ -85,17 +91,20 @@ def main(argv=None):
         cmd = [sys.executable, os.path.abspath(__file__), "--scene", args.scene, "--json"]
         if args.max_steps is not None:
             cmd += ["--max-steps", str(args.max_steps)]
+        if args.t_end is not None:
+            cmd += ["--t-end", str(args.t_end)]
         env = dict(os.environ, PYTHONPATH=args.old)
         proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True)
-    r = run(args.scene, args.max_steps)
+    r = run(args.scene, args.max_steps, args.t_end)
     if args.old:
         out, _ = proc.communicate()
         other = json.loads(out.strip().splitlines()[-1])
     if args.json:
         print(json.dumps(r))
         return
-    print(f"{args.scene}, 3D graded mesh" + (f", at most {args.max_steps} steps"
-                                             if args.max_steps else ""))
+    print(f"{args.scene}, 3D graded mesh"
+          + (f", at most {args.max_steps} steps" if args.max_steps else "")
+          + (f", to t = {args.t_end:g}" if args.t_end is not None else ""))
     head = f"  {'':12s} {'this':>14s}"
     if other:
         head += f" {'other':>14s} {'ratio':>7s}"

@@ -28,6 +28,13 @@ def _cross(u, v):
                      u[0] * v[1] - u[1] * v[0]])
 
 
+def _face_normal(p):
+    """Unnormalised normal :math:`(p_1 - p_0)\times(p_2 - p_0)` of a triangle, as floats."""
+    ax, ay, az = float(p[1][0] - p[0][0]), float(p[1][1] - p[0][1]), float(p[1][2] - p[0][2])
+    bx, by, bz = float(p[2][0] - p[0][0]), float(p[2][1] - p[0][1]), float(p[2][2] - p[0][2])
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
 #: Fewest points (the node included) of a node's two-ring: the quartic jet fit of the
 #: geometry has 14 coefficients.
 MIN_TWO_RING = 15
@@ -112,18 +119,19 @@ class _Work:
     def _ok(self, new_tris, old_tris, pos):
         """New triangles keep the angle bound (or the old worst angle) and do not fold
         against the old ones."""
-        old_min = min(self._tri_min_angle(*[pos(v) for v in t]) for t in old_tris)
-        bound = min(self.bounds.min_angle_deg, old_min)
-        nsum = np.zeros(3)
-        for t in old_tris:
-            p = [pos(v) for v in t]
-            nsum += _cross(p[1] - p[0], p[2] - p[0])
+        old_p = [[pos(v) for v in t] for t in old_tris]
+        bound = min(self.bounds.min_angle_deg, min(self._tri_min_angle(*p) for p in old_p))
+        sx = sy = sz = 0.0
+        for p in old_p:
+            nx, ny, nz = _face_normal(p)
+            sx, sy, sz = sx + nx, sy + ny, sz + nz
+        ss = sx * sx + sy * sy + sz * sz
         for t in new_tris:
             p = [pos(v) for v in t]
             if self._tri_min_angle(*p) < bound - 1e-9:
                 return False
-            nrm = _cross(p[1] - p[0], p[2] - p[0])
-            if nrm @ nsum <= 0.3 * math.sqrt(float((nrm @ nrm) * (nsum @ nsum))):
+            nx, ny, nz = _face_normal(p)
+            if nx * sx + ny * sy + nz * sz <= 0.3 * math.sqrt((nx * nx + ny * ny + nz * nz) * ss):
                 return False
         return True
 
