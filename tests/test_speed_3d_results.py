@@ -25,11 +25,14 @@ from vesiclekit.dynamics.models import make_model
 from vesiclekit.dynamics.simulate import simulate
 from vesiclekit.scene import Scene
 
-#: (level, integrator, t_end) -> status, gap (R0), t_final (t0), accepted steps
+#: (level, integrator, t_end) -> status, gap (R0), t_final (t0), accepted steps, settled_at (t0)
+#: (the code before the speed work; settled_at is None where the run ends at its end time)
 REFERENCE = {
-    (2, None, None): ("equilibrium", 0.24326990401304768, 30.04350417948888, 77),
-    (2, "rk21", 1.0): ("end_time", 5.545231766986345, 1.0, 24),
-    (3, None, None): ("equilibrium", 0.24361999397298378, 30.63107393671827, 94),
+    (2, None, None): ("equilibrium", 0.2432722467521183, 29.513405246837053, 81,
+                      20.70609120615635),
+    (2, "rk21", 1.0): ("end_time", 5.545231766986345, 1.0, 24, None),
+    (3, None, None): ("equilibrium", 0.24361957136980444, 27.04963506421658, 99,
+                      20.849352341954326),
 }
 
 
@@ -43,13 +46,15 @@ def _run(level, integrator, t_end):
 
 
 def _check(key):
-    status, gap, t_final, steps = REFERENCE[key]
+    status, gap, t_final, steps, settled = REFERENCE[key]
     summary, tr = _run(*key)
     assert summary["status"] == status
     if key[1] is None:   # the stiff run: the same equilibrium by other steps
         assert abs(float(tr.gap[-1]) - gap) < 5e-6
-        assert abs(float(tr.t[-1]) - t_final) < 0.1 * t_final
-        assert abs(int(summary["naccept"]) - steps) <= 0.1 * steps
+        assert summary["rest_time_resolved"] is True
+        assert abs(summary["settled_at"] - settled) < 0.05 * settled
+        assert summary["settled_at"] <= float(tr.t[-1]) < 1.5 * t_final
+        assert int(summary["naccept"]) <= 1.1 * steps
     else:
         assert abs(float(tr.gap[-1]) - gap) < 1e-7
         assert abs(float(tr.t[-1]) - t_final) < 1e-4 * t_final

@@ -6,9 +6,13 @@ before the speed work (``PYTHONPATH=<old checkout> python tests/test_speed_axi_r
 --write``).  The test runs the same cases with the current code and compares:
 
 * ``paper-charged`` to equilibrium at the default resolution: gap within 1e-7 R0 (its
-  equilibrium is a fixed point, so round-off does not move it), the equilibrium reached
-  within 2 % of the reference time and step count (the time the equilibrium test fires
-  depends on the step sequence);
+  equilibrium is a fixed point, so round-off does not move it); the time the shape came
+  to rest (``settled_at``, from the recorded gap and centroid) within 2 % and the step
+  count within 2 %.  The time the equilibrium test fires is only bounded (by one and a
+  half times the reference): it waits for slow node speeds to stay below a threshold for
+  a whole window, and a speed that touches the threshold restarts the window, so a
+  rounding difference can move it by a window while the shape has long stopped
+  (``settled_at`` of the reference: 20.43 t0; ``t_final`` 29.46 t0);
 * the others to a short physical end time ``t_end``: the state at that time within
   ``2e-6`` R0 (gap, centroid height; the step controller's tolerance is 1e-6, and a
   different round-off may accept one step more or less) and the tension within 1e-4
@@ -56,7 +60,7 @@ def run_case(case) -> dict:
         scene = Scene.preset(name)
         kw = {"t_end": math.inf} if t_end is None else {"t_end": t_end}
         summary, _ = simulate(scene, "axi", resolution=res, **kw)
-    return {k: summary[k] for k in KEYS}
+    return {k: summary.get(k) for k in KEYS + ("settled_at", "rest_time_resolved")}
 
 
 def load_reference() -> dict:
@@ -70,7 +74,9 @@ def test_axi_results_match_the_reference(case):
     assert got["status"] == ref["status"]
     if case[1] is None:
         assert abs(got["gap"] - ref["gap"]) <= 1e-7
-        assert got["t_final"] == pytest.approx(ref["t_final"], rel=0.02)
+        assert got["rest_time_resolved"] is True
+        assert got["settled_at"] == pytest.approx(ref["settled_at"], rel=0.02)
+        assert got["settled_at"] <= got["t_final"] < 1.5 * ref["t_final"]
         assert abs(got["steps"] - ref["steps"]) <= max(2, 0.02 * ref["steps"])
         assert got["tension"] == pytest.approx(ref["tension"], rel=1e-5)
     else:
