@@ -30,14 +30,29 @@ if _sys.argv[:1] == ["-m"] and "-m" in getattr(_sys, "orig_argv", ())[:-1] and \
     _signal.signal(_signal.SIGINT, _interrupt_at_startup)
 
 from ._version import __version__  # noqa: E402
-from .units import PhysicalParameters
-from .scene import Scene, Terms, Numerics, Electrostatics, preset_names
-from .physics import (EvansRawicz, ConstantTension, IncompressibleMembrane, evans_rawicz_strain, evans_rawicz_tension,
-                      debye_length, derjaguin_pressure, membrane_traction)
-from . import exact
 
+# Every public name is imported when first asked for (PEP 562), so that a plain
+# ``import vesiclekit`` (and ``python -m vesiclekit --help``) does not pay for numba,
+# scipy and the solvers.  ``vesiclekit.Scene``, ``from vesiclekit import simulate``,
+# ``dir(vesiclekit)`` and ``from vesiclekit import *`` work as for eager imports.
 _LAZY = {
-    # 3D meshes and discrete geometry (imported on first use: numba compiles lazily)
+    "PhysicalParameters": ("vesiclekit.units", "PhysicalParameters"),
+    "Scene": ("vesiclekit.scene", "Scene"),
+    "Terms": ("vesiclekit.scene", "Terms"),
+    "Numerics": ("vesiclekit.scene", "Numerics"),
+    "Electrostatics": ("vesiclekit.scene", "Electrostatics"),
+    "preset_names": ("vesiclekit.scene", "preset_names"),
+    "EvansRawicz": ("vesiclekit.physics.tension", "EvansRawicz"),
+    "ConstantTension": ("vesiclekit.physics.tension", "ConstantTension"),
+    "IncompressibleMembrane": ("vesiclekit.physics.tension", "IncompressibleMembrane"),
+    "evans_rawicz_strain": ("vesiclekit.physics.tension", "evans_rawicz_strain"),
+    "evans_rawicz_tension": ("vesiclekit.physics.tension", "evans_rawicz_tension"),
+    "debye_length": ("vesiclekit.physics.electrostatics", "debye_length"),
+    "derjaguin_pressure": ("vesiclekit.physics.electrostatics", "derjaguin_pressure"),
+    "membrane_traction": ("vesiclekit.physics.tractions", "membrane_traction"),
+    "exact": ("vesiclekit.exact", None),
+    "ParameterError": ("vesiclekit.errors", "ParameterError"),
+    # 3D meshes and discrete geometry
     "TriMesh": ("vesiclekit.tri.mesh", "TriMesh"),
     "icosphere": ("vesiclekit.tri.mesh", "icosphere"),
     "surface_geometry": ("vesiclekit.tri.geometry", "surface_geometry"),
@@ -48,18 +63,32 @@ _LAZY = {
     "simulate": ("vesiclekit.dynamics.simulate", "simulate"),
 }
 
+# In a Jupyter kernel (or with VESICLEKIT_BLAS_THREADS set) the BLAS thread limit of
+# vesiclekit.config applies from the import on, before any of the user's own algebra.
+if "ipykernel" in _sys.modules or _sys.modules["os"].environ.get("VESICLEKIT_BLAS_THREADS"):
+    from . import config as _config  # noqa: F401,E402  (applies the limit when imported)
+
 
 def __getattr__(name):
     if name in _LAZY:
         import importlib
         module, attr = _LAZY[name]
-        value = getattr(importlib.import_module(module), attr)
+        value = importlib.import_module(module)
+        if attr is not None:
+            value = getattr(value, attr)
         globals()[name] = value
         return value
+    if not name.startswith("_"):
+        # a subpackage or module (``vesiclekit.errors``), as an eager import had left them
+        import importlib.util
+        if importlib.util.find_spec(f"{__name__}.{name}") is not None:
+            import importlib
+            return importlib.import_module(f"{__name__}.{name}")
     raise AttributeError(f"module 'vesiclekit' has no attribute {name!r}")
 
 
-__all__ = ["__version__", "PhysicalParameters", "Scene", "Terms", "Numerics", "Electrostatics",
-           "preset_names", "EvansRawicz", "ConstantTension", "IncompressibleMembrane", "evans_rawicz_strain",
-           "evans_rawicz_tension", "debye_length", "derjaguin_pressure", "membrane_traction",
-           "exact", *_LAZY]
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
+
+__all__ = ["__version__", *_LAZY]

@@ -90,15 +90,24 @@ from importlib import resources
 from pathlib import Path
 
 from .tables import write_csv  # noqa: F401  (the paper's tables use it from here)
-from .sweep_run import COLUMNS, _error_row, _fingerprint, run_task  # noqa: F401
 from .sweep_progress import SweepProgress, WidgetProgress, _progress_object  # noqa: F401
-from .scene import check_resolution
 from .errors import (ParameterError, check_choice, check_int, check_number, check_string,
                      _fmt, _kind)
 from .sweep_checks import GRID_CHECKS, check_grid, check_time_keys
 from .toml_files import read_toml
 from . import solvers as _solvers
 from .solvers import NAMES as SOLVER_NAMES
+
+# The run of one point (and the scene checks) import the solvers: only when a sweep runs,
+# not when the command line lists its commands.
+_FROM_SWEEP_RUN = ("COLUMNS", "_error_row", "_fingerprint", "run_task")
+
+
+def __getattr__(name):
+    if name in _FROM_SWEEP_RUN:
+        from . import sweep_run
+        return getattr(sweep_run, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 #: Grid keys a sweep understands (each checked as the scene checks the input it sets).
 GRID_KEYS = tuple(GRID_CHECKS)
@@ -140,6 +149,7 @@ class Sweep:
     max_steps: int | None = None
 
     def __post_init__(self):
+        from .scene import check_resolution
         # every value checked as the scene checks its own (vesiclekit.sweep_checks)
         check_string("name", self.name)
         if not isinstance(self.base, dict):
@@ -305,6 +315,8 @@ def _resolution_used(solver: str, scene_dict: dict, resolution, run: str):
 
 def make_tasks(sweep: Sweep, out=None) -> list:
     """One task dict per grid point (see :func:`run_task`), in grid order."""
+    from .scene import check_resolution
+    from .sweep_run import _fingerprint
     tasks = []
     for i, point in enumerate(sweep.points()):
         run = f"{i:04d}-{_slug(point)}"
@@ -412,6 +424,7 @@ def _select(tasks, series, resume):
 def _execute(todo, finish, workers, scheduler, name):
     """Run the tasks on a Dask cluster, in local processes or here; ``finish(task, row)``
     for each as it comes back (a lost worker's task becomes an error row)."""
+    from .sweep_run import _error_row, run_task
     if scheduler is not None:
         client, own = _dask_client(scheduler)
         try:

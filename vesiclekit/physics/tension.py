@@ -215,6 +215,44 @@ area_strain = evans_rawicz_strain
 tension_from_strain = evans_rawicz_tension
 
 
+#: Gauss-Legendre rule of :func:`_stretched_work` on [-1, 1], made on first use
+_GAUSS_16 = []
+
+
+def _stretched_work(y_end, area0, kappa_kT, c, K_ext):
+    r"""The tension work :math:`W = A_0\int_0^\alpha\Sigma\,d\alpha'` of a stretched
+    membrane, integrated in :math:`y = \ln(1 + c\Sigma A)` from 0 to ``y_end``.
+
+    On the path :math:`A = A_0(1 + \alpha)` Eq. 6 reads
+    :math:`\alpha(1 + \alpha) = (y/a)(1 + \alpha) + (e^y - 1)/B_0` with
+    :math:`a = 8\pi\bar\kappa`, :math:`B_0 = cK_{ext}A_0`: a quadratic for
+    :math:`\alpha(y)`, whose implicit derivative is
+
+    .. math::  \frac{d\alpha}{dy} = \frac{(1 + \alpha)/a + e^y/B_0}{1 + 2\alpha - y/a},
+               \qquad \Sigma = \frac{e^y - 1}{cA_0(1 + \alpha)},
+
+    so :math:`W = A_0\int_0^{y_{end}}\Sigma\,\frac{d\alpha}{dy}\,dy` has an integrand in
+    closed form, smooth (at most :math:`\sim e^{2y}`) where :math:`\Sigma(\alpha)` itself
+    grows like :math:`e^{a\alpha}`.  16-point Gauss-Legendre on panels of length at most
+    2 in :math:`y` integrates it to rounding error.
+    """
+    if not _GAUSS_16:
+        _GAUSS_16.extend(np.polynomial.legendre.leggauss(16))
+    x, w = _GAUSS_16
+    a, B0 = 8.0 * math.pi * kappa_kT, c * K_ext * area0
+    panels = max(1, math.ceil(y_end / 2.0))
+    edges = np.linspace(0.0, y_end, panels + 1)
+    half = 0.5 * (edges[1:] - edges[:-1])[:, None]
+    y = (0.5 * (edges[1:] + edges[:-1]))[:, None] + half * x
+    q, r = 1.0 - y / a, y / a + np.expm1(y) / B0
+    root = np.sqrt(q * q + 4.0 * r)
+    # the root of alpha^2 + q alpha - r = 0 without cancellation for either sign of q
+    alpha = np.where(q > 0.0, 2.0 * r / (q + root), 0.5 * (root - q))
+    dalpha = ((1.0 + alpha) / a + np.exp(y) / B0) / (1.0 + 2.0 * alpha - y / a)
+    sigma = np.expm1(y) / (c * area0 * (1.0 + alpha))
+    return float(area0 * np.sum(half * w * sigma * dalpha))
+
+
 @dataclass(frozen=True)
 class EvansRawicz:
     r"""Uniform tension from the area strain: Evans-Rawicz when stretched, area-holding
@@ -257,20 +295,16 @@ class EvansRawicz:
         r"""Tension work :math:`W = \int_{A_0}^{A}\Sigma(A')\,dA' = A_0\int_0^\alpha
         \Sigma(\alpha')\,d\alpha'` (units of :math:`\kappa_b`).
 
-        Compressed: :math:`W = K_c A_0 \alpha^2/2` exactly.  Stretched: adaptive
-        Gauss-Kronrod quadrature (relative accuracy 1e-12) of the smooth, increasing
-        :math:`\Sigma(\alpha')`, evaluated on the path :math:`A' = A_0(1 + \alpha')`
-        because the law depends on the current area through :math:`c\Sigma A`.
+        Compressed: :math:`W = K_c A_0 \alpha^2/2` exactly.  Stretched: the integral
+        on the path :math:`A' = A_0(1 + \alpha')` (the law depends on the current area
+        through :math:`c\Sigma A`), by :func:`_stretched_work`.
         """
-        from scipy.integrate import quad
         area, area0 = float(area), float(area0)
         alpha = (area - area0) / area0
         if alpha <= 0.0:
             return 0.5 * self.compression_modulus * area0 * alpha * alpha
-        k, c, K = self.kappa_kT, self.c, self.K_ext
-        f = lambda a: _tension(a, area0 * (1.0 + a), k, c, K)
-        w, _ = quad(f, 0.0, alpha, epsabs=0.0, epsrel=1e-12, limit=200)
-        return area0 * w
+        y_end = math.log1p(self.c * self.tension(area, area0) * area)
+        return _stretched_work(y_end, area0, self.kappa_kT, self.c, self.K_ext)
 
 
 @dataclass(frozen=True)

@@ -31,9 +31,14 @@ import re
 import time
 from pathlib import Path
 
-from . import crosscheck, geometry, integration, runs, stability, stokes, writer
-from ..config import one_blas_thread
+from .._lazy import lazy_module
 from .machine import machine
+
+# the sections import the solvers: imported when a report is made, not when the command
+# line lists its commands
+crosscheck, geometry, integration, runs, stability, stokes, writer = (
+    lazy_module(f"{__name__}.{m}")
+    for m in ("crosscheck", "geometry", "integration", "runs", "stability", "stokes", "writer"))
 
 #: where the book's copy of the quick report lives (its CSVs and PNGs are committed)
 BOOK_DIR = Path(__file__).resolve().parents[2] / "book" / "_report"
@@ -64,6 +69,7 @@ def measure(name: str, quick: bool = False, log=print, made: dict | None = None)
     import inspect
     fn = SECTIONS[name].measure
     shared = {"runs": made} if "runs" in inspect.signature(fn).parameters else {}
+    from ..config import one_blas_thread
     # one BLAS thread: the errors are then the same whatever the machine's core count
     with one_blas_thread():
         rows = fn(quick=quick, log=log, **shared)
