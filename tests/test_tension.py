@@ -153,6 +153,21 @@ def test_tension_work_is_the_integral_of_the_tension():
     assert c.energy(1.1 * A, A) == pytest.approx(2.5 * 0.1 * A, rel=1e-14)
 
 
+@pytest.mark.parametrize("kappa_kT, c, K_ext", [(40.0, 0.1, 1.2e8), (10.0, 0.3, 1e6),
+                                                (200.0, 0.1, 1e9)])
+def test_tension_work_to_rounding_from_tiny_to_lipid_stretching_strains(kappa_kT, c, K_ext):
+    # the closed-form integrand in y = ln(1 + c Sigma A) against adaptive quadrature of
+    # Sigma(alpha') itself, from the reservoir's exponential to the linear K_ext branch
+    from scipy.integrate import quad
+    er = EvansRawicz(kappa_kT=kappa_kT, c=c, K_ext=K_ext)
+    for alpha in (1e-9, 1e-6, 1e-4, 3e-3, 2e-2, 0.1, 0.5):
+        area = A * (1 + alpha)
+        strain = (area - A) / A                 # what energy() sees of alpha
+        ref, _ = quad(lambda a: _tension(a, A * (1 + a), kappa_kT, c, K_ext), 0.0, strain,
+                      epsabs=0, epsrel=1e-13, limit=400)
+        assert er.energy(area, A) == pytest.approx(A * ref, rel=1e-12)
+
+
 @pytest.mark.parametrize("solver, resolution, t_end", [("axi", 33, 1.5), ("3d", 2, 0.5)])
 @pytest.mark.parametrize("reduced_volume", [0.9, 0.7])
 def test_deflated_vesicle_keeps_its_area(solver, resolution, t_end, reduced_volume):
