@@ -241,9 +241,8 @@ def _stretched_work(y_end, area0, kappa_kT, c, K_ext):
     x, w = _GAUSS_16
     a, B0 = 8.0 * math.pi * kappa_kT, c * K_ext * area0
     panels = max(1, math.ceil(y_end / 2.0))
-    edges = np.linspace(0.0, y_end, panels + 1)
-    half = 0.5 * (edges[1:] - edges[:-1])[:, None]
-    y = (0.5 * (edges[1:] + edges[:-1]))[:, None] + half * x
+    half = 0.5 * y_end / panels
+    y = (np.arange(1, 2 * panels, 2) * half)[:, None] + half * x
     q, r = 1.0 - y / a, y / a + np.expm1(y) / B0
     root = np.sqrt(q * q + 4.0 * r)
     # the root of alpha^2 + q alpha - r = 0 without cancellation for either sign of q
