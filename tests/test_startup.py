@@ -97,3 +97,14 @@ def test_the_public_api_as_before():
     assert vesiclekit.errors.ParameterError is ParameterError
     with pytest.raises(AttributeError):
         vesiclekit.no_such_name
+
+
+def test_a_lazy_module_imports_on_first_attribute():
+    from vesiclekit._lazy import lazy_module
+    assert lazy_module("vesiclekit.errors") is sys.modules["vesiclekit.errors"]
+    code = ("from vesiclekit._lazy import lazy_module\n"
+            "w = lazy_module('vesiclekit.report.writer')\n"
+            "assert 'vesiclekit.report.writer' not in sys.modules\n"
+            "assert callable(w.read_csv)\n"
+            "assert 'vesiclekit.report.writer' in sys.modules\n")
+    assert "vesiclekit.report.writer" in modules_after(code)

@@ -29,6 +29,8 @@ if _sys.argv[:1] == ["-m"] and "-m" in getattr(_sys, "orig_argv", ())[:-1] and \
     import _signal            # the built-in module: no Python-level import before it
     _signal.signal(_signal.SIGINT, _interrupt_at_startup)
 
+import os as _os  # noqa: E402  (loaded by the interpreter's own start already)
+
 from ._version import __version__  # noqa: E402
 
 # Every public name is imported when first asked for (PEP 562), so that a plain
@@ -65,13 +67,14 @@ _LAZY = {
 
 # In a Jupyter kernel (or with VESICLEKIT_BLAS_THREADS set) the BLAS thread limit of
 # vesiclekit.config applies from the import on, before any of the user's own algebra.
-if "ipykernel" in _sys.modules or _sys.modules["os"].environ.get("VESICLEKIT_BLAS_THREADS"):
+if "ipykernel" in _sys.modules or _os.environ.get("VESICLEKIT_BLAS_THREADS"):
     from . import config as _config  # noqa: F401,E402  (applies the limit when imported)
 
 
 def __getattr__(name):
+    import importlib
+    import importlib.util
     if name in _LAZY:
-        import importlib
         module, attr = _LAZY[name]
         value = importlib.import_module(module)
         if attr is not None:
@@ -80,9 +83,7 @@ def __getattr__(name):
         return value
     if not name.startswith("_"):
         # a subpackage or module (``vesiclekit.errors``), as an eager import had left them
-        import importlib.util
         if importlib.util.find_spec(f"{__name__}.{name}") is not None:
-            import importlib
             return importlib.import_module(f"{__name__}.{name}")
     raise AttributeError(f"module 'vesiclekit' has no attribute {name!r}")
 

@@ -1,39 +1,15 @@
-"""Names of a package imported on first use (PEP 562), for the package ``__init__`` files.
+"""Modules imported on first use, so that importing a package (and the command line's
+``--help``, which imports every command's parser) does not pay for numba, scipy and the
+solvers the package's modules import::
 
-A package's ``__init__`` lists what it exports and where each name lives; the module is
-imported when the name is first read, so that importing the package (and the command
-line's ``--help``) does not pay for numba, scipy and the solvers it does not use::
+    writer = lazy_module("vesiclekit.report.writer")   # imported at writer.figure(...)
 
-    __getattr__, __dir__ = lazy_exports(__name__, {"simulate": "vesiclekit.dynamics.simulate"})
-
-``from package import name``, ``package.name``, ``dir(package)`` and ``import *`` (with
-an ``__all__``) work as they would with the imports written out.
+The package ``vesiclekit`` itself exports its names the same way (PEP 562
+``__getattr__`` in ``vesiclekit/__init__.py``).
 """
 from __future__ import annotations
 
 import importlib
-
-
-def lazy_exports(package: str, where: dict):
-    """``__getattr__`` and ``__dir__`` for ``package``: ``where`` maps an exported name to
-    the module that defines it (``"module"``, or ``("module", "attribute")`` when the
-    attribute has another name; attribute ``None`` exports the module itself)."""
-    namespace = importlib.import_module(package).__dict__
-
-    def __getattr__(name):
-        if name not in where:
-            raise AttributeError(f"module {package!r} has no attribute {name!r}")
-        module, attr = where[name] if isinstance(where[name], tuple) else (where[name], name)
-        value = importlib.import_module(module)
-        if attr is not None:
-            value = getattr(value, attr)
-        namespace[name] = value          # the next lookup is an ordinary global
-        return value
-
-    def __dir__():
-        return sorted(set(namespace) | set(where))
-
-    return __getattr__, __dir__
 
 
 class _LazyModule:
