@@ -100,6 +100,7 @@ def test_the_public_api_as_before():
 
 
 def test_a_lazy_module_imports_on_first_attribute():
+    import vesiclekit.errors
     from vesiclekit._lazy import lazy_module
     assert lazy_module("vesiclekit.errors") is sys.modules["vesiclekit.errors"]
     code = ("from vesiclekit._lazy import lazy_module\n"
