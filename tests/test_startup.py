@@ -109,3 +109,17 @@ def test_a_lazy_module_imports_on_first_attribute():
             "assert callable(w.read_csv)\n"
             "assert 'vesiclekit.report.writer' in sys.modules\n")
     assert "vesiclekit.report.writer" in modules_after(code)
+
+
+def test_at_exit_the_objects_are_frozen_after_the_programs_own_handlers():
+    # registered before vesiclekit.config, so it runs after config's handler (LIFO); the
+    # program's own handler, registered after, runs before the freeze
+    code = ("import atexit, gc\n"
+            "atexit.register(lambda: print('last', gc.get_freeze_count() > 0, flush=True))\n"
+            "import vesiclekit.config\n"
+            "atexit.register(lambda: print('own', gc.get_freeze_count(), flush=True))\n"
+            "assert gc.get_freeze_count() == 0\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, timeout=120,
+                         env=dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path)))
+    assert out.stdout.split() == ["own", "0", "last", "True"], out.stdout

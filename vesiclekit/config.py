@@ -39,10 +39,18 @@ OpenMP workers sleep instead of spinning, so they do not take a core from the
 kernel or the other users between parallel regions.
 
 ``fastmath`` stays off: the boundary integrals subtract nearly equal numbers.
+
+At exit the interpreter's last garbage collections would walk numba's typing and
+target registries (hundreds of thousands of objects, all alive until the end) again
+and again, which costs about as much CPU time as importing numba did.  An exit handler
+registered here freezes the objects first (:func:`gc.freeze`): the modules are still
+cleared and their objects freed by reference counting; only the walks are skipped.
 """
 from __future__ import annotations
 
+import atexit
 import contextlib
+import gc
 import os
 import sys
 import types
@@ -53,6 +61,10 @@ from dataclasses import dataclass
 os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
 import numba  # noqa: E402
+
+# Handlers run last-registered first: whatever a program registers after this import
+# (its own clean-up) still runs before the freeze (module docstring).
+atexit.register(gc.freeze)
 
 
 def _flag_value(value: str) -> bool:
