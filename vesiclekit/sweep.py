@@ -109,6 +109,7 @@ def __getattr__(name):
         return getattr(sweep_run, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+
 #: Grid keys a sweep understands (each checked as the scene checks the input it sets).
 GRID_KEYS = tuple(GRID_CHECKS)
 
