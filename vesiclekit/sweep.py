@@ -84,7 +84,6 @@ import itertools
 import json
 import os
 import uuid
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -425,6 +424,7 @@ def _select(tasks, series, resume):
 def _execute(todo, finish, workers, scheduler, name):
     """Run the tasks on a Dask cluster, in local processes or here; ``finish(task, row)``
     for each as it comes back (a lost worker's task becomes an error row)."""
+    from concurrent.futures import ProcessPoolExecutor, as_completed
     from .sweep_run import _error_row, run_task
     if scheduler is not None:
         client, own = _dask_client(scheduler)
