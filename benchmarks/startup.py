@@ -6,8 +6,9 @@
 Every row is measured in fresh interpreters (``python -c`` or ``python -m``), timed from
 outside (wall time, and the CPU time of the child from ``os.times``), the median of
 ``--repeats`` processes; with ``--old`` the two checkouts alternate, process by process,
-so that a machine busy with other work slows both alike.  CPU time is the figure to
-compare on a shared machine: wall time counts the waits for a core.
+so that a machine busy with other work slows both alike, and the column ``CPU new/old``
+of the fresh-process rows is the median of the ratios of such pairs.  CPU time is the
+figure to compare on a shared machine: wall time counts the waits for a core.
 
 Rows
 ----
@@ -130,18 +131,24 @@ def main(argv=None):
     head = f"{'median of ' + str(args.repeats) + ' fresh processes':44s}"
     head += "".join(f"{n + ' wall':>11s}{n + ' CPU':>10s}" for n in names)
     if len(names) == 2:
-        head += f"{'CPU new/old':>13s}"
+        head += f"{'CPU new/old':>13s}"   # per pair of processes (rows) or of medians
     print(head)
 
-    def line(label, pairs):
+    def line(label, pairs, ratio=None):
         text = f"{label:44s}" + "".join(f"{w:11.3f}{c:10.3f}" for w, c in pairs)
         if len(pairs) == 2 and pairs[0][1] > 0:
-            text += f"{pairs[1][1] / pairs[0][1]:13.2f}"
+            text += f"{pairs[1][1] / pairs[0][1] if ratio is None else ratio:13.2f}"
         print(text)
 
     for row in COMMANDS:
+        # the ratio: the median of the ratios of processes run one after the other, which
+        # a machine whose load changes during the measurement disturbs least
+        ratio = None
+        if len(names) == 2:
+            ratio = med(new[1] / old[1] for old, new in zip(rows[row][names[0]],
+                                                            rows[row][names[1]]) if old[1] > 0)
         line(row + ", s", [(med(w for w, _ in rows[row][n]), med(c for _, c in rows[row][n]))
-                           for n in names])
+                           for n in names], ratio)
     for key, label in (("import", "in-process: import vesiclekit, s"),
                        ("first", "in-process: imports for a run + first run, s"),
                        ("second", "in-process: second run, s")):
