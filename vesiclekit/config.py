@@ -42,7 +42,7 @@ kernel or the other users between parallel regions.
 
 At exit the interpreter's last garbage collections would walk numba's typing and
 target registries (hundreds of thousands of objects, all alive until the end) again
-and again, which costs about as much CPU time as importing numba did.  An exit handler
+and again, at about the CPU cost of importing numba.  An exit handler
 registered here freezes the objects first (:func:`gc.freeze`): the modules are still
 cleared and their objects freed by reference counting; only the walks are skipped.
 """
