@@ -107,6 +107,8 @@ def test_a_lazy_module_imports_on_first_attribute():
             "w = lazy_module('vesiclekit.report.writer')\n"
             "assert 'vesiclekit.report.writer' not in sys.modules\n"
             "assert callable(w.read_csv)\n"
+            "import vesiclekit.report.writer as real\n"
+            "assert w.__doc__ == real.__doc__ and w.__dict__ is real.__dict__\n"
             "assert 'vesiclekit.report.writer' in sys.modules\n")
     assert "vesiclekit.report.writer" in modules_after(code)
 

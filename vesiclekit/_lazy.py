@@ -13,10 +13,16 @@ import importlib
 
 
 class _LazyModule:
-    """Stands for a module until an attribute is read, then imports it (see :func:`lazy_module`)."""
+    # Stands for a module until an attribute is read, then imports it (lazy_module).  No
+    # docstring and no instance __dict__: ``__doc__`` and ``__dict__`` are the module's.
+    __slots__ = ("_name",)
 
     def __init__(self, name: str):
         object.__setattr__(self, "_name", name)
+
+    @property
+    def __doc__(self):
+        return importlib.import_module(self._name).__doc__
 
     def __getattr__(self, attr):
         return getattr(importlib.import_module(self._name), attr)
