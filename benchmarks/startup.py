@@ -19,11 +19,12 @@ Rows
 ``import + run``
     ``import vesiclekit`` and ``simulate(Scene.preset("paper-charged"))`` to
     equilibrium: what a student's script or a notebook's first cell waits for.
-``first-run overhead``
-    measured inside one fresh process: the imports a run needs plus the first run, less
-    a second run of the same scene (the second run's CPU time is printed too).  What
-    remains is the cost of starting: the modules, numba loading each cached kernel from
-    disk, the tables built once.
+``start-up overhead``
+    measured inside one fresh process: ``import vesiclekit``, the rest of the imports a
+    run needs and the first run, less a second run of the same scene (each part is
+    printed too).  What remains is the cost of starting: the modules, numba loading each
+    cached kernel from disk, the tables built once (not the interpreter's exit, which
+    the fresh-process rows include).
 ``python -m vesiclekit --help`` and ``python -m vesiclekit run paper-charged``
     the command line.
 
@@ -150,13 +151,15 @@ def main(argv=None):
         line(row + ", s", [(med(w for w, _ in rows[row][n]), med(c for _, c in rows[row][n]))
                            for n in names], ratio)
     for key, label in (("import", "in-process: import vesiclekit, s"),
-                       ("first", "in-process: imports for a run + first run, s"),
+                       ("first", "in-process: the rest of the imports + first run, s"),
                        ("second", "in-process: second run, s")):
         line(label, [(med(p[key + "_wall"] for p in probes[n]),
                       med(p[key + "_cpu"] for p in probes[n])) for n in names])
-    line("first-run overhead (first - second), s",
-         [(med(p["first_wall"] - p["second_wall"] for p in probes[n]),
-           med(p["first_cpu"] - p["second_cpu"] for p in probes[n])) for n in names])
+    # what a plain import does differs between checkouts: the overhead counts both parts
+    line("start-up overhead (import + first - second), s",
+         [(med(p["import_wall"] + p["first_wall"] - p["second_wall"] for p in probes[n]),
+           med(p["import_cpu"] + p["first_cpu"] - p["second_cpu"] for p in probes[n]))
+          for n in names])
     for n in names:
         mods = probes[n][0]["modules"]
         heavy = [m for m in HEAVY if m in mods]
