@@ -104,10 +104,25 @@ def test_the_sweeps_differ_only_in_the_membrane():
     assert a["scene"]["tension"]["model"] == "evans-rawicz"
     assert b["scene"]["tension"]["model"] == "incompressible"
     assert {**a["scene"], "tension": None} == {**b["scene"], "tension": None}
-    assert a["grids"][1]["t_end"] == [C.UNCHARGED_T_END_QUICK]
+    assert a["grids"][1]["t_end_s"] == [C.UNCHARGED_T_END_S_QUICK]
     assert C.approach_sweep("mobile")["grids"][1]["t_end_s"] == [C.UNCHARGED_T_END_S]
     with pytest.raises(ValueError, match="model"):
         C.approach_sweep("rigid")
+
+
+def test_the_mobile_approaches_are_fig5s_runs_and_computed_once():
+    """The mobile membrane's approaches have the inputs of Fig. 5's R0 = 10 um runs (the
+    same fingerprint and budget), so that the paper's queue runs each once."""
+    from vesiclekit.paper import figures as F
+    from vesiclekit.sweep import Sweep, make_tasks
+    for quick in (True, False):
+        fig5 = {t["point"]["series"]: t for t in make_tasks(Sweep.from_dict(
+            F.paper_sweep("axi", quick))) if t["point"].get("radius_um") == 10.0
+            and str(t["point"]["series"]).startswith("fig5")}
+        mobile = Sweep.from_dict(C.approach_sweep("mobile", "axi", quick))
+        for t in make_tasks(mobile):
+            twin = fig5[t["point"]["series"].replace("mobile", "fig5")]
+            assert (t["key"], mobile.max_steps) == (twin["key"], twin["max_steps"])
 
 
 def test_the_free_sphere_is_a_drop_with_one_membrane_and_a_rigid_sphere_with_the_other():

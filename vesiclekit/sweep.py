@@ -409,16 +409,17 @@ def _select(tasks, series, resume):
     return rows, todo
 
 
-def _execute(todo, finish, workers, scheduler, name):
-    """Run the tasks on a Dask cluster, in local processes or here; ``finish(task, row)``
-    for each as it comes back (a lost worker's task becomes an error row)."""
+def _execute(todo, finish, workers, scheduler, name, fn=run_task):
+    """Run the tasks (``fn(task)``, :func:`run_task`) on a Dask cluster, in local processes
+    or here, in the order given; ``finish(task, row)`` for each as it comes back (a lost
+    worker's task becomes an error row)."""
     if scheduler is not None:
         client, own = _dask_client(scheduler)
         try:
             from distributed import as_completed as dask_completed
             # a fresh token per submission: a resumed run must not get an old result
             token = uuid.uuid4().hex[:8]
-            futs = {client.submit(run_task, t, pure=False,
+            futs = {client.submit(fn, t, pure=False,
                                   key=f"vesiclekit-{name}-{t['run']}-{token}"): t for t in todo}
             for fut in dask_completed(futs):
                 t = futs[fut]
@@ -432,12 +433,12 @@ def _execute(todo, finish, workers, scheduler, name):
                 client.close()
     elif workers == 1:
         for t in todo:
-            finish(t, run_task(t))
+            finish(t, fn(t))
     else:
         import multiprocessing
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as ex:
-            futs = {ex.submit(run_task, t): t for t in todo}
+            futs = {ex.submit(fn, t): t for t in todo}
             for fut in as_completed(futs):
                 t = futs[fut]
                 try:

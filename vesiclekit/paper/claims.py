@@ -167,7 +167,9 @@ def debye_convergence(rows, ratio_limit: float = 1.5) -> Claim:
             and r.get("gap") is not None}
     extra = ""
     if Rmax in hour and hour[Rmax].get("gap_um") is not None:
-        extra = (f"; after one hour the 3 mM gap at R0 = {Rmax:g} um is "
+        from .figures import _duration
+        extra = (f"; after {_duration(hour[Rmax].get('t_end_s') or 3600.0)} the 3 mM gap at "
+                 f"R0 = {Rmax:g} um is "
                  f"{hour[Rmax]['gap_um']:.3g} um ({hour[Rmax]['status']}) against "
                  f"{a[Rmax]['gap_um']:.3g} um at 214 nm")
     return Claim("debye_convergence", st, f"gap ratio 214 nm / 5.5 nm at equilibrium: {ours}{extra}",

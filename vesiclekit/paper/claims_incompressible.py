@@ -13,8 +13,12 @@ centre height of 7 R0) once with each membrane, through the sweep
 (:func:`vesiclekit.sweep.run_sweep`, one sweep per membrane model):
 
 * the charged approach to rest (its own end: equilibrium);
-* the uncharged approach to a physical end time (:data:`UNCHARGED_T_END_QUICK` t0 with
+* the uncharged approach to a physical end time (:data:`UNCHARGED_T_END_S_QUICK` with
   ``quick``, the experiment's hour otherwise), or until its film drains below a molecule.
+
+With the mobile membrane these are Fig. 5's R0 = 10 um runs (the same inputs and the same
+counted budget, :data:`vesiclekit.paper.figures.MAIN_STEPS`): ``paper`` computes them once
+(:mod:`vesiclekit.paper.schedule`).
 
 From those runs:
 
@@ -49,12 +53,14 @@ import numpy as np
 
 from .claim import Claim, missing as _missing, verdict as _verdict
 from .claims_experiment import FIGURE_HEIGHTS, slowing_law_fit
+from .figures import MAIN_STEPS, MAIN_STEPS_QUICK
 
 #: The two membranes: label -> ``[tension] model``.
 MODELS = {"mobile": "evans-rawicz", "incompressible": "incompressible"}
 
-#: The uncharged approach's end with ``quick`` (t0; 300 t0 is about 4 min at R0 = 10 um).
-UNCHARGED_T_END_QUICK = 300.0
+#: The uncharged approach's end with ``quick`` (s): Fig. 5's uncharged minute, the same
+#: run (its film below 0.01 R0, where the drainage law is fitted).
+UNCHARGED_T_END_S_QUICK = 60.0
 #: ... and otherwise: the experiment's hour (s).
 UNCHARGED_T_END_S = 3600.0
 
@@ -125,14 +131,12 @@ def approach_sweep(model: str, solver: str = "axi", quick: bool = False,
     scene["tension"] = {**scene.get("tension", {}), "model": MODELS[model]}
     uncharged = {"series": [f"{model}-uncharged"], "radius_um": [float(radius_um)],
                  "charged": [False], "start_height": [float(start_height)]}
-    if quick:
-        uncharged["t_end"] = [UNCHARGED_T_END_QUICK]
-    else:
-        uncharged["t_end_s"] = [UNCHARGED_T_END_S]
+    uncharged["t_end_s"] = [UNCHARGED_T_END_S_QUICK if quick else UNCHARGED_T_END_S]
     grids = [{"series": [f"{model}-charged"], "radius_um": [float(radius_um)],
               "start_height": [float(start_height)]}, uncharged]
     return {"name": f"incompressible-{model}{'-quick' if quick else ''}", "scene": scene,
-            "solver": solver, "wall_time_s": SAFETY_WALL_S, "grids": grids}
+            "solver": solver, "wall_time_s": SAFETY_WALL_S, "grids": grids,
+            "max_steps": MAIN_STEPS_QUICK if quick else MAIN_STEPS}
 
 
 def run_approaches(out, solver: str = "axi", quick: bool = False, workers: int | None = None,

@@ -78,9 +78,9 @@ FIG8_STEPS_FIRST = 1200
 #: the Fig. 8 sweep run alone (``paper --only fig8``): no budget but the hour itself (an
 #: uncharged film drains all hour with steps of about 1.5 t0: R0 = 50 um, 1700 steps)
 FIG8_STEPS = None
-#: ``--quick``: R0 = 10 um only, the charged run at rest and the uncharged film where the
-#: budget leaves it (marked, with the physical time it reached)
-FIG8_STEPS_QUICK = 500
+#: ``--quick``: R0 = 10 um only, both runs to :data:`QUICK_UNCHARGED_S` (the uncharged one
+#: is Fig. 5's, computed once), with the main sweep's budget; the figure says "after 1 min"
+FIG8_STEPS_QUICK = MAIN_STEPS_QUICK
 
 #: The wall-clock safety net of each run (s): far above what a run within its budget takes
 #: (a step of the default meridian takes well under a second); a run it stops is marked as
@@ -96,9 +96,11 @@ SPIM_DURATION_S = 180.0
 #: the uncharged twin's run (s): 5 images; its film is below 0.01 R0 after 30 s and
 #: drains ever more slowly (and expensively) from there
 SPIM_UNCHARGED_S = 60.0
+#: ... in ``--quick`` (s): 3 images, the film below 0.01 R0
+SPIM_UNCHARGED_S_QUICK = 30.0
 
 
-def spim_grids() -> list:
+def spim_grids(quick: bool = False) -> list:
     """The SPIM series' grids (:func:`vesiclekit.instruments.spim.spim_scene_dict` on the
     sweep's base scene: its fluid, membrane and glass charge)."""
     from ..instruments.spim import SPIM_DEBYE_NM, spim_radius_um
@@ -106,7 +108,8 @@ def spim_grids() -> list:
     return [{"series": ["spim-charged"], "radius_um": [R], "debye_nm": [SPIM_DEBYE_NM],
              "start_height": [7.0]},
             {"series": ["spim-uncharged"], "radius_um": [R], "charged": [False],
-             "start_height": [7.0], "t_end_s": [SPIM_UNCHARGED_S]}]
+             "start_height": [7.0],
+             "t_end_s": [SPIM_UNCHARGED_S_QUICK if quick else SPIM_UNCHARGED_S]}]
 
 
 def _fig8_radii(quick: bool) -> list:
@@ -144,7 +147,7 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
           {"series": ["fig7"], "radius_um": r7_thin, "debye_nm": [5.5], "start_height": [3.0]}]) + [
         {"series": ["fig9"], "radius_um": r9, "debye_nm": [214.0], "kappa_kT": [80.0, 160.0],
          "start_height": [3.0]},
-    ] + spim_grids()
+    ] + spim_grids(quick)
     return {"name": "paper-quick" if quick else "paper", "scene": load_scene_dict("paper-charged"),
             "solver": solver, "resolution": resolution, "max_steps": steps,
             "wall_time_s": SAFETY_NET_S, "grids": grids}
@@ -158,15 +161,14 @@ def fig8_sweep(solver: str = "axi", quick: bool = False, alone: bool = True) -> 
     proportional to R0).  Run ``alone`` (``paper --only fig8``) each run goes to the hour
     (:data:`FIG8_STEPS`: no count); within the full ``paper`` run (``alone=False``)
     :data:`FIG8_STEPS_FIRST`, a first pass that a later ``--only fig8`` continues from
-    the checkpoints.  ``quick`` keeps one radius, R0 = 10 um, with
-    :data:`FIG8_STEPS_QUICK` steps: the charged vesicle comes to rest, the uncharged
-    film is shown where the budget leaves it (minutes of physical time), not after the
-    hour.  A film that drains below a molecule (1 nm) stops its run there
+    the checkpoints.  ``quick`` keeps one radius, R0 = 10 um, and ends both runs at
+    :data:`QUICK_UNCHARGED_S` (the uncharged one is then Fig. 5's): the gaps after the
+    first minute, not after the hour.  A film that drains below a molecule (1 nm) stops its run there
     (status ``molecular_film``, :mod:`vesiclekit.sweep`).
     """
     from ..sweep import load_scene_dict
     check_choice("solver", solver, tuple(SOLVERS))
-    hour = 3600.0
+    hour = QUICK_UNCHARGED_S if quick else 3600.0
     # one grid per radius, smallest first: the short hours (618 t0 at 1 um) finish first,
     # and the charged and uncharged runs of one radius come out together
     grids = []
@@ -270,8 +272,8 @@ def fig8_table(rows) -> list:
             continue
         out.append({"series": r["series"], "g0": r["g0"], "radius_um": r["radius_um"],
                     "charged": r["charged"], "debye_nm": r["debye_nm"], "gap": r["gap"],
-                    "gap_um": r["gap_um"], "t_final_s": r.get("t_final_s"),
-                    "speed": None if r.get("velocity") is None else -r["velocity"],
+                    "gap_um": r["gap_um"], "t_end_s": r.get("t_end_s"),
+                    "t_final_s": r.get("t_final_s"), "speed": None if r.get("velocity") is None else -r["velocity"],
                     "status": r["status"], "resolution": r.get("resolution"),
                     "steps": r.get("steps"), "message": r.get("message")})
     return sorted(out, key=lambda x: (x["series"], x["g0"] or 0))
@@ -438,8 +440,19 @@ def plot_fig7(table, path):
     _finish(plt, fig, path, NO_DATA)
 
 
+def _duration(seconds) -> str:
+    """A physical end time as a reader says it: "1 h", "1 min", "90 s"."""
+    s = float(seconds)
+    for unit, n in (("h", 3600.0), ("min", 60.0)):
+        if s >= n and math.isclose(s / n, round(s / n)):
+            return f"{round(s / n):d} {unit}"
+    return f"{s:g} s"
+
+
 def plot_fig8(table, path):
     plt = _plt()
+    ends = {r["t_end_s"] for r in table if r.get("t_end_s")}
+    after = _duration(ends.pop()) if len(ends) == 1 else "the end time"
     fig, ax = plt.subplots(figsize=(7.2, 4.8))
     for i, (name, label) in enumerate((("fig8-salt", "charged, 3 mM NaCl (5.55 nm)"),
                                        ("fig8-uncharged", "uncharged"))):
@@ -454,13 +467,14 @@ def plot_fig8(table, path):
         good = [(x, y) for x, y, o in zip(R, gap, ok) if o]
         if good:
             ax.plot(*zip(*good), "o-" if i == 0 else "s--", color=c,
-                    label=f"{label}: gap after 1 h")
+                    label=f"{label}: gap after {after}")
         film = [(x, y) for x, y, m in zip(R, gap, mol) if m and math.isfinite(y)]
         if film:
             ax.plot(*zip(*film), "v", ms=8, color=c, mfc="none",
-                    label=f"{label}: film below 1 nm before 1 h (molecular contact)")
+                    label=f"{label}: film below 1 nm before {after} (molecular contact)")
         _mark(ax, R, gap, [o or m for o, m in zip(ok, mol)], c,
-              f"{label}: run stopped before 1 h (its last state)", [r["status"] for r in pts])
+              f"{label}: run stopped before {after} (its last state)",
+              [r["status"] for r in pts])
         for x, y, r in zip(R, gap, pts):
             if not math.isfinite(y):
                 # a failed run holds no state: named at its radius, never drawn as a point
@@ -477,8 +491,10 @@ def plot_fig8(table, path):
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(r"vesicle radius $R_0$ ($\mu$m)")
-    ax.set_ylabel(r"gap to the glass after one hour ($\mu$m)")
-    ax.set_title("Fig. 8: 3 mM salt against no charge, after the experiment's hour")
+    ax.set_ylabel(r"gap to the glass after " + after + r" ($\mu$m)")
+    ax.set_title("Fig. 8: 3 mM salt against no charge, after the experiment's hour"
+                 if after == "1 h" else f"Fig. 8: 3 mM salt against no charge, after {after} "
+                 "(the experiment's hour in the full run)")
     ax.legend(fontsize=7, loc="center left")
     _finish(plt, fig, path, NO_DATA + " Uncharged approaches are drainage-limited and have "
             "no equilibrium. A film that drains below 1 nm (a hydration layer, a lipid "

@@ -70,7 +70,7 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     None: :data:`~vesiclekit.paper.figures.SAFETY_NET_S`, six hours for Fig. 8 alone).
     Returns a dict with the rows, the claims and the file names written.
     """
-    from ..sweep import run_sweep
+    from .schedule import run_sweeps
     from ..errors import check_choice, check_int, check_number
     if only is not None:
         check_choice("only", only, ONLY)
@@ -82,7 +82,6 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sweep_dir = out / "sweep"
-    rows = []
     series = None
     if only is None:
         sweeps = F.paper_sweeps(solver, quick)
@@ -91,14 +90,22 @@ def run_paper(out="paper-results", solver: str = "axi", quick: bool = False,
     else:
         # the Fig. 7 points of the main sweep, in its folder (the others are not run)
         sweeps, series = {"sweep": F.paper_sweep(solver, quick)}, ("fig7",)
-    for folder, sweep in sweeps.items():
+    if only is None:
+        # the two membranes' approaches (the claims'), in the same queue as the figures'
+        from .claims_incompressible import MODELS, approach_sweep
+        sweeps.update({f"incompressible/{m}": approach_sweep(m, solver, quick) for m in MODELS})
+    for folder, sweep in list(sweeps.items()):
         if wall_s is not None:
             sweep = {**sweep, "wall_time_s": wall_s}
         if max_steps is not None:
             sweep = {**sweep, "max_steps": max_steps}
-        # Figs. 5, 7, 9 and the measurements read trajectories from sweep/; Fig. 8 only rows
-        rows += run_sweep(sweep, out=out / folder, workers=workers, scheduler=scheduler,
-                          progress=progress, resume=resume, series=series)
+        sweeps[folder] = sweep
+    # one queue over every sweep: each distinct run once, the longest first
+    # (Figs. 5, 7, 9 and the measurements read trajectories from sweep/; Fig. 8 only rows)
+    by_folder = run_sweeps(sweeps, out, workers=workers, scheduler=scheduler,
+                           progress=progress, resume=resume, series=series)
+    rows = [r for folder, rs in by_folder.items() if not folder.startswith("incompressible")
+            for r in rs]
     sweep_s = time.perf_counter() - wall0
     counts = {}
     for r in rows:

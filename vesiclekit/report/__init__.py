@@ -1,9 +1,9 @@
 """Error against run time: one reproducible report of what every result costs.
 
-``python -m vesiclekit report [--out DIR] [--quick]`` (or :func:`build`) measures six
+``python -m vesiclekit report [--out DIR] [--quick]`` (or :func:`build`) measures seven
 sections and writes, into ``DIR``, ``report.md``, one CSV per section
 (``stokes.csv``, ``geometry.csv``, ``integration.csv``, ``cross-check.csv``,
-``runs.csv``, ``stability.csv``) and the PNG diagrams ``report.md`` shows:
+``runs.csv``, ``stability.csv``, ``cost.csv``) and the PNG diagrams ``report.md`` shows:
 
 * :mod:`~vesiclekit.report.stokes`: Stokes solves against exact solutions;
 * :mod:`~vesiclekit.report.geometry`: the 3D discrete curvature against analytic values;
@@ -11,7 +11,10 @@ sections and writes, into ``DIR``, ``report.md``, one CSV per section
 * :mod:`~vesiclekit.report.crosscheck`: 3D against axisymmetric on the same scene;
 * :mod:`~vesiclekit.report.runs`: axisymmetric runs against their resolution and known
   answers, and the cost of one evaluation;
-* :mod:`~vesiclekit.report.stability`: the explicit step limit against node spacing.
+* :mod:`~vesiclekit.report.stability`: the explicit step limit against node spacing;
+* :mod:`~vesiclekit.report.cost`: one evaluation, one Jacobian, one LU and one step
+  against the node count, with the fitted exponents (``cost.csv``, CPU seconds of the
+  machine that ran the report).
 
 At the top of ``report.md``, for each quantity, the cheapest measured setting that
 reaches an error of 1%, 0.1% and 0.01%. Every row of the CSVs records the machine
@@ -31,7 +34,7 @@ import re
 import time
 from pathlib import Path
 
-from . import crosscheck, geometry, integration, runs, stability, stokes, writer
+from . import cost, crosscheck, geometry, integration, runs, stability, stokes, writer
 from ..config import one_blas_thread
 from .machine import machine
 
@@ -43,14 +46,15 @@ BLAS_THREADS = 1
 
 #: name -> module, in the order they run (the cross-check reuses integration's runs)
 SECTIONS = {"stokes": stokes, "geometry": geometry, "integration": integration,
-            "cross-check": crosscheck, "runs": runs, "stability": stability}
+            "cross-check": crosscheck, "runs": runs, "stability": stability, "cost": cost}
 
 TITLES = {"stokes": "Stokes solves against exact solutions",
           "geometry": "Discrete geometry against analytic curvatures",
           "integration": "Time integration against a converged reference",
           "cross-check": "3D against axisymmetric",
           "runs": "Axisymmetric runs against resolution and known answers",
-          "stability": "Explicit stability against node spacing and g0"}
+          "stability": "Explicit stability against node spacing and g0",
+          "cost": "Cost against the node count"}
 
 
 def measure(name: str, quick: bool = False, log=print, made: dict | None = None) -> list:
@@ -88,6 +92,9 @@ def write_section(name: str, rows, out: Path, quick: bool = False) -> list:
     if name == "stability":
         writer.stability_figure(rows, stability.fitted_scaling(rows), out / "stability.png")
         return ["stability.png"]
+    if name == "cost":
+        cost.figure(rows, out / "cost.png")
+        return ["cost.png"]
     names = []
     for fname, title, quantities in figures_of(name, quick):
         writer.figure(rows, quantities, title, out / fname)
@@ -151,7 +158,7 @@ def render(out, figures: bool = True) -> dict:
     if figures:
         pngs = {n: write_section(n, rs, out, quick) for n, rs in rows.items()}
     else:
-        pngs = {n: ["stability.png"] if n == "stability" else
+        pngs = {n: [f"{n}.png"] if n in ("stability", "cost") else
                 [f[0] for f in figures_of(n, quick)] for n in rows}
     seconds = {n: timing.get("sections_s", {}).get(n, math.nan) for n in rows}
     where = {k: timing.get(k) for k in writer.MACHINE + ("blas_threads",)}
@@ -181,9 +188,12 @@ def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float,
              + f"numba {m['numba']}, numpy {m['numpy']} "
              f"(load average {m['load']} at the end; every CSV row records its own). "
              "Timings are warm (compiled first, then the median of three repeats for calls "
-             "under 0.3 s, of seven under 20 ms). On a shared machine they are upper bounds.",
+             "under 0.3 s, of seven under 20 ms). Every time in this report is a measurement of "
+             "the machine that ran it, not a result of the toolkit: no error, value or "
+             "status depends on it, and on a shared machine the times are upper bounds.",
              "",
              "## The cheapest setting reaching each error", "",
+             "Cheapest by the wall time measured on the machine that ran the report.", "",
              writer.cheapest_table(all_rows), ""]
     for n, rs in rows.items():
         mod = SECTIONS[n]
@@ -200,6 +210,9 @@ def markdown(rows: dict, seconds: dict, pngs: dict, quick: bool, total: float,
                           f"(predicted 1); C = {sc['C']:.3g}.", ""]
             cols = ("quantity", "method", "label", "g0", "spacing", "dt")
             lines += [writer.rows_table(rs, cols=cols), ""]
+            continue
+        if n == "cost":
+            lines += [cost.table(rs), ""]
             continue
         lines += [writer.rows_table(rs), ""]
     return "\n".join(lines)
