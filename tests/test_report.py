@@ -226,3 +226,27 @@ def test_the_book_page_is_what_its_csvs_render(tmp_path):
         assert (tmp_path / "r" / name).read_text() == (BOOK_REPORT / name).read_text(), \
             f"book/_report/{name} is not what its CSVs give: python -m vesiclekit report " \
             "--from-csv --out book/_report"
+
+
+def test_cost_section_fits_the_exponent_and_merges_into_a_kept_report(tmp_path, monkeypatch):
+    """One evaluation, Jacobian, LU and step are timed at each node count; the fit of
+    cost ~ N^p recovers a known exponent; a cost-only build into a folder holding a
+    report of the same kind keeps the other sections on its page."""
+    import shutil
+    from vesiclekit.report import cost
+    synthetic = [{"method": "axi", "quantity": f"one {p}", "nodes": n, "cpu_s": 1e-6 * n ** k,
+                  "label": str(n), "graded": False}
+                 for p, k in zip(cost.PARTS, (2, 3, 3, 2)) for n in (25, 49, 97)]
+    fits = cost.fitted_exponents(synthetic)
+    assert [round(fits[("axi", p)], 6) for p in cost.PARTS] == [2, 3, 3, 2]
+    assert "p = 3.00" in cost.table(synthetic)
+    monkeypatch.setattr(cost, "settings", lambda quick: {"axi": [25, 33], "3d": [],
+                                                          "graded": False})
+    shutil.copytree(BOOK_REPORT, tmp_path / "r")
+    res = report.build(tmp_path / "r", quick=True, sections=["cost"], log=lambda m: None)
+    rows = res["rows"]["cost"]
+    assert {r["quantity"] for r in rows} == {f"one {p}" for p in cost.PARTS}
+    assert all(r["cpu_s"] > 0 and r["nodes"] in (25, 33) for r in rows)
+    page = (tmp_path / "r" / "report.md").read_text()
+    assert "## Cost against the node count" in page and "## Stokes solves" in page
+    assert (tmp_path / "r" / "cost.png").exists()

@@ -11,15 +11,15 @@ def add_parsers(sub) -> None:
     from . import figures as F
     p = sub.add_parser(
         "paper", help="regenerate the paper's figures, tables and claims",
-        description="Regenerate the paper's figures, CSV tables and claims.md. The full run "
-        "(under half an hour on 2 cores with the axi solver) is Figs. 5, 7, 9, the "
-        "measurements, the paper's instruments emulated on the runs (the light-sheet series "
-        "and images at g0 = 3, Fig. 5 against its mirror-centroid gap, the confocal section "
-        "and its 70% gap reading over Fig. 7, charged against uncharged strains), the "
-        "claims, and a first pass of Fig. 8 with a budget of steps per run; the "
-        "uncharged one-hour runs of Fig. 8 need hours and are continued to the hour by "
-        "--only fig8. Budgets are counted steps and physical end times, so the tables do "
-        "not depend on the machine. --quick: a coarse grid in minutes.")
+        description="Regenerate the paper's figures, CSV tables and claims.md: Figs. 5, 7, "
+        "8, 9, the measurements, the paper's instruments emulated on the runs (the "
+        "light-sheet series and images at g0 = 3, Fig. 5 against its mirror-centroid gap, "
+        "the confocal section and its 70% gap reading over Fig. 7, charged against "
+        "uncharged strains), the claims and the mobile against the incompressible "
+        "membrane, in one queue of runs (each distinct run once, the longest first; "
+        "costs.csv gives each run's CPU time). Every point ends by its own status (at "
+        "rest, its end time, a molecular film); budgets are counted steps and physical end "
+        "times, so the tables do not depend on the machine. --quick: a coarse grid in minutes.")
     p.add_argument("--solver", choices=tuple(SOLVERS), default="axi")
     p.add_argument("--out", default="paper-results", help="folder (default paper-results)")
     p.add_argument("--quick", action="store_true", help="a coarse grid (minutes)")
@@ -29,7 +29,8 @@ def add_parsers(sub) -> None:
                    help="run every point again (default: reuse finished runs in OUT/sweep)")
     p.add_argument("--only", choices=("fig7", "fig8"), default=None,
                    help="run one figure's sweep alone: fig7 its points of the main sweep; "
-                   "fig8 continues its runs to one hour of physical time (hours in all)")
+                   "fig8 its sweep with no count of steps, continuing any run a budget "
+                   "stopped")
     p.add_argument("--max-steps", type=int, default=None,
                    help="budget of accepted steps of each run (default: the figures' own, "
                    f"{F.MAIN_STEPS} for Figs. 5, 7 and 9, {F.FIG8_STEPS_FIRST} for the first "

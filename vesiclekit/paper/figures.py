@@ -61,9 +61,13 @@ def _radii(lo, hi, n):
 #: spends its budget before its own end is marked (status ``step_budget``, its last state)
 #: and a later run with a larger budget continues it from its checkpoint.
 #: The main sweep (Figs. 5, 7, 9, the instruments): every point ends by its own status
-#: (at most about 1200 steps, the uncharged hour of Fig. 5) but the heaviest 5.5 nm point
-#: of Fig. 7, whose film holds its steps small.
+#: (at most about 1200 steps, the uncharged hour of Fig. 5); the count is there so that
+#: a change of the solver that slows a run shows as a marked point, not an endless run.
 MAIN_STEPS = 1500
+#: Fig. 7's 5.5 nm line stops below this radius (um): under R0 = 50 um the film of the
+#: screened vesicle still drains at the scene's end time (2000 t0; gap 0.0019 R0, falling
+#: as a thin film does), where a 214 nm vesicle has long been at rest
+THIN_FILM_MAX_RADIUS_UM = 40.0
 #: the same in ``--quick``: every point ends by its own status (the 214 nm points come to
 #: rest in under 200 steps, the 5.5 nm films of R0 = 1-3 um in about 300, the SPIM's
 #: uncharged minute in 360); a count of steps only if a change of the solver slows them
@@ -71,10 +75,11 @@ MAIN_STEPS_QUICK = 400
 #: the uncharged Fig. 5 run of ``--quick`` (s of physical time): its first minute, down to
 #: a gap of about 0.005 R0, instead of the hour (1200 steps)
 QUICK_UNCHARGED_S = 60.0
-#: the Fig. 8 budget within the full ``paper`` run: the charged runs come to rest (up to
-#: 3 mM at R0 = 10 um, 500 steps), the light uncharged films drain to the molecular limit,
-#: and the other hours are left (marked) for ``paper --only fig8`` to continue
-FIG8_STEPS_FIRST = 1200
+#: the Fig. 8 budget within the full ``paper`` run: a count its runs do not reach (each
+#: ends at the hour, at rest or at the molecular film; the longest, the uncharged hour at
+#: R0 = 50 um, in about 1700 steps), so that a solver change that slows them shows as a
+#: marked point that ``paper --only fig8`` continues, not as an endless run
+FIG8_STEPS_FIRST = 4000
 #: the Fig. 8 sweep run alone (``paper --only fig8``): no budget but the hour itself (an
 #: uncharged film drains all hour with steps of about 1.5 t0: R0 = 50 um, 1700 steps)
 FIG8_STEPS = None
@@ -134,7 +139,7 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
         uncharged_s = QUICK_UNCHARGED_S
     else:
         r5, r7, r9 = [2.0, 5.0, 10.0, 20.0, 50.0], _radii(1, 50, 10), _radii(1, 50, 10)
-        r7_thin = r7
+        r7_thin = [r for r in r7 if r < THIN_FILM_MAX_RADIUS_UM]
         resolution, steps = None, MAIN_STEPS
         uncharged_s = 3600.0
     grids = [

@@ -16,8 +16,9 @@ and writes into ``out``:
 * ``incompressible.png incompressible.csv`` and ``incompressible/`` (the paper's approach
   with the mobile and the incompressible membrane,
   :mod:`vesiclekit.paper.claims_incompressible`);
-* ``sweep/`` and ``sweep-fig8/`` (each sweep's ``results.csv`` and each run's
-  folder; a re-run resumes from them).
+* ``sweep/``, ``sweep-fig8/`` and ``incompressible/<membrane>/`` (each sweep's
+  ``results.csv`` and each run's folder; a re-run resumes from them), and ``costs.csv``
+  (each run's CPU and wall time on the machine that ran it: a timing table, no result).
 
 Every budget that decides what a figure shows is physical (an end time, the 1 nm
 film) or counted (accepted steps per run, :data:`~vesiclekit.paper.figures.MAIN_STEPS`
@@ -26,13 +27,14 @@ local processes and on a Dask cluster (``scheduler``) apart from their timing co
 (``wall_s``).  Wall-clock time only stops a run as a safety net
 (:data:`~vesiclekit.paper.figures.SAFETY_NET_S`), and a run it stops is marked so.
 
-The full run (under half an hour on 2 cores) is the main sweep (Figs. 5, 7 and 9,
-the measurements and the claims) and a first pass of the Fig. 8 sweep
-(:data:`~vesiclekit.paper.figures.FIG8_STEPS_FIRST` steps per run), in which the
-charged vesicles come to rest and the light uncharged films drain to the molecular
-limit, while the heavier uncharged hours stop at the budget, marked.  ``only="fig8"``
-runs the Fig. 8 sweep alone to the hour (no count of steps: hours in all), continuing
-those runs from their checkpoints, and writes ``fig8.png`` and ``fig8.csv`` (the other
+The full run is the main sweep (Figs. 5, 7 and 9, the measurements and the claims),
+the Fig. 8 sweep to the hour and the two membranes' approaches, in one queue
+(:mod:`vesiclekit.paper.schedule`: each distinct run once, the longest first, each
+run's CPU time in ``costs.csv``).  Every point ends by its own status: at rest, at its
+end time, or where its film drained below a molecule; the counted budgets are there so
+that a solver change that slows a run shows as a marked point, not an endless run.
+``only="fig8"`` runs the Fig. 8 sweep alone, with no count of steps, continuing any of
+its runs that a budget stopped, and writes ``fig8.png`` and ``fig8.csv`` (the other
 outputs need the main sweep).  ``only="fig7"`` runs the Fig. 7 points of the main
 sweep alone, in ``sweep/``, with the main sweep's budget, and writes ``fig7.png`` and
 ``fig7.csv``; a later full run reuses them.

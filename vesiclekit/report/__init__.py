@@ -132,6 +132,10 @@ def build(out="report", quick: bool = False, sections=None, log=print) -> dict:
     # the times as timing.json keeps them, so that --from-csv renders the same page
     seconds = {k: round(v, 1) for k, v in seconds.items()}
     total = round(time.perf_counter() - t_start, 1)
+    if sections is not None:
+        # some sections into a folder that holds a report of the same kind: the others
+        # are kept (their CSVs, diagrams and times), the page shows them all
+        rows, seconds, pngs, total = _with_kept(out, quick, rows, seconds, pngs, total)
     (out / "report.md").write_text(markdown(rows, seconds, pngs, quick, total))
     # the table alone, for pages that include it (.txt: not a page of its own in the book)
     all_rows = [r for n in rows for r in rows[n]]
@@ -141,6 +145,32 @@ def build(out="report", quick: bool = False, sections=None, log=print) -> dict:
          "sections_s": {k: round(v, 1) for k, v in seconds.items()}, **machine()}, indent=1)
         + "\n")
     return {"rows": rows, "seconds": seconds, "total_s": total, "out": out}
+
+
+def _with_kept(out: Path, quick: bool, rows, seconds, pngs, total):
+    """``rows, seconds, pngs, total`` with the sections a report in ``out`` of the same
+    kind (quick or full) holds and this build did not measure, in the order of
+    :data:`SECTIONS`."""
+    try:
+        timing = json.loads((out / "timing.json").read_text())
+    except (OSError, ValueError):
+        return rows, seconds, pngs, total
+    if bool(timing.get("quick")) != quick:
+        return rows, seconds, pngs, total
+    kept = {n: writer.read_csv(out / f"{n}.csv") for n in SECTIONS
+            if n not in rows and (out / f"{n}.csv").exists()}
+    if not kept:
+        return rows, seconds, pngs, total
+    old_s = timing.get("sections_s", {})
+    for n in kept:
+        pngs[n] = ([f"{n}.png"] if n in ("stability", "cost")
+                   else [f[0] for f in figures_of(n, quick)])
+        seconds[n] = old_s.get(n, math.nan)
+    order = [n for n in SECTIONS if n in rows or n in kept]
+    rows = {n: rows[n] if n in rows else kept[n] for n in order}
+    seconds = {n: seconds[n] for n in order}
+    total = round(sum(v for v in seconds.values() if math.isfinite(v)), 1)
+    return rows, seconds, pngs, total
 
 
 def render(out, figures: bool = True) -> dict:

@@ -120,6 +120,11 @@ def part_costs(solver: str, resolution, scene="paper-charged", height: float = H
     return out
 
 
+def _graded(r) -> bool:
+    """Whether a row is the graded mesh's (True, or "True" read back from the CSV)."""
+    return r.get("graded") in (True, "True")
+
+
 def fitted_exponents(rows) -> dict:
     """``{(method, part): p}``: least squares of log cost against log N over the
     uniform resolutions of each geometry (the graded row left out)."""
@@ -127,7 +132,7 @@ def fitted_exponents(rows) -> dict:
     for m in dict.fromkeys(r["method"] for r in rows):
         for part in PARTS:
             pts = [(r["nodes"], r["cpu_s"]) for r in rows if r["method"] == m
-                   and r["quantity"] == f"one {part}" and not r.get("graded")
+                   and r["quantity"] == f"one {part}" and not _graded(r)
                    and isinstance(r.get("cpu_s"), (int, float)) and r["cpu_s"] > 0]
             if len(pts) >= 2:
                 x, yv = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
@@ -190,14 +195,14 @@ def figure(rows, path):
         for ax, m in zip(axes.flat, methods):
             for i, part in enumerate(PARTS):
                 pts = [r for r in rows if r["method"] == m and r["quantity"] == f"one {part}"]
-                uni = [r for r in pts if not r.get("graded")]
+                uni = [r for r in pts if not _graded(r)]
                 if not pts:
                     continue
                 p = fits.get((m, part))
                 ax.loglog([r["nodes"] for r in uni], [r["cpu_s"] for r in uni], "o-", ms=3.5,
                           color=f"C{i}", label=part + (f" (p = {p:.2f})" if p is not None else ""))
                 for r in pts:
-                    if r.get("graded"):
+                    if _graded(r):
                         ax.loglog([r["nodes"]], [r["cpu_s"]], "s", ms=6, mfc="none",
                                   color=f"C{i}")
                         ax.annotate("graded", (r["nodes"], r["cpu_s"]), fontsize="small",
