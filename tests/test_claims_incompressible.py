@@ -112,8 +112,7 @@ def test_the_sweeps_differ_only_in_the_membrane():
 
 def test_the_mobile_approaches_are_fig5s_runs_and_computed_once():
     """The mobile membrane's approaches have the inputs of Fig. 5's R0 = 10 um runs (the
-    same fingerprint and budget; the uncharged one in ``--quick``), so that the paper's
-    queue runs each once."""
+    same fingerprint and budget), so that the paper's queue runs each once."""
     from vesiclekit.paper import figures as F
     from vesiclekit.sweep import Sweep, make_tasks
     for quick in (True, False):
@@ -122,8 +121,6 @@ def test_the_mobile_approaches_are_fig5s_runs_and_computed_once():
             and str(t["point"]["series"]).startswith("fig5")}
         mobile = Sweep.from_dict(C.approach_sweep("mobile", "axi", quick))
         for t in make_tasks(mobile):
-            if not quick and "uncharged" in t["point"]["series"]:
-                continue      # the full Fig. 5 follows its uncharged film for the hour
             twin = fig5[t["point"]["series"].replace("mobile", "fig5")]
             assert (t["key"], mobile.max_steps) == (twin["key"], twin["max_steps"])
 

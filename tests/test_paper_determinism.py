@@ -12,11 +12,15 @@ import pytest
 TIMING = {"wall_s", "repeats"}
 #: columns that describe the machine a report row ran on
 MACHINE = {"cores", "numba_threads", "numba", "numpy", "load"}
+#: tables of timings alone (the paper's costs.csv: each run's CPU and wall time)
+TIMING_TABLES = {"costs.csv"}
 
 
 def _tables(folder: Path, drop=TIMING) -> dict:
     out = {}
     for p in sorted(folder.rglob("*.csv")):
+        if p.name in TIMING_TABLES:
+            continue
         with open(p, newline="") as fh:
             out[str(p.relative_to(folder))] = [{k: v for k, v in r.items() if k not in drop}
                                                for r in csv.DictReader(fh)]
@@ -41,12 +45,15 @@ def test_paper_quick_is_the_same_on_local_processes_and_on_a_dask_cluster(tmp_pa
     assert local.keys() == dask.keys() and len(local) >= 12
     for name in local:
         assert local[name] == dask[name], name
-    rows = read_rows(tmp_path / "local" / "sweep" / "results.csv") \
-        + read_rows(tmp_path / "local" / "sweep-fig8" / "results.csv")
+    rows = [r for p in sorted((tmp_path / "local").rglob("results.csv")) for r in read_rows(p)]
     assert rows and not [r["run"] for r in rows if r["status"] == "timeout"]
-    # the budgets end the runs: their own status or a counted one, never an error
-    assert {r["status"] for r in rows} <= {"equilibrium", "end_time", "step_budget",
-                                           "molecular_film"}
+    # every run ends by its own status: at rest, its end time or a molecular film, never
+    # a budget or an error
+    assert {r["status"] for r in rows} <= {"equilibrium", "end_time", "molecular_film"}
+    # each distinct run once: Fig. 5's R0 = 10 um runs are the mobile membrane's and
+    # Fig. 8's uncharged one
+    costs = read_rows(tmp_path / "local" / "costs.csv")
+    assert len([c for c in costs if c["folder"] != "(all)"]) < len(rows)
 
 
 @pytest.mark.slow

@@ -13,10 +13,10 @@ centre height of 7 R0) once with each membrane, through the sweep
 (:func:`vesiclekit.sweep.run_sweep`, one sweep per membrane model):
 
 * the charged approach to rest (its own end: equilibrium);
-* the uncharged approach to a physical end time (:data:`UNCHARGED_T_END_S`, a minute),
-  or until its film drains below a molecule.
+* the uncharged approach to a physical end time (:data:`UNCHARGED_T_END_S_QUICK` with
+  ``quick``, the experiment's hour otherwise), or until its film drains below a molecule.
 
-With the mobile membrane and ``quick`` these are Fig. 5's R0 = 10 um runs (the same inputs and the same
+With the mobile membrane these are Fig. 5's R0 = 10 um runs (the same inputs and the same
 counted budget, :data:`vesiclekit.paper.figures.MAIN_STEPS`): ``paper`` computes them once
 (:mod:`vesiclekit.paper.schedule`).
 
@@ -58,11 +58,12 @@ from .figures import MAIN_STEPS, MAIN_STEPS_QUICK
 #: The two membranes: label -> ``[tension] model``.
 MODELS = {"mobile": "evans-rawicz", "incompressible": "incompressible"}
 
-#: The uncharged approach's end (s), quick or not: the first minute, a decade of draining
-#: film below 0.05 R0 (down to 0.005 R0 with the mobile membrane), where the drainage
-#: law is fitted; with ``quick`` it is Fig. 5's uncharged run.
-UNCHARGED_T_END_S = 60.0
-UNCHARGED_T_END_S_QUICK = UNCHARGED_T_END_S
+#: The uncharged approach's end with ``quick`` (s): Fig. 5's uncharged minute, the same
+#: run with the mobile membrane; a decade of draining film below 0.05 R0, where the
+#: drainage law is fitted.
+UNCHARGED_T_END_S_QUICK = 60.0
+#: ... and otherwise: the experiment's hour (s), Fig. 5's uncharged hour.
+UNCHARGED_T_END_S = 3600.0
 
 #: Wall-clock safety net per run (s); the runs end by their physical ends well before it.
 #: A run that hits it is a ``timeout`` row and is shown as not computed, never as a result.

@@ -12,10 +12,12 @@ figure; each runs on local processes or a Dask cluster and resumes.  The series:
   vesicle to rest and its uncharged twin for :data:`SPIM_UNCHARGED_S`, seen through
   the SPIM's 15 s images and mirror-centroid gap (:mod:`vesiclekit.instruments`);
 * ``fig8-salt`` / ``fig8-uncharged``: 3 mM salt against no charge, the gap
-  after the experiment's one hour (a sweep of its own, :func:`fig8_sweep`: an
-  uncharged film drains all hour, so its runs take hours of wall time; the
-  full ``paper`` run gives each of them a first budget of steps, and
-  ``paper --only fig8`` continues them to the hour).
+  after the experiment's one hour (a sweep of its own, :func:`fig8_sweep`): each run
+  ends at the hour, at rest, or where its uncharged film drains below a molecule;
+  ``--quick`` compares the two after Fig. 5's first minute instead.
+
+Fig. 7's 5.5 nm line stops below :data:`THIN_FILM_MAX_RADIUS_UM`: heavier screened
+vesicles still drain their film at the scene's end time.
 
 Every budget is physical (an end time, the molecular film) or counted (accepted
 steps): the figures and tables are functions of their inputs, the same on local
@@ -64,10 +66,12 @@ def _radii(lo, hi, n):
 #: (at most about 1200 steps, the uncharged hour of Fig. 5); the count is there so that
 #: a change of the solver that slows a run shows as a marked point, not an endless run.
 MAIN_STEPS = 1500
-#: Fig. 7's 5.5 nm line stops below this radius (um): under R0 = 50 um the film of the
-#: screened vesicle still drains at the scene's end time (2000 t0; gap 0.0019 R0, falling
-#: as a thin film does), where a 214 nm vesicle has long been at rest
-THIN_FILM_MAX_RADIUS_UM = 40.0
+#: Fig. 7's 5.5 nm line stops below this radius (um): the heavier screened vesicles do
+#: not come to rest within the scene's end time at a count of steps the full run affords
+#: (under R0 = 50 um the film still drains at 2000 t0, gap 0.0019 R0, falling as a thin
+#: film does; the 32.4 um one holds its steps small for thousands of steps), where a
+#: 214 nm vesicle has long been at rest
+THIN_FILM_MAX_RADIUS_UM = 25.0
 #: the same in ``--quick``: every point ends by its own status (the 214 nm points come to
 #: rest in under 200 steps, the 5.5 nm films of R0 = 1-3 um in about 300, the SPIM's
 #: uncharged minute in 360); a count of steps only if a change of the solver slows them
@@ -161,12 +165,11 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
 def fig8_sweep(solver: str = "axi", quick: bool = False, alone: bool = True) -> dict:
     """The Fig. 8 sweep: 3 mM salt against no charge, each run to one hour of physical time.
 
-    Budgets of its own, in accepted steps: an uncharged film drains for the whole hour,
-    and the hour is 618 t0 at R0 = 1 um but 30 900 t0 at 50 um (t0 is inversely
-    proportional to R0).  Run ``alone`` (``paper --only fig8``) each run goes to the hour
-    (:data:`FIG8_STEPS`: no count); within the full ``paper`` run (``alone=False``)
-    :data:`FIG8_STEPS_FIRST`, a first pass that a later ``--only fig8`` continues from
-    the checkpoints.  ``quick`` keeps one radius, R0 = 10 um, and ends both runs at
+    An uncharged film drains for the whole hour, and the hour is 618 t0 at R0 = 1 um but
+    30 900 t0 at 50 um (t0 is inversely proportional to R0).  Run ``alone``
+    (``paper --only fig8``) no count of steps (:data:`FIG8_STEPS`); within the full
+    ``paper`` run (``alone=False``) :data:`FIG8_STEPS_FIRST`, a count its runs do not
+    reach, which a later ``--only fig8`` would continue from the checkpoints.  ``quick`` keeps one radius, R0 = 10 um, and ends both runs at
     :data:`QUICK_UNCHARGED_S` (the uncharged one is then Fig. 5's): the gaps after the
     first minute, not after the hour.  A film that drains below a molecule (1 nm) stops its run there
     (status ``molecular_film``, :mod:`vesiclekit.sweep`).
@@ -192,8 +195,9 @@ def fig8_sweep(solver: str = "axi", quick: bool = False, alone: bool = True) -> 
 
 
 def paper_sweeps(solver: str = "axi", quick: bool = False) -> dict:
-    """Every sweep of the full ``python -m vesiclekit paper``, by the folder it runs in
-    (Fig. 8 with its first-pass budget, :data:`FIG8_STEPS_FIRST`)."""
+    """The figures' sweeps of ``python -m vesiclekit paper``, by the folder each runs in
+    (Fig. 8 with the budget :data:`FIG8_STEPS_FIRST`; the claims add the membranes'
+    approaches, :mod:`vesiclekit.paper.claims_incompressible`)."""
     return {"sweep": paper_sweep(solver, quick),
             "sweep-fig8": fig8_sweep(solver, quick, alone=False)}
 

@@ -8,7 +8,8 @@ process (every thread) on the machine that ran the report:
 * ``evaluation``: one right-hand side (tractions, Stokes solve, node velocities);
 * ``Jacobian``: the model's Jacobian of the node velocities at that state;
 * ``LU``: the factorisation of the stiff integrator's :math:`W = I - \gamma\Delta t J`
-  (the 3D model's structured solver, :meth:`shifted_solver`, where it has one);
+  and one solve with it (the 3D model's structured solver, ``shifted_solver``, which may
+  factor on its first solve);
 * ``step``: one attempted step of the stiff integrator (ROS34PW2, four stages) with the
   Jacobian and the factorisation kept, then the remesh, the volume correction, the checks
   and the diagnostics of an accepted step.
@@ -41,9 +42,8 @@ MAX_DENSE = 9000
 
 
 def settings(quick: bool) -> dict:
-    """The resolutions of each geometry: ``{"axi": [...], "3d": [...], "graded": bool}``."""
-    if quick:
-        return {"axi": [25, 33, 49, 65, 81, 97], "3d": [2, 3], "graded": False}
+    """The resolutions of each geometry: ``{"axi": [...], "3d": [...], "graded": bool}``
+    (the same in the quick report: the whole section takes under a minute of CPU)."""
     return {"axi": [25, 33, 49, 65, 81, 97], "3d": [2, 3, 4, 5], "graded": True}
 
 
@@ -63,14 +63,16 @@ def _repeats(first_s: float) -> int:
     return 7 if first_s < 0.02 else 3 if first_s < 0.3 else 1
 
 
-def _factor(J, c: float):
-    """The stiff integrator's factorisation of :math:`I - cJ`: the model's structured
-    solver where its Jacobian has one, a dense LU otherwise."""
+def _factor(J, c: float, r: np.ndarray):
+    """The stiff integrator's factorisation of :math:`I - cJ` and one solve with it (a
+    structured solver may factor on its first solve): the model's own where its Jacobian
+    has one, a dense LU otherwise."""
     if hasattr(J, "shifted_solver"):
-        return J.shifted_solver(c)
+        return J.shifted_solver(c)(r)
     import scipy.linalg
     A = np.asarray(J, dtype=float)
-    return scipy.linalg.lu_factor(np.eye(A.shape[0]) - c * A, check_finite=False)
+    lu = scipy.linalg.lu_factor(np.eye(A.shape[0]) - c * A, check_finite=False)
+    return scipy.linalg.lu_solve(lu, r, check_finite=False)
 
 
 def part_costs(solver: str, resolution, scene="paper-charged", height: float = HEIGHT,
@@ -105,8 +107,9 @@ def part_costs(solver: str, resolution, scene="paper-charged", height: float = H
         integ = make_integrator(get(solver).reference_integrator, model=model,
                                 rtol=sc.numerics.rtol, atol=sc.numerics.atol)
         c = getattr(integ, "gamma", 0.5) * dt
-        first, _ = _cpu(lambda: _factor(J, c), 1)
-        out["LU"] = _cpu(lambda: _factor(J, c), _repeats(first))
+        r = model.rhs(0.0, y)
+        first, _ = _cpu(lambda: _factor(J, c, r), 1)
+        out["LU"] = _cpu(lambda: _factor(J, c, r), _repeats(first))
 
         def step():
             trial = integ.attempt(model.rhs, 0.0, y, dt)
