@@ -62,3 +62,10 @@ def test_the_longest_runs_are_ranked_first():
     # a cost measured before ranks a run as measured
     t = tasks[0]
     assert schedule.expected_cost(t, {t["key"]: 123.0}) == 123.0
+
+
+def test_fig8s_salt_under_the_largest_vesicle_is_ranked_first():
+    from vesiclekit.paper import figures as F
+    tasks = make_tasks(Sweep.from_dict(F.fig8_sweep("axi", alone=False)))
+    top = max(tasks, key=schedule.expected_cost)
+    assert top["point"]["series"] == "fig8-salt" and top["point"]["radius_um"] == 50.0

@@ -165,8 +165,8 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
 def fig8_sweep(solver: str = "axi", quick: bool = False, alone: bool = True) -> dict:
     """The Fig. 8 sweep: 3 mM salt against no charge, each run to one hour of physical time.
 
-    An uncharged film drains for the whole hour, and the hour is 618 t0 at R0 = 1 um but
-    30 900 t0 at 50 um (t0 is inversely proportional to R0).  Run ``alone``
+    An uncharged film drains for the whole hour, and the hour is 412 t0 at R0 = 1 um but
+    20 600 t0 at 50 um (t0 is inversely proportional to R0).  Run ``alone``
     (``paper --only fig8``) no count of steps (:data:`FIG8_STEPS`); within the full
     ``paper`` run (``alone=False``) :data:`FIG8_STEPS_FIRST`, a count its runs do not
     reach, which a later ``--only fig8`` would continue from the checkpoints.  ``quick`` keeps one radius, R0 = 10 um, and ends both runs at

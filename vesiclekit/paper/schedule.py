@@ -67,12 +67,13 @@ def expected_cost(task: dict, known: dict | None = None) -> float:
     if el is None:
         t_end = task.get("t_end")
         if task.get("t_end_s") is not None:
-            t_end = float(task["t_end_s"]) * radius / 8.7   # t0 is about 8.7 s / R0[um]
+            t_end = float(task["t_end_s"]) * radius / 8.74   # t0 = 8.74 s / R0[um] in 1 M glucose
         cost *= 1.0 + math.log1p((t_end or 100.0) / 10.0)
     else:
-        debye = float(el.get("debye_nm") or (0.304 / math.sqrt(el["salt_mM"]) * 1e3
+        # a monovalent salt's Debye length, 0.304 nm / sqrt(c / 1 M)
+        debye = float(el.get("debye_nm") or (0.304 / math.sqrt(el["salt_mM"] * 1e-3)
                                              if el.get("salt_mM") else 214.0))
-        cost *= 1.0 + 0.02 * radius * 1e3 / max(debye, 1.0) ** 1.0 / 10.0
+        cost *= 1.0 + 2.0 * radius / max(debye, 1.0)
     if scene.get("tension", {}).get("model") == "incompressible":
         cost *= 6.0
     return cost
