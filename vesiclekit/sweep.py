@@ -421,18 +421,21 @@ def _select(tasks, series, resume):
     return rows, todo
 
 
-def _execute(todo, finish, workers, scheduler, name):
-    """Run the tasks on a Dask cluster, in local processes or here; ``finish(task, row)``
-    for each as it comes back (a lost worker's task becomes an error row)."""
+def _execute(todo, finish, workers, scheduler, name, fn=None):
+    """Run the tasks (``fn(task)``, by default :func:`~vesiclekit.sweep_run.run_task`) on a
+    Dask cluster, in local processes or here, in the order given; ``finish(task, row)`` for
+    each as it comes back (a lost worker's task becomes an error row)."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from .sweep_run import _error_row, run_task
+    if fn is None:
+        fn = run_task
     if scheduler is not None:
         client, own = _dask_client(scheduler)
         try:
             from distributed import as_completed as dask_completed
             # a fresh token per submission: a resumed run must not get an old result
             token = uuid.uuid4().hex[:8]
-            futs = {client.submit(run_task, t, pure=False,
+            futs = {client.submit(fn, t, pure=False,
                                   key=f"vesiclekit-{name}-{t['run']}-{token}"): t for t in todo}
             for fut in dask_completed(futs):
                 t = futs[fut]
@@ -446,12 +449,12 @@ def _execute(todo, finish, workers, scheduler, name):
                 client.close()
     elif workers == 1:
         for t in todo:
-            finish(t, run_task(t))
+            finish(t, fn(t))
     else:
         import multiprocessing
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as ex:
-            futs = {ex.submit(run_task, t): t for t in todo}
+            futs = {ex.submit(fn, t): t for t in todo}
             for fut in as_completed(futs):
                 t = futs[fut]
                 try:

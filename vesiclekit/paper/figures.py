@@ -12,10 +12,12 @@ figure; each runs on local processes or a Dask cluster and resumes.  The series:
   vesicle to rest and its uncharged twin for :data:`SPIM_UNCHARGED_S`, seen through
   the SPIM's 15 s images and mirror-centroid gap (:mod:`vesiclekit.instruments`);
 * ``fig8-salt`` / ``fig8-uncharged``: 3 mM salt against no charge, the gap
-  after the experiment's one hour (a sweep of its own, :func:`fig8_sweep`: an
-  uncharged film drains all hour, so its runs take hours of wall time; the
-  full ``paper`` run gives each of them a first budget of steps, and
-  ``paper --only fig8`` continues them to the hour).
+  after the experiment's one hour (a sweep of its own, :func:`fig8_sweep`): each run
+  ends at the hour, at rest, or where its uncharged film drains below a molecule;
+  ``--quick`` compares the two after Fig. 5's first minute instead.
+
+Fig. 7's 5.5 nm line stops below :data:`THIN_FILM_MAX_RADIUS_UM`: heavier screened
+vesicles still drain their film at the scene's end time.
 
 Every budget is physical (an end time, the molecular film) or counted (accepted
 steps): the figures and tables are functions of their inputs, the same on local
@@ -61,9 +63,15 @@ def _radii(lo, hi, n):
 #: spends its budget before its own end is marked (status ``step_budget``, its last state)
 #: and a later run with a larger budget continues it from its checkpoint.
 #: The main sweep (Figs. 5, 7, 9, the instruments): every point ends by its own status
-#: (at most about 1200 steps, the uncharged hour of Fig. 5) but the heaviest 5.5 nm point
-#: of Fig. 7, whose film holds its steps small.
+#: (at most about 1200 steps, the uncharged hour of Fig. 5); the count is there so that
+#: a change of the solver that slows a run shows as a marked point, not an endless run.
 MAIN_STEPS = 1500
+#: Fig. 7's 5.5 nm line stops below this radius (um): the heavier screened vesicles do
+#: not come to rest within the scene's end time at a count of steps the full run affords
+#: (under R0 = 50 um the film still drains at 2000 t0, gap 0.0019 R0, falling as a thin
+#: film does; the 32.4 um one holds its steps small for thousands of steps), where a
+#: 214 nm vesicle has long been at rest
+THIN_FILM_MAX_RADIUS_UM = 25.0
 #: the same in ``--quick``: every point ends by its own status (the 214 nm points come to
 #: rest in under 200 steps, the 5.5 nm films of R0 = 1-3 um in about 300, the SPIM's
 #: uncharged minute in 360); a count of steps only if a change of the solver slows them
@@ -71,16 +79,17 @@ MAIN_STEPS_QUICK = 400
 #: the uncharged Fig. 5 run of ``--quick`` (s of physical time): its first minute, down to
 #: a gap of about 0.005 R0, instead of the hour (1200 steps)
 QUICK_UNCHARGED_S = 60.0
-#: the Fig. 8 budget within the full ``paper`` run: the charged runs come to rest (up to
-#: 3 mM at R0 = 10 um, 500 steps), the light uncharged films drain to the molecular limit,
-#: and the other hours are left (marked) for ``paper --only fig8`` to continue
-FIG8_STEPS_FIRST = 1200
+#: the Fig. 8 budget within the full ``paper`` run: a count its runs do not reach (each
+#: ends at the hour, at rest or at the molecular film; the longest, the uncharged hour at
+#: R0 = 50 um, in about 1700 steps), so that a solver change that slows them shows as a
+#: marked point that ``paper --only fig8`` continues, not as an endless run
+FIG8_STEPS_FIRST = 4000
 #: the Fig. 8 sweep run alone (``paper --only fig8``): no budget but the hour itself (an
 #: uncharged film drains all hour with steps of about 1.5 t0: R0 = 50 um, 1700 steps)
 FIG8_STEPS = None
-#: ``--quick``: R0 = 10 um only, the charged run at rest and the uncharged film where the
-#: budget leaves it (marked, with the physical time it reached)
-FIG8_STEPS_QUICK = 500
+#: ``--quick``: R0 = 10 um only, both runs to :data:`QUICK_UNCHARGED_S` (the uncharged one
+#: is Fig. 5's, computed once), with the main sweep's budget; the figure says "after 1 min"
+FIG8_STEPS_QUICK = MAIN_STEPS_QUICK
 
 #: The wall-clock safety net of each run (s): far above what a run within its budget takes
 #: (a step of the default meridian takes well under a second); a run it stops is marked as
@@ -96,9 +105,11 @@ SPIM_DURATION_S = 180.0
 #: the uncharged twin's run (s): 5 images; its film is below 0.01 R0 after 30 s and
 #: drains ever more slowly (and expensively) from there
 SPIM_UNCHARGED_S = 60.0
+#: ... in ``--quick`` (s): 3 images, the film below 0.01 R0
+SPIM_UNCHARGED_S_QUICK = 30.0
 
 
-def spim_grids() -> list:
+def spim_grids(quick: bool = False) -> list:
     """The SPIM series' grids (:func:`vesiclekit.instruments.spim.spim_scene_dict` on the
     sweep's base scene: its fluid, membrane and glass charge)."""
     from ..instruments.spim import SPIM_DEBYE_NM, spim_radius_um
@@ -106,7 +117,8 @@ def spim_grids() -> list:
     return [{"series": ["spim-charged"], "radius_um": [R], "debye_nm": [SPIM_DEBYE_NM],
              "start_height": [7.0]},
             {"series": ["spim-uncharged"], "radius_um": [R], "charged": [False],
-             "start_height": [7.0], "t_end_s": [SPIM_UNCHARGED_S]}]
+             "start_height": [7.0],
+             "t_end_s": [SPIM_UNCHARGED_S_QUICK if quick else SPIM_UNCHARGED_S]}]
 
 
 def _fig8_radii(quick: bool) -> list:
@@ -131,7 +143,7 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
         uncharged_s = QUICK_UNCHARGED_S
     else:
         r5, r7, r9 = [2.0, 5.0, 10.0, 20.0, 50.0], _radii(1, 50, 10), _radii(1, 50, 10)
-        r7_thin = r7
+        r7_thin = [r for r in r7 if r < THIN_FILM_MAX_RADIUS_UM]
         resolution, steps = None, MAIN_STEPS
         uncharged_s = 3600.0
     grids = [
@@ -144,7 +156,7 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
           {"series": ["fig7"], "radius_um": r7_thin, "debye_nm": [5.5], "start_height": [3.0]}]) + [
         {"series": ["fig9"], "radius_um": r9, "debye_nm": [214.0], "kappa_kT": [80.0, 160.0],
          "start_height": [3.0]},
-    ] + spim_grids()
+    ] + spim_grids(quick)
     return {"name": "paper-quick" if quick else "paper", "scene": load_scene_dict("paper-charged"),
             "solver": solver, "resolution": resolution, "max_steps": steps,
             "wall_time_s": SAFETY_NET_S, "grids": grids}
@@ -153,20 +165,18 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
 def fig8_sweep(solver: str = "axi", quick: bool = False, alone: bool = True) -> dict:
     """The Fig. 8 sweep: 3 mM salt against no charge, each run to one hour of physical time.
 
-    Budgets of its own, in accepted steps: an uncharged film drains for the whole hour,
-    and the hour is 618 t0 at R0 = 1 um but 30 900 t0 at 50 um (t0 is inversely
-    proportional to R0).  Run ``alone`` (``paper --only fig8``) each run goes to the hour
-    (:data:`FIG8_STEPS`: no count); within the full ``paper`` run (``alone=False``)
-    :data:`FIG8_STEPS_FIRST`, a first pass that a later ``--only fig8`` continues from
-    the checkpoints.  ``quick`` keeps one radius, R0 = 10 um, with
-    :data:`FIG8_STEPS_QUICK` steps: the charged vesicle comes to rest, the uncharged
-    film is shown where the budget leaves it (minutes of physical time), not after the
-    hour.  A film that drains below a molecule (1 nm) stops its run there
+    An uncharged film drains for the whole hour, and the hour is 412 t0 at R0 = 1 um but
+    20 600 t0 at 50 um (t0 is inversely proportional to R0).  Run ``alone``
+    (``paper --only fig8``) no count of steps (:data:`FIG8_STEPS`); within the full
+    ``paper`` run (``alone=False``) :data:`FIG8_STEPS_FIRST`, a count its runs do not
+    reach, which a later ``--only fig8`` would continue from the checkpoints.  ``quick`` keeps one radius, R0 = 10 um, and ends both runs at
+    :data:`QUICK_UNCHARGED_S` (the uncharged one is then Fig. 5's): the gaps after the
+    first minute, not after the hour.  A film that drains below a molecule (1 nm) stops its run there
     (status ``molecular_film``, :mod:`vesiclekit.sweep`).
     """
     from ..sweep import load_scene_dict
     check_choice("solver", solver, tuple(SOLVERS))
-    hour = 3600.0
+    hour = QUICK_UNCHARGED_S if quick else 3600.0
     # one grid per radius, smallest first: the short hours (618 t0 at 1 um) finish first,
     # and the charged and uncharged runs of one radius come out together
     grids = []
@@ -185,8 +195,9 @@ def fig8_sweep(solver: str = "axi", quick: bool = False, alone: bool = True) -> 
 
 
 def paper_sweeps(solver: str = "axi", quick: bool = False) -> dict:
-    """Every sweep of the full ``python -m vesiclekit paper``, by the folder it runs in
-    (Fig. 8 with its first-pass budget, :data:`FIG8_STEPS_FIRST`)."""
+    """The figures' sweeps of ``python -m vesiclekit paper``, by the folder each runs in
+    (Fig. 8 with the budget :data:`FIG8_STEPS_FIRST`; the claims add the membranes'
+    approaches, :mod:`vesiclekit.paper.claims_incompressible`)."""
     return {"sweep": paper_sweep(solver, quick),
             "sweep-fig8": fig8_sweep(solver, quick, alone=False)}
 
@@ -270,8 +281,8 @@ def fig8_table(rows) -> list:
             continue
         out.append({"series": r["series"], "g0": r["g0"], "radius_um": r["radius_um"],
                     "charged": r["charged"], "debye_nm": r["debye_nm"], "gap": r["gap"],
-                    "gap_um": r["gap_um"], "t_final_s": r.get("t_final_s"),
-                    "speed": None if r.get("velocity") is None else -r["velocity"],
+                    "gap_um": r["gap_um"], "t_end_s": r.get("t_end_s"),
+                    "t_final_s": r.get("t_final_s"), "speed": None if r.get("velocity") is None else -r["velocity"],
                     "status": r["status"], "resolution": r.get("resolution"),
                     "steps": r.get("steps"), "message": r.get("message")})
     return sorted(out, key=lambda x: (x["series"], x["g0"] or 0))
@@ -438,8 +449,19 @@ def plot_fig7(table, path):
     _finish(plt, fig, path, NO_DATA)
 
 
+def _duration(seconds) -> str:
+    """A physical end time as a reader says it: "1 h", "1 min", "90 s"."""
+    s = float(seconds)
+    for unit, n in (("h", 3600.0), ("min", 60.0)):
+        if s >= n and math.isclose(s / n, round(s / n)):
+            return f"{round(s / n):d} {unit}"
+    return f"{s:g} s"
+
+
 def plot_fig8(table, path):
     plt = _plt()
+    ends = {r["t_end_s"] for r in table if r.get("t_end_s")}
+    after = _duration(ends.pop()) if len(ends) == 1 else "the end time"
     fig, ax = plt.subplots(figsize=(7.2, 4.8))
     for i, (name, label) in enumerate((("fig8-salt", "charged, 3 mM NaCl (5.55 nm)"),
                                        ("fig8-uncharged", "uncharged"))):
@@ -454,13 +476,14 @@ def plot_fig8(table, path):
         good = [(x, y) for x, y, o in zip(R, gap, ok) if o]
         if good:
             ax.plot(*zip(*good), "o-" if i == 0 else "s--", color=c,
-                    label=f"{label}: gap after 1 h")
+                    label=f"{label}: gap after {after}")
         film = [(x, y) for x, y, m in zip(R, gap, mol) if m and math.isfinite(y)]
         if film:
             ax.plot(*zip(*film), "v", ms=8, color=c, mfc="none",
-                    label=f"{label}: film below 1 nm before 1 h (molecular contact)")
+                    label=f"{label}: film below 1 nm before {after} (molecular contact)")
         _mark(ax, R, gap, [o or m for o, m in zip(ok, mol)], c,
-              f"{label}: run stopped before 1 h (its last state)", [r["status"] for r in pts])
+              f"{label}: run stopped before {after} (its last state)",
+              [r["status"] for r in pts])
         for x, y, r in zip(R, gap, pts):
             if not math.isfinite(y):
                 # a failed run holds no state: named at its radius, never drawn as a point
@@ -477,8 +500,10 @@ def plot_fig8(table, path):
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(r"vesicle radius $R_0$ ($\mu$m)")
-    ax.set_ylabel(r"gap to the glass after one hour ($\mu$m)")
-    ax.set_title("Fig. 8: 3 mM salt against no charge, after the experiment's hour")
+    ax.set_ylabel(r"gap to the glass after " + after + r" ($\mu$m)")
+    ax.set_title("Fig. 8: 3 mM salt against no charge, after the experiment's hour"
+                 if after == "1 h" else f"Fig. 8: 3 mM salt against no charge, after {after} "
+                 "(the experiment's hour in the full run)")
     ax.legend(fontsize=7, loc="center left")
     _finish(plt, fig, path, NO_DATA + " Uncharged approaches are drainage-limited and have "
             "no equilibrium. A film that drains below 1 nm (a hydration layer, a lipid "
