@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 import pytest
+from recorders import interrupt_at
 
 from vesiclekit import exact
-from vesiclekit.dynamics.trackers import Tracker
 from vesiclekit.scene import Scene
 from vesiclekit.tri import incompressible as inc
 from vesiclekit.tri.incompressible import AreaGradient, held_sphere_drag, material_velocity
@@ -258,20 +258,6 @@ def test_the_equilibrium_gap_is_the_mobile_one():
     assert abs(gaps["incompressible"] / gaps["evans-rawicz"] - 1.0) < 1e-4
 
 
-class _Interrupt(Tracker):
-    """Ctrl-C, in process: a KeyboardInterrupt once the run has passed ``t_stop``."""
-
-    priority = 90
-
-    def __init__(self, t_stop):
-        self.t_stop, self.done = t_stop, False
-
-    def handle(self, step, run):
-        if step.t >= self.t_stop and not self.done:
-            self.done = True
-            raise KeyboardInterrupt
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("warm_start", [True, False])
 def test_an_interrupted_incompressible_run_resumes_as_the_uninterrupted_one(warm_start,
@@ -291,7 +277,7 @@ def test_an_interrupted_incompressible_run_resumes_as_the_uninterrupted_one(warm
     d["tension"]["model"] = "incompressible"
     d["start"]["height"] = 2.0
     sc = Scene.from_dict(d)
-    interrupt = _Interrupt(0.5)
+    interrupt = interrupt_at(0.5)
     with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
         s1, tr1 = simulate(sc, "3d", out=a, resolution=2, t_end=1.0)
         with pytest.raises(KeyboardInterrupt):

@@ -5,24 +5,10 @@ import tempfile
 
 import numpy as np
 import pytest
+from recorders import interrupt_at
 
 from vesiclekit.dynamics.simulate import simulate
-from vesiclekit.dynamics.trackers import Tracker
 from vesiclekit.scene import Scene
-
-
-class _Interrupt(Tracker):
-    """Ctrl-C, in process: a KeyboardInterrupt once the run has passed ``t_stop``."""
-
-    priority = 90
-
-    def __init__(self, t_stop):
-        self.t_stop, self.done = t_stop, False
-
-    def handle(self, step, run):
-        if step.t >= self.t_stop and not self.done:
-            self.done = True
-            raise KeyboardInterrupt
 
 
 def _deflated(v=0.95):
@@ -41,7 +27,7 @@ def test_an_interrupted_run_resumes_as_the_uninterrupted_one(solver, resolution)
         s1, tr1 = simulate(sc, solver, out=a, resolution=resolution, t_end=3.0)
         with pytest.raises(KeyboardInterrupt):
             simulate(sc, solver, out=b, resolution=resolution, t_end=3.0,
-                     trackers=[_Interrupt(1.5)])
+                     trackers=[interrupt_at(1.5)])
         s2, tr2 = simulate(sc, solver, out=b, resolution=resolution, t_end=3.0, resume=True)
     assert s2["resumed"] and s1["status"] == s2["status"] == "end_time"
     assert s1["steps"] == s2["steps"]
@@ -160,7 +146,7 @@ def test_a_resumed_run_passes_the_averaged_test_when_the_uninterrupted_one_does(
     with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
         s1, _ = simulate(sc, "axi", out=a, resolution=25)
         with pytest.raises(KeyboardInterrupt):
-            simulate(sc, "axi", out=b, resolution=25, trackers=[_Interrupt(300.0)])
+            simulate(sc, "axi", out=b, resolution=25, trackers=[interrupt_at(300.0)])
         s2, _ = simulate(sc, "axi", out=b, resolution=25, resume=True)
     assert s1["equilibrium_test"] == s2["equilibrium_test"] == "averaged"
     assert s1["t_final"] == s2["t_final"] and s1["steps"] == s2["steps"]
