@@ -56,9 +56,6 @@ def test_the_film_state_settles_quietly_on_its_nodes():
     assert rise <= 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="a node redistribution of the meridian kicks a film "
-                   "under a tension of ~7000 kappa_b/R0^2 (vesiclekit.axi.model.AxiModel."
-                   "remesh): the fix belongs there")
 def test_a_node_redistribution_does_not_kick_the_film_state():
     """With the run's redistribution the same window must stay as quiet: a redistribution
     only moves nodes along the curve."""

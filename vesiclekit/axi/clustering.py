@@ -24,6 +24,10 @@ SAME_NODES_SPACINGS = 0.3
 #: nodes this close (in local spacings) to the wanted arclengths fit without the
 #: redistributed meridian being built (:meth:`NodeClustering.fits_plainly`)
 PLAIN_FIT_SPACINGS = 0.1
+#: share of the comfortable interpolation error (half ``resolution_margin`` of the
+#: smallest node height) that a redistribution may reach however well the current
+#: nodes resolve the curve (:meth:`NodeClustering.resolves_as_well`)
+COMFORT_FLOOR = 0.05
 
 
 def minimum_resolution(scene) -> int:
@@ -87,9 +91,13 @@ class NodeClustering:
         if not self.resolved(new):
             return False
         err = new.resolution_error
-        if self.terms.wall and err <= 0.5 * self.resolution_margin * float(new.points[:, 0].min()):
-            return True
-        return err <= self.remesh_resolution_ratio * max(old.resolution_error, 1e-12)
+        floor = 1e-12
+        if self.terms.wall:
+            # a redistribution may always err by a small share of the comfortable
+            # limit (a state resolved to round-off must still be redistributable)
+            comfortable = 0.5 * self.resolution_margin * float(new.points[:, 0].min())
+            floor = COMFORT_FLOOR * comfortable
+        return err <= self.remesh_resolution_ratio * max(old.resolution_error, floor)
 
     def clustering_gap(self, g: Meridian, other: bool = False) -> float | None:
         r"""The gap the node clustering is sized for: the curve's smallest height

@@ -107,6 +107,7 @@ from ..solvers import SOLVERS
 from .clustering import MAX_RESOLUTION_ERROR, NodeClustering, minimum_resolution
 from .incompressible import TensionField, tension_traction_matrix
 from .meridian import Meridian, RedistributionError, spectral_matrices
+from .redistribute import conserve_area_volume, height_weight
 from .solver import AxiStokes
 
 #: meridian nodes when neither the caller nor the scene gives a resolution (the registry's)
@@ -480,7 +481,9 @@ class AxiModel(NodeClustering, MembraneModel):
         """Redistribute the nodes when they have drifted from the wanted distribution.
 
         A redistribution only moves nodes along the same curve, so it must keep
-        the area and the volume to the interpolation error; one that does not
+        the area and the volume: the new nodes' interpolation error in both is
+        removed by a small normal displacement
+        (:func:`~vesiclekit.axi.redistribute.conserve_area_volume`); one that does not
         converge, puts nodes out of order or changes either by more than
         ``remesh_tolerance`` (relative) would corrupt the shape, and raises
         :class:`~vesiclekit.errors.StepFailure` (the run loop rejects the
@@ -509,6 +512,13 @@ class AxiModel(NodeClustering, MembraneModel):
             raise StepFailure(f"axi remesh rejected: it changes the area by {dA:.3g} and the "
                               f"volume by {dV:.3g} (tolerance {tol:g}); the meridian is "
                               f"under-resolved with {self.N} nodes")
+        # the interpolation error in area and volume, small as it is, kicks a tension
+        # set by a steep law: both are put back with a small normal displacement
+        if self.terms.wall:
+            new, _ = conserve_area_volume(new, g.area, g.volume, weight=height_weight,
+                                          max_move=VOLUME_MOVE_SHARE * max(g.min_height, 0.0))
+        else:
+            new, _ = conserve_area_volume(new, g.area, g.volume)
         problem = self.shape_problem(new)
         if problem:
             raise StepFailure(f"axi remesh rejected: {problem}")
