@@ -24,10 +24,10 @@ SAME_NODES_SPACINGS = 0.3
 #: nodes this close (in local spacings) to the wanted arclengths fit without the
 #: redistributed meridian being built (:meth:`NodeClustering.fits_plainly`)
 PLAIN_FIT_SPACINGS = 0.1
-#: share of the comfortable interpolation error (half ``resolution_margin`` of the
-#: smallest node height) that a redistribution may reach however well the current
-#: nodes resolve the curve (:meth:`NodeClustering.resolves_as_well`)
-COMFORT_FLOOR = 0.05
+#: share of ``resolution_margin`` (of the smallest node height) within which a
+#: redistribution's interpolation error is taken however well the current nodes
+#: resolve the curve (:meth:`NodeClustering.resolves_as_well`)
+COMFORTABLE_SHARE = 0.2
 
 
 def minimum_resolution(scene) -> int:
@@ -78,9 +78,14 @@ class NodeClustering:
         r"""Whether the redistributed curve ``new`` is an acceptable replacement of ``old``.
 
         ``new`` must be :meth:`resolved`, and either comfortably so (its
-        interpolation error within half the ``resolution_margin`` of the smallest
-        node height) or no worse than ``old`` beyond a factor
-        ``remesh_resolution_ratio`` (2).  A redistribution exists to keep the curve
+        interpolation error within ``COMFORTABLE_SHARE`` (0.2) of the
+        ``resolution_margin`` of the smallest node height) or no worse than ``old``
+        beyond a factor ``remesh_resolution_ratio`` (2).  The comfortable share is
+        well inside the margin: the interpolation error measures positions, while
+        the bending force takes four derivatives of the curve: a redistribution of a
+        flattened film within half the margin can still be resolved many times
+        worse than the nodes the dynamics carried, and its node-to-node sawtooth
+        in :math:`\Delta_s H` kicks the film's nodes.  A redistribution exists to keep the curve
         resolved: under a thin film the wanted clustering can put a core narrower
         than the spacing the nodes reach, and the curve in the new parameter then
         carries that kink (an interpolation error of 7e-5 R0 where the nodes the
@@ -91,13 +96,10 @@ class NodeClustering:
         if not self.resolved(new):
             return False
         err = new.resolution_error
-        floor = 1e-12
-        if self.terms.wall:
-            # a redistribution may always err by a small share of the comfortable
-            # limit (a state resolved to round-off must still be redistributable)
-            comfortable = 0.5 * self.resolution_margin * float(new.points[:, 0].min())
-            floor = COMFORT_FLOOR * comfortable
-        return err <= self.remesh_resolution_ratio * max(old.resolution_error, floor)
+        if self.terms.wall and err <= COMFORTABLE_SHARE * self.resolution_margin * float(
+                new.points[:, 0].min()):
+            return True
+        return err <= self.remesh_resolution_ratio * max(old.resolution_error, 1e-12)
 
     def clustering_gap(self, g: Meridian, other: bool = False) -> float | None:
         r"""The gap the node clustering is sized for: the curve's smallest height
