@@ -4,11 +4,17 @@ Near its equilibrium gap (0.0028 R0) the membrane is under a tension of ~7000
 kappa_b/R0^2 at an area strain of 0.9 %, where the Evans-Rawicz law is steep
 (:math:`d\\Sigma/d\\alpha \\approx 8\\pi\\bar\\kappa\\,\\Sigma \\approx 7\\times10^6`).  From the
 saved state at t = 1823.85 (``tests/data/axi_film_r32.4um_debye5.5nm_t1823.85.txt``) the
-run settles quietly when its nodes stay where they are; with the run's node
-redistribution each redistribution moves the area by 1e-7 to 3e-7 of itself, the tension
-by 1-2 kappa_b/R0^2, the energy up by ~0.04 kappa_b and the node speeds twenty-fold, and
-the kicked film asks for the next redistribution at once: within four steps the step
-falls from 3.4 t0 to 1e-3 t0.
+run settles quietly when its nodes stay where they are.  The wanted node distribution
+of that dimpled film resolves it fifty times worse than the nodes the dynamics carried
+(interpolation error 2e-4 against 4e-6 R0, inside the margin the redistribution test
+allowed): the new curve carries a node-to-node sawtooth in the fourth derivative
+(:math:`\\Delta_s H` of order 100 where it was 0.05), the bending force kicks the film's
+nodes twenty-fold, the kicked film asks for the next redistribution at once, and
+within four steps the step falls from 3.4 t0 to 1e-3 t0.  (The redistribution also
+moved the area by 1e-7, the tension by 1-2 kappa_b/R0^2; restoring area and volume
+alone does not quiet the film.)  Such a redistribution is now refused
+(``vesiclekit.axi.clustering.NodeClustering.resolves_as_well``) and a taken one keeps
+area and volume (``vesiclekit.axi.redistribute``).
 """
 from __future__ import annotations
 
@@ -57,8 +63,9 @@ def test_the_film_state_settles_quietly_on_its_nodes():
 
 
 def test_a_node_redistribution_does_not_kick_the_film_state():
-    """With the run's redistribution the same window must stay as quiet: a redistribution
-    only moves nodes along the curve."""
+    """With the run's redistribution the same window stays as quiet: a redistribution
+    only moves nodes along the curve, and one that resolves the film far worse than its
+    nodes do is not taken."""
     speed, rise, t = window(redistribute=True, steps=6)
     assert speed < 1e-4
     assert rise < 1e-3
