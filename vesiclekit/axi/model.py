@@ -50,7 +50,9 @@ Remeshing (``remesh``)
     which converges for any density; a remesh that changes the area or the
     volume by more than ``remesh_tolerance`` (1e-4) is rejected, and one that
     resolves the curve much worse than the current nodes is not taken
-    (:meth:`AxiModel.resolves_as_well`).  The
+    (:meth:`AxiModel.resolves_as_well`); a taken one has its area and volume put
+    back to round-off by a small normal displacement
+    (:func:`~vesiclekit.axi.redistribute.conserve_area_volume`).  The
     clustering is sized for the gap on a geometric ladder of ratio 1.1, with
     hysteresis (:meth:`AxiModel.clustering_gap`): a redistribution moves the
     curve minimum a little, and a clustering that followed the gap exactly
