@@ -251,11 +251,9 @@ def test_paper_sweeps_run_each_point_at_the_resolution_its_scene_needs():
     tasks = make_tasks(Sweep.from_dict(F.paper_sweep("axi")))
     more = {(t["point"]["radius_um"], t["point"].get("debye_nm")): t["resolution_used"]
             for t in tasks if t["resolution_used"] > 49}
-    # only the heaviest vesicles at 5.5 nm need more than the default (the 5.5 nm line
-    # stops below the radii whose film still drains at the scene's end)
-    assert more == {(21.0, 5.5): 50}
-    assert max(t["point"]["radius_um"] for t in tasks
-               if t["point"].get("debye_nm") == 5.5) < F.THIN_FILM_MAX_RADIUS_UM
+    # only the heaviest vesicles at 5.5 nm need more than the default
+    assert set(more) == {(21.0, 5.5), (32.4, 5.5), (50.0, 5.5)}
+    assert more[(21.0, 5.5)] < more[(32.4, 5.5)] < more[(50.0, 5.5)]
     rows = [dict(_row("fig7", 50.0, 5.5, 40.0, "equilibrium", 0.002, 0.01), resolution=76,
                  steps=900)]
     assert F.fig7_table(rows)[0]["resolution"] == 76

@@ -16,8 +16,8 @@ figure; each runs on local processes or a Dask cluster and resumes.  The series:
   ends at the hour, at rest, or where its uncharged film drains below a molecule;
   ``--quick`` compares the two after Fig. 5's first minute instead.
 
-Fig. 7's 5.5 nm line stops below :data:`THIN_FILM_MAX_RADIUS_UM`: heavier screened
-vesicles still drain their film at the scene's end time.
+Fig. 7's heaviest vesicles at 5.5 nm still drain their film at the scene's end time
+(2000 t0): they end there, marked as not at rest.
 
 Every budget is physical (an end time, the molecular film) or counted (accepted
 steps): the figures and tables are functions of their inputs, the same on local
@@ -66,12 +66,6 @@ def _radii(lo, hi, n):
 #: (at most about 1200 steps, the uncharged hour of Fig. 5); the count is there so that
 #: a change of the solver that slows a run shows as a marked point, not an endless run.
 MAIN_STEPS = 1500
-#: Fig. 7's 5.5 nm line stops below this radius (um): the heavier screened vesicles do
-#: not come to rest within the scene's end time at a count of steps the full run affords
-#: (under R0 = 50 um the film still drains at 2000 t0, gap 0.0019 R0, falling as a thin
-#: film does; the 32.4 um one holds its steps small for thousands of steps), where a
-#: 214 nm vesicle has long been at rest
-THIN_FILM_MAX_RADIUS_UM = 25.0
 #: the same in ``--quick``: every point ends by its own status (the 214 nm points come to
 #: rest in under 200 steps, the 5.5 nm films of R0 = 1-3 um in about 300, the SPIM's
 #: uncharged minute in 360); a count of steps only if a change of the solver slows them
@@ -143,7 +137,7 @@ def paper_sweep(solver: str = "axi", quick: bool = False) -> dict:
         uncharged_s = QUICK_UNCHARGED_S
     else:
         r5, r7, r9 = [2.0, 5.0, 10.0, 20.0, 50.0], _radii(1, 50, 10), _radii(1, 50, 10)
-        r7_thin = [r for r in r7 if r < THIN_FILM_MAX_RADIUS_UM]
+        r7_thin = r7
         resolution, steps = None, MAIN_STEPS
         uncharged_s = 3600.0
     grids = [
