@@ -182,7 +182,8 @@ def import_and_run(path, repeats: int = 3) -> dict:
     for _ in range(repeats):
         before = os.times()
         w0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", IMPORT_AND_RUN], env=env, check=True,
+        # run in the checkout: ``python -c`` puts the working directory first on sys.path
+        subprocess.run([sys.executable, "-c", IMPORT_AND_RUN], env=env, check=True, cwd=path,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         wall.append(time.perf_counter() - w0)
         after = os.times()
