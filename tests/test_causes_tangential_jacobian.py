@@ -37,3 +37,21 @@ def test_tilted_prolate_steps_and_no_sway_at_the_end():
     assert abs(summary["gap"] - 0.2859279) < 2e-6
     t, v = np.asarray(tr.t), np.asarray(tr["velocity"])
     assert np.max(np.abs(v[t > 50.0])) < 5e-6
+
+
+def test_the_frozen_tangential_map_is_the_stabiliser_solved_exactly():
+    """The Jacobian's tangential block (a sparse direct solve of the stabiliser's normal
+    equations) equals the stabiliser's own CG solved tightly, and is linear."""
+    import numpy as np
+    from vesiclekit.tri.mesh import icosphere
+    from vesiclekit.tri.stabilize import PassiveStabilizer
+    mesh = icosphere(2)
+    rng = np.random.default_rng(3)
+    x = mesh.vertices * np.array([1.3, 1.0, 0.8])
+    n = x / np.linalg.norm(x, axis=1)[:, None]
+    V = PassiveStabilizer(mesh.edges).response(x, n)
+    a, b = rng.normal(size=len(x)), rng.normal(size=len(x))
+    ref = PassiveStabilizer(mesh.edges, rtol=1e-14).tangential_velocity(x, n, a)
+    assert np.abs(V(a) - ref).max() < 1e-9 * np.abs(ref).max()
+    assert np.abs(V(2.0 * a - b) - (2.0 * V(a) - V(b))).max() < 1e-10 * np.abs(ref).max()
+    assert np.abs(np.einsum("ij,ij->i", V(a), n)).max() < 1e-12 * np.abs(ref).max()

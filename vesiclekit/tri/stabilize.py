@@ -113,12 +113,37 @@ class PassiveStabilizer:
         tangential block of the stiff integrator's Jacobian
         (:class:`vesiclekit.tri.implicit.NormalLinearisation`).
 
-        :math:`V` solves a linear least-squares problem whose right-hand side is linear
-        in :math:`a`; a solver of its own, with a tight tolerance (the map must be
-        linear to the accuracy of the Jacobian's products) and its own warm start (the
-        model's stabiliser, and so the run, are left as they are)."""
-        own = PassiveStabilizer(self.edges, self.epsilon, rtol=1e-12)
-        x = np.array(points, dtype=float)
-        n = np.array(normals, dtype=float)
-        return lambda a: own.tangential_velocity(x, n, a)
+        :math:`V = T\tau`, :math:`(A^TA + \epsilon I)\tau = -A^T C a`, with
+        :math:`(Ca)_e = a_e\cdot(a_i n_i - a_j n_j)` the edges' rates from the normal
+        motion: the least-squares problem of :meth:`tangential_velocity` with its
+        right-hand side written as a matrix.  The map must be linear to the accuracy of
+        the Jacobian's products and is applied at every stage solve, so the sparse normal
+        matrix is factorised once (a direct solve, exact to rounding), and the model's
+        stabiliser, with its warm start, is left as it is."""
+        import scipy.sparse as sp
+        from scipy.sparse.linalg import splu
+        x = np.ascontiguousarray(points, dtype=float)
+        n = np.ascontiguousarray(normals, dtype=float)
+        N = x.shape[0]
+        T = tangent_basis(n)
+        ai, aj, _ = edge_rows(x, T, np.zeros_like(x), self._i, self._j)
+        i, j = self._i, self._j
+        ne = i.shape[0]
+        rows = np.repeat(np.arange(ne), 4)
+        cols = np.column_stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1]).ravel()
+        A = sp.csr_matrix((np.column_stack([ai, aj]).ravel(), (rows, cols)), shape=(ne, 2 * N))
+        d = x[i] - x[j]
+        a_e = d / np.sum(d * d, axis=1)[:, None]
+        C = sp.csr_matrix((np.column_stack([np.sum(a_e * n[i], axis=1),
+                                            -np.sum(a_e * n[j], axis=1)]).ravel(),
+                           (np.repeat(np.arange(ne), 2), np.column_stack([i, j]).ravel())),
+                          shape=(ne, N))
+        size2 = float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1)))
+        M = (A.T @ A + (self.epsilon / size2) * sp.identity(2 * N)).tocsc()
+        lu = splu(M, permc_spec="MMD_AT_PLUS_A")
+        G = (A.T @ C).tocsr()
 
+        def tangential(a):
+            tau = -lu.solve(G @ np.asarray(a, dtype=float))
+            return np.einsum("nk,nkj->nj", tau.reshape(N, 2), T)
+        return tangential
