@@ -35,13 +35,15 @@ import numpy as np
 from vesiclekit.dynamics.base import MembraneModel
 from vesiclekit.errors import ContactError, ResolutionLimit, StepFailure  # noqa: F401
 from vesiclekit.errors import ParameterError, check_bool, check_choice, check_int, check_number
-from vesiclekit.physics.energy import membrane_energy
 from vesiclekit.solvers import SOLVERS
 from vesiclekit.tri.geometry import surface_geometry
 from vesiclekit.tri.mesh import TriMesh
 from vesiclekit.tri.solver import TriStokes, centroid_velocity
 from vesiclekit.tri.stabilize import PassiveStabilizer
 from vesiclekit.tri.start import _bottom_curvature, initial_mesh, resolvable_gap
+from vesiclekit.tri.state_checks import (  # noqa: F401  (the model's limits, named here too)
+    LYSIS_STRAIN, MAX_AREA_JUMP, MAX_EDGE_RATIO_FACTOR, MAX_ENERGY_RISE, MAX_VOLUME_JUMP,
+    MIN_ANGLE_FRACTION, StateChecks)
 from vesiclekit.tri.traction_corrections import CORRECTIONS
 
 #: icosphere level when neither the caller nor the scene gives a resolution (the registry's)
@@ -49,26 +51,6 @@ DEFAULT_RESOLUTION = SOLVERS["3d"].default_resolution
 #: Coarsest icosphere level (the registry's): level 1 (42 nodes) has too few 2-ring
 #: neighbours for the quartic jet fit of n, H, K to resolve anything but a sphere.
 MIN_RESOLUTION = SOLVERS["3d"].min_resolution
-#: Largest area strain a state may have: lipid membranes lyse at 2-5 %.
-LYSIS_STRAIN = 0.05
-#: Largest change of the area (relative to A0) and of the volume (relative to V0) in one
-#: step, and the mesh quality, relative to the starting mesh's, below which a state is
-#: taken as corrupted (the starting spheroid of reduced volume 0.7 has angles down to 16 deg
-#: and an edge ratio of 3.8 at level 2; the sphere 54 deg and 1.18).
-MAX_AREA_JUMP = 2e-3
-MAX_VOLUME_JUMP = 1e-3
-MIN_ANGLE_FRACTION = 0.4
-MAX_EDGE_RATIO_FACTOR = 3.0
-#: Largest rise of the energy (bending + tension work + gravity [+ electrostatic]) above
-#: its lowest value along the run, as a fraction of the energy scale
-#: :math:`8\pi + |E_b| + |W| + |E_{el}|` (units of :math:`\kappa_b`; :math:`8\pi` is the
-#: bending energy of a sphere).  In Stokes flow the energy of conservative forces never
-#: increases; the non-conservative part of the applied electrostatics is second order in
-#: the membrane's tilt from the wall and stays far below this (paper-charged at level 2
-#: rises by at most 7e-3 above its running minimum, against a scale of ~50).  The mesh
-#: spike instability of a deflated vesicle raises it by 0.6 of ~200 in its first step and
-#: by a factor 1000 within 0.03 t0.
-MAX_ENERGY_RISE = 0.02
 #: Seed of the power iteration's first vector (:meth:`TriModel.stiffest_rate`): any
 #: vector with a part along the stiffest mode converges; a fixed one makes the rate, and
 #: the step limits taken from it, a function of the state alone.
@@ -81,7 +63,13 @@ _LAYOUT = ("mesh0", "_mesh_history", "area0", "volume0", "stabilizer", "_cache",
            "min_angle", "max_edge_ratio", "_accepted_area", "_lowest_energy", "layout_version")
 
 
-class TriModel(MembraneModel):
+def _tension_part(state: dict) -> dict:
+    """The ``tension_`` entries of a resume state, without the prefix: the incompressible
+    membrane's own (:meth:`TriModel.resume_state`)."""
+    return {k[len("tension_"):]: v for k, v in state.items() if k.startswith("tension_")}
+
+
+class TriModel(StateChecks, MembraneModel):
     """The model protocol of ``vesiclekit.dynamics`` for a triangulated vesicle.
 
     Parameters
@@ -347,7 +335,7 @@ class TriModel(MembraneModel):
         warm start it was formed from (:meth:`TensionField.restore_jacobian_start`)."""
         if self.tension_field is not None:
             self.tension_field.restore_jacobian_start(
-                {k[8:]: v for k, v in state.items() if k.startswith("tension_")})
+                _tension_part(state))
 
     def restore_resume_state(self, state: dict) -> None:
         """Take back a :meth:`resume_state` (on resuming, after :meth:`restore_saved`);
@@ -364,40 +352,19 @@ class TriModel(MembraneModel):
                 setattr(self, f"_{key}", float(state[key]))
         if self.tension_field is not None:
             self.tension_field.restore_resume_state(
-                {k[8:]: v for k, v in state.items() if k.startswith("tension_")})
+                _tension_part(state))
 
     # ------------------------------------------------------------------ pieces
+    def film_floor(self, mesh) -> float:
+        """The smallest gap (R0) the mesh resolves (:func:`resolvable_gap`, bounded by the
+        start's bottom curvature), below which :meth:`check_state` stops the run."""
+        return resolvable_gap(mesh, self._bottom_curvature)
+
     def geometry(self, y):
         """Surface geometry of the state ``y`` (the last one is kept: the volume
         correction, the checks and the next step's evaluation ask for the same state)."""
-        self._sync_mesh(y)
-        y = np.asarray(y)
-        last = getattr(self, "_last_geometry", None)
-        if last is not None and last[0] is self.mesh0 and last[1].shape == y.shape \
-                and np.array_equal(last[1], y):
-            return last[2]
-        g = surface_geometry(self.mesh0.with_vertices(y.reshape(-1, 3)), self.geometry_method)
-        self._last_geometry = (self.mesh0, np.array(y, dtype=float), g)
-        return g
-
-    def quality(self, y) -> dict:
-        """Mesh quality of the state: minimum angle (deg), edge-length ratio max/min,
-        smallest edge (R0) and node count."""
-        q = self._mesh_quality(y)
-        return {"min_angle_deg": q["min_angle_deg"], "edge_ratio": q["edge_ratio"],
-                "min_edge": q["min_edge"], "n_nodes": self.mesh0.n_vertices}
-
-    def _mesh_quality(self, y) -> dict:
-        """:meth:`TriMesh.quality` of the state ``y`` (the last one kept: the checks and
-        the diagnostics of an accepted state both ask)."""
-        self._sync_mesh(y)
-        y = np.asarray(y)
-        last = getattr(self, "_last_quality", None)
-        if last is None or last[0] is not self.mesh0 or last[1].shape != y.shape \
-                or not np.array_equal(last[1], y):
-            q = self.mesh0.with_vertices(y.reshape(-1, 3)).quality()
-            last = self._last_quality = (self.mesh0, np.array(y, dtype=float), q)
-        return last[2]
+        return self._of_last_state("_last_geometry", y, lambda mesh: surface_geometry(
+            mesh, self.geometry_method))
 
     def traction(self, g):
         """The forces' traction, with the quadrature corrections the model was asked for
@@ -516,100 +483,6 @@ class TriModel(MembraneModel):
             return y
         self.adopt_mesh(TriMesh(*new), previous=y)
         return self.mesh0.vertices.ravel().copy()
-
-    def check_state(self, y) -> None:
-        """:class:`ResolutionLimit` when a node comes closer to the wall than
-        :func:`resolvable_gap`, and StepFailure on a corrupted state: an area strain beyond
-        lysis (``LYSIS_STRAIN``), an area jump since the last state that passed
-        (``MAX_AREA_JUMP``), or a collapsed mesh (smallest angle below
-        ``MIN_ANGLE_FRACTION`` of the starting mesh's, edge ratio above
-        ``MAX_EDGE_RATIO_FACTOR`` times its).  The run loop retries such a step with a
-        smaller dt and stops the run as failed when none passes.  An energy risen above
-        that of the accepted states (``MAX_ENERGY_RISE``, :meth:`_energy_check`) raises
-        :class:`ResolutionLimit`: the run ends at the last accepted state.  (Non-finite
-        nodes and the contact with the wall are :meth:`MembraneModel.check`'s, before
-        these.)"""
-        self._sync_mesh(y)
-        mesh = self.mesh0.with_vertices(y.reshape(-1, 3))
-        if self.terms.wall:
-            z = y.reshape(-1, 3)[:, 2]
-            g_min = resolvable_gap(mesh, self._bottom_curvature)
-            if z.min() < g_min:
-                raise ResolutionLimit(
-                    f"the membrane came within {z.min():.3g} R0 of the wall, closer than the "
-                    f"{g_min:.2g} R0 the level-{self.resolution} mesh resolves (the lubrication "
-                    "film under the lowest node spans less than 0.3 of an edge): the 3D run "
-                    "stops at the last resolved state; use a finer resolution")
-        area = float(mesh.face_areas().sum())
-        strain = (area - self.area0) / self.area0
-        if abs(strain) > LYSIS_STRAIN:
-            raise StepFailure(f"3D area strain {strain:.3g} is beyond the {LYSIS_STRAIN:g} at "
-                              "which a lipid membrane lyses: the state is corrupted")
-        jump = 0.0 if self._accepted_area is None else (area - self._accepted_area) / self.area0
-        if abs(jump) > MAX_AREA_JUMP:
-            raise StepFailure(f"3D area jumped by {jump:.3g} of A0 in one step: more than "
-                              f"{MAX_AREA_JUMP:g}, the state is corrupted")
-        q = self._mesh_quality(y)
-        if q["min_angle_deg"] < self.min_angle or q["edge_ratio"] > self.max_edge_ratio:
-            raise StepFailure(f"3D mesh collapsed: smallest angle {q['min_angle_deg']:.3g} deg "
-                              f"(at least {self.min_angle:.3g}), edge ratio "
-                              f"{q['edge_ratio']:.3g} (at most {self.max_edge_ratio:.3g})")
-        energy = self._energy_check(y)
-        self._accepted_area = area
-        self._before_remesh = None   # the remeshed state passed: no way back
-        self._lowest_energy = energy if self._lowest_energy is None else \
-            min(self._lowest_energy, energy)
-
-    def _energy_check(self, y) -> float:
-        r"""Energy of the state ``y``; :class:`ResolutionLimit` when it has risen above the
-        lowest energy of the accepted states by more than ``MAX_ENERGY_RISE`` of the
-        energy scale.
-
-        In Stokes flow :math:`dE/dt = -\int_S f\cdot\dot x\,dA \le 0`
-        (:mod:`vesiclekit.physics.energy`): a rising energy is no physics but the onset of
-        a numerical runaway (a node left behind by its neighbours, whose curvature and the
-        tension's spurious net force on it feed each other).  A smaller step does not
-        cure it, so the run ends at the last accepted state, before the runaway.
-        """
-        parts = membrane_energy(self.geometry(y), self.terms, self.area0)
-        energy = float(parts["total"])
-        if self._lowest_energy is None:
-            return energy
-        scale = 8.0 * math.pi + sum(abs(parts.get(k, 0.0))
-                                    for k in ("bending", "tension", "electrostatic"))
-        rise = energy - self._lowest_energy
-        if rise > MAX_ENERGY_RISE * scale:
-            sigma = float(self.terms.tension.tension(float(self._accepted_area), self.area0))
-            raise ResolutionLimit(
-                f"3D energy rose by {rise:.3g} kappa_b above its lowest value "
-                f"{self._lowest_energy:.6g} (more than {MAX_ENERGY_RISE:g} of its scale "
-                f"{scale:.3g}): in Stokes flow it cannot rise, so this is the onset of a "
-                f"numerical instability of the level-{self.resolution} mesh"
-                + self._energy_rise_cause(sigma))
-        return energy
-
-    def _energy_rise_cause(self, sigma: float) -> str:
-        """What :meth:`_energy_check` says about the cause of an energy rise and its cure.
-
-        Under compression a deflated shape's long, thin triangles are the cause: there
-        the jet-fitted curvature is not consistent with the mesh (along the growing mode
-        its bending force does not do the work the discrete bending energy changes by),
-        so a mesh mode grows that the compressive tension drives (at zero tension it
-        does not); the cotangent operators are consistent there, and a finer mesh of the
-        same layout does not help."""
-        if sigma >= 0:
-            return (" (a node running ahead of its neighbours, fed by the tension); the 3D "
-                    "run stops at the last state before it. Use a finer resolution or, for "
-                    "an axisymmetric scene, the axisymmetric solver")
-        cure = ('The cotangent operators ([solver.3d] geometry_method = "meyer") are '
-                "consistent there and follow the shape further; a finer mesh has not been "
-                "seen to help" if self.geometry_method == "jet-cotan" else
-                "A finer mesh has not been seen to help")
-        return (f" under compression (tension {sigma:.3g} kappa_b/R0^2): on the long, thin "
-                f"triangles of a deflated shape the {self.geometry_method} curvature is not "
-                "consistent with the mesh, and the compression drives the mesh mode this "
-                "lets grow; the 3D run stops at the last state before it. " + cure +
-                "; for an axisymmetric scene use the axisymmetric solver")
 
     def extra_saved(self) -> dict:
         """The ``faces`` of the current mesh, the references :math:`A_0, V_0` on it
