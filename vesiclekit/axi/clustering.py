@@ -11,7 +11,9 @@ import math
 
 import numpy as np
 
-from .meridian import Meridian
+from ..errors import ParameterError, StepFailure
+from .meridian import Meridian, RedistributionError
+from .redistribute import VOLUME_MOVE_SHARE, conserve_area_volume, height_weight
 
 #: fewest nodes for a settled shape (a flattened bottom, the spectral tail small)
 MIN_RESOLVED = 17
@@ -259,3 +261,55 @@ class NodeClustering:
             if self.resolved(trial):
                 return trial
         return new
+
+    def remesh(self, y) -> np.ndarray:
+        """Redistribute the nodes when they have drifted from the wanted distribution.
+
+        A redistribution only moves nodes along the same curve, so it must keep
+        the area and the volume: the new nodes' interpolation error in both is
+        removed by a small normal displacement
+        (:func:`~vesiclekit.axi.redistribute.conserve_area_volume`); one that does not
+        converge, puts nodes out of order or changes either by more than
+        ``remesh_tolerance`` (relative) would corrupt the shape, and raises
+        :class:`~vesiclekit.errors.StepFailure` (the run loop rejects the
+        trial step and retries with a smaller one).
+
+        The nodes have drifted when one of them is more than 0.3 of the local
+        spacing from where the wanted distribution puts it; between two rungs
+        of the :meth:`clustering_gap` ladder nodes that fit either are kept.
+        """
+        try:
+            g = self.geometry(y)
+            if self.fits_plainly(g):
+                return y
+            new = self._redistributed(g)
+            if self._fits(g, new):
+                return y
+            other = self.clustering_gap(g, other=True)
+            if other is not None and self._fits(g, self._redistributed(g, other)):
+                return y
+        except (RedistributionError, ParameterError) as exc:
+            raise StepFailure(f"axi remesh failed: {exc}") from None
+        dA = (new.area - g.area) / g.area
+        dV = (new.volume - g.volume) / g.volume
+        tol = self.remesh_tolerance
+        if not (abs(dA) <= tol and abs(dV) <= tol):
+            raise StepFailure(f"axi remesh rejected: it changes the area by {dA:.3g} and the "
+                              f"volume by {dV:.3g} (tolerance {tol:g}); the meridian is "
+                              f"under-resolved with {self.N} nodes")
+        # the interpolation error in area and volume, small as it is, kicks a tension
+        # set by a steep law: both are put back with a small normal displacement
+        if self.terms.wall:
+            new, _ = conserve_area_volume(new, g.area, g.volume, weight=height_weight,
+                                          max_move=VOLUME_MOVE_SHARE * max(g.min_height, 0.0))
+        else:
+            new, _ = conserve_area_volume(new, g.area, g.volume)
+        problem = self.shape_problem(new)
+        if problem:
+            raise StepFailure(f"axi remesh rejected: {problem}")
+        if self.resolved(g) and not self.resolves_as_well(new, g):
+            # the wanted distribution resolves this shape worse than the current nodes
+            # do: keep them (the remesh is tried again after the next step)
+            return y
+        self.layout_version += 1
+        return new.points.ravel().copy()

@@ -108,8 +108,8 @@ from ..physics.tractions import membrane_traction
 from ..solvers import SOLVERS
 from .clustering import MAX_RESOLUTION_ERROR, NodeClustering, minimum_resolution
 from .incompressible import TensionField, tension_traction_matrix
-from .meridian import Meridian, RedistributionError, spectral_matrices
-from .redistribute import conserve_area_volume, height_weight
+from .meridian import Meridian, spectral_matrices
+from .redistribute import VOLUME_MOVE_SHARE
 from .solver import AxiStokes
 
 #: meridian nodes when neither the caller nor the scene gives a resolution (the registry's)
@@ -119,11 +119,10 @@ MIN_RESOLUTION = SOLVERS["axi"].min_resolution
 #: the volume correction: at most this many uniform normal shifts, stopped once the
 #: volume is within ``VOLUME_STOP`` of V0; a state left further than ``VOLUME_FAIL`` off
 #: is refused, and so is a correction that moves the membrane by ``VOLUME_MOVE_SHARE`` of
-#: its gap or more (a correction must be small against the film it acts across)
+#: its gap or more (:mod:`vesiclekit.axi.redistribute`)
 VOLUME_PASSES = 3
 VOLUME_STOP = 1e-14
 VOLUME_FAIL = 1e-12
-VOLUME_MOVE_SHARE = 0.1
 #: a meridian whose chord between two nodes is shorter than this share of the arc doubles
 #: back between them: not resolved by its nodes
 MIN_CHORD_RATIO = 0.5
@@ -477,59 +476,6 @@ class AxiModel(NodeClustering, MembraneModel):
                 "area0": np.array(self.area0), "volume0": np.array(self.volume0)}
 
     # -- remeshing and volume ------------------------------------------------------------
-
-
-    def remesh(self, y) -> np.ndarray:
-        """Redistribute the nodes when they have drifted from the wanted distribution.
-
-        A redistribution only moves nodes along the same curve, so it must keep
-        the area and the volume: the new nodes' interpolation error in both is
-        removed by a small normal displacement
-        (:func:`~vesiclekit.axi.redistribute.conserve_area_volume`); one that does not
-        converge, puts nodes out of order or changes either by more than
-        ``remesh_tolerance`` (relative) would corrupt the shape, and raises
-        :class:`~vesiclekit.errors.StepFailure` (the run loop rejects the
-        trial step and retries with a smaller one).
-
-        The nodes have drifted when one of them is more than 0.3 of the local
-        spacing from where the wanted distribution puts it; between two rungs
-        of the :meth:`clustering_gap` ladder nodes that fit either are kept.
-        """
-        try:
-            g = self.geometry(y)
-            if self.fits_plainly(g):
-                return y
-            new = self._redistributed(g)
-            if self._fits(g, new):
-                return y
-            other = self.clustering_gap(g, other=True)
-            if other is not None and self._fits(g, self._redistributed(g, other)):
-                return y
-        except (RedistributionError, ParameterError) as exc:
-            raise StepFailure(f"axi remesh failed: {exc}") from None
-        dA = (new.area - g.area) / g.area
-        dV = (new.volume - g.volume) / g.volume
-        tol = self.remesh_tolerance
-        if not (abs(dA) <= tol and abs(dV) <= tol):
-            raise StepFailure(f"axi remesh rejected: it changes the area by {dA:.3g} and the "
-                              f"volume by {dV:.3g} (tolerance {tol:g}); the meridian is "
-                              f"under-resolved with {self.N} nodes")
-        # the interpolation error in area and volume, small as it is, kicks a tension
-        # set by a steep law: both are put back with a small normal displacement
-        if self.terms.wall:
-            new, _ = conserve_area_volume(new, g.area, g.volume, weight=height_weight,
-                                          max_move=VOLUME_MOVE_SHARE * max(g.min_height, 0.0))
-        else:
-            new, _ = conserve_area_volume(new, g.area, g.volume)
-        problem = self.shape_problem(new)
-        if problem:
-            raise StepFailure(f"axi remesh rejected: {problem}")
-        if self.resolved(g) and not self.resolves_as_well(new, g):
-            # the wanted distribution resolves this shape worse than the current nodes
-            # do: keep them (the remesh is tried again after the next step)
-            return y
-        self.layout_version += 1
-        return new.points.ravel().copy()
 
 
     def restore_volume(self, g: Meridian) -> np.ndarray:

@@ -40,6 +40,10 @@ import numpy as np
 
 from .meridian import Meridian
 
+#: a correction (of the volume after a step, of area and volume after a redistribution)
+#: must move the membrane by less than this share of its gap: small against the film it
+#: acts across
+VOLUME_MOVE_SHARE = 0.1
 #: Newton passes of the area-volume correction (two reach round-off from 1e-7)
 PASSES = 4
 #: relative error in area and volume at which the correction stops
