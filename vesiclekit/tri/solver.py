@@ -43,8 +43,10 @@ from vesiclekit.tri import kernels as K
 @dataclass
 class SurfaceData:
     """What the kernels need from a geometry and its mesh (plain arrays);
-    ``face_size``, the longest edge of each triangle, is formed when first asked for
-    (only the near-wall upsampling of a tangential traction uses it)."""
+    ``face_size``, the longest edge of each triangle, and ``nearest_image``, the node
+    nearest each node's mirror image, are formed when first asked for (the near-wall
+    upsampling of a tangential traction uses the first, the image subtraction the second,
+    the same for every solve on this geometry)."""
     points: np.ndarray
     normals: np.ndarray
     weights: np.ndarray
@@ -52,6 +54,7 @@ class SurfaceData:
     vf_ptr: np.ndarray
     vf_idx: np.ndarray
     _face_size: np.ndarray | None = None
+    _nearest_image: np.ndarray | None = None
 
     @property
     def face_size(self) -> np.ndarray:
@@ -60,6 +63,12 @@ class SurfaceData:
             self._face_size = np.max(np.linalg.norm(x - np.roll(x, 1, axis=1), axis=2),
                                      axis=1)
         return self._face_size
+
+    @property
+    def nearest_image(self) -> np.ndarray:
+        if self._nearest_image is None:
+            self._nearest_image = K.nearest_to_image(self.points)
+        return self._nearest_image
 
 
 def surface_data(geom, mesh=None) -> SurfaceData:
@@ -155,6 +164,16 @@ class TriStokes:
         self.image_width2 = None if image_width2 is None else \
             check_number("image_width2", image_width2, ge=0)
         self.last_iterations = 0
+        self._last_surface = None
+
+    def _surface(self, geom, mesh) -> SurfaceData:
+        """:func:`surface_data` of the last geometry asked for, kept: a geometry is
+        immutable, and several solves on one (a tension field's iterations, a Jacobian's
+        columns at one state) share its arrays and its nearest image nodes."""
+        last = self._last_surface
+        if last is None or last[0] is not geom or last[1] is not mesh:
+            last = self._last_surface = (geom, mesh, surface_data(geom, mesh))
+        return last[2]
 
     # ------------------------------------------------------------------ single layer
     def single_layer(self, s: SurfaceData, q, t=None) -> np.ndarray:
@@ -169,7 +188,7 @@ class TriStokes:
             if np.min(s.points[:, 2]) <= 0.0:
                 raise ParameterError(f"a node is at height {np.min(s.points[:, 2]):.3g}: with "
                                      "a wall every node must be above z = 0")
-            q_ref = None if self.image_width2 is None else \
+            q_ref = q[s.nearest_image] if self.image_width2 is None else \
                 K.smooth_image_average(s.points, s.weights, q, self.image_width2)
             u = K.blake_single_layer_normal(s.points, s.normals, s.weights, q, q_ref)
         else:
@@ -252,7 +271,7 @@ class TriStokes:
         mesh : TriMesh, optional
             When ``geom`` has no ``.mesh``.
         """
-        s = surface_data(geom, mesh)
+        s = self._surface(geom, mesh)
         q, t = split_traction(f, s.normals)
         u = self.single_layer(s, q, t)
         if self.double_layer:
