@@ -224,6 +224,35 @@ def test_user_errors_exit_2_and_bugs_keep_their_traceback(tmp_path, monkeypatch,
         main(["run", "paper-charged", "--quiet"])
 
 
+def test_an_interrupt_inside_compiled_code_exits_by_its_signal(monkeypatch, capsys):
+    """SIGTERM or Ctrl-C that lands in a callback of compiled code reaches the command as
+    that code's SystemError with the interrupt behind it: one line, 143 or 130; a
+    SystemError with no interrupt behind it is a bug and keeps its traceback."""
+    import importlib
+    from vesiclekit.cli import main
+    sim = importlib.import_module("vesiclekit.dynamics.simulate")
+
+    def wrapped(interrupt):
+        def run_scene(*args, **kw):
+            try:
+                raise interrupt
+            except KeyboardInterrupt as exc:
+                raise SystemError("returned a result with an exception set") from exc
+        return run_scene
+    for interrupt, status, word in [(sim.Terminated("SIGTERM"), 143, "terminated"),
+                                    (KeyboardInterrupt(), 130, "interrupted")]:
+        monkeypatch.setattr(sim, "run_scene", wrapped(interrupt))
+        assert main(["run", "paper-charged", "--quiet"]) == status
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and word in err and "Traceback" not in err
+
+    def broken(*args, **kw):
+        raise SystemError("a fault of its own")
+    monkeypatch.setattr(sim, "run_scene", broken)
+    with pytest.raises(SystemError, match="of its own"):
+        main(["run", "paper-charged", "--quiet"])
+
+
 def test_solver_choices_and_resolution_help_come_from_the_registry(capsys):
     from vesiclekit import solvers
     from vesiclekit.cli import main

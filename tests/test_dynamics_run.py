@@ -462,6 +462,45 @@ def test_sigterm_writes_a_checkpoint_and_the_run_resumes(tmp_path):
     np.testing.assert_array_equal(traj.t[:len(part)], part.t)
 
 
+class _TerminatedInCompiledCode(SettlingToy):
+    """SIGTERM landing inside a callback of compiled code: numba's dispatcher reports the
+    handler's exception as a SystemError with the interrupt as its cause."""
+
+    def rhs(self, t, y):
+        from vesiclekit.dynamics.simulate import Terminated
+        if self.n_evaluations == 200:
+            try:
+                raise Terminated("SIGTERM")
+            except Terminated as exc:
+                raise SystemError("CPUDispatcher returned a result with an exception set") \
+                    from exc
+        return super().rhs(t, y)
+
+
+def test_an_interrupt_reported_by_compiled_code_is_still_the_interrupt(tmp_path):
+    out = tmp_path / "run"
+    model = _TerminatedInCompiledCode(height=4.0, n=24, repulsion=50.0, kappa=20.0,
+                                      stiffness=1e3, perturbation=0.05)
+    with pytest.raises(KeyboardInterrupt) as info:
+        simulate(toy_scene(), model=model, out=out, integrator="ros34")
+    assert info.value.signum == 15
+    assert (out / "checkpoint.npz").exists() and not (out / "summary.json").exists()
+    s, _ = simulate(toy_scene(), model=charged_toy(), out=out, resume=True,
+                    integrator="ros34")
+    assert s["status"] == "equilibrium" and s["resumed"]
+
+
+def test_a_plain_system_error_is_still_a_bug(tmp_path):
+    class Broken(SettlingToy):
+        def rhs(self, t, y):
+            if self.n_evaluations == 50:
+                raise SystemError("a real fault")
+            return super().rhs(t, y)
+    with pytest.raises(SystemError, match="a real fault"):
+        simulate(toy_scene(), model=Broken(height=4.0, n=24, repulsion=50.0, kappa=20.0),
+                 out=tmp_path / "run", integrator="ros34")
+
+
 # --- equilibrium is a force balance, not just slow motion --------------------------
 
 def draining_toy(**kw):

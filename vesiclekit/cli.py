@@ -19,7 +19,7 @@ import sys
 import threading
 import warnings
 
-from vesiclekit.errors import ParameterError, VesiclekitError
+from vesiclekit.errors import ParameterError, VesiclekitError, interrupt_behind
 from vesiclekit.solvers import NAMES as SOLVER_NAMES, SOLVERS
 
 from ._version import __version__
@@ -361,6 +361,15 @@ def _run(args) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("vesiclekit: interrupted\n")
         return 130
+    except Exception as exc:
+        # Ctrl-C or SIGTERM inside a callback of compiled code arrives as that code's
+        # SystemError with the interrupt behind it: still the interrupt, not a bug
+        interrupt = interrupt_behind(exc)
+        if interrupt is None:
+            raise
+        signum = getattr(interrupt, "signum", None)
+        sys.stderr.write(f"vesiclekit: {'terminated' if signum else 'interrupted'}\n")
+        return 128 + (signum or 2)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -95,6 +95,24 @@ class ResolutionLimit(VesiclekitError):
 
 
 
+def interrupt_behind(exc: BaseException):
+    """The ``KeyboardInterrupt`` (Ctrl-C, or SIGTERM turned into one) behind ``exc``, or None.
+
+    A signal handler raises in whatever Python code runs when the signal lands.  When that is
+    a callback of compiled code (numba's dispatcher unpickling a constant, a numpy ufunc's
+    Python hook), the C caller reports a ``SystemError`` whose ``__cause__`` chain holds the
+    interrupt.  Such an error is the interrupt, not a bug: this finds it so the caller can
+    handle it as one.
+    """
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 def _fmt(value) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"

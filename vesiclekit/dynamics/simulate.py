@@ -88,7 +88,7 @@ from pathlib import Path
 import numpy as np
 
 from vesiclekit.config import blas_threads
-from vesiclekit.errors import ParameterError, VesiclekitError, check_number
+from vesiclekit.errors import ParameterError, VesiclekitError, check_number, interrupt_behind
 from vesiclekit.dynamics.events import ContactError, EquilibriumDetector, StepFailure
 from vesiclekit.dynamics.integrators import (Stepper, choose_integrator, integrator_class,
                                              make_integrator)
@@ -283,12 +283,16 @@ def _loop(run, folder):
         # resolves the membrane (ResolutionLimit): the run reports why, keeps what it had
         run.status, run.ok = "failed", False
         run.message = f"{type(exc).__name__}: {exc}"
-    except Exception:
+    except Exception as exc:
         # anything else is a bug (TypeError, IndexError, a plain ValueError): it is not a
-        # result and surfaces as a traceback, after the checkpoint keeps the good states
+        # result and surfaces as a traceback, after the checkpoint keeps the good states;
+        # an interrupt that compiled code reported as its own error is the interrupt
         with contextlib.suppress(OSError):
             run.save_checkpoint()
         run.finalize_trackers()
+        interrupt = interrupt_behind(exc)
+        if interrupt is not None:
+            raise interrupt from None
         raise
     run.finalize_trackers()
     summary = run.summary()

@@ -279,7 +279,7 @@ def _nearest_to_image_of(points, i):
 
 @jit
 def nearest_to_image(points):
-    """Index of the node nearest to each node's mirror image ``(x, y, -z)``: the result
+    r"""Index of the node nearest to each node's mirror image ``(x, y, -z)``: the result
     of :func:`_nearest_to_image_of` (the lowest index among equal distances), with the
     nodes scanned from the lowest up and the scan stopped where no higher node can be
     nearer (:math:`|x_j - \bar x_i| \ge z_j + z_i`)."""
