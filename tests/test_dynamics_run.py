@@ -490,6 +490,37 @@ def test_an_interrupt_reported_by_compiled_code_is_still_the_interrupt(tmp_path)
     assert s["status"] == "equilibrium" and s["resumed"]
 
 
+class _SigtermInFinaliser(SettlingToy):
+    """SIGTERM landing inside a finaliser: Python reports the handler's exception as
+    ignored and goes on, so only the record of the signal can end the run."""
+
+    def rhs(self, t, y):
+        import gc
+        import os
+        import signal
+
+        class Dropped:
+            def __del__(self):
+                os.kill(os.getpid(), signal.SIGTERM)
+                for _ in range(100):   # the handler runs here, its exception is ignored
+                    pass
+        if self.n_evaluations == 200:
+            Dropped()
+            gc.collect()
+        return super().rhs(t, y)
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_sigterm_whose_exception_is_lost_still_ends_the_run(tmp_path):
+    out = tmp_path / "run"
+    model = _SigtermInFinaliser(height=4.0, n=24, repulsion=50.0, kappa=20.0,
+                                stiffness=1e3, perturbation=0.05)
+    with pytest.raises(KeyboardInterrupt) as info:
+        simulate(toy_scene(), model=model, out=out, integrator="ros34")
+    assert info.value.signum == 15 and model.n_evaluations < 260
+    assert (out / "checkpoint.npz").exists() and not (out / "summary.json").exists()
+
+
 def test_a_plain_system_error_is_still_a_bug(tmp_path):
     class Broken(SettlingToy):
         def rhs(self, t, y):

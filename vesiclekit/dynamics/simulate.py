@@ -269,6 +269,10 @@ def _loop(run, folder):
         run.start()
         while True:
             run.advance()
+            if _SIGTERM_PENDING:
+                # the handler's exception was lost (raised inside a finaliser, which Python
+                # reports and ignores): the signal still ends the run, at this step's end
+                raise Terminated("SIGTERM")
     except Finished as fin:
         run.status, run.message, run.ok = fin.status, fin.message, fin.ok
     except ContactError as exc:
@@ -584,6 +588,11 @@ class Terminated(KeyboardInterrupt):
     signum = int(signal.SIGTERM)
 
 
+#: SIGTERM received during the run (emptied when the run ends): the run loop checks it after
+#: every step in case the handler's exception did not reach it
+_SIGTERM_PENDING: set = set()
+
+
 @contextlib.contextmanager
 def _sigterm_as_interrupt(enabled: bool):
     """Turn SIGTERM into :class:`Terminated` while the run loop runs, so the
@@ -591,6 +600,7 @@ def _sigterm_as_interrupt(enabled: bool):
     old = None
     if enabled and threading.current_thread() is threading.main_thread():
         def handler(signum, frame):
+            _SIGTERM_PENDING.add(signum)
             raise Terminated("SIGTERM")
         try:
             old = signal.signal(signal.SIGTERM, handler)
@@ -599,6 +609,7 @@ def _sigterm_as_interrupt(enabled: bool):
     try:
         yield
     finally:
+        _SIGTERM_PENDING.clear()
         if old is not None:
             signal.signal(signal.SIGTERM, old)
 
