@@ -140,12 +140,12 @@ def contract_rows(E, C):
 
 
 @jit
-def sample_density(coef_x, coef_sigma, fx_nodes, fs_nodes, Aeven, Aodd, kc, Ecf, Esf, Ec,
-                   Es, dEc, dEs, wf, wl):
+def sample_density(coef_x, coef_sigma, fx_nodes, fs_nodes, Aeven, Aodd, kc, Ecf, Esf, cls,
+                   Cd, Sd, Hd, cos_node, sin_node, wf, wl):
     r"""Everything a single-layer solve samples, in one call: the coefficient rows of
     :func:`~vesiclekit.axi.solver._coefficients`, their values at the shared panel
-    points (:func:`contract_rows`) and at the local points (:func:`sample_local`), and
-    the weights times the arclength rate there.
+    points (:func:`contract_rows`) and at the local points
+    (:func:`sample_local_shifted`), and the weights times the arclength rate there.
 
     Parameters
     ----------
@@ -156,7 +156,7 @@ def sample_density(coef_x, coef_sigma, fx_nodes, fs_nodes, Aeven, Aodd, kc, Ecf,
     Aeven, Aodd, kc : arrays
         :func:`~vesiclekit.axi.meridian.spectral_matrices`' analysis matrices and
         wavenumbers.
-    Ecf, Esf, (Ec, Es, dEc, dEs), wf, wl : arrays
+    Ecf, Esf, (cls, Cd, Sd, Hd, cos_node, sin_node), wf, wl : arrays
         The quadrature plan's tables (:func:`~vesiclekit.axi.solver.quadrature_plan`).
 
     Returns
@@ -168,10 +168,8 @@ def sample_density(coef_x, coef_sigma, fx_nodes, fs_nodes, Aeven, Aodd, kc, Ecf,
         Their values at the shared points.
     wsf : (Qf,)
         ``wf`` times :math:`s'` there.
-    le, lo, dx, dsg : (3, M), (3, M), (M,), (M,)
-        :func:`sample_local`'s values at the local points.
-    wsl : (N, L)
-        ``wl`` times :math:`s'` at the local points.
+    dx, dsg, sig, fx, fs, wsl : (N, L)
+        :func:`sample_local_shifted`'s values at the local points.
     """
     n1 = kc.size
     n = n1 - 1
@@ -193,11 +191,105 @@ def sample_density(coef_x, coef_sigma, fx_nodes, fs_nodes, Aeven, Aodd, kc, Ecf,
     wsf = np.empty(Qf)
     for p in range(Qf):
         wsf[p] = wf[p] * math.hypot(fe[1, p], fo[1, p])
-    le, lo, dx, dsg = sample_local(Ec, Es, dEc, dEs, ce, so)
+    dx, dsg, sig, lfx, lfs, wsl = sample_local_shifted(cls, Cd, Sd, Hd, cos_node, sin_node,
+                                                      ce, so, wl)
+    return ce, so, fe, fo, wsf, dx, dsg, sig, lfx, lfs, wsl
+
+
+@jit
+def sample_local_shifted(cls, Cd, Sd, Hd, cos_node, sin_node, ce, so, wl):
+    r"""The density at every target's local points from tables of the *offsets* only.
+
+    Target :math:`i`'s local points are :math:`t_i + d_l` with offsets :math:`d_l` that
+    repeat from target to target (targets in the same place of their panels share
+    them: class ``cls[i]``), so by the angle-addition formulas
+
+    .. math:: \sum_k a_k\cos k(t_i + d) = \sum_k (a_k\cos kt_i)\cos kd
+              - (a_k\sin kt_i)\sin kd,\qquad
+              \sum_k b_k\sin k(t_i + d) = \sum_k (b_k\sin kt_i)\cos kd
+              + (b_k\cos kt_i)\sin kd,
+
+    and the differences from the target come with :math:`\cos kd - 1 = -2\sin^2(kd/2)`
+    in place of :math:`\cos kd` (no cancellation as :math:`d \to 0`).  The tables
+    ``Cd, Sd, Hd`` (classes, n+1, L) of :math:`\cos kd, \sin kd, \cos kd - 1` are a
+    few classes' worth, small enough to stay in the cache, where the tables of every
+    point (:func:`sample_local`) have to come from memory at each solve.
+
+    Parameters
+    ----------
+    cls : int array (N,)
+        The offset class of each target.
+    Cd, Sd, Hd : arrays (classes, n+1, L)
+        The offset tables.
+    cos_node, sin_node : arrays (N, n+1)
+        :math:`\cos kt_i`, :math:`\sin kt_i` at the targets.
+    ce, so : arrays (3, n+1)
+        Cosine coefficients of :math:`x, \sigma', f_x`, sine coefficients of
+        :math:`\sigma, x', f_\sigma`.
+    wl : array (N, L)
+        The local weights (in t).
+
+    Returns
+    -------
+    dx, dsg, sig, fx, fs, wsl : arrays (N, L)
+        :math:`x(t) - x_i`, :math:`\sigma(t) - \sigma_i`, :math:`\sigma`, :math:`f_x`,
+        :math:`f_\sigma` at the local points and ``wl`` times :math:`s'` there (each a
+        sum over k in ascending order).
+    """
     N, L = wl.shape
+    K = ce.shape[1]
+    dx = np.zeros((N, L))
+    dsg = np.zeros((N, L))
+    sig = np.zeros((N, L))
+    fx = np.zeros((N, L))
+    fs = np.zeros((N, L))
     wsl = np.empty((N, L))
+    acc = np.zeros((7, L))
     for i in range(N):
+        c = cls[i]
+        acc[:, :] = 0.0
+        for k in range(K):
+            ci = cos_node[i, k]
+            si = sin_node[i, k]
+            # even fields: a (cos k t_i), -a (sin k t_i); odd fields: b sin, b cos
+            p0 = ce[0, k] * ci
+            q0 = -ce[0, k] * si
+            p1 = ce[1, k] * ci
+            q1 = -ce[1, k] * si
+            p2 = ce[2, k] * ci
+            q2 = -ce[2, k] * si
+            r0 = so[0, k] * si
+            w0 = so[0, k] * ci
+            r1 = so[1, k] * si
+            w1 = so[1, k] * ci
+            r2 = so[2, k] * si
+            w2 = so[2, k] * ci
+            C = Cd[c, k]
+            S = Sd[c, k]
+            H = Hd[c, k]
+            a_dx = acc[0]
+            a_ds = acc[1]
+            a_sg = acc[2]
+            a_fx = acc[3]
+            a_fs = acc[4]
+            a_xp = acc[5]
+            a_sp = acc[6]
+            for l in range(L):
+                cc = C[l]
+                ss = S[l]
+                hh = H[l]
+                a_dx[l] += p0 * hh + q0 * ss
+                a_ds[l] += r0 * hh + w0 * ss
+                a_sg[l] += r0 * cc + w0 * ss
+                a_sp[l] += p1 * cc + q1 * ss
+                a_fx[l] += p2 * cc + q2 * ss
+                a_xp[l] += r1 * cc + w1 * ss
+                a_fs[l] += r2 * cc + w2 * ss
         for l in range(L):
-            p = i * L + l
-            wsl[i, l] = wl[i, l] * math.hypot(le[1, p], lo[1, p])
-    return ce, so, fe, fo, wsf, le, lo, dx, dsg, wsl
+            dx[i, l] = acc[0, l]
+            dsg[i, l] = acc[1, l]
+            sig[i, l] = acc[2, l]
+            fx[i, l] = acc[3, l]
+            fs[i, l] = acc[4, l]
+            wsl[i, l] = wl[i, l] * math.hypot(acc[6, l], acc[5, l])
+    return dx, dsg, sig, fx, fs, wsl

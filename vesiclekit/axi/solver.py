@@ -104,7 +104,17 @@ def quadrature_plan(N: int, panel_nodes: float = 4.0, q_panel: int = 10, q_local
     # the local tables once more, wavenumber first, for sampling.sample_local (its loop
     # runs along the points, which vectorises)
     local = tuple(np.ascontiguousarray(a.reshape(-1, n + 1).T) for a in (Ecl, Esl, dEcl, dEsl))
-    return {"Ecl": Ecl, "Esl": Esl, "local_tables": local, "N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
+    # the offsets t_l - t_i repeat from target to target (a target's place in its panel
+    # and its near interval set them): their tables once per class, for
+    # sampling.sample_local_shifted, which reads those instead of a table per point
+    keys, first, cls = np.unique(np.round(np.column_stack([L1, L2]) / dT, 12), axis=0,
+                                 return_index=True, return_inverse=True)
+    d = np.concatenate([-L1[first, None] * sg[None, :], L2[first, None] * sg[None, :]],
+                       axis=1)
+    kd = d[:, None, :] * kk[None, :, None]
+    shifted = (cls.ravel().astype(np.int64), np.cos(kd), np.sin(kd),
+               -2.0 * np.sin(0.5 * kd) ** 2, np.cos(np.outer(t, kk)), np.sin(np.outer(t, kk)))
+    return {"Ecl": Ecl, "Esl": Esl, "local_tables": local, "shifted_tables": shifted, "N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
             "Ecf": Ecf, "Esf": Esf, "lo": lo, "hi": hi, "tl": tl, "wl": wl, "tc": tc,
             "gx": gx, "gw": gw, "S": S}
 
@@ -298,10 +308,10 @@ class AxiStokes:
         pl = self.plan(geom.N)
         S = geom._S
         # rows: fe = x, sigma', f_x and fo = sigma, x', f_sigma at the shared points
-        ce, so, fe, fo, wsf, le, lo, dx, dsg, wsl = sampling.sample_density(
+        ce, so, fe, fo, wsf, dx, dsg, sig, lfx, lfs, wsl = sampling.sample_density(
             geom.coef_x, geom.coef_sigma, np.ascontiguousarray(f[:, 0]),
             np.ascontiguousarray(f[:, 1]), S["Aeven"], S["Aodd"], S["kc"], pl["Ecf"],
-            pl["Esf"], *pl["local_tables"], pl["wf"], pl["wl"])
+            pl["Esf"], *pl["shifted_tables"], pl["wf"], pl["wl"])
         tx = geom.points[:, 0].copy()
         ts = geom.points[:, 1].copy()
         far = (tx, ts, fe[0], fo[0], wsf, pl["pan"], pl["lo"], pl["hi"], fe[2], fo[2])
@@ -309,10 +319,7 @@ class AxiStokes:
             u, u_img = image_apply_call(geom, self, pl, ce, so, (fe[0], wsf), far)
         else:
             u = ring_sums.free_far_sum(*far)
-        N, L = pl["wl"].shape
-        u += ring_sums.free_local_sum(tx, ts, dx.reshape(N, L), dsg.reshape(N, L),
-                                      lo[0].reshape(N, L), wsl, le[2].reshape(N, L),
-                                      lo[2].reshape(N, L))
+        u += ring_sums.free_local_sum(tx, ts, dx, dsg, sig, wsl, lfx, lfs)
         if self.wall:
             u += u_img
         u /= FOUR_PI
