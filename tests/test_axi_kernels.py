@@ -234,3 +234,34 @@ def test_vectorised_free_sums_are_the_scalar_ones_to_the_last_bit():
            vo[..., 2].copy())
     assert (loc[5] == 0.0).any()
     assert np.array_equal(ring_sums.free_local_sum(*loc), kernels.free_local_apply(*loc))
+
+
+def test_local_samples_from_the_offset_tables_match_the_point_tables():
+    """sampling.sample_local_shifted (the local points as t_i + d with tables of the
+    offsets d per class, angle addition) against the direct series at every point
+    (sample_local): the values to round-off, and the differences x(t) - x_i,
+    sigma(t) - sigma_i to round-off *of their own size* (no cancellation as d -> 0),
+    on a clustered meridian near the wall; and it needs a few classes, not one per
+    target."""
+    from vesiclekit.axi import sampling
+    from vesiclekit.axi.meridian import Meridian
+    from vesiclekit.axi.solver import AxiStokes, _coefficients
+    g = Meridian.sphere(49, 1.05).redistribute(cluster=1.5, cluster_width=0.3)
+    solver = AxiStokes(wall=True)
+    pl = solver.plan(g.N)
+    f = np.column_stack([np.cos(g.t) + 0.3 * np.cos(3 * g.t), np.sin(2 * g.t)])
+    ce, so = _coefficients(g, f)
+    cls, Cd, Sd, Hd, cn, sn = pl["shifted_tables"]
+    assert Cd.shape[0] <= 16 < g.N
+    dx, dsg, sig, fx, fs, wsl = sampling.sample_local_shifted(cls, Cd, Sd, Hd, cn, sn, ce,
+                                                             so, pl["wl"])
+    ve, vo, dx0, dsg0 = sampling.sample_local(*pl["local_tables"], ce, so)
+    N, L = pl["wl"].shape
+    for got, want in ((sig, vo[0]), (fx, ve[2]), (fs, vo[2]),
+                      (wsl, pl["wl"].ravel() * np.hypot(ve[1], vo[1]))):
+        assert np.allclose(got.ravel(), want, rtol=0, atol=1e-13 * np.abs(want).max())
+    for got, want in ((dx, dx0), (dsg, dsg0)):
+        got = got.ravel()
+        near = np.abs(want) < 1e-4
+        assert near.sum() > N                       # the graded rule's near-self points
+        assert np.all(np.abs(got - want) <= 1e-12 * np.abs(want) + 1e-15)
