@@ -140,11 +140,28 @@ def contract_rows(E, C):
 
 
 @jit
-def sample_density(coef_x, coef_sigma, fx_nodes, fs_nodes, Aeven, Aodd, kc, Ecf, Esf, cls,
+def contract_columns(ET, C):
+    """``C @ ET`` (F, M) for a table stored wavenumber first, ``ET`` (K, M): the sums of
+    :func:`contract_rows` (each over k in ascending order, so the same numbers), with
+    the inner loop along the points, which vectorises."""
+    K, M = ET.shape
+    F = C.shape[0]
+    out = np.zeros((F, M))
+    for k in range(K):
+        for f in range(F):
+            c = C[f, k]
+            row = out[f]
+            for p in range(M):
+                row[p] += ET[k, p] * c
+    return out
+
+
+@jit
+def sample_density(coef_x, coef_sigma, fx_nodes, fs_nodes, Aeven, Aodd, kc, EcfT, EsfT, cls,
                    Cd, Sd, Hd, cos_node, sin_node, wf, wl):
     r"""Everything a single-layer solve samples, in one call: the coefficient rows of
     :func:`~vesiclekit.axi.solver._coefficients`, their values at the shared panel
-    points (:func:`contract_rows`) and at the local points
+    points (:func:`contract_columns`) and at the local points
     (:func:`sample_local_shifted`), and the weights times the arclength rate there.
 
     Parameters
@@ -156,8 +173,9 @@ def sample_density(coef_x, coef_sigma, fx_nodes, fs_nodes, Aeven, Aodd, kc, Ecf,
     Aeven, Aodd, kc : arrays
         :func:`~vesiclekit.axi.meridian.spectral_matrices`' analysis matrices and
         wavenumbers.
-    Ecf, Esf, (cls, Cd, Sd, Hd, cos_node, sin_node), wf, wl : arrays
-        The quadrature plan's tables (:func:`~vesiclekit.axi.solver.quadrature_plan`).
+    EcfT, EsfT, (cls, Cd, Sd, Hd, cos_node, sin_node), wf, wl : arrays
+        The quadrature plan's tables (``EcfT``, ``EsfT``: ``Ecf``, ``Esf`` wavenumber
+        first) (:func:`~vesiclekit.axi.solver.quadrature_plan`).
 
     Returns
     -------
@@ -185,8 +203,8 @@ def sample_density(coef_x, coef_sigma, fx_nodes, fs_nodes, Aeven, Aodd, kc, Ecf,
     so[0] = b
     so[1] = -kc * coef_x
     so[2] = fs
-    fe = contract_rows(Ecf, ce)
-    fo = contract_rows(Esf, so)
+    fe = contract_columns(EcfT, ce)
+    fo = contract_columns(EsfT, so)
     Qf = wf.size
     wsf = np.empty(Qf)
     for p in range(Qf):

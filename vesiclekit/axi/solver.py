@@ -115,7 +115,8 @@ def quadrature_plan(N: int, panel_nodes: float = 4.0, q_panel: int = 10, q_local
     shifted = (cls.ravel().astype(np.int64), np.cos(kd), np.sin(kd),
                -2.0 * np.sin(0.5 * kd) ** 2, np.cos(np.outer(t, kk)), np.sin(np.outer(t, kk)))
     return {"Ecl": Ecl, "Esl": Esl, "local_tables": local, "shifted_tables": shifted, "N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
-            "Ecf": Ecf, "Esf": Esf, "lo": lo, "hi": hi, "tl": tl, "wl": wl, "tc": tc,
+            "Ecf": Ecf, "Esf": Esf, "EcfT": np.ascontiguousarray(Ecf.T),
+            "EsfT": np.ascontiguousarray(Esf.T), "lo": lo, "hi": hi, "tl": tl, "wl": wl, "tc": tc,
             "gx": gx, "gw": gw, "S": S}
 
 
@@ -310,8 +311,8 @@ class AxiStokes:
         # rows: fe = x, sigma', f_x and fo = sigma, x', f_sigma at the shared points
         ce, so, fe, fo, wsf, dx, dsg, sig, lfx, lfs, wsl = sampling.sample_density(
             geom.coef_x, geom.coef_sigma, np.ascontiguousarray(f[:, 0]),
-            np.ascontiguousarray(f[:, 1]), S["Aeven"], S["Aodd"], S["kc"], pl["Ecf"],
-            pl["Esf"], *pl["shifted_tables"], pl["wf"], pl["wl"])
+            np.ascontiguousarray(f[:, 1]), S["Aeven"], S["Aodd"], S["kc"], pl["EcfT"],
+            pl["EsfT"], *pl["shifted_tables"], pl["wf"], pl["wl"])
         tx = geom.points[:, 0].copy()
         ts = geom.points[:, 1].copy()
         far = (tx, ts, fe[0], fo[0], wsf, pl["pan"], pl["lo"], pl["hi"], fe[2], fo[2])
