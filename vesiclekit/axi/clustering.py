@@ -165,9 +165,10 @@ class NodeClustering:
         w_min = min(2.5 * spacing, 1.0)
         for w2, per in zones:
             zone = math.sqrt(w2)
-            cs.append(float(np.clip(spacing / (max(zone, 1e-300) / per) - 1.0, 0.0,
-                                    self.max_cluster)))
-            ws.append(float(np.clip(zone, w_min, 1.0)))
+            # min(max(.)) of floats: np.clip's value (NaN stays NaN), without its call
+            cs.append(float(min(max(spacing / (max(zone, 1e-300) / per) - 1.0, 0.0),
+                                self.max_cluster)))
+            ws.append(float(min(max(zone, w_min), 1.0)))
         return tuple(cs), tuple(ws)
 
     def _cluster_terms(self, g: Meridian, gap: float | None = None):

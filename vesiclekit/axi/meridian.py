@@ -226,6 +226,8 @@ def _node_density(s, terms, s_star):
     :math:`f(u) = e^{-u^2}` (Gaussian) or :math:`(1 + u^2)^{-1/2}` (algebraic)."""
     out = np.ones_like(np.asarray(s, dtype=float))
     for c, w, gauss in terms:
+        if c == 0.0:    # adds exactly nothing
+            continue
         if gauss:
             out = out + c * (np.exp(-((s - s_star) / w) ** 2)
                              + np.exp(-((s + s_star) / w) ** 2))
@@ -244,6 +246,8 @@ def _cumulative_node_density(s, terms, s_star):
     from scipy.special import erf
     out = np.array(s, dtype=float)
     for c, w, gauss in terms:
+        if c == 0.0:    # adds exactly nothing
+            continue
         if gauss:
             k = 0.5 * math.sqrt(math.pi) * c * w
             out = out + k * (erf((s - s_star) / w) + erf((s + s_star) / w))
@@ -499,6 +503,12 @@ class Meridian:
         N = self.N if N is None else check_int("N", N, ge=7)
         terms = _cluster_terms(cluster, cluster_width, profile)
         L = self.length
+        if not any(c for c, _, _ in terms):
+            # a uniform density: Phi(s) = s, the nodes at equal arclength (the numbers
+            # the inversion below returns at its first test)
+            s_new = np.linspace(0.0, L, N)
+            s_new[0], s_new[-1] = 0.0, L
+            return s_new
         # where the gap is smallest, in arclength: from the continuous minimum of the
         # spectral curve (a node index would jump from node to node on a dimpled
         # bottom, and every jump would trigger a remesh)
