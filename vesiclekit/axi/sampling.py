@@ -3,12 +3,16 @@ r"""The density of a single-layer solve at its local quadrature points (numba), 
 :meth:`~vesiclekit.axi.solver.AxiStokes.single_layer` needs the geometry and the
 density (their cosine and sine series) at every target's own singular quadrature
 points: values of :math:`x, \sigma', f_x` and :math:`\sigma, x', f_\sigma`, and the
-differences :math:`x(t) - x_i`, :math:`\sigma(t) - \sigma_i` from the target.  Their
-tables (``cos(k t)``, ``sin(k t)`` and the two difference tables of
-:func:`~vesiclekit.axi.solver.quadrature_plan`) are the largest arrays of a solve:
-:func:`sample_local` reads each once, for all eight sums (in one thread: the loop is
-bound by the memory, not by arithmetic).
-:func:`contract` samples the shared panel points the same way, :func:`cos_sin_series`
+differences :math:`x(t) - x_i`, :math:`\sigma(t) - \sigma_i` from the target.  Tables
+of ``cos(k t)``, ``sin(k t)`` at every one of those points (and the two difference
+tables of :func:`~vesiclekit.axi.solver.quadrature_plan`) are the largest arrays of a
+solve, too large for the processor's cache: :func:`sample_local` reads each once, for
+all eight sums, and the loop is bound by the memory.  The points are the targets
+shifted by offsets that repeat from target to target, so
+:func:`sample_local_shifted` (what a solve uses) forms the same values by the
+angle-addition formulas from tables of the offsets alone, a few classes' worth that
+stay in the cache, at the price of twice the multiplications.
+:func:`contract_columns` samples the shared panel points, :func:`cos_sin_series`
 forms the same values by the rotation recurrence instead of tables.
 """
 from __future__ import annotations

@@ -107,17 +107,18 @@ def quadrature_plan(N: int, panel_nodes: float = 4.0, q_panel: int = 10, q_local
     # the offsets t_l - t_i repeat from target to target (a target's place in its panel
     # and its near interval set them): their tables once per class, for
     # sampling.sample_local_shifted, which reads those instead of a table per point
-    keys, first, cls = np.unique(np.round(np.column_stack([L1, L2]) / dT, 12), axis=0,
+    _, first, cls = np.unique(np.round(np.column_stack([L1, L2]) / dT, 12), axis=0,
                                  return_index=True, return_inverse=True)
     d = np.concatenate([-L1[first, None] * sg[None, :], L2[first, None] * sg[None, :]],
                        axis=1)
     kd = d[:, None, :] * kk[None, :, None]
     shifted = (cls.ravel().astype(np.int64), np.cos(kd), np.sin(kd),
                -2.0 * np.sin(0.5 * kd) ** 2, np.cos(np.outer(t, kk)), np.sin(np.outer(t, kk)))
-    return {"Ecl": Ecl, "Esl": Esl, "local_tables": local, "shifted_tables": shifted, "N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
+    return {"Ecl": Ecl, "Esl": Esl, "local_tables": local, "shifted_tables": shifted,
+            "N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
             "Ecf": Ecf, "Esf": Esf, "EcfT": np.ascontiguousarray(Ecf.T),
-            "EsfT": np.ascontiguousarray(Esf.T), "lo": lo, "hi": hi, "tl": tl, "wl": wl, "tc": tc,
-            "gx": gx, "gw": gw, "S": S}
+            "EsfT": np.ascontiguousarray(Esf.T), "lo": lo, "hi": hi, "tl": tl, "wl": wl,
+            "tc": tc, "gx": gx, "gw": gw, "S": S}
 
 
 def _coefficients(geom: Meridian, f):
