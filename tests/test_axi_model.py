@@ -414,3 +414,33 @@ def test_the_cheap_fit_test_only_keeps_nodes_the_full_one_keeps(height):
     flat = g.redistribute()
     assert m._fits(flat, m._redistributed(flat)) == (height > 1.1)
     assert m.fits_plainly(flat) == (height > 1.1)
+
+
+def test_compiled_node_velocity_is_the_numpy_formula_to_the_last_bit():
+    """AxiModel.node_velocity (one compiled call, vesiclekit.axi.node_motion) against the
+    same formulas written in numpy: u_n n + v_t tau with the arclength-keeping v_t, plus
+    the restoring field v_r tau, the poles on the axis; on a perturbed, clustered shape
+    near the wall with a node-dependent restoring rate."""
+    from vesiclekit.axi.model import _high_pass
+    m = AxiModel(Scene.preset("paper-charged").replace(start_height=1.1))
+    y = m.initial_state() + 1e-3 * np.sin(np.arange(2 * m.N))
+    g = m.geometry(y)
+    ev = m.evaluate(y)
+    un = ev.un - ev.un_mean
+    S = g.spectral
+    Ae = S["Aeven"]
+    lam = float(Ae[0] @ (g.kappa_s * g.ds_dt * un)) / float(Ae[0] @ g.ds_dt)
+    vt = S["Sint"] @ (Ae[1:] @ ((lam - g.kappa_s * un) * g.ds_dt))
+    beta = m.restoring_rate(g, un)
+    assert np.ptp(beta) > 0
+    HP = S["Ccos"] @ ((Ae @ np.log(g.ds_dt)) * _high_pass(g.degree))
+    a = Ae @ (-beta * HP * g.ds_dt)
+    a[0] = 0.0
+    vr = S["Sint"] @ a[1:]
+    tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
+    V = un[:, None] * g.normals + vt[:, None] * tau
+    R = vr[:, None] * tau
+    V[0, 1] = V[-1, 1] = R[0, 1] = R[-1, 1] = 0.0
+    assert np.array_equal(m.node_velocity(g, un), V + R)
+    assert np.array_equal(m._restoring_velocity(g, beta), R)
+    assert np.array_equal(m._tangential_velocity(g, un), vt)

@@ -108,6 +108,7 @@ from ..physics.tractions import membrane_traction
 from ..solvers import SOLVERS
 from .clustering import MAX_RESOLUTION_ERROR, NodeClustering, minimum_resolution
 from .incompressible import TensionField, tension_traction_matrix
+from . import node_motion
 from .meridian import Meridian, spectral_matrices
 from .redistribute import VOLUME_MOVE_SHARE
 from .solver import AxiStokes
@@ -134,6 +135,14 @@ def _high_pass(n: int) -> np.ndarray:
     :meth:`AxiModel._restoring_tangential` (the same for every state of n + 1 nodes)."""
     k = np.arange(n + 1, dtype=float)
     return 1.0 - np.exp(-(2.0 * k / n) ** 8)
+
+
+@lru_cache(maxsize=16)
+def _even_rows(N: int):
+    """Rows k >= 1 and row 0 of the cosine analysis matrix of N nodes, contiguous (for
+    :func:`vesiclekit.axi.node_motion.node_velocity`)."""
+    Ae = spectral_matrices(N)["Aeven"]
+    return np.ascontiguousarray(Ae[1:]), np.ascontiguousarray(Ae[0])
 
 
 class AxiModel(NodeClustering, MembraneModel):
@@ -324,25 +333,24 @@ class AxiModel(NodeClustering, MembraneModel):
         distribution (set by :meth:`remesh`) is left alone.
         """
         S = g.spectral
-        n = g.degree
-        c = S["Aeven"] @ np.log(g.ds_dt)
-        hp = c * _high_pass(n)
-        HP = S["Ccos"] @ hp
-        sp = g.ds_dt
-        beta = self.tangential_rate if rate is None else rate
-        G = -beta * HP * sp
-        a = S["Aeven"] @ G
-        a[0] = 0.0  # the constant C: v_t vanishes at both poles
-        return S["Sint"] @ a[1:]
+        beta = np.full(g.N, float(self.tangential_rate)) if rate is None else \
+            np.broadcast_to(np.asarray(rate, dtype=float), (g.N,)).copy()
+        # v_r = Sint @ (Aeven @ G)[1:], G = -beta HP[ln s'] s' (node_motion.restoring_field)
+        return node_motion.restoring_field(np.log(g.ds_dt), g.ds_dt, beta, S["Aeven"],
+                                           S["Ccos"], S["Sint"], _high_pass(g.degree))
 
     def node_velocity(self, g, un):
         """Normal velocity ``un`` along the normals plus the arclength-keeping tangential
-        field (module docstring); the poles stay on the axis."""
-        vt = self._tangential_velocity(g, un)
-        tau = np.column_stack([g.normals[:, 1], -g.normals[:, 0]])
-        V = un[:, None] * g.normals + vt[:, None] * tau
-        V[0, 1] = V[-1, 1] = 0.0
-        return V + self._restoring_velocity(g, self.restoring_rate(g, un))
+        field (module docstring) and the restoring field; the poles stay on the axis
+        (:func:`vesiclekit.axi.node_motion.node_velocity`, the numbers of
+        :meth:`_tangential_velocity` and :meth:`_restoring_velocity`)."""
+        S = g.spectral
+        Ae = S["Aeven"]
+        rest, a0 = _even_rows(g.N)
+        return node_motion.node_velocity(
+            np.ascontiguousarray(un, dtype=float), g.normals, g.kappa_s, g.ds_dt,
+            np.log(g.ds_dt), self.restoring_rate(g, un), Ae, rest, a0, S["Ccos"],
+            S["Sint"], _high_pass(g.degree))
 
     def _restoring_velocity(self, g, rate=None) -> np.ndarray:
         """The node velocities (N, 2) of :meth:`_restoring_tangential` alone (along the
