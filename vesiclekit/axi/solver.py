@@ -121,6 +121,23 @@ def quadrature_plan(N: int, panel_nodes: float = 4.0, q_panel: int = 10, q_local
             "tc": tc, "gx": gx, "gw": gw, "S": S}
 
 
+def _density_maps(pl):
+    """The matrices from node values of an even / odd field to its values at the shared
+    panel points, ``Be, Bo`` (Qf, N), and at every target's local points, ``Bel, Bol``
+    (N, L, N), and the odd analysis matrix padded to N rows (kept in the plan: they
+    depend on the node count only)."""
+    maps = pl.get("_density_maps")
+    if maps is None:
+        S = pl["S"]
+        N = pl["N"]
+        Aodd = np.zeros((N, N))
+        Aodd[1:-1] = S["Aodd"]        # coefficients k = 1..n-1 at rows 1..n-1
+        maps = (pl["Ecf"] @ S["Aeven"], pl["Esf"] @ Aodd, pl["Ecl"] @ S["Aeven"],
+                pl["Esl"] @ Aodd, Aodd)
+        pl["_density_maps"] = maps
+    return maps
+
+
 def _coefficients(geom: Meridian, f):
     """Cosine/sine coefficient arrays (length n+1) of the geometry and the density."""
     S = geom._S
@@ -335,24 +352,22 @@ class AxiStokes:
         zero = np.zeros((N, 2))
         pl, ce, so, vf_e, vf_o, ve, vo, dx, dsg = self._sample(geom, zero)
         Kf, Kl = self._free_kernels(geom, pl, vf_e, vf_o, ve, vo, dx, dsg)
-        Be = pl["Ecf"] @ S["Aeven"]                  # (Qf, N)
-        Aodd = np.zeros((N + 0, N))
-        Aodd[1:-1] = S["Aodd"]                        # coefficients k=1..n-1 at rows 1..n-1
-        Bo = pl["Esf"] @ Aodd                          # (Qf, N)
+        # node values -> density at the shared points (Be, Bo) and at each target's local
+        # points (Bel, Bol): fixed for N nodes (_density_maps)
+        Be, Bo, Bel, Bol, Aodd = _density_maps(pl)
         A = np.zeros((N, 2, N, 2))
+        # each sum over the points as a (batched) matrix product: u_a = K_ab^T B f_b
         Kf4 = Kf.reshape(N, -1, 2, 2)
-        A[:, :, :, 0] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 0], Be)
-        A[:, :, :, 1] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 1], Bo)
-        Bel = pl["Ecl"] @ S["Aeven"]   # (N, L, N)
-        Bol = pl["Esl"] @ Aodd
+        A[:, :, :, 0] += np.swapaxes(Kf4[:, :, :, 0], 1, 2) @ Be
+        A[:, :, :, 1] += np.swapaxes(Kf4[:, :, :, 1], 1, 2) @ Bo
         Kl4 = Kl.reshape(N, -1, 2, 2)
-        A[:, :, :, 0] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 0], Bel)
-        A[:, :, :, 1] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 1], Bol)
+        A[:, :, :, 0] += np.swapaxes(Kl4[:, :, :, 0], 1, 2) @ Bel
+        A[:, :, :, 1] += np.swapaxes(Kl4[:, :, :, 1], 1, 2) @ Bol
         if self.wall:
             Ki, Ec, Es, _, _ = self._image_kernels(geom, pl, ce, so)
             Ki4 = Ki.reshape(N, -1, 2, 2)
-            A[:, :, :, 0] += np.einsum("ipa,pj->iaj", Ki4[:, :, :, 0], Ec @ S["Aeven"])
-            A[:, :, :, 1] += np.einsum("ipa,pj->iaj", Ki4[:, :, :, 1], Es @ Aodd)
+            A[:, :, :, 0] += np.swapaxes(Ki4[:, :, :, 0], 1, 2) @ (Ec @ S["Aeven"])
+            A[:, :, :, 1] += np.swapaxes(Ki4[:, :, :, 1], 1, 2) @ (Es @ Aodd)
         A /= FOUR_PI
         return A
 
