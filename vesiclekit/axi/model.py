@@ -333,8 +333,9 @@ class AxiModel(NodeClustering, MembraneModel):
         distribution (set by :meth:`remesh`) is left alone.
         """
         S = g.spectral
-        beta = np.full(g.N, float(self.tangential_rate)) if rate is None else \
-            np.broadcast_to(np.asarray(rate, dtype=float), (g.N,)).copy()
+        beta = np.asarray(self.tangential_rate if rate is None else rate, dtype=float)
+        if beta.shape != (g.N,):
+            beta = np.full(g.N, float(beta))     # one rate for every node
         # v_r = Sint @ (Aeven @ G)[1:], G = -beta HP[ln s'] s' (node_motion.restoring_field)
         return node_motion.restoring_field(np.log(g.ds_dt), g.ds_dt, beta, S["Aeven"],
                                            S["Ccos"], S["Sint"], _high_pass(g.degree))
