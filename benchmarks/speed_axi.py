@@ -67,6 +67,7 @@ PARTS = [
     ("jacobian (own work)", "vesiclekit.axi.model", "AxiModel", "jacobian"),
     ("factorisation (LU)", "scipy.linalg", "lu_factor", None),
     ("stage solves", "scipy.linalg", "lu_solve", None),
+    ("stage solves", "vesiclekit.dynamics.integrators.rosenbrock", "lu_solve", None),
     ("remesh", "vesiclekit.axi.model", "AxiModel", "remesh"),
     ("volume correction", "vesiclekit.dynamics.base", "MembraneModel", "correct"),
     ("checks", "vesiclekit.dynamics.base", "MembraneModel", "check"),

@@ -315,3 +315,26 @@ def sample_local_shifted(cls, Cd, Sd, Hd, cos_node, sin_node, ce, so, wl):
             fs[i, l] = acc[4, l]
             wsl[i, l] = wl[i, l] * math.hypot(acc[6, l], acc[5, l])
     return dx, dsg, sig, fx, fs, wsl
+
+
+@jit
+def panels_too_long(wsf, xf, P, gap, ratio):
+    r"""Whether a shared panel is longer than ``ratio`` times its smallest height.
+
+    ``wsf`` the weights times :math:`s'` at the panels' points (P panels of equal point
+    counts, in order), ``xf`` the heights there, ``gap`` the curve's smallest height
+    (a panel's height is at most it): panel :math:`p` is too long when
+    :math:`\sum_{q\in p} w_q s'_q > \text{ratio}\,\max(\min(\min_{q\in p} x_q,
+    \text{gap}), 0)`.
+    """
+    Q = wsf.size // P
+    for i in range(P):
+        ell = 0.0
+        hmin = xf[i * Q]
+        for j in range(Q):
+            ell += wsf[i * Q + j]
+            hmin = min(hmin, xf[i * Q + j])
+        hmin = min(hmin, gap)
+        if ell > ratio * max(hmin, 0.0):
+            return True
+    return False

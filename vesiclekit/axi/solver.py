@@ -242,10 +242,10 @@ class AxiStokes:
         Checked on the panel's Gauss points (a slightly optimistic minimum
         height, so the threshold is tightened by 20 %); ``xf`` their heights, and
         ``spf`` the arclength rate there or ``wsf`` the weights times it."""
-        P = pl["P"]
-        ell = (pl["wf"] * spf if wsf is None else wsf).reshape(P, -1).sum(axis=1)
-        hmin = np.minimum(xf.reshape(P, -1).min(axis=1), geom.min_height)
-        return bool(np.any(ell > 0.8 * self.image_ratio * 2.0 * np.maximum(hmin, 0.0)))
+        wsf = np.ascontiguousarray(pl["wf"] * spf if wsf is None else wsf, dtype=float)
+        return bool(sampling.panels_too_long(wsf, np.ascontiguousarray(xf, dtype=float),
+                                             pl["P"], geom.min_height,
+                                             0.8 * self.image_ratio * 2.0))
 
     def image_grid(self, geom, pl):
         """Image quadrature points: the shared panels, bisected near the wall.

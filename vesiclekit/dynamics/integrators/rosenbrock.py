@@ -10,11 +10,28 @@ import math
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.lapack
 
 from vesiclekit.dynamics.events import check_state_finite
 from vesiclekit.dynamics.integrators.base import Integrator, Trial, error_norm
 
 __all__ = ["Rosenbrock2", "Rosenbrock34"]
+
+
+def lu_solve(lu_and_piv, b):
+    """``scipy.linalg.lu_solve(lu_and_piv, b, check_finite=False)``: the same LAPACK
+    ``getrs``, called directly (a stage solve is a few microseconds of arithmetic, and
+    the wrapper's argument handling cost twice that)."""
+    lu, piv = lu_and_piv
+    b = np.asarray(b)
+    if lu.dtype == np.float64 and b.dtype == np.float64:
+        getrs = scipy.linalg.lapack.dgetrs
+    else:
+        getrs, = scipy.linalg.lapack.get_lapack_funcs(("getrs",), (lu, b))
+    x, info = getrs(lu, piv, b, trans=0, overwrite_b=False)
+    if info != 0:
+        raise ValueError(f"illegal value in argument {-info} of the LAPACK getrs")
+    return x
 
 
 class Rosenbrock2(Integrator):
@@ -183,11 +200,11 @@ class Rosenbrock2(Integrator):
     def attempt(self, rhs, t, y, dt, f0=None) -> Trial:
         f0 = self._f(rhs, t, y) if f0 is None else f0
         self._prepare(rhs, t, y, dt, f0)
-        k1 = scipy.linalg.lu_solve(self.lu, f0, check_finite=False)
+        k1 = lu_solve(self.lu, f0)
         check_state_finite(k1, "stage")
         y_mid = y + dt * k1
         f1 = self._f(rhs, t + dt, y_mid)
-        k2 = scipy.linalg.lu_solve(self.lu, f1 - 2.0 * k1, check_finite=False)
+        k2 = lu_solve(self.lu, f1 - 2.0 * k1)
         y1 = y + dt * (1.5 * k1 + 0.5 * k2)
         check_state_finite(y1)
         err = error_norm(0.5 * dt * (k1 + k2), y, y1, self.rtol, self.atol)
@@ -270,7 +287,7 @@ class Rosenbrock34(Rosenbrock2):
         return dt
 
     def _solve_w(self, r):
-        return scipy.linalg.lu_solve(self.lu, r, check_finite=False)
+        return lu_solve(self.lu, r)
 
     def _error(self, dk, y, y1):
         return error_norm(dk, y, y1, self.rtol, self.atol)
