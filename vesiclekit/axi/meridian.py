@@ -100,6 +100,17 @@ def spectral_matrices(N: int):
             "kc2": kc2, "ks2": ks2, "ones_c": ones_c, "ones_s": ones_s}
 
 
+@lru_cache(maxsize=16)
+def _pole_curvature_row(N: int) -> np.ndarray:
+    r"""The row :math:`r_k = -k^2\cos(k t_\epsilon)` with ``r @ coef_x`` =
+    :math:`x''(t_\epsilon)`, :math:`t_\epsilon = 10^{-3} t_1` just off the bottom pole
+    (:meth:`Meridian.min_location`)."""
+    k = np.arange(N, dtype=float)
+    row = -(k * k) * np.cos(k * (np.pi / (N - 1) * 1e-3))
+    row.flags.writeable = False
+    return row
+
+
 def _derivative_phase(p: int, odd: bool):
     r"""The p-th t-derivative of :math:`\cos kt` is :math:`k^p\cos(kt + p\pi/2)`, of
     :math:`\sin kt = \cos(kt - \pi/2)` likewise: returns ``(sign, sine)`` with that
@@ -382,7 +393,8 @@ class Meridian:
         found = self.__dict__.get("_min_location")
         if found is None:
             i = int(np.argmin(self.points[:, 0]))
-            if i == 0 and eval_even(self.coef_x, self.t[1] * 1e-3, 2) >= 0:
+            # the bottom pole is the minimum when x'' >= 0 just off it
+            if i == 0 and float(_pole_curvature_row(self.N) @ self.coef_x) >= 0:
                 found = (0.0, float(self.points[0, 0]))
             else:
                 found = self._refine_min(i, with_t=True)
