@@ -254,9 +254,10 @@ def sample_local_shifted(cls, Cd, Sd, Hd, cos_node, sin_node, ce, so, wl):
     Returns
     -------
     dx, dsg, sig, fx, fs, wsl : arrays (N, L)
-        :math:`x(t) - x_i`, :math:`\sigma(t) - \sigma_i`, :math:`\sigma`, :math:`f_x`,
-        :math:`f_\sigma` at the local points and ``wl`` times :math:`s'` there (each a
-        sum over k in ascending order).
+        :math:`x(t) - x_i`, :math:`\sigma(t) - \sigma_i`, :math:`\sigma` (as
+        :math:`\sigma_i` plus the difference), :math:`f_x`, :math:`f_\sigma` at the
+        local points and ``wl`` times :math:`s'` there (each a sum over k in ascending
+        order).
     """
     N, L = wl.shape
     K = ce.shape[1]
@@ -266,10 +267,11 @@ def sample_local_shifted(cls, Cd, Sd, Hd, cos_node, sin_node, ce, so, wl):
     fx = np.zeros((N, L))
     fs = np.zeros((N, L))
     wsl = np.empty((N, L))
-    acc = np.zeros((7, L))
+    acc = np.zeros((6, L))
     for i in range(N):
         c = cls[i]
         acc[:, :] = 0.0
+        sig_i = 0.0     # sigma at the target, the same series at d = 0
         for k in range(K):
             ci = cos_node[i, k]
             si = sin_node[i, k]
@@ -286,23 +288,22 @@ def sample_local_shifted(cls, Cd, Sd, Hd, cos_node, sin_node, ce, so, wl):
             w1 = so[1, k] * ci
             r2 = so[2, k] * si
             w2 = so[2, k] * ci
+            sig_i += r0
             C = Cd[c, k]
             S = Sd[c, k]
             H = Hd[c, k]
             a_dx = acc[0]
             a_ds = acc[1]
-            a_sg = acc[2]
-            a_fx = acc[3]
-            a_fs = acc[4]
-            a_xp = acc[5]
-            a_sp = acc[6]
+            a_fx = acc[2]
+            a_fs = acc[3]
+            a_xp = acc[4]
+            a_sp = acc[5]
             for l in range(L):
                 cc = C[l]
                 ss = S[l]
                 hh = H[l]
                 a_dx[l] += p0 * hh + q0 * ss
                 a_ds[l] += r0 * hh + w0 * ss
-                a_sg[l] += r0 * cc + w0 * ss
                 a_sp[l] += p1 * cc + q1 * ss
                 a_fx[l] += p2 * cc + q2 * ss
                 a_xp[l] += r1 * cc + w1 * ss
@@ -310,10 +311,10 @@ def sample_local_shifted(cls, Cd, Sd, Hd, cos_node, sin_node, ce, so, wl):
         for l in range(L):
             dx[i, l] = acc[0, l]
             dsg[i, l] = acc[1, l]
-            sig[i, l] = acc[2, l]
-            fx[i, l] = acc[3, l]
-            fs[i, l] = acc[4, l]
-            wsl[i, l] = wl[i, l] * math.hypot(acc[6, l], acc[5, l])
+            sig[i, l] = sig_i + acc[1, l]
+            fx[i, l] = acc[2, l]
+            fs[i, l] = acc[3, l]
+            wsl[i, l] = wl[i, l] * math.hypot(acc[5, l], acc[4, l])
     return dx, dsg, sig, fx, fs, wsl
 
 
