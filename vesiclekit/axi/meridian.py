@@ -100,6 +100,17 @@ def spectral_matrices(N: int):
             "kc2": kc2, "ks2": ks2, "ones_c": ones_c, "ones_s": ones_s}
 
 
+@lru_cache(maxsize=16)
+def _pole_curvature_row(N: int) -> np.ndarray:
+    r"""The row :math:`r_k = -k^2\cos(k t_\epsilon)` with ``r @ coef_x`` =
+    :math:`x''(t_\epsilon)`, :math:`t_\epsilon = 10^{-3} t_1` just off the bottom pole
+    (:meth:`Meridian.min_location`)."""
+    k = np.arange(N, dtype=float)
+    row = -(k * k) * np.cos(k * (np.pi / (N - 1) * 1e-3))
+    row.flags.writeable = False
+    return row
+
+
 def _derivative_phase(p: int, odd: bool):
     r"""The p-th t-derivative of :math:`\cos kt` is :math:`k^p\cos(kt + p\pi/2)`, of
     :math:`\sin kt = \cos(kt - \pi/2)` likewise: returns ``(sign, sine)`` with that
@@ -226,6 +237,8 @@ def _node_density(s, terms, s_star):
     :math:`f(u) = e^{-u^2}` (Gaussian) or :math:`(1 + u^2)^{-1/2}` (algebraic)."""
     out = np.ones_like(np.asarray(s, dtype=float))
     for c, w, gauss in terms:
+        if c == 0.0:    # adds exactly nothing
+            continue
         if gauss:
             out = out + c * (np.exp(-((s - s_star) / w) ** 2)
                              + np.exp(-((s + s_star) / w) ** 2))
@@ -244,6 +257,8 @@ def _cumulative_node_density(s, terms, s_star):
     from scipy.special import erf
     out = np.array(s, dtype=float)
     for c, w, gauss in terms:
+        if c == 0.0:    # adds exactly nothing
+            continue
         if gauss:
             k = 0.5 * math.sqrt(math.pi) * c * w
             out = out + k * (erf((s - s_star) / w) + erf((s + s_star) / w))
@@ -378,7 +393,8 @@ class Meridian:
         found = self.__dict__.get("_min_location")
         if found is None:
             i = int(np.argmin(self.points[:, 0]))
-            if i == 0 and eval_even(self.coef_x, self.t[1] * 1e-3, 2) >= 0:
+            # the bottom pole is the minimum when x'' >= 0 just off it
+            if i == 0 and float(_pole_curvature_row(self.N) @ self.coef_x) >= 0:
                 found = (0.0, float(self.points[0, 0]))
             else:
                 found = self._refine_min(i, with_t=True)
@@ -499,6 +515,12 @@ class Meridian:
         N = self.N if N is None else check_int("N", N, ge=7)
         terms = _cluster_terms(cluster, cluster_width, profile)
         L = self.length
+        if not any(c for c, _, _ in terms):
+            # a uniform density: Phi(s) = s, the nodes at equal arclength (the numbers
+            # the inversion below returns at its first test)
+            s_new = np.linspace(0.0, L, N)
+            s_new[0], s_new[-1] = 0.0, L
+            return s_new
         # where the gap is smallest, in arclength: from the continuous minimum of the
         # spectral curve (a node index would jump from node to node on a dimpled
         # bottom, and every jump would trigger a remesh)

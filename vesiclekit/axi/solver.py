@@ -104,9 +104,38 @@ def quadrature_plan(N: int, panel_nodes: float = 4.0, q_panel: int = 10, q_local
     # the local tables once more, wavenumber first, for sampling.sample_local (its loop
     # runs along the points, which vectorises)
     local = tuple(np.ascontiguousarray(a.reshape(-1, n + 1).T) for a in (Ecl, Esl, dEcl, dEsl))
-    return {"Ecl": Ecl, "Esl": Esl, "local_tables": local, "N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
-            "Ecf": Ecf, "Esf": Esf, "lo": lo, "hi": hi, "tl": tl, "wl": wl, "tc": tc,
-            "gx": gx, "gw": gw, "S": S}
+    # the offsets t_l - t_i repeat from target to target (a target's place in its panel
+    # and its near interval set them): their tables once per class, for
+    # sampling.sample_local_shifted, which reads those instead of a table per point
+    _, first, cls = np.unique(np.round(np.column_stack([L1, L2]) / dT, 12), axis=0,
+                                 return_index=True, return_inverse=True)
+    d = np.concatenate([-L1[first, None] * sg[None, :], L2[first, None] * sg[None, :]],
+                       axis=1)
+    kd = d[:, None, :] * kk[None, :, None]
+    shifted = (cls.ravel().astype(np.int64), np.cos(kd), np.sin(kd),
+               -2.0 * np.sin(0.5 * kd) ** 2, np.cos(np.outer(t, kk)), np.sin(np.outer(t, kk)))
+    return {"Ecl": Ecl, "Esl": Esl, "local_tables": local, "shifted_tables": shifted,
+            "N": N, "P": P, "dT": dT, "edges": edges, "tf": tf, "wf": wf, "pan": pan,
+            "Ecf": Ecf, "Esf": Esf, "EcfT": np.ascontiguousarray(Ecf.T),
+            "EsfT": np.ascontiguousarray(Esf.T), "lo": lo, "hi": hi, "tl": tl, "wl": wl,
+            "tc": tc, "gx": gx, "gw": gw, "S": S}
+
+
+def _density_maps(pl):
+    """The matrices from node values of an even / odd field to its values at the shared
+    panel points, ``Be, Bo`` (Qf, N), and at every target's local points, ``Bel, Bol``
+    (N, L, N), and the odd analysis matrix padded to N rows (kept in the plan: they
+    depend on the node count only)."""
+    maps = pl.get("_density_maps")
+    if maps is None:
+        S = pl["S"]
+        N = pl["N"]
+        Aodd = np.zeros((N, N))
+        Aodd[1:-1] = S["Aodd"]        # coefficients k = 1..n-1 at rows 1..n-1
+        maps = (pl["Ecf"] @ S["Aeven"], pl["Esf"] @ Aodd, pl["Ecl"] @ S["Aeven"],
+                pl["Esl"] @ Aodd, Aodd)
+        pl["_density_maps"] = maps
+    return maps
 
 
 def _coefficients(geom: Meridian, f):
@@ -213,10 +242,10 @@ class AxiStokes:
         Checked on the panel's Gauss points (a slightly optimistic minimum
         height, so the threshold is tightened by 20 %); ``xf`` their heights, and
         ``spf`` the arclength rate there or ``wsf`` the weights times it."""
-        P = pl["P"]
-        ell = (pl["wf"] * spf if wsf is None else wsf).reshape(P, -1).sum(axis=1)
-        hmin = np.minimum(xf.reshape(P, -1).min(axis=1), geom.min_height)
-        return bool(np.any(ell > 0.8 * self.image_ratio * 2.0 * np.maximum(hmin, 0.0)))
+        wsf = np.ascontiguousarray(pl["wf"] * spf if wsf is None else wsf, dtype=float)
+        return bool(sampling.panels_too_long(wsf, np.ascontiguousarray(xf, dtype=float),
+                                             pl["P"], geom.min_height,
+                                             0.8 * self.image_ratio * 2.0))
 
     def image_grid(self, geom, pl):
         """Image quadrature points: the shared panels, bisected near the wall.
@@ -298,10 +327,10 @@ class AxiStokes:
         pl = self.plan(geom.N)
         S = geom._S
         # rows: fe = x, sigma', f_x and fo = sigma, x', f_sigma at the shared points
-        ce, so, fe, fo, wsf, le, lo, dx, dsg, wsl = sampling.sample_density(
+        ce, so, fe, fo, wsf, dx, dsg, sig, lfx, lfs, wsl = sampling.sample_density(
             geom.coef_x, geom.coef_sigma, np.ascontiguousarray(f[:, 0]),
-            np.ascontiguousarray(f[:, 1]), S["Aeven"], S["Aodd"], S["kc"], pl["Ecf"],
-            pl["Esf"], *pl["local_tables"], pl["wf"], pl["wl"])
+            np.ascontiguousarray(f[:, 1]), S["Aeven"], S["Aodd"], S["kc"], pl["EcfT"],
+            pl["EsfT"], *pl["shifted_tables"], pl["wf"], pl["wl"])
         tx = geom.points[:, 0].copy()
         ts = geom.points[:, 1].copy()
         far = (tx, ts, fe[0], fo[0], wsf, pl["pan"], pl["lo"], pl["hi"], fe[2], fo[2])
@@ -309,10 +338,7 @@ class AxiStokes:
             u, u_img = image_apply_call(geom, self, pl, ce, so, (fe[0], wsf), far)
         else:
             u = ring_sums.free_far_sum(*far)
-        N, L = pl["wl"].shape
-        u += ring_sums.free_local_sum(tx, ts, dx.reshape(N, L), dsg.reshape(N, L),
-                                      lo[0].reshape(N, L), wsl, le[2].reshape(N, L),
-                                      lo[2].reshape(N, L))
+        u += ring_sums.free_local_sum(tx, ts, dx, dsg, sig, wsl, lfx, lfs)
         if self.wall:
             u += u_img
         u /= FOUR_PI
@@ -326,24 +352,22 @@ class AxiStokes:
         zero = np.zeros((N, 2))
         pl, ce, so, vf_e, vf_o, ve, vo, dx, dsg = self._sample(geom, zero)
         Kf, Kl = self._free_kernels(geom, pl, vf_e, vf_o, ve, vo, dx, dsg)
-        Be = pl["Ecf"] @ S["Aeven"]                  # (Qf, N)
-        Aodd = np.zeros((N + 0, N))
-        Aodd[1:-1] = S["Aodd"]                        # coefficients k=1..n-1 at rows 1..n-1
-        Bo = pl["Esf"] @ Aodd                          # (Qf, N)
+        # node values -> density at the shared points (Be, Bo) and at each target's local
+        # points (Bel, Bol): fixed for N nodes (_density_maps)
+        Be, Bo, Bel, Bol, Aodd = _density_maps(pl)
         A = np.zeros((N, 2, N, 2))
+        # each sum over the points as a (batched) matrix product: u_a = K_ab^T B f_b
         Kf4 = Kf.reshape(N, -1, 2, 2)
-        A[:, :, :, 0] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 0], Be)
-        A[:, :, :, 1] += np.einsum("ipa,pj->iaj", Kf4[:, :, :, 1], Bo)
-        Bel = pl["Ecl"] @ S["Aeven"]   # (N, L, N)
-        Bol = pl["Esl"] @ Aodd
+        A[:, :, :, 0] += np.swapaxes(Kf4[:, :, :, 0], 1, 2) @ Be
+        A[:, :, :, 1] += np.swapaxes(Kf4[:, :, :, 1], 1, 2) @ Bo
         Kl4 = Kl.reshape(N, -1, 2, 2)
-        A[:, :, :, 0] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 0], Bel)
-        A[:, :, :, 1] += np.einsum("ila,ilj->iaj", Kl4[:, :, :, 1], Bol)
+        A[:, :, :, 0] += np.swapaxes(Kl4[:, :, :, 0], 1, 2) @ Bel
+        A[:, :, :, 1] += np.swapaxes(Kl4[:, :, :, 1], 1, 2) @ Bol
         if self.wall:
             Ki, Ec, Es, _, _ = self._image_kernels(geom, pl, ce, so)
             Ki4 = Ki.reshape(N, -1, 2, 2)
-            A[:, :, :, 0] += np.einsum("ipa,pj->iaj", Ki4[:, :, :, 0], Ec @ S["Aeven"])
-            A[:, :, :, 1] += np.einsum("ipa,pj->iaj", Ki4[:, :, :, 1], Es @ Aodd)
+            A[:, :, :, 0] += np.swapaxes(Ki4[:, :, :, 0], 1, 2) @ (Ec @ S["Aeven"])
+            A[:, :, :, 1] += np.swapaxes(Ki4[:, :, :, 1], 1, 2) @ (Es @ Aodd)
         A /= FOUR_PI
         return A
 
