@@ -143,7 +143,9 @@ def test_large_screened_vesicle_drains_without_equilibrium():
                       .joinpath("paper-screened.toml").read_text("utf-8"))
     d["vesicle"]["radius_um"] = 50.0
     scene = Scene.from_dict(d, name="screened-50")
-    with pytest.warns(UserWarning, match="resolution"):
+    with warnings.catch_warnings():
+        # the node count the solver chooses for this scene resolves its film: no warning
+        warnings.simplefilter("error", UserWarning)
         s, tr = simulate(scene, "axi", t_end=700.0)
     assert s["status"] == "end_time" and s["ok"], s
     assert abs(s["velocity"]) < 1e-5
