@@ -1,8 +1,9 @@
 """The image subtraction of the 3D single layer: one kernel pass with the subtraction
 constant as an argument.
 
-* handed the traction at the node nearest each mirror point, the hot kernel is bit for bit
-  the nearest-node kernel (and the uniform model's velocity with it);
+* handed the traction at the node nearest each mirror point, the hot kernel is the
+  nearest-node kernel to rounding (it visits each node pair once and sums in another
+  order; the uniform model's velocity with it);
 * handed the smooth (Gaussian) constant, the kernel and the normal single-layer matrix of
   the frozen Jacobian equal the old form, a correction layered on the nearest-node kernel
   (the oracles of :mod:`vesiclekit.tri.reference_kernels`), to round-off;
@@ -52,16 +53,16 @@ def _rel(a, b):
 
 
 @pytest.mark.parametrize("mesh", ["uniform", "graded"])
-def test_nearest_node_constant_is_bit_identical(mesh, request):
+def test_nearest_node_constant_is_the_nearest_node_kernel(mesh, request):
     s = request.getfixturevalue(mesh)
     q = np.ascontiguousarray(_rough(s.points))
     old = R.nearest_image_single_layer(s.points, s.normals, s.weights, q)
     q_ref = np.ascontiguousarray(q[K.nearest_to_image(s.points)])
-    assert np.array_equal(K.blake_single_layer_normal(s.points, s.normals, s.weights, q,
-                                                      q_ref), old)
+    u = K.blake_single_layer_normal(s.points, s.normals, s.weights, q, q_ref)
+    assert _rel(u, old) < 1e-13
     # the default constant is the nearest node's
-    assert np.array_equal(K.blake_single_layer_normal(s.points, s.normals, s.weights, q), old)
-    assert np.array_equal(TriStokes(wall=True).single_layer(s, q), old)
+    assert np.array_equal(K.blake_single_layer_normal(s.points, s.normals, s.weights, q), u)
+    assert np.array_equal(TriStokes(wall=True).single_layer(s, q), u)
 
 
 def test_smooth_constant_in_the_kernel_equals_the_layered_correction(graded):
@@ -108,7 +109,7 @@ def _near_wall(model, lift):
     return y.ravel()
 
 
-def test_uniform_model_velocity_is_bit_identical(monkeypatch):
+def test_uniform_model_velocity_is_the_nearest_node_kernels(monkeypatch):
     model = TriModel(Scene.preset("paper-charged"), 2)
     y = _near_wall(model, -5.6)
     f = model.rhs(0.0, y)
@@ -116,7 +117,7 @@ def test_uniform_model_velocity_is_bit_identical(monkeypatch):
     monkeypatch.setattr(K, "blake_single_layer_normal",
                         lambda p, n, w, q, *a: R.nearest_image_single_layer(p, n, w, q))
     model._cache = None
-    assert np.array_equal(model.rhs(0.0, y), f)
+    assert _rel(model.rhs(0.0, y), f) < 1e-11
 
 
 def test_refined_model_velocity_equals_the_layered_form():

@@ -159,12 +159,24 @@ def blake_image(x0, x1, x2, y0, y1, y2, g0, g1, g2):
     u0, u1, u2 : float
         The image velocity times :math:`4\pi`.
     """
-    h = y2
     X0 = x0 - y0
     X1 = x1 - y1
     X2 = x2 + y2
-    R2 = X0 * X0 + X1 * X1 + X2 * X2
-    iR = 1.0 / math.sqrt(R2)
+    iR = 1.0 / math.sqrt(X0 * X0 + X1 * X1 + X2 * X2)
+    return blake_image_separated(X0, X1, X2, iR, y2, x2, g0, g1, g2)
+
+
+@jit
+def blake_image_separated(X0, X1, X2, iR, h, x2, g0, g1, g2):
+    r""":func:`blake_image` from the separation of the field point and the image pole,
+    :math:`\mathbf R = \mathbf x - \mathbf y^*` with :math:`1/R` given, the pole's
+    height :math:`h` and the field point's :math:`x_3`.
+
+    A kernel that sums both :math:`G^{img}(\mathbf x_i, \mathbf y_j)` and
+    :math:`G^{img}(\mathbf x_j, \mathbf y_i)` (whose :math:`\mathbf R` differ only by
+    the sign of the horizontal components, :math:`|\mathbf R|` being the same) takes one
+    square root for both.  Returns the image velocity times :math:`4\pi`.
+    """
     iR2 = iR * iR
     iR3 = iR * iR2
     # -G(R) g

@@ -64,6 +64,7 @@ from vesiclekit.config import jit, prange
 from vesiclekit.greens import blake_image, stokeslet, stresslet
 # (the one-pair wrapper of the same name is re-exported below from reference_kernels)
 from vesiclekit.greens import blake_image_stresslet as _image_stresslet
+from vesiclekit.tri.pair_kernels import pair_single_layer_normal
 
 INV_4PI = 1.0 / (4.0 * math.pi)
 INV_8PI = 1.0 / (8.0 * math.pi)
@@ -279,7 +280,7 @@ def _nearest_to_image_of(points, i):
 
 @jit
 def nearest_to_image(points):
-    """Index of the node nearest to each node's mirror image ``(x, y, -z)``: the result
+    r"""Index of the node nearest to each node's mirror image ``(x, y, -z)``: the result
     of :func:`_nearest_to_image_of` (the lowest index among equal distances), with the
     nodes scanned from the lowest up and the scan stopped where no higher node can be
     nearer (:math:`|x_j - \bar x_i| \ge z_j + z_i`)."""
@@ -505,69 +506,13 @@ def blake_single_layer_normal(points, normals, weights, q, q_ref=None):
     each mirror point, :func:`nearest_to_image`.  The refined model passes the smooth
     Gaussian average :func:`smooth_image_average`, which does not jump as the membrane
     moves.  Same sums as :func:`stokeslet_normal` +
-    :func:`~vesiclekit.tri.reference_kernels.blake_image_normal`, sharing the loads.
+    :func:`~vesiclekit.tri.reference_kernels.blake_image_normal`, each node pair visited
+    once (:func:`vesiclekit.tri.pair_kernels.pair_single_layer_normal`).
     """
     if q_ref is None:
         q_ref = q[nearest_to_image(points)]
-    return _blake_single_layer_normal(points, normals, weights, q,
-                                      np.ascontiguousarray(q_ref, dtype=np.float64))
-
-
-@jit
-def _blake_single_layer_normal(points, normals, weights, q, q_ref):
-    """The loop of :func:`blake_single_layer_normal`, ``q_ref`` given.
-
-    For each target the source terms are formed in one loop without a branch or a
-    running sum, which the compiler vectorises (the node's own free term is evaluated
-    at a shifted point and multiplied by ``q_i - q_i = 0``), and summed in a second
-    loop in the order of the plain double loop, so that the result is the same to the
-    last bit (:func:`vesiclekit.tri.reference_kernels.nearest_image_single_layer`).
-    """
-    n = points.shape[0]
-    out = np.zeros((n, 3))
-    px = np.ascontiguousarray(points[:, 0])
-    py = np.ascontiguousarray(points[:, 1])
-    pz = np.ascontiguousarray(points[:, 2])
-    nx = np.ascontiguousarray(normals[:, 0])
-    ny = np.ascontiguousarray(normals[:, 1])
-    nz = np.ascontiguousarray(normals[:, 2])
-    for i in prange(n):
-        xi0 = px[i]
-        xi1 = py[i]
-        xi2 = pz[i]
-        qi = q[i]
-        ci = q_ref[i]
-        terms = np.empty((6, n))
-        for j in range(n):
-            n0 = nx[j]
-            n1 = ny[j]
-            n2 = nz[j]
-            own = 1.0 if j == i else 0.0
-            c = (q[j] - qi) * weights[j]
-            u0, u1, u2 = stokeslet(xi0 - px[j], xi1 - py[j], xi2 - pz[j] + own, n0, n1, n2)
-            terms[0, j] = c * u0
-            terms[1, j] = c * u1
-            terms[2, j] = c * u2
-            c2 = (q[j] - ci) * weights[j]
-            u0, u1, u2 = blake_image(xi0, xi1, xi2, px[j], py[j], pz[j],
-                                     c2 * n0, c2 * n1, c2 * n2)
-            terms[3, j] = u0
-            terms[4, j] = u1
-            terms[5, j] = u2
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for j in range(n):
-            s0 += terms[0, j]
-            s1 += terms[1, j]
-            s2 += terms[2, j]
-            s0 += terms[3, j]
-            s1 += terms[4, j]
-            s2 += terms[5, j]
-        out[i, 0] = s0 * INV_4PI
-        out[i, 1] = s1 * INV_4PI
-        out[i, 2] = s2 * INV_4PI
-    return out
+    return pair_single_layer_normal(points, normals, weights, q,
+                                    np.ascontiguousarray(q_ref, dtype=np.float64))
 
 
 # ---------------------------------------------------------------- smooth image subtraction
@@ -674,8 +619,7 @@ def smooth_image_average(points, weights, q, width2):
 
 
 # ----------------------------------------------------------------------------- Blake double layer
-@jit
-def blake_double_layer(points, normals, weights, u):
+def blake_double_layer(points, normals, weights, u, nearest=None):
     r"""Double layer of the wall-bounded Green's function, free + image in one pass.
 
     .. math::
@@ -693,15 +637,26 @@ def blake_double_layer(points, normals, weights, u):
     ``x_i`` (where the integrand peaks): it changes nothing in the continuum and
     reduces the quadrature error near the wall.  Same sums as
     :func:`stresslet_double_layer` +
-    :func:`~vesiclekit.tri.reference_kernels.blake_image_double_layer`.
+    :func:`~vesiclekit.tri.reference_kernels.blake_image_double_layer`.  ``nearest``:
+    the nearest image nodes, :func:`nearest_to_image` of ``points`` (formed here if
+    None; a solver passes the geometry's, formed once).
     """
+    if nearest is None:
+        nearest = nearest_to_image(points)
+    return _blake_double_layer(points, normals, weights, u,
+                               np.ascontiguousarray(nearest, dtype=np.int64))
+
+
+@jit
+def _blake_double_layer(points, normals, weights, u, nearest):
+    """The loop of :func:`blake_double_layer`, the nearest image nodes given."""
     n = points.shape[0]
     out = np.zeros((n, 3))
     for i in prange(n):
         xi0 = points[i, 0]
         xi1 = points[i, 1]
         xi2 = points[i, 2]
-        kbest = _nearest_to_image_of(points, i)
+        kbest = nearest[i]
         ui0 = u[i, 0]
         ui1 = u[i, 1]
         ui2 = u[i, 2]

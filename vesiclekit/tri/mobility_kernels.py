@@ -34,7 +34,7 @@ import numpy as np
 from vesiclekit.config import jit, prange
 from vesiclekit.errors import ParameterError
 from vesiclekit.greens import blake_image, stokeslet
-from vesiclekit.tri.kernels import _image_weight_row, _nearest_to_image_of
+from vesiclekit.tri.kernels import _image_weight_row, nearest_to_image
 
 INV_4PI = 1.0 / (4.0 * math.pi)
 
@@ -50,15 +50,19 @@ def normal_single_layer_matrix(points, normals, weights, wall, image_width2=None
     if width2 < 0.0 and image_width2 is not None:
         raise ParameterError(f"image_width2 = {image_width2!r} is out of range: must be >= 0 "
                          "(or None for the nearest-node subtraction)")
-    return _normal_single_layer_matrix(np.ascontiguousarray(points, dtype=float),
-                                       np.ascontiguousarray(normals, dtype=float),
+    points = np.ascontiguousarray(points, dtype=float)
+    # the nearest image nodes once (searched inside the row loop, an O(N) scan per row)
+    nearest = nearest_to_image(points) if wall and width2 < 0.0 else \
+        np.zeros(points.shape[0], dtype=np.int64)
+    return _normal_single_layer_matrix(points, np.ascontiguousarray(normals, dtype=float),
                                        np.ascontiguousarray(weights, dtype=float),
-                                       bool(wall), width2)
+                                       bool(wall), width2, nearest)
 
 
 @jit
-def _normal_single_layer_matrix(points, normals, weights, wall, width2):
-    """The loop of :func:`normal_single_layer_matrix`; ``width2 < 0``: nearest node.
+def _normal_single_layer_matrix(points, normals, weights, wall, width2, nearest):
+    """The loop of :func:`normal_single_layer_matrix`; ``width2 < 0``: the nearest
+    image node, ``nearest[i]``.
 
     Each row's entries are formed in a loop the compiler vectorises (no branch, no
     running sum; the own free term at a shifted point, then set to 0), the diagonal
@@ -114,5 +118,5 @@ def _normal_single_layer_matrix(points, normals, weights, wall, width2):
             for j in range(n):
                 S[i, j] -= scale * row[j]
         elif wall:
-            S[i, _nearest_to_image_of(points, i)] -= image_sum
+            S[i, nearest[i]] -= image_sum
     return S

@@ -10,6 +10,8 @@ compare the hot kernels with (numba).
   the image part subtracted at the node nearest each mirror point, and the smooth
   (Gaussian) subtraction written as a correction on top of it, the form the hot kernels
   replaced by one pass with the subtraction constant as an argument;
+  :func:`ordered_pair_single_layer`: that pass over ordered pairs, the form the pair
+  kernel of :mod:`vesiclekit.tri.pair_kernels` replaced;
 * :func:`blake_image_stresslet`: the image stresslet of one pair, and
   :func:`blake_image_stresslet_generic`, the same assembled term by term from its
   definition :math:`T_{ijk} = -\delta_{ik}P_j + \partial_kG_{ij} + \partial_iG_{kj}`
@@ -362,3 +364,62 @@ def image_subtraction_matrix(geom, width2):
     p, nrm, w = geom.points, geom.normals, geom.weights
     return (normal_single_layer_matrix(p, nrm, w, True, width2)
             - normal_single_layer_matrix(p, nrm, w, True))
+
+
+@jit
+def ordered_pair_single_layer(points, normals, weights, q, q_ref):
+    """The single layer of :func:`vesiclekit.tri.kernels.blake_single_layer_normal`,
+    ``q_ref`` given, over ordered pairs (each pair twice): the form the pair kernel
+    (:mod:`vesiclekit.tri.pair_kernels`, each pair once) must equal to rounding.
+
+    For each target the source terms are formed in one loop without a branch or a
+    running sum, which the compiler vectorises (the node's own free term is evaluated
+    at a shifted point and multiplied by ``q_i - q_i = 0``), and summed in a second
+    loop in the order of the plain double loop, so that the result is the same to the
+    last bit (:func:`vesiclekit.tri.reference_kernels.nearest_image_single_layer`).
+    """
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    px = np.ascontiguousarray(points[:, 0])
+    py = np.ascontiguousarray(points[:, 1])
+    pz = np.ascontiguousarray(points[:, 2])
+    nx = np.ascontiguousarray(normals[:, 0])
+    ny = np.ascontiguousarray(normals[:, 1])
+    nz = np.ascontiguousarray(normals[:, 2])
+    for i in prange(n):
+        xi0 = px[i]
+        xi1 = py[i]
+        xi2 = pz[i]
+        qi = q[i]
+        ci = q_ref[i]
+        terms = np.empty((6, n))
+        for j in range(n):
+            n0 = nx[j]
+            n1 = ny[j]
+            n2 = nz[j]
+            own = 1.0 if j == i else 0.0
+            c = (q[j] - qi) * weights[j]
+            u0, u1, u2 = stokeslet(xi0 - px[j], xi1 - py[j], xi2 - pz[j] + own, n0, n1, n2)
+            terms[0, j] = c * u0
+            terms[1, j] = c * u1
+            terms[2, j] = c * u2
+            c2 = (q[j] - ci) * weights[j]
+            u0, u1, u2 = blake_image(xi0, xi1, xi2, px[j], py[j], pz[j],
+                                     c2 * n0, c2 * n1, c2 * n2)
+            terms[3, j] = u0
+            terms[4, j] = u1
+            terms[5, j] = u2
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(n):
+            s0 += terms[0, j]
+            s1 += terms[1, j]
+            s2 += terms[2, j]
+            s0 += terms[3, j]
+            s1 += terms[4, j]
+            s2 += terms[5, j]
+        out[i, 0] = s0 * INV_4PI
+        out[i, 1] = s1 * INV_4PI
+        out[i, 2] = s2 * INV_4PI
+    return out

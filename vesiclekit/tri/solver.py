@@ -227,7 +227,8 @@ class TriStokes:
 
         def dl(u):
             # one fused pass (== stresslet_double_layer + reference blake_image_double_layer)
-            return K.blake_double_layer(s.points, s.normals, s.weights, u)
+            return K.blake_double_layer(s.points, s.normals, s.weights, u,
+                                        s.nearest_image)
         return dl
 
     def solve_second_kind(self, s: SurfaceData, rhs: np.ndarray) -> np.ndarray:
