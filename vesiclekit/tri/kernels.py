@@ -47,9 +47,11 @@ Singularities
   ``m x m`` sub-triangles, ``m ~ 4 L / d`` (``L`` the triangle size, ``d`` the
   distance to the image point), and adds the difference.
 
-The separate (unfused) image sums and the dense Blake tensor, used by the tests,
-the exercises and the widgets, live in :mod:`vesiclekit.tri.reference_kernels` and
-are re-exported here.
+The model's hot path, the free + image single layer of a normal traction
+(:func:`blake_single_layer_normal`), visits each node pair once
+(:mod:`vesiclekit.tri.pair_kernels`).  The separate (unfused) image sums and the dense
+Blake tensor, used by the tests, the exercises and the widgets, live in
+:mod:`vesiclekit.tri.reference_kernels`.
 
 No function here is compiled until it is called: a scene without a wall never
 compiles the image kernels.

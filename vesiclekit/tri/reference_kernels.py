@@ -212,7 +212,8 @@ def nearest_image_single_layer(points, normals, weights, q):
 
     ``k(i)`` the node nearest :math:`(x_i, y_i, -z_i)`, searched inside the loop over
     the targets.  What :func:`vesiclekit.tri.kernels.blake_single_layer_normal` must
-    give, bit for bit, when it is handed ``q_ref = q[k]``."""
+    give, to rounding, when it is handed ``q_ref = q[k]`` (and
+    :func:`ordered_pair_single_layer`, bit for bit)."""
     n = points.shape[0]
     out = np.zeros((n, 3))
     for i in prange(n):

@@ -45,8 +45,8 @@ class SurfaceData:
     """What the kernels need from a geometry and its mesh (plain arrays);
     ``face_size``, the longest edge of each triangle, and ``nearest_image``, the node
     nearest each node's mirror image, are formed when first asked for (the near-wall
-    upsampling of a tangential traction uses the first, the image subtraction the second,
-    the same for every solve on this geometry)."""
+    upsampling of a tangential traction uses the first, the image subtractions of the
+    single and the double layer the second, the same for every solve on this geometry)."""
     points: np.ndarray
     normals: np.ndarray
     weights: np.ndarray
