@@ -52,6 +52,10 @@ def test_pair_kernel_equals_the_ordered_loop(case, request):
                   np.ascontiguousarray(q + 100.0 * rng.standard_normal(q.size))):
         old = R.ordered_pair_single_layer(s.points, s.normals, s.weights, q, q_ref)
         new = pair_single_layer_normal(s.points, s.normals, s.weights, q, q_ref)
+        if q_ref is not None and np.array_equal(q_ref, q[s.nearest_image]):
+            # the ordered loop is the nearest-node oracle itself, bit for bit
+            assert np.array_equal(old, R.nearest_image_single_layer(s.points, s.normals,
+                                                                    s.weights, q))
         assert _rel(new, old) < 1e-13
         # but not bit for bit: the sums run in another order (the test can tell)
         assert not np.array_equal(new, old) or s.points.shape[0] < 200
