@@ -1,4 +1,5 @@
-"""The single layer summed over unordered node pairs equals the ordered double loop.
+"""The single layer summed over unordered node pairs equals the ordered double loop; the
+vectorised wall-bounded double layer is its plain double loop.
 
 :func:`vesiclekit.tri.pair_kernels.pair_single_layer_normal` evaluates each pair once
 and uses the reciprocity of the Stokeslet and of Blake's image tensor for the second
@@ -107,3 +108,15 @@ def test_nearest_image_nodes_passed_or_formed_give_the_same_operators():
     un = np.einsum("ij,ij->i", K.blake_single_layer_normal(s.points, s.normals, s.weights, q),
                    s.normals)
     assert _rel(S @ q, un) < 1e-12
+
+
+@pytest.mark.parametrize("level", [2, 3])
+def test_vectorised_wall_double_layer_is_the_plain_loop_bit_for_bit(level):
+    s = _uniform(level, 1.05)
+    u = np.ascontiguousarray(np.random.default_rng(level).standard_normal(s.points.shape))
+    plain = R.plain_wall_double_layer(s.points, s.normals, s.weights, u, s.nearest_image)
+    assert np.array_equal(K.blake_double_layer(s.points, s.normals, s.weights, u), plain)
+    # and a rigid motion gives D[c + w x x] = (c + w x x)/2 to the quadrature's accuracy
+    rigid = np.ascontiguousarray([0.1, -0.2, 0.3] + np.cross([0.4, -0.3, 0.2], s.points))
+    d = K.blake_double_layer(s.points, s.normals, s.weights, rigid)
+    assert np.abs(d - 0.5 * rigid).max() < 0.05 * np.abs(rigid).max()

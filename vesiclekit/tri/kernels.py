@@ -66,6 +66,7 @@ from vesiclekit.config import jit, prange
 from vesiclekit.greens import blake_image, stokeslet, stresslet
 # (the one-pair wrapper of the same name is re-exported below from reference_kernels)
 from vesiclekit.greens import blake_image_stresslet as _image_stresslet
+from vesiclekit.tri.double_layer_kernels import wall_double_layer
 from vesiclekit.tri.pair_kernels import pair_single_layer_normal
 
 INV_4PI = 1.0 / (4.0 * math.pi)
@@ -645,50 +646,5 @@ def blake_double_layer(points, normals, weights, u, nearest=None):
     """
     if nearest is None:
         nearest = nearest_to_image(points)
-    return _blake_double_layer(points, normals, weights, u,
-                               np.ascontiguousarray(nearest, dtype=np.int64))
-
-
-@jit
-def _blake_double_layer(points, normals, weights, u, nearest):
-    """The loop of :func:`blake_double_layer`, the nearest image nodes given."""
-    n = points.shape[0]
-    out = np.zeros((n, 3))
-    for i in prange(n):
-        xi0 = points[i, 0]
-        xi1 = points[i, 1]
-        xi2 = points[i, 2]
-        kbest = nearest[i]
-        ui0 = u[i, 0]
-        ui1 = u[i, 1]
-        ui2 = u[i, 2]
-        c0 = u[kbest, 0]
-        c1 = u[kbest, 1]
-        c2 = u[kbest, 2]
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for j in range(n):
-            w = weights[j]
-            n0 = normals[j, 0]
-            n1 = normals[j, 1]
-            n2 = normals[j, 2]
-            if j != i:
-                t0, t1, t2 = stresslet(points[j, 0] - xi0, points[j, 1] - xi1,
-                                       points[j, 2] - xi2, u[j, 0] - ui0, u[j, 1] - ui1,
-                                       u[j, 2] - ui2, n0, n1, n2)
-                s0 += w * t0
-                s1 += w * t1
-                s2 += w * t2
-            t0, t1, t2 = _image_stresslet(points[j, 0], points[j, 1], points[j, 2],
-                                          xi0, xi1, xi2, w * (u[j, 0] - c0),
-                                          w * (u[j, 1] - c1), w * (u[j, 2] - c2),
-                                          n0, n1, n2)
-            s0 += t0
-            s1 += t1
-            s2 += t2
-        out[i, 0] = 0.5 * ui0 - s0 * INV_8PI
-        out[i, 1] = 0.5 * ui1 - s1 * INV_8PI
-        out[i, 2] = 0.5 * ui2 - s2 * INV_8PI
-    return out
-
+    return wall_double_layer(points, normals, weights, u,
+                             np.ascontiguousarray(nearest, dtype=np.int64))

@@ -11,7 +11,9 @@ compare the hot kernels with (numba).
   (Gaussian) subtraction written as a correction on top of it, the form the hot kernels
   replaced by one pass with the subtraction constant as an argument;
   :func:`ordered_pair_single_layer`: that pass over ordered pairs, the form the pair
-  kernel of :mod:`vesiclekit.tri.pair_kernels` replaced;
+  kernel of :mod:`vesiclekit.tri.pair_kernels` replaced; :func:`plain_wall_double_layer`:
+  the wall-bounded double layer as a plain double loop, which the vectorised loop of
+  :mod:`vesiclekit.tri.double_layer_kernels` must equal bit for bit;
 * :func:`blake_image_stresslet`: the image stresslet of one pair, and
   :func:`blake_image_stresslet_generic`, the same assembled term by term from its
   definition :math:`T_{ijk} = -\delta_{ik}P_j + \partial_kG_{ij} + \partial_iG_{kj}`
@@ -29,7 +31,7 @@ import numpy as np
 from vesiclekit.config import jit, prange
 from vesiclekit.greens import blake_image, blake_image_pressure
 from vesiclekit.greens import blake_image_stresslet as _image_stresslet
-from vesiclekit.greens import stokeslet
+from vesiclekit.greens import stokeslet, stresslet
 
 INV_4PI = 1.0 / (4.0 * math.pi)
 INV_8PI = 1.0 / (8.0 * math.pi)
@@ -423,4 +425,44 @@ def ordered_pair_single_layer(points, normals, weights, q, q_ref):
         out[i, 0] = s0 * INV_4PI
         out[i, 1] = s1 * INV_4PI
         out[i, 2] = s2 * INV_4PI
+    return out
+
+
+@jit
+def plain_wall_double_layer(points, normals, weights, u, nearest):
+    """The double layer of :func:`vesiclekit.tri.kernels.blake_double_layer` as a plain
+    double loop, the own free term skipped by a branch, ``u`` subtracted at the nearest
+    image node ``nearest[i]``."""
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    for i in prange(n):
+        xi0 = points[i, 0]
+        xi1 = points[i, 1]
+        xi2 = points[i, 2]
+        k = nearest[i]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(n):
+            w = weights[j]
+            n0 = normals[j, 0]
+            n1 = normals[j, 1]
+            n2 = normals[j, 2]
+            if j != i:
+                t0, t1, t2 = stresslet(points[j, 0] - xi0, points[j, 1] - xi1,
+                                       points[j, 2] - xi2, u[j, 0] - u[i, 0],
+                                       u[j, 1] - u[i, 1], u[j, 2] - u[i, 2], n0, n1, n2)
+                s0 += w * t0
+                s1 += w * t1
+                s2 += w * t2
+            t0, t1, t2 = _image_stresslet(points[j, 0], points[j, 1], points[j, 2],
+                                          xi0, xi1, xi2, w * (u[j, 0] - u[k, 0]),
+                                          w * (u[j, 1] - u[k, 1]), w * (u[j, 2] - u[k, 2]),
+                                          n0, n1, n2)
+            s0 += t0
+            s1 += t1
+            s2 += t2
+        out[i, 0] = 0.5 * u[i, 0] - s0 * INV_8PI
+        out[i, 1] = 0.5 * u[i, 1] - s1 * INV_8PI
+        out[i, 2] = 0.5 * u[i, 2] - s2 * INV_8PI
     return out
