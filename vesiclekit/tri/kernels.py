@@ -94,23 +94,35 @@ def stokeslet_normal(points, normals, weights, q):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
+    px = np.ascontiguousarray(points[:, 0])
+    py = np.ascontiguousarray(points[:, 1])
+    pz = np.ascontiguousarray(points[:, 2])
+    nx = np.ascontiguousarray(normals[:, 0])
+    ny = np.ascontiguousarray(normals[:, 1])
+    nz = np.ascontiguousarray(normals[:, 2])
     for i in prange(n):
-        xi0 = points[i, 0]
-        xi1 = points[i, 1]
-        xi2 = points[i, 2]
+        xi0 = px[i]
+        xi1 = py[i]
+        xi2 = pz[i]
         qi = q[i]
+        # terms without branch (own term at a shifted point, times q_i - q_i = 0), which
+        # the compiler vectorises, then added in the plain loop's order
+        terms = np.empty((3, n))
+        for j in range(n):
+            own = 1.0 if j == i else 0.0
+            c = (q[j] - qi) * weights[j]
+            u0, u1, u2 = stokeslet(xi0 - px[j], xi1 - py[j], xi2 - pz[j] + own,
+                                   nx[j], ny[j], nz[j])
+            terms[0, j] = c * u0
+            terms[1, j] = c * u1
+            terms[2, j] = c * u2
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         for j in range(n):
-            if j == i:
-                continue
-            c = (q[j] - qi) * weights[j]
-            u0, u1, u2 = stokeslet(xi0 - points[j, 0], xi1 - points[j, 1], xi2 - points[j, 2],
-                                   normals[j, 0], normals[j, 1], normals[j, 2])
-            s0 += c * u0
-            s1 += c * u1
-            s2 += c * u2
+            s0 += terms[0, j]
+            s1 += terms[1, j]
+            s2 += terms[2, j]
         out[i, 0] = s0 * INV_4PI
         out[i, 1] = s1 * INV_4PI
         out[i, 2] = s2 * INV_4PI
@@ -230,26 +242,42 @@ def stresslet_double_layer(points, normals, weights, u):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
+    px = np.ascontiguousarray(points[:, 0])
+    py = np.ascontiguousarray(points[:, 1])
+    pz = np.ascontiguousarray(points[:, 2])
+    nx = np.ascontiguousarray(normals[:, 0])
+    ny = np.ascontiguousarray(normals[:, 1])
+    nz = np.ascontiguousarray(normals[:, 2])
+    ux = np.ascontiguousarray(u[:, 0])
+    uy = np.ascontiguousarray(u[:, 1])
+    uz = np.ascontiguousarray(u[:, 2])
     for i in prange(n):
-        xi0 = points[i, 0]
-        xi1 = points[i, 1]
-        xi2 = points[i, 2]
+        xi0 = px[i]
+        xi1 = py[i]
+        xi2 = pz[i]
+        ui0 = ux[i]
+        ui1 = uy[i]
+        ui2 = uz[i]
+        # as in stokeslet_normal: branch-free terms (own term times u_i - u_i = 0)
+        terms = np.empty((3, n))
+        for j in range(n):
+            own = 1.0 if j == i else 0.0
+            w = weights[j]
+            t0, t1, t2 = stresslet(px[j] - xi0, py[j] - xi1, pz[j] - xi2 + own,
+                                   ux[j] - ui0, uy[j] - ui1, uz[j] - ui2, nx[j], ny[j], nz[j])
+            terms[0, j] = w * t0
+            terms[1, j] = w * t1
+            terms[2, j] = w * t2
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         for j in range(n):
-            if j == i:
-                continue
-            w = weights[j]
-            t0, t1, t2 = stresslet(points[j, 0] - xi0, points[j, 1] - xi1, points[j, 2] - xi2,
-                                   u[j, 0] - u[i, 0], u[j, 1] - u[i, 1], u[j, 2] - u[i, 2],
-                                   normals[j, 0], normals[j, 1], normals[j, 2])
-            s0 += w * t0
-            s1 += w * t1
-            s2 += w * t2
-        out[i, 0] = 0.5 * u[i, 0] - s0 * INV_8PI
-        out[i, 1] = 0.5 * u[i, 1] - s1 * INV_8PI
-        out[i, 2] = 0.5 * u[i, 2] - s2 * INV_8PI
+            s0 += terms[0, j]
+            s1 += terms[1, j]
+            s2 += terms[2, j]
+        out[i, 0] = 0.5 * ui0 - s0 * INV_8PI
+        out[i, 1] = 0.5 * ui1 - s1 * INV_8PI
+        out[i, 2] = 0.5 * ui2 - s2 * INV_8PI
     return out
 
 
