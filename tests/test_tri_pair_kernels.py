@@ -120,3 +120,37 @@ def test_vectorised_wall_double_layer_is_the_plain_loop_bit_for_bit(level):
     rigid = np.ascontiguousarray([0.1, -0.2, 0.3] + np.cross([0.4, -0.3, 0.2], s.points))
     d = K.blake_double_layer(s.points, s.normals, s.weights, rigid)
     assert np.abs(d - 0.5 * rigid).max() < 0.05 * np.abs(rigid).max()
+
+
+def _dense_stokeslet(p, g, skip_own=True):
+    """sum_j G(x_i - x_j) . g_j by numpy broadcasting (another summation order)."""
+    r = p[:, None, :] - p[None, :, :]
+    r2 = np.einsum("ijk,ijk->ij", r, r)
+    np.fill_diagonal(r2, 1.0)
+    ir = 1.0 / np.sqrt(r2)
+    rg = np.einsum("ijk,jk->ij", r, g)
+    u = ir[:, :, None] * (g[None, :, :] + r * (rg * ir * ir)[:, :, None])
+    if skip_own:
+        u[np.arange(len(p)), np.arange(len(p))] = 0.0
+    return u.sum(axis=1) / (4.0 * np.pi)
+
+
+def test_vectorised_free_kernels_equal_a_dense_evaluation():
+    s = _uniform(2, 1.05)
+    rng = np.random.default_rng(5)
+    q = np.ascontiguousarray(_rough(s.points))
+    f = np.ascontiguousarray(rng.standard_normal(s.points.shape))
+    w = s.weights
+    # Zinchenko's subtraction: sum_j (q_j - q_i) G . n_j w_j
+    dense = (_dense_stokeslet(s.points, (q * w)[:, None] * s.normals)
+             - q[:, None] * _dense_stokeslet(s.points, w[:, None] * s.normals))
+    assert _rel(K.stokeslet_normal(s.points, s.normals, w, q), dense) < 1e-11
+    assert _rel(K.stokeslet_vector(s.points, w, f),
+                _dense_stokeslet(s.points, w[:, None] * f)) < 1e-12
+    # the image part: Blake's image velocity of each pair, own node included
+    from vesiclekit.greens import blake_image
+    img = np.zeros_like(f)
+    for i in range(len(w)):
+        for j in range(len(w)):
+            img[i] += blake_image(*s.points[i], *s.points[j], *(w[j] * f[j]))
+    assert _rel(K.blake_image_vector(s.points, w, f), img / (4.0 * np.pi)) < 1e-12

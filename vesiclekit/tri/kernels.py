@@ -82,6 +82,28 @@ DUFFY_W = 0.5 * _GL_W
 
 # ----------------------------------------------------------------------------- free space
 @jit
+def _columns(a):
+    """The three columns of an (N, 3) array, each contiguous (loops over them vectorise)."""
+    return (np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]),
+            np.ascontiguousarray(a[:, 2]))
+
+
+@jit
+def _ordered_row_sums(terms, out, i, scale):
+    """``out[i, k] = scale * sum_j terms[k, j]``, each sum in the order of ``j``."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    for j in range(terms.shape[1]):
+        s0 += terms[0, j]
+        s1 += terms[1, j]
+        s2 += terms[2, j]
+    out[i, 0] = s0 * scale
+    out[i, 1] = s1 * scale
+    out[i, 2] = s2 * scale
+
+
+@jit
 def stokeslet_normal(points, normals, weights, q):
     r"""Free-space single layer of a normal traction with Zinchenko's subtraction.
 
@@ -94,12 +116,8 @@ def stokeslet_normal(points, normals, weights, q):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
-    px = np.ascontiguousarray(points[:, 0])
-    py = np.ascontiguousarray(points[:, 1])
-    pz = np.ascontiguousarray(points[:, 2])
-    nx = np.ascontiguousarray(normals[:, 0])
-    ny = np.ascontiguousarray(normals[:, 1])
-    nz = np.ascontiguousarray(normals[:, 2])
+    px, py, pz = _columns(points)
+    nx, ny, nz = _columns(normals)
     for i in prange(n):
         xi0 = px[i]
         xi1 = py[i]
@@ -139,22 +157,21 @@ def stokeslet_vector(points, weights, f):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
+    px, py, pz = _columns(points)
+    fx, fy, fz = _columns(f)
     for i in prange(n):
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
+        # branch-free terms (the own one at a shifted point, times a zero weight), which
+        # the compiler vectorises, then added in the plain loop's order
+        terms = np.empty((3, n))
         for j in range(n):
-            if j == i:
-                continue
-            w = weights[j]
-            u0, u1, u2 = stokeslet(points[i, 0] - points[j, 0], points[i, 1] - points[j, 1],
-                                   points[i, 2] - points[j, 2], f[j, 0], f[j, 1], f[j, 2])
-            s0 += w * u0
-            s1 += w * u1
-            s2 += w * u2
-        out[i, 0] = s0 * INV_4PI
-        out[i, 1] = s1 * INV_4PI
-        out[i, 2] = s2 * INV_4PI
+            own = 1.0 if j == i else 0.0
+            w = weights[j] * (1.0 - own)
+            u0, u1, u2 = stokeslet(px[i] - px[j], py[i] - py[j], pz[i] - pz[j] + own,
+                                   fx[j], fy[j], fz[j])
+            terms[0, j] = w * u0
+            terms[1, j] = w * u1
+            terms[2, j] = w * u2
+        _ordered_row_sums(terms, out, i, INV_4PI)
     return out
 
 
@@ -242,15 +259,9 @@ def stresslet_double_layer(points, normals, weights, u):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
-    px = np.ascontiguousarray(points[:, 0])
-    py = np.ascontiguousarray(points[:, 1])
-    pz = np.ascontiguousarray(points[:, 2])
-    nx = np.ascontiguousarray(normals[:, 0])
-    ny = np.ascontiguousarray(normals[:, 1])
-    nz = np.ascontiguousarray(normals[:, 2])
-    ux = np.ascontiguousarray(u[:, 0])
-    uy = np.ascontiguousarray(u[:, 1])
-    uz = np.ascontiguousarray(u[:, 2])
+    px, py, pz = _columns(points)
+    nx, ny, nz = _columns(normals)
+    ux, uy, uz = _columns(u)
     for i in prange(n):
         xi0 = px[i]
         xi1 = py[i]
@@ -345,16 +356,18 @@ def blake_image_vector(points, weights, f):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
+    px, py, pz = _columns(points)
+    fx, fy, fz = _columns(f)
     for i in prange(n):
-        acc = np.zeros(3)
+        terms = np.empty((3, n))
         for j in range(n):
             w = weights[j]
-            _add_blake_image(acc, points[i, 0], points[i, 1], points[i, 2],
-                             points[j, 0], points[j, 1], points[j, 2],
-                             w * f[j, 0], w * f[j, 1], w * f[j, 2])
-        out[i, 0] = acc[0] * INV_4PI
-        out[i, 1] = acc[1] * INV_4PI
-        out[i, 2] = acc[2] * INV_4PI
+            u0, u1, u2 = blake_image(px[i], py[i], pz[i], px[j], py[j], pz[j],
+                                     w * fx[j], w * fy[j], w * fz[j])
+            terms[0, j] = u0
+            terms[1, j] = u1
+            terms[2, j] = u2
+        _ordered_row_sums(terms, out, i, INV_4PI)
     return out
 
 
