@@ -154,7 +154,7 @@ def pair_single_layer_normal(points, normals, weights, q, q_ref):
             for k in range(3):
                 rows[k, i] = _halving_sum(row[k], i + 1, n)
     out = np.empty((n, 3))
-    for i in prange(n):
+    for i in range(n):      # serial: a second parallel region costs more than it saves
         for k in range(3):
             s = rows[k, i]
             for blk in range(N_BLOCKS):
