@@ -51,7 +51,7 @@ def normal_single_layer_matrix(points, normals, weights, wall, image_width2=None
         raise ParameterError(f"image_width2 = {image_width2!r} is out of range: must be >= 0 "
                          "(or None for the nearest-node subtraction)")
     points = np.ascontiguousarray(points, dtype=float)
-    # the nearest image nodes once (searched inside the row loop, an O(N) scan per row)
+    # the nearest image nodes, formed once for all rows
     nearest = nearest_to_image(points) if wall and width2 < 0.0 else \
         np.zeros(points.shape[0], dtype=np.int64)
     return _normal_single_layer_matrix(points, np.ascontiguousarray(normals, dtype=float),
