@@ -117,7 +117,7 @@ def test_uniform_model_velocity_is_the_nearest_node_kernels(monkeypatch):
     monkeypatch.setattr(K, "blake_single_layer_normal",
                         lambda p, n, w, q, *a: R.nearest_image_single_layer(p, n, w, q))
     model._cache = None
-    assert _rel(model.rhs(0.0, y), f) < 1e-11
+    assert _rel(model.rhs(0.0, y), f) < 1e-13
 
 
 def test_refined_model_velocity_equals_the_layered_form():
