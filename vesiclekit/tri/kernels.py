@@ -47,9 +47,11 @@ Singularities
   ``m x m`` sub-triangles, ``m ~ 4 L / d`` (``L`` the triangle size, ``d`` the
   distance to the image point), and adds the difference.
 
-The separate (unfused) image sums and the dense Blake tensor, used by the tests,
-the exercises and the widgets, live in :mod:`vesiclekit.tri.reference_kernels` and
-are re-exported here.
+The model's hot path, the free + image single layer of a normal traction
+(:func:`blake_single_layer_normal`), visits each node pair once
+(:mod:`vesiclekit.tri.pair_kernels`).  The separate (unfused) image sums and the dense
+Blake tensor, used by the tests, the exercises and the widgets, live in
+:mod:`vesiclekit.tri.reference_kernels`.
 
 No function here is compiled until it is called: a scene without a wall never
 compiles the image kernels.
@@ -64,6 +66,8 @@ from vesiclekit.config import jit, prange
 from vesiclekit.greens import blake_image, stokeslet, stresslet
 # (the one-pair wrapper of the same name is re-exported below from reference_kernels)
 from vesiclekit.greens import blake_image_stresslet as _image_stresslet
+from vesiclekit.tri.double_layer_kernels import wall_double_layer
+from vesiclekit.tri.pair_kernels import pair_single_layer_normal
 
 INV_4PI = 1.0 / (4.0 * math.pi)
 INV_8PI = 1.0 / (8.0 * math.pi)
@@ -78,6 +82,28 @@ DUFFY_W = 0.5 * _GL_W
 
 # ----------------------------------------------------------------------------- free space
 @jit
+def _columns(a):
+    """The three columns of an (N, 3) array, each contiguous (loops over them vectorise)."""
+    return (np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]),
+            np.ascontiguousarray(a[:, 2]))
+
+
+@jit
+def _ordered_row_sums(terms, out, i, scale):
+    """``out[i, k] = scale * sum_j terms[k, j]``, each sum in the order of ``j``."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    for j in range(terms.shape[1]):
+        s0 += terms[0, j]
+        s1 += terms[1, j]
+        s2 += terms[2, j]
+    out[i, 0] = s0 * scale
+    out[i, 1] = s1 * scale
+    out[i, 2] = s2 * scale
+
+
+@jit
 def stokeslet_normal(points, normals, weights, q):
     r"""Free-space single layer of a normal traction with Zinchenko's subtraction.
 
@@ -90,23 +116,31 @@ def stokeslet_normal(points, normals, weights, q):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
+    px, py, pz = _columns(points)
+    nx, ny, nz = _columns(normals)
     for i in prange(n):
-        xi0 = points[i, 0]
-        xi1 = points[i, 1]
-        xi2 = points[i, 2]
+        xi0 = px[i]
+        xi1 = py[i]
+        xi2 = pz[i]
         qi = q[i]
+        # terms without branch (own term at a shifted point, times q_i - q_i = 0), which
+        # the compiler vectorises, then added in the plain loop's order
+        terms = np.empty((3, n))
+        for j in range(n):
+            own = 1.0 if j == i else 0.0
+            c = (q[j] - qi) * weights[j]
+            u0, u1, u2 = stokeslet(xi0 - px[j], xi1 - py[j], xi2 - pz[j] + own,
+                                   nx[j], ny[j], nz[j])
+            terms[0, j] = c * u0
+            terms[1, j] = c * u1
+            terms[2, j] = c * u2
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         for j in range(n):
-            if j == i:
-                continue
-            c = (q[j] - qi) * weights[j]
-            u0, u1, u2 = stokeslet(xi0 - points[j, 0], xi1 - points[j, 1], xi2 - points[j, 2],
-                                   normals[j, 0], normals[j, 1], normals[j, 2])
-            s0 += c * u0
-            s1 += c * u1
-            s2 += c * u2
+            s0 += terms[0, j]
+            s1 += terms[1, j]
+            s2 += terms[2, j]
         out[i, 0] = s0 * INV_4PI
         out[i, 1] = s1 * INV_4PI
         out[i, 2] = s2 * INV_4PI
@@ -123,22 +157,21 @@ def stokeslet_vector(points, weights, f):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
+    px, py, pz = _columns(points)
+    fx, fy, fz = _columns(f)
     for i in prange(n):
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
+        # branch-free terms (the own one at a shifted point, times a zero weight), which
+        # the compiler vectorises, then added in the plain loop's order
+        terms = np.empty((3, n))
         for j in range(n):
-            if j == i:
-                continue
-            w = weights[j]
-            u0, u1, u2 = stokeslet(points[i, 0] - points[j, 0], points[i, 1] - points[j, 1],
-                                   points[i, 2] - points[j, 2], f[j, 0], f[j, 1], f[j, 2])
-            s0 += w * u0
-            s1 += w * u1
-            s2 += w * u2
-        out[i, 0] = s0 * INV_4PI
-        out[i, 1] = s1 * INV_4PI
-        out[i, 2] = s2 * INV_4PI
+            own = 1.0 if j == i else 0.0
+            w = weights[j] * (1.0 - own)
+            u0, u1, u2 = stokeslet(px[i] - px[j], py[i] - py[j], pz[i] - pz[j] + own,
+                                   fx[j], fy[j], fz[j])
+            terms[0, j] = w * u0
+            terms[1, j] = w * u1
+            terms[2, j] = w * u2
+        _ordered_row_sums(terms, out, i, INV_4PI)
     return out
 
 
@@ -226,26 +259,36 @@ def stresslet_double_layer(points, normals, weights, u):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
+    px, py, pz = _columns(points)
+    nx, ny, nz = _columns(normals)
+    ux, uy, uz = _columns(u)
     for i in prange(n):
-        xi0 = points[i, 0]
-        xi1 = points[i, 1]
-        xi2 = points[i, 2]
+        xi0 = px[i]
+        xi1 = py[i]
+        xi2 = pz[i]
+        ui0 = ux[i]
+        ui1 = uy[i]
+        ui2 = uz[i]
+        # as in stokeslet_normal: branch-free terms (own term times u_i - u_i = 0)
+        terms = np.empty((3, n))
+        for j in range(n):
+            own = 1.0 if j == i else 0.0
+            w = weights[j]
+            t0, t1, t2 = stresslet(px[j] - xi0, py[j] - xi1, pz[j] - xi2 + own,
+                                   ux[j] - ui0, uy[j] - ui1, uz[j] - ui2, nx[j], ny[j], nz[j])
+            terms[0, j] = w * t0
+            terms[1, j] = w * t1
+            terms[2, j] = w * t2
         s0 = 0.0
         s1 = 0.0
         s2 = 0.0
         for j in range(n):
-            if j == i:
-                continue
-            w = weights[j]
-            t0, t1, t2 = stresslet(points[j, 0] - xi0, points[j, 1] - xi1, points[j, 2] - xi2,
-                                   u[j, 0] - u[i, 0], u[j, 1] - u[i, 1], u[j, 2] - u[i, 2],
-                                   normals[j, 0], normals[j, 1], normals[j, 2])
-            s0 += w * t0
-            s1 += w * t1
-            s2 += w * t2
-        out[i, 0] = 0.5 * u[i, 0] - s0 * INV_8PI
-        out[i, 1] = 0.5 * u[i, 1] - s1 * INV_8PI
-        out[i, 2] = 0.5 * u[i, 2] - s2 * INV_8PI
+            s0 += terms[0, j]
+            s1 += terms[1, j]
+            s2 += terms[2, j]
+        out[i, 0] = 0.5 * ui0 - s0 * INV_8PI
+        out[i, 1] = 0.5 * ui1 - s1 * INV_8PI
+        out[i, 2] = 0.5 * ui2 - s2 * INV_8PI
     return out
 
 
@@ -313,16 +356,18 @@ def blake_image_vector(points, weights, f):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
+    px, py, pz = _columns(points)
+    fx, fy, fz = _columns(f)
     for i in prange(n):
-        acc = np.zeros(3)
+        terms = np.empty((3, n))
         for j in range(n):
             w = weights[j]
-            _add_blake_image(acc, points[i, 0], points[i, 1], points[i, 2],
-                             points[j, 0], points[j, 1], points[j, 2],
-                             w * f[j, 0], w * f[j, 1], w * f[j, 2])
-        out[i, 0] = acc[0] * INV_4PI
-        out[i, 1] = acc[1] * INV_4PI
-        out[i, 2] = acc[2] * INV_4PI
+            u0, u1, u2 = blake_image(px[i], py[i], pz[i], px[j], py[j], pz[j],
+                                     w * fx[j], w * fy[j], w * fz[j])
+            terms[0, j] = u0
+            terms[1, j] = u1
+            terms[2, j] = u2
+        _ordered_row_sums(terms, out, i, INV_4PI)
     return out
 
 
@@ -505,69 +550,13 @@ def blake_single_layer_normal(points, normals, weights, q, q_ref=None):
     each mirror point, :func:`nearest_to_image`.  The refined model passes the smooth
     Gaussian average :func:`smooth_image_average`, which does not jump as the membrane
     moves.  Same sums as :func:`stokeslet_normal` +
-    :func:`~vesiclekit.tri.reference_kernels.blake_image_normal`, sharing the loads.
+    :func:`~vesiclekit.tri.reference_kernels.blake_image_normal`, each node pair visited
+    once (:func:`vesiclekit.tri.pair_kernels.pair_single_layer_normal`).
     """
     if q_ref is None:
         q_ref = q[nearest_to_image(points)]
-    return _blake_single_layer_normal(points, normals, weights, q,
-                                      np.ascontiguousarray(q_ref, dtype=np.float64))
-
-
-@jit
-def _blake_single_layer_normal(points, normals, weights, q, q_ref):
-    """The loop of :func:`blake_single_layer_normal`, ``q_ref`` given.
-
-    For each target the source terms are formed in one loop without a branch or a
-    running sum, which the compiler vectorises (the node's own free term is evaluated
-    at a shifted point and multiplied by ``q_i - q_i = 0``), and summed in a second
-    loop in the order of the plain double loop, so that the result is the same to the
-    last bit (:func:`vesiclekit.tri.reference_kernels.nearest_image_single_layer`).
-    """
-    n = points.shape[0]
-    out = np.zeros((n, 3))
-    px = np.ascontiguousarray(points[:, 0])
-    py = np.ascontiguousarray(points[:, 1])
-    pz = np.ascontiguousarray(points[:, 2])
-    nx = np.ascontiguousarray(normals[:, 0])
-    ny = np.ascontiguousarray(normals[:, 1])
-    nz = np.ascontiguousarray(normals[:, 2])
-    for i in prange(n):
-        xi0 = px[i]
-        xi1 = py[i]
-        xi2 = pz[i]
-        qi = q[i]
-        ci = q_ref[i]
-        terms = np.empty((6, n))
-        for j in range(n):
-            n0 = nx[j]
-            n1 = ny[j]
-            n2 = nz[j]
-            own = 1.0 if j == i else 0.0
-            c = (q[j] - qi) * weights[j]
-            u0, u1, u2 = stokeslet(xi0 - px[j], xi1 - py[j], xi2 - pz[j] + own, n0, n1, n2)
-            terms[0, j] = c * u0
-            terms[1, j] = c * u1
-            terms[2, j] = c * u2
-            c2 = (q[j] - ci) * weights[j]
-            u0, u1, u2 = blake_image(xi0, xi1, xi2, px[j], py[j], pz[j],
-                                     c2 * n0, c2 * n1, c2 * n2)
-            terms[3, j] = u0
-            terms[4, j] = u1
-            terms[5, j] = u2
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for j in range(n):
-            s0 += terms[0, j]
-            s1 += terms[1, j]
-            s2 += terms[2, j]
-            s0 += terms[3, j]
-            s1 += terms[4, j]
-            s2 += terms[5, j]
-        out[i, 0] = s0 * INV_4PI
-        out[i, 1] = s1 * INV_4PI
-        out[i, 2] = s2 * INV_4PI
-    return out
+    return pair_single_layer_normal(points, normals, weights, q,
+                                    np.ascontiguousarray(q_ref, dtype=np.float64))
 
 
 # ---------------------------------------------------------------- smooth image subtraction
@@ -674,8 +663,7 @@ def smooth_image_average(points, weights, q, width2):
 
 
 # ----------------------------------------------------------------------------- Blake double layer
-@jit
-def blake_double_layer(points, normals, weights, u):
+def blake_double_layer(points, normals, weights, u, nearest=None):
     r"""Double layer of the wall-bounded Green's function, free + image in one pass.
 
     .. math::
@@ -693,45 +681,11 @@ def blake_double_layer(points, normals, weights, u):
     ``x_i`` (where the integrand peaks): it changes nothing in the continuum and
     reduces the quadrature error near the wall.  Same sums as
     :func:`stresslet_double_layer` +
-    :func:`~vesiclekit.tri.reference_kernels.blake_image_double_layer`.
+    :func:`~vesiclekit.tri.reference_kernels.blake_image_double_layer`.  ``nearest``:
+    the nearest image nodes, :func:`nearest_to_image` of ``points`` (formed here if
+    None; a solver passes the geometry's, formed once).
     """
-    n = points.shape[0]
-    out = np.zeros((n, 3))
-    for i in prange(n):
-        xi0 = points[i, 0]
-        xi1 = points[i, 1]
-        xi2 = points[i, 2]
-        kbest = _nearest_to_image_of(points, i)
-        ui0 = u[i, 0]
-        ui1 = u[i, 1]
-        ui2 = u[i, 2]
-        c0 = u[kbest, 0]
-        c1 = u[kbest, 1]
-        c2 = u[kbest, 2]
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for j in range(n):
-            w = weights[j]
-            n0 = normals[j, 0]
-            n1 = normals[j, 1]
-            n2 = normals[j, 2]
-            if j != i:
-                t0, t1, t2 = stresslet(points[j, 0] - xi0, points[j, 1] - xi1,
-                                       points[j, 2] - xi2, u[j, 0] - ui0, u[j, 1] - ui1,
-                                       u[j, 2] - ui2, n0, n1, n2)
-                s0 += w * t0
-                s1 += w * t1
-                s2 += w * t2
-            t0, t1, t2 = _image_stresslet(points[j, 0], points[j, 1], points[j, 2],
-                                          xi0, xi1, xi2, w * (u[j, 0] - c0),
-                                          w * (u[j, 1] - c1), w * (u[j, 2] - c2),
-                                          n0, n1, n2)
-            s0 += t0
-            s1 += t1
-            s2 += t2
-        out[i, 0] = 0.5 * ui0 - s0 * INV_8PI
-        out[i, 1] = 0.5 * ui1 - s1 * INV_8PI
-        out[i, 2] = 0.5 * ui2 - s2 * INV_8PI
-    return out
-
+    if nearest is None:
+        nearest = nearest_to_image(points)
+    return wall_double_layer(points, normals, weights, u,
+                             np.ascontiguousarray(nearest, dtype=np.int64))
