@@ -16,6 +16,11 @@ where numpy's per-call cost was most of the remeshing.
 :func:`graded_sizing` is :class:`vesiclekit.tri.sizing.ShapeSizing`'s grading,
 :math:`h_i \leftarrow \min(h_i,\ \min_f (h_f + \gamma|\mathbf x_i - \mathbf x_f|))` over
 the fine nodes :math:`f`, without the chunked N x F distance matrix.
+
+:func:`flip_edges` is the remesher's edge-flip pass
+(:meth:`vesiclekit.tri.remesher._Work.flip_pass`): each edge, in half-edge order, is
+flipped when that brings the valences of its four nodes closer to 6,
+:math:`\sum (v - 6)^2`, without an angle below the bound or a fold.
 """
 from __future__ import annotations
 
@@ -25,7 +30,7 @@ import numpy as np
 
 from vesiclekit.config import jit
 
-__all__ = ["quadric_points", "graded_sizing"]
+__all__ = ["quadric_points", "graded_sizing", "flip_edges", "tri_min_angle"]
 
 
 @jit
@@ -122,3 +127,158 @@ def graded_sizing(x, h, grading, max_edge):
     out = np.empty_like(h)
     _graded_sizing(x, h, fine, float(grading), out)
     return out
+
+
+@jit
+def tri_min_angle(x, i, j, k):
+    r"""Smallest angle (deg) of the triangle of nodes ``i, j, k`` of ``x``, by the law of
+    cosines, :math:`\cos\theta = (u^2 + v^2 - s^2)/(2uv)` opposite the shortest side
+    :math:`s` (the operations of :meth:`vesiclekit.tri.remesher._Work._tri_min_angle`)."""
+    ax, ay, az = x[i, 0], x[i, 1], x[i, 2]
+    bx, by, bz = x[j, 0], x[j, 1], x[j, 2]
+    cx, cy, cz = x[k, 0], x[k, 1], x[k, 2]
+    a2 = (bx - cx) ** 2 + (by - cy) ** 2 + (bz - cz) ** 2
+    b2 = (ax - cx) ** 2 + (ay - cy) ** 2 + (az - cz) ** 2
+    c2 = (ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2
+    if a2 == 0.0 or b2 == 0.0 or c2 == 0.0:
+        return 0.0
+    if a2 <= b2 and a2 <= c2:
+        s2, u2, v2 = a2, b2, c2
+    elif b2 <= c2:
+        s2, u2, v2 = b2, a2, c2
+    else:
+        s2, u2, v2 = c2, a2, b2
+    cosv = (u2 + v2 - s2) / (2.0 * math.sqrt(u2 * v2))
+    return math.degrees(math.acos(max(-1.0, min(1.0, cosv))))
+
+
+@jit
+def _face_normal(x, i, j, k):
+    ax, ay, az = x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], x[j, 2] - x[i, 2]
+    bx, by, bz = x[k, 0] - x[i, 0], x[k, 1] - x[i, 1], x[k, 2] - x[i, 2]
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@jit
+def _has(nbr, cnt, v, w):
+    for s in range(cnt[v]):
+        if nbr[v, s] == w:
+            return True
+    return False
+
+
+@jit
+def _drop(nbr, cnt, v, w):
+    for s in range(cnt[v]):
+        if nbr[v, s] == w:
+            nbr[v, s] = nbr[v, cnt[v] - 1]
+            cnt[v] -= 1
+            return
+
+
+@jit
+def _flip_edges(x, faces, min_angle, min_valence, max_valence):
+    nf, n = faces.shape[0], x.shape[0]
+    # one-rings (closed manifold: the heads of a node's outgoing half-edges)
+    cnt = np.zeros(n, np.int64)
+    for f in range(nf):
+        for s in range(3):
+            cnt[faces[f, s]] += 1
+    width = max(int(cnt.max()), max_valence) + 1
+    nbr = np.empty((n, width), np.int64)
+    out_face = np.empty((n, width), np.int64)
+    cnt[:] = 0
+    for f in range(nf):
+        for s in range(3):
+            a, b = faces[f, s], faces[f, (s + 1) % 3]
+            nbr[a, cnt[a]] = b
+            out_face[a, cnt[a]] = f
+            cnt[a] += 1
+    # the twin face of each half-edge of the starting faces: faces that are not flipped
+    # keep theirs, and a flipped one is locked
+    twin = np.full((nf, 3), -1, np.int64)
+    for f in range(nf):
+        for s in range(3):
+            a, b = faces[f, s], faces[f, (s + 1) % 3]
+            for t in range(cnt[b]):
+                if nbr[b, t] == a:
+                    twin[f, s] = out_face[b, t]
+    locked = np.zeros(nf, np.bool_)
+    start = faces.copy()
+    done = 0
+    for k1 in range(nf):
+        for s in range(3):
+            a, b = start[k1, s], start[k1, (s + 1) % 3]
+            if a > b or locked[k1]:
+                continue
+            k2 = twin[k1, s]
+            if locked[k2]:
+                continue
+            c = faces[k1, 0] + faces[k1, 1] + faces[k1, 2] - a - b
+            d = faces[k2, 0] + faces[k2, 1] + faces[k2, 2] - b - a
+            if c == d or _has(nbr, cnt, c, d):
+                continue
+            va, vb, vc, vd = cnt[a], cnt[b], cnt[c], cnt[d]
+            if va - 1 < min_valence or vb - 1 < min_valence or \
+                    vc + 1 > max_valence or vd + 1 > max_valence:
+                continue
+            before = (va - 6) ** 2 + (vb - 6) ** 2 + (vc - 6) ** 2 + (vd - 6) ** 2
+            after = (va - 7) ** 2 + (vb - 7) ** 2 + (vc - 5) ** 2 + (vd - 5) ** 2
+            if after > before:
+                continue
+            old_min = min(tri_min_angle(x, a, b, c), tri_min_angle(x, b, a, d))
+            new_min = min(tri_min_angle(x, a, d, c), tri_min_angle(x, d, b, c))
+            better = after < before and new_min >= min(min_angle, old_min)
+            better = better or (after == before and new_min > old_min + 1.0)
+            if not better:
+                continue
+            # no new angle below the bound (or the old worst), no fold against the old faces
+            bound = min(min_angle, old_min)
+            n1 = _face_normal(x, a, b, c)
+            n2 = _face_normal(x, b, a, d)
+            sx, sy, sz = 0.0 + n1[0] + n2[0], 0.0 + n1[1] + n2[1], 0.0 + n1[2] + n2[2]
+            ss = sx * sx + sy * sy + sz * sz
+            ok = True
+            for t in range(2):
+                p, q, r = (a, d, c) if t == 0 else (d, b, c)
+                if tri_min_angle(x, p, q, r) < bound - 1e-9:
+                    ok = False
+                    break
+                nx, ny, nz = _face_normal(x, p, q, r)
+                if nx * sx + ny * sy + nz * sz <= 0.3 * math.sqrt((nx * nx + ny * ny + nz * nz)
+                                                                  * ss):
+                    ok = False
+                    break
+            if not ok:
+                continue
+            faces[k1, 0], faces[k1, 1], faces[k1, 2] = a, d, c
+            faces[k2, 0], faces[k2, 1], faces[k2, 2] = d, b, c
+            _drop(nbr, cnt, a, b)
+            _drop(nbr, cnt, b, a)
+            nbr[c, cnt[c]] = d
+            cnt[c] += 1
+            nbr[d, cnt[d]] = c
+            cnt[d] += 1
+            locked[k1] = True
+            locked[k2] = True
+            done += 1
+    return done
+
+
+def flip_edges(x, faces, bounds):
+    r"""The edge-flip pass of the remesher on ``faces`` (M, 3), in place; returns the
+    number of flips.
+
+    Each edge :math:`(a, b)`, :math:`a < b`, in the order of the half-edges of
+    ``faces`` (face by face), with the faces :math:`(a, b, c)` and :math:`(b, a, d)`, is
+    flipped to :math:`(a, d, c), (d, b, c)` when :math:`c, d` are not neighbours, the
+    valences stay in ``[bounds.min_valence, bounds.max_valence]``, the sum of
+    :math:`(v - 6)^2` over the four nodes falls (or stays, and the smallest angle grows
+    by more than 1 deg), no new angle is below ``bounds.min_angle_deg`` (or the old
+    faces' worst), and no new face's normal is within :math:`\cos^{-1} 0.3` of
+    perpendicular to the old faces' summed normal.  A face takes part in one flip per
+    pass.
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    return int(_flip_edges(x, faces, float(bounds.min_angle_deg), int(bounds.min_valence),
+                           int(bounds.max_valence)))

@@ -18,6 +18,7 @@ import numpy as np
 
 from vesiclekit.errors import check_int
 from vesiclekit.tri.measures import _edges, angles_deg, manifold_problems, mesh_statistics
+from vesiclekit.tri.remesh_kernels import flip_edges
 from vesiclekit.tri.sizing import Bounds
 from vesiclekit.tri.surfaces import MeshSurface, Spheroid
 
@@ -305,46 +306,11 @@ class _Work:
 
     # -- flip ---------------------------------------------------------------
     def flip_pass(self) -> int:
-        done = 0
-        bnd = self.bounds
-        locked = set()
-        for (a, b), k1 in list(self.he.items()):
-            if a > b or k1 in locked:
-                continue
-            k2 = self.he[(b, a)]
-            if k2 in locked:
-                continue
-            c, d = self.opposite(k1, a, b), self.opposite(k2, b, a)
-            if c == d or d in self.nb[c]:
-                continue
-            va, vb, vc, vd = (len(self.nb[v]) for v in (a, b, c, d))
-            if va - 1 < bnd.min_valence or vb - 1 < bnd.min_valence or \
-                    vc + 1 > bnd.max_valence or vd + 1 > bnd.max_valence:
-                continue
-            before = (va - 6) ** 2 + (vb - 6) ** 2 + (vc - 6) ** 2 + (vd - 6) ** 2
-            after = (va - 7) ** 2 + (vb - 7) ** 2 + (vc - 5) ** 2 + (vd - 5) ** 2
-            if after > before:
-                continue
-            old = [(a, b, c), (b, a, d)]
-            new = [(a, d, c), (d, b, c)]
-            pos = lambda v: self.x[v]
-            old_min = min(self._tri_min_angle(*[pos(v) for v in t]) for t in old)
-            new_min = min(self._tri_min_angle(*[pos(v) for v in t]) for t in new)
-            better = after < before and new_min >= min(bnd.min_angle_deg, old_min)
-            better = better or (after == before and new_min > old_min + 1.0)
-            if not better or not self._ok(new, old, pos):
-                continue
-            self.faces[k1] = [a, d, c]
-            self.faces[k2] = [d, b, c]
-            self.nb[a].discard(b)
-            self.nb[b].discard(a)
-            self.nb[c].add(d)
-            self.nb[d].add(c)
-            del self.he[(a, b)], self.he[(b, a)]
-            self.he.update({(a, d): k1, (d, c): k1, (c, a): k1,
-                            (d, b): k2, (b, c): k2, (c, d): k2})
-            locked.update((k1, k2))
-            done += 1
+        """Flip edges toward valence 6 (:func:`vesiclekit.tri.remesh_kernels.flip_edges`)."""
+        F = np.array(self.faces, dtype=np.int64).reshape(-1, 3)
+        done = flip_edges(self.X, F, self.bounds)
+        self.faces = F.tolist()
+        self.alive = [True] * len(self.faces)
         self.build()
         return done
 
