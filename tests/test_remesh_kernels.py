@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from vesiclekit.tri import remesh_kernels, remesher, sizing, surfaces
-from vesiclekit.tri.mesh import icosphere
+from vesiclekit.tri.geometry import surface_geometry
+from vesiclekit.tri.mesh import TriMesh, icosphere
 
 
 def _python_flip_pass(w):
@@ -53,6 +54,127 @@ def _python_flip_pass(w):
         locked.update((k1, k2))
         done += 1
     return done
+
+
+def _cross(u, v):
+    return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
+                     u[0] * v[1] - u[1] * v[0]])
+
+
+def _python_collapse_ok(w, new, old, m, a):
+    pos_old = lambda v: w.x[v]
+    pos_new = lambda v: m if v == a else w.x[v]
+    old_min = min(w._tri_min_angle(*[pos_old(v) for v in t]) for t in old)
+    bound = min(w.bounds.min_angle_deg, old_min)
+    tris = [[pos_new(v) for v in t] for t in new]
+    if any(w._tri_min_angle(*p) < bound - 1e-9 for p in tris):
+        return False
+    refs = w.project_normals([(p[0] + p[1] + p[2]) / 3.0 for p in tris])
+    for p, r in zip(tris, refs):
+        nrm = _cross(p[1] - p[0], p[2] - p[0])
+        if nrm @ r <= 0.5 * math.sqrt(float(nrm @ nrm)):
+            return False
+    return True
+
+
+def _python_collapse_pass(w, repair=False):
+    """The remesher's collapse pass as a Python loop (the reference of
+    :func:`remesh_kernels.collapse_edges`); returns the collapses and leaves ``w``
+    compacted and built again."""
+    cand = []
+    if repair:
+        sparse = w.sparse_nodes() if repair == "two-ring" else set()
+        for v in range(len(w.x)):
+            if len(w.nb[v]) < w.bounds.min_valence or v in sparse:
+                cand += [(w.length(v, u), u, v) for u in w.nb[v]]
+    else:
+        ea, eb, L, t = w._edge_table()
+        sel = L < 0.8 * t
+        cand = list(zip((L[sel] / t[sel]).tolist(), ea[sel].tolist(), eb[sel].tolist()))
+    cand.sort()
+    vf = [[] for _ in w.x]
+    for k, f in enumerate(w.faces):
+        for v in f:
+            vf[v].append(k)
+    touched, removed, done, bnd = set(), set(), 0, w.bounds
+    for _, a, b in cand:
+        if a in touched or b in touched or a in removed or b in removed:
+            continue
+        k1, k2 = w.he.get((a, b)), w.he.get((b, a))
+        if k1 is None or k2 is None:
+            continue
+        c, d = w.opposite(k1, a, b), w.opposite(k2, b, a)
+        if w.nb[a] & w.nb[b] != {c, d} or len(w.x) - len(removed) <= 6:
+            continue
+        if len(w.nb[c]) - 1 < bnd.min_valence or len(w.nb[d]) - 1 < bnd.min_valence:
+            continue
+        if len(w.nb[a]) + len(w.nb[b]) - 4 > bnd.max_valence:
+            continue
+        ring = (w.nb[a] | w.nb[b]) - {a, b}
+        if any(v in touched for v in ring):
+            continue
+        m = w.x[a] if repair else w.project((0.5 * (w.x[a] + w.x[b]))[None])[0]
+        h_ab = w.target(a, b)
+        if not repair:
+            rv = list(ring)
+            if (np.linalg.norm(m - w.X[rv], axis=1) > 2.0 / 3.0 * (w.h[rv] + h_ab)).any():
+                continue
+        old = [tuple(w.faces[k]) for k in set(vf[a]) | set(vf[b])]
+        new = [tuple(a if v == b else v for v in t) for t in old if not (a in t and b in t)]
+        if not _python_collapse_ok(w, new, old, m, a):
+            continue
+        for k in set(vf[b]):
+            f = w.faces[k]
+            if a in f:
+                w.alive[k] = False
+            else:
+                w.faces[k] = [a if v == b else v for v in f]
+        w.x[a] = m
+        removed.add(b)
+        touched.update(ring | {a})
+        done += 1
+    if done:
+        w._compact(removed)
+    w.build()
+    return done
+
+
+def _copy(w):
+    return remesher._Work(np.array(w.x), np.array(w.faces), w.project, w.sizing, w.bounds)
+
+
+def _works(surface):
+    """Work meshes of a sphere refined toward a film at its bottom, after a split pass:
+    many edges to collapse.  ``surface``: "spheroid" or "mesh" (the smooth surface
+    through the nodes that a run remeshes on)."""
+    sph = surfaces.Spheroid(1.0, 1.0)
+    fine = sizing.FilmSizing(0.02, None, max_edge=0.3, grading=0.25)
+    s = icosphere(2)
+    x, f, _ = remesher.adapt_mesh(s.vertices, s.faces, fine, sph, iterations=3)
+    coarse = lambda p: np.full(len(p), 0.3)   # noqa: E731 (coarser: edges to collapse)
+    if surface == "spheroid":
+        proj = remesher._Projector(sph)
+    else:
+        mesh = TriMesh(x, f)
+        proj = remesher._SurfaceProjector(surfaces.MeshSurface(
+            x, surface_geometry(mesh, "jet-cotan").normals, (mesh.vv_ptr, mesh.vv_idx)))
+    return remesher._Work(x, f, proj, coarse, sizing.Bounds())
+
+
+@pytest.mark.parametrize("surface", ["spheroid", "mesh"])
+def test_collapse_kernel_is_the_python_collapse_pass(surface):
+    w = _works(surface)
+    w2 = _copy(w)
+    done = w.collapse_pass()
+    ref = _python_collapse_pass(w2)
+    assert done == ref and done > 10
+    assert np.array_equal(np.array(w.faces), np.array(w2.faces))
+    assert np.array_equal(np.array(w.x), np.array(w2.x))
+    # and the repair of low valences, after splits that leave valence-4 nodes
+    w.split_pass()
+    w2 = _copy(w)
+    assert w.collapse_pass(repair=True) == _python_collapse_pass(w2, repair=True)
+    assert np.array_equal(np.array(w.faces), np.array(w2.faces))
 
 
 def _meshes_to_flip():

@@ -18,15 +18,9 @@ import numpy as np
 
 from vesiclekit.errors import check_int
 from vesiclekit.tri.measures import _edges, angles_deg, manifold_problems, mesh_statistics
-from vesiclekit.tri.remesh_kernels import flip_edges
+from vesiclekit.tri.remesh_kernels import collapse_edges, collapse_faces, flip_edges
 from vesiclekit.tri.sizing import Bounds
 from vesiclekit.tri.surfaces import MeshSurface, Spheroid
-
-
-def _cross(u, v):
-    """Cross product of two 3-vectors (plain floats: numpy's is slow for one pair)."""
-    return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
-                     u[0] * v[1] - u[1] * v[0]])
 
 
 def _face_normal(p):
@@ -177,7 +171,12 @@ class _Work:
     def collapse_pass(self, repair: bool = False) -> int:
         """Collapse edges shorter than 4/5 of the target into their projected midpoint;
         ``repair``: collapse each node of valence below ``min_valence`` (a split's new
-        node that no flip raised) into a neighbour, at that neighbour's position."""
+        node that no flip raised) into a neighbour, at that neighbour's position.
+
+        The candidates are taken shortest first (:func:`~vesiclekit.tri.remesh_kernels.collapse_edges`);
+        the points they collapse into and the surface normals at the centroids of the
+        faces each would leave are found for all of them at once (a collapse changes
+        nothing around a later candidate it does not make it skip)."""
         cand = []
         if repair:
             sparse = self.sparse_nodes() if repair == "two-ring" else set()
@@ -189,58 +188,39 @@ class _Work:
             sel = L < 0.8 * t
             cand = list(zip((L[sel] / t[sel]).tolist(), ea[sel].tolist(), eb[sel].tolist()))
         cand.sort()
-        vf = [[] for _ in self.x]
-        for k, f in enumerate(self.faces):
-            for v in f:
-                vf[v].append(k)
-        touched = set()
-        removed = set()
-        done = 0
-        bnd = self.bounds
-        for _, a, b in cand:
-            if a in touched or b in touched or a in removed or b in removed:
-                continue
-            k1, k2 = self.he.get((a, b)), self.he.get((b, a))
-            if k1 is None or k2 is None:
-                continue
-            c, d = self.opposite(k1, a, b), self.opposite(k2, b, a)
-            common = self.nb[a] & self.nb[b]
-            if common != {c, d} or len(self.x) - len(removed) <= 6:
-                continue
-            if len(self.nb[c]) - 1 < bnd.min_valence or len(self.nb[d]) - 1 < bnd.min_valence:
-                continue
-            if len(self.nb[a]) + len(self.nb[b]) - 4 > bnd.max_valence:
-                continue
-            ring = (self.nb[a] | self.nb[b]) - {a, b}
-            if any(v in touched for v in ring):
-                continue
-            if repair:
-                m = self.x[a]
-            else:
-                m = self.project((0.5 * (self.x[a] + self.x[b]))[None])[0]
-            # no new edge longer than the split threshold (it would be split back)
-            h_ab = self.target(a, b)
-            if not repair:
-                rv = list(ring)
-                far = np.linalg.norm(m - self.X[rv], axis=1) > 2.0 / 3.0 * (self.h[rv] + h_ab)
-                if far.any():
-                    continue
-            old = [tuple(self.faces[k]) for k in set(vf[a]) | set(vf[b])]
-            new = [tuple(a if v == b else v for v in t) for t in old if not (a in t and b in t)]
-            if not self._collapse_ok(new, old, m, a):
-                continue
-            for k in set(vf[b]):
-                f = self.faces[k]
-                if a in f:
-                    self.alive[k] = False
-                else:
-                    self.faces[k] = [a if v == b else v for v in f]
-            self.x[a] = m
-            removed.add(b)
-            touched.update(ring | {a})
-            done += 1
+        if not cand:
+            self.build()
+            return 0
+        ca = np.array([c[1] for c in cand], dtype=np.int64)
+        cb = np.array([c[2] for c in cand], dtype=np.int64)
+        X = self.X
+        # a surface whose projection of a point does not depend on the others projected
+        # with it takes them all at once; the others one by one, as asked for
+        at_once = isinstance(self.project, _SurfaceProjector)
+        mid = 0.5 * (X[ca] + X[cb])
+        if repair:
+            m = X[ca].copy()
+        elif at_once:
+            m = self.project(mid)
+        else:
+            m = np.array([self.project(p[None])[0] for p in mid]).reshape(-1, 3)
+        F = np.array(self.faces, dtype=np.int64).reshape(-1, 3)
+        centroids, ptr = collapse_faces(F, X, ca, cb, m)
+        if at_once:
+            ref = self.project_normals(centroids)
+        else:
+            ref = np.zeros((len(centroids), 3))
+            for i in range(len(ca)):
+                if ptr[i + 1] > ptr[i]:
+                    ref[ptr[i]:ptr[i + 1]] = self.project_normals(centroids[ptr[i]:ptr[i + 1]])
+        x = X.copy()
+        done, alive, removed = collapse_edges(F, x, self.h, ca, cb, m, ref, ptr,
+                                              not repair, self.bounds)
         if done:
-            self._compact(removed)
+            self.x = list(x)
+            self.faces = F.tolist()
+            self.alive = alive.tolist()
+            self._compact(set(np.flatnonzero(removed).tolist()))
         self.build()
         return done
 
@@ -255,22 +235,6 @@ class _Work:
             if len(two) < MIN_TWO_RING:
                 out.add(v)
         return out
-
-    def _collapse_ok(self, new, old, m, a):
-        pos_old = lambda v: self.x[v]
-        pos_new = lambda v: m if v == a else self.x[v]
-        old_min = min(self._tri_min_angle(*[pos_old(v) for v in t]) for t in old)
-        bound = min(self.bounds.min_angle_deg, old_min)
-        tris = [[pos_new(v) for v in t] for t in new]
-        if any(self._tri_min_angle(*p) < bound - 1e-9 for p in tris):
-            return False
-        # no fold: each new face's normal near the surface normal (all in one call)
-        refs = self.project_normals([(p[0] + p[1] + p[2]) / 3.0 for p in tris])
-        for p, ref in zip(tris, refs):
-            nrm = _cross(p[1] - p[0], p[2] - p[0])
-            if nrm @ ref <= 0.5 * math.sqrt(float(nrm @ nrm)):
-                return False
-        return True
 
     def project_normals(self, points):
         """The surface normals near ``points`` (M, 3)."""
