@@ -49,25 +49,43 @@ class _Work:
 
     # -- connectivity ----------------------------------------------------
     def build(self):
-        """Half-edge map (i, j) -> face, the one-ring of every vertex, the targets."""
+        """The faces as an array, the targets; the half-edge map and the one-rings are
+        made from these faces when first asked for (:attr:`he`, :attr:`nb`: the passes in
+        numba need neither)."""
         faces = [f for f, a in zip(self.faces, self.alive) if a]
         self.faces = faces
         self.alive = [True] * len(faces)
-        # half-edges in face order (the passes visit them in this order)
-        F = np.array(faces, dtype=np.int64).reshape(-1, 3)
-        tail, head = F.ravel().tolist(), F[:, [1, 2, 0]].ravel().tolist()
-        self.he = dict(zip(zip(tail, head), np.repeat(np.arange(len(F)), 3).tolist()))
-        # one-rings: a closed mesh has every half-edge's twin, so the heads of the
-        # half-edges leaving a node are its neighbours
-        t, hd = F.ravel(), F[:, [1, 2, 0]].ravel()
-        order = np.argsort(t, kind="stable")
-        cut = np.searchsorted(t[order], np.arange(len(self.x) + 1)).tolist()
-        ring = hd[order].tolist()
-        self.nb = [set(ring[cut[v]:cut[v + 1]]) for v in range(len(self.x))]
+        self._F = np.array(faces, dtype=np.int64).reshape(-1, 3)
+        self._n = len(self.x)
+        self._he = self._nb = None
         X = np.array(self.x)
         self.h = self.sizing(X)
         self.X = X
         self.F = self.E = None     # the face and edge arrays of the smoothing (smooth_pass)
+
+    @property
+    def he(self) -> dict:
+        """Half-edge map (i, j) -> face of the faces of the last :meth:`build`, in face
+        order (the passes visit them in this order)."""
+        if self._he is None:
+            F = self._F
+            tail, head = F.ravel().tolist(), F[:, [1, 2, 0]].ravel().tolist()
+            self._he = dict(zip(zip(tail, head), np.repeat(np.arange(len(F)), 3).tolist()))
+        return self._he
+
+    @property
+    def nb(self) -> list:
+        """The one-ring (a set) of every node of the last :meth:`build`: a closed mesh has
+        every half-edge's twin, so the heads of the half-edges leaving a node are its
+        neighbours."""
+        if self._nb is None:
+            F = self._F
+            t, hd = F.ravel(), F[:, [1, 2, 0]].ravel()
+            order = np.argsort(t, kind="stable")
+            cut = np.searchsorted(t[order], np.arange(self._n + 1)).tolist()
+            ring = hd[order].tolist()
+            self._nb = [set(ring[cut[v]:cut[v + 1]]) for v in range(self._n)]
+        return self._nb
 
     def opposite(self, k, a, b):
         """The third node of face ``k`` (whose other two are ``a`` and ``b``)."""
@@ -79,8 +97,9 @@ class _Work:
 
     def _edge_table(self):
         """Each edge once (``a < b``, in half-edge order): its ends, length and target."""
-        ab = np.array([k for k in self.he if k[0] < k[1]], dtype=np.int64).reshape(-1, 2)
-        a, b = ab[:, 0], ab[:, 1]
+        tail, head = self._F.ravel(), self._F[:, [1, 2, 0]].ravel()
+        keep = tail < head
+        a, b = tail[keep], head[keep]
         d = self.X[a] - self.X[b]
         L = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
         return a, b, L, 0.5 * (self.h[a] + self.h[b])
@@ -204,7 +223,7 @@ class _Work:
             m = self.project(mid)
         else:
             m = np.array([self.project(p[None])[0] for p in mid]).reshape(-1, 3)
-        F = np.array(self.faces, dtype=np.int64).reshape(-1, 3)
+        F = self._F.copy()      # the faces of the last build
         centroids, ptr = collapse_faces(F, X, ca, cb, m)
         if at_once:
             ref = self.project_normals(centroids)
@@ -271,7 +290,7 @@ class _Work:
     # -- flip ---------------------------------------------------------------
     def flip_pass(self) -> int:
         """Flip edges toward valence 6 (:func:`vesiclekit.tri.remesh_kernels.flip_edges`)."""
-        F = np.array(self.faces, dtype=np.int64).reshape(-1, 3)
+        F = self._F.copy()      # the faces of the last build
         done = flip_edges(self.X, F, self.bounds)
         self.faces = F.tolist()
         self.alive = [True] * len(self.faces)
@@ -282,7 +301,7 @@ class _Work:
     def smooth_pass(self, step: float = 0.3) -> float:
         X = np.array(self.x)
         if self.F is None:      # the connectivity is that of the last build
-            self.F = np.array(self.faces)
+            self.F = self._F
             self.E = _edges(self.F)
         new = relaxed_positions(X, self.F, self.h, step, self.bounds,
                                 normals=getattr(self.project, "normals", None),
