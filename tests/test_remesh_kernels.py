@@ -177,6 +177,54 @@ def test_collapse_kernel_is_the_python_collapse_pass(surface):
     assert np.array_equal(np.array(w.faces), np.array(w2.faces))
 
 
+def _python_split_pass(w):
+    """The remesher's split pass as a Python loop (the reference of
+    :func:`remesh_kernels.split_edges`)."""
+    a, b, L, t = w._edge_table()
+    sel = L > 4.0 / 3.0 * t
+    cand = sorted(zip((-L[sel] / t[sel]).tolist(), a[sel].tolist(), b[sel].tolist()))
+    locked, done = set(), 0
+    for _, a, b in cand:
+        k1, k2 = w.he[(a, b)], w.he[(b, a)]
+        if k1 in locked or k2 in locked:
+            continue
+        c, d = w.opposite(k1, a, b), w.opposite(k2, b, a)
+        if len(w.nb[c]) + 1 > w.bounds.max_valence or len(w.nb[d]) + 1 > w.bounds.max_valence:
+            continue
+        m = w.project((0.5 * (w.x[a] + w.x[b]))[None])[0]
+        pos = lambda v, m=m: m if v == -1 else w.x[v]
+        new = [(a, -1, c), (-1, b, c), (b, -1, d), (-1, a, d)]
+        if not w._ok(new, [(a, b, c), (b, a, d)], pos):
+            continue
+        mi = len(w.x)
+        w.x.append(m)
+        w.nb.append({a, b, c, d})
+        w.nb[a].discard(b)
+        w.nb[b].discard(a)
+        for v in (a, b, c, d):
+            w.nb[v].add(mi)
+        w.faces[k1] = [a, mi, c]
+        w.faces[k2] = [b, mi, d]
+        w.faces += [[mi, b, c], [mi, a, d]]
+        w.alive += [True, True]
+        locked.update((k1, k2, len(w.faces) - 1, len(w.faces) - 2))
+        done += 1
+    w.build()
+    return done
+
+
+@pytest.mark.parametrize("surface", ["spheroid", "mesh"])
+def test_split_kernel_is_the_python_split_pass(surface):
+    w = _works(surface)
+    w.sizing = lambda p: np.full(len(p), 0.03)   # finer: edges to split
+    w.build()
+    w2 = _copy(w)
+    done = w.split_pass()
+    assert done == _python_split_pass(w2) and done > 50
+    assert np.array_equal(np.array(w.faces), np.array(w2.faces))
+    assert np.array_equal(np.array(w.x), np.array(w2.x))
+
+
 def _meshes_to_flip():
     """Work meshes with valences off 6: a sphere after one split and collapse pass toward
     a film at its bottom, and a jittered one."""

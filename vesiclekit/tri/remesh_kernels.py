@@ -23,7 +23,8 @@ flipped when that brings the valences of its four nodes closer to 6,
 :math:`\sum (v - 6)^2`, without an angle below the bound or a fold.  :func:`collapse_edges` is its collapse
 pass (:meth:`~vesiclekit.tri.remesher._Work.collapse_pass`): the candidate edges, shortest
 first, each into a given point, without a change of topology, a valence out of bounds,
-an angle below the bound or a face turned from the surface.
+an angle below the bound or a face turned from the surface; :func:`split_edges` its split
+pass (:meth:`~vesiclekit.tri.remesher._Work.split_pass`), longest first.
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ import numpy as np
 from vesiclekit.config import jit
 
 __all__ = ["quadric_points", "graded_sizing", "flip_edges", "tri_min_angle",
-           "collapse_faces", "collapse_edges"]
+           "collapse_faces", "collapse_edges", "split_edges"]
 
 
 @jit
@@ -536,3 +537,106 @@ def collapse_edges(faces, x, h, ca, cb, m, ref, ptr, far_test, bounds):
                            float(bounds.min_angle_deg), int(bounds.min_valence),
                            int(bounds.max_valence), alive, removed)
     return int(done), alive, removed
+
+
+@jit
+def _normal9(ax, ay, az, bx, by, bz, cx, cy, cz):
+    ux, uy, uz = bx - ax, by - ay, bz - az
+    vx, vy, vz = cx - ax, cy - ay, cz - az
+    return uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+
+
+@jit
+def _split_edges(x, faces, n, nf, ca, cb, m, min_angle, max_valence):
+    nbr, out, cnt0 = _rings(faces[:nf], n)
+    cnt = np.zeros(x.shape[0], np.int64)
+    cnt[:n] = cnt0
+    locked = np.zeros(faces.shape[0], np.bool_)
+    pts = np.empty((3, 3))
+    done = 0
+    for i in range(ca.shape[0]):
+        a, b = ca[i], cb[i]
+        k1 = _half_edge_face(nbr, out, cnt0, a, b)
+        k2 = _half_edge_face(nbr, out, cnt0, b, a)
+        if locked[k1] or locked[k2]:
+            continue
+        c = faces[k1, 0] + faces[k1, 1] + faces[k1, 2] - a - b
+        d = faces[k2, 0] + faces[k2, 1] + faces[k2, 2] - b - a
+        if cnt[c] + 1 > max_valence or cnt[d] + 1 > max_valence:
+            continue
+        mx, my, mz = m[i, 0], m[i, 1], m[i, 2]
+        # the old faces (a, b, c), (b, a, d): their worst angle and summed normal
+        bound = min(min_angle, min(tri_min_angle(x, a, b, c), tri_min_angle(x, b, a, d)))
+        n1 = _face_normal(x, a, b, c)
+        n2 = _face_normal(x, b, a, d)
+        sx, sy, sz = 0.0 + n1[0] + n2[0], 0.0 + n1[1] + n2[1], 0.0 + n1[2] + n2[2]
+        ss = sx * sx + sy * sy + sz * sz
+        ok = True
+        # the new faces (a, m, c), (m, b, c), (b, m, d), (m, a, d)
+        for t in range(4):
+            if t == 0:
+                u, v, w = a, -1, c
+            elif t == 1:
+                u, v, w = -1, b, c
+            elif t == 2:
+                u, v, w = b, -1, d
+            else:
+                u, v, w = -1, a, d
+            for s, q in enumerate((u, v, w)):
+                if q == -1:
+                    pts[s, 0], pts[s, 1], pts[s, 2] = mx, my, mz
+                else:
+                    pts[s, 0], pts[s, 1], pts[s, 2] = x[q, 0], x[q, 1], x[q, 2]
+            if _min_angle(pts[0, 0], pts[0, 1], pts[0, 2], pts[1, 0], pts[1, 1], pts[1, 2],
+                          pts[2, 0], pts[2, 1], pts[2, 2]) < bound - 1e-9:
+                ok = False
+                break
+            nx, ny, nz = _normal9(pts[0, 0], pts[0, 1], pts[0, 2], pts[1, 0], pts[1, 1],
+                                  pts[1, 2], pts[2, 0], pts[2, 1], pts[2, 2])
+            if nx * sx + ny * sy + nz * sz <= 0.3 * math.sqrt((nx * nx + ny * ny + nz * nz)
+                                                              * ss):
+                ok = False
+                break
+        if not ok:
+            continue
+        mi = n
+        x[mi, 0], x[mi, 1], x[mi, 2] = mx, my, mz
+        n += 1
+        cnt[mi] = 4
+        cnt[c] += 1
+        cnt[d] += 1
+        faces[k1, 0], faces[k1, 1], faces[k1, 2] = a, mi, c
+        faces[k2, 0], faces[k2, 1], faces[k2, 2] = b, mi, d
+        faces[nf, 0], faces[nf, 1], faces[nf, 2] = mi, b, c
+        faces[nf + 1, 0], faces[nf + 1, 1], faces[nf + 1, 2] = mi, a, d
+        locked[k1] = True
+        locked[k2] = True
+        locked[nf] = True
+        locked[nf + 1] = True
+        nf += 2
+        done += 1
+    return done
+
+
+def split_edges(x, faces, ca, cb, m, bounds):
+    r"""The remesher's split pass over the candidate edges ``(ca[i], cb[i])`` in order,
+    each at the point ``m[i]``: edge :math:`(a, b)` with faces :math:`(a, b, c), (b, a, d)`
+    becomes the four faces :math:`(a, m, c), (b, m, d), (m, b, c), (m, a, d)` unless a
+    face of it took part in a split already, :math:`c` or :math:`d` would rise above
+    ``bounds.max_valence``, a new angle would be below ``bounds.min_angle_deg`` (or the
+    old faces' worst), or a new face's normal would be within :math:`\cos^{-1}0.3` of
+    perpendicular to the old faces' summed normal.
+
+    Returns ``(x, faces, done)``: the nodes with the new ones appended, the faces (the
+    split ones changed in place, the new ones appended) and the number of splits.
+    """
+    n, nf, k = len(x), len(faces), len(ca)
+    X = np.empty((n + k, 3))
+    X[:n] = x
+    F = np.empty((nf + 2 * k, 3), dtype=np.int64)
+    F[:nf] = faces
+    done = int(_split_edges(X, F, n, nf, np.ascontiguousarray(ca, dtype=np.int64),
+                            np.ascontiguousarray(cb, dtype=np.int64),
+                            np.ascontiguousarray(m, dtype=float),
+                            float(bounds.min_angle_deg), int(bounds.max_valence)))
+    return X[:n + done], F[:nf + 2 * done], done

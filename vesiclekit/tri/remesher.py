@@ -18,7 +18,8 @@ import numpy as np
 
 from vesiclekit.errors import check_int
 from vesiclekit.tri.measures import _edges, angles_deg, manifold_problems, mesh_statistics
-from vesiclekit.tri.remesh_kernels import collapse_edges, collapse_faces, flip_edges
+from vesiclekit.tri.remesh_kernels import (collapse_edges, collapse_faces, flip_edges,
+                                           split_edges)
 from vesiclekit.tri.sizing import Bounds
 from vesiclekit.tri.surfaces import MeshSurface, Spheroid
 
@@ -151,40 +152,32 @@ class _Work:
 
     # -- split ------------------------------------------------------------
     def split_pass(self) -> int:
+        """Split edges longer than 4/3 of the target at their projected midpoint, longest
+        (relative to the target) first (:func:`~vesiclekit.tri.remesh_kernels.split_edges`)."""
         a, b, L, t = self._edge_table()
         sel = L > 4.0 / 3.0 * t
         cand = sorted(zip((-L[sel] / t[sel]).tolist(), a[sel].tolist(), b[sel].tolist()))
-        locked = set()
-        done = 0
-        for _, a, b in cand:
-            k1, k2 = self.he[(a, b)], self.he[(b, a)]
-            if k1 in locked or k2 in locked:
-                continue
-            c, d = self.opposite(k1, a, b), self.opposite(k2, b, a)
-            if len(self.nb[c]) + 1 > self.bounds.max_valence or \
-                    len(self.nb[d]) + 1 > self.bounds.max_valence:
-                continue
-            m = self.project((0.5 * (self.x[a] + self.x[b]))[None])[0]
-            pos = lambda v, m=m: m if v == -1 else self.x[v]
-            new = [(a, -1, c), (-1, b, c), (b, -1, d), (-1, a, d)]
-            if not self._ok(new, [(a, b, c), (b, a, d)], pos):
-                continue
-            mi = len(self.x)
-            self.x.append(m)
-            self.nb.append({a, b, c, d})
-            self.nb[a].discard(b)
-            self.nb[b].discard(a)
-            for v in (a, b, c, d):
-                self.nb[v].add(mi)
-            self.faces[k1] = [a, mi, c]
-            self.faces[k2] = [b, mi, d]
-            self.faces.append([mi, b, c])
-            self.faces.append([mi, a, d])
-            self.alive += [True, True]
-            locked.update((k1, k2, len(self.faces) - 1, len(self.faces) - 2))
-            done += 1
+        if not cand:
+            self.build()
+            return 0
+        ca = np.array([c[1] for c in cand], dtype=np.int64)
+        cb = np.array([c[2] for c in cand], dtype=np.int64)
+        X, F, done = split_edges(self.X, self._F, ca, cb, self._points(ca, cb), self.bounds)
+        if done:
+            self.x = list(X)
+            self.faces = F.tolist()
+            self.alive = [True] * len(self.faces)
         self.build()
         return done
+
+    def _points(self, ca, cb):
+        """The edge midpoints put on the surface: all at once on a surface whose
+        projection of a point does not depend on the others projected with it, on the
+        others one by one (as a Python loop over the edges asks)."""
+        mid = 0.5 * (self.X[ca] + self.X[cb])
+        if isinstance(self.project, _SurfaceProjector):
+            return self.project(mid)
+        return np.array([self.project(p[None])[0] for p in mid]).reshape(-1, 3)
 
     # -- collapse -----------------------------------------------------------
     def collapse_pass(self, repair: bool = False) -> int:
@@ -213,16 +206,8 @@ class _Work:
         ca = np.array([c[1] for c in cand], dtype=np.int64)
         cb = np.array([c[2] for c in cand], dtype=np.int64)
         X = self.X
-        # a surface whose projection of a point does not depend on the others projected
-        # with it takes them all at once; the others one by one, as asked for
-        at_once = isinstance(self.project, _SurfaceProjector)
-        mid = 0.5 * (X[ca] + X[cb])
-        if repair:
-            m = X[ca].copy()
-        elif at_once:
-            m = self.project(mid)
-        else:
-            m = np.array([self.project(p[None])[0] for p in mid]).reshape(-1, 3)
+        at_once = isinstance(self.project, _SurfaceProjector)   # see _points
+        m = X[ca].copy() if repair else self._points(ca, cb)
         F = self._F.copy()      # the faces of the last build
         centroids, ptr = collapse_faces(F, X, ca, cb, m)
         if at_once:
