@@ -134,7 +134,11 @@ def _python_collapse_pass(w, repair=False):
         touched.update(ring | {a})
         done += 1
     if done:
-        w._compact(removed)
+        keep = [i for i in range(len(w.x)) if i not in removed]
+        new_index = {old: new for new, old in enumerate(keep)}
+        w.x = [w.x[i] for i in keep]
+        w.faces = [[new_index[v] for v in f] for f, al in zip(w.faces, w.alive) if al]
+        w.alive = [True] * len(w.faces)
     w.build()
     return done
 
@@ -262,3 +266,19 @@ def test_triangle_angle_kernel_is_the_remesher_s():
     # the equilateral triangle: 60 degrees
     eq = np.array([[0, 0, 0], [1, 0, 0], [0.5, math.sqrt(3) / 2, 0]])
     assert remesh_kernels.tri_min_angle(eq, 0, 1, 2) == pytest.approx(60.0, abs=1e-9)
+
+
+def test_two_ring_sizes_and_edge_list_are_the_python_ones():
+    from vesiclekit.tri.measures import _edges
+    w = _meshes_to_flip()[1]
+    ref = []
+    for v in range(len(w.x)):
+        two = set(w.nb[v])
+        for u in w.nb[v]:
+            two |= w.nb[u]
+        ref.append(len(two))
+    sizes = remesh_kernels.two_ring_sizes(w._F, len(w.x))
+    assert sizes.tolist() == ref
+    assert len(set(ref)) > 3
+    F = np.array(w.faces)
+    assert np.array_equal(remesher._edge_list(F, len(w.x)), _edges(F))

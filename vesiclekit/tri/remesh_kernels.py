@@ -35,7 +35,8 @@ import numpy as np
 from vesiclekit.config import jit
 
 __all__ = ["quadric_points", "graded_sizing", "flip_edges", "tri_min_angle",
-           "collapse_faces", "collapse_edges", "split_edges"]
+           "collapse_faces", "collapse_edges", "split_edges",
+           "two_ring_sizes"]
 
 
 @jit
@@ -640,3 +641,30 @@ def split_edges(x, faces, ca, cb, m, bounds):
                             np.ascontiguousarray(m, dtype=float),
                             float(bounds.min_angle_deg), int(bounds.max_valence)))
     return X[:n + done], F[:nf + 2 * done], done
+
+
+@jit
+def _two_ring_sizes(faces, n):
+    nbr, out, cnt = _rings(faces, n)
+    mark = np.full(n, -1, np.int64)
+    size = np.zeros(n, np.int64)
+    for v in range(n):
+        k = 0
+        for s in range(cnt[v]):
+            w = nbr[v, s]
+            if mark[w] != v:
+                mark[w] = v
+                k += 1
+            for t in range(cnt[w]):
+                u = nbr[w, t]
+                if mark[u] != v:
+                    mark[u] = v
+                    k += 1
+        size[v] = k
+    return size
+
+
+def two_ring_sizes(faces, n):
+    """Points in each node's two-ring, the node included (N,), of the closed mesh
+    ``faces`` (M, 3) on ``n`` nodes: the one-ring and the one-rings of its nodes."""
+    return _two_ring_sizes(np.ascontiguousarray(faces, dtype=np.int64), int(n))

@@ -19,7 +19,7 @@ import numpy as np
 from vesiclekit.errors import check_int
 from vesiclekit.tri.measures import _edges, angles_deg, manifold_problems, mesh_statistics
 from vesiclekit.tri.remesh_kernels import (collapse_edges, collapse_faces, flip_edges,
-                                           split_edges)
+                                           split_edges, two_ring_sizes)
 from vesiclekit.tri.sizing import Bounds
 from vesiclekit.tri.surfaces import MeshSurface, Spheroid
 
@@ -220,25 +220,20 @@ class _Work:
         x = X.copy()
         done, alive, removed = collapse_edges(F, x, self.h, ca, cb, m, ref, ptr,
                                               not repair, self.bounds)
-        if done:
-            self.x = list(x)
-            self.faces = F.tolist()
-            self.alive = alive.tolist()
-            self._compact(set(np.flatnonzero(removed).tolist()))
+        if done:   # the removed nodes out, the others renumbered in order
+            keep = ~removed
+            index = np.cumsum(keep) - 1
+            self.x = list(x[keep])
+            self.faces = index[F[alive]].tolist()
+            self.alive = [True] * len(self.faces)
         self.build()
         return done
 
     def sparse_nodes(self) -> set:
         """Nodes whose two-ring has fewer than ``MIN_TWO_RING`` points (the quartic jet
-        fit of the geometry needs 14): clusters of valence-5 nodes."""
-        out = set()
-        for v in range(len(self.x)):
-            two = set(self.nb[v])
-            for w in self.nb[v]:
-                two |= self.nb[w]
-            if len(two) < MIN_TWO_RING:
-                out.add(v)
-        return out
+        fit of the geometry needs 14): clusters of valence-5 nodes
+        (:func:`~vesiclekit.tri.remesh_kernels.two_ring_sizes` of the last build)."""
+        return set(np.flatnonzero(two_ring_sizes(self._F, self._n) < MIN_TWO_RING).tolist())
 
     def project_normals(self, points):
         """The surface normals near ``points`` (M, 3)."""
@@ -265,13 +260,6 @@ class _Work:
                 n += np.cross(p[1] - p[0], p[2] - p[0])
         return n / np.linalg.norm(n)
 
-    def _compact(self, removed):
-        keep = [i for i in range(len(self.x)) if i not in removed]
-        new_index = {old: new for new, old in enumerate(keep)}
-        self.x = [self.x[i] for i in keep]
-        self.faces = [[new_index[v] for v in f] for f, al in zip(self.faces, self.alive) if al]
-        self.alive = [True] * len(self.faces)
-
     # -- flip ---------------------------------------------------------------
     def flip_pass(self) -> int:
         """Flip edges toward valence 6 (:func:`vesiclekit.tri.remesh_kernels.flip_edges`)."""
@@ -287,7 +275,7 @@ class _Work:
         X = np.array(self.x)
         if self.F is None:      # the connectivity is that of the last build
             self.F = self._F
-            self.E = _edges(self.F)
+            self.E = _edge_list(self.F, len(X))
         new = relaxed_positions(X, self.F, self.h, step, self.bounds,
                                 normals=getattr(self.project, "normals", None),
                                 centroid=CENTROID_WEIGHT, edges=self.E)
@@ -298,6 +286,14 @@ class _Work:
         self.X = new
         self.h = self.sizing(new)      # the connectivity is unchanged
         return moved
+
+
+def _edge_list(F, n):
+    """The edges of faces ``F`` of ``n`` nodes, each once as ``(a, b)``, ``a < b``, in
+    lexicographic order (:func:`vesiclekit.tri.measures._edges`, by integer keys)."""
+    e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), 1)
+    key = np.unique(e[:, 0] * n + e[:, 1])
+    return np.stack([key // n, key % n], axis=1)
 
 
 def _vertex_normals(X, F):
