@@ -267,6 +267,8 @@ class TriModel(StateChecks, MembraneModel):
         history = getattr(self, "_mesh_history", None) or [self.mesh0.faces]
         self._mesh_history = history + [np.asarray(mesh.faces)]
         self.mesh0 = mesh
+        if previous is not None:   # the new mesh's geometry, kept for the state it starts at
+            self._last_geometry = (mesh, np.array(mesh.vertices, dtype=float).ravel(), new)
         if self.stabilizer is not None:
             self.stabilizer = PassiveStabilizer(mesh.edges)
         self._cache = None
