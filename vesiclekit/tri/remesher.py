@@ -18,7 +18,7 @@ import numpy as np
 
 from vesiclekit.errors import check_int
 from vesiclekit.tri.measures import _edges, angles_deg, manifold_problems, mesh_statistics
-from vesiclekit.tri.remesh_kernels import (collapse_edges, collapse_faces, flip_edges,
+from vesiclekit.tri.remesh_passes import (collapse_edges, collapse_faces, flip_edges,
                                            split_edges, two_ring_sizes)
 from vesiclekit.tri.sizing import Bounds
 from vesiclekit.tri.surfaces import MeshSurface, Spheroid
@@ -153,7 +153,7 @@ class _Work:
     # -- split ------------------------------------------------------------
     def split_pass(self) -> int:
         """Split edges longer than 4/3 of the target at their projected midpoint, longest
-        (relative to the target) first (:func:`~vesiclekit.tri.remesh_kernels.split_edges`)."""
+        (relative to the target) first (:func:`~vesiclekit.tri.remesh_passes.split_edges`)."""
         a, b, L, t = self._edge_table()
         sel = L > 4.0 / 3.0 * t
         cand = sorted(zip((-L[sel] / t[sel]).tolist(), a[sel].tolist(), b[sel].tolist()))
@@ -185,10 +185,11 @@ class _Work:
         ``repair``: collapse each node of valence below ``min_valence`` (a split's new
         node that no flip raised) into a neighbour, at that neighbour's position.
 
-        The candidates are taken shortest first (:func:`~vesiclekit.tri.remesh_kernels.collapse_edges`);
-        the points they collapse into and the surface normals at the centroids of the
-        faces each would leave are found for all of them at once (a collapse changes
-        nothing around a later candidate it does not make it skip)."""
+        The candidates are taken shortest first
+        (:func:`~vesiclekit.tri.remesh_passes.collapse_edges`); the points they collapse
+        into and the surface normals at the centroids of the faces each would leave are
+        found for all of them at once (a collapse changes nothing around a later
+        candidate it does not make it skip)."""
         cand = []
         if repair:
             sparse = self.sparse_nodes() if repair == "two-ring" else set()
@@ -232,7 +233,7 @@ class _Work:
     def sparse_nodes(self) -> set:
         """Nodes whose two-ring has fewer than ``MIN_TWO_RING`` points (the quartic jet
         fit of the geometry needs 14): clusters of valence-5 nodes
-        (:func:`~vesiclekit.tri.remesh_kernels.two_ring_sizes` of the last build)."""
+        (:func:`~vesiclekit.tri.remesh_passes.two_ring_sizes` of the last build)."""
         return set(np.flatnonzero(two_ring_sizes(self._F, self._n) < MIN_TWO_RING).tolist())
 
     def project_normals(self, points):
@@ -262,7 +263,7 @@ class _Work:
 
     # -- flip ---------------------------------------------------------------
     def flip_pass(self) -> int:
-        """Flip edges toward valence 6 (:func:`vesiclekit.tri.remesh_kernels.flip_edges`)."""
+        """Flip edges toward valence 6 (:func:`vesiclekit.tri.remesh_passes.flip_edges`)."""
         F = self._F.copy()      # the faces of the last build
         done = flip_edges(self.X, F, self.bounds)
         self.faces = F.tolist()

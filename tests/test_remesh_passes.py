@@ -1,18 +1,18 @@
-"""The remesher's numba passes (vesiclekit.tri.remesh_kernels) against the plain Python
+"""The remesher's numba passes (vesiclekit.tri.remesh_passes) against the plain Python
 loops they replace, operation for operation: the same faces in the same order."""
 import math
 
 import numpy as np
 import pytest
 
-from vesiclekit.tri import remesh_kernels, remesher, sizing, surfaces
+from vesiclekit.tri import remesh_passes, remesher, sizing, surfaces
 from vesiclekit.tri.geometry import surface_geometry
 from vesiclekit.tri.mesh import TriMesh, icosphere
 
 
 def _python_flip_pass(w):
     """The remesher's edge-flip pass as a Python loop over the half-edge dict (the
-    reference of :func:`remesh_kernels.flip_edges`)."""
+    reference of :func:`remesh_passes.flip_edges`)."""
     done = 0
     bnd = w.bounds
     locked = set()
@@ -79,7 +79,7 @@ def _python_collapse_ok(w, new, old, m, a):
 
 def _python_collapse_pass(w, repair=False):
     """The remesher's collapse pass as a Python loop (the reference of
-    :func:`remesh_kernels.collapse_edges`); returns the collapses and leaves ``w``
+    :func:`remesh_passes.collapse_edges`); returns the collapses and leaves ``w``
     compacted and built again."""
     cand = []
     if repair:
@@ -183,7 +183,7 @@ def test_collapse_kernel_is_the_python_collapse_pass(surface):
 
 def _python_split_pass(w):
     """The remesher's split pass as a Python loop (the reference of
-    :func:`remesh_kernels.split_edges`)."""
+    :func:`remesh_passes.split_edges`)."""
     a, b, L, t = w._edge_table()
     sel = L > 4.0 / 3.0 * t
     cand = sorted(zip((-L[sel] / t[sel]).tolist(), a[sel].tolist(), b[sel].tolist()))
@@ -251,7 +251,7 @@ def _meshes_to_flip():
 def test_flip_kernel_is_the_python_flip_pass(case):
     w = _meshes_to_flip()[case]
     F = np.array(w.faces, dtype=np.int64)
-    done = remesh_kernels.flip_edges(w.X, F, w.bounds)
+    done = remesh_passes.flip_edges(w.X, F, w.bounds)
     ref = _python_flip_pass(w)
     assert done == ref and done > 20
     assert np.array_equal(F, np.array(w.faces))
@@ -262,10 +262,10 @@ def test_triangle_angle_kernel_is_the_remesher_s():
     x = rng.standard_normal((60, 3))
     for i, j, k in rng.integers(0, 60, (200, 3)):
         ref = remesher._Work._tri_min_angle(x[i], x[j], x[k])
-        assert remesh_kernels.tri_min_angle(x, i, j, k) == ref
+        assert remesh_passes.tri_min_angle(x, i, j, k) == ref
     # the equilateral triangle: 60 degrees
     eq = np.array([[0, 0, 0], [1, 0, 0], [0.5, math.sqrt(3) / 2, 0]])
-    assert remesh_kernels.tri_min_angle(eq, 0, 1, 2) == pytest.approx(60.0, abs=1e-9)
+    assert remesh_passes.tri_min_angle(eq, 0, 1, 2) == pytest.approx(60.0, abs=1e-9)
 
 
 def test_two_ring_sizes_and_edge_list_are_the_python_ones():
@@ -277,7 +277,7 @@ def test_two_ring_sizes_and_edge_list_are_the_python_ones():
         for u in w.nb[v]:
             two |= w.nb[u]
         ref.append(len(two))
-    sizes = remesh_kernels.two_ring_sizes(w._F, len(w.x))
+    sizes = remesh_passes.two_ring_sizes(w._F, len(w.x))
     assert sizes.tolist() == ref
     assert len(set(ref)) > 3
     F = np.array(w.faces)
