@@ -282,3 +282,14 @@ def test_two_ring_sizes_and_edge_list_are_the_python_ones():
     assert len(set(ref)) > 3
     F = np.array(w.faces)
     assert np.array_equal(remesher._edge_list(F, len(w.x)), _edges(F))
+
+
+def test_shortest_edges_is_the_minimum_over_each_node_s_edges():
+    rng = np.random.default_rng(5)
+    e = rng.integers(0, 40, (300, 2))
+    L = rng.random(300)
+    ref = np.full(45, np.inf)
+    np.minimum.at(ref, e[:, 0], L)
+    np.minimum.at(ref, e[:, 1], L)
+    out = remesh_passes.shortest_edges(e, L, 45)
+    assert np.array_equal(out, ref) and np.isinf(out[40:]).all()

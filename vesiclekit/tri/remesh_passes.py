@@ -24,7 +24,7 @@ import numpy as np
 from vesiclekit.config import jit
 
 __all__ = ["tri_min_angle", "flip_edges", "collapse_faces", "collapse_edges", "split_edges",
-           "two_ring_sizes"]
+           "two_ring_sizes", "shortest_edges"]
 
 
 @jit
@@ -561,3 +561,21 @@ def two_ring_sizes(faces, n):
     """Points in each node's two-ring, the node included (N,), of the closed mesh
     ``faces`` (M, 3) on ``n`` nodes: the one-ring and the one-rings of its nodes."""
     return _two_ring_sizes(np.ascontiguousarray(faces, dtype=np.int64), int(n))
+
+
+@jit
+def _shortest_edges(e, L, out):
+    for k in range(e.shape[0]):
+        for s in range(2):
+            i = e[k, s]
+            if L[k] < out[i]:
+                out[i] = L[k]
+
+
+def shortest_edges(e, L, n):
+    r"""The length of the shortest edge at each of ``n`` nodes (inf at a node of no edge):
+    :math:`\min_{j} \ell_{ij}` over the edges ``e`` (E, 2) of lengths ``L`` (E,)."""
+    out = np.full(int(n), np.inf)
+    _shortest_edges(np.ascontiguousarray(e, dtype=np.int64),
+                    np.ascontiguousarray(L, dtype=float), out)
+    return out

@@ -19,7 +19,7 @@ import numpy as np
 from vesiclekit.errors import check_int
 from vesiclekit.tri.measures import _edges, angles_deg, manifold_problems, mesh_statistics
 from vesiclekit.tri.remesh_passes import (collapse_edges, collapse_faces, flip_edges,
-                                           split_edges, two_ring_sizes)
+                                           shortest_edges, split_edges, two_ring_sizes)
 from vesiclekit.tri.sizing import Bounds
 from vesiclekit.tri.surfaces import MeshSurface, Spheroid
 
@@ -349,9 +349,7 @@ def relaxed_positions(X, F, h, step, bounds: Bounds, normals=None, normal_of=Non
                                                  else _vertex_normals(X, F))
     disp -= np.einsum("ij,ij->i", disp, n)[:, None] * n
     # never more than a fifth of the shortest edge at the node
-    lmin = np.full(len(X), np.inf)
-    np.minimum.at(lmin, e[:, 0], L)
-    np.minimum.at(lmin, e[:, 1], L)
+    lmin = shortest_edges(e, L, len(X))
     disp *= step
     size = np.linalg.norm(disp, axis=1)
     scale = np.minimum(1.0, 0.2 * lmin / np.maximum(size, 1e-300))
