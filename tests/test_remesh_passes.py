@@ -10,6 +10,57 @@ from vesiclekit.tri.geometry import surface_geometry
 from vesiclekit.tri.mesh import TriMesh, icosphere
 
 
+def _face_normal(p):
+    ax, ay, az = float(p[1][0] - p[0][0]), float(p[1][1] - p[0][1]), float(p[1][2] - p[0][2])
+    bx, by, bz = float(p[2][0] - p[0][0]), float(p[2][1] - p[0][1]), float(p[2][2] - p[0][2])
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+def _tri_min_angle(p0, p1, p2):
+    """Smallest angle (deg) of a triangle, by the law of cosines on plain floats."""
+    ax, ay, az = float(p0[0]), float(p0[1]), float(p0[2])
+    bx, by, bz = float(p1[0]), float(p1[1]), float(p1[2])
+    cx, cy, cz = float(p2[0]), float(p2[1]), float(p2[2])
+    a2 = (bx - cx) ** 2 + (by - cy) ** 2 + (bz - cz) ** 2
+    b2 = (ax - cx) ** 2 + (ay - cy) ** 2 + (az - cz) ** 2
+    c2 = (ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2
+    if a2 == 0.0 or b2 == 0.0 or c2 == 0.0:
+        return 0.0
+    if a2 <= b2 and a2 <= c2:
+        s2, u2, v2 = a2, b2, c2
+    elif b2 <= c2:
+        s2, u2, v2 = b2, a2, c2
+    else:
+        s2, u2, v2 = c2, a2, b2
+    cosv = (u2 + v2 - s2) / (2.0 * math.sqrt(u2 * v2))
+    return math.degrees(math.acos(max(-1.0, min(1.0, cosv))))
+
+
+def _ok(w, new_tris, old_tris, pos):
+    """New triangles keep the angle bound (or the old worst angle) and do not fold
+    against the old ones."""
+    old_p = [[pos(v) for v in t] for t in old_tris]
+    bound = min(w.bounds.min_angle_deg, min(_tri_min_angle(*p) for p in old_p))
+    sx = sy = sz = 0.0
+    for p in old_p:
+        nx, ny, nz = _face_normal(p)
+        sx, sy, sz = sx + nx, sy + ny, sz + nz
+    ss = sx * sx + sy * sy + sz * sz
+    for t in new_tris:
+        p = [pos(v) for v in t]
+        if _tri_min_angle(*p) < bound - 1e-9:
+            return False
+        nx, ny, nz = _face_normal(p)
+        if nx * sx + ny * sy + nz * sz <= 0.3 * math.sqrt((nx * nx + ny * ny + nz * nz) * ss):
+            return False
+    return True
+
+
+def _opposite(w, k, a, b):
+    f = w.faces[k]
+    return f[0] + f[1] + f[2] - a - b
+
+
 def _python_flip_pass(w):
     """The remesher's edge-flip pass as a Python loop over the half-edge dict (the
     reference of :func:`remesh_passes.flip_edges`)."""
@@ -22,7 +73,7 @@ def _python_flip_pass(w):
         k2 = w.he[(b, a)]
         if k2 in locked:
             continue
-        c, d = w.opposite(k1, a, b), w.opposite(k2, b, a)
+        c, d = _opposite(w, k1, a, b), _opposite(w, k2, b, a)
         if c == d or d in w.nb[c]:
             continue
         va, vb, vc, vd = (len(w.nb[v]) for v in (a, b, c, d))
@@ -36,11 +87,11 @@ def _python_flip_pass(w):
         old = [(a, b, c), (b, a, d)]
         new = [(a, d, c), (d, b, c)]
         pos = lambda v: w.x[v]
-        old_min = min(w._tri_min_angle(*[pos(v) for v in t]) for t in old)
-        new_min = min(w._tri_min_angle(*[pos(v) for v in t]) for t in new)
+        old_min = min(_tri_min_angle(*[pos(v) for v in t]) for t in old)
+        new_min = min(_tri_min_angle(*[pos(v) for v in t]) for t in new)
         better = after < before and new_min >= min(bnd.min_angle_deg, old_min)
         better = better or (after == before and new_min > old_min + 1.0)
-        if not better or not w._ok(new, old, pos):
+        if not better or not _ok(w, new, old, pos):
             continue
         w.faces[k1] = [a, d, c]
         w.faces[k2] = [d, b, c]
@@ -64,10 +115,10 @@ def _cross(u, v):
 def _python_collapse_ok(w, new, old, m, a):
     pos_old = lambda v: w.x[v]
     pos_new = lambda v: m if v == a else w.x[v]
-    old_min = min(w._tri_min_angle(*[pos_old(v) for v in t]) for t in old)
+    old_min = min(_tri_min_angle(*[pos_old(v) for v in t]) for t in old)
     bound = min(w.bounds.min_angle_deg, old_min)
     tris = [[pos_new(v) for v in t] for t in new]
-    if any(w._tri_min_angle(*p) < bound - 1e-9 for p in tris):
+    if any(_tri_min_angle(*p) < bound - 1e-9 for p in tris):
         return False
     refs = w.project_normals([(p[0] + p[1] + p[2]) / 3.0 for p in tris])
     for p, r in zip(tris, refs):
@@ -103,7 +154,7 @@ def _python_collapse_pass(w, repair=False):
         k1, k2 = w.he.get((a, b)), w.he.get((b, a))
         if k1 is None or k2 is None:
             continue
-        c, d = w.opposite(k1, a, b), w.opposite(k2, b, a)
+        c, d = _opposite(w, k1, a, b), _opposite(w, k2, b, a)
         if w.nb[a] & w.nb[b] != {c, d} or len(w.x) - len(removed) <= 6:
             continue
         if len(w.nb[c]) - 1 < bnd.min_valence or len(w.nb[d]) - 1 < bnd.min_valence:
@@ -114,7 +165,7 @@ def _python_collapse_pass(w, repair=False):
         if any(v in touched for v in ring):
             continue
         m = w.x[a] if repair else w.project((0.5 * (w.x[a] + w.x[b]))[None])[0]
-        h_ab = w.target(a, b)
+        h_ab = 0.5 * (w.h[a] + w.h[b])
         if not repair:
             rv = list(ring)
             if (np.linalg.norm(m - w.X[rv], axis=1) > 2.0 / 3.0 * (w.h[rv] + h_ab)).any():
@@ -192,13 +243,13 @@ def _python_split_pass(w):
         k1, k2 = w.he[(a, b)], w.he[(b, a)]
         if k1 in locked or k2 in locked:
             continue
-        c, d = w.opposite(k1, a, b), w.opposite(k2, b, a)
+        c, d = _opposite(w, k1, a, b), _opposite(w, k2, b, a)
         if len(w.nb[c]) + 1 > w.bounds.max_valence or len(w.nb[d]) + 1 > w.bounds.max_valence:
             continue
         m = w.project((0.5 * (w.x[a] + w.x[b]))[None])[0]
         pos = lambda v, m=m: m if v == -1 else w.x[v]
         new = [(a, -1, c), (-1, b, c), (b, -1, d), (-1, a, d)]
-        if not w._ok(new, [(a, b, c), (b, a, d)], pos):
+        if not _ok(w, new, [(a, b, c), (b, a, d)], pos):
             continue
         mi = len(w.x)
         w.x.append(m)
@@ -261,7 +312,7 @@ def test_triangle_angle_kernel_is_the_remesher_s():
     rng = np.random.default_rng(1)
     x = rng.standard_normal((60, 3))
     for i, j, k in rng.integers(0, 60, (200, 3)):
-        ref = remesher._Work._tri_min_angle(x[i], x[j], x[k])
+        ref = _tri_min_angle(x[i], x[j], x[k])
         assert remesh_passes.tri_min_angle(x, i, j, k) == ref
     # the equilateral triangle: 60 degrees
     eq = np.array([[0, 0, 0], [1, 0, 0], [0.5, math.sqrt(3) / 2, 0]])

@@ -38,7 +38,7 @@ def tri_min_angle(x, i, j, k):
 def _min_angle(ax, ay, az, bx, by, bz, cx, cy, cz):
     r"""Smallest angle (deg) of a triangle, by the law of cosines,
     :math:`\cos\theta = (u^2 + v^2 - s^2)/(2uv)` opposite the shortest side
-    :math:`s` (the operations of :meth:`vesiclekit.tri.remesher._Work._tri_min_angle`)."""
+    :math:`s` (no angle is computed for a degenerate one: 0)."""
     a2 = (bx - cx) ** 2 + (by - cy) ** 2 + (bz - cz) ** 2
     b2 = (ax - cx) ** 2 + (ay - cy) ** 2 + (az - cz) ** 2
     c2 = (ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2

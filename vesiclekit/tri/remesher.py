@@ -24,13 +24,6 @@ from vesiclekit.tri.sizing import Bounds
 from vesiclekit.tri.surfaces import MeshSurface, Spheroid
 
 
-def _face_normal(p):
-    """Unnormalised normal :math:`(p_1 - p_0)\times(p_2 - p_0)` of a triangle, as floats."""
-    ax, ay, az = float(p[1][0] - p[0][0]), float(p[1][1] - p[0][1]), float(p[1][2] - p[0][2])
-    bx, by, bz = float(p[2][0] - p[0][0]), float(p[2][1] - p[0][1]), float(p[2][2] - p[0][2])
-    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-
-
 #: Fewest points (the node included) of a node's two-ring: the quartic jet fit of the
 #: geometry has 14 coefficients.
 MIN_TWO_RING = 15
@@ -88,14 +81,6 @@ class _Work:
             self._nb = [set(ring[cut[v]:cut[v + 1]]) for v in range(self._n)]
         return self._nb
 
-    def opposite(self, k, a, b):
-        """The third node of face ``k`` (whose other two are ``a`` and ``b``)."""
-        f = self.faces[k]
-        return f[0] + f[1] + f[2] - a - b
-
-    def target(self, a, b):
-        return 0.5 * (self.h[a] + self.h[b])
-
     def _edge_table(self):
         """Each edge once (``a < b``, in half-edge order): its ends, length and target."""
         tail, head = self._F.ravel(), self._F[:, [1, 2, 0]].ravel()
@@ -108,47 +93,6 @@ class _Work:
     def length(self, a, b):
         d = self.x[a] - self.x[b]
         return math.sqrt(float(d @ d))
-
-    # -- checks ---------------------------------------------------------
-    @staticmethod
-    def _tri_min_angle(p0, p1, p2):
-        """Smallest angle (deg) of a triangle, by the law of cosines on plain floats."""
-        ax, ay, az = float(p0[0]), float(p0[1]), float(p0[2])
-        bx, by, bz = float(p1[0]), float(p1[1]), float(p1[2])
-        cx, cy, cz = float(p2[0]), float(p2[1]), float(p2[2])
-        a2 = (bx - cx) ** 2 + (by - cy) ** 2 + (bz - cz) ** 2
-        b2 = (ax - cx) ** 2 + (ay - cy) ** 2 + (az - cz) ** 2
-        c2 = (ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2
-        if a2 == 0.0 or b2 == 0.0 or c2 == 0.0:
-            return 0.0
-        # the smallest angle is opposite the shortest side
-        if a2 <= b2 and a2 <= c2:
-            s2, u2, v2 = a2, b2, c2
-        elif b2 <= c2:
-            s2, u2, v2 = b2, a2, c2
-        else:
-            s2, u2, v2 = c2, a2, b2
-        cosv = (u2 + v2 - s2) / (2.0 * math.sqrt(u2 * v2))
-        return math.degrees(math.acos(max(-1.0, min(1.0, cosv))))
-
-    def _ok(self, new_tris, old_tris, pos):
-        """New triangles keep the angle bound (or the old worst angle) and do not fold
-        against the old ones."""
-        old_p = [[pos(v) for v in t] for t in old_tris]
-        bound = min(self.bounds.min_angle_deg, min(self._tri_min_angle(*p) for p in old_p))
-        sx = sy = sz = 0.0
-        for p in old_p:
-            nx, ny, nz = _face_normal(p)
-            sx, sy, sz = sx + nx, sy + ny, sz + nz
-        ss = sx * sx + sy * sy + sz * sz
-        for t in new_tris:
-            p = [pos(v) for v in t]
-            if self._tri_min_angle(*p) < bound - 1e-9:
-                return False
-            nx, ny, nz = _face_normal(p)
-            if nx * sx + ny * sy + nz * sz <= 0.3 * math.sqrt((nx * nx + ny * ny + nz * nz) * ss):
-                return False
-        return True
 
     # -- split ------------------------------------------------------------
     def split_pass(self) -> int:
