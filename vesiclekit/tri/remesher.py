@@ -18,21 +18,10 @@ import numpy as np
 
 from vesiclekit.errors import check_int
 from vesiclekit.tri.measures import _edges, angles_deg, manifold_problems, mesh_statistics
+from vesiclekit.tri.remesh_passes import (collapse_edges, collapse_faces, flip_edges,
+                                           shortest_edges, split_edges, two_ring_sizes)
 from vesiclekit.tri.sizing import Bounds
 from vesiclekit.tri.surfaces import MeshSurface, Spheroid
-
-
-def _cross(u, v):
-    """Cross product of two 3-vectors (plain floats: numpy's is slow for one pair)."""
-    return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
-                     u[0] * v[1] - u[1] * v[0]])
-
-
-def _face_normal(p):
-    """Unnormalised normal :math:`(p_1 - p_0)\times(p_2 - p_0)` of a triangle, as floats."""
-    ax, ay, az = float(p[1][0] - p[0][0]), float(p[1][1] - p[0][1]), float(p[1][2] - p[0][2])
-    bx, by, bz = float(p[2][0] - p[0][0]), float(p[2][1] - p[0][1]), float(p[2][2] - p[0][2])
-    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
 #: Fewest points (the node included) of a node's two-ring: the quartic jet fit of the
@@ -54,38 +43,49 @@ class _Work:
 
     # -- connectivity ----------------------------------------------------
     def build(self):
-        """Half-edge map (i, j) -> face, the one-ring of every vertex, the targets."""
+        """The faces as an array, the targets; the half-edge map and the one-rings are
+        made from these faces when first asked for (:attr:`he`, :attr:`nb`: the passes in
+        numba need neither)."""
         faces = [f for f, a in zip(self.faces, self.alive) if a]
         self.faces = faces
         self.alive = [True] * len(faces)
-        # half-edges in face order (the passes visit them in this order)
-        F = np.array(faces, dtype=np.int64).reshape(-1, 3)
-        tail, head = F.ravel().tolist(), F[:, [1, 2, 0]].ravel().tolist()
-        self.he = dict(zip(zip(tail, head), np.repeat(np.arange(len(F)), 3).tolist()))
-        # one-rings: a closed mesh has every half-edge's twin, so the heads of the
-        # half-edges leaving a node are its neighbours
-        t, hd = F.ravel(), F[:, [1, 2, 0]].ravel()
-        order = np.argsort(t, kind="stable")
-        cut = np.searchsorted(t[order], np.arange(len(self.x) + 1)).tolist()
-        ring = hd[order].tolist()
-        self.nb = [set(ring[cut[v]:cut[v + 1]]) for v in range(len(self.x))]
+        self._F = np.array(faces, dtype=np.int64).reshape(-1, 3)
+        self._n = len(self.x)
+        self._he = self._nb = None
         X = np.array(self.x)
         self.h = self.sizing(X)
         self.X = X
         self.F = self.E = None     # the face and edge arrays of the smoothing (smooth_pass)
 
-    def opposite(self, k, a, b):
-        """The third node of face ``k`` (whose other two are ``a`` and ``b``)."""
-        f = self.faces[k]
-        return f[0] + f[1] + f[2] - a - b
+    @property
+    def he(self) -> dict:
+        """Half-edge map (i, j) -> face of the faces of the last :meth:`build`, in face
+        order (the passes visit them in this order)."""
+        if self._he is None:
+            F = self._F
+            tail, head = F.ravel().tolist(), F[:, [1, 2, 0]].ravel().tolist()
+            self._he = dict(zip(zip(tail, head), np.repeat(np.arange(len(F)), 3).tolist()))
+        return self._he
 
-    def target(self, a, b):
-        return 0.5 * (self.h[a] + self.h[b])
+    @property
+    def nb(self) -> list:
+        """The one-ring (a set) of every node of the last :meth:`build`: a closed mesh has
+        every half-edge's twin, so the heads of the half-edges leaving a node are its
+        neighbours."""
+        if self._nb is None:
+            F = self._F
+            t, hd = F.ravel(), F[:, [1, 2, 0]].ravel()
+            order = np.argsort(t, kind="stable")
+            cut = np.searchsorted(t[order], np.arange(self._n + 1)).tolist()
+            ring = hd[order].tolist()
+            self._nb = [set(ring[cut[v]:cut[v + 1]]) for v in range(self._n)]
+        return self._nb
 
     def _edge_table(self):
         """Each edge once (``a < b``, in half-edge order): its ends, length and target."""
-        ab = np.array([k for k in self.he if k[0] < k[1]], dtype=np.int64).reshape(-1, 2)
-        a, b = ab[:, 0], ab[:, 1]
+        tail, head = self._F.ravel(), self._F[:, [1, 2, 0]].ravel()
+        keep = tail < head
+        a, b = tail[keep], head[keep]
         d = self.X[a] - self.X[b]
         L = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
         return a, b, L, 0.5 * (self.h[a] + self.h[b])
@@ -94,89 +94,46 @@ class _Work:
         d = self.x[a] - self.x[b]
         return math.sqrt(float(d @ d))
 
-    # -- checks ---------------------------------------------------------
-    @staticmethod
-    def _tri_min_angle(p0, p1, p2):
-        """Smallest angle (deg) of a triangle, by the law of cosines on plain floats."""
-        ax, ay, az = float(p0[0]), float(p0[1]), float(p0[2])
-        bx, by, bz = float(p1[0]), float(p1[1]), float(p1[2])
-        cx, cy, cz = float(p2[0]), float(p2[1]), float(p2[2])
-        a2 = (bx - cx) ** 2 + (by - cy) ** 2 + (bz - cz) ** 2
-        b2 = (ax - cx) ** 2 + (ay - cy) ** 2 + (az - cz) ** 2
-        c2 = (ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2
-        if a2 == 0.0 or b2 == 0.0 or c2 == 0.0:
-            return 0.0
-        # the smallest angle is opposite the shortest side
-        if a2 <= b2 and a2 <= c2:
-            s2, u2, v2 = a2, b2, c2
-        elif b2 <= c2:
-            s2, u2, v2 = b2, a2, c2
-        else:
-            s2, u2, v2 = c2, a2, b2
-        cosv = (u2 + v2 - s2) / (2.0 * math.sqrt(u2 * v2))
-        return math.degrees(math.acos(max(-1.0, min(1.0, cosv))))
-
-    def _ok(self, new_tris, old_tris, pos):
-        """New triangles keep the angle bound (or the old worst angle) and do not fold
-        against the old ones."""
-        old_p = [[pos(v) for v in t] for t in old_tris]
-        bound = min(self.bounds.min_angle_deg, min(self._tri_min_angle(*p) for p in old_p))
-        sx = sy = sz = 0.0
-        for p in old_p:
-            nx, ny, nz = _face_normal(p)
-            sx, sy, sz = sx + nx, sy + ny, sz + nz
-        ss = sx * sx + sy * sy + sz * sz
-        for t in new_tris:
-            p = [pos(v) for v in t]
-            if self._tri_min_angle(*p) < bound - 1e-9:
-                return False
-            nx, ny, nz = _face_normal(p)
-            if nx * sx + ny * sy + nz * sz <= 0.3 * math.sqrt((nx * nx + ny * ny + nz * nz) * ss):
-                return False
-        return True
-
     # -- split ------------------------------------------------------------
     def split_pass(self) -> int:
+        """Split edges longer than 4/3 of the target at their projected midpoint, longest
+        (relative to the target) first (:func:`~vesiclekit.tri.remesh_passes.split_edges`)."""
         a, b, L, t = self._edge_table()
         sel = L > 4.0 / 3.0 * t
         cand = sorted(zip((-L[sel] / t[sel]).tolist(), a[sel].tolist(), b[sel].tolist()))
-        locked = set()
-        done = 0
-        for _, a, b in cand:
-            k1, k2 = self.he[(a, b)], self.he[(b, a)]
-            if k1 in locked or k2 in locked:
-                continue
-            c, d = self.opposite(k1, a, b), self.opposite(k2, b, a)
-            if len(self.nb[c]) + 1 > self.bounds.max_valence or \
-                    len(self.nb[d]) + 1 > self.bounds.max_valence:
-                continue
-            m = self.project((0.5 * (self.x[a] + self.x[b]))[None])[0]
-            pos = lambda v, m=m: m if v == -1 else self.x[v]
-            new = [(a, -1, c), (-1, b, c), (b, -1, d), (-1, a, d)]
-            if not self._ok(new, [(a, b, c), (b, a, d)], pos):
-                continue
-            mi = len(self.x)
-            self.x.append(m)
-            self.nb.append({a, b, c, d})
-            self.nb[a].discard(b)
-            self.nb[b].discard(a)
-            for v in (a, b, c, d):
-                self.nb[v].add(mi)
-            self.faces[k1] = [a, mi, c]
-            self.faces[k2] = [b, mi, d]
-            self.faces.append([mi, b, c])
-            self.faces.append([mi, a, d])
-            self.alive += [True, True]
-            locked.update((k1, k2, len(self.faces) - 1, len(self.faces) - 2))
-            done += 1
+        if not cand:
+            self.build()
+            return 0
+        ca = np.array([c[1] for c in cand], dtype=np.int64)
+        cb = np.array([c[2] for c in cand], dtype=np.int64)
+        X, F, done = split_edges(self.X, self._F, ca, cb, self._points(ca, cb), self.bounds)
+        if done:
+            self.x = list(X)
+            self.faces = F.tolist()
+            self.alive = [True] * len(self.faces)
         self.build()
         return done
+
+    def _points(self, ca, cb):
+        """The edge midpoints put on the surface: all at once on a surface whose
+        projection of a point does not depend on the others projected with it, on the
+        others one by one (as a Python loop over the edges asks)."""
+        mid = 0.5 * (self.X[ca] + self.X[cb])
+        if isinstance(self.project, _SurfaceProjector):
+            return self.project(mid)
+        return np.array([self.project(p[None])[0] for p in mid]).reshape(-1, 3)
 
     # -- collapse -----------------------------------------------------------
     def collapse_pass(self, repair: bool = False) -> int:
         """Collapse edges shorter than 4/5 of the target into their projected midpoint;
         ``repair``: collapse each node of valence below ``min_valence`` (a split's new
-        node that no flip raised) into a neighbour, at that neighbour's position."""
+        node that no flip raised) into a neighbour, at that neighbour's position.
+
+        The candidates are taken shortest first
+        (:func:`~vesiclekit.tri.remesh_passes.collapse_edges`); the points they collapse
+        into and the surface normals at the centroids of the faces each would leave are
+        found for all of them at once (a collapse changes nothing around a later
+        candidate it does not make it skip)."""
         cand = []
         if repair:
             sparse = self.sparse_nodes() if repair == "two-ring" else set()
@@ -188,88 +145,40 @@ class _Work:
             sel = L < 0.8 * t
             cand = list(zip((L[sel] / t[sel]).tolist(), ea[sel].tolist(), eb[sel].tolist()))
         cand.sort()
-        vf = [[] for _ in self.x]
-        for k, f in enumerate(self.faces):
-            for v in f:
-                vf[v].append(k)
-        touched = set()
-        removed = set()
-        done = 0
-        bnd = self.bounds
-        for _, a, b in cand:
-            if a in touched or b in touched or a in removed or b in removed:
-                continue
-            k1, k2 = self.he.get((a, b)), self.he.get((b, a))
-            if k1 is None or k2 is None:
-                continue
-            c, d = self.opposite(k1, a, b), self.opposite(k2, b, a)
-            common = self.nb[a] & self.nb[b]
-            if common != {c, d} or len(self.x) - len(removed) <= 6:
-                continue
-            if len(self.nb[c]) - 1 < bnd.min_valence or len(self.nb[d]) - 1 < bnd.min_valence:
-                continue
-            if len(self.nb[a]) + len(self.nb[b]) - 4 > bnd.max_valence:
-                continue
-            ring = (self.nb[a] | self.nb[b]) - {a, b}
-            if any(v in touched for v in ring):
-                continue
-            if repair:
-                m = self.x[a]
-            else:
-                m = self.project((0.5 * (self.x[a] + self.x[b]))[None])[0]
-            # no new edge longer than the split threshold (it would be split back)
-            h_ab = self.target(a, b)
-            if not repair:
-                rv = list(ring)
-                far = np.linalg.norm(m - self.X[rv], axis=1) > 2.0 / 3.0 * (self.h[rv] + h_ab)
-                if far.any():
-                    continue
-            old = [tuple(self.faces[k]) for k in set(vf[a]) | set(vf[b])]
-            new = [tuple(a if v == b else v for v in t) for t in old if not (a in t and b in t)]
-            if not self._collapse_ok(new, old, m, a):
-                continue
-            for k in set(vf[b]):
-                f = self.faces[k]
-                if a in f:
-                    self.alive[k] = False
-                else:
-                    self.faces[k] = [a if v == b else v for v in f]
-            self.x[a] = m
-            removed.add(b)
-            touched.update(ring | {a})
-            done += 1
-        if done:
-            self._compact(removed)
+        if not cand:
+            self.build()
+            return 0
+        ca = np.array([c[1] for c in cand], dtype=np.int64)
+        cb = np.array([c[2] for c in cand], dtype=np.int64)
+        X = self.X
+        at_once = isinstance(self.project, _SurfaceProjector)   # see _points
+        m = X[ca].copy() if repair else self._points(ca, cb)
+        F = self._F.copy()      # the faces of the last build
+        centroids, ptr = collapse_faces(F, X, ca, cb, m)
+        if at_once:
+            ref = self.project_normals(centroids)
+        else:
+            ref = np.zeros((len(centroids), 3))
+            for i in range(len(ca)):
+                if ptr[i + 1] > ptr[i]:
+                    ref[ptr[i]:ptr[i + 1]] = self.project_normals(centroids[ptr[i]:ptr[i + 1]])
+        x = X.copy()
+        done, alive, removed = collapse_edges(F, x, self.h, ca, cb, m, ref, ptr,
+                                              not repair, self.bounds)
+        if done:   # the removed nodes out, the others renumbered in order
+            keep = ~removed
+            index = np.cumsum(keep) - 1
+            self.x = list(x[keep])
+            self.faces = index[F[alive]].tolist()
+            self.alive = [True] * len(self.faces)
         self.build()
         return done
 
     def sparse_nodes(self) -> set:
         """Nodes whose two-ring has fewer than ``MIN_TWO_RING`` points (the quartic jet
-        fit of the geometry needs 14): clusters of valence-5 nodes."""
-        out = set()
-        for v in range(len(self.x)):
-            two = set(self.nb[v])
-            for w in self.nb[v]:
-                two |= self.nb[w]
-            if len(two) < MIN_TWO_RING:
-                out.add(v)
-        return out
-
-    def _collapse_ok(self, new, old, m, a):
-        pos_old = lambda v: self.x[v]
-        pos_new = lambda v: m if v == a else self.x[v]
-        old_min = min(self._tri_min_angle(*[pos_old(v) for v in t]) for t in old)
-        bound = min(self.bounds.min_angle_deg, old_min)
-        tris = [[pos_new(v) for v in t] for t in new]
-        if any(self._tri_min_angle(*p) < bound - 1e-9 for p in tris):
-            return False
-        # no fold: each new face's normal near the surface normal (all in one call)
-        refs = self.project_normals([(p[0] + p[1] + p[2]) / 3.0 for p in tris])
-        for p, ref in zip(tris, refs):
-            nrm = _cross(p[1] - p[0], p[2] - p[0])
-            if nrm @ ref <= 0.5 * math.sqrt(float(nrm @ nrm)):
-                return False
-        return True
+        fit of the geometry needs 14): clusters of valence-5 nodes
+        (:func:`~vesiclekit.tri.remesh_passes.two_ring_sizes` of the last build)."""
+        return set(np.flatnonzero(two_ring_sizes(self._F, self._n) < MIN_TWO_RING).tolist())
 
     def project_normals(self, points):
         """The surface normals near ``points`` (M, 3)."""
@@ -296,55 +205,13 @@ class _Work:
                 n += np.cross(p[1] - p[0], p[2] - p[0])
         return n / np.linalg.norm(n)
 
-    def _compact(self, removed):
-        keep = [i for i in range(len(self.x)) if i not in removed]
-        new_index = {old: new for new, old in enumerate(keep)}
-        self.x = [self.x[i] for i in keep]
-        self.faces = [[new_index[v] for v in f] for f, al in zip(self.faces, self.alive) if al]
-        self.alive = [True] * len(self.faces)
-
     # -- flip ---------------------------------------------------------------
     def flip_pass(self) -> int:
-        done = 0
-        bnd = self.bounds
-        locked = set()
-        for (a, b), k1 in list(self.he.items()):
-            if a > b or k1 in locked:
-                continue
-            k2 = self.he[(b, a)]
-            if k2 in locked:
-                continue
-            c, d = self.opposite(k1, a, b), self.opposite(k2, b, a)
-            if c == d or d in self.nb[c]:
-                continue
-            va, vb, vc, vd = (len(self.nb[v]) for v in (a, b, c, d))
-            if va - 1 < bnd.min_valence or vb - 1 < bnd.min_valence or \
-                    vc + 1 > bnd.max_valence or vd + 1 > bnd.max_valence:
-                continue
-            before = (va - 6) ** 2 + (vb - 6) ** 2 + (vc - 6) ** 2 + (vd - 6) ** 2
-            after = (va - 7) ** 2 + (vb - 7) ** 2 + (vc - 5) ** 2 + (vd - 5) ** 2
-            if after > before:
-                continue
-            old = [(a, b, c), (b, a, d)]
-            new = [(a, d, c), (d, b, c)]
-            pos = lambda v: self.x[v]
-            old_min = min(self._tri_min_angle(*[pos(v) for v in t]) for t in old)
-            new_min = min(self._tri_min_angle(*[pos(v) for v in t]) for t in new)
-            better = after < before and new_min >= min(bnd.min_angle_deg, old_min)
-            better = better or (after == before and new_min > old_min + 1.0)
-            if not better or not self._ok(new, old, pos):
-                continue
-            self.faces[k1] = [a, d, c]
-            self.faces[k2] = [d, b, c]
-            self.nb[a].discard(b)
-            self.nb[b].discard(a)
-            self.nb[c].add(d)
-            self.nb[d].add(c)
-            del self.he[(a, b)], self.he[(b, a)]
-            self.he.update({(a, d): k1, (d, c): k1, (c, a): k1,
-                            (d, b): k2, (b, c): k2, (c, d): k2})
-            locked.update((k1, k2))
-            done += 1
+        """Flip edges toward valence 6 (:func:`vesiclekit.tri.remesh_passes.flip_edges`)."""
+        F = self._F.copy()      # the faces of the last build
+        done = flip_edges(self.X, F, self.bounds)
+        self.faces = F.tolist()
+        self.alive = [True] * len(self.faces)
         self.build()
         return done
 
@@ -352,8 +219,8 @@ class _Work:
     def smooth_pass(self, step: float = 0.3) -> float:
         X = np.array(self.x)
         if self.F is None:      # the connectivity is that of the last build
-            self.F = np.array(self.faces)
-            self.E = _edges(self.F)
+            self.F = self._F
+            self.E = _edge_list(self.F, len(X))
         new = relaxed_positions(X, self.F, self.h, step, self.bounds,
                                 normals=getattr(self.project, "normals", None),
                                 centroid=CENTROID_WEIGHT, edges=self.E)
@@ -364,6 +231,14 @@ class _Work:
         self.X = new
         self.h = self.sizing(new)      # the connectivity is unchanged
         return moved
+
+
+def _edge_list(F, n):
+    """The edges of faces ``F`` of ``n`` nodes, each once as ``(a, b)``, ``a < b``, in
+    lexicographic order (:func:`vesiclekit.tri.measures._edges`, by integer keys)."""
+    e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), 1)
+    key = np.unique(e[:, 0] * n + e[:, 1])
+    return np.stack([key // n, key % n], axis=1)
 
 
 def _vertex_normals(X, F):
@@ -418,9 +293,7 @@ def relaxed_positions(X, F, h, step, bounds: Bounds, normals=None, normal_of=Non
                                                  else _vertex_normals(X, F))
     disp -= np.einsum("ij,ij->i", disp, n)[:, None] * n
     # never more than a fifth of the shortest edge at the node
-    lmin = np.full(len(X), np.inf)
-    np.minimum.at(lmin, e[:, 0], L)
-    np.minimum.at(lmin, e[:, 1], L)
+    lmin = shortest_edges(e, L, len(X))
     disp *= step
     size = np.linalg.norm(disp, axis=1)
     scale = np.minimum(1.0, 0.2 * lmin / np.maximum(size, 1e-300))
