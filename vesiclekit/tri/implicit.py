@@ -45,7 +45,9 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 from scipy.linalg.lapack import dgetrs as _getrs
+from scipy.linalg.lapack import sgetrs as _sgetrs
 
+from vesiclekit.tri.jacobian_kernels import normal_response_matrix
 from vesiclekit.tri.mobility_kernels import normal_single_layer_matrix
 
 
@@ -216,17 +218,13 @@ class NormalLinearisation:
         correction by Woodbury's formula (m more solves, once).
         """
         n = self.A.shape[0]
-        # I - cA formed in one fresh array and factored in place: at a few thousand
-        # nodes every extra N x N temporary (an identity, a copy for LAPACK) costs a
-        # sizeable part of the LU itself
-        W = np.multiply(self.A, -c, order="F")   # LAPACK's order: no copy
-        W[np.diag_indices(n)] += 1.0
-        lu = scipy.linalg.lu_factor(W, overwrite_a=True, check_finite=False)
+        solve_normal = (_MixedPrecisionShift(self.A, c) if n >= MIXED_PRECISION_MIN_NODES
+                        else _DoubleShift(self.A, c))
 
         def solve0(r):
             r = np.asarray(r, dtype=float)
             a = self.normal_part(r)
-            b = _lu_solve(lu, a)
+            b = solve_normal(a)
             return r + self.lift(b - a)
         if self.Q is None:
             return solve0
@@ -238,6 +236,85 @@ class NormalLinearisation:
             x = solve0(r)
             return x + c * (Z @ _lu_solve(small_lu, self.Q.T @ x))
         return solve
+
+
+#: From this many nodes the normal system is factored in single precision and its solves
+#: refined to double (:class:`_MixedPrecisionShift`); below, LAPACK's double LU is cheap.
+MIXED_PRECISION_MIN_NODES = 1000
+
+
+class _DoubleShift:
+    """``a -> (I_N - cA)^{-1} a`` by one dense LU in double precision."""
+
+    def __init__(self, A, c):
+        n = A.shape[0]
+        # I - cA formed in one fresh array and factored in place: at a few thousand
+        # nodes every extra N x N temporary (an identity, a copy for LAPACK) costs a
+        # sizeable part of the LU itself
+        W = np.multiply(A, -c, order="F")   # LAPACK's order: no copy
+        W[np.diag_indices(n)] += 1.0
+        self.lu = scipy.linalg.lu_factor(W, overwrite_a=True, check_finite=False)
+
+    def __call__(self, a):
+        return _lu_solve(self.lu, a)
+
+
+class _MixedPrecisionShift:
+    r"""``a -> (I_N - cA)^{-1} a``: LU in single precision, solves refined to double.
+
+    The factorisation of :math:`W = I - cA` is the dearest part of a stiff step at a few
+    thousand nodes; in single precision it takes less than half the time (half the
+    memory traffic, twice the SIMD width).  Each solve is then refined against the
+    double-precision residual (Wilkinson's iterative refinement),
+
+    .. math:: \mathbf b_{k+1} = \mathbf b_k + \widetilde W^{-1}(\mathbf a - W\mathbf b_k),
+              \qquad W\mathbf b_k = \mathbf b_k - c\,(A\mathbf b_k),
+
+    which contracts the error by about :math:`\epsilon_{32}\,\kappa(W)` per sweep
+    (:math:`\epsilon_{32} = 6\cdot10^{-8}`): the solve is the double-precision
+    :math:`W^{-1}`, a fixed linear map, to ~1e-10, as a W-method needs.  Refinement stops
+    once the last correction is below ``REFINE_RTOL`` of the solution (the error left is
+    about its square); should it not contract (:math:`\kappa(W)` near
+    :math:`1/\epsilon_{32}`), the matrix is factored in double precision instead.
+    """
+
+    #: relative size of the last correction at which the refinement stops
+    REFINE_RTOL = 1e-5
+    MAX_SWEEPS = 6
+
+    def __init__(self, A, c):
+        n = A.shape[0]
+        self.A, self.c = A, float(c)
+        W = np.multiply(A, np.float32(-c), dtype=np.float32, order="F", casting="same_kind")
+        W[np.diag_indices(n)] += np.float32(1.0)
+        self.lu = scipy.linalg.lu_factor(W, overwrite_a=True, check_finite=False)
+        self.double = None
+        self.sweeps = 0
+
+    def _solve32(self, r):
+        x, info = _sgetrs(self.lu[0], self.lu[1], r.astype(np.float32))
+        if info != 0:
+            raise ValueError(f"getrs: illegal argument {-info}")
+        return x.astype(float)
+
+    def __call__(self, a):
+        a = np.asarray(a, dtype=float)
+        if self.double is not None:
+            return self.double(a)
+        b = self._solve32(a)
+        last = np.inf
+        for _ in range(self.MAX_SWEEPS):
+            d = self._solve32(a - b + self.c * (self.A @ b))
+            b += d
+            self.sweeps += 1
+            size = float(np.max(np.abs(d)))
+            if size <= self.REFINE_RTOL * float(np.max(np.abs(b))):
+                return b
+            if size >= 0.5 * last:   # not contracting: W is too ill-conditioned
+                break
+            last = size
+        self.double = _DoubleShift(self.A, self.c)
+        return self.double(a)
 
 
 def _lu_solve(lu_piv, b):
@@ -281,8 +358,10 @@ def rigid_response(model, y, eps: float = 1e-6):
     :math:`J\mathbf t_x = J\mathbf t_y = 0`, and equivariant under rotations about
     the vertical, :math:`\mathbf F(R\mathbf y) = R\mathbf F(\mathbf y)`, so the
     rotation about :math:`\mathbf e_z` gives :math:`\mathbf e_z\times\mathbf F_i`
-    at each node.  The vertical translation and the two tilts are central differences
-    of the rhs (7 evaluations with F itself), the tangential stabiliser solved tightly
+    at each node.  The vertical translation and the two tilts are forward differences
+    of the rhs (4 evaluations with F itself; their truncation error, ~1e-6 relative at
+    ``eps`` = 1e-6, is far below what a W-method asks of its matrix), the tangential
+    stabiliser solved tightly
     so that its CG tolerance does not pollute the differences.  With ``C = QR`` (the raw columns),
     :math:`JQ = (JC) R^{-1}`.
     """
@@ -303,8 +382,7 @@ def rigid_response(model, y, eps: float = 1e-6):
         for k in (2, 3, 4):
             size = float(np.linalg.norm(C[:, k]))
             q = C[:, k] / size
-            JC[:, k] = size * (model.rhs(0.0, y + eps * q)
-                               - model.rhs(0.0, y - eps * q)) / (2.0 * eps)
+            JC[:, k] = size * (model.rhs(0.0, y + eps * q) - f0.ravel()) / eps
     finally:
         if stab_model is not None:
             stab_model.rtol = old_rtol
@@ -321,9 +399,8 @@ def normal_linearisation(model, y) -> NormalLinearisation:
     S = normal_single_layer_matrix(p, nrm, w, bool(model.terms.wall),
                                    getattr(model, "_image_width2", None))
     L, u, v = traction_linearisation(model, y, geom)
-    SL = (L.T @ S.T).T + (S @ u) @ v.T
-    # no discrete volume flux: u_n - <u_n> (area average)
-    SL -= np.outer(np.ones(p.shape[0]), (w @ SL) / w.sum())
+    # P (S L + (S u) v^T), P: no discrete volume flux, u_n - <u_n> (area average)
+    SL = normal_response_matrix(S, L, u, v, w)
     # the passive tangential field is linear in u.n: without its response in J the
     # tangential motion that the stiff normal velocities drive is integrated explicitly,
     # and its error holds the step (vesiclekit.tri.stabilize.PassiveStabilizer.response)

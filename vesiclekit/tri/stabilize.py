@@ -118,7 +118,8 @@ class PassiveStabilizer:
         motion: the least-squares problem of :meth:`tangential_velocity` with its
         right-hand side written as a matrix.  The map must be linear to the accuracy of
         the Jacobian's products and is applied at every stage solve, so the sparse normal
-        matrix is factorised once (a direct solve, exact to rounding), and the model's
+        matrix is factorised once (a direct solve, exact to rounding; a Cholesky-like LU
+        without pivoting, M being positive definite), and the model's
         stabiliser, with its warm start, is left as it is."""
         import scipy.sparse as sp
         from scipy.sparse.linalg import splu
@@ -140,7 +141,11 @@ class PassiveStabilizer:
                           shape=(ne, N))
         size2 = float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1)))
         M = (A.T @ A + (self.epsilon / size2) * sp.identity(2 * N)).tocsc()
-        lu = splu(M, permc_spec="MMD_AT_PLUS_A")
+        # M is symmetric positive definite: no pivoting is needed, and SuperLU's symmetric
+        # mode keeps the minimum-degree ordering of M + M^T on both sides (the unsymmetric
+        # default lets partial pivoting undo it: several times the fill and the time)
+        lu = splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                  options={"SymmetricMode": True})
         G = (A.T @ C).tocsr()
 
         def tangential(a):
