@@ -332,7 +332,7 @@ def rigid_motions(points) -> np.ndarray:
 
 
 def _rigid_columns(points) -> np.ndarray:
-    """The translations along x, y, z and the rotations about axes through the mean
+    r"""The translations along x, y, z and the rotations about axes through the mean
     node, :math:`\mathbf e_k\times(\mathbf x_i - \bar{\mathbf x})`, as 3N x 6 columns."""
     x = np.asarray(points, dtype=float)
     d = x - x.mean(axis=0)
