@@ -36,8 +36,10 @@ Its shifted systems reduce to the normal space,
 .. math:: (I - c\mathcal N A\mathcal N^T)^{-1} r = r - \mathcal N\mathcal N^T r
           + \mathcal N\,(I_N - cA)^{-1}\mathcal N^T r ,
 
-one dense LU of an N x N matrix (N nodes, not 3N), and Woodbury's formula for the
-rank-6 part.
+one dense LU of an N x N matrix (N nodes, not 3N; from a thousand nodes in single
+precision, each solve refined to the double-precision residual, :class:`_MixedPrecisionShift`),
+and Woodbury's formula for the rank-6 part.  The matrix ``A`` itself is formed in one
+blocked pass (:mod:`vesiclekit.tri.jacobian_kernels`).
 """
 from __future__ import annotations
 
@@ -214,8 +216,10 @@ class NormalLinearisation:
         One LU of :math:`I_N - cA`: with :math:`\mathcal N^T\mathcal N = I` and
         :math:`\mathcal N^T\mathcal T = 0`,
         :math:`(I - cJ_0)^{-1} r = r + (\mathcal N + \mathcal T)(b - a)`,
-        :math:`a = \mathcal N^T r`, :math:`b = (I_N - cA)^{-1} a`; the rank-m
-        correction by Woodbury's formula (m more solves, once).
+        :math:`a = \mathcal N^T r`, :math:`b = (I_N - cA)^{-1} a` (in double
+        precision below ``MIXED_PRECISION_MIN_NODES`` nodes, else by a single-precision
+        LU refined to double, :class:`_MixedPrecisionShift`); the rank-m correction by
+        Woodbury's formula (m more solves, once).
         """
         n = self.A.shape[0]
         solve_normal = (_MixedPrecisionShift(self.A, c) if n >= MIXED_PRECISION_MIN_NODES
