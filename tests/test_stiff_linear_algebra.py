@@ -106,3 +106,16 @@ def test_tangential_block_solves_its_normal_equations(state2):
     finally:
         stab.rtol, stab._tau = old_rtol, old_tau
     assert np.max(np.abs(V - V_cg)) < 1e-8 * np.max(np.abs(V_cg))
+
+
+@pytest.mark.parametrize("mixed", [False, True])
+def test_a_block_of_right_hand_sides_is_solved_column_by_column(state2, mixed):
+    model, y, _ = state2
+    A = model.jacobian(0.0, y).A
+    shift = (implicit._MixedPrecisionShift if mixed else implicit._DoubleShift)(A, 0.3)
+    R = np.random.default_rng(7).standard_normal((len(A), 6))
+    R[:, 2] *= 1e-8                         # each column refined to its own size
+    X = shift(R)
+    for k in range(R.shape[1]):
+        xk = shift(R[:, k])
+        assert np.max(np.abs(X[:, k] - xk)) < 1e-9 * np.max(np.abs(xk))

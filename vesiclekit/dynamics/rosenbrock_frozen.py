@@ -76,9 +76,7 @@ class FrozenRosenbrock34(Rosenbrock34):
         ``jac(t, y)`` -> an object with ``@`` and ``shifted_solver(c)`` (for instance
         :meth:`vesiclekit.tri.model.TriModel.jacobian`) or an (n, n) array.
     jac_max_age : int
-        Accepted steps before the Jacobian is formed again (default 40: a W-method
-        keeps its order with an aged matrix, and two rejections in a row form it again
-        anyway).
+        Accepted steps before the Jacobian is formed again.
     refactor_band : (float, float)
         ``W`` is factored again when :math:`\Delta t/\Delta t_W` leaves this interval
         (default 0.5 to 2: the step controller's usual changes and a single rejection
@@ -95,7 +93,7 @@ class FrozenRosenbrock34(Rosenbrock34):
     name = "ros34s"
     needs_jacobian = True
 
-    def __init__(self, jac=None, jac_max_age: int = 40, refactor_band=(0.5, 2.0),
+    def __init__(self, jac=None, jac_max_age: int = 20, refactor_band=(0.5, 2.0),
                  length_scale: float = 1.0, **kw):
         if jac is None:
             raise ParameterError("integrator = 'ros34s' needs a model with a jacobian(t, y) "

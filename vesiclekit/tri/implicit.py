@@ -232,7 +232,11 @@ class NormalLinearisation:
             return r + self.lift(b - a)
         if self.Q is None:
             return solve0
-        Z = np.column_stack([solve0(e) for e in self.E.T])       # W0^{-1} E
+        # W0^{-1} E, its m normal systems solved together (one blocked triangular solve)
+        m = self.E.shape[1]
+        a = np.einsum("ijk,ij->ik", self.E.reshape(-1, 3, m), self.normals)
+        d = solve_normal(a) - a
+        Z = self.E + np.column_stack([self.lift(d[:, k]) for k in range(m)])
         small = np.eye(self.Q.shape[1]) - c * (self.Q.T @ Z)
         small_lu = scipy.linalg.lu_factor(small, check_finite=False)
 
@@ -248,7 +252,7 @@ MIXED_PRECISION_MIN_NODES = 1000
 
 
 class _DoubleShift:
-    """``a -> (I_N - cA)^{-1} a`` by one dense LU in double precision."""
+    """``a -> (I_N - cA)^{-1} a`` (``a``: (N,) or (N, m)) by one dense LU in double precision."""
 
     def __init__(self, A, c):
         n = A.shape[0]
@@ -260,11 +264,12 @@ class _DoubleShift:
         self.lu = scipy.linalg.lu_factor(W, overwrite_a=True, check_finite=False)
 
     def __call__(self, a):
-        return _lu_solve(self.lu, a)
+        return _lu_solve(self.lu, np.asarray(a, dtype=float, order="F"))
 
 
 class _MixedPrecisionShift:
-    r"""``a -> (I_N - cA)^{-1} a``: LU in single precision, solves refined to double.
+    r"""``a -> (I_N - cA)^{-1} a`` (``a``: (N,) or (N, m)): LU in single precision, solves
+    refined to double.
 
     The factorisation of :math:`W = I - cA` is the dearest part of a stiff step at a few
     thousand nodes; in single precision it takes less than half the time (half the
@@ -296,7 +301,7 @@ class _MixedPrecisionShift:
         self.sweeps = 0
 
     def _solve32(self, r):
-        x, info = _sgetrs(self.lu[0], self.lu[1], r.astype(np.float32))
+        x, info = _sgetrs(self.lu[0], self.lu[1], np.asarray(r, dtype=np.float32, order="F"))
         if info != 0:
             raise ValueError(f"getrs: illegal argument {-info}")
         return x.astype(float)
@@ -311,10 +316,11 @@ class _MixedPrecisionShift:
             d = self._solve32(a - b + self.c * (self.A @ b))
             b += d
             self.sweeps += 1
-            size = float(np.max(np.abs(d)))
-            if size <= self.REFINE_RTOL * float(np.max(np.abs(b))):
+            # relative to each right-hand side (a block's columns are solved together)
+            size = np.max(np.abs(d), axis=0) / np.maximum(np.max(np.abs(b), axis=0), 1e-300)
+            if np.all(size <= self.REFINE_RTOL):
                 return b
-            if size >= 0.5 * last:   # not contracting: W is too ill-conditioned
+            if np.any(size >= 0.5 * last):   # not contracting: W is too ill-conditioned
                 break
             last = size
         self.double = _DoubleShift(self.A, self.c)
