@@ -119,3 +119,14 @@ def test_a_block_of_right_hand_sides_is_solved_column_by_column(state2, mixed):
     for k in range(R.shape[1]):
         xk = shift(R[:, k])
         assert np.max(np.abs(X[:, k] - xk)) < 1e-9 * np.max(np.abs(xk))
+
+
+def test_lift_of_a_block_is_the_lift_of_its_columns(state2):
+    model, y, _ = state2
+    J = model.jacobian(0.0, y)
+    a = np.random.default_rng(8).standard_normal((y.size // 3, 4))
+    V = J.lift(a)
+    assert V.shape == (y.size, 4)
+    for k in range(4):
+        assert np.max(np.abs(V[:, k] - J.lift(a[:, k]))) < 1e-12 * np.max(np.abs(V))
+    assert np.allclose(J.normal_block(V), a, rtol=0, atol=1e-12 * np.max(np.abs(a)))

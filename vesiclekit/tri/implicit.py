@@ -187,11 +187,23 @@ class NormalLinearisation:
 
     def lift(self, a):
         """:math:`(\\mathcal N + \\mathcal T) a`: normal node velocities to flattened
-        3-vectors, with the stabilisation's tangential response when there is one."""
-        v = np.asarray(a)[:, None] * self.normals
+        3-vectors, with the stabilisation's tangential response when there is one
+        (``a`` (N,) -> (3N,); a block (N, m) -> (3N, m))."""
+        a = np.asarray(a)
+        if a.ndim == 2:
+            v = a[:, None, :] * self.normals[:, :, None]
+            if self.tangential is not None:
+                v = v + self.tangential(a)
+            return v.reshape(-1, a.shape[1])
+        v = a[:, None] * self.normals
         if self.tangential is not None:
             v = v + self.tangential(a)
         return v.ravel()
+
+    def normal_block(self, V):
+        """:math:`\\mathcal N^T V` of a block of flattened 3-vectors ``V`` (3N, m)."""
+        V = np.asarray(V)
+        return np.einsum("ijk,ij->ik", V.reshape(-1, 3, V.shape[1]), self.normals)
 
     def base_matvec(self, v):
         """:math:`J_0 v` without the low-rank correction."""
@@ -233,10 +245,8 @@ class NormalLinearisation:
         if self.Q is None:
             return solve0
         # W0^{-1} E, its m normal systems solved together (one blocked triangular solve)
-        m = self.E.shape[1]
-        a = np.einsum("ijk,ij->ik", self.E.reshape(-1, 3, m), self.normals)
-        d = solve_normal(a) - a
-        Z = self.E + np.column_stack([self.lift(d[:, k]) for k in range(m)])
+        a = self.normal_block(self.E)
+        Z = self.E + self.lift(solve_normal(a) - a)
         small = np.eye(self.Q.shape[1]) - c * (self.Q.T @ Z)
         small_lu = scipy.linalg.lu_factor(small, check_finite=False)
 
@@ -281,14 +291,14 @@ class _MixedPrecisionShift:
 
     which contracts the error by about :math:`\epsilon_{32}\,\kappa(W)` per sweep
     (:math:`\epsilon_{32} = 6\cdot10^{-8}`): the solve is the double-precision
-    :math:`W^{-1}`, a fixed linear map, to ~1e-10, as a W-method needs.  Refinement stops
+    :math:`W^{-1}`, a fixed linear map, to ~1e-9, as a W-method needs.  Refinement stops
     once the last correction is below ``REFINE_RTOL`` of the solution (the error left is
     about its square); should it not contract (:math:`\kappa(W)` near
     :math:`1/\epsilon_{32}`), the matrix is factored in double precision instead.
     """
 
     #: relative size of the last correction at which the refinement stops
-    REFINE_RTOL = 1e-5
+    REFINE_RTOL = 3e-5
     MAX_SWEEPS = 6
 
     def __init__(self, A, c):
@@ -421,7 +431,7 @@ def normal_linearisation(model, y) -> NormalLinearisation:
     # traction answers (|J0 e_z| of order 10 where the model's response is ~0); the state
     # moves along exactly that direction.  Make J exact there (rigid_response).
     Q, JQ = rigid_response(model, y)
-    E = JQ - np.column_stack([J.base_matvec(q) for q in Q.T])
+    E = JQ - J.lift(J.A @ J.normal_block(Q))        # J0 Q as one block
     J = NormalLinearisation(nrm, SL, tangential, Q, E)
     J.traction_response = (L, u, v)   # for corrections formed on top (tri.mobility_fix)
     return J

@@ -149,6 +149,10 @@ class PassiveStabilizer:
         G = (A.T @ C).tocsr()
 
         def tangential(a):
-            tau = -lu.solve(G @ np.asarray(a, dtype=float))
+            # a (N,) -> (N, 3); a block (N, m) -> (N, 3, m), solved together
+            a = np.asarray(a, dtype=float)
+            tau = -lu.solve(G @ a)
+            if a.ndim == 2:
+                return np.einsum("nkm,nkj->njm", tau.reshape(N, 2, a.shape[1]), T)
             return np.einsum("nk,nkj->nj", tau.reshape(N, 2), T)
         return tangential
