@@ -34,16 +34,18 @@ def _response_rows(S, indptr, indices, data, Su, v, col_mean, out):
     for blk in prange(nblocks):
         i0 = blk * BLOCK
         b = min(BLOCK, n - i0)
-        St = np.empty((n, b))        # St[k, r] = S[i0 + r, k]: contiguous in r
+        # St[k, r] = S[i0 + r, k], contiguous in r; zero-padded to BLOCK columns so that
+        # the inner loop has a fixed length (the compiler vectorises it)
+        St = np.zeros((n, BLOCK))
         for r in range(b):
             for k in range(n):
                 St[k, r] = S[i0 + r, k]
-        At = np.zeros((n, b))        # At[j, r] = A[i0 + r, j]
+        At = np.zeros((n, BLOCK))    # At[j, r] = A[i0 + r, j]
         for j in range(n):
             for p in range(indptr[j], indptr[j + 1]):
                 k = indices[p]
                 d = data[p]
-                for r in range(b):
+                for r in range(BLOCK):
                     At[j, r] += d * St[k, r]
         for r in range(b):
             for j in range(n):
