@@ -80,7 +80,38 @@ def dependency_colouring(mesh, reach: int = 3):
         while c in taken:
             c += 1
         colour[i] = c
-    return colour, B
+    return DependencyColouring(colour, B)
+
+
+class DependencyColouring(tuple):
+    """``(colour, B)`` of :func:`dependency_colouring`, with the index sets of the
+    coloured differences formed once for the mesh (:meth:`groups`)."""
+
+    def __new__(cls, colour, B):
+        return super().__new__(cls, (colour, B))
+
+    def groups(self, ring2=None):
+        """Per colour: ``(moved, near, rows, cols)``, the nodes displaced together, the
+        nodes within two rings of them (``ring2 = (ptr, idx)`` given, else None) and
+        the entries ``(rows, cols)`` of the pattern ``B`` whose column is displaced."""
+        key = ring2 is not None
+        cache = self.__dict__.setdefault("_groups", {})
+        if key not in cache:
+            colour, B = self
+            Bi, Bj = B.nonzero()
+            out = []
+            for c in range(int(colour.max()) + 1):
+                on = colour == c
+                moved = np.flatnonzero(on)
+                near = None
+                if ring2 is not None:
+                    ptr, idx = ring2
+                    near = np.unique(np.concatenate(
+                        [moved] + [idx[ptr[j]:ptr[j + 1]] for j in moved]))
+                sel = on[Bj]
+                out.append((moved, near, Bi[sel], Bj[sel]))
+            cache[key] = out
+        return cache[key]
 
 
 def traction_linearisation(model, y, geom, eps: float = 1e-7):
@@ -107,35 +138,32 @@ def traction_linearisation(model, y, geom, eps: float = 1e-7):
     # tension at fixed Sigma and no gravity: what is left is local (the uniform tension
     # and the centroid in the hydrostatic pressure are global: added below, exactly)
     frozen = dataclasses.replace(terms, tension=ConstantTension(sigma), g0=0.0)
-    colour, B = model._colouring()
+    colouring = model._colouring()
     x0 = np.asarray(geom.points, dtype=float)
     nrm = np.asarray(geom.normals, dtype=float)
     q0 = membrane_traction(geom, frozen, area0).normal / g0
     n = x0.shape[0]
     h = eps * max(1.0, float(np.max(np.abs(x0))))
     rows, cols, vals = [], [], []
-    Bi, Bj = B.nonzero()
     mesh = getattr(geom, "mesh", None)
     # jet-cotan: only the jets within the fit's 2 rings of the displaced nodes change
     partial = getattr(model, "geometry_method", None) == "jet-cotan" and mesh is not None \
         and mesh.n_vertices == n
     if partial:
         from vesiclekit.tri.geometry import surface_geometry
-        ptr, idx = mesh.ring(2)
-    for c in range(int(colour.max()) + 1):
-        on = colour == c
-        x = x0 + h * on[:, None] * nrm
+    if not isinstance(colouring, DependencyColouring):
+        colouring = DependencyColouring(*colouring)
+    for moved, near, r, cl in colouring.groups(mesh.ring(2) if partial else None):
+        x = x0.copy()
+        x[moved] += h * nrm[moved]
         if partial:
-            moved = np.flatnonzero(on)
-            near = np.unique(np.concatenate([moved] + [idx[ptr[j]:ptr[j + 1]] for j in moved]))
             g = surface_geometry(mesh.with_vertices(x), "jet-cotan", partial=(geom, near))
         else:
             g = model.geometry(x.ravel())
         dq = (membrane_traction(g, frozen, area0).normal / g0 - q0) / h
-        sel = on[Bj]
-        rows.append(Bi[sel])
-        cols.append(Bj[sel])
-        vals.append(dq[Bi[sel]])
+        rows.append(r)
+        cols.append(cl)
+        vals.append(dq[r])
     L = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                       shape=(n, n)).tocsr()
     # hydrostatic pressure -(z - z_c) (unit-g0 form): dz_i = n_z delta_i, and the
