@@ -7,7 +7,7 @@ so it may differ only by rounding (gap to 1e-7 R0, end time to 1e-4, steps withi
 two).  The stiff run's step sequence is the method's own: its Jacobian's rigid-motion
 columns come from the model's symmetries, it carries the tangential stabilisation's
 block (:func:`vesiclekit.tri.implicit.normal_linearisation`) and ``W`` is refactored
-only when dt/dt_W leaves [0.5, 2], all legitimate for a W-method, so it takes other
+only when dt/dt_W leaves [0.3, 2], all legitimate for a W-method, so it takes other
 steps to the same equilibrium.  It must reach it with the gap to 5e-6 R0 (a
 two-hundredth of the 3D discretisation error, ~1e-3, and a tenth of what the
 equilibrium window itself, speeds below 1e-5 R0/t0 for 5 t0, leaves open).  The time

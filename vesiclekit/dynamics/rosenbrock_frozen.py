@@ -79,9 +79,14 @@ class FrozenRosenbrock34(Rosenbrock34):
         Accepted steps before the Jacobian is formed again.
     refactor_band : (float, float)
         ``W`` is factored again when :math:`\Delta t/\Delta t_W` leaves this interval
-        (default 0.5 to 2: the step controller's usual changes and a single rejection
+        (default 0.3 to 2: the step controller's usual changes and a rejection or two
         keep the factorisation; at a few thousand nodes the LU is the dearest part of
-        a step).
+        a step).  The ends are not symmetric: a step shorter than :math:`\Delta t_W`
+        works with :math:`J' = sJ`, :math:`s = \Delta t_W/\Delta t > 1`, which only damps
+        the stiffest modes less (ROS34PW2's amplification as :math:`\lambda\Delta t\to
+        -\infty` is -0.71 at s = 2, -0.45 at s = 3.3, -0.12 at s = 5), while a longer one
+        (s < 1) soon amplifies them (-0.21 at s = 0.67, -1.3 at s = 0.6, -6.5 at s = 0.5):
+        the upper end trades a few rejected steps for fewer factorisations.
     length_scale : float
         The error of a coordinate is measured against
         ``atol + rtol max(|y_i|, length_scale)``: node coordinates pass through zero on
@@ -93,7 +98,7 @@ class FrozenRosenbrock34(Rosenbrock34):
     name = "ros34s"
     needs_jacobian = True
 
-    def __init__(self, jac=None, jac_max_age: int = 20, refactor_band=(0.5, 2.0),
+    def __init__(self, jac=None, jac_max_age: int = 20, refactor_band=(0.3, 2.0),
                  length_scale: float = 1.0, **kw):
         if jac is None:
             raise ParameterError("integrator = 'ros34s' needs a model with a jacobian(t, y) "
