@@ -130,3 +130,23 @@ def test_lift_of_a_block_is_the_lift_of_its_columns(state2):
     for k in range(4):
         assert np.max(np.abs(V[:, k] - J.lift(a[:, k]))) < 1e-12 * np.max(np.abs(V))
     assert np.allclose(J.normal_block(V), a, rtol=0, atol=1e-12 * np.max(np.abs(a)))
+
+
+def test_colour_groups_cover_the_dependency_pattern_once(state2):
+    """The coloured differences' index sets: the displaced nodes partition the mesh, the
+    entries taken from each difference are exactly the pattern B, and no traction row
+    depends on two nodes displaced together (else the difference would mix them)."""
+    model, _, _ = state2
+    colouring = model._colouring()
+    colour, B = colouring
+    n = colour.size
+    groups = colouring.groups(model.mesh0.ring(2))
+    moved = np.concatenate([g[0] for g in groups])
+    assert np.array_equal(np.sort(moved), np.arange(n))
+    rows = np.concatenate([g[2] for g in groups])
+    cols = np.concatenate([g[3] for g in groups])
+    taken = sp.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n)).toarray()
+    assert np.array_equal(taken, (B.toarray() != 0).astype(float))
+    for m, near, r, _ in groups:
+        assert np.unique(r).size == r.size           # one displaced node per row
+        assert np.all(np.isin(m, near))
