@@ -36,8 +36,10 @@ Its shifted systems reduce to the normal space,
 .. math:: (I - c\mathcal N A\mathcal N^T)^{-1} r = r - \mathcal N\mathcal N^T r
           + \mathcal N\,(I_N - cA)^{-1}\mathcal N^T r ,
 
-one dense LU of an N x N matrix (N nodes, not 3N), and Woodbury's formula for the
-rank-6 part.
+one dense LU of an N x N matrix (N nodes, not 3N; from a thousand nodes in single
+precision, each solve refined to the double-precision residual, :class:`_MixedPrecisionShift`),
+and Woodbury's formula for the rank-6 part.  The matrix ``A`` itself is formed in one
+blocked pass (:mod:`vesiclekit.tri.jacobian_kernels`).
 """
 from __future__ import annotations
 
@@ -45,7 +47,9 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 from scipy.linalg.lapack import dgetrs as _getrs
+from scipy.linalg.lapack import sgetrs as _sgetrs
 
+from vesiclekit.tri.jacobian_kernels import normal_response_matrix
 from vesiclekit.tri.mobility_kernels import normal_single_layer_matrix
 
 
@@ -76,7 +80,38 @@ def dependency_colouring(mesh, reach: int = 3):
         while c in taken:
             c += 1
         colour[i] = c
-    return colour, B
+    return DependencyColouring(colour, B)
+
+
+class DependencyColouring(tuple):
+    """``(colour, B)`` of :func:`dependency_colouring`, with the index sets of the
+    coloured differences formed once for the mesh (:meth:`groups`)."""
+
+    def __new__(cls, colour, B):
+        return super().__new__(cls, (colour, B))
+
+    def groups(self, ring2=None):
+        """Per colour: ``(moved, near, rows, cols)``, the nodes displaced together, the
+        nodes within two rings of them (``ring2 = (ptr, idx)`` given, else None) and
+        the entries ``(rows, cols)`` of the pattern ``B`` whose column is displaced."""
+        key = ring2 is not None
+        cache = self.__dict__.setdefault("_groups", {})
+        if key not in cache:
+            colour, B = self
+            Bi, Bj = B.nonzero()
+            out = []
+            for c in range(int(colour.max()) + 1):
+                on = colour == c
+                moved = np.flatnonzero(on)
+                near = None
+                if ring2 is not None:
+                    ptr, idx = ring2
+                    near = np.unique(np.concatenate(
+                        [moved] + [idx[ptr[j]:ptr[j + 1]] for j in moved]))
+                sel = on[Bj]
+                out.append((moved, near, Bi[sel], Bj[sel]))
+            cache[key] = out
+        return cache[key]
 
 
 def traction_linearisation(model, y, geom, eps: float = 1e-7):
@@ -103,35 +138,32 @@ def traction_linearisation(model, y, geom, eps: float = 1e-7):
     # tension at fixed Sigma and no gravity: what is left is local (the uniform tension
     # and the centroid in the hydrostatic pressure are global: added below, exactly)
     frozen = dataclasses.replace(terms, tension=ConstantTension(sigma), g0=0.0)
-    colour, B = model._colouring()
+    colouring = model._colouring()
     x0 = np.asarray(geom.points, dtype=float)
     nrm = np.asarray(geom.normals, dtype=float)
     q0 = membrane_traction(geom, frozen, area0).normal / g0
     n = x0.shape[0]
     h = eps * max(1.0, float(np.max(np.abs(x0))))
     rows, cols, vals = [], [], []
-    Bi, Bj = B.nonzero()
     mesh = getattr(geom, "mesh", None)
     # jet-cotan: only the jets within the fit's 2 rings of the displaced nodes change
     partial = getattr(model, "geometry_method", None) == "jet-cotan" and mesh is not None \
         and mesh.n_vertices == n
     if partial:
         from vesiclekit.tri.geometry import surface_geometry
-        ptr, idx = mesh.ring(2)
-    for c in range(int(colour.max()) + 1):
-        on = colour == c
-        x = x0 + h * on[:, None] * nrm
+    if not isinstance(colouring, DependencyColouring):
+        colouring = DependencyColouring(*colouring)
+    for moved, near, r, cl in colouring.groups(mesh.ring(2) if partial else None):
+        x = x0.copy()
+        x[moved] += h * nrm[moved]
         if partial:
-            moved = np.flatnonzero(on)
-            near = np.unique(np.concatenate([moved] + [idx[ptr[j]:ptr[j + 1]] for j in moved]))
             g = surface_geometry(mesh.with_vertices(x), "jet-cotan", partial=(geom, near))
         else:
             g = model.geometry(x.ravel())
         dq = (membrane_traction(g, frozen, area0).normal / g0 - q0) / h
-        sel = on[Bj]
-        rows.append(Bi[sel])
-        cols.append(Bj[sel])
-        vals.append(dq[Bi[sel]])
+        rows.append(r)
+        cols.append(cl)
+        vals.append(dq[r])
     L = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                       shape=(n, n)).tocsr()
     # hydrostatic pressure -(z - z_c) (unit-g0 form): dz_i = n_z delta_i, and the
@@ -183,11 +215,23 @@ class NormalLinearisation:
 
     def lift(self, a):
         """:math:`(\\mathcal N + \\mathcal T) a`: normal node velocities to flattened
-        3-vectors, with the stabilisation's tangential response when there is one."""
-        v = np.asarray(a)[:, None] * self.normals
+        3-vectors, with the stabilisation's tangential response when there is one
+        (``a`` (N,) -> (3N,); a block (N, m) -> (3N, m))."""
+        a = np.asarray(a)
+        if a.ndim == 2:
+            v = a[:, None, :] * self.normals[:, :, None]
+            if self.tangential is not None:
+                v = v + self.tangential(a)
+            return v.reshape(-1, a.shape[1])
+        v = a[:, None] * self.normals
         if self.tangential is not None:
             v = v + self.tangential(a)
         return v.ravel()
+
+    def normal_block(self, V):
+        """:math:`\\mathcal N^T V` of a block of flattened 3-vectors ``V`` (3N, m)."""
+        V = np.asarray(V)
+        return np.einsum("ijk,ij->ik", V.reshape(-1, 3, V.shape[1]), self.normals)
 
     def base_matvec(self, v):
         """:math:`J_0 v` without the low-rank correction."""
@@ -212,25 +256,25 @@ class NormalLinearisation:
         One LU of :math:`I_N - cA`: with :math:`\mathcal N^T\mathcal N = I` and
         :math:`\mathcal N^T\mathcal T = 0`,
         :math:`(I - cJ_0)^{-1} r = r + (\mathcal N + \mathcal T)(b - a)`,
-        :math:`a = \mathcal N^T r`, :math:`b = (I_N - cA)^{-1} a`; the rank-m
-        correction by Woodbury's formula (m more solves, once).
+        :math:`a = \mathcal N^T r`, :math:`b = (I_N - cA)^{-1} a` (in double
+        precision below ``MIXED_PRECISION_MIN_NODES`` nodes, else by a single-precision
+        LU refined to double, :class:`_MixedPrecisionShift`); the rank-m correction by
+        Woodbury's formula (m more solves, once).
         """
         n = self.A.shape[0]
-        # I - cA formed in one fresh array and factored in place: at a few thousand
-        # nodes every extra N x N temporary (an identity, a copy for LAPACK) costs a
-        # sizeable part of the LU itself
-        W = np.multiply(self.A, -c, order="F")   # LAPACK's order: no copy
-        W[np.diag_indices(n)] += 1.0
-        lu = scipy.linalg.lu_factor(W, overwrite_a=True, check_finite=False)
+        solve_normal = (_MixedPrecisionShift(self.A, c) if n >= MIXED_PRECISION_MIN_NODES
+                        else _DoubleShift(self.A, c))
 
         def solve0(r):
             r = np.asarray(r, dtype=float)
             a = self.normal_part(r)
-            b = _lu_solve(lu, a)
+            b = solve_normal(a)
             return r + self.lift(b - a)
         if self.Q is None:
             return solve0
-        Z = np.column_stack([solve0(e) for e in self.E.T])       # W0^{-1} E
+        # W0^{-1} E, its m normal systems solved together (one blocked triangular solve)
+        a = self.normal_block(self.E)
+        Z = self.E + self.lift(solve_normal(a) - a)
         small = np.eye(self.Q.shape[1]) - c * (self.Q.T @ Z)
         small_lu = scipy.linalg.lu_factor(small, check_finite=False)
 
@@ -238,6 +282,87 @@ class NormalLinearisation:
             x = solve0(r)
             return x + c * (Z @ _lu_solve(small_lu, self.Q.T @ x))
         return solve
+
+
+#: From this many nodes the normal system is factored in single precision and its solves
+#: refined to double (:class:`_MixedPrecisionShift`); below, LAPACK's double LU is cheap.
+MIXED_PRECISION_MIN_NODES = 1000
+
+
+class _DoubleShift:
+    """``a -> (I_N - cA)^{-1} a`` (``a``: (N,) or (N, m)) by one dense LU in double precision."""
+
+    def __init__(self, A, c):
+        n = A.shape[0]
+        # I - cA formed in one fresh array and factored in place: at a few thousand
+        # nodes every extra N x N temporary (an identity, a copy for LAPACK) costs a
+        # sizeable part of the LU itself
+        W = np.multiply(A, -c, order="F")   # LAPACK's order: no copy
+        W[np.diag_indices(n)] += 1.0
+        self.lu = scipy.linalg.lu_factor(W, overwrite_a=True, check_finite=False)
+
+    def __call__(self, a):
+        return _lu_solve(self.lu, np.asarray(a, dtype=float, order="F"))
+
+
+class _MixedPrecisionShift:
+    r"""``a -> (I_N - cA)^{-1} a`` (``a``: (N,) or (N, m)): LU in single precision, solves
+    refined to double.
+
+    The factorisation of :math:`W = I - cA` is the dearest part of a stiff step at a few
+    thousand nodes; in single precision it takes less than half the time (half the
+    memory traffic, twice the SIMD width).  Each solve is then refined against the
+    double-precision residual (Wilkinson's iterative refinement),
+
+    .. math:: \mathbf b_{k+1} = \mathbf b_k + \widetilde W^{-1}(\mathbf a - W\mathbf b_k),
+              \qquad W\mathbf b_k = \mathbf b_k - c\,(A\mathbf b_k),
+
+    which contracts the error by about :math:`\epsilon_{32}\,\kappa(W)` per sweep
+    (:math:`\epsilon_{32} = 6\cdot10^{-8}`): the solve is the double-precision
+    :math:`W^{-1}`, a fixed linear map, to ~1e-9, as a W-method needs.  Refinement stops
+    once the last correction is below ``REFINE_RTOL`` of the solution (the error left is
+    about its square); should it not contract (:math:`\kappa(W)` near
+    :math:`1/\epsilon_{32}`), the matrix is factored in double precision instead.
+    """
+
+    #: relative size of the last correction at which the refinement stops
+    REFINE_RTOL = 3e-5
+    MAX_SWEEPS = 6
+
+    def __init__(self, A, c):
+        n = A.shape[0]
+        self.A, self.c = A, float(c)
+        W = np.multiply(A, np.float32(-c), dtype=np.float32, order="F", casting="same_kind")
+        W[np.diag_indices(n)] += np.float32(1.0)
+        self.lu = scipy.linalg.lu_factor(W, overwrite_a=True, check_finite=False)
+        self.double = None
+        self.sweeps = 0
+
+    def _solve32(self, r):
+        x, info = _sgetrs(self.lu[0], self.lu[1], np.asarray(r, dtype=np.float32, order="F"))
+        if info != 0:
+            raise ValueError(f"getrs: illegal argument {-info}")
+        return x.astype(float)
+
+    def __call__(self, a):
+        a = np.asarray(a, dtype=float)
+        if self.double is not None:
+            return self.double(a)
+        b = self._solve32(a)
+        last = np.inf
+        for _ in range(self.MAX_SWEEPS):
+            d = self._solve32(a - b + self.c * (self.A @ b))
+            b += d
+            self.sweeps += 1
+            # relative to each right-hand side (a block's columns are solved together)
+            size = np.max(np.abs(d), axis=0) / np.maximum(np.max(np.abs(b), axis=0), 1e-300)
+            if np.all(size <= self.REFINE_RTOL):
+                return b
+            if np.any(size >= 0.5 * last):   # not contracting: W is too ill-conditioned
+                break
+            last = size
+        self.double = _DoubleShift(self.A, self.c)
+        return self.double(a)
 
 
 def _lu_solve(lu_piv, b):
@@ -255,7 +380,7 @@ def rigid_motions(points) -> np.ndarray:
 
 
 def _rigid_columns(points) -> np.ndarray:
-    """The translations along x, y, z and the rotations about axes through the mean
+    r"""The translations along x, y, z and the rotations about axes through the mean
     node, :math:`\mathbf e_k\times(\mathbf x_i - \bar{\mathbf x})`, as 3N x 6 columns."""
     x = np.asarray(points, dtype=float)
     d = x - x.mean(axis=0)
@@ -281,8 +406,10 @@ def rigid_response(model, y, eps: float = 1e-6):
     :math:`J\mathbf t_x = J\mathbf t_y = 0`, and equivariant under rotations about
     the vertical, :math:`\mathbf F(R\mathbf y) = R\mathbf F(\mathbf y)`, so the
     rotation about :math:`\mathbf e_z` gives :math:`\mathbf e_z\times\mathbf F_i`
-    at each node.  The vertical translation and the two tilts are central differences
-    of the rhs (7 evaluations with F itself), the tangential stabiliser solved tightly
+    at each node.  The vertical translation and the two tilts are forward differences
+    of the rhs (4 evaluations with F itself; their truncation error, ~1e-6 relative at
+    ``eps`` = 1e-6, is far below what a W-method asks of its matrix), the tangential
+    stabiliser solved tightly
     so that its CG tolerance does not pollute the differences.  With ``C = QR`` (the raw columns),
     :math:`JQ = (JC) R^{-1}`.
     """
@@ -303,8 +430,7 @@ def rigid_response(model, y, eps: float = 1e-6):
         for k in (2, 3, 4):
             size = float(np.linalg.norm(C[:, k]))
             q = C[:, k] / size
-            JC[:, k] = size * (model.rhs(0.0, y + eps * q)
-                               - model.rhs(0.0, y - eps * q)) / (2.0 * eps)
+            JC[:, k] = size * (model.rhs(0.0, y + eps * q) - f0.ravel()) / eps
     finally:
         if stab_model is not None:
             stab_model.rtol = old_rtol
@@ -321,9 +447,8 @@ def normal_linearisation(model, y) -> NormalLinearisation:
     S = normal_single_layer_matrix(p, nrm, w, bool(model.terms.wall),
                                    getattr(model, "_image_width2", None))
     L, u, v = traction_linearisation(model, y, geom)
-    SL = (L.T @ S.T).T + (S @ u) @ v.T
-    # no discrete volume flux: u_n - <u_n> (area average)
-    SL -= np.outer(np.ones(p.shape[0]), (w @ SL) / w.sum())
+    # P (S L + (S u) v^T), P: no discrete volume flux, u_n - <u_n> (area average)
+    SL = normal_response_matrix(S, L, u, v, w)
     # the passive tangential field is linear in u.n: without its response in J the
     # tangential motion that the stiff normal velocities drive is integrated explicitly,
     # and its error holds the step (vesiclekit.tri.stabilize.PassiveStabilizer.response)
@@ -334,7 +459,7 @@ def normal_linearisation(model, y) -> NormalLinearisation:
     # traction answers (|J0 e_z| of order 10 where the model's response is ~0); the state
     # moves along exactly that direction.  Make J exact there (rigid_response).
     Q, JQ = rigid_response(model, y)
-    E = JQ - np.column_stack([J.base_matvec(q) for q in Q.T])
+    E = JQ - J.lift(J.A @ J.normal_block(Q))        # J0 Q as one block
     J = NormalLinearisation(nrm, SL, tangential, Q, E)
     J.traction_response = (L, u, v)   # for corrections formed on top (tri.mobility_fix)
     return J
