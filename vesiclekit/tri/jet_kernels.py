@@ -227,11 +227,17 @@ def _inverse_metric(wu, wv, wuu, wuv, wvv):
     return g11, g12, g22, trw
 
 
-# one numba loop per node (ring, frame, fit, passes): split, each stage would allocate
-# its per-node arrays again inside the loop
-@jit
+#: Fewest fitted vertices for which :func:`jet_surface` spreads the fits over threads.
+#: Below it a parallel region costs more CPU than it saves (the threads' wake-up and
+#: wait, and on a busy machine a core the other thread does not get): a level-3 mesh
+#: (642 nodes) takes about half the CPU on one thread, and the Jacobian's coloured
+#: differences refit a few nodes at a time.
+PARALLEL_MIN_NODES = 2000
+
+
 def jet_surface(x, ptr, idx, n0, degree, passes, with_stencil, nodes):
-    """Jet fit of the surface height at every vertex (parallel over vertices).
+    """Jet fit of the surface height at every vertex (on threads from
+    ``PARALLEL_MIN_NODES`` fitted vertices).
 
     In the frame (t1, t2, n) at x_i the neighbours satisfy w = sum_{p+q>=1} c_pq u^p v^q
     (least squares, no constant: the surface passes through x_i).  From
@@ -260,148 +266,171 @@ def jet_surface(x, ptr, idx, n0, degree, passes, with_stencil, nodes):
     others are left unset.
     """
     n = x.shape[0]
-    nb = (degree + 1) * (degree + 2) // 2 - 1
+    mmax = int(np.max(ptr[1:] - ptr[:-1]))
     normals = np.empty((n, 3))
     H = np.empty(n)
     K = np.empty(n)
     frames = np.empty((n, 9))
     jet = np.empty((n, 5))
-    gidx = _gram_index(degree)
-    nmom = (2 * degree + 1) * (2 * degree + 2) // 2
-    maxdeg = 2 * degree
-    mmax = 0
-    for i in range(n):
-        mmax = max(mmax, ptr[i + 1] - ptr[i])
     stencil = np.zeros((n, mmax + 1))
+    out = (normals, H, K, frames, jet, stencil)
+    gidx = _gram_index(degree)
+    nodes = np.ascontiguousarray(nodes, dtype=np.int64)
+    nn = nodes.shape[0]
+    if nn >= PARALLEL_MIN_NODES:
+        _fit_threads(x, ptr, idx, n0, degree, passes, with_stencil, nodes, gidx, mmax, *out)
+    else:
+        _fit_nodes(x, ptr, idx, n0, degree, passes, with_stencil, nodes, 0, nn, gidx, mmax,
+                   *out)
+    return out
+
+
+@jit
+def _fit_threads(x, ptr, idx, n0, degree, passes, with_stencil, nodes, gidx, mmax,
+                 normals, H, K, frames, jet, stencil):
+    """:func:`_fit_nodes` over 64 chunks of ``nodes`` in parallel."""
     nn = nodes.shape[0]
     nchunk = min(nn, 64)
     for ch in prange(nchunk):
-        # one workspace per chunk of vertices, not per vertex
-        zz = np.empty(nb)
-        lr = np.empty(nb)
-        pu = np.ones((maxdeg + 1, mmax))
-        pv = np.ones((maxdeg + 1, mmax))
-        ww = np.empty(mmax)
-        dd = np.empty((3, mmax))
-        mom = np.empty(nmom)
-        coef = np.empty(nb)
-        g = np.empty((nb, nb))
-        r = np.empty(nb)
-        y = np.empty(nb)
-        srow = np.empty(nb)
-        for t in range(ch * nn // nchunk, (ch + 1) * nn // nchunk):
-            i = nodes[t]
-            p0 = ptr[i]
-            m = ptr[i + 1] - p0
-            nx, ny, nz = n0[i, 0], n0[i, 1], n0[i, 2]
-            wu = wv = wuu = wuv = wvv = 0.0
-            t1x = t1y = t1z = t2x = t2y = t2z = 0.0
-            h2 = 0.0
+        _fit_nodes(x, ptr, idx, n0, degree, passes, with_stencil, nodes,
+                   ch * nn // nchunk, (ch + 1) * nn // nchunk, gidx, mmax,
+                   normals, H, K, frames, jet, stencil)
+
+
+# one numba loop per node (ring, frame, fit, passes): split, each stage would allocate
+# its per-node arrays again inside the loop
+@jit
+def _fit_nodes(x, ptr, idx, n0, degree, passes, with_stencil, nodes, lo, hi, gidx, mmax,
+               normals, H, K, frames, jet, stencil):
+    """The fits of :func:`jet_surface` at ``nodes[lo:hi]``, written to its outputs (one
+    workspace for all of them, not one per vertex)."""
+    nb = (degree + 1) * (degree + 2) // 2 - 1
+    nmom = (2 * degree + 1) * (2 * degree + 2) // 2
+    maxdeg = 2 * degree
+    zz = np.empty(nb)
+    lr = np.empty(nb)
+    pu = np.ones((maxdeg + 1, mmax))
+    pv = np.ones((maxdeg + 1, mmax))
+    ww = np.empty(mmax)
+    dd = np.empty((3, mmax))
+    mom = np.empty(nmom)
+    coef = np.empty(nb)
+    g = np.empty((nb, nb))
+    r = np.empty(nb)
+    y = np.empty(nb)
+    srow = np.empty(nb)
+    for t in range(lo, hi):
+        i = nodes[t]
+        p0 = ptr[i]
+        m = ptr[i + 1] - p0
+        nx, ny, nz = n0[i, 0], n0[i, 1], n0[i, 2]
+        wu = wv = wuu = wuv = wvv = 0.0
+        t1x = t1y = t1z = t2x = t2y = t2z = 0.0
+        h2 = 0.0
+        for k in range(m):
+            j = idx[p0 + k]
+            dx = x[j, 0] - x[i, 0]
+            dy = x[j, 1] - x[i, 1]
+            dz = x[j, 2] - x[i, 2]
+            dd[0, k] = dx
+            dd[1, k] = dy
+            dd[2, k] = dz
+            h2 += dx * dx + dy * dy + dz * dz
+        # length scale for conditioning: root-mean-square neighbour distance
+        h = math.sqrt(h2 / m)
+        hinv = 1.0 / h
+        for it in range(passes):
+            t1x, t1y, t1z, t2x, t2y, t2z = _frame(nx, ny, nz)
             for k in range(m):
-                j = idx[p0 + k]
-                dx = x[j, 0] - x[i, 0]
-                dy = x[j, 1] - x[i, 1]
-                dz = x[j, 2] - x[i, 2]
-                dd[0, k] = dx
-                dd[1, k] = dy
-                dd[2, k] = dz
-                h2 += dx * dx + dy * dy + dz * dz
-            # length scale for conditioning: root-mean-square neighbour distance
-            h = math.sqrt(h2 / m)
-            hinv = 1.0 / h
-            for it in range(passes):
-                t1x, t1y, t1z, t2x, t2y, t2z = _frame(nx, ny, nz)
-                for k in range(m):
-                    dx = dd[0, k]
-                    dy = dd[1, k]
-                    dz = dd[2, k]
-                    pu[1, k] = (dx * t1x + dy * t1y + dz * t1z) * hinv
-                    pv[1, k] = (dx * t2x + dy * t2y + dz * t2z) * hinv
-                    ww[k] = (dx * nx + dy * ny + dz * nz) * hinv
-                _power_moments(pu, pv, ww, m, degree, mom, r)
-                for c1 in range(nb):
-                    srow[c1] = mom[c1 + 1]
-                    for c2 in range(c1 + 1):
-                        g[c1, c2] = mom[gidx[c1, c2]]
-                _chol_factor(g, nb, y)
-                # the height coefficients, and z = G^-1 s for the Laplacian stencil
-                for c in range(nb):
-                    lr[c] = srow[c]
-                _chol_apply2(g, y, r, lr, nb, coef, zz)
-                # derivatives in physical units (w and u, v were scaled by h)
-                wu = coef[0]
-                wv = coef[1]
-                wuu = 2.0 * coef[2] / h
-                wuv = coef[3] / h
-                wvv = 2.0 * coef[4] / h
-                if it < passes - 1:
-                    W = math.sqrt(1.0 + wu * wu + wv * wv)
-                    gx = (-wu * t1x - wv * t2x + nx) / W
-                    gy = (-wu * t1y - wv * t2y + ny) / W
-                    gz = (-wu * t1z - wv * t2z + nz) / W
-                    nx, ny, nz = gx, gy, gz
-            # the Laplacian stencil (see the docstring): l over the scaled coefficients
-            if with_stencil:
-                g11, g12, g22, trw = _inverse_metric(wu, wv, wuu, wuv, wvv)
-                lr[:] = 0.0
-                lr[0] = -(g11 * wu + g12 * wv) * trw * hinv
-                lr[1] = -(g12 * wu + g22 * wv) * trw * hinv
-                lr[2] = 2.0 * g11 * hinv * hinv
-                lr[3] = 2.0 * g12 * hinv * hinv
-                lr[4] = 2.0 * g22 * hinv * hinv
-                for c in range(nb):
-                    r[c] = lr[c]
-                _chol_apply(g, y, r, nb, coef)        # G^-1 l_r
-                sz = 0.0
-                sq = 0.0
-                for c in range(nb):
-                    sz += srow[c] * zz[c]
-                    sq += srow[c] * coef[c]
-                gamma0 = -sq / (m + 1.0 - sz)         # l_0 = 0: the constant has no Laplacian
-                for c in range(nb):
-                    coef[c] -= zz[c] * gamma0         # gamma_r
-                stencil[i, 0] = gamma0
-                row = stencil[i, 1:]
-                for k in range(m):
-                    row[k] = gamma0
-                c = 0
-                for d in range(1, degree + 1):
-                    for q in range(d + 1):
-                        # basis term c over all ring points at once (contiguous, vectorised)
-                        cc = coef[c]
-                        a = pu[d - q]
-                        b = pv[q]
-                        for k in range(m):
-                            row[k] += cc * a[k] * b[k]
-                        c += 1
-            W = math.sqrt(1.0 + wu * wu + wv * wv)
-            L = wuu / W
-            M = wuv / W
-            N = wvv / W
-            E = 1.0 + wu * wu
-            F = wu * wv
-            G = 1.0 + wv * wv
-            det = E * G - F * F
-            H[i] = -(E * N - 2.0 * F * M + G * L) / (2.0 * det)
-            K[i] = (L * N - M * M) / det
-            normals[i, 0] = (-wu * t1x - wv * t2x + nx) / W
-            normals[i, 1] = (-wu * t1y - wv * t2y + ny) / W
-            normals[i, 2] = (-wu * t1z - wv * t2z + nz) / W
-            frames[i, 0] = t1x
-            frames[i, 1] = t1y
-            frames[i, 2] = t1z
-            frames[i, 3] = t2x
-            frames[i, 4] = t2y
-            frames[i, 5] = t2z
-            frames[i, 6] = nx
-            frames[i, 7] = ny
-            frames[i, 8] = nz
-            jet[i, 0] = wu
-            jet[i, 1] = wv
-            jet[i, 2] = wuu
-            jet[i, 3] = wuv
-            jet[i, 4] = wvv
-    return normals, H, K, frames, jet, stencil
+                dx = dd[0, k]
+                dy = dd[1, k]
+                dz = dd[2, k]
+                pu[1, k] = (dx * t1x + dy * t1y + dz * t1z) * hinv
+                pv[1, k] = (dx * t2x + dy * t2y + dz * t2z) * hinv
+                ww[k] = (dx * nx + dy * ny + dz * nz) * hinv
+            _power_moments(pu, pv, ww, m, degree, mom, r)
+            for c1 in range(nb):
+                srow[c1] = mom[c1 + 1]
+                for c2 in range(c1 + 1):
+                    g[c1, c2] = mom[gidx[c1, c2]]
+            _chol_factor(g, nb, y)
+            # the height coefficients, and z = G^-1 s for the Laplacian stencil
+            for c in range(nb):
+                lr[c] = srow[c]
+            _chol_apply2(g, y, r, lr, nb, coef, zz)
+            # derivatives in physical units (w and u, v were scaled by h)
+            wu = coef[0]
+            wv = coef[1]
+            wuu = 2.0 * coef[2] / h
+            wuv = coef[3] / h
+            wvv = 2.0 * coef[4] / h
+            if it < passes - 1:
+                W = math.sqrt(1.0 + wu * wu + wv * wv)
+                gx = (-wu * t1x - wv * t2x + nx) / W
+                gy = (-wu * t1y - wv * t2y + ny) / W
+                gz = (-wu * t1z - wv * t2z + nz) / W
+                nx, ny, nz = gx, gy, gz
+        # the Laplacian stencil (see the docstring): l over the scaled coefficients
+        if with_stencil:
+            g11, g12, g22, trw = _inverse_metric(wu, wv, wuu, wuv, wvv)
+            lr[:] = 0.0
+            lr[0] = -(g11 * wu + g12 * wv) * trw * hinv
+            lr[1] = -(g12 * wu + g22 * wv) * trw * hinv
+            lr[2] = 2.0 * g11 * hinv * hinv
+            lr[3] = 2.0 * g12 * hinv * hinv
+            lr[4] = 2.0 * g22 * hinv * hinv
+            for c in range(nb):
+                r[c] = lr[c]
+            _chol_apply(g, y, r, nb, coef)        # G^-1 l_r
+            sz = 0.0
+            sq = 0.0
+            for c in range(nb):
+                sz += srow[c] * zz[c]
+                sq += srow[c] * coef[c]
+            gamma0 = -sq / (m + 1.0 - sz)         # l_0 = 0: the constant has no Laplacian
+            for c in range(nb):
+                coef[c] -= zz[c] * gamma0         # gamma_r
+            stencil[i, 0] = gamma0
+            row = stencil[i, 1:]
+            for k in range(m):
+                row[k] = gamma0
+            c = 0
+            for d in range(1, degree + 1):
+                for q in range(d + 1):
+                    # basis term c over all ring points at once (contiguous, vectorised)
+                    cc = coef[c]
+                    a = pu[d - q]
+                    b = pv[q]
+                    for k in range(m):
+                        row[k] += cc * a[k] * b[k]
+                    c += 1
+        W = math.sqrt(1.0 + wu * wu + wv * wv)
+        L = wuu / W
+        M = wuv / W
+        N = wvv / W
+        E = 1.0 + wu * wu
+        F = wu * wv
+        G = 1.0 + wv * wv
+        det = E * G - F * F
+        H[i] = -(E * N - 2.0 * F * M + G * L) / (2.0 * det)
+        K[i] = (L * N - M * M) / det
+        normals[i, 0] = (-wu * t1x - wv * t2x + nx) / W
+        normals[i, 1] = (-wu * t1y - wv * t2y + ny) / W
+        normals[i, 2] = (-wu * t1z - wv * t2z + nz) / W
+        frames[i, 0] = t1x
+        frames[i, 1] = t1y
+        frames[i, 2] = t1z
+        frames[i, 3] = t2x
+        frames[i, 4] = t2y
+        frames[i, 5] = t2z
+        frames[i, 6] = nx
+        frames[i, 7] = ny
+        frames[i, 8] = nz
+        jet[i, 0] = wu
+        jet[i, 1] = wv
+        jet[i, 2] = wuu
+        jet[i, 3] = wuv
+        jet[i, 4] = wvv
 
 
 @jit
@@ -446,7 +475,7 @@ def jet_laplacian(x, ptr, idx, frames, jet, f, degree):
     n = x.shape[0]
     nb = (degree + 1) * (degree + 2) // 2   # with the constant
     out = np.empty(n)
-    nn = nodes.shape[0]
+    nn = n
     nchunk = min(nn, 64)
     for ch in prange(nchunk):
         row = np.empty(nb)
@@ -455,7 +484,7 @@ def jet_laplacian(x, ptr, idx, frames, jet, f, degree):
         r = np.empty(nb)
         y = np.empty(nb)
         for t in range(ch * nn // nchunk, (ch + 1) * nn // nchunk):
-            i = nodes[t]
+            i = t
             p0 = ptr[i]
             m = ptr[i + 1] - p0
             t1x, t1y, t1z = frames[i, 0], frames[i, 1], frames[i, 2]
