@@ -10,7 +10,8 @@ applies
 .. math:: (\Delta_s f)_i = \frac{1}{2A_i}\sum_{j\in N(i)} (\cot\alpha_{ij}
           + \cot\beta_{ij})(f_j - f_i)
 
-to a vertex field.  The public entry point is
+to a vertex field; :func:`mesh_quality_kernel` gives the mesh quality and flat area
+the per-step checks read.  The public entry point is
 :func:`vesiclekit.tri.geometry.surface_geometry`.
 """
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 
 from vesiclekit.config import jit
 
-__all__ = ["face_pass", "cotan_laplacian", "curved_cell_areas_kernel"]
+__all__ = ["face_pass", "cotan_laplacian", "curved_cell_areas_kernel", "mesh_quality_kernel"]
 
 
 @jit
@@ -192,3 +193,54 @@ def curved_cell_areas_kernel(points, normals, faces, u, v, ws):
         out[b] += sb
         out[c] += sc
     return out
+
+
+@jit
+def mesh_quality_kernel(x, faces, edges):
+    r"""Mesh quality and flat area in one pass over the faces and one over the edges.
+
+    Returns the smallest and largest corner angle (degrees,
+    :math:`\arccos(\mathbf a\cdot\mathbf b/|\mathbf a||\mathbf b|)` between the two edges
+    at the corner), the shortest and longest edge, the sum of the edge lengths and the
+    area :math:`\sum_f |(x_1 - x_0)\times(x_2 - x_0)|/2`: what
+    :meth:`vesiclekit.tri.mesh.TriMesh.quality` and ``face_areas().sum()`` give, in one
+    compiled call.
+    """
+    amin = math.inf
+    amax = -math.inf
+    area = 0.0
+    for f in range(faces.shape[0]):
+        for k in range(3):
+            p = faces[f, k]
+            q = faces[f, (k + 1) % 3]
+            r = faces[f, (k + 2) % 3]
+            ax = x[q, 0] - x[p, 0]
+            ay = x[q, 1] - x[p, 1]
+            az = x[q, 2] - x[p, 2]
+            bx = x[r, 0] - x[p, 0]
+            by = x[r, 1] - x[p, 1]
+            bz = x[r, 2] - x[p, 2]
+            c = (ax * bx + ay * by + az * bz) / (math.sqrt(ax * ax + ay * ay + az * az)
+                                                 * math.sqrt(bx * bx + by * by + bz * bz))
+            ang = math.degrees(math.acos(min(1.0, max(-1.0, c))))
+            amin = min(amin, ang)
+            amax = max(amax, ang)
+            if k == 0:
+                cx = ay * bz - az * by
+                cy = az * bx - ax * bz
+                cz = ax * by - ay * bx
+                area += 0.5 * math.sqrt(cx * cx + cy * cy + cz * cz)
+    emin = math.inf
+    emax = 0.0
+    esum = 0.0
+    for e in range(edges.shape[0]):
+        a = edges[e, 0]
+        b = edges[e, 1]
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dz = x[b, 2] - x[a, 2]
+        ell = math.sqrt(dx * dx + dy * dy + dz * dz)
+        emin = min(emin, ell)
+        emax = max(emax, ell)
+        esum += ell
+    return amin, amax, emin, emax, esum, area

@@ -9,6 +9,7 @@ import numpy as np
 
 from vesiclekit.errors import ResolutionLimit, StepFailure
 from vesiclekit.physics.energy import membrane_energy
+from vesiclekit.tri.geometry_kernels import mesh_quality_kernel
 
 #: Largest area strain a state may have: lipid membranes lyse at 2-5 %.
 LYSIS_STRAIN = 0.05
@@ -32,6 +33,15 @@ MAX_EDGE_RATIO_FACTOR = 3.0
 MAX_ENERGY_RISE = 0.02
 
 
+def _quality_and_area(mesh) -> dict:
+    """:meth:`TriMesh.quality` and the flat area ``face_areas().sum()`` of ``mesh``, from one
+    compiled pass (:func:`~vesiclekit.tri.geometry_kernels.mesh_quality_kernel`)."""
+    amin, amax, emin, emax, esum, area = mesh_quality_kernel(mesh.vertices, mesh.faces,
+                                                             mesh.edges)
+    return {"min_angle_deg": amin, "max_angle_deg": amax, "edge_ratio": emax / emin,
+            "min_edge": emin, "mean_edge": esum / mesh.n_edges, "area": area}
+
+
 class StateChecks:
     """The checks of a 3D state and the mesh quality they read; the model provides
     ``mesh0``, ``_sync_mesh``, ``geometry``, ``film_floor``, ``terms``, ``area0``, ``resolution``,
@@ -46,9 +56,9 @@ class StateChecks:
                 "min_edge": q["min_edge"], "n_nodes": self.mesh0.n_vertices}
 
     def _mesh_quality(self, y) -> dict:
-        """:meth:`TriMesh.quality` of the state ``y`` (the last one kept: the checks and
-        the diagnostics of an accepted state both ask)."""
-        return self._of_last_state("_last_quality", y, lambda mesh: mesh.quality())
+        """:meth:`TriMesh.quality` of the state ``y`` and its flat ``area`` (the last one
+        kept: the checks and the diagnostics of an accepted state both ask)."""
+        return self._of_last_state("_last_quality", y, _quality_and_area)
 
     def _of_last_state(self, slot: str, y, compute):
         """``compute(mesh)`` on the mesh of the state ``y``, kept in ``slot`` for the last
@@ -87,7 +97,8 @@ class StateChecks:
                     f"{g_min:.2g} R0 the level-{self.resolution} mesh resolves (the lubrication "
                     "film under the lowest node spans less than 0.3 of an edge): the 3D run "
                     "stops at the last resolved state; use a finer resolution")
-        area = float(mesh.face_areas().sum())
+        q = self._mesh_quality(y)
+        area = q["area"]
         strain = (area - self.area0) / self.area0
         if abs(strain) > LYSIS_STRAIN:
             raise StepFailure(f"3D area strain {strain:.3g} is beyond the {LYSIS_STRAIN:g} at "
@@ -96,7 +107,6 @@ class StateChecks:
         if abs(jump) > MAX_AREA_JUMP:
             raise StepFailure(f"3D area jumped by {jump:.3g} of A0 in one step: more than "
                               f"{MAX_AREA_JUMP:g}, the state is corrupted")
-        q = self._mesh_quality(y)
         if q["min_angle_deg"] < self.min_angle or q["edge_ratio"] > self.max_edge_ratio:
             raise StepFailure(f"3D mesh collapsed: smallest angle {q['min_angle_deg']:.3g} deg "
                               f"(at least {self.min_angle:.3g}), edge ratio "
