@@ -354,10 +354,13 @@ def _fit_nodes(x, ptr, idx, n0, degree, passes, with_stencil, nodes, lo, hi, gid
                 for c2 in range(c1 + 1):
                     g[c1, c2] = mom[gidx[c1, c2]]
             _chol_factor(g, nb, y)
-            # the height coefficients, and z = G^-1 s for the Laplacian stencil
-            for c in range(nb):
-                lr[c] = srow[c]
-            _chol_apply2(g, y, r, lr, nb, coef, zz)
+            if with_stencil:
+                # the height coefficients, and z = G^-1 s for the Laplacian stencil
+                for c in range(nb):
+                    lr[c] = srow[c]
+                _chol_apply2(g, y, r, lr, nb, coef, zz)
+            else:
+                _chol_apply(g, y, r, nb, coef)
             # derivatives in physical units (w and u, v were scaled by h)
             wu = coef[0]
             wv = coef[1]
