@@ -61,7 +61,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vesiclekit.errors import ParameterError, check_choice, check_int
-from vesiclekit.tri.geometry_kernels import cotan_laplacian, face_pass
+from vesiclekit.tri.geometry_kernels import cotan_laplacian, face_pass, unit_rows
 from vesiclekit.tri.jet_kernels import apply_stencil, jet_laplacian, jet_surface
 from vesiclekit.tri.reference_shapes import (jittered_spheroid, revolution_curvatures,
                                              spheroid_curvatures)
@@ -234,7 +234,7 @@ def surface_geometry(mesh, method: str = "jet", *, degree: int = 4,
     area = float(third.sum())
     volume = vol6 / 6.0
     centroid = mom24 / (4.0 * vol6)
-    n_area = nsum / np.linalg.norm(nsum, axis=1, keepdims=True)
+    n_area = unit_rows(nsum)
     def cotan(f):
         return cotan_laplacian(mesh.faces, cot, mixed, f)
 

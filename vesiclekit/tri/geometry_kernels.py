@@ -22,7 +22,8 @@ import numpy as np
 
 from vesiclekit.config import jit
 
-__all__ = ["face_pass", "cotan_laplacian", "curved_cell_areas_kernel", "mesh_quality_kernel"]
+__all__ = ["face_pass", "cotan_laplacian", "curved_cell_areas_kernel", "mesh_quality_kernel",
+           "unit_rows"]
 
 
 @jit
@@ -244,3 +245,16 @@ def mesh_quality_kernel(x, faces, edges):
         emax = max(emax, ell)
         esum += ell
     return amin, amax, emin, emax, esum, area
+
+
+@jit
+def unit_rows(v):
+    """Each row of ``v`` (N, 3) divided by its Euclidean length (one compiled pass in place
+    of numpy's temporaries)."""
+    out = np.empty_like(v)
+    for i in range(v.shape[0]):
+        s = math.sqrt(v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2])
+        out[i, 0] = v[i, 0] / s
+        out[i, 1] = v[i, 1] / s
+        out[i, 2] = v[i, 2] / s
+    return out
