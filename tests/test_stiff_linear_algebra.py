@@ -108,6 +108,35 @@ def test_tangential_block_solves_its_normal_equations(state2):
     assert np.max(np.abs(V - V_cg)) < 1e-8 * np.max(np.abs(V_cg))
 
 
+def test_tangential_block_of_one_vector_is_that_of_a_one_column_block(state2):
+    # one vector goes through the fused L D L^T kernel, a block through SuperLU's solve:
+    # the same map to rounding (M = A^T A + eps I is well conditioned)
+    model, y, g = state2
+    p, n = np.asarray(g.points, dtype=float), np.asarray(g.normals, dtype=float)
+    tangential = model.stabilizer.response(p, n)
+    a = np.random.default_rng(8).standard_normal(len(p))
+    V = tangential(a)
+    V_block = tangential(a[:, None])[:, :, 0]
+    assert np.max(np.abs(V - V_block)) < 1e-11 * np.max(np.abs(V_block))
+
+
+def test_ldl_factor_is_refused_for_a_pivoted_factorisation():
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import splu
+
+    from vesiclekit.tri.tangential_kernels import ldl_from_superlu
+    M = sp.csc_matrix(np.array([[4.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 2.0]]))
+    sym = splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+               options={"SymmetricMode": True})
+    perm, ptr, idx, val, d = ldl_from_superlu(sym)
+    Ls = sp.csc_matrix((val, idx, ptr), shape=M.shape) + sp.identity(3)
+    P = sp.csr_matrix((np.ones(3), (perm, np.arange(3))), shape=M.shape)
+    assert np.allclose((Ls @ sp.diags(d) @ Ls.T).toarray(), (P @ M @ P.T).toarray())
+    # an unsymmetric matrix factored with pivoting is no L D L^T
+    B = sp.csc_matrix(np.array([[0.0, 2.0, 0.0], [1.0, 0.0, 3.0], [0.0, 1.0, 1.0]]))
+    assert ldl_from_superlu(splu(B)) is None
+
+
 @pytest.mark.parametrize("mixed", [False, True])
 def test_a_block_of_right_hand_sides_is_solved_column_by_column(state2, mixed):
     model, y, _ = state2

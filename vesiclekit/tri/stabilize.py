@@ -147,10 +147,18 @@ class PassiveStabilizer:
         lu = splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                   options={"SymmetricMode": True})
         G = (A.T @ C).tocsr()
+        # one vector (each stage solve): one fused pass over the L D L^T factor
+        from vesiclekit.tri.tangential_kernels import ldl_from_superlu, tangential_response
+        ldl = ldl_from_superlu(lu)
+        G_csr = (G.indptr.astype(np.int64), G.indices.astype(np.int64), G.data)
 
         def tangential(a):
             # a (N,) -> (N, 3); a block (N, m) -> (N, 3, m), solved together
             a = np.asarray(a, dtype=float)
+            if a.ndim == 1 and ldl is not None:
+                out = np.empty((N, 3))
+                tangential_response(*G_csr, *ldl, T, a, out)
+                return out
             tau = -lu.solve(G @ a)
             if a.ndim == 2:
                 return np.einsum("nkm,nkj->njm", tau.reshape(N, 2, a.shape[1]), T)
