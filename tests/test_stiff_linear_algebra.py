@@ -128,13 +128,13 @@ def test_ldl_factor_is_refused_for_a_pivoted_factorisation():
     M = sp.csc_matrix(np.array([[4.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 2.0]]))
     sym = splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                options={"SymmetricMode": True})
-    perm, ptr, idx, val, d = ldl_from_superlu(sym)
+    perm, ptr, idx, val, d = ldl_from_superlu(sym, M)
     Ls = sp.csc_matrix((val, idx, ptr), shape=M.shape) + sp.identity(3)
     P = sp.csr_matrix((np.ones(3), (perm, np.arange(3))), shape=M.shape)
     assert np.allclose((Ls @ sp.diags(d) @ Ls.T).toarray(), (P @ M @ P.T).toarray())
     # an unsymmetric matrix factored with pivoting is no L D L^T
     B = sp.csc_matrix(np.array([[0.0, 2.0, 0.0], [1.0, 0.0, 3.0], [0.0, 1.0, 1.0]]))
-    assert ldl_from_superlu(splu(B)) is None
+    assert ldl_from_superlu(splu(B), B) is None
 
 
 @pytest.mark.parametrize("mixed", [False, True])

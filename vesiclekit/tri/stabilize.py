@@ -149,7 +149,7 @@ class PassiveStabilizer:
         G = (A.T @ C).tocsr()
         # one vector (each stage solve): one fused pass over the L D L^T factor
         from vesiclekit.tri.tangential_kernels import ldl_from_superlu, tangential_response
-        ldl = ldl_from_superlu(lu)
+        ldl = ldl_from_superlu(lu, M)
         G_csr = (G.indptr.astype(np.int64), G.indices.astype(np.int64), G.data)
 
         def tangential(a):

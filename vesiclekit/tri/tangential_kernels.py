@@ -21,29 +21,55 @@ import numpy as np
 from vesiclekit.config import jit
 
 
-def ldl_from_superlu(lu, rtol: float = 1e-12):
-    r"""``(perm, ptr, idx, val, d)`` of :math:`P M P^T = L D L^T` from a SuperLU factorisation of
-    a symmetric ``M`` done without pivoting in a symmetric ordering, or None when it is not
-    one (the row and column orders differ, or ``U`` is not :math:`D L^T` to ``rtol``).
+def ldl_from_superlu(lu, M, rtol: float = 1e-9):
+    r"""``(perm, ptr, idx, val, d)`` of :math:`P M P^T = L D L^T` from SuperLU's factorisation
+    ``lu`` of the symmetric ``M``, done without pivoting in a symmetric ordering (then
+    :math:`U = D L^T`), or None when it is not one: the row and column orders differ, or
+    its solution of :math:`M\mathbf x = M\mathbf 1` differs from SuperLU's by more than
+    ``rtol`` (relative to the largest entry).
 
     ``ptr, idx, val``: the strictly lower part of ``L`` by columns (CSC, unit diagonal
     left out); ``d`` the diagonal of ``U``; ``perm``: row ``k`` of ``M`` is row
     ``perm[k]`` of :math:`PMP^T`."""
-    import scipy.sparse as sp
     if not np.array_equal(lu.perm_r, lu.perm_c):
         return None
-    L = sp.csc_matrix(lu.L)
-    U = sp.csc_matrix(lu.U)
-    d = U.diagonal().copy()
+    L = lu.L.tocsc()
+    d = lu.U.diagonal().copy()
     if not np.all(np.isfinite(d)) or np.any(d == 0.0):
         return None
-    Ls = sp.tril(L, -1, format="csc")
-    Ls.sort_indices()
-    mismatch = abs(U - sp.diags(d) @ (Ls.T + sp.identity(d.size)))
-    if mismatch.nnz and mismatch.max() > rtol * abs(U).max():
+    n = d.size
+    col = np.repeat(np.arange(n), np.diff(L.indptr))
+    lower = L.indices > col
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(col[lower], minlength=n), out=ptr[1:])
+    factor = (np.ascontiguousarray(lu.perm_r, dtype=np.int64), ptr,
+              L.indices[lower].astype(np.int64), np.ascontiguousarray(L.data[lower], dtype=float), d)
+    b = M @ np.ones(n)
+    z = np.empty(n)
+    z[factor[0]] = b
+    ldl_solve(*factor[1:], z)
+    x = lu.solve(b)
+    if not np.max(np.abs(z[factor[0]] - x)) <= rtol * np.max(np.abs(x)):
         return None
-    return (np.ascontiguousarray(lu.perm_r, dtype=np.int64), Ls.indptr.astype(np.int64),
-            Ls.indices.astype(np.int64), np.ascontiguousarray(Ls.data, dtype=float), d)
+    return factor
+
+
+@jit
+def ldl_solve(l_ptr, l_idx, l_val, d, z):
+    r""":math:`z \leftarrow (L D L^T)^{-1} z` in place (``L`` unit lower, its strict part
+    by columns)."""
+    n2 = d.shape[0]
+    for j in range(n2):                       # L y = z (by columns)
+        zj = z[j]
+        for p in range(l_ptr[j], l_ptr[j + 1]):
+            z[l_idx[p]] -= l_val[p] * zj
+    for j in range(n2):                       # D
+        z[j] /= d[j]
+    for j in range(n2 - 1, -1, -1):           # L^T x = y (the same columns as rows)
+        s = z[j]
+        for p in range(l_ptr[j], l_ptr[j + 1]):
+            s -= l_val[p] * z[l_idx[p]]
+        z[j] = s
 
 
 @jit
@@ -58,17 +84,7 @@ def tangential_response(g_ptr, g_idx, g_val, perm, l_ptr, l_idx, l_val, d, basis
         for p in range(g_ptr[k], g_ptr[k + 1]):
             s += g_val[p] * a[g_idx[p]]
         z[perm[k]] = -s
-    for j in range(n2):                       # L y = z (unit lower, by columns)
-        zj = z[j]
-        for p in range(l_ptr[j], l_ptr[j + 1]):
-            z[l_idx[p]] -= l_val[p] * zj
-    for j in range(n2):                       # D
-        z[j] /= d[j]
-    for j in range(n2 - 1, -1, -1):           # L^T x = y (the same columns as rows)
-        s = z[j]
-        for p in range(l_ptr[j], l_ptr[j + 1]):
-            s -= l_val[p] * z[l_idx[p]]
-        z[j] = s
+    ldl_solve(l_ptr, l_idx, l_val, d, z)
     n = basis.shape[0]
     for i in range(n):                        # tau = P^T x, onto the tangent bases
         t0 = z[perm[2 * i]]
