@@ -124,7 +124,10 @@ def test_ldl_factor_is_refused_for_a_pivoted_factorisation():
     import scipy.sparse as sp
     from scipy.sparse.linalg import splu
 
+    from vesiclekit.config import POLICY
     from vesiclekit.tri.tangential_kernels import ldl_from_superlu
+    if not POLICY.enabled:
+        pytest.skip("without numba the tangential map keeps SuperLU's solve")
     M = sp.csc_matrix(np.array([[4.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 2.0]]))
     sym = splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                options={"SymmetricMode": True})

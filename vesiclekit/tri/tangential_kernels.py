@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vesiclekit.config import jit
+from vesiclekit.config import POLICY, jit
 
 
 def ldl_from_superlu(lu, M, rtol: float = 1e-9):
@@ -30,8 +30,9 @@ def ldl_from_superlu(lu, M, rtol: float = 1e-9):
 
     ``ptr, idx, val``: the strictly lower part of ``L`` by columns (CSC, unit diagonal
     left out); ``d`` the diagonal of ``U``; ``perm``: row ``k`` of ``M`` is row
-    ``perm[k]`` of :math:`PMP^T`."""
-    if not np.array_equal(lu.perm_r, lu.perm_c):
+    ``perm[k]`` of :math:`PMP^T`.  None as well without numba (``VESICLEKIT_NO_JIT``): the
+    kernels' loops in plain Python are far slower than SuperLU's solve."""
+    if not POLICY.enabled or not np.array_equal(lu.perm_r, lu.perm_c):
         return None
     L = lu.L.tocsc()
     d = lu.U.diagonal().copy()
