@@ -283,6 +283,20 @@ def collapse_faces(faces, x, ca, cb, m):
 
 
 @jit
+def _collapsed_corners(face, a, b, mx, my, mz, x):
+    """The corners of a face after the edge a-b collapses to the point (mx, my, mz): rows
+    of a 3x3 array, a and b moved to the point, the other corners where they are."""
+    p = np.empty((3, 3))
+    for s in range(3):
+        v = face[s]
+        if v == b or v == a:
+            p[s, 0], p[s, 1], p[s, 2] = mx, my, mz
+        else:
+            p[s, 0], p[s, 1], p[s, 2] = x[v, 0], x[v, 1], x[v, 2]
+    return p
+
+
+@jit
 def _collapse_edges(faces, x, h, ca, cb, m, ref, ptr, far_test, min_angle, min_valence,
                     max_valence, alive, removed):
     n = x.shape[0]
@@ -348,14 +362,7 @@ def _collapse_edges(faces, x, h, ca, cb, m, ref, ptr, far_test, min_angle, min_v
         for q in range(k):
             if buf[q, 1] == 0:
                 continue
-            f = buf[q, 0]
-            p = np.empty((3, 3))
-            for s in range(3):
-                v = faces[f, s]
-                if v == b or v == a:
-                    p[s, 0], p[s, 1], p[s, 2] = mx, my, mz
-                else:
-                    p[s, 0], p[s, 1], p[s, 2] = x[v, 0], x[v, 1], x[v, 2]
+            p = _collapsed_corners(faces[buf[q, 0]], a, b, mx, my, mz, x)
             if _min_angle(p[0, 0], p[0, 1], p[0, 2], p[1, 0], p[1, 1], p[1, 2],
                           p[2, 0], p[2, 1], p[2, 2]) < bound - 1e-9:
                 ok = False
@@ -365,14 +372,7 @@ def _collapse_edges(faces, x, h, ca, cb, m, ref, ptr, far_test, min_angle, min_v
             for q in range(k):
                 if buf[q, 1] == 0:
                     continue
-                f = buf[q, 0]
-                p = np.empty((3, 3))
-                for s in range(3):
-                    v = faces[f, s]
-                    if v == b or v == a:
-                        p[s, 0], p[s, 1], p[s, 2] = mx, my, mz
-                    else:
-                        p[s, 0], p[s, 1], p[s, 2] = x[v, 0], x[v, 1], x[v, 2]
+                p = _collapsed_corners(faces[buf[q, 0]], a, b, mx, my, mz, x)
                 ux, uy, uz = p[1, 0] - p[0, 0], p[1, 1] - p[0, 1], p[1, 2] - p[0, 2]
                 vx, vy, vz = p[2, 0] - p[0, 0], p[2, 1] - p[0, 1], p[2, 2] - p[0, 2]
                 nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
