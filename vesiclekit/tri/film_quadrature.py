@@ -28,16 +28,18 @@ the local pressure by several percent), and integrated by a 3-point rule on
 :func:`pressure_reach` of the wall are sub-sampled; elsewhere the vertex value is
 kept (the pressure there is below ``cutoff`` of its peak).
 
-Plain numpy (vectorised over the triangles and the sample points): the work is a
-few thousand triangles times ``3 m^2`` points once per right-hand side.
+The patches are sampled in one numba pass over the triangles
+(:mod:`vesiclekit.tri.correction_kernels`); the pressure itself is any numpy callable.
 """
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
 from vesiclekit.errors import check_int, check_number
+from vesiclekit.tri.correction_kernels import hat_shares, patch_samples
 
 
 def reference_rule(m: int):
@@ -47,7 +49,12 @@ def reference_rule(m: int):
     rule at :math:`(2/3, 1/6, 1/6)` (exact for quadratics); the weights sum to 1/2,
     the reference area.  Returns ``(u, v, weights)``, each of length :math:`3m^2`.
     """
-    m = check_int("m", m, ge=1, le=256)
+    return _reference_rule(check_int("m", m, ge=1, le=256))
+
+
+@lru_cache(maxsize=8)
+def _reference_rule(m: int):
+    """:func:`reference_rule` for a checked ``m``, made once per ``m`` (read-only arrays)."""
     us, vs = [], []
     a, b = 2.0 / 3.0, 1.0 / 6.0
     for iu in range(m):
@@ -64,15 +71,10 @@ def reference_rule(m: int):
     u = np.array(us) / m
     v = np.array(vs) / m
     w = np.full(u.size, 1.0 / (2.0 * m * m) / 3.0)
+    # cached and shared: read-only
+    for a in (u, v, w):
+        a.flags.writeable = False
     return u, v, w
-
-
-def _lifted_midpoints(xa, xb, na, nb):
-    """Curved-edge midpoints (chord midpoint + sagitta along the mean normal), vectorised."""
-    nm = na + nb
-    nm /= np.linalg.norm(nm, axis=-1, keepdims=True)
-    sag = np.einsum("ij,ij->i", na - nb, xa - xb) / 8.0
-    return 0.5 * (xa + xb) + sag[:, None] * nm
 
 
 def curved_patch_samples(points, normals, faces, m: int = 6):
@@ -95,34 +97,21 @@ def curved_patch_samples(points, normals, faces, m: int = 6):
     hats : (S, 3) the linear hat functions of the three corners at the samples
     """
     u, v, ws = reference_rule(m)
-    t = 1.0 - u - v
-    # quadratic shape functions: corners a, b, c then midpoints ab, bc, ca
-    N = np.stack([t * (2 * t - 1), u * (2 * u - 1), v * (2 * v - 1),
-                  4 * t * u, 4 * u * v, 4 * v * t], axis=1)
-    Nu = np.stack([-(4 * t - 1), 4 * u - 1, 0 * u, 4 * (t - u), 4 * v, -4 * v], axis=1)
-    Nv = np.stack([-(4 * t - 1), 0 * u, 4 * v - 1, -4 * u, 4 * u, 4 * (t - v)], axis=1)
-    a, b, c = faces[:, 0], faces[:, 1], faces[:, 2]
-    X = np.stack([points[a], points[b], points[c],
-                  _lifted_midpoints(points[a], points[b], normals[a], normals[b]),
-                  _lifted_midpoints(points[b], points[c], normals[b], normals[c]),
-                  _lifted_midpoints(points[c], points[a], normals[c], normals[a])], axis=1)
-    # sum_k N[s, k] X[t, k, d] coordinate by coordinate, (T, 6) @ (6, S): contiguous
-    # (T, S) arrays through BLAS matrix products (an einsum over (T, S, 3) is not one)
-    y = [X[:, :, d] @ N.T for d in range(3)]
-    tu = [X[:, :, d] @ Nu.T for d in range(3)]
-    tv = [X[:, :, d] @ Nv.T for d in range(3)]
-    cr = [tu[1] * tv[2] - tu[2] * tv[1],
-          tu[2] * tv[0] - tu[0] * tv[2],
-          tu[0] * tv[1] - tu[1] * tv[0]]
-    jac = np.sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2])
-    # faces are oriented outward; guard against a mesh that is not
-    mean_n = normals[a] + normals[b] + normals[c]
-    sign = np.where(cr[0] * mean_n[:, :1] + cr[1] * mean_n[:, 1:2]
-                    + cr[2] * mean_n[:, 2:] < 0, -1.0, 1.0) / jac
-    n = np.stack([cr[0] * sign, cr[1] * sign, cr[2] * sign], axis=-1)
-    y = np.stack(y, axis=-1)
-    hats = np.stack([t, u, v], axis=1)
-    return y, n, jac * ws[None, :], hats
+    # one numba pass over the faces (the shape functions at the samples, their
+    # derivatives, the cross product): a few dozen faces near the wall per call
+    y, n, jac = patch_samples(np.ascontiguousarray(points, dtype=float),
+                              np.ascontiguousarray(normals, dtype=float),
+                              np.ascontiguousarray(faces, dtype=np.int64), u, v)
+    return y, n, jac * ws[None, :], _hats(m)
+
+
+@lru_cache(maxsize=8)
+def _hats(m: int) -> np.ndarray:
+    """The linear hats (S, 3) of the corners at :func:`reference_rule`'s samples (read-only)."""
+    u, v, _ = reference_rule(m)
+    hats = np.ascontiguousarray(np.stack([1.0 - u - v, u, v], axis=1))
+    hats.flags.writeable = False
+    return hats
 
 
 def pressure_reach(kappa_ie: float, cutoff: float = 1e-12) -> float:
@@ -173,11 +162,9 @@ def cell_averaged(points, normals, faces, weights, values, func, *, reach: float
     else:
         # the linear interpolant of the nodal field, passed on to func
         vals = np.asarray(interpolate, dtype=float)[f]
-        q = func(y, n, np.einsum("sk,tk->ts", hats, vals))
-    acc = np.zeros(points.shape[0])
-    qw_hats = (q * w) @ hats                     # (T, 3): each corner's share
-    for k in range(3):
-        acc += np.bincount(f[:, k], weights=qw_hats[:, k], minlength=acc.size)
+        q = func(y, n, vals @ hats.T)
+    acc = hat_shares(np.ascontiguousarray(f, dtype=np.int64), np.ascontiguousarray(q * w),
+                     hats, points.shape[0])
     out[touched] = acc[touched] / np.asarray(weights, dtype=float)[touched]
     return out
 

@@ -39,20 +39,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from vesiclekit.tri.correction_kernels import gyration_size2, tangent_combine, tangent_frames
 from vesiclekit.tri.stabilize_kernels import edge_rows, stabilizer_cg
 
 
 def tangent_basis(normals: np.ndarray) -> np.ndarray:
     """Orthonormal tangent vectors ``(N, 2, 3)`` at each node, perpendicular to ``normals``."""
-    n = np.asarray(normals, dtype=float)
-    # pick the coordinate axis least aligned with n to avoid a degenerate cross product
-    k = np.argmin(np.abs(n), axis=1)
-    e = np.zeros_like(n)
-    e[np.arange(len(n)), k] = 1.0
-    t1 = np.cross(n, e)
-    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-    t2 = np.cross(n, t1)
-    return np.stack([t1, t2], axis=1)
+    # t1 = n x e / |n x e|, e the coordinate axis least aligned with n (no degenerate
+    # cross product), t2 = n x t1: one numba pass
+    return tangent_frames(np.ascontiguousarray(normals, dtype=float))
 
 
 class PassiveStabilizer:
@@ -86,16 +81,16 @@ class PassiveStabilizer:
         normal_velocity : (N,)
             :math:`u_i\cdot n_i`.
         """
-        x = np.asarray(points, dtype=float)
-        nrm = np.asarray(normals, dtype=float)
+        x = np.ascontiguousarray(points, dtype=float)
+        nrm = np.ascontiguousarray(normals, dtype=float)
         un = np.asarray(normal_velocity, dtype=float)
         N = x.shape[0]
         T = tangent_basis(nrm)                      # (N, 2, 3)
         # d(ln|x_ij|)/dt = a . (xdot_i - xdot_j), a = x_ij/|x_ij|^2
-        ai, aj, c = edge_rows(np.ascontiguousarray(x), T,
+        ai, aj, c = edge_rows(x, T,
                               np.ascontiguousarray(un[:, None] * nrm), self._i, self._j)
         # the surface's size, not the edge length: see the module docstring
-        size2 = float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1)))
+        size2 = gyration_size2(x)
         eps = self.epsilon / size2
         x0 = self._tau if (self._tau is not None and self._tau.shape[0] == 2 * N) \
             else np.zeros(2 * N)
@@ -105,7 +100,7 @@ class PassiveStabilizer:
             raise RuntimeError("mesh stabilisation CG did not converge in 2000 iterations")
         self._tau = tau
         self.last_residual = float(residual)
-        return np.einsum("nk,nkj->nj", tau.reshape(N, 2), T)
+        return tangent_combine(tau, T)
 
     def response(self, points, normals):
         r"""The linear map :math:`a \mapsto V(a)` from normal node velocities ``a`` (N,)

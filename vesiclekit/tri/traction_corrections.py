@@ -44,6 +44,7 @@ from functools import lru_cache
 import numpy as np
 
 from vesiclekit.errors import ParameterError
+from vesiclekit.tri.correction_kernels import net_force_removed
 from vesiclekit.tri.film_quadrature import film_normal_traction, reference_rule
 from vesiclekit.tri.geometry_kernels import curved_cell_areas_kernel
 
@@ -58,18 +59,13 @@ def remove_net_force(q, normals, weights) -> np.ndarray:
     r"""``q`` less the normal field :math:`\mathbf n_i\cdot\boldsymbol\lambda` that
     carries its net force, so that :math:`\sum_i w_i (q_i - \bar q)\mathbf n_i = 0`,
     :math:`\bar q` the mean of ``q``."""
-    q = np.asarray(q, dtype=float)
-    n = np.asarray(normals, dtype=float)
-    w = np.asarray(weights, dtype=float)
     # less its mean: a uniform pressure moves nothing (the solver's subtraction), and
     # sum_i w_i n_i != 0 is the vertex rule's defect, not a force to remove (the tension
-    # 2 sigma H is nearly uniform and large)
-    F = n.T @ (w * (q - np.dot(w, q) / np.sum(w)))
-    # the correction n.lambda enters less its own mean too
-    centred = n - (w @ n) / np.sum(w)
-    M = (n * w[:, None]).T @ centred
-    lam = np.linalg.solve(M, F)
-    return q - n @ lam
+    # 2 sigma H is nearly uniform and large); the correction n.lambda enters less its
+    # own mean too.  One numba pass with the 3x3 solve (numpy's calls cost more here)
+    return net_force_removed(np.ascontiguousarray(q, dtype=float),
+                             np.ascontiguousarray(normals, dtype=float),
+                             np.ascontiguousarray(weights, dtype=float))
 
 
 @lru_cache(maxsize=1)
