@@ -6,6 +6,11 @@ arithmetic.  The formulas are those of the calling functions:
 
 - :func:`patch_samples` -- the curved 6-node patches of
   :func:`vesiclekit.tri.film_quadrature.curved_patch_samples`;
+- :func:`curved_cell_areas` -- the curved cell areas of the gravity correction
+  (:func:`vesiclekit.tri.traction_corrections.weight_consistent_gravity`), its tangents
+  written as linear functions of the reference coordinates;
+- :func:`near_wall_faces` -- the triangles :func:`vesiclekit.tri.film_quadrature.cell_averaged`
+  sub-samples;
 - :func:`hat_shares` -- the hat-weighted sums :math:`\sum_T\sum_s \phi_i(y_s)\,q_s w_s`
   of :func:`vesiclekit.tri.film_quadrature.cell_averaged`;
 - :func:`net_force_removed` -- :func:`vesiclekit.tri.traction_corrections.remove_net_force`;
@@ -19,6 +24,28 @@ import math
 import numpy as np
 
 from vesiclekit.config import jit
+
+
+@jit
+def _patch_nodes(points, normals, faces, f, X):
+    r"""The six nodes ``X`` (6, 3) of face ``f``'s curved patch: its corners, then the
+    midpoints of the edges ab, bc, ca lifted by the sagitta
+    :math:`(n_a - n_b)\cdot(x_a - x_b)/8` along the edge's mean normal."""
+    for k in range(3):
+        for d in range(3):
+            X[k, d] = points[faces[f, k], d]
+    for k in range(3):
+        i, j = faces[f, k], faces[f, (k + 1) % 3]
+        m0 = normals[i, 0] + normals[j, 0]
+        m1 = normals[i, 1] + normals[j, 1]
+        m2 = normals[i, 2] + normals[j, 2]
+        mn = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
+        sag = ((normals[i, 0] - normals[j, 0]) * (points[i, 0] - points[j, 0])
+               + (normals[i, 1] - normals[j, 1]) * (points[i, 1] - points[j, 1])
+               + (normals[i, 2] - normals[j, 2]) * (points[i, 2] - points[j, 2])) / 8.0
+        X[3 + k, 0] = 0.5 * (points[i, 0] + points[j, 0]) + sag * (m0 / mn)
+        X[3 + k, 1] = 0.5 * (points[i, 1] + points[j, 1]) + sag * (m1 / mn)
+        X[3 + k, 2] = 0.5 * (points[i, 2] + points[j, 2]) + sag * (m2 / mn)
 
 
 @jit
@@ -40,24 +67,10 @@ def patch_samples(points, normals, faces, u, v):
     X = np.empty((6, 3))
     mean_n = np.empty(3)
     for f in range(nf):
-        for k in range(3):
-            for d in range(3):
-                X[k, d] = points[faces[f, k], d]
+        _patch_nodes(points, normals, faces, f, X)
         for d in range(3):
             mean_n[d] = (normals[faces[f, 0], d] + normals[faces[f, 1], d]
                          + normals[faces[f, 2], d])
-        for k in range(3):
-            i, j = faces[f, k], faces[f, (k + 1) % 3]
-            m0 = normals[i, 0] + normals[j, 0]
-            m1 = normals[i, 1] + normals[j, 1]
-            m2 = normals[i, 2] + normals[j, 2]
-            mn = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
-            sag = ((normals[i, 0] - normals[j, 0]) * (points[i, 0] - points[j, 0])
-                   + (normals[i, 1] - normals[j, 1]) * (points[i, 1] - points[j, 1])
-                   + (normals[i, 2] - normals[j, 2]) * (points[i, 2] - points[j, 2])) / 8.0
-            X[3 + k, 0] = 0.5 * (points[i, 0] + points[j, 0]) + sag * (m0 / mn)
-            X[3 + k, 1] = 0.5 * (points[i, 1] + points[j, 1]) + sag * (m1 / mn)
-            X[3 + k, 2] = 0.5 * (points[i, 2] + points[j, 2]) + sag * (m2 / mn)
         for s in range(ns):
             uu, vv = u[s], v[s]
             t = 1.0 - uu - vv
@@ -96,6 +109,81 @@ def patch_samples(points, normals, faces, u, v):
             n[f, s, 2] = c2 * sign
             jac[f, s] = J
     return y, n, jac
+
+
+@jit
+def curved_cell_areas(points, normals, faces, u, v, ws):
+    r"""Areas :math:`w'_i = \int_S\phi_i\,dS` of the nodes' shares of the curved 6-node
+    patches of ``faces`` (:func:`vesiclekit.tri.film_quadrature.curved_cell_areas`), one
+    pass over the faces.
+
+    The patch is quadratic, so its tangents are linear in the reference coordinates:
+    with the corners :math:`X_0, X_1, X_2` and the lifted midpoints :math:`X_3, X_4, X_5`
+    of the edges 01, 12, 20,
+
+    .. math::
+        x_u &= (4X_3 - 3X_0 - X_1) + 4u\,(X_0 + X_1 - 2X_3) + 4v\,(X_0 - X_3 + X_4 - X_5),\\
+        x_v &= (4X_5 - 3X_0 - X_2) + 4u\,(X_0 - X_3 + X_4 - X_5) + 4v\,(X_0 + X_2 - 2X_5),
+
+    and the area element :math:`|x_u\times x_v|` at the samples ``(u, v)`` (weights
+    ``ws``) is shared among the corners by the hats :math:`(1 - u - v, u, v)`.
+    """
+    out = np.zeros(points.shape[0])
+    X = np.empty((6, 3))
+    A = np.empty((3, 3))     # x_u = A[0] + u A[1] + v A[2]
+    B = np.empty((3, 3))     # x_v = B[0] + u A[2] + v B[2]
+    for f in range(faces.shape[0]):
+        _patch_nodes(points, normals, faces, f, X)
+        for d in range(3):
+            A[0, d] = 4.0 * X[3, d] - 3.0 * X[0, d] - X[1, d]
+            A[1, d] = 4.0 * (X[0, d] + X[1, d] - 2.0 * X[3, d])
+            A[2, d] = 4.0 * (X[0, d] - X[3, d] + X[4, d] - X[5, d])
+            B[0, d] = 4.0 * X[5, d] - 3.0 * X[0, d] - X[2, d]
+            B[2, d] = 4.0 * (X[0, d] + X[2, d] - 2.0 * X[5, d])
+        sa = 0.0
+        sb = 0.0
+        sc = 0.0
+        for s in range(u.shape[0]):
+            uu, vv = u[s], v[s]
+            tu0 = A[0, 0] + uu * A[1, 0] + vv * A[2, 0]
+            tu1 = A[0, 1] + uu * A[1, 1] + vv * A[2, 1]
+            tu2 = A[0, 2] + uu * A[1, 2] + vv * A[2, 2]
+            tv0 = B[0, 0] + uu * A[2, 0] + vv * B[2, 0]
+            tv1 = B[0, 1] + uu * A[2, 1] + vv * B[2, 1]
+            tv2 = B[0, 2] + uu * A[2, 2] + vv * B[2, 2]
+            c0 = tu1 * tv2 - tu2 * tv1
+            c1 = tu2 * tv0 - tu0 * tv2
+            c2 = tu0 * tv1 - tu1 * tv0
+            jw = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) * ws[s]
+            sa += jw * (1.0 - uu - vv)
+            sb += jw * uu
+            sc += jw * vv
+        out[faces[f, 0]] += sa
+        out[faces[f, 1]] += sb
+        out[faces[f, 2]] += sc
+    return out
+
+
+@jit
+def near_wall_faces(z, faces, reach):
+    r"""The faces to sub-sample and the nodes whose value they replace: ``touched`` (N,)
+    marks every corner of a face whose lowest corner is below ``reach``; the returned
+    indices (in order) are the faces with a touched corner (all the faces around a
+    touched node, whose integrals make its cell average)."""
+    nf = faces.shape[0]
+    touched = np.zeros(z.shape[0], dtype=np.bool_)
+    for f in range(nf):
+        if min(z[faces[f, 0]], z[faces[f, 1]], z[faces[f, 2]]) < reach:
+            touched[faces[f, 0]] = True
+            touched[faces[f, 1]] = True
+            touched[faces[f, 2]] = True
+    sel = np.empty(nf, dtype=np.int64)
+    count = 0
+    for f in range(nf):
+        if touched[faces[f, 0]] or touched[faces[f, 1]] or touched[faces[f, 2]]:
+            sel[count] = f
+            count += 1
+    return sel[:count], touched
 
 
 @jit

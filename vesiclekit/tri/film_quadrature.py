@@ -39,7 +39,7 @@ from functools import lru_cache
 import numpy as np
 
 from vesiclekit.errors import check_int, check_number
-from vesiclekit.tri.correction_kernels import hat_shares, patch_samples
+from vesiclekit.tri.correction_kernels import hat_shares, near_wall_faces, patch_samples
 
 
 def reference_rule(m: int):
@@ -146,15 +146,13 @@ def cell_averaged(points, normals, faces, weights, values, func, *, reach: float
     """
     points = np.asarray(points, dtype=float)
     normals = np.asarray(normals, dtype=float)
-    faces = np.asarray(faces)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
     out = np.array(values, dtype=float, copy=True)
-    low = points[faces, 2].min(axis=1) < reach
-    if not np.any(low):
+    # the triangles whose lowest corner is below reach, and every triangle around a node
+    # whose value is replaced (its cell average integrates them all)
+    sel, touched = near_wall_faces(np.ascontiguousarray(points[:, 2]), faces, float(reach))
+    if sel.size == 0:
         return out
-    # every triangle around a node whose value is replaced must be integrated
-    touched = np.zeros(points.shape[0], dtype=bool)
-    touched[faces[low].ravel()] = True
-    sel = np.any(touched[faces], axis=1)
     f = faces[sel]
     y, n, w, hats = curved_patch_samples(points, normals, f, m)
     if interpolate is None:
@@ -163,8 +161,7 @@ def cell_averaged(points, normals, faces, weights, values, func, *, reach: float
         # the linear interpolant of the nodal field, passed on to func
         vals = np.asarray(interpolate, dtype=float)[f]
         q = func(y, n, vals @ hats.T)
-    acc = hat_shares(np.ascontiguousarray(f, dtype=np.int64), np.ascontiguousarray(q * w),
-                     hats, points.shape[0])
+    acc = hat_shares(f, np.ascontiguousarray(q * w), hats, points.shape[0])
     out[touched] = acc[touched] / np.asarray(weights, dtype=float)[touched]
     return out
 

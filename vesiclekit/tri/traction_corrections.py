@@ -44,9 +44,8 @@ from functools import lru_cache
 import numpy as np
 
 from vesiclekit.errors import ParameterError
-from vesiclekit.tri.correction_kernels import net_force_removed
+from vesiclekit.tri.correction_kernels import curved_cell_areas, net_force_removed
 from vesiclekit.tri.film_quadrature import film_normal_traction, reference_rule
-from vesiclekit.tri.geometry_kernels import curved_cell_areas_kernel
 
 #: the corrections :func:`corrected_traction` knows
 CORRECTIONS = ("gravity", "net_force", "film")
@@ -78,10 +77,10 @@ def weight_consistent_gravity(q_gravity, geom) -> np.ndarray:
     r"""The gravity traction weighted by the curved cell areas, :math:`q_{g,i} w'_i/w_i`."""
     # curved_cell_areas (m = 2) in one numba pass over the faces
     u, v, ws = _area_rule()
-    w_curved = curved_cell_areas_kernel(np.ascontiguousarray(geom.points, dtype=float),
-                                        np.ascontiguousarray(geom.normals, dtype=float),
-                                        np.ascontiguousarray(geom.mesh.faces, dtype=np.int64),
-                                        u, v, ws)
+    w_curved = curved_cell_areas(np.ascontiguousarray(geom.points, dtype=float),
+                                 np.ascontiguousarray(geom.normals, dtype=float),
+                                 np.ascontiguousarray(geom.mesh.faces, dtype=np.int64),
+                                 u, v, ws)
     return np.asarray(q_gravity, dtype=float) * (w_curved / geom.weights)
 
 
