@@ -115,3 +115,22 @@ def test_corrected_traction_checks_its_input():
         corrected_traction(t, g, terms, ("nonsense",))
     with pytest.raises(ParameterError, match="parts"):
         corrected_traction(membrane_traction(g, terms, float(g.area)), g, terms)
+
+
+def test_kernels_agree_with_the_numpy_formulas():
+    """The numba passes compute the curved patches' formulas written out in numpy: the
+    cell areas (tangents linear in (u, v)) to rounding, and the tangent frames are
+    orthonormal and perpendicular to the normals."""
+    from vesiclekit.tri.correction_kernels import curved_cell_areas as areas_kernel
+    from vesiclekit.tri.mesh import ellipsoid
+    from vesiclekit.tri.stabilize import tangent_basis
+    g = surface_geometry(ellipsoid(2, 1.2, 1.0, 0.8))
+    faces = np.ascontiguousarray(g.mesh.faces, dtype=np.int64)
+    ref = curved_cell_areas(g.points, g.normals, faces, m=2)
+    fast = areas_kernel(np.ascontiguousarray(g.points), np.ascontiguousarray(g.normals),
+                        faces, *reference_rule(2))
+    assert np.allclose(fast, ref, rtol=1e-13, atol=0)
+    T = tangent_basis(g.normals)
+    gram = np.einsum("nkd,nld->nkl", T, T)
+    assert np.allclose(gram, np.eye(2)[None], atol=1e-14)
+    assert np.max(np.abs(np.einsum("nkd,nd->nk", T, g.normals))) < 1e-14
