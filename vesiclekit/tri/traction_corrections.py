@@ -73,14 +73,30 @@ def _area_rule():
     return reference_rule(2)
 
 
+#: the last shape's curved cell areas: the run's diagnostics evaluate the traction again on
+#: the accepted state, the shape of the step's last evaluation
+_LAST_AREAS = {}
+
+
+def _curved_areas(points, normals, faces):
+    """The curved cell areas (m = 2) in one numba pass over the faces, reused when the
+    points, normals and faces are those of the previous call (an exact comparison)."""
+    last = _LAST_AREAS.get("key")
+    if last is not None and all(a.shape == b.shape and np.array_equal(a, b)
+                                for a, b in zip(last, (points, normals, faces))):
+        return _LAST_AREAS["areas"]
+    areas = curved_cell_areas(points, normals, faces, *_area_rule())
+    areas.flags.writeable = False
+    _LAST_AREAS["key"] = (points.copy(), normals.copy(), faces.copy())
+    _LAST_AREAS["areas"] = areas
+    return areas
+
+
 def weight_consistent_gravity(q_gravity, geom) -> np.ndarray:
     r"""The gravity traction weighted by the curved cell areas, :math:`q_{g,i} w'_i/w_i`."""
-    # curved_cell_areas (m = 2) in one numba pass over the faces
-    u, v, ws = _area_rule()
-    w_curved = curved_cell_areas(np.ascontiguousarray(geom.points, dtype=float),
-                                 np.ascontiguousarray(geom.normals, dtype=float),
-                                 np.ascontiguousarray(geom.mesh.faces, dtype=np.int64),
-                                 u, v, ws)
+    w_curved = _curved_areas(np.ascontiguousarray(geom.points, dtype=float),
+                             np.ascontiguousarray(geom.normals, dtype=float),
+                             np.ascontiguousarray(geom.mesh.faces, dtype=np.int64))
     return np.asarray(q_gravity, dtype=float) * (w_curved / geom.weights)
 
 
