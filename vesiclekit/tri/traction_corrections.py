@@ -44,8 +44,8 @@ from functools import lru_cache
 import numpy as np
 
 from vesiclekit.errors import ParameterError
+from vesiclekit.tri.correction_kernels import curved_cell_areas, net_force_removed
 from vesiclekit.tri.film_quadrature import film_normal_traction, reference_rule
-from vesiclekit.tri.geometry_kernels import curved_cell_areas_kernel
 
 #: the corrections :func:`corrected_traction` knows
 CORRECTIONS = ("gravity", "net_force", "film")
@@ -58,18 +58,13 @@ def remove_net_force(q, normals, weights) -> np.ndarray:
     r"""``q`` less the normal field :math:`\mathbf n_i\cdot\boldsymbol\lambda` that
     carries its net force, so that :math:`\sum_i w_i (q_i - \bar q)\mathbf n_i = 0`,
     :math:`\bar q` the mean of ``q``."""
-    q = np.asarray(q, dtype=float)
-    n = np.asarray(normals, dtype=float)
-    w = np.asarray(weights, dtype=float)
     # less its mean: a uniform pressure moves nothing (the solver's subtraction), and
     # sum_i w_i n_i != 0 is the vertex rule's defect, not a force to remove (the tension
-    # 2 sigma H is nearly uniform and large)
-    F = n.T @ (w * (q - np.dot(w, q) / np.sum(w)))
-    # the correction n.lambda enters less its own mean too
-    centred = n - (w @ n) / np.sum(w)
-    M = (n * w[:, None]).T @ centred
-    lam = np.linalg.solve(M, F)
-    return q - n @ lam
+    # 2 sigma H is nearly uniform and large); the correction n.lambda enters less its
+    # own mean too.  One numba pass with the 3x3 solve (numpy's calls cost more here)
+    return net_force_removed(np.ascontiguousarray(q, dtype=float),
+                             np.ascontiguousarray(normals, dtype=float),
+                             np.ascontiguousarray(weights, dtype=float))
 
 
 @lru_cache(maxsize=1)
@@ -78,14 +73,30 @@ def _area_rule():
     return reference_rule(2)
 
 
+#: the last shape's curved cell areas: the run's diagnostics evaluate the traction again on
+#: the accepted state, the shape of the step's last evaluation
+_LAST_AREAS = {}
+
+
+def _curved_areas(points, normals, faces):
+    """The curved cell areas (m = 2) in one numba pass over the faces, reused when the
+    points, normals and faces are those of the previous call (an exact comparison)."""
+    last = _LAST_AREAS.get("key")
+    if last is not None and all(a.shape == b.shape and np.array_equal(a, b)
+                                for a, b in zip(last, (points, normals, faces))):
+        return _LAST_AREAS["areas"]
+    areas = curved_cell_areas(points, normals, faces, *_area_rule())
+    areas.flags.writeable = False
+    _LAST_AREAS["key"] = (points.copy(), normals.copy(), faces.copy())
+    _LAST_AREAS["areas"] = areas
+    return areas
+
+
 def weight_consistent_gravity(q_gravity, geom) -> np.ndarray:
     r"""The gravity traction weighted by the curved cell areas, :math:`q_{g,i} w'_i/w_i`."""
-    # curved_cell_areas (m = 2) in one numba pass over the faces
-    u, v, ws = _area_rule()
-    w_curved = curved_cell_areas_kernel(np.ascontiguousarray(geom.points, dtype=float),
-                                        np.ascontiguousarray(geom.normals, dtype=float),
-                                        np.ascontiguousarray(geom.mesh.faces, dtype=np.int64),
-                                        u, v, ws)
+    w_curved = _curved_areas(np.ascontiguousarray(geom.points, dtype=float),
+                             np.ascontiguousarray(geom.normals, dtype=float),
+                             np.ascontiguousarray(geom.mesh.faces, dtype=np.int64))
     return np.asarray(q_gravity, dtype=float) * (w_curved / geom.weights)
 
 
