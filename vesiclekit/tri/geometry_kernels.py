@@ -22,7 +22,7 @@ import numpy as np
 
 from vesiclekit.config import jit
 
-__all__ = ["face_pass", "cotan_laplacian", "curved_cell_areas_kernel", "mesh_quality_kernel",
+__all__ = ["face_pass", "cotan_laplacian", "mesh_quality_kernel",
            "unit_rows"]
 
 
@@ -130,69 +130,6 @@ def cotan_laplacian(faces, cot, mixed, f):
             out[vb] -= w
     for i in range(n):
         out[i] /= 2.0 * mixed[i]
-    return out
-
-
-@jit
-def curved_cell_areas_kernel(points, normals, faces, u, v, ws):
-    r"""Areas :math:`w'_i = \int_S\phi_i\,dS` over the curved 6-node patches of ``faces``
-    (:func:`vesiclekit.tri.film_quadrature.curved_cell_areas`'s integral), one pass over
-    the faces.
-
-    Each patch is the quadratic interpolant of its corners and of its edges' lifted
-    midpoints (chord midpoint plus the sagitta :math:`(n_a - n_b)\cdot(x_a - x_b)/8`
-    along the mean normal); at the reference rule's samples ``(u, v)`` with weights
-    ``ws`` its area element :math:`|x_u\times x_v|` is shared among the corners by the
-    linear hats :math:`(1 - u - v, u, v)`.
-    """
-    n = points.shape[0]
-    out = np.zeros(n)
-    X = np.empty((6, 3))
-    tu = np.empty(3)
-    tv = np.empty(3)
-    for f in range(faces.shape[0]):
-        a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
-        for k in range(3):
-            for d in range(3):
-                X[k, d] = points[faces[f, k], d]
-        for k in range(3):
-            i, j = faces[f, k], faces[f, (k + 1) % 3]
-            m0 = normals[i, 0] + normals[j, 0]
-            m1 = normals[i, 1] + normals[j, 1]
-            m2 = normals[i, 2] + normals[j, 2]
-            mn = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
-            sag = ((normals[i, 0] - normals[j, 0]) * (points[i, 0] - points[j, 0])
-                   + (normals[i, 1] - normals[j, 1]) * (points[i, 1] - points[j, 1])
-                   + (normals[i, 2] - normals[j, 2]) * (points[i, 2] - points[j, 2])) / 8.0
-            X[3 + k, 0] = 0.5 * (points[i, 0] + points[j, 0]) + sag * m0 / mn
-            X[3 + k, 1] = 0.5 * (points[i, 1] + points[j, 1]) + sag * m1 / mn
-            X[3 + k, 2] = 0.5 * (points[i, 2] + points[j, 2]) + sag * m2 / mn
-        sa = 0.0
-        sb = 0.0
-        sc = 0.0
-        for s in range(u.shape[0]):
-            uu, vv = u[s], v[s]
-            t = 1.0 - uu - vv
-            # derivatives of the quadratic shape functions (corners a, b, c; ab, bc, ca)
-            nu0, nu1, nu2 = -(4 * t - 1), 4 * uu - 1, 0.0
-            nu3, nu4, nu5 = 4 * (t - uu), 4 * vv, -4 * vv
-            nv0, nv1, nv2 = -(4 * t - 1), 0.0, 4 * vv - 1
-            nv3, nv4, nv5 = -4 * uu, 4 * uu, 4 * (t - vv)
-            for d in range(3):
-                tu[d] = (nu0 * X[0, d] + nu1 * X[1, d] + nu2 * X[2, d] + nu3 * X[3, d]
-                         + nu4 * X[4, d] + nu5 * X[5, d])
-                tv[d] = (nv0 * X[0, d] + nv1 * X[1, d] + nv2 * X[2, d] + nv3 * X[3, d]
-                         + nv4 * X[4, d] + nv5 * X[5, d])
-            c0 = tu[1] * tv[2] - tu[2] * tv[1]
-            c1 = tu[2] * tv[0] - tu[0] * tv[2]
-            c2 = tu[0] * tv[1] - tu[1] * tv[0]
-            jw = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) * ws[s]
-            sa += jw * t
-            sb += jw * uu
-            sc += jw * vv
-        out[a] += sa
-        out[b] += sb
-        out[c] += sc
     return out
 
 

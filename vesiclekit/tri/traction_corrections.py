@@ -81,14 +81,14 @@ _LAST_AREAS = {}
 def _curved_areas(points, normals, faces):
     """The curved cell areas (m = 2) in one numba pass over the faces, reused when the
     points, normals and faces are those of the previous call (an exact comparison)."""
-    last = _LAST_AREAS.get("key")
+    # key and areas read and written as one entry: runs in threads never mix two shapes
+    last = _LAST_AREAS.get("entry")
     if last is not None and all(a.shape == b.shape and np.array_equal(a, b)
-                                for a, b in zip(last, (points, normals, faces))):
-        return _LAST_AREAS["areas"]
+                                for a, b in zip(last[0], (points, normals, faces))):
+        return last[1]
     areas = curved_cell_areas(points, normals, faces, *_area_rule())
     areas.flags.writeable = False
-    _LAST_AREAS["key"] = (points.copy(), normals.copy(), faces.copy())
-    _LAST_AREAS["areas"] = areas
+    _LAST_AREAS["entry"] = ((points.copy(), normals.copy(), faces.copy()), areas)
     return areas
 
 
