@@ -14,6 +14,7 @@ import numpy as np
 from vesiclekit.config import jit, prange
 from vesiclekit.greens import blake_image_stresslet as _image_stresslet
 from vesiclekit.greens import stresslet
+from vesiclekit.tri.kernel_arrays import columns
 
 INV_8PI = 1.0 / (8.0 * math.pi)
 
@@ -35,15 +36,9 @@ def wall_double_layer(points, normals, weights, u, nearest):
     and added up in the order of the plain loop: the same numbers, bit for bit."""
     n = points.shape[0]
     out = np.zeros((n, 3))
-    px = np.ascontiguousarray(points[:, 0])
-    py = np.ascontiguousarray(points[:, 1])
-    pz = np.ascontiguousarray(points[:, 2])
-    nx = np.ascontiguousarray(normals[:, 0])
-    ny = np.ascontiguousarray(normals[:, 1])
-    nz = np.ascontiguousarray(normals[:, 2])
-    ux = np.ascontiguousarray(u[:, 0])
-    uy = np.ascontiguousarray(u[:, 1])
-    uz = np.ascontiguousarray(u[:, 2])
+    px, py, pz = columns(points)
+    nx, ny, nz = columns(normals)
+    ux, uy, uz = columns(u)
     for i in prange(n):
         xi0 = px[i]
         xi1 = py[i]

@@ -67,6 +67,7 @@ from vesiclekit.greens import blake_image, stokeslet, stresslet
 # (the one-pair wrapper of the same name is re-exported below from reference_kernels)
 from vesiclekit.greens import blake_image_stresslet as _image_stresslet
 from vesiclekit.tri.double_layer_kernels import wall_double_layer
+from vesiclekit.tri.kernel_arrays import columns
 from vesiclekit.tri.pair_kernels import pair_single_layer_normal
 
 INV_4PI = 1.0 / (4.0 * math.pi)
@@ -81,13 +82,6 @@ DUFFY_W = 0.5 * _GL_W
 
 
 # ----------------------------------------------------------------------------- free space
-@jit
-def _columns(a):
-    """The three columns of an (N, 3) array, each contiguous (loops over them vectorise)."""
-    return (np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1]),
-            np.ascontiguousarray(a[:, 2]))
-
-
 @jit
 def _ordered_row_sums(terms, out, i, scale):
     """``out[i, k] = scale * sum_j terms[k, j]``, each sum in the order of ``j``."""
@@ -116,8 +110,8 @@ def stokeslet_normal(points, normals, weights, q):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
-    px, py, pz = _columns(points)
-    nx, ny, nz = _columns(normals)
+    px, py, pz = columns(points)
+    nx, ny, nz = columns(normals)
     for i in prange(n):
         xi0 = px[i]
         xi1 = py[i]
@@ -157,8 +151,8 @@ def stokeslet_vector(points, weights, f):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
-    px, py, pz = _columns(points)
-    fx, fy, fz = _columns(f)
+    px, py, pz = columns(points)
+    fx, fy, fz = columns(f)
     for i in prange(n):
         # branch-free terms (the own one at a shifted point, times a zero weight), which
         # the compiler vectorises, then added in the plain loop's order
@@ -259,9 +253,9 @@ def stresslet_double_layer(points, normals, weights, u):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
-    px, py, pz = _columns(points)
-    nx, ny, nz = _columns(normals)
-    ux, uy, uz = _columns(u)
+    px, py, pz = columns(points)
+    nx, ny, nz = columns(normals)
+    ux, uy, uz = columns(u)
     for i in prange(n):
         xi0 = px[i]
         xi1 = py[i]
@@ -356,8 +350,8 @@ def blake_image_vector(points, weights, f):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
-    px, py, pz = _columns(points)
-    fx, fy, fz = _columns(f)
+    px, py, pz = columns(points)
+    fx, fy, fz = columns(f)
     for i in prange(n):
         terms = np.empty((3, n))
         for j in range(n):
@@ -628,9 +622,7 @@ def smooth_image_average(points, weights, q, width2):
     :func:`blake_single_layer_normal` on a refined mesh; weights below
     ``exp(-IMAGE_WEIGHT_CUTOFF)`` left out, :func:`_image_weight_row`)."""
     n = points.shape[0]
-    px = np.ascontiguousarray(points[:, 0])
-    py = np.ascontiguousarray(points[:, 1])
-    pz = np.ascontiguousarray(points[:, 2])
+    px, py, pz = columns(points)
     out = np.zeros(n)
     for i in prange(n):
         row = np.empty(n)

@@ -34,6 +34,7 @@ import numpy as np
 from vesiclekit.config import jit, prange
 from vesiclekit.errors import ParameterError
 from vesiclekit.greens import blake_image, stokeslet
+from vesiclekit.tri.kernel_arrays import columns
 from vesiclekit.tri.kernels import _image_weight_row, nearest_to_image
 
 INV_4PI = 1.0 / (4.0 * math.pi)
@@ -70,12 +71,8 @@ def _normal_single_layer_matrix(points, normals, weights, wall, width2, nearest)
     n = points.shape[0]
     S = np.zeros((n, n))
     smooth = wall and width2 >= 0.0
-    px = np.ascontiguousarray(points[:, 0])
-    py = np.ascontiguousarray(points[:, 1])
-    pz = np.ascontiguousarray(points[:, 2])
-    nx = np.ascontiguousarray(normals[:, 0])
-    ny = np.ascontiguousarray(normals[:, 1])
-    nz = np.ascontiguousarray(normals[:, 2])
+    px, py, pz = columns(points)
+    nx, ny, nz = columns(normals)
     for i in prange(n):
         xi0 = px[i]
         xi1 = py[i]

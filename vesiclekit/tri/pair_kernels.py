@@ -33,6 +33,7 @@ import numpy as np
 
 from vesiclekit.config import jit, prange
 from vesiclekit.greens import blake_image_separated
+from vesiclekit.tri.kernel_arrays import columns
 
 INV_4PI = 1.0 / (4.0 * math.pi)
 
@@ -129,12 +130,8 @@ def pair_single_layer_normal(points, normals, weights, q, q_ref):
     """The single layer of the module docstring (free + Blake image, ``q_ref`` the image
     part's subtraction constant at each target), (N, 3), one visit per node pair."""
     n = points.shape[0]
-    px = np.ascontiguousarray(points[:, 0])
-    py = np.ascontiguousarray(points[:, 1])
-    pz = np.ascontiguousarray(points[:, 2])
-    nx = np.ascontiguousarray(normals[:, 0])
-    ny = np.ascontiguousarray(normals[:, 1])
-    nz = np.ascontiguousarray(normals[:, 2])
+    px, py, pz = columns(points)
+    nx, ny, nz = columns(normals)
     bounds = pair_blocks(n, N_BLOCKS)
     cols = np.zeros((N_BLOCKS, 3, n))      # terms j <- i of each block's rows i
     rows = np.zeros((3, n))                # terms i <- j, j > i

@@ -32,6 +32,7 @@ from vesiclekit.config import jit, prange
 from vesiclekit.greens import blake_image, blake_image_pressure
 from vesiclekit.greens import blake_image_stresslet as _image_stresslet
 from vesiclekit.greens import stokeslet, stresslet
+from vesiclekit.tri.kernel_arrays import columns
 
 INV_4PI = 1.0 / (4.0 * math.pi)
 INV_8PI = 1.0 / (8.0 * math.pi)
@@ -383,12 +384,8 @@ def ordered_pair_single_layer(points, normals, weights, q, q_ref):
     """
     n = points.shape[0]
     out = np.zeros((n, 3))
-    px = np.ascontiguousarray(points[:, 0])
-    py = np.ascontiguousarray(points[:, 1])
-    pz = np.ascontiguousarray(points[:, 2])
-    nx = np.ascontiguousarray(normals[:, 0])
-    ny = np.ascontiguousarray(normals[:, 1])
-    nz = np.ascontiguousarray(normals[:, 2])
+    px, py, pz = columns(points)
+    nx, ny, nz = columns(normals)
     for i in prange(n):
         xi0 = px[i]
         xi1 = py[i]
