@@ -80,8 +80,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import signal
-import threading
 import time
 from pathlib import Path
 
@@ -100,6 +98,8 @@ from vesiclekit.dynamics.trackers import (CheckpointTracker, DtLimitTracker,
                                           EquilibriumTracker, Finished, ProgressTracker, Step,
                                           TrajectoryTracker, open_end)
 from vesiclekit.dynamics import carry
+from vesiclekit.dynamics.interrupts import (Terminated, raise_if_terminated,  # noqa: F401
+                                            sigterm_as_interrupt)
 from vesiclekit.dynamics.trajectory import DIAGNOSTICS, OPTIONAL_DIAGNOSTICS, Trajectory
 
 #: Summary entries that describe the final state: null when the run has no result.
@@ -202,7 +202,7 @@ def simulate(scene, solver: str = "axi", *, out=None, resolution: int | None = N
         return _simulate(scene, None, *args)
     out = Path(out)
     # SIGTERM from here on ends the run like Ctrl-C: checkpoint (if any), lock released
-    with _sigterm_as_interrupt(True):
+    with sigterm_as_interrupt():
         created = prepare_folder(out)
         try:
             with RunLock(out):
@@ -269,10 +269,7 @@ def _loop(run, folder):
         run.start()
         while True:
             run.advance()
-            if _SIGTERM_PENDING:
-                # the handler's exception was lost (raised inside a finaliser, which Python
-                # reports and ignores): the signal still ends the run, at this step's end
-                raise Terminated("SIGTERM")
+            raise_if_terminated()
     except Finished as fin:
         run.status, run.message, run.ok = fin.status, fin.message, fin.ok
     except ContactError as exc:
@@ -576,42 +573,6 @@ def _node_speed(model, f, d):
     if d > 1 and f.size % d == 0:
         return float(np.max(np.linalg.norm(f.reshape(-1, d), axis=1)))
     return float(np.max(np.abs(f)))
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM (a batch system or ``timeout`` ending the job) during a run.
-
-    A ``KeyboardInterrupt``, so the run loop writes its checkpoint before it
-    propagates; the command line exits with ``128 + signum`` (143).
-    """
-
-    signum = int(signal.SIGTERM)
-
-
-#: SIGTERM received during the run (emptied when the run ends): the run loop checks it after
-#: every step in case the handler's exception did not reach it
-_SIGTERM_PENDING: set = set()
-
-
-@contextlib.contextmanager
-def _sigterm_as_interrupt(enabled: bool):
-    """Turn SIGTERM into :class:`Terminated` while the run loop runs, so the
-    checkpoint gets written."""
-    old = None
-    if enabled and threading.current_thread() is threading.main_thread():
-        def handler(signum, frame):
-            _SIGTERM_PENDING.add(signum)
-            raise Terminated("SIGTERM")
-        try:
-            old = signal.signal(signal.SIGTERM, handler)
-        except (ValueError, OSError):  # pragma: no cover - exotic platforms
-            old = None
-    try:
-        yield
-    finally:
-        _SIGTERM_PENDING.clear()
-        if old is not None:
-            signal.signal(signal.SIGTERM, old)
 
 
 def run_scene(scene, solver: str = "axi", out=None, resolution: int | None = None,
