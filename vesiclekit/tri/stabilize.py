@@ -41,6 +41,7 @@ import numpy as np
 
 from vesiclekit.tri.correction_kernels import gyration_size2, tangent_combine, tangent_frames
 from vesiclekit.tri.stabilize_kernels import edge_rows, stabilizer_cg
+from vesiclekit.tri.tangential_kernels import ldl_from_superlu, tangential_response
 
 
 def tangent_basis(normals: np.ndarray) -> np.ndarray:
@@ -134,7 +135,7 @@ class PassiveStabilizer:
                                             -np.sum(a_e * n[j], axis=1)]).ravel(),
                            (np.repeat(np.arange(ne), 2), np.column_stack([i, j]).ravel())),
                           shape=(ne, N))
-        size2 = float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1)))
+        size2 = gyration_size2(x)     # the stabiliser's own epsilon scale
         M = (A.T @ A + (self.epsilon / size2) * sp.identity(2 * N)).tocsc()
         # M is symmetric positive definite: no pivoting is needed, and SuperLU's symmetric
         # mode keeps the minimum-degree ordering of M + M^T on both sides (the unsymmetric
@@ -143,7 +144,6 @@ class PassiveStabilizer:
                   options={"SymmetricMode": True})
         G = (A.T @ C).tocsr()
         # one vector (each stage solve): one fused pass over the L D L^T factor
-        from vesiclekit.tri.tangential_kernels import ldl_from_superlu, tangential_response
         ldl = ldl_from_superlu(lu, M)
         G_csr = (G.indptr.astype(np.int64), G.indices.astype(np.int64), G.data)
 
