@@ -46,9 +46,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
-from scipy.linalg.lapack import dgetrs as _getrs
-from scipy.linalg.lapack import sgetrs as _sgetrs
 
+from vesiclekit.dynamics.integrators.rosenbrock import lu_solve as _lu_solve
 from vesiclekit.tri.jacobian_kernels import normal_response_matrix
 from vesiclekit.tri.mobility_kernels import normal_single_layer_matrix
 
@@ -151,8 +150,6 @@ def traction_linearisation(model, y, geom, eps: float = 1e-7):
         and mesh.n_vertices == n
     if partial:
         from vesiclekit.tri.geometry import surface_geometry
-    if not isinstance(colouring, DependencyColouring):
-        colouring = DependencyColouring(*colouring)
     for moved, near, r, cl in colouring.groups(mesh.ring(2) if partial else None):
         x = x0.copy()
         x[moved] += h * nrm[moved]
@@ -339,10 +336,7 @@ class _MixedPrecisionShift:
         self.sweeps = 0
 
     def _solve32(self, r):
-        x, info = _sgetrs(self.lu[0], self.lu[1], np.asarray(r, dtype=np.float32, order="F"))
-        if info != 0:
-            raise ValueError(f"getrs: illegal argument {-info}")
-        return x.astype(float)
+        return _lu_solve(self.lu, np.asarray(r, dtype=np.float32, order="F")).astype(float)
 
     def __call__(self, a):
         a = np.asarray(a, dtype=float)
@@ -363,15 +357,6 @@ class _MixedPrecisionShift:
             last = size
         self.double = _DoubleShift(self.A, self.c)
         return self.double(a)
-
-
-def _lu_solve(lu_piv, b):
-    """``scipy.linalg.lu_solve`` without its checks and wrappers (LAPACK's getrs on
-    the factors of ``lu_factor``): the stages solve several times per step."""
-    x, info = _getrs(lu_piv[0], lu_piv[1], b)
-    if info != 0:
-        raise ValueError(f"getrs: illegal argument {-info}")
-    return x
 
 
 def rigid_motions(points) -> np.ndarray:
